@@ -1,0 +1,252 @@
+"""First-order gradient-flow dynamics of the moving element, integrated with adaptive Euler substeps.
+
+The element obeys ``dx/dt = R(theta) (-grad U(x)) + w`` (paper Eq. 3), where ``R(theta)`` rotates the
+steepest-descent direction by the heading noise ``theta`` and ``w`` is a diffusion drift; both are
+drawn once per environment step and held over it, so a step is an ordinary ODE that the integrator
+solves deterministically. Substeps adapt to the field: none moves the element more than
+``max_substep_displacement``, and ``h * L <= stiffness_fraction`` where ``L`` bounds the Hessian's norm,
+so Euler stays stable and accurate next to an actuator where ``|grad U|`` grows like ``1/d^3``. Every
+substep's segment is tested against the obstacle edges, so the element cannot tunnel through a wall.
+
+All functions are batched over ``B`` elements and shared by the single and the vector environment.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from actuator_env.config import check_fields, require_finite
+from actuator_env.errors import ConfigError
+from actuator_env.field import flow_terms, nearest_distance
+from actuator_env.geometry import segment_hits
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+IntArray = NDArray[np.int64]
+
+# k such that an amplitude-1 actuator moves the element at 1 unit/time at distance 30: 2k/30^3 = 1.
+PAPER_STRENGTH = 30.0**3 / 2.0
+# A collided element is left this far [units] before the wall it hit, so it is never inside.
+COLLISION_BACKOFF = 1e-6
+
+
+@dataclass(frozen=True)
+class DynamicsParams:
+    """Physical and numerical constants of the element's motion.
+
+    Attributes:
+        strength: Field constant ``k`` [units^4/time] in ``U_i = k a_i / d^2``.
+        dt: Time integrated by one environment step [time].
+        actuator_radius: Physical radius of an actuator [units]; entering it is a collision.
+        max_speed: Optional cap on the element's speed [units/time]; ``None`` means no cap.
+        max_substep_displacement: Largest distance one Euler substep may move the element [units].
+        stiffness_fraction: Bound on ``h * L`` per substep (``L``: Hessian norm bound) [-].
+        max_substeps: Substeps per environment step after which integration stops and reports it.
+    """
+
+    strength: float = PAPER_STRENGTH
+    dt: float = 5.0
+    actuator_radius: float = 1.0
+    max_speed: float | None = None
+    max_substep_displacement: float = 0.5
+    stiffness_fraction: float = 0.1
+    max_substeps: int = 100_000
+
+    def __post_init__(self) -> None:
+        check_fields(
+            self,
+            "dynamics",
+            positive=("strength", "dt", "actuator_radius", "max_substep_displacement", "stiffness_fraction"),
+            integers={"max_substeps": 1},
+        )
+        if self.max_speed is not None:
+            object.__setattr__(self, "max_speed", require_finite("dynamics.max_speed", self.max_speed, positive=True))
+        if self.max_substep_displacement > self.actuator_radius:
+            # The actuator test looks at substep endpoints: a longer substep could jump over one.
+            raise ConfigError(
+                "dynamics.max_substep_displacement must not exceed dynamics.actuator_radius, got "
+                f"{self.max_substep_displacement!r} > {self.actuator_radius!r}"
+            )
+        if self.stiffness_fraction > 1.0:
+            raise ConfigError(
+                f"dynamics.stiffness_fraction must be <= 1 for a stable Euler step, got {self.stiffness_fraction!r}"
+            )
+
+
+@dataclass(frozen=True)
+class NoiseParams:
+    """Deviation from steepest descent (the paper's trajectory-uncertainty cone).
+
+    Both noises are drawn once per environment step from the environment's ``np_random`` and held for
+    that step.
+
+    Attributes:
+        heading_std: Standard deviation of the angle [rad] by which the descent direction is rotated.
+        diffusion: Variance rate [units^2/time] of an additive drift: over one step of length ``dt`` the
+            displacement it adds has per-axis variance ``diffusion * dt``.
+    """
+
+    heading_std: float = 0.15
+    diffusion: float = 0.01
+
+    def __post_init__(self) -> None:
+        check_fields(self, "noise", nonneg=("heading_std", "diffusion"))
+
+    @property
+    def is_deterministic(self) -> bool:
+        """True when both noise levels are zero."""
+        return self.heading_std == 0.0 and self.diffusion == 0.0
+
+    def scaled(self, level: float) -> NoiseParams:
+        """These noise parameters with both standard deviations multiplied by ``level``."""
+        level = require_finite("noise level", level, nonneg=True)
+        return NoiseParams(heading_std=self.heading_std * level, diffusion=self.diffusion * level**2)
+
+    def sample(self, rng: np.random.Generator, batch: int, dt: float) -> tuple[FloatArray, FloatArray]:
+        """Draw heading angles ``(B,)`` [rad] and drift velocities ``(B, 2)`` [units/time].
+
+        Nothing is drawn when a level is zero, so noise-free runs consume no randomness.
+        """
+        heading = rng.normal(0.0, self.heading_std, size=batch) if self.heading_std > 0 else np.zeros(batch)
+        drift = (
+            rng.normal(0.0, math.sqrt(self.diffusion / dt), size=(batch, 2))
+            if self.diffusion > 0
+            else np.zeros((batch, 2))
+        )
+        return heading, drift
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """Outcome of integrating one environment step for ``B`` elements.
+
+    Attributes:
+        positions: Final positions ``(B, 2)`` [units].
+        collided: ``(B,)`` True where the element hit an obstacle edge (it stops just before it).
+        hit_actuator: ``(B,)`` True where the element entered an actuator's radius.
+        exited: ``(B,)`` True where the element reached the workspace bounds (it stops on them).
+        substeps: ``(B,)`` number of Euler substeps taken.
+        truncated: ``(B,)`` True where ``max_substeps`` ran out before ``dt`` was integrated.
+    """
+
+    positions: FloatArray
+    collided: BoolArray
+    hit_actuator: BoolArray
+    exited: BoolArray
+    substeps: IntArray
+    truncated: BoolArray
+
+
+def velocity(
+    points: FloatArray,
+    actuators: FloatArray,
+    amplitudes: FloatArray,
+    params: DynamicsParams,
+    heading: FloatArray,
+    drift: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Element velocity ``(B, 2)``, stiffness bound ``(B,)`` and nearest-actuator distance ``(B,)``."""
+    grad, stiffness, nearest = flow_terms(points, actuators, amplitudes, params.strength)
+    cos, sin = np.cos(heading), np.sin(heading)
+    vel = np.stack([-(cos * grad[:, 0] - sin * grad[:, 1]), -(sin * grad[:, 0] + cos * grad[:, 1])], axis=1)
+    vel += drift
+    if params.max_speed is not None:
+        speed = np.linalg.norm(vel, axis=1, keepdims=True)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            factor = np.where(speed > params.max_speed, params.max_speed / speed, 1.0)
+        vel *= factor
+    return vel, stiffness, nearest
+
+
+def integrate(
+    positions: FloatArray,
+    actuators: FloatArray,
+    amplitudes: FloatArray,
+    params: DynamicsParams,
+    bounds: FloatArray,
+    edge_start: FloatArray,
+    edge_end: FloatArray,
+    edge_mask: BoolArray | None = None,
+    heading: FloatArray | None = None,
+    drift: FloatArray | None = None,
+    duration: float | None = None,
+) -> StepResult:
+    """Integrate ``duration`` (default ``params.dt``) of the element's motion for ``B`` elements.
+
+    Args:
+        positions: ``(B, 2)`` start positions [units].
+        actuators: ``(B, n, 2)`` actuator positions [units], one layout per element.
+        amplitudes: ``(B, n)`` amplitudes held over the step.
+        params: Dynamics constants.
+        bounds: ``(B, 4)`` workspace ``(xmin, ymin, xmax, ymax)`` per element.
+        edge_start, edge_end: ``(B, E, 2)`` obstacle edges per element (padding masked out).
+        edge_mask: ``(B, E)`` False for padding edges, or ``None``.
+        heading: ``(B,)`` heading-noise angles [rad]; zeros when ``None``.
+        drift: ``(B, 2)`` diffusion drift velocities [units/time]; zeros when ``None``.
+        duration: Time to integrate [time]; ``params.dt`` when ``None``.
+    """
+    pos = np.array(positions, dtype=np.float64)
+    batch = pos.shape[0]
+    heading = np.zeros(batch) if heading is None else heading
+    drift = np.zeros((batch, 2)) if drift is None else drift
+    remaining = np.full(batch, float(params.dt if duration is None else duration))
+    collided = np.zeros(batch, dtype=bool)
+    hit_actuator = np.zeros(batch, dtype=bool)
+    exited = np.zeros(batch, dtype=bool)
+    substeps = np.zeros(batch, dtype=np.int64)
+    active = np.flatnonzero(remaining > 0.0)
+
+    while active.size:
+        p = pos[active]
+        vel, stiffness, _ = velocity(p, actuators[active], amplitudes[active], params, heading[active], drift[active])
+        speed = np.linalg.norm(vel, axis=1)
+        with np.errstate(divide="ignore"):
+            h = np.minimum(params.max_substep_displacement / speed, params.stiffness_fraction / stiffness)
+        rem = remaining[active]
+        h = np.where(h >= rem, rem, h)
+        q = p + h[:, None] * vel
+
+        # Earliest event along the segment: an obstacle edge or the workspace boundary.
+        mask = None if edge_mask is None else edge_mask[active]
+        t_wall = segment_hits(p, q, edge_start[active], edge_end[active], mask)
+        t_exit = _exit_fraction(p, q, bounds[active])
+        wall_first = t_wall <= t_exit
+        t_stop = np.minimum(t_wall, t_exit)
+        stopped = np.isfinite(t_stop)
+        seg_len = h * speed
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_back = np.where(wall_first, np.maximum(t_stop - COLLISION_BACKOFF / seg_len, 0.0), t_stop)
+        t_final = np.where(stopped, t_back, 1.0)
+        q = p + t_final[:, None] * (q - p)
+        b = bounds[active]
+        q = np.clip(q, b[:, 0:2], b[:, 2:4])  # exact boundary landing despite rounding
+
+        pos[active] = q
+        collided[active] |= stopped & wall_first
+        exited[active] |= stopped & ~wall_first
+        substeps[active] += 1
+        remaining[active] = np.where(stopped, 0.0, rem - h)
+
+        inside = nearest_distance(q, actuators[active]) < params.actuator_radius
+        hit_actuator[active] |= inside
+        remaining[active] = np.where(inside, 0.0, remaining[active])
+
+        active = active[(remaining[active] > 0.0) & (substeps[active] < params.max_substeps)]
+
+    truncated = remaining > 0.0
+    return StepResult(pos, collided, hit_actuator, exited, substeps, truncated)
+
+
+def _exit_fraction(p: FloatArray, q: FloatArray, bounds: FloatArray) -> FloatArray:
+    """Fraction ``t`` of segment ``p q`` at which it leaves the box ``bounds (B, 4)``, else ``inf``."""
+    lo, hi = bounds[:, 0:2], bounds[:, 2:4]
+    d = q - p
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_lo = np.where(q < lo, (lo - p) / d, np.inf)
+        t_hi = np.where(q > hi, (hi - p) / d, np.inf)
+    t = np.minimum(t_lo, t_hi).min(axis=1)
+    return np.where(t <= 1.0, np.maximum(t, 0.0), np.inf)

@@ -1,0 +1,228 @@
+"""Scenario generators, kept apart from the dynamics: the paper preset and a random family.
+
+A generator is a callable ``generator(rng) -> Scenario``. The environment calls it with its own
+``np_random`` at every reset, so episodes are reproducible from the reset seed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import Delaunay
+
+from actuator_env.config import check_fields, require_finite
+from actuator_env.errors import ConfigError, ScenarioError
+from actuator_env.geometry import points_in_any_polygon
+from actuator_env.path_distance import PathDistance
+from actuator_env.scenario import DEFAULT_BOUNDS, Scenario
+
+ScenarioGenerator = Callable[[np.random.Generator], Scenario]
+
+# Laid out like the paper's Fig. 6: eight actuators in the 100 x 100 grid, a rectangular obstacle in
+# the middle, start top left and goal bottom right. Delaunay gives ten triangles, three of which
+# touch the obstacle, so the path goes around it through five triangles (four PCS cycles).
+PAPER_ACTUATORS = (
+    (4.0, 94.0), (62.0, 97.0), (97.0, 97.0), (39.0, 57.0),
+    (81.0, 70.0), (8.0, 15.0), (63.0, 7.0), (96.0, 3.0),
+)  # fmt: skip
+PAPER_OBSTACLE = ((30.0, 38.0), (62.0, 38.0), (62.0, 50.0), (30.0, 50.0))
+PAPER_START = (15.0, 85.0)
+PAPER_GOAL = (85.0, 15.0)
+
+
+def paper_scenario() -> Scenario:
+    """The fixed preset modelled on the paper's eight-actuator simulation (Fig. 6)."""
+    return Scenario(
+        name="paper",
+        actuators=np.array(PAPER_ACTUATORS),
+        obstacles=(np.array(PAPER_OBSTACLE),),
+        start=np.array(PAPER_START),
+        goal=np.array(PAPER_GOAL),
+        bounds=DEFAULT_BOUNDS,
+    )
+
+
+@dataclass(frozen=True)
+class RandomScenarioGenerator:
+    """Random layouts for training and evaluation, reproducible from the ``rng`` passed in.
+
+    Actuators are spread by rejection sampling with a minimum spacing; obstacles are rotated
+    rectangles kept clear of the actuators; start and goal are sampled inside the actuators' convex
+    hull, outside obstacles, away from actuators, and connected around the obstacles.
+
+    Attributes:
+        num_actuators: Actuators per layout ``n`` (>= 3).
+        num_obstacles: Obstacles per layout.
+        bounds: Workspace ``(xmin, ymin, xmax, ymax)`` [units].
+        margin: Distance [units] kept between actuators and the bounds.
+        min_spacing: Minimum distance [units] between two actuators.
+        obstacle_size: ``(min, max)`` side length [units] of an obstacle rectangle.
+        clearance: Distance [units] kept between obstacles and actuators, start and goal.
+        min_start_goal_distance: Minimum straight distance [units] between start and goal.
+        max_attempts: Rejection-sampling attempts before giving up with an error.
+    """
+
+    num_actuators: int = 8
+    num_obstacles: int = 1
+    bounds: tuple[float, float, float, float] = DEFAULT_BOUNDS
+    margin: float = 3.0
+    min_spacing: float = 18.0
+    obstacle_size: tuple[float, float] = (6.0, 30.0)
+    clearance: float = 4.0
+    min_start_goal_distance: float = 40.0
+    max_attempts: int = 10_000
+
+    def __post_init__(self) -> None:
+        check_fields(
+            self,
+            "generator",
+            positive=("min_spacing",),
+            nonneg=("margin", "clearance", "min_start_goal_distance"),
+            integers={"num_actuators": 3, "num_obstacles": 0, "max_attempts": 1},
+        )
+        lo, hi = self.obstacle_size
+        require_finite("generator.obstacle_size[0]", lo, positive=True)
+        require_finite("generator.obstacle_size[1]", hi, positive=True)
+        if lo > hi:
+            raise ConfigError(f"generator.obstacle_size must be (min, max) with min <= max, got {self.obstacle_size}")
+        xmin, ymin, xmax, ymax = self.bounds
+        area = (xmax - xmin - 2 * self.margin) * (ymax - ymin - 2 * self.margin)
+        # Random sequential packing of discs stalls near 55% coverage; ask for at most half of that.
+        packing = self.num_actuators * math.pi * (self.min_spacing / 2) ** 2
+        if area <= 0 or packing > 0.27 * area:
+            raise ConfigError(
+                f"generator: {self.num_actuators} actuators with min_spacing {self.min_spacing} do not fit in "
+                f"bounds {self.bounds} with margin {self.margin}; lower min_spacing or num_actuators"
+            )
+
+    def __call__(self, rng: np.random.Generator) -> Scenario:
+        """Draw one scenario.
+
+        Raises:
+            ScenarioError: no valid scenario was found within ``max_attempts``.
+        """
+        for _ in range(self.max_attempts):
+            scenario = self._attempt(rng)
+            if scenario is not None:
+                return scenario
+        raise ScenarioError(
+            f"generator: no valid scenario in {self.max_attempts} attempts; relax obstacle_size, "
+            f"clearance or min_start_goal_distance"
+        )
+
+    def _actuators(self, rng: np.random.Generator) -> np.ndarray | None:
+        xmin, ymin, xmax, ymax = self.bounds
+        lo = np.array([xmin + self.margin, ymin + self.margin])
+        hi = np.array([xmax - self.margin, ymax - self.margin])
+        points: list[np.ndarray] = []
+        for _ in range(100 * self.num_actuators):
+            candidate = rng.uniform(lo, hi)
+            if all(np.linalg.norm(candidate - p) >= self.min_spacing for p in points):
+                points.append(candidate)
+                if len(points) == self.num_actuators:
+                    return np.asarray(points)
+        return None
+
+    def _obstacle(self, rng: np.random.Generator, actuators: np.ndarray) -> np.ndarray | None:
+        xmin, ymin, xmax, ymax = self.bounds
+        width, height = rng.uniform(*self.obstacle_size, size=2)
+        angle = rng.uniform(0.0, math.pi)
+        centre = rng.uniform([xmin, ymin], [xmax, ymax])
+        corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * [width / 2, height / 2]
+        rot = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+        poly: np.ndarray = centre + corners @ rot.T
+        inside = (poly[:, 0] >= xmin) & (poly[:, 0] <= xmax) & (poly[:, 1] >= ymin) & (poly[:, 1] <= ymax)
+        if not inside.all():
+            return None
+        if _distance_to_polygon(actuators, poly).min() < self.clearance:
+            return None
+        return poly
+
+    def _attempt(self, rng: np.random.Generator) -> Scenario | None:
+        actuators = self._actuators(rng)
+        if actuators is None:
+            return None
+        obstacles: list[np.ndarray] = []
+        for _ in range(self.num_obstacles):
+            poly = self._obstacle(rng, actuators)
+            if poly is None:
+                return None
+            obstacles.append(poly)
+        hull = Delaunay(actuators)
+        lo, hi = actuators.min(axis=0), actuators.max(axis=0)
+        samples = rng.uniform(lo, hi, size=(64, 2))
+        ok = hull.find_simplex(samples) >= 0
+        ok &= ~points_in_any_polygon(samples, obstacles)
+        ok &= np.min(np.linalg.norm(samples[:, None] - actuators[None], axis=2), axis=1) >= self.clearance
+        for poly in obstacles:
+            ok &= _distance_to_polygon(samples, poly) >= self.clearance
+        candidates = samples[ok]
+        if candidates.shape[0] < 2:
+            return None
+        start, goal = candidates[0], candidates[1]
+        if np.linalg.norm(goal - start) < self.min_start_goal_distance:
+            return None
+        try:
+            scenario = Scenario(
+                name="random", actuators=actuators, obstacles=tuple(obstacles), start=start, goal=goal,
+                bounds=self.bounds,
+            )  # fmt: skip
+        except ScenarioError:
+            return None
+        if not math.isfinite(float(PathDistance(scenario)(start[None])[0])):
+            return None
+        return scenario
+
+
+def _distance_to_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """Distance ``(B,)`` from each point to the polygon's boundary (0 inside it)."""
+    a, b = polygon, np.roll(polygon, -1, axis=0)
+    ab = b - a  # (m, 2)
+    ap = points[:, None, :] - a[None]  # (B, m, 2)
+    t = np.clip(np.einsum("bmj,mj->bm", ap, ab) / np.einsum("mj,mj->m", ab, ab), 0.0, 1.0)
+    closest = a[None] + t[..., None] * ab[None]
+    dist = np.linalg.norm(points[:, None, :] - closest, axis=2).min(axis=1)
+    return np.where(points_in_any_polygon(points, [polygon]), 0.0, dist)
+
+
+PRESETS: dict[str, Callable[[], ScenarioGenerator]] = {
+    "paper": lambda: lambda rng: paper_scenario(),
+    "random": RandomScenarioGenerator,
+}
+
+
+def resolve_scenario(source: object) -> ScenarioGenerator:
+    """A generator from a ``Scenario``, a preset name, a JSON path or a generator callable.
+
+    Raises:
+        ScenarioError: an unknown preset name, or a path that does not hold a valid scenario.
+    """
+    if isinstance(source, Scenario):
+        return lambda rng: source
+    if isinstance(source, str) and source in PRESETS:
+        return PRESETS[source]()
+    if isinstance(source, str | Path):
+        path = Path(source)
+        if path.suffix.lower() == ".json" or path.exists():
+            fixed = Scenario.from_json(path)
+            return lambda rng: fixed
+        raise ScenarioError(f"scenario {str(source)!r} is neither a preset {sorted(PRESETS)} nor a JSON file")
+    if callable(source):
+        return source
+    raise ScenarioError(
+        f"scenario must be a Scenario, a preset name {sorted(PRESETS)}, a JSON path or a generator, "
+        f"got {type(source).__name__} {source!r}"
+    )
+
+
+__all__ = [
+    "PRESETS",
+    "RandomScenarioGenerator",
+    "ScenarioGenerator",
+    "paper_scenario",
+    "resolve_scenario",
+]

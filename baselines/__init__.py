@@ -1,0 +1,1 @@
+"""Push-Cage-Squeeze planner and heuristic baselines for ActuatorNet."""

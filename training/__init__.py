@@ -1,0 +1,1 @@
+"""Training scripts and the benchmark harness (Stable-Baselines3 agents against PCS)."""
