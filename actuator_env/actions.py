@@ -47,7 +47,7 @@ def validate_actions(action: object, shape: tuple[int, ...]) -> tuple[NDArray[np
     bad = ~np.isfinite(values)
     if bad.any():
         index = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise ActionError(f"action{list(index)} must be finite, got {values[index]!r}")
+        raise ActionError(f"action{list(index)} must be finite, got {float(values[index])}")
     clipped = np.clip(values, -1.0, 1.0)
     out_of_range = np.any(clipped != values, axis=-1)
     return clipped, np.asarray(out_of_range)

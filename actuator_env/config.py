@@ -69,7 +69,7 @@ def require_int(name: str, value: object, *, minimum: int) -> int:
         raise ConfigError(f"{name} must be an integer, got {type(value).__name__} {value!r}")
     if value < minimum:
         raise ConfigError(f"{name} must be >= {minimum}, got {value!r}")
-    return int(value)  # type: ignore[call-overload, no-any-return]
+    return int(value)
 
 
 def check_fields(

@@ -53,7 +53,7 @@ class DynamicsParams:
     actuator_radius: float = 1.0
     max_speed: float | None = None
     max_substep_displacement: float = 0.5
-    stiffness_fraction: float = 0.1
+    stiffness_fraction: float = 0.05
     max_substeps: int = 100_000
 
     def __post_init__(self) -> None:

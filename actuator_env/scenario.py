@@ -42,7 +42,7 @@ def _point_array(name: str, value: Any, shape: tuple[int | None, ...]) -> FloatA
     bad = ~np.isfinite(arr)
     if bad.any():
         index = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise ScenarioError(f"{name}{list(index)} must be finite, got {arr[index]!r}")
+        raise ScenarioError(f"{name}{list(index)} must be finite, got {float(arr[index])}")
     arr.setflags(write=False)
     return arr
 
@@ -100,7 +100,7 @@ class Scenario:
         self._check_not_collinear(actuators)
 
         obstacles_value: object = self.obstacles
-        if isinstance(obstacles_value, np.ndarray) or not isinstance(obstacles_value, Sequence):
+        if isinstance(obstacles_value, np.ndarray | str | bytes) or not isinstance(obstacles_value, Sequence):
             raise ScenarioError(
                 f"obstacles must be a list of polygons, got {type(self.obstacles).__name__} {_short(self.obstacles)}"
             )
@@ -157,13 +157,12 @@ class Scenario:
         if poly.shape[0] < 3:
             raise ScenarioError(f"{name} must have at least 3 vertices, got {poly.shape[0]}: {poly.tolist()}")
         self._check_inside(name, poly)
-        area = abs(signed_area(poly))
-        if area <= DUPLICATE_TOLERANCE * self.size**2:
-            raise ScenarioError(f"{name} is degenerate (zero area): {poly.tolist()}")
         crossing = self_intersection(poly)
         if crossing is not None:
             i, j = crossing
             raise ScenarioError(f"{name} is not a simple polygon: edge {i} crosses edge {j}: {poly.tolist()}")
+        if abs(signed_area(poly)) <= DUPLICATE_TOLERANCE * self.size**2:
+            raise ScenarioError(f"{name} is degenerate (zero area): {poly.tolist()}")
 
     # --- derived values -------------------------------------------------------------------------
     @property

@@ -1,0 +1,197 @@
+"""Integration of the gradient flow: analytic solutions, solve_ivp, walls, bounds, parameters."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from actuator_env.dynamics import DynamicsParams, NoiseParams, StepResult, integrate
+from actuator_env.errors import ConfigError
+from actuator_env.field import gradient
+from actuator_env.geometry import polygon_edges
+
+K = 13_500.0
+BOUNDS = np.array([[0.0, 0.0, 100.0, 100.0]])
+NO_EDGES = np.zeros((1, 0, 2))
+
+
+def run(
+    start: tuple[float, float],
+    actuators: np.ndarray,
+    amplitudes: np.ndarray,
+    params: DynamicsParams,
+    obstacles: tuple[np.ndarray, ...] = (),
+    duration: float | None = None,
+) -> StepResult:
+    starts, ends = polygon_edges(obstacles)
+    return integrate(
+        np.array([start]),
+        actuators[None],
+        amplitudes[None],
+        params,
+        BOUNDS,
+        starts[None],
+        ends[None],
+        duration=duration,
+    )
+
+
+def test_zero_amplitudes_do_not_move_the_element() -> None:
+    actuators = np.array([[10.0, 10.0], [90.0, 10.0], [50.0, 90.0]])
+    result = run((40.0, 40.0), actuators, np.zeros(3), DynamicsParams())
+    np.testing.assert_array_equal(result.positions[0], [40.0, 40.0])
+    assert result.substeps[0] == 1
+
+
+def test_one_actuator_matches_the_analytic_radial_solution() -> None:
+    # dr/dt = 2 k a / r^3  =>  r(t)^4 = r0^4 + 8 k a t; the direction stays radial.
+    actuators = np.array([[20.0, 20.0], [99.0, 1.0], [1.0, 99.0]])
+    amplitudes = np.array([0.5, 0.0, 0.0])
+    r0, duration = 3.0, 40.0
+    direction = np.array([0.6, 0.8])
+    expected_r = (r0**4 + 8 * K * 0.5 * duration) ** 0.25
+    default = DynamicsParams()
+    finer = DynamicsParams(stiffness_fraction=default.stiffness_fraction / 5, max_substep_displacement=0.1)
+    for params, rtol in ((default, 1e-2), (finer, 2e-3)):  # Euler is first order: 5x finer, ~5x closer
+        result = run(tuple(actuators[0] + r0 * direction), actuators, amplitudes, params, duration=duration)
+        offset = result.positions[0] - actuators[0]
+        np.testing.assert_allclose(np.linalg.norm(offset), expected_r, rtol=rtol)
+        np.testing.assert_allclose(offset / np.linalg.norm(offset), direction, atol=1e-12)
+
+
+def _reference(
+    start: tuple[float, float], actuators: np.ndarray, amplitudes: np.ndarray, duration: float
+) -> np.ndarray:
+    sol = solve_ivp(
+        lambda _t, x: -gradient(x[None], actuators, amplitudes, K)[0],
+        (0.0, duration),
+        np.array(start),
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-11,
+    )
+    return np.asarray(sol.y[:, -1])
+
+
+@pytest.mark.parametrize(
+    ("start", "duration"),
+    [((50.0, 45.0), 200.0), ((22.0, 21.0), 20.0)],  # the second starts 2.2 units from an actuator
+    ids=["interior", "near-actuator"],
+)
+def test_trajectory_matches_solve_ivp_and_converges_first_order(start: tuple[float, float], duration: float) -> None:
+    actuators = np.array([[20.0, 20.0], [80.0, 25.0], [50.0, 85.0]])
+    amplitudes = np.array([1.0, 0.6, 0.8])
+    reference = _reference(start, actuators, amplitudes, duration)
+    travel = np.linalg.norm(reference - np.array(start))
+    errors = []
+    default = DynamicsParams()
+    finer = DynamicsParams(stiffness_fraction=default.stiffness_fraction / 5, max_substep_displacement=0.1)
+    for params in (default, finer):
+        end = run(start, actuators, amplitudes, params, duration=duration).positions[0]
+        errors.append(np.linalg.norm(end - reference))
+    assert errors[0] < 0.01 * travel  # default accuracy: under 1% of the distance travelled
+    assert errors[1] < 0.3 * errors[0]  # Euler is first order: 5x smaller substeps, ~5x smaller error
+
+
+def test_fast_element_stops_at_a_thin_wall_instead_of_tunnelling() -> None:
+    actuators = np.array([[10.0, 50.0], [99.0, 99.0], [99.0, 1.0]])
+    amplitudes = np.array([1.0, 0.0, 0.0])
+    wall = np.array([[14.0, 40.0], [14.01, 40.0], [14.01, 60.0], [14.0, 60.0]])  # 0.01 units thick
+    start = (11.5, 50.0)  # speed 2k/1.5^3 = 8000 units/time towards the wall
+    free = run(start, actuators, amplitudes, DynamicsParams(dt=1.0))
+    assert free.positions[0, 0] > 14.01  # without the wall it flies past the wall's position
+    blocked = run(start, actuators, amplitudes, DynamicsParams(dt=1.0), obstacles=(wall,))
+    assert blocked.collided[0]
+    assert 13.99 < blocked.positions[0, 0] < 14.0
+    np.testing.assert_allclose(blocked.positions[0, 1], 50.0, atol=1e-9)
+
+
+def test_reaching_the_bounds_stops_on_the_boundary() -> None:
+    actuators = np.array([[50.0, 50.0], [99.0, 99.0], [1.0, 99.0]])
+    result = run((50.0, 45.0), actuators, np.array([1.0, 0.0, 0.0]), DynamicsParams(dt=500.0))
+    assert result.exited[0]
+    assert not result.collided[0]
+    np.testing.assert_allclose(result.positions[0], [50.0, 0.0], atol=1e-9)
+
+
+def test_attractive_actuator_captures_the_element_at_its_radius() -> None:
+    actuators = np.array([[50.0, 50.0], [99.0, 99.0], [1.0, 99.0]])
+    params = DynamicsParams(dt=100.0, actuator_radius=1.0)
+    result = run((50.0, 40.0), actuators, np.array([-1.0, 0.0, 0.0]), params)
+    assert result.hit_actuator[0]
+    distance = np.linalg.norm(result.positions[0] - actuators[0])
+    assert 0.9 < distance < 1.0
+    assert not result.truncated[0]
+
+
+def test_speed_cap_limits_displacement() -> None:
+    actuators = np.array([[50.0, 50.0], [99.0, 99.0], [1.0, 99.0]])
+    params = DynamicsParams(dt=1.0, max_speed=2.0)
+    result = run((52.0, 50.0), actuators, np.array([1.0, 0.0, 0.0]), params)
+    np.testing.assert_allclose(result.positions[0], [54.0, 50.0], rtol=1e-12)
+
+
+def test_running_out_of_substeps_is_reported() -> None:
+    actuators = np.array([[50.0, 50.0], [99.0, 99.0], [1.0, 99.0]])
+    result = run((55.0, 50.0), actuators, np.array([1.0, 0.0, 0.0]), DynamicsParams(max_substeps=2))
+    assert result.truncated[0]
+    assert result.substeps[0] == 2
+
+
+def test_substeps_respect_the_displacement_limit() -> None:
+    actuators = np.array([[50.0, 50.0], [99.0, 99.0], [1.0, 99.0]])
+    params = DynamicsParams(dt=0.01, max_substep_displacement=0.25, stiffness_fraction=1.0)
+    # Speed 2k/27 = 1000 units/time at the start: the element travels ~2.8 units in dt.
+    result = run((53.0, 50.0), actuators, np.array([1.0, 0.0, 0.0]), params)
+    travel = np.linalg.norm(result.positions[0] - [53.0, 50.0])
+    assert travel > 2.5
+    assert result.substeps[0] >= travel / 0.25
+
+
+def test_heading_noise_rotates_the_velocity() -> None:
+    actuators = np.array([[50.0, 50.0], [99.0, 99.0], [1.0, 99.0]])
+    amplitudes = np.array([1.0, 0.0, 0.0])
+    params = DynamicsParams(dt=1e-3)
+    starts, ends = polygon_edges(())
+    result = integrate(
+        np.array([[80.0, 50.0]]), actuators[None], amplitudes[None], params, BOUNDS, starts[None], ends[None],
+        heading=np.array([np.pi / 2]),
+    )  # fmt: skip
+    step = result.positions[0] - np.array([80.0, 50.0])
+    np.testing.assert_allclose(step / np.linalg.norm(step), [0.0, 1.0], atol=1e-9)
+
+
+def test_noise_sampling_statistics_and_zero_level() -> None:
+    noise = NoiseParams(heading_std=0.2, diffusion=0.5)
+    heading, drift = noise.sample(np.random.default_rng(0), 200_000, dt=2.0)
+    assert abs(heading.std() - 0.2) < 0.002
+    # Displacement over dt has per-axis variance diffusion * dt.
+    np.testing.assert_allclose((drift * 2.0).var(axis=0), [1.0, 1.0], rtol=0.02)
+    rng = np.random.default_rng(1)
+    state = rng.bit_generator.state
+    heading0, drift0 = NoiseParams().scaled(0.0).sample(rng, 3, dt=2.0)
+    assert rng.bit_generator.state == state  # level 0 draws nothing
+    assert not heading0.any()
+    assert not drift0.any()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"dt": 0.0}, "dynamics.dt must be > 0, got 0.0"),
+        ({"strength": float("nan")}, "dynamics.strength must be finite, got nan"),
+        ({"max_substeps": 1.5}, "dynamics.max_substeps must be an integer, got float 1.5"),
+        ({"max_speed": -1.0}, "dynamics.max_speed must be > 0, got -1.0"),
+        ({"max_substep_displacement": 2.0}, "must not exceed dynamics.actuator_radius, got 2.0 > 1.0"),
+        ({"stiffness_fraction": 3.0}, "dynamics.stiffness_fraction must be <= 1"),
+    ],
+)
+def test_invalid_dynamics_parameters_are_named(kwargs: dict[str, float], message: str) -> None:
+    with pytest.raises(ConfigError, match=message.replace(".", r"\.").replace("(", r"\(")):
+        DynamicsParams(**kwargs)  # type: ignore[arg-type]
+
+
+def test_invalid_noise_is_named() -> None:
+    with pytest.raises(ConfigError, match=r"noise\.heading_std must be >= 0, got -0\.1"):
+        NoiseParams(heading_std=-0.1)

@@ -1,0 +1,307 @@
+"""The Gymnasium environments: API checks, determinism, rewards, episode end, bad input, rendering."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import actuator_env
+from actuator_env import ActionError, ActuatorNetEnv, ConfigError, Scenario, ScenarioError
+
+ENV_IDS = ["ActuatorNet-v0", "ActuatorNetGoal-v0"]
+LINE = Scenario(
+    name="line",
+    actuators=np.array([[10.0, 50.0], [90.0, 10.0], [90.0, 90.0]]),
+    obstacles=(np.array([[60.0, 40.0], [62.0, 40.0], [62.0, 60.0], [60.0, 60.0]]),),
+    start=np.array([15.0, 50.0]),
+    goal=np.array([30.0, 50.0]),
+)
+
+
+def amplitude_action(amplitudes: list[float]) -> np.ndarray:
+    return (2.0 * np.asarray(amplitudes) - 1.0).astype(np.float32)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("render_mode", [None, "rgb_array", "human"])
+def test_gymnasium_check_env_passes_without_warnings(env_id: str, render_mode: str | None) -> None:
+    env = gym.make(env_id, render_mode=render_mode)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gym_check_env(env.unwrapped)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("scenario", ["paper", "random"])
+def test_sb3_check_env_passes_without_warnings(env_id: str, scenario: str) -> None:
+    env = gym.make(env_id, scenario=scenario)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_check_env(env.unwrapped, warn=True)
+
+
+def rollout(env: gym.Env, seed: int, steps: int, action_seed: int = 0) -> np.ndarray:
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(action_seed)
+    observations = [obs]
+    for _ in range(steps):
+        obs, _, terminated, truncated, _ = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+        observations.append(obs)
+        if terminated or truncated:
+            obs, _ = env.reset()
+            observations.append(obs)
+    return np.array(observations)
+
+
+def test_same_seed_gives_bit_identical_rollouts() -> None:
+    first = rollout(gym.make("ActuatorNet-v0", scenario="random", noise=1.0), seed=3, steps=500)
+    second = rollout(gym.make("ActuatorNet-v0", scenario="random", noise=1.0), seed=3, steps=500)
+    np.testing.assert_array_equal(first, second)
+
+
+def test_different_seeds_differ_under_noise_but_not_without() -> None:
+    noisy = [rollout(gym.make("ActuatorNet-v0", noise=1.0), seed=s, steps=30) for s in (1, 2)]
+    assert noisy[0].shape != noisy[1].shape or not np.array_equal(noisy[0], noisy[1])
+    clean = [rollout(gym.make("ActuatorNet-v0", noise=0.0), seed=s, steps=30) for s in (1, 2)]
+    np.testing.assert_array_equal(clean[0], clean[1])
+
+
+def test_observation_layout_and_normalization() -> None:
+    env = ActuatorNetEnv(scenario=LINE)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (2 + 4 + 2 * 3 + 1 * (2 * 4 + 1),)
+    np.testing.assert_allclose(obs[0:2], [15 / 50 - 1, 0.0], atol=1e-7)  # position
+    np.testing.assert_allclose(obs[2:4], [30 / 50 - 1, 0.0], atol=1e-7)  # goal
+    np.testing.assert_allclose(obs[4:6], obs[2:4])  # the goal is in sight: waypoint = goal
+    np.testing.assert_allclose(obs[6:8], [(10 - 15) / 100, 0.0], atol=1e-7)  # offset to actuator 0
+    np.testing.assert_allclose(obs[12:14], [60 / 50 - 1, 40 / 50 - 1], atol=1e-7)  # obstacle vertex 0
+    assert obs[-1] == 1.0  # obstacle slot occupied
+
+
+def test_analytic_push_reaches_the_goal_and_terminates_with_success() -> None:
+    # One actuator pushes radially: r(t)^4 = r0^4 + 8 k a t. Choose a so that r(dt) = 20 exactly.
+    env = ActuatorNetEnv(scenario=LINE, noise=0.0)
+    env.reset(seed=0)
+    a = (20.0**4 - 5.0**4) / (8 * env.strength * env.dt)
+    _, reward, terminated, truncated, info = env.step(amplitude_action([a, 0.0, 0.0]))
+    np.testing.assert_allclose(env.position, np.array([30.0, 50.0]), atol=0.15)  # Euler error < 1%
+    assert terminated
+    assert not truncated
+    assert info["is_success"]
+    terms = info["reward_terms"]
+    assert terms["success"] == 10.0
+    np.testing.assert_allclose(terms["progress"], 0.1 * 15.0, atol=0.02)
+    np.testing.assert_allclose(terms["energy"], -1e-3 * a * env.dt)
+    assert reward == pytest.approx(sum(terms.values()))
+
+
+def step_until_done(env: ActuatorNetEnv, action: np.ndarray, limit: int = 50) -> tuple[bool, dict[str, Any]]:
+    for _ in range(limit):
+        _, _, terminated, _, info = env.step(action)
+        if terminated:
+            return terminated, info
+    return False, info
+
+
+def test_collision_terminates_with_penalty() -> None:
+    env = ActuatorNetEnv(scenario=LINE, noise=0.0)
+    env.reset(seed=0)
+    terminated, info = step_until_done(env, amplitude_action([1.0, 0.0, 0.0]))
+    assert info["collision"]
+    assert terminated
+    assert not info["is_success"]
+    assert info["reward_terms"]["collision"] == -10.0
+    assert env.position[0] < 60.0  # stopped in front of the wall
+
+
+def test_without_termination_walls_stop_the_element() -> None:
+    env = ActuatorNetEnv(scenario=LINE, noise=0.0, terminate_on_collision=False)
+    env.reset(seed=0)
+    collisions = 0
+    for _ in range(30):
+        _, _, terminated, _, info = env.step(amplitude_action([1.0, 0.0, 0.0]))
+        assert not terminated
+        collisions += bool(info["collision"])
+        assert env.position[0] < 60.0
+    assert collisions > 10  # it keeps pressing against the wall
+
+
+def test_exit_terminates_with_penalty() -> None:
+    scenario = LINE.replace(obstacles=())
+    env = ActuatorNetEnv(scenario=scenario, noise=0.0)
+    env.reset(seed=0)
+    terminated, info = step_until_done(env, amplitude_action([1.0, 0.0, 0.0]), limit=400)
+    assert info["exited"]
+    assert terminated
+    assert info["reward_terms"]["exit"] == -10.0
+    np.testing.assert_allclose(env.position[0], 100.0)
+
+
+def test_zero_action_does_not_move_at_noise_zero() -> None:
+    env = ActuatorNetEnv(noise=0.0)
+    env.reset(seed=0)
+    start = env.position
+    env.step(-np.ones(8, dtype=np.float32))
+    np.testing.assert_array_equal(env.position, start)
+
+
+@pytest.mark.parametrize(
+    ("action", "message"),
+    [
+        (np.array([0.0, np.nan, 0.0]), r"action\[1\] must be finite, got nan"),
+        (np.array([np.inf, 0.0, 0.0]), r"action\[0\] must be finite, got inf"),
+        (np.zeros(4), r"action must have shape \(3,\), got shape \(4,\)"),
+        (np.zeros((1, 3)), r"action must have shape \(3,\), got shape \(1, 3\)"),
+        (np.array(["a", "b", "c"]), "action must hold real numbers, got dtype <U1"),
+        (np.array([True, False, True]), "action must hold real numbers, got dtype bool"),
+    ],
+)
+def test_bad_actions_raise_clear_errors(action: np.ndarray, message: str) -> None:
+    env = ActuatorNetEnv(scenario=LINE)
+    env.reset(seed=0)
+    with pytest.raises(ActionError, match=message):
+        env.step(action)
+
+
+def test_out_of_range_actions_are_clipped_and_reported() -> None:
+    results = []
+    for action in ([1.0, -1.0, -1.0], [5.0, -3.0, -1.0]):
+        env = ActuatorNetEnv(scenario=LINE, noise=0.0)
+        env.reset(seed=0)
+        obs, _, _, _, info = env.step(np.array(action, dtype=np.float32))
+        results.append((obs, info["action_clipped"], info["amplitudes"]))
+    np.testing.assert_array_equal(results[0][0], results[1][0])
+    assert results[0][1] is False
+    assert results[1][1] is True
+    np.testing.assert_array_equal(results[1][2], [1.0, 0.0, 0.0])
+
+
+def test_mixed_mode_maps_actions_to_signed_amplitudes() -> None:
+    env = ActuatorNetEnv(scenario=LINE, noise=0.0, amplitude_mode="mixed")
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([-0.5, 0.25, 0.0], dtype=np.float32))
+    np.testing.assert_array_equal(info["amplitudes"], [-0.5, 0.25, 0.0])
+
+
+def test_reset_option_swaps_the_scenario(tmp_path: Path) -> None:
+    path = tmp_path / "mine.json"
+    LINE.to_json(path)
+    env = gym.make("ActuatorNet-v0", scenario=LINE)
+    env.reset(seed=0, options={"scenario": str(path)})
+    assert env.unwrapped.scenario == LINE  # type: ignore[attr-defined]
+    moved = LINE.replace(start=np.array([20.0, 45.0]))
+    env.reset(options={"scenario": moved})
+    np.testing.assert_array_equal(env.unwrapped.position, [20.0, 45.0])  # type: ignore[attr-defined]
+    env.reset()  # the swap persists
+    np.testing.assert_array_equal(env.unwrapped.position, [20.0, 45.0])  # type: ignore[attr-defined]
+
+
+def test_make_accepts_a_scenario_file(tmp_path: Path) -> None:
+    path = tmp_path / "mine.json"
+    LINE.to_json(path)
+    env = gym.make("ActuatorNet-v0", scenario=str(path))
+    assert env.action_space.shape == (3,)
+    assert env.unwrapped.scenario == LINE  # type: ignore[attr-defined]
+
+
+def test_wrong_scenarios_at_reset_are_named() -> None:
+    env = ActuatorNetEnv(scenario=LINE)
+    with pytest.raises(ScenarioError, match="has 8 actuators but this environment was built for 3"):
+        env.reset(options={"scenario": "paper"})
+    with pytest.raises(ConfigError, match=r"reset options: unknown key\(s\) \['goal'\]"):
+        env.reset(options={"goal": [1, 2]})
+    near = LINE.replace(start=np.array([10.5, 50.0]))
+    with pytest.raises(ScenarioError, match=r"start \[10.5, 50.0\] lies within dynamics.actuator_radius=1.0"):
+        ActuatorNetEnv(scenario=near)
+
+
+@pytest.mark.filterwarnings("ignore:.*not in the possible render_modes")
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"dynamics": {"dtt": 1.0}}, r"dynamics: unknown key\(s\) \['dtt'\]"),
+        ({"rewards": {"success_bonus": -1.0}}, r"rewards.success_bonus must be >= 0, got -1.0"),
+        ({"noise": "loud"}, "noise must be a level .* got str 'loud'"),
+        ({"noise": -1.0}, "noise level must be >= 0, got -1.0"),
+        ({"noise": {"heading": 0.1}}, r"noise: unknown key\(s\) \['heading'\]"),
+        ({"amplitude_mode": "attractive"}, r"amplitude_mode must be one of \['repulsive', 'mixed'\], got 'attractive'"),
+        ({"render_mode": "ansi"}, r"render_mode must be None or one of \['human', 'rgb_array'\], got 'ansi'"),
+        ({"goal_tolerance": 0}, "goal_tolerance must be > 0, got 0"),
+        ({"scenario": 42}, "scenario must be a Scenario, a preset name"),
+    ],
+)
+def test_bad_environment_arguments_are_named(kwargs: dict[str, Any], message: str) -> None:
+    with pytest.raises(ConfigError if "scenario" not in kwargs else ScenarioError, match=message):
+        gym.make("ActuatorNet-v0", **kwargs)
+
+
+def test_info_reports_success_and_reward_terms_on_reset_and_step() -> None:
+    env = gym.make("ActuatorNet-v0")
+    _, info = env.reset(seed=0)
+    assert info["is_success"] is False
+    assert set(info["reward_terms"]) == {"progress", "success", "collision", "exit", "energy"}
+    _, reward, _, _, info = env.step(env.action_space.sample())
+    assert reward == pytest.approx(sum(info["reward_terms"].values()))
+
+
+def test_time_limit_truncates() -> None:
+    env = gym.make("ActuatorNet-v0", noise=0.0)
+    env.reset(seed=0)
+    steps, truncated = 0, False
+    while not truncated:
+        _, _, terminated, truncated, _ = env.step(-np.ones(8, dtype=np.float32))
+        assert not terminated
+        steps += 1
+    assert steps == actuator_env.MAX_EPISODE_STEPS
+
+
+def test_goal_env_reward_is_batched_and_depends_only_on_goals() -> None:
+    env = gym.make("ActuatorNetGoal-v0", scenario=LINE, noise=0.0)
+    obs, _ = env.reset(seed=0)
+    assert set(obs) == {"observation", "achieved_goal", "desired_goal"}
+    unwrapped = env.unwrapped
+    achieved = np.array([[-0.4, 0.0], [-0.7, 0.0], [0.0, 0.0]])
+    desired = np.array([[-0.4, 0.01], [-0.4, 0.0], [0.0, 0.03]])  # 0.5, 15 and 1.5 units apart
+    rewards = unwrapped.compute_reward(achieved, desired, [{}, {}, {}])  # type: ignore[attr-defined]
+    np.testing.assert_array_equal(rewards, [0.0, -1.0, -1.0])
+    a = (20.0**4 - 5.0**4) / (8 * unwrapped.strength * unwrapped.dt)  # type: ignore[attr-defined]
+    obs, reward, terminated, _, info = env.step(amplitude_action([a, 0.0, 0.0]))
+    assert reward == 0.0
+    assert terminated
+    assert info["is_success"]
+
+
+def test_rgb_frame_shows_the_field() -> None:
+    env = ActuatorNetEnv(scenario=LINE, render_mode="rgb_array", noise=0.0)
+    env.reset(seed=0)
+    env.step(amplitude_action([1.0, 0.0, 0.0]))
+    frame = env.render()
+    assert frame is not None
+    assert frame.shape == (480, 480, 3)
+    assert frame.dtype == np.uint8
+    # The heat map is brighter next to the switched-on actuator (10, 50) than in the far corner.
+    near = frame[240 - 20 : 240 + 20, 48 + 10 : 48 + 30].astype(float).mean()
+    far = frame[400:470, 400:470].astype(float).mean()
+    assert near > far + 30
+
+
+def test_record_video_writes_a_file(tmp_path: Path) -> None:
+    pytest.importorskip("moviepy", reason="video recording needs the 'video' extra")
+    env = gym.wrappers.RecordVideo(
+        gym.make("ActuatorNet-v0", render_mode="rgb_array"), str(tmp_path / "videos"), episode_trigger=lambda _: True
+    )
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step(env.action_space.sample())
+    env.close()  # type: ignore[no-untyped-call]
+    videos = list((tmp_path / "videos").glob("*.mp4"))
+    assert len(videos) == 1
+    assert videos[0].stat().st_size > 1000

@@ -1,0 +1,159 @@
+"""Scenario validation, JSON files and the generators."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from actuator_env import RandomScenarioGenerator, Scenario, ScenarioError, paper_scenario
+from actuator_env.errors import ConfigError
+from actuator_env.generators import PRESETS, resolve_scenario
+from actuator_env.geometry import points_in_any_polygon
+from actuator_env.path_distance import PathDistance
+
+VALID: dict[str, Any] = {
+    "actuators": [[10.0, 10.0], [90.0, 10.0], [50.0, 90.0]],
+    "obstacles": [[[40.0, 30.0], [60.0, 30.0], [60.0, 40.0], [40.0, 40.0]]],
+    "start": [20.0, 15.0],
+    "goal": [50.0, 70.0],
+}
+
+
+def with_(**changes: Any) -> dict[str, Any]:
+    data = dict(VALID)
+    data.update(changes)
+    return data
+
+
+def test_valid_scenario_is_frozen_and_read_only() -> None:
+    scenario = Scenario.from_dict(VALID)
+    assert scenario.bounds == (0.0, 0.0, 100.0, 100.0)
+    assert scenario.num_actuators == 3
+    with pytest.raises(AttributeError):
+        scenario.start = np.zeros(2)  # type: ignore[misc]
+    with pytest.raises(ValueError, match="read-only"):
+        scenario.actuators[0, 0] = 5.0
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        (with_(actuators=[[10, 10], [90, 10]]), "actuators must hold at least 3 positions, got 2"),
+        (
+            with_(actuators=[[10, 10], [90, 10], [10, 10]]),
+            r"actuators\[0\] and actuators\[2\] coincide at \[10.0, 10.0\]",
+        ),
+        (with_(actuators=[[10, 10], [20, 20], [30, 30]]), "actuators are all collinear"),
+        (with_(actuators=[[10, 10], [90, 10], [50, float("nan")]]), r"actuators\[2, 1\] must be finite, got nan"),
+        (with_(actuators=[[10, 10], [90, 10], [50, float("inf")]]), r"actuators\[2, 1\] must be finite, got inf"),
+        (with_(actuators=[[10, 10], [90, 10], [50, 190]]), r"actuators\[2\] \[50.0, 190.0\] lies outside bounds"),
+        (
+            with_(actuators=[[10, 10, 3], [90, 10, 3], [50, 90, 3]]),
+            r"actuators must have shape \(m, 2\), got shape \(3, 3\)",
+        ),
+        (with_(actuators=[["a", 10], [90, 10], [50, 90]]), "actuators must be numbers of shape"),
+        (with_(start=[20.0]), r"start must have shape \(2\), got shape \(1,\)"),
+        (with_(start=[50.0, 35.0]), r"start \[50.0, 35.0\] lies inside obstacles\[0\]"),
+        (with_(goal=[50.0, 35.0]), r"goal \[50.0, 35.0\] lies inside obstacles\[0\]"),
+        (with_(goal=[150.0, 35.0]), r"goal \[150.0, 35.0\] lies outside bounds"),
+        (with_(obstacles=[[[40, 30], [60, 30]]]), r"obstacles\[0\] must have at least 3 vertices, got 2"),
+        (with_(obstacles=[[[40, 30], [60, 30], [80, 30]]]), r"obstacles\[0\] is degenerate \(zero area\)"),
+        (
+            with_(obstacles=[[[40, 30], [60, 40], [60, 30], [40, 40]]]),
+            r"obstacles\[0\] is not a simple polygon: edge 0 crosses edge 2",
+        ),
+        (
+            with_(obstacles=[[[40, 30], [60, 30], [60, 140]]]),
+            r"obstacles\[0\]\[2\] \[60.0, 140.0\] lies outside bounds",
+        ),
+        (with_(obstacles="square"), "obstacles must be a list of polygons, got str"),
+        (with_(bounds=[0, 0, -1, 100]), "bounds must satisfy xmin < xmax and ymin < ymax"),
+        (with_(name=5), "name must be a string, got 5"),
+        (with_(colour="red"), r"unknown key\(s\) \['colour'\]"),
+        ({"actuators": VALID["actuators"], "start": [1, 1]}, r"missing required key\(s\) \['goal'\]"),
+    ],
+)
+def test_each_invalid_field_is_named(data: dict[str, Any], message: str) -> None:
+    with pytest.raises(ScenarioError, match=message):
+        Scenario.from_dict(data)
+
+
+def test_absurd_sizes_are_refused() -> None:
+    too_many = np.random.default_rng(0).uniform(0, 100, size=(100_001, 2)).tolist()
+    with pytest.raises(ScenarioError, match="actuators holds 100001 positions, more than the limit 100000"):
+        Scenario.from_dict(with_(actuators=too_many))
+
+
+@pytest.mark.parametrize("preset", sorted(PRESETS))
+def test_json_round_trip_of_every_preset(preset: str, tmp_path: Path) -> None:
+    scenario = resolve_scenario(preset)(np.random.default_rng(7))
+    path = tmp_path / f"{preset}.json"
+    scenario.to_json(path)
+    loaded = Scenario.from_json(path)
+    assert loaded == scenario
+    np.testing.assert_array_equal(loaded.actuators, scenario.actuators)
+    for a, b in zip(loaded.obstacles, scenario.obstacles, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_malformed_json_names_the_file(tmp_path: Path) -> None:
+    path = tmp_path / "broken.json"
+    path.write_text('{"actuators": [[1, 2], ', encoding="utf-8")
+    with pytest.raises(ScenarioError, match=r"scenario file '.*broken\.json' is not valid JSON: .* line 1"):
+        Scenario.from_json(path)
+
+
+def test_invalid_scenario_file_names_the_file_and_field(tmp_path: Path) -> None:
+    path = tmp_path / "nan.json"
+    path.write_text(json.dumps(with_(start=[1.0, "x"])), encoding="utf-8")
+    with pytest.raises(ScenarioError, match=r"scenario file '.*nan\.json': start must be numbers"):
+        Scenario.from_json(path)
+    path.write_text("[1, 2, 3]", encoding="utf-8")
+    with pytest.raises(ScenarioError, match=r"nan\.json': expected a JSON object, got list"):
+        Scenario.from_json(path)
+
+
+def test_missing_file_is_named(tmp_path: Path) -> None:
+    with pytest.raises(ScenarioError, match=r"scenario file '.*nowhere\.json' cannot be read"):
+        Scenario.from_json(tmp_path / "nowhere.json")
+
+
+def test_unknown_preset_is_named() -> None:
+    with pytest.raises(ScenarioError, match=r"scenario 'papr' is neither a preset \['paper', 'random'\]"):
+        resolve_scenario("papr")
+
+
+def test_paper_preset_matches_its_description() -> None:
+    scenario = paper_scenario()
+    assert scenario.num_actuators == 8
+    assert len(scenario.obstacles) == 1
+    assert scenario.start[0] < 50 < scenario.start[1]  # top left
+    assert scenario.goal[1] < 50 < scenario.goal[0]  # bottom right
+    # The obstacle sits on the straight line from start to goal, so the path must go around it.
+    straight = np.linalg.norm(scenario.goal - scenario.start)
+    assert PathDistance(scenario)(scenario.start[None])[0] > straight + 1.0
+
+
+def test_random_generator_is_reproducible_and_valid() -> None:
+    generator = RandomScenarioGenerator(num_actuators=8, num_obstacles=2)
+    first = [generator(np.random.default_rng(s)) for s in range(20)]
+    again = [generator(np.random.default_rng(s)) for s in range(20)]
+    assert first == again
+    assert len({hash(s) for s in first}) == 20
+    for scenario in first:
+        assert scenario.num_actuators == 8
+        assert len(scenario.obstacles) == 2
+        gaps = np.linalg.norm(scenario.actuators[:, None] - scenario.actuators[None], axis=2)
+        assert gaps[~np.eye(8, dtype=bool)].min() >= generator.min_spacing
+        ends = np.stack([scenario.start, scenario.goal])
+        assert not points_in_any_polygon(ends, scenario.obstacles).any()
+        assert np.isfinite(PathDistance(scenario)(scenario.start[None])[0])
+
+
+def test_impossible_generator_configuration_is_refused() -> None:
+    with pytest.raises(ConfigError, match=r"100 actuators with min_spacing 30\.0 do not fit"):
+        RandomScenarioGenerator(num_actuators=100, min_spacing=30.0)
