@@ -163,6 +163,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         self._set_scenario(template)
         self._renderer: Any = None
         self._trail: list[FloatArray] = []
+        self._episode = 0
 
     # --- construction helpers -------------------------------------------------------------------
     def _make_layout(
@@ -230,6 +231,11 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         return self.dynamics.dt
 
     @property
+    def episode(self) -> int:
+        """Number of resets so far: scripted policies use it to notice a new episode."""
+        return self._episode
+
+    @property
     def path_distance(self) -> PathDistance:
         """Obstacle-aware shortest-path distance to the current goal."""
         return self._path
@@ -240,6 +246,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     ) -> tuple[ObsType, dict[str, Any]]:
         """Start an episode; ``options={"scenario": ...}`` replaces the scenario source."""
         super().reset(seed=seed)
+        self._episode += 1
         if options:
             unknown = sorted(set(options) - set(RESET_OPTION_KEYS))
             if unknown:

@@ -1,0 +1,514 @@
+"""The Push-Cage-Squeeze planner (Schiff et al. 2008, Sec. IV) as a plan and a closed-loop policy.
+
+Triangulate the actuators, exclude triangles touching obstacles, find a path of adjacent triangles
+from the start's to the goal's, then repeat PCS cycles: **Push** with the vertex opposite the edge
+shared with the next triangle (a radial push along its angle bisector, through the next incenter's
+side), switch to the **Cage** of the next incenter as soon as the element is inside that incenter's
+capture region, **Squeeze** it to the incenter, and finally squeeze it to the goal.
+
+:class:`PCSController` holds this logic once. :func:`plan` runs it on a noise-free simulation and
+records the steps; :class:`PCSPolicy` runs it in closed loop in an environment, re-planning when
+noise carries the element off the path.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from actuator_env.actions import to_actions
+from actuator_env.dynamics import DynamicsParams, integrate
+from actuator_env.geometry import polygon_edges
+from actuator_env.observation import denormalize
+from actuator_env.scenario import Scenario
+from baselines.amplitudes import Squeeze, cage_amplitudes, general_squeeze, squeeze_from_cage
+from baselines.capture import CaptureMap, DescentSettings, in_capture_region
+from baselines.triangulation import PathCost, Triangulation
+
+FloatArray = NDArray[np.float64]
+StepKind = Literal["push", "cage", "squeeze", "final"]
+SQUEEZE_FRACTION = 0.5  # a cage is labelled "squeeze" once within this fraction of the inradius
+DEPTH_CAP = 3.0  # capture depths beyond this many margins count as equally robust when ranking pushes
+
+
+@dataclass(frozen=True)
+class PCSSettings:
+    """Tuning of the PCS controller.
+
+    Attributes:
+        cage_tolerance: Distance to the incenter at which a cage-and-squeeze ends, as a fraction of
+            the triangle's inradius (so noise that keeps the element jittering around a weakly
+            curved minimum does not stall it); never below ``min_cage_tolerance``.
+        min_cage_tolerance: Lower bound of the cage tolerance [units].
+        push_step: Largest displacement [units] one environment step of a push should cause; the
+            push amplitude is lowered near the pushing actuator to respect it (max 1).
+        path_cost: ``"cycles"`` (fewest PCS cycles) or ``"length"`` (shortest incenter path).
+        max_phase_steps: Environment steps a phase may last before the controller re-plans.
+        squeeze_candidates: Nearest actuators the generalized final squeeze may use.
+        search_steps: Steps simulated per actuator when searching a push into a capture region.
+        capture_margin: Depth [units] inside the next capture region at which a push hands over to
+            the cage (earlier if the push starts to leave the region).
+        capture_spacing: Grid spacing [units] of the capture maps.
+        descent: Settings of the capture-region descent.
+    """
+
+    cage_tolerance: float = 0.15
+    min_cage_tolerance: float = 0.5
+    push_step: float = 4.0
+    path_cost: PathCost = "cycles"
+    max_phase_steps: int = 150
+    squeeze_candidates: int = 8
+    search_steps: int = 25
+    capture_margin: float = 2.0
+    capture_spacing: float = 1.0
+    descent: DescentSettings = field(default_factory=DescentSettings)
+
+
+@dataclass(frozen=True)
+class PlanStep:
+    """One step of a PCS plan: hold ``amplitudes`` for ``duration``.
+
+    Attributes:
+        kind: ``"push"``, ``"cage"`` (pulling the element into the basin), ``"squeeze"`` (to the
+            incenter) or ``"final"`` (the final squeeze to the goal).
+        triangle: Triangle the step acts in (the pushed-from one for a push).
+        target: The point the step drives to ``(2,)``: next incenter, incenter, or goal.
+        amplitudes: ``(n,)`` in [0, 1].
+        steps: Environment steps the step lasts.
+        duration: ``steps * dt`` [time].
+    """
+
+    kind: StepKind
+    triangle: int
+    target: FloatArray
+    amplitudes: FloatArray
+    steps: int
+    duration: float
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A PCS plan: steps and the triangle path, or empty with the reason.
+
+    Attributes:
+        steps: The sequence of steps (empty when no plan exists).
+        triangles: Triangle indices of the path from start to goal.
+        reason: ``""`` for a valid plan, otherwise why there is none.
+        reached: Whether the noise-free simulation of the plan ended at the goal.
+    """
+
+    steps: tuple[PlanStep, ...]
+    triangles: tuple[int, ...]
+    reason: str = ""
+    reached: bool = False
+
+    def __bool__(self) -> bool:
+        return bool(self.steps) and not self.reason
+
+    @property
+    def num_cycles(self) -> int:
+        """Number of pushes (PCS cycles) in the plan."""
+        return sum(1 for s in self.steps if s.kind == "push")
+
+
+class NoPlanError(Exception):
+    """Raised inside the controller when PCS cannot guide the element; carries the reason."""
+
+
+@dataclass
+class _Phase:
+    """Controller state: what the controller is doing and since when."""
+
+    kind: Literal["cage", "push", "final", "hold"]
+    index: int  # position in the path of the triangle caged in / pushed towards
+    amplitudes: FloatArray  # (n,) held for the whole phase
+    steps: int = 0
+    last_depth: float = 0.0  # capture depth of the target at the previous push step
+    switch_depth: float = np.inf  # a push hands over to the cage at this capture depth [units]
+
+
+class PCSController:
+    """Closed-loop Push-Cage-Squeeze for one scenario.
+
+    Args:
+        scenario: The deployment.
+        dynamics: Field constant and step length (those of the environment it drives).
+        settings: Controller tuning.
+
+    Attributes:
+        reason: ``""`` when PCS can guide the element, else why not (then :meth:`act` keeps all
+            actuators off).
+    """
+
+    def __init__(self, scenario: Scenario, dynamics: DynamicsParams, settings: PCSSettings | None = None) -> None:
+        self.scenario = scenario
+        self.dynamics = dynamics
+        self.settings = settings or PCSSettings()
+        self.triangulation = Triangulation.of(scenario)
+        self.incenters = self.triangulation.incenters
+        self._edges = tuple(e[None] for e in polygon_edges(scenario.obstacles))
+        self._bounds = np.asarray(scenario.bounds)[None]
+        self.path: list[int] = []
+        self.final: Squeeze | None = None
+        self.reason = ""
+        self._phase: _Phase | None = None
+        self._maps: dict[int, CaptureMap] = {}
+        try:
+            self._prepare()
+        except NoPlanError as exc:
+            self.reason = str(exc)
+
+    # --- planning ---------------------------------------------------------------------------
+    def _prepare(self) -> None:
+        tri = self.triangulation
+        start_t, goal_t = (int(t) for t in tri.find(np.stack([self.scenario.start, self.scenario.goal])))
+        if start_t < 0:
+            raise NoPlanError("start lies outside the triangulation of the actuators")
+        if goal_t < 0:
+            raise NoPlanError("goal lies outside the triangulation of the actuators")
+        if tri.blocked[start_t]:
+            raise NoPlanError(f"start lies in triangle {start_t}, which touches an obstacle")
+        if tri.blocked[goal_t]:
+            raise NoPlanError(f"goal lies in triangle {goal_t}, which touches an obstacle")
+        path = tri.path(start_t, goal_t, self.settings.path_cost)
+        if path is None:
+            raise NoPlanError(
+                f"no path of obstacle-free adjacent triangles from triangle {start_t} to triangle {goal_t}"
+            )
+        self.final = self._final_squeeze(goal_t)
+        self.path = path
+
+    def _final_squeeze(self, goal_t: int) -> Squeeze:
+        """The squeeze holding the goal, checked to capture the element from the incenter."""
+        tri, k = self.triangulation, self.dynamics.strength
+        goal, simplex = self.scenario.goal, tri.simplices[goal_t]
+        squeeze = squeeze_from_cage(tri.actuators, simplex, goal, k)
+        if squeeze is None or not self._squeeze_captures(squeeze, goal_t):
+            order = np.argsort(np.linalg.norm(tri.actuators - goal, axis=1))
+            squeeze = general_squeeze(tri.actuators, goal, k, order[: self.settings.squeeze_candidates])
+        if squeeze is None:
+            raise NoPlanError(
+                f"infeasible final squeeze: no non-negative amplitudes of the {self.settings.squeeze_candidates} "
+                f"nearest actuators hold a minimum at the goal {goal.tolist()}"
+            )
+        if not self._squeeze_captures(squeeze, goal_t):
+            raise NoPlanError(
+                f"infeasible final squeeze: the incenter of triangle {goal_t} is outside the capture region "
+                f"of the goal {goal.tolist()}"
+            )
+        return squeeze
+
+    def _squeeze_captures(self, squeeze: Squeeze, goal_t: int) -> bool:
+        on = squeeze.amplitudes > 0
+        return in_capture_region(
+            self.incenters[goal_t],
+            self.triangulation.actuators[on],
+            squeeze.amplitudes[on],
+            self.scenario.goal,
+            self.dynamics.strength,
+            self.triangulation.corners[goal_t],
+            self.settings.descent,
+        )
+
+    # --- field helpers ----------------------------------------------------------------------
+    def cage_field(self, triangle: int) -> FloatArray:
+        """Amplitudes ``(n,)`` holding the incenter of ``triangle``."""
+        amplitudes = np.zeros(self.scenario.num_actuators)
+        simplex = self.triangulation.simplices[triangle]
+        amplitudes[simplex] = cage_amplitudes(self.triangulation.corners[triangle], self.incenters[triangle])
+        return amplitudes
+
+    def push_field(self, actuator: int, position: FloatArray) -> FloatArray:
+        """Amplitudes ``(n,)`` of a single-actuator push, held for the whole push.
+
+        A lone actuator moves the element radially with ``r^4 = r0^4 + 8 k a t``, so the amplitude
+        that moves it ``push_step`` in the first ``dt`` is closed-form (capped at 1); later steps,
+        farther away, move it less, so a push never jumps over a capture region.
+        """
+        r0 = float(np.linalg.norm(position - self.triangulation.actuators[actuator]))
+        step = self.settings.push_step
+        amplitude = ((r0 + step) ** 4 - r0**4) / (8.0 * self.dynamics.strength * self.dynamics.dt)
+        amplitudes = np.zeros(self.scenario.num_actuators)
+        amplitudes[actuator] = min(1.0, amplitude)
+        return amplitudes
+
+    def capture_map(self, triangle: int) -> CaptureMap:
+        """The capture region of ``triangle``'s incenter cage (computed on first use)."""
+        if triangle not in self._maps:
+            corners = self.triangulation.corners[triangle]
+            incenter = self.incenters[triangle]
+            self._maps[triangle] = CaptureMap.build(
+                corners, cage_amplitudes(corners, incenter), incenter, self.dynamics.strength,
+                self.settings.capture_spacing, self.settings.descent,
+            )  # fmt: skip
+        return self._maps[triangle]
+
+    def capture_depth(self, position: FloatArray, triangle: int) -> float:
+        """How deep [units] ``position`` lies in ``triangle``'s incenter capture region (0 outside)."""
+        return float(self.capture_map(triangle).depth_at(position[None])[0])
+
+    def cage_tolerance(self, triangle: int) -> float:
+        """Distance [units] to ``triangle``'s incenter that ends its cage."""
+        inradius = _inradius(self.triangulation.corners[triangle])
+        return max(self.settings.min_cage_tolerance, self.settings.cage_tolerance * inradius)
+
+    # --- the control law --------------------------------------------------------------------
+    def act(self, position: FloatArray) -> tuple[StepKind, int, FloatArray]:
+        """The step kind, triangle and amplitudes ``(n,)`` to apply at ``position``."""
+        off = np.zeros(self.scenario.num_actuators)
+        if self.reason:
+            return "push", -1, off
+        x = np.asarray(position, dtype=np.float64)
+        if self._phase is None:
+            self._phase = self._recover(x)
+        for _ in range(4):  # a phase may end at once and hand over to the next
+            phase = self._phase
+            decision = self._continue(phase, x)
+            if decision is not None:
+                phase.steps += 1
+                return decision
+        return "push", -1, off
+
+    def _continue(self, phase: _Phase, x: FloatArray) -> tuple[StepKind, int, FloatArray] | None:
+        """Act in ``phase``, or switch ``self._phase`` and return ``None``."""
+        triangle = self.path[phase.index]
+        if phase.kind == "hold" or phase.steps > self.settings.max_phase_steps:
+            if phase.steps > 0:
+                self._phase = self._recover(x)
+                return None
+            return "push", -1, phase.amplitudes
+        if phase.kind == "final":
+            return "final", triangle, phase.amplitudes
+        depth = self.capture_depth(x, triangle)
+        if phase.kind == "push":
+            # Cage once safely inside the next capture region, or once the push starts to leave it.
+            if depth >= phase.switch_depth or 0.0 < depth < phase.last_depth:
+                self._phase = _Phase("cage", phase.index, self.cage_field(triangle))
+                return None
+            phase.last_depth = depth
+            here = int(self.triangulation.find(x[None])[0])
+            if phase.steps > 0 and here not in self.path[max(phase.index - 1, 0) : phase.index + 1]:
+                self._phase = self._recover(x)  # noise took it off the path
+                return None
+            return "push", triangle, phase.amplitudes
+        # Cage and squeeze towards the incenter.
+        distance = float(np.linalg.norm(x - self.incenters[triangle]))
+        if distance <= self.cage_tolerance(triangle):
+            if phase.index == len(self.path) - 1:
+                assert self.final is not None
+                self._phase = _Phase("final", phase.index, self.final.amplitudes)
+            else:
+                actuator = self.triangulation.opposite_vertex(triangle, self.path[phase.index + 1])
+                push = self.push_field(actuator, x)
+                self._phase = _Phase("push", phase.index + 1, push, switch_depth=self.settings.capture_margin)
+            return None
+        if depth == 0.0:
+            self._phase = self._recover(x)  # noise knocked it out of the basin
+            return None
+        inradius = _inradius(self.triangulation.corners[triangle])
+        kind: StepKind = "squeeze" if distance <= SQUEEZE_FRACTION * inradius else "cage"
+        return kind, triangle, phase.amplitudes
+
+    def _recover(self, x: FloatArray) -> _Phase:
+        """Re-plan from ``x``: cage where it is if captured, else search a push into a capture region."""
+        tri = self.triangulation
+        goal_t = self.path[-1]
+        here = int(tri.find(x[None])[0])
+        if here >= 0 and not tri.blocked[here]:
+            path = tri.path(here, goal_t, self.settings.path_cost)
+            if path is not None and self.capture_depth(x, here) > 0.0:
+                self.path = path
+                return _Phase("cage", 0, self.cage_field(here))
+        # Rank pushes by how deep they get into a capture region (robustness to noise), then by the
+        # triangles left to cross and the steps taken.
+        best: tuple[tuple[float, int, int], int, list[int]] | None = None
+        for actuator in range(self.scenario.num_actuators):
+            found = self._search_push(x, actuator, goal_t)
+            if found is None:
+                continue
+            depth, steps, path = found
+            key = (-min(depth, DEPTH_CAP * self.settings.capture_margin), len(path), steps)
+            if best is None or key < best[0]:
+                best = (key, actuator, path)
+        if best is None:
+            # Nothing works from here: hold still for a step (noise may help) and try again.
+            return _Phase("hold", len(self.path) - 1, np.zeros(self.scenario.num_actuators))
+        key, actuator, path = best
+        self.path = path  # its first triangle is where the push ends: the push targets index 0
+        return _Phase("push", 0, self.push_field(actuator, x), switch_depth=-key[0])
+
+    def _search_push(self, x: FloatArray, actuator: int, goal_t: int) -> tuple[float, int, list[int]] | None:
+        """Simulate a noise-free push from ``x`` into a capture region on a path to the goal.
+
+        Returns:
+            The deepest capture depth reached [units], the step it is reached at and the path from
+            that triangle, or ``None`` if the push never gets ``capture_margin`` deep.
+        """
+        tri = self.triangulation
+        pos = x.copy()
+        amplitudes = self.push_field(actuator, x)
+        best: tuple[float, int, list[int]] | None = None
+        for steps in range(1, self.settings.search_steps + 1):
+            result = self.simulate(pos, amplitudes)
+            pos = result.positions[0]
+            here = int(tri.find(pos[None])[0])
+            if result.collided[0] or result.exited[0] or result.hit_actuator[0] or here < 0:
+                break  # a push out of the hull cannot be undone by repulsive actuators
+            if tri.blocked[here]:
+                continue
+            depth = self.capture_depth(pos, here)
+            if best is not None and depth < best[0]:
+                break  # past the deepest point
+            if depth >= self.settings.capture_margin:
+                path = tri.path(here, goal_t, self.settings.path_cost)
+                if path is not None:
+                    best = (depth, steps, path)
+        return best
+
+    def simulate(self, position: FloatArray, amplitudes: FloatArray) -> Any:
+        """One noise-free environment step from ``position`` (the environment's own integrator)."""
+        return integrate(
+            position[None],
+            self.scenario.actuators[None],
+            amplitudes[None],
+            self.dynamics,
+            self._bounds,
+            *self._edges,
+        )
+
+
+def _inradius(corners: FloatArray) -> float:
+    sides = np.linalg.norm(np.roll(corners, -1, axis=0) - corners, axis=1)
+    area = 0.5 * abs(float(np.cross(corners[1] - corners[0], corners[2] - corners[0])))
+    return 2.0 * area / float(sides.sum())
+
+
+def plan(
+    scenario: Scenario,
+    dynamics: DynamicsParams | None = None,
+    settings: PCSSettings | None = None,
+    goal_tolerance: float = 1.0,
+    max_steps: int = 2_000,
+) -> Plan:
+    """A PCS plan for ``scenario``: the controller run on a noise-free simulation, step by step.
+
+    Args:
+        scenario: The deployment.
+        dynamics: Field constant and step length (defaults: the environment's).
+        settings: Controller tuning.
+        goal_tolerance: Distance [units] to the goal that ends the plan, as in the environment.
+        max_steps: Simulation budget in environment steps.
+
+    Returns:
+        A :class:`Plan`; empty, with ``reason`` set, when PCS cannot guide the element.
+    """
+    dyn = dynamics or DynamicsParams()
+    controller = PCSController(scenario, dyn, settings)
+    if controller.reason:
+        return Plan(steps=(), triangles=(), reason=controller.reason)
+    triangles = tuple(controller.path)
+    records: list[tuple[StepKind, int, FloatArray, FloatArray]] = []
+    x = scenario.start.copy()
+    reached = False
+    for _ in range(max_steps):
+        if np.linalg.norm(x - scenario.goal) <= goal_tolerance:
+            reached = True
+            break
+        kind, triangle, amplitudes = controller.act(x)
+        if controller.reason:
+            return Plan(steps=(), triangles=triangles, reason=controller.reason)
+        target = scenario.goal if kind == "final" else controller.incenters[triangle]
+        records.append((kind, triangle, target, amplitudes))
+        result = controller.simulate(x, amplitudes)
+        x = result.positions[0]
+        if result.collided[0] or result.exited[0] or result.hit_actuator[0]:
+            return Plan(steps=(), triangles=triangles, reason=f"noise-free simulation left the path at {x.tolist()}")
+    if not reached:
+        return Plan(steps=(), triangles=triangles, reason=f"the goal was not reached within {max_steps} steps")
+    return Plan(steps=_merge(records, dyn.dt), triangles=triangles, reached=True)
+
+
+def _merge(records: list[tuple[StepKind, int, FloatArray, FloatArray]], dt: float) -> tuple[PlanStep, ...]:
+    """Group consecutive environment steps with the same kind, triangle and amplitudes."""
+    steps: list[PlanStep] = []
+    for kind, triangle, target, amplitudes in records:
+        last = steps[-1] if steps else None
+        if (
+            last is not None
+            and last.kind == kind
+            and last.triangle == triangle
+            and np.array_equal(last.amplitudes, amplitudes)
+        ):
+            steps[-1] = dataclasses.replace(last, steps=last.steps + 1, duration=(last.steps + 1) * dt)
+        else:
+            steps.append(PlanStep(kind, triangle, target.copy(), amplitudes.copy(), 1, dt))
+    return tuple(steps)
+
+
+def execute(plan_: Plan, env: Any) -> tuple[bool, int]:
+    """Replay a plan open loop in a reset environment; returns (success, environment steps).
+
+    The amplitudes are converted to actions with the environment's amplitude mode.
+    """
+    unwrapped = env.unwrapped
+    info: dict[str, Any] = {"is_success": False}
+    count = 0
+    for step in plan_.steps:
+        action = to_actions(step.amplitudes, unwrapped.amplitude_mode)
+        for _ in range(step.steps):
+            _, _, terminated, truncated, info = env.step(action)
+            count += 1
+            if terminated or truncated:
+                return bool(info["is_success"]), count
+    return bool(info["is_success"]), count
+
+
+class PCSPolicy:
+    """PCS as a closed-loop policy with Stable-Baselines3's ``predict`` interface.
+
+    It reads ``env.unwrapped.scenario`` and the environment's dynamics at every episode start (noticed
+    through ``env.unwrapped.episode`` or ``episode_start``), so it works on random scenarios.
+
+    Args:
+        env: An ``ActuatorNet-v0`` or ``ActuatorNetGoal-v0`` environment (wrapped or not).
+        settings: Controller tuning.
+    """
+
+    def __init__(self, env: Any, settings: PCSSettings | None = None) -> None:
+        self.env = env
+        self.settings = settings or PCSSettings()
+        self._episode = -1
+        self.controller: PCSController | None = None
+        self.last_kind: StepKind | None = None
+
+    @property
+    def reason(self) -> str:
+        """Why PCS cannot guide the element in the current episode (``""`` if it can)."""
+        return "" if self.controller is None else self.controller.reason
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[NDArray[np.float32], Any]:
+        """The action for ``observation`` ``(D,)`` or ``(1, D)`` (or a Dict observation)."""
+        unwrapped = self.env.unwrapped
+        new_episode = episode_start is not None and bool(np.any(episode_start))
+        if self.controller is None or new_episode or unwrapped.episode != self._episode:
+            self._episode = unwrapped.episode
+            self.controller = PCSController(unwrapped.scenario, unwrapped.dynamics, self.settings)
+        position_obs = observation["achieved_goal"] if isinstance(observation, dict) else observation
+        normalized = np.asarray(position_obs, dtype=np.float64)
+        batched = normalized.ndim == 2
+        xy = normalized[0, :2] if batched else normalized[:2]
+        position = denormalize(xy, np.asarray(unwrapped.scenario.bounds))
+        kind, _, amplitudes = self.controller.act(position)
+        self.last_kind = kind
+        action = to_actions(amplitudes, unwrapped.amplitude_mode)
+        return (action[None] if batched else action), state
