@@ -7,7 +7,7 @@ A generator is a callable ``generator(rng) -> Scenario``. The environment calls 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -152,20 +152,10 @@ class RandomScenarioGenerator:
             if poly is None:
                 return None
             obstacles.append(poly)
-        hull = Delaunay(actuators)
-        lo, hi = actuators.min(axis=0), actuators.max(axis=0)
-        samples = rng.uniform(lo, hi, size=(64, 2))
-        ok = hull.find_simplex(samples) >= 0
-        ok &= ~points_in_any_polygon(samples, obstacles)
-        ok &= np.min(np.linalg.norm(samples[:, None] - actuators[None], axis=2), axis=1) >= self.clearance
-        for poly in obstacles:
-            ok &= _distance_to_polygon(samples, poly) >= self.clearance
-        candidates = samples[ok]
-        if candidates.shape[0] < 2:
+        endpoints = sample_endpoints(rng, actuators, obstacles, self.clearance, self.min_start_goal_distance)
+        if endpoints is None:
             return None
-        start, goal = candidates[0], candidates[1]
-        if np.linalg.norm(goal - start) < self.min_start_goal_distance:
-            return None
+        start, goal = endpoints
         try:
             scenario = Scenario(
                 name="random", actuators=actuators, obstacles=tuple(obstacles), start=start, goal=goal,
@@ -176,6 +166,64 @@ class RandomScenarioGenerator:
         if not math.isfinite(float(PathDistance(scenario)(start[None])[0])):
             return None
         return scenario
+
+
+ENDPOINT_CANDIDATES = 64  # points drawn per attempt when sampling a start and a goal
+
+
+def sample_endpoints(
+    rng: np.random.Generator,
+    actuators: np.ndarray,
+    obstacles: Sequence[np.ndarray],
+    clearance: float,
+    min_distance: float,
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """A start and a goal inside the actuators' convex hull, ``clearance`` away from actuators and
+    obstacles and at least ``min_distance`` apart; ``None`` if this attempt found none."""
+    hull = Delaunay(actuators)
+    lo, hi = actuators.min(axis=0), actuators.max(axis=0)
+    samples = rng.uniform(lo, hi, size=(ENDPOINT_CANDIDATES, 2))
+    ok = hull.find_simplex(samples) >= 0
+    ok &= ~points_in_any_polygon(samples, obstacles)
+    ok &= np.min(np.linalg.norm(samples[:, None] - actuators[None], axis=2), axis=1) >= clearance
+    for poly in obstacles:
+        ok &= _distance_to_polygon(samples, poly) >= clearance
+    candidates = samples[ok]
+    if candidates.shape[0] < 2 or np.linalg.norm(candidates[1] - candidates[0]) < min_distance:
+        return None
+    return candidates[0], candidates[1]
+
+
+@dataclass(frozen=True)
+class RandomEndpointsGenerator:
+    """A fixed layout (actuators, obstacles) with a random start and goal at every reset.
+
+    Attributes:
+        layout: Supplies actuators, obstacles and bounds.
+        clearance: Distance [units] kept between start/goal and actuators and obstacles.
+        min_start_goal_distance: Minimum straight distance [units] between start and goal.
+        max_attempts: Rejection-sampling attempts before giving up with an error.
+    """
+
+    layout: Scenario
+    clearance: float = 4.0
+    min_start_goal_distance: float = 40.0
+    max_attempts: int = 1_000
+
+    def __call__(self, rng: np.random.Generator) -> Scenario:
+        """Draw a start and a goal for the layout."""
+        for _ in range(self.max_attempts):
+            endpoints = sample_endpoints(
+                rng, self.layout.actuators, self.layout.obstacles, self.clearance, self.min_start_goal_distance
+            )
+            if endpoints is None:
+                continue
+            scenario = self.layout.replace(start=endpoints[0], goal=endpoints[1])
+            if math.isfinite(float(PathDistance(scenario)(scenario.start[None])[0])):
+                return scenario
+        raise ScenarioError(
+            f"generator: no valid start and goal for {self.layout.name!r} in {self.max_attempts} attempts"
+        )
 
 
 def _distance_to_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
@@ -191,6 +239,7 @@ def _distance_to_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
 
 PRESETS: dict[str, Callable[[], ScenarioGenerator]] = {
     "paper": lambda: lambda rng: paper_scenario(),
+    "paper-random": lambda: RandomEndpointsGenerator(paper_scenario()),
     "random": RandomScenarioGenerator,
 }
 
@@ -221,6 +270,7 @@ def resolve_scenario(source: object) -> ScenarioGenerator:
 
 __all__ = [
     "PRESETS",
+    "RandomEndpointsGenerator",
     "RandomScenarioGenerator",
     "ScenarioGenerator",
     "paper_scenario",

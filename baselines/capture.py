@@ -82,12 +82,22 @@ def descend(
         if active.size == 0:
             break
         grad = gradient(p, actuators, amp, strength)
-        curvature = np.linalg.norm(hessian(p, actuators, amp, strength), ord=2, axis=(1, 2))
+        curvature = _spectral_norm(hessian(p, actuators, amp, strength))
+        singular = ~np.isfinite(curvature)  # on an actuator: no descent is defined
+        status[active[singular]] = ESCAPED
+        active, p, grad, curvature = active[~singular], p[~singular], grad[~singular], curvature[~singular]
         speed = np.linalg.norm(grad, axis=1)
         with np.errstate(divide="ignore"):
             h = np.minimum(cfg.max_step / speed, cfg.step_fraction / curvature)
         pos[active] = p - h[:, None] * grad
     return status
+
+
+def _spectral_norm(matrices: FloatArray) -> FloatArray:
+    """Largest absolute eigenvalue ``(B,)`` of symmetric 2 x 2 matrices ``(B, 2, 2)``, in closed form."""
+    a, b, c = matrices[:, 0, 0], matrices[:, 0, 1], matrices[:, 1, 1]
+    with np.errstate(invalid="ignore"):
+        return np.asarray(np.abs(0.5 * (a + c)) + np.hypot(0.5 * (a - c), b))
 
 
 def in_capture_region(

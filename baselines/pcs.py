@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from actuator_env.actions import to_actions
 from actuator_env.dynamics import DynamicsParams, integrate
-from actuator_env.geometry import polygon_edges
+from actuator_env.geometry import cross2, polygon_edges
 from actuator_env.observation import denormalize
 from actuator_env.scenario import Scenario
 from baselines.amplitudes import Squeeze, cage_amplitudes, general_squeeze, squeeze_from_cage
@@ -30,7 +30,7 @@ from baselines.capture import CaptureMap, DescentSettings, in_capture_region
 from baselines.triangulation import PathCost, Triangulation
 
 FloatArray = NDArray[np.float64]
-StepKind = Literal["push", "cage", "squeeze", "final"]
+StepKind = Literal["push", "cage", "squeeze", "final", "hold"]
 SQUEEZE_FRACTION = 0.5  # a cage is labelled "squeeze" once within this fraction of the inradius
 DEPTH_CAP = 3.0  # capture depths beyond this many margins count as equally robust when ranking pushes
 
@@ -49,6 +49,9 @@ class PCSSettings:
         path_cost: ``"cycles"`` (fewest PCS cycles) or ``"length"`` (shortest incenter path).
         max_phase_steps: Environment steps a phase may last before the controller re-plans.
         squeeze_candidates: Nearest actuators the generalized final squeeze may use.
+        min_squeeze_rate: Smallest acceptable Hessian eigenvalue [1/time] of the final squeeze: a
+            weaker minimum takes longer than ``1 / min_squeeze_rate`` to settle (and noise spreads
+            the element around it).
         search_steps: Steps simulated per actuator when searching a push into a capture region.
         capture_margin: Depth [units] inside the next capture region at which a push hands over to
             the cage (earlier if the push starts to leave the region).
@@ -62,6 +65,7 @@ class PCSSettings:
     path_cost: PathCost = "cycles"
     max_phase_steps: int = 150
     squeeze_candidates: int = 8
+    min_squeeze_rate: float = 2e-3
     search_steps: int = 25
     capture_margin: float = 2.0
     capture_spacing: float = 1.0
@@ -98,6 +102,7 @@ class Plan:
         steps: The sequence of steps (empty when no plan exists).
         triangles: Triangle indices of the path from start to goal.
         reason: ``""`` for a valid plan, otherwise why there is none.
+        failure: A short code of the reason (``"no_path"``, ``"final_squeeze"``, ...), ``""`` if none.
         reached: Whether the noise-free simulation of the plan ended at the goal.
     """
 
@@ -105,6 +110,7 @@ class Plan:
     triangles: tuple[int, ...]
     reason: str = ""
     reached: bool = False
+    failure: FailureCode = ""
 
     def __bool__(self) -> bool:
         return bool(self.steps) and not self.reason
@@ -115,8 +121,18 @@ class Plan:
         return sum(1 for s in self.steps if s.kind == "push")
 
 
+FailureCode = Literal[
+    "", "start_outside", "goal_outside", "start_blocked", "goal_blocked", "no_path", "final_squeeze", "no_push",
+    "simulation",
+]  # fmt: skip
+
+
 class NoPlanError(Exception):
     """Raised inside the controller when PCS cannot guide the element; carries the reason."""
+
+    def __init__(self, code: FailureCode, message: str) -> None:
+        super().__init__(message)
+        self.code: FailureCode = code
 
 
 @dataclass
@@ -129,6 +145,24 @@ class _Phase:
     steps: int = 0
     last_depth: float = 0.0  # capture depth of the target at the previous push step
     switch_depth: float = np.inf  # a push hands over to the cage at this capture depth [units]
+    corridor: frozenset[int] = frozenset()  # triangles a push may cross (from its noise-free simulation)
+
+
+@dataclass(frozen=True)
+class _PushTrial:
+    """A noise-free push simulated from the current position.
+
+    Attributes:
+        depth: Deepest capture depth reached [units].
+        steps: Environment steps to reach it.
+        path: Triangle path from the landing triangle to the goal's.
+        corridor: Triangles the push crossed on the way.
+    """
+
+    depth: float
+    steps: int
+    path: list[int]
+    corridor: frozenset[int]
 
 
 class PCSController:
@@ -150,34 +184,38 @@ class PCSController:
         self.settings = settings or PCSSettings()
         self.triangulation = Triangulation.of(scenario)
         self.incenters = self.triangulation.incenters
-        self._edges = tuple(e[None] for e in polygon_edges(scenario.obstacles))
+        starts, ends = polygon_edges(scenario.obstacles)
+        self._edge_start, self._edge_end = starts[None], ends[None]  # (1, E, 2)
         self._bounds = np.asarray(scenario.bounds)[None]
         self.path: list[int] = []
         self.final: Squeeze | None = None
         self.reason = ""
+        self.failure: FailureCode = ""
         self._phase: _Phase | None = None
         self._maps: dict[int, CaptureMap] = {}
+        self._banned: frozenset[tuple[int, int]] = frozenset()
         try:
             self._prepare()
         except NoPlanError as exc:
             self.reason = str(exc)
+            self.failure = exc.code
 
     # --- planning ---------------------------------------------------------------------------
     def _prepare(self) -> None:
         tri = self.triangulation
         start_t, goal_t = (int(t) for t in tri.find(np.stack([self.scenario.start, self.scenario.goal])))
         if start_t < 0:
-            raise NoPlanError("start lies outside the triangulation of the actuators")
+            raise NoPlanError("start_outside", "start lies outside the triangulation of the actuators")
         if goal_t < 0:
-            raise NoPlanError("goal lies outside the triangulation of the actuators")
+            raise NoPlanError("goal_outside", "goal lies outside the triangulation of the actuators")
         if tri.blocked[start_t]:
-            raise NoPlanError(f"start lies in triangle {start_t}, which touches an obstacle")
+            raise NoPlanError("start_blocked", f"start lies in triangle {start_t}, which touches an obstacle")
         if tri.blocked[goal_t]:
-            raise NoPlanError(f"goal lies in triangle {goal_t}, which touches an obstacle")
+            raise NoPlanError("goal_blocked", f"goal lies in triangle {goal_t}, which touches an obstacle")
         path = tri.path(start_t, goal_t, self.settings.path_cost)
         if path is None:
             raise NoPlanError(
-                f"no path of obstacle-free adjacent triangles from triangle {start_t} to triangle {goal_t}"
+                "no_path", f"no path of obstacle-free adjacent triangles from triangle {start_t} to triangle {goal_t}"
             )
         self.final = self._final_squeeze(goal_t)
         self.path = path
@@ -187,20 +225,31 @@ class PCSController:
         tri, k = self.triangulation, self.dynamics.strength
         goal, simplex = self.scenario.goal, tri.simplices[goal_t]
         squeeze = squeeze_from_cage(tri.actuators, simplex, goal, k)
-        if squeeze is None or not self._squeeze_captures(squeeze, goal_t):
+        if squeeze is None or not self._usable(squeeze, goal_t):
             order = np.argsort(np.linalg.norm(tri.actuators - goal, axis=1))
             squeeze = general_squeeze(tri.actuators, goal, k, order[: self.settings.squeeze_candidates])
         if squeeze is None:
             raise NoPlanError(
+                "final_squeeze",
                 f"infeasible final squeeze: no non-negative amplitudes of the {self.settings.squeeze_candidates} "
-                f"nearest actuators hold a minimum at the goal {goal.tolist()}"
+                f"nearest actuators hold a minimum at the goal {goal.tolist()}",
+            )
+        if squeeze.min_eigenvalue < self.settings.min_squeeze_rate:
+            raise NoPlanError(
+                "final_squeeze",
+                f"infeasible final squeeze: the strongest minimum at the goal {goal.tolist()} has Hessian "
+                f"eigenvalue {squeeze.min_eigenvalue:.2e} < min_squeeze_rate={self.settings.min_squeeze_rate}",
             )
         if not self._squeeze_captures(squeeze, goal_t):
             raise NoPlanError(
+                "final_squeeze",
                 f"infeasible final squeeze: the incenter of triangle {goal_t} is outside the capture region "
-                f"of the goal {goal.tolist()}"
+                f"of the goal {goal.tolist()}",
             )
         return squeeze
+
+    def _usable(self, squeeze: Squeeze, goal_t: int) -> bool:
+        return squeeze.min_eigenvalue >= self.settings.min_squeeze_rate and self._squeeze_captures(squeeze, goal_t)
 
     def _squeeze_captures(self, squeeze: Squeeze, goal_t: int) -> bool:
         on = squeeze.amplitudes > 0
@@ -261,7 +310,7 @@ class PCSController:
         """The step kind, triangle and amplitudes ``(n,)`` to apply at ``position``."""
         off = np.zeros(self.scenario.num_actuators)
         if self.reason:
-            return "push", -1, off
+            return "hold", -1, off
         x = np.asarray(position, dtype=np.float64)
         if self._phase is None:
             self._phase = self._recover(x)
@@ -271,7 +320,7 @@ class PCSController:
             if decision is not None:
                 phase.steps += 1
                 return decision
-        return "push", -1, off
+        return "hold", -1, off
 
     def _continue(self, phase: _Phase, x: FloatArray) -> tuple[StepKind, int, FloatArray] | None:
         """Act in ``phase``, or switch ``self._phase`` and return ``None``."""
@@ -280,7 +329,7 @@ class PCSController:
             if phase.steps > 0:
                 self._phase = self._recover(x)
                 return None
-            return "push", -1, phase.amplitudes
+            return "hold", -1, phase.amplitudes
         if phase.kind == "final":
             return "final", triangle, phase.amplitudes
         depth = self.capture_depth(x, triangle)
@@ -291,7 +340,7 @@ class PCSController:
                 return None
             phase.last_depth = depth
             here = int(self.triangulation.find(x[None])[0])
-            if phase.steps > 0 and here not in self.path[max(phase.index - 1, 0) : phase.index + 1]:
+            if phase.steps > 0 and here not in phase.corridor:
                 self._phase = self._recover(x)  # noise took it off the path
                 return None
             return "push", triangle, phase.amplitudes
@@ -302,9 +351,7 @@ class PCSController:
                 assert self.final is not None
                 self._phase = _Phase("final", phase.index, self.final.amplitudes)
             else:
-                actuator = self.triangulation.opposite_vertex(triangle, self.path[phase.index + 1])
-                push = self.push_field(actuator, x)
-                self._phase = _Phase("push", phase.index + 1, push, switch_depth=self.settings.capture_margin)
+                self._phase = self._next_push(x, phase.index)
             return None
         if depth == 0.0:
             self._phase = self._recover(x)  # noise knocked it out of the basin
@@ -313,60 +360,85 @@ class PCSController:
         kind: StepKind = "squeeze" if distance <= SQUEEZE_FRACTION * inradius else "cage"
         return kind, triangle, phase.amplitudes
 
-    def _recover(self, x: FloatArray) -> _Phase:
+    def _next_push(self, x: FloatArray, index: int) -> _Phase:
+        """The push out of ``path[index]``: the paper's, by the vertex opposite the shared edge, if its
+        noise-free simulation gets ``capture_margin`` deep into the next capture region; otherwise
+        the best push any actuator gives (as when recovering)."""
+        triangle = self.path[index]
+        while True:
+            nxt = self.path[index + 1]
+            actuator = self.triangulation.opposite_vertex(triangle, nxt)
+            found = self._search_push(x, actuator, self.path[-1], exclude=triangle)
+            if found is not None and found.path[0] == nxt:
+                push = self.push_field(actuator, x)
+                margin = self.settings.capture_margin
+                return _Phase("push", index + 1, push, switch_depth=margin, corridor=found.corridor)
+            # This move fails even without noise: never plan it again, and route around it.
+            self._banned = self._banned | {(triangle, nxt)}
+            detour = self._path_from(triangle)
+            if detour is None:
+                return self._recover(x, leave=triangle)
+            self.path, index = detour, 0
+
+    def _path_from(self, triangle: int) -> list[int] | None:
+        """Triangle path from ``triangle`` to the goal's, avoiding banned moves."""
+        return self.triangulation.path(triangle, self.path[-1], self.settings.path_cost, self._banned)
+
+    def _recover(self, x: FloatArray, leave: int = -1) -> _Phase:
         """Re-plan from ``x``: cage where it is if captured, else search a push into a capture region."""
         tri = self.triangulation
         goal_t = self.path[-1]
         here = int(tri.find(x[None])[0])
-        if here >= 0 and not tri.blocked[here]:
-            path = tri.path(here, goal_t, self.settings.path_cost)
+        if leave < 0 and here >= 0 and not tri.blocked[here]:
+            path = self._path_from(here)
             if path is not None and self.capture_depth(x, here) > 0.0:
                 self.path = path
                 return _Phase("cage", 0, self.cage_field(here))
-        # Rank pushes by how deep they get into a capture region (robustness to noise), then by the
-        # triangles left to cross and the steps taken.
-        best: tuple[tuple[float, int, int], int, list[int]] | None = None
+        # Rank pushes by the triangles left to cross (progress), then by how deep they get into a
+        # capture region (robustness to noise), then by the steps taken.
+        best: tuple[tuple[int, float, int], int, _PushTrial] | None = None
         for actuator in range(self.scenario.num_actuators):
-            found = self._search_push(x, actuator, goal_t)
+            found = self._search_push(x, actuator, goal_t, exclude=leave)
             if found is None:
                 continue
-            depth, steps, path = found
-            key = (-min(depth, DEPTH_CAP * self.settings.capture_margin), len(path), steps)
+            key = (len(found.path), -min(found.depth, DEPTH_CAP * self.settings.capture_margin), found.steps)
             if best is None or key < best[0]:
-                best = (key, actuator, path)
+                best = (key, actuator, found)
         if best is None:
             # Nothing works from here: hold still for a step (noise may help) and try again.
             return _Phase("hold", len(self.path) - 1, np.zeros(self.scenario.num_actuators))
-        key, actuator, path = best
-        self.path = path  # its first triangle is where the push ends: the push targets index 0
-        return _Phase("push", 0, self.push_field(actuator, x), switch_depth=-key[0])
+        key, actuator, trial = best
+        self.path = trial.path  # its first triangle is where the push ends: the push targets index 0
+        push = self.push_field(actuator, x)
+        return _Phase("push", 0, push, switch_depth=-key[1], corridor=trial.corridor)
 
-    def _search_push(self, x: FloatArray, actuator: int, goal_t: int) -> tuple[float, int, list[int]] | None:
+    def _search_push(self, x: FloatArray, actuator: int, goal_t: int, exclude: int = -1) -> _PushTrial | None:
         """Simulate a noise-free push from ``x`` into a capture region on a path to the goal.
 
-        Returns:
-            The deepest capture depth reached [units], the step it is reached at and the path from
-            that triangle, or ``None`` if the push never gets ``capture_margin`` deep.
+        Landing in triangle ``exclude`` (the one being left) does not count. Returns the trial at
+        the deepest capture point, or ``None`` if the push never gets ``capture_margin`` deep.
         """
         tri = self.triangulation
         pos = x.copy()
         amplitudes = self.push_field(actuator, x)
-        best: tuple[float, int, list[int]] | None = None
+        corridor = {int(tri.find(x[None])[0])}
+        best: _PushTrial | None = None
         for steps in range(1, self.settings.search_steps + 1):
             result = self.simulate(pos, amplitudes)
             pos = result.positions[0]
             here = int(tri.find(pos[None])[0])
             if result.collided[0] or result.exited[0] or result.hit_actuator[0] or here < 0:
                 break  # a push out of the hull cannot be undone by repulsive actuators
-            if tri.blocked[here]:
+            corridor.add(here)
+            if tri.blocked[here] or here == exclude:
                 continue
             depth = self.capture_depth(pos, here)
-            if best is not None and depth < best[0]:
+            if best is not None and depth < best.depth:
                 break  # past the deepest point
             if depth >= self.settings.capture_margin:
-                path = tri.path(here, goal_t, self.settings.path_cost)
+                path = self._path_from(here)
                 if path is not None:
-                    best = (depth, steps, path)
+                    best = _PushTrial(depth, steps, path, frozenset(corridor))
         return best
 
     def simulate(self, position: FloatArray, amplitudes: FloatArray) -> Any:
@@ -377,13 +449,14 @@ class PCSController:
             amplitudes[None],
             self.dynamics,
             self._bounds,
-            *self._edges,
+            self._edge_start,
+            self._edge_end,
         )
 
 
 def _inradius(corners: FloatArray) -> float:
     sides = np.linalg.norm(np.roll(corners, -1, axis=0) - corners, axis=1)
-    area = 0.5 * abs(float(np.cross(corners[1] - corners[0], corners[2] - corners[0])))
+    area = 0.5 * abs(float(cross2(corners[1] - corners[0], corners[2] - corners[0])))
     return 2.0 * area / float(sides.sum())
 
 
@@ -409,7 +482,7 @@ def plan(
     dyn = dynamics or DynamicsParams()
     controller = PCSController(scenario, dyn, settings)
     if controller.reason:
-        return Plan(steps=(), triangles=(), reason=controller.reason)
+        return Plan(steps=(), triangles=(), reason=controller.reason, failure=controller.failure)
     triangles = tuple(controller.path)
     records: list[tuple[StepKind, int, FloatArray, FloatArray]] = []
     x = scenario.start.copy()
@@ -419,16 +492,19 @@ def plan(
             reached = True
             break
         kind, triangle, amplitudes = controller.act(x)
-        if controller.reason:
-            return Plan(steps=(), triangles=triangles, reason=controller.reason)
+        if kind == "hold":
+            reason = f"no single-actuator push brings the element at {np.round(x, 3).tolist()} into a capture region"
+            return Plan(steps=(), triangles=triangles, reason=reason, failure="no_push")
         target = scenario.goal if kind == "final" else controller.incenters[triangle]
         records.append((kind, triangle, target, amplitudes))
         result = controller.simulate(x, amplitudes)
         x = result.positions[0]
         if result.collided[0] or result.exited[0] or result.hit_actuator[0]:
-            return Plan(steps=(), triangles=triangles, reason=f"noise-free simulation left the path at {x.tolist()}")
+            reason = f"noise-free simulation left the path at {x.tolist()}"
+            return Plan(steps=(), triangles=triangles, reason=reason, failure="simulation")
     if not reached:
-        return Plan(steps=(), triangles=triangles, reason=f"the goal was not reached within {max_steps} steps")
+        reason = f"the goal was not reached within {max_steps} steps"
+        return Plan(steps=(), triangles=triangles, reason=reason, failure="simulation")
     return Plan(steps=_merge(records, dyn.dt), triangles=triangles, reached=True)
 
 

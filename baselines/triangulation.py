@@ -105,39 +105,50 @@ class Triangulation:
             raise ValueError(f"triangles {triangle} and {neighbor} are not adjacent")
         return int(self.simplices[triangle, slots[0]])
 
-    def path(self, start: int, goal: int, cost: PathCost = "cycles") -> list[int] | None:
+    def path(
+        self,
+        start: int,
+        goal: int,
+        cost: PathCost = "cycles",
+        banned: frozenset[tuple[int, int]] = frozenset(),
+    ) -> list[int] | None:
         """Triangles from ``start`` to ``goal`` through adjacent unblocked triangles, or ``None``.
 
         Args:
             start, goal: Triangle indices.
             cost: ``"cycles"``: fewest triangles (fewest PCS cycles); ``"length"``: shortest path
                 through the incenters.
+            banned: Directed moves ``(from, to)`` not to use (pushes known to fail).
         """
         if cost not in PATH_COSTS:
             raise ValueError(f"cost must be one of {list(PATH_COSTS)}, got {cost!r}")
         if self.blocked[start] or self.blocked[goal]:
             return None
         if cost == "cycles":
-            return self._fewest_triangles(start, goal)
-        return self._shortest_incenter_path(start, goal)
+            return self._fewest_triangles(start, goal, banned)
+        return self._shortest_incenter_path(start, goal, banned)
 
-    def _edges_from(self, triangle: int) -> list[int]:
-        return [int(t) for t in self.neighbors[triangle] if t >= 0 and not self.blocked[t]]
+    def _edges_from(self, triangle: int, banned: frozenset[tuple[int, int]]) -> list[int]:
+        return [
+            int(t)
+            for t in self.neighbors[triangle]
+            if t >= 0 and not self.blocked[t] and (triangle, int(t)) not in banned
+        ]
 
-    def _fewest_triangles(self, start: int, goal: int) -> list[int] | None:
+    def _fewest_triangles(self, start: int, goal: int, banned: frozenset[tuple[int, int]]) -> list[int] | None:
         previous = {start: -1}
         queue = deque([start])
         while queue:
             current = queue.popleft()
             if current == goal:
                 return self._unwind(previous, goal)
-            for nxt in self._edges_from(current):
+            for nxt in self._edges_from(current, banned):
                 if nxt not in previous:
                     previous[nxt] = current
                     queue.append(nxt)
         return None
 
-    def _shortest_incenter_path(self, start: int, goal: int) -> list[int] | None:
+    def _shortest_incenter_path(self, start: int, goal: int, banned: frozenset[tuple[int, int]]) -> list[int] | None:
         centres = self.incenters
         best = {start: 0.0}
         previous = {start: -1}
@@ -148,7 +159,7 @@ class Triangulation:
                 return self._unwind(previous, goal)
             if dist > best[current]:
                 continue
-            for nxt in self._edges_from(current):
+            for nxt in self._edges_from(current, banned):
                 candidate = dist + float(np.linalg.norm(centres[nxt] - centres[current]))
                 if candidate < best.get(nxt, np.inf):
                     best[nxt] = candidate

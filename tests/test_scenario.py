@@ -123,7 +123,9 @@ def test_missing_file_is_named(tmp_path: Path) -> None:
 
 
 def test_unknown_preset_is_named() -> None:
-    with pytest.raises(ScenarioError, match=r"scenario 'papr' is neither a preset \['paper', 'random'\]"):
+    with pytest.raises(
+        ScenarioError, match=r"scenario 'papr' is neither a preset \['paper', 'paper-random', 'random'\]"
+    ):
         resolve_scenario("papr")
 
 

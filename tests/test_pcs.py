@@ -1,0 +1,271 @@
+"""The Push-Cage-Squeeze planner: closed forms, capture regions, paths, plans and the policy."""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import actuator_env  # noqa: F401
+from actuator_env import DynamicsParams, RandomScenarioGenerator, Scenario, paper_scenario
+from actuator_env.field import gradient, hessian
+from actuator_env.geometry import cross2, triangle_intersects_polygon
+from baselines.amplitudes import cage_amplitudes, feasible_region, general_squeeze, minimum_margin, minimum_matrix
+from baselines.capture import CAPTURED, ESCAPED, CaptureMap, descend
+from baselines.pcs import PCSController, PCSPolicy, execute, plan
+from baselines.triangulation import PathCost, Triangulation, barycentric, incenters
+
+K = 13_500.0
+
+
+def random_triangles(count: int, seed: int) -> np.ndarray:
+    """Random triangles ``(count, 3, 2)``, thin ones included (no shape filter)."""
+    return np.random.default_rng(seed).uniform(0, 100, size=(count, 3, 2))
+
+
+def random_interior_points(corners: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
+    weights = rng.dirichlet(np.ones(3), size=count)
+    return np.asarray(weights @ corners)
+
+
+def test_cage_amplitudes_span_the_null_space_of_eq6() -> None:
+    rng = np.random.default_rng(0)
+    for corners in random_triangles(50, 1):
+        goal = random_interior_points(corners, 1, rng)[0]
+        d = np.linalg.norm(goal - corners, axis=1)
+        eq6 = (-2.0 * (goal - corners) / d[:, None] ** 4).T  # (2, 3), the paper's Eq. 6
+        null = np.linalg.svd(eq6)[2][-1]
+        null = null / null[np.argmax(np.abs(null))]
+        np.testing.assert_allclose(cage_amplitudes(corners, goal), null / null.max(), rtol=1e-7, atol=1e-9)
+
+
+def test_every_feasible_goal_is_a_strict_minimum_and_infeasible_ones_are_not() -> None:
+    rng = np.random.default_rng(2)
+    checked = {True: 0, False: 0}
+    for corners in random_triangles(60, 3):
+        goals = random_interior_points(corners, 20, rng)
+        margins = minimum_margin(corners, goals)
+        for goal, margin in zip(goals, margins, strict=True):
+            if abs(margin) < 1e-6:
+                continue
+            amplitudes = cage_amplitudes(corners, goal)
+            grad = gradient(goal[None], corners, amplitudes, K)[0]
+            terms = 2 * K * amplitudes / np.linalg.norm(goal - corners, axis=1) ** 3
+            assert np.linalg.norm(grad) <= 1e-9 * terms.max()
+            eigenvalues = np.linalg.eigvalsh(hessian(goal[None], corners, amplitudes, K)[0])
+            assert (eigenvalues.min() > 0) == (margin > 0)
+            checked[bool(margin > 0)] += 1
+    assert checked[True] > 100
+    assert checked[False] > 100  # infeasible goals exist and are detected
+
+
+def test_hessian_equals_2ck_times_4M_minus_identity() -> None:
+    corners = np.array([[0.0, 0.0], [60.0, 5.0], [20.0, 50.0]])
+    goal = np.array([25.0, 18.0])
+    amplitudes = cage_amplitudes(corners, goal)
+    lam = barycentric(corners, goal)[0]
+    c = amplitudes[0] / (lam[0] * np.linalg.norm(goal - corners[0]) ** 4)
+    expected = 2 * c * K * (4 * minimum_matrix(corners, goal)[0] - np.eye(2))
+    np.testing.assert_allclose(hessian(goal[None], corners, amplitudes, K)[0], expected, rtol=1e-10)
+
+
+def test_incenter_gives_M_equal_half_identity_on_random_triangles() -> None:
+    corners = random_triangles(20_000, 4)
+    areas = 0.5 * np.abs(cross2(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]))
+    corners = corners[areas > 1e-3]  # skip numerically degenerate ones; thin ones stay
+    centres = incenters(corners)
+    for tri, centre in zip(corners[:2000], centres[:2000], strict=True):
+        np.testing.assert_allclose(minimum_matrix(tri, centre)[0], 0.5 * np.eye(2), atol=1e-9)
+    assert np.all(feasible_region(corners[0], centres[:1]))
+
+
+def test_general_squeeze_holds_a_goal_three_actuators_cannot() -> None:
+    actuators = np.array([[10.0, 10.0], [90.0, 10.0], [50.0, 90.0], [50.0, -60.0]])
+    actuators[3, 1] = 2.0
+    actuators = np.array([[10.0, 10.0], [90.0, 10.0], [50.0, 90.0], [50.0, 2.0]])
+    scenario_goal = np.array([50.0, 14.0])
+    corners = actuators[:3]
+    assert minimum_margin(corners, scenario_goal[None])[0] < 0  # infeasible for the big triangle
+    squeeze = general_squeeze(actuators, scenario_goal, K)
+    assert squeeze is not None
+    grad = gradient(scenario_goal[None], actuators, squeeze.amplitudes, K)[0]
+    assert np.linalg.norm(grad) < 1e-6 * np.max(2 * K / np.linalg.norm(scenario_goal - actuators, axis=1) ** 3)
+    assert np.linalg.eigvalsh(hessian(scenario_goal[None], actuators, squeeze.amplitudes, K)[0]).min() > 0
+    assert squeeze.amplitudes.min() >= 0
+    assert squeeze.amplitudes.max() == pytest.approx(1.0)
+
+
+def test_general_squeeze_reports_when_no_minimum_exists() -> None:
+    # Collinear-ish: all actuators on one side of the goal; repulsion can only push it away.
+    actuators = np.array([[10.0, 10.0], [20.0, 12.0], [30.0, 9.0]])
+    assert general_squeeze(actuators, np.array([20.0, 40.0]), K) is None
+
+
+def test_capture_region_contains_the_incenter_and_excludes_outside_points() -> None:
+    corners = np.array([[0.0, 0.0], [45.0, 0.0], [22.5, 39.0]])
+    centre = incenters(corners[None])[0]
+    amplitudes = cage_amplitudes(corners, centre)
+    points = np.array([centre + np.array([3.0, 2.0]), [22.5, -5.0], centre])
+    status = descend(points, corners, amplitudes, centre, K, corners)
+    np.testing.assert_array_equal(status, [CAPTURED, ESCAPED, CAPTURED])
+    cmap = CaptureMap.build(corners, amplitudes, centre, K)
+    fraction = cmap.captured.sum() / np.count_nonzero(
+        np.all(barycentric(corners, np.stack(np.meshgrid(cmap.xs, cmap.ys), -1).reshape(-1, 2)) > 0, axis=1)
+    )
+    assert 0.6 < fraction < 0.9  # a well-shaped triangle: most of it, not all (DESIGN.md fact 5)
+    assert cmap.depth_at(centre[None])[0] > 5.0
+
+
+def test_paper_triangulation_blocks_obstacle_triangles_and_the_path_avoids_them() -> None:
+    scenario = paper_scenario()
+    tri = Triangulation.of(scenario)
+    for corners, blocked in zip(tri.corners, tri.blocked, strict=True):
+        assert blocked == triangle_intersects_polygon(corners, scenario.obstacles[0])
+    assert tri.blocked.sum() >= 2
+    start_t, goal_t = (int(t) for t in tri.find(np.stack([scenario.start, scenario.goal])))
+    costs: tuple[PathCost, ...] = ("cycles", "length")
+    for cost in costs:
+        path = tri.path(start_t, goal_t, cost)
+        assert path is not None
+        assert path[0] == start_t
+        assert path[-1] == goal_t
+        assert not tri.blocked[path].any()
+        for a, b in itertools.pairwise(path):
+            assert b in tri.neighbors[a]  # adjacent
+
+
+def test_triangle_polygon_intersection_is_exact() -> None:
+    triangle = np.array([[0.0, 0.0], [10.0, 0.0], [0.0, 10.0]])
+    touching = np.array([[5.0, 5.0], [8.0, 5.0], [8.0, 8.0], [5.0, 8.0]])  # corner on the hypotenuse
+    apart = touching + 0.01
+    inside = np.array([[1.0, 1.0], [2.0, 1.0], [1.0, 2.0]])
+    around = np.array([[-5.0, -5.0], [20.0, -5.0], [-5.0, 20.0]])
+    assert triangle_intersects_polygon(triangle, touching)
+    assert not triangle_intersects_polygon(triangle, apart)
+    assert triangle_intersects_polygon(triangle, inside)
+    assert triangle_intersects_polygon(triangle, around)
+
+
+def test_push_by_the_opposite_vertex_enters_the_next_triangle() -> None:
+    scenario = paper_scenario()
+    tri = Triangulation.of(scenario)
+    controller = PCSController(scenario, DynamicsParams())
+    for t in range(tri.num_triangles):
+        for nxt in tri.neighbors[t]:
+            if nxt < 0 or tri.blocked[t] or tri.blocked[nxt]:
+                continue
+            vertex = tri.opposite_vertex(t, int(nxt))
+            x = tri.incenters[t]
+            amplitudes = np.zeros(scenario.num_actuators)
+            amplitudes[vertex] = 1.0
+            entered = False
+            for _ in range(40):
+                x = controller.simulate(x, amplitudes).positions[0]
+                if tri.find(x[None])[0] == nxt:
+                    entered = True
+                    break
+            assert entered, (t, int(nxt))
+
+
+def base_scenario(**changes: object) -> Scenario:
+    scenario = Scenario(
+        actuators=np.array([[10.0, 10.0], [90.0, 10.0], [90.0, 90.0], [10.0, 90.0]]),
+        start=np.array([30.0, 40.0]),
+        goal=np.array([65.0, 55.0]),
+    )
+    return scenario.replace(**changes)
+
+
+@pytest.mark.parametrize(
+    ("changes", "reason"),
+    [
+        ({"start": np.array([5.0, 50.0])}, "start lies outside the triangulation"),
+        ({"goal": np.array([95.0, 50.0])}, "goal lies outside the triangulation"),
+        ({"obstacles": (np.array([[25.0, 35.0], [28.0, 35.0], [28.0, 38.0]]),)}, "start lies in triangle"),
+        ({"obstacles": (np.array([[70.0, 70.0], [72.0, 70.0], [72.0, 72.0]]),)}, "goal lies in triangle"),
+        (
+            {
+                "actuators": np.array([[10.0, 10.0], [90.0, 10.0], [90.0, 90.0], [10.0, 90.0], [50.0, 50.0]]),
+                "start": np.array([50.0, 25.0]),
+                "goal": np.array([50.0, 75.0]),
+                "obstacles": (
+                    np.array([[20.0, 48.0], [22.0, 48.0], [22.0, 52.0], [20.0, 52.0]]),
+                    np.array([[78.0, 48.0], [80.0, 48.0], [80.0, 52.0], [78.0, 52.0]]),
+                ),
+            },
+            "no path of obstacle-free adjacent triangles",
+        ),
+        ({"goal": np.array([50.0, 11.5])}, "infeasible final squeeze"),
+    ],
+    ids=["start_outside", "goal_outside", "start_blocked", "goal_blocked", "no_path", "final_squeeze"],
+)
+def test_impossible_cases_give_an_empty_plan_with_the_reason(
+    changes: dict[str, object], reason: str, request: pytest.FixtureRequest
+) -> None:
+    result = plan(base_scenario(**changes))
+    assert not result
+    assert result.steps == ()
+    assert reason in result.reason
+    assert result.failure == request.node.callspec.id
+
+
+def test_paper_plan_reaches_the_goal_open_loop_at_noise_zero() -> None:
+    scenario = paper_scenario()
+    result = plan(scenario)
+    assert result, result.reason
+    assert result.reached
+    assert result.num_cycles >= 4  # around the obstacle through five triangles
+    kinds = [step.kind for step in result.steps]
+    assert kinds[-1] == "final"
+    assert {"push", "cage", "squeeze", "final"} <= set(kinds)
+    for step in result.steps:
+        assert step.amplitudes.min() >= 0
+        assert step.amplitudes.max() <= 1
+        assert step.duration == pytest.approx(step.steps * DynamicsParams().dt)
+    env = gym.make("ActuatorNet-v0", noise=0.0, max_episode_steps=1000)
+    env.reset(seed=0)
+    success, steps = execute(result, env)
+    assert success
+    assert steps == sum(step.steps for step in result.steps)
+
+
+@pytest.mark.parametrize("seed", [6, 8, 18])
+def test_random_plans_reach_the_goal_open_loop_at_noise_zero(seed: int) -> None:
+    scenario = RandomScenarioGenerator()(np.random.default_rng(seed))
+    result = plan(scenario)
+    assert result, result.reason
+    env = gym.make("ActuatorNet-v0", scenario=scenario, noise=0.0, max_episode_steps=2000)
+    env.reset(seed=0)
+    assert execute(result, env)[0]
+
+
+def test_policy_follows_the_sb3_predict_interface_and_reaches_the_goal() -> None:
+    env = gym.make("ActuatorNet-v0", noise=0.0)
+    policy = PCSPolicy(env)
+    obs, _ = env.reset(seed=0)
+    action, state = policy.predict(obs, state=None, episode_start=np.array([True]), deterministic=True)
+    assert action.shape == env.action_space.shape
+    assert action.dtype == np.float32
+    assert state is None
+    batched, _ = policy.predict(obs[None])
+    assert batched.shape == (1, *env.action_space.shape)
+    done = False
+    info: dict[str, Any] = {}
+    while not done:
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+    assert info["is_success"]
+
+
+def test_policy_works_on_the_goal_env_and_notices_new_episodes() -> None:
+    env = gym.make("ActuatorNetGoal-v0", noise=0.0, scenario="random")
+    policy = PCSPolicy(env)
+    for seed in (0, 3):
+        obs, _ = env.reset(seed=seed)
+        policy.predict(obs)
+        assert policy.controller is not None
+        assert policy.controller.scenario is env.unwrapped.scenario  # type: ignore[attr-defined]
