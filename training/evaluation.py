@@ -1,0 +1,186 @@
+"""The held-out evaluation suite, the episode runner and the metrics of the comparison harness.
+
+Every policy, scripted or learned, is evaluated through the same ``predict(obs) -> (action, state)``
+interface, on the same seeded cases.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from actuator_env import RandomScenarioGenerator, Scenario
+from actuator_env.generators import RandomEndpointsGenerator, paper_scenario
+from baselines.evaluate import wilson_interval
+
+# Seeds far from those training draws from (training layouts come from the environments' own
+# streams), so the suite's scenarios are held out.
+PAPER_SUITE_SEED = 900_000
+RANDOM_SUITE_SEED = 1_000_000
+EPISODE_STEP_LIMIT = 400
+
+PolicyFactory = Callable[[gym.Env], Any]
+
+
+@dataclass(frozen=True)
+class Case:
+    """One evaluation scenario with its episode seed."""
+
+    family: str
+    index: int
+    scenario: Scenario
+    seed: int
+
+
+def default_suite(episodes_per_family: int = 10) -> list[Case]:
+    """Paper layout with random start/goal pairs, and random 8-actuator layouts with one obstacle."""
+    cases: list[Case] = []
+    paper = RandomEndpointsGenerator(paper_scenario())
+    layouts = RandomScenarioGenerator(num_actuators=8, num_obstacles=1)
+    for i in range(episodes_per_family):
+        cases.append(Case("paper", i, paper(np.random.default_rng(PAPER_SUITE_SEED + i)), PAPER_SUITE_SEED + i))
+    for i in range(episodes_per_family):
+        scenario = layouts(np.random.default_rng(RANDOM_SUITE_SEED + i))
+        cases.append(Case("random", i, scenario, RANDOM_SUITE_SEED + i))
+    return cases
+
+
+@dataclass(frozen=True)
+class Episode:
+    """Measurements of one episode.
+
+    Attributes:
+        policy, family, index, noise: Which run this is.
+        success, collision, exited: How it ended (``collision`` includes entering an actuator).
+        steps: Environment steps taken.
+        time: ``steps * dt`` [time].
+        path_length: Distance travelled by the element [units].
+        energy: ``sum_t sum_i |a_i| dt`` [amplitude * time].
+        final_distance: Obstacle-aware distance to the goal at the end [units].
+        trajectory: Element positions, one per step, as ``[[x, y], ...]``.
+    """
+
+    policy: str
+    family: str
+    index: int
+    noise: float
+    success: bool
+    collision: bool
+    exited: bool
+    steps: int
+    time: float
+    path_length: float
+    energy: float
+    final_distance: float
+    trajectory: list[list[float]]
+
+
+def run_episode(policy_name: str, factory: PolicyFactory, case: Case, noise: float) -> Episode:
+    """Run ``factory(env)``'s policy on one case at one noise level."""
+    env = gym.make("ActuatorNet-v0", scenario=case.scenario, noise=noise, max_episode_steps=EPISODE_STEP_LIMIT)
+    policy = factory(env)
+    obs, info = env.reset(seed=case.seed)
+    unwrapped: Any = env.unwrapped
+    positions = [unwrapped.position]
+    energy, done, steps, episode_start = 0.0, False, 0, True
+    collision = exited = False
+    while not done:
+        action, _ = policy.predict(obs, episode_start=np.array([episode_start]), deterministic=True)
+        episode_start = False
+        obs, _, terminated, truncated, info = env.step(action)
+        steps += 1
+        energy += float(np.sum(np.abs(info["amplitudes"]))) * unwrapped.dt
+        positions.append(unwrapped.position)
+        collision |= bool(info["collision"] or info["hit_actuator"])
+        exited |= bool(info["exited"])
+        done = terminated or truncated
+    track = np.array(positions)
+    env.close()
+    return Episode(
+        policy=policy_name,
+        family=case.family,
+        index=case.index,
+        noise=noise,
+        success=bool(info["is_success"]),
+        collision=collision,
+        exited=exited,
+        steps=steps,
+        time=steps * unwrapped.dt,
+        path_length=float(np.sum(np.linalg.norm(np.diff(track, axis=0), axis=1))),
+        energy=energy,
+        final_distance=float(info["distance"]),
+        trajectory=track.round(3).tolist(),
+    )
+
+
+METRICS = (
+    "success_rate",
+    "success_ci_low",
+    "success_ci_high",
+    "time_to_goal",
+    "path_length",
+    "energy",
+    "collision_rate",
+    "exit_rate",
+    "final_distance",
+)
+
+
+def summarize(episodes: Sequence[Episode]) -> list[dict[str, Any]]:
+    """One row per (policy, noise): every metric of :data:`METRICS`, over all families.
+
+    ``time_to_goal`` averages successful episodes only (NaN without success); the other means are
+    over all episodes.
+    """
+    groups: dict[tuple[str, float], list[Episode]] = {}
+    for ep in episodes:
+        groups.setdefault((ep.policy, ep.noise), []).append(ep)
+    rows = []
+    for (policy, noise), eps in groups.items():
+        wins = sum(e.success for e in eps)
+        lo, hi = wilson_interval(wins, len(eps))
+        successes = [e.time for e in eps if e.success]
+        rows.append(
+            {
+                "policy": policy,
+                "noise": noise,
+                "episodes": len(eps),
+                "success_rate": wins / len(eps),
+                "success_ci_low": lo,
+                "success_ci_high": hi,
+                "time_to_goal": float(np.mean(successes)) if successes else math.nan,
+                "path_length": float(np.mean([e.path_length for e in eps])),
+                "energy": float(np.mean([e.energy for e in eps])),
+                "collision_rate": float(np.mean([e.collision for e in eps])),
+                "exit_rate": float(np.mean([e.exited for e in eps])),
+                "final_distance": float(np.mean([e.final_distance for e in eps])),
+            }
+        )
+    return rows
+
+
+def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
+    """The summary rows as a markdown table."""
+    header = (
+        "| policy | noise | episodes | success (95% CI) | time to goal | path length | energy | "
+        "collision | exit | final distance |"
+    )
+    lines = [header, "|" + "---|" * 10]
+    for r in rows:
+        ttg = "-" if math.isnan(r["time_to_goal"]) else f"{r['time_to_goal']:.0f}"
+        lines.append(
+            f"| {r['policy']} | {r['noise']:g} | {r['episodes']} | {r['success_rate']:.0%} "
+            f"({r['success_ci_low']:.0%}-{r['success_ci_high']:.0%}) | {ttg} | {r['path_length']:.1f} | "
+            f"{r['energy']:.0f} | {r['collision_rate']:.0%} | {r['exit_rate']:.0%} | {r['final_distance']:.1f} |"
+        )
+    return "\n".join(lines)
+
+
+def episode_record(episode: Episode) -> dict[str, Any]:
+    """JSON-ready dict of an episode."""
+    return asdict(episode)

@@ -1,0 +1,74 @@
+"""Figures of the comparison: success against noise, and trajectories side by side."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from actuator_env import Scenario
+
+
+def success_vs_noise(rows: Sequence[dict[str, Any]], path: Path) -> None:
+    """Success rate (95% CI) of each policy against the noise level."""
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for policy in dict.fromkeys(r["policy"] for r in rows):
+        mine = sorted((r for r in rows if r["policy"] == policy), key=lambda r: r["noise"])
+        x = [r["noise"] for r in mine]
+        y = np.array([r["success_rate"] for r in mine])
+        err = np.array([[yy - r["success_ci_low"], r["success_ci_high"] - yy] for yy, r in zip(y, mine, strict=True)]).T
+        ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=policy)
+    ax.set_xlabel("noise level (1 = default)")
+    ax.set_ylabel("success rate")
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def draw_scenario(ax: Any, scenario: Scenario) -> None:
+    """Obstacles, actuators, start and goal on ``ax``."""
+    for poly in scenario.obstacles:
+        ax.fill(poly[:, 0], poly[:, 1], color="0.2")
+    ax.scatter(*scenario.actuators.T, marker="s", s=30, color="goldenrod", edgecolor="k", zorder=3)
+    ax.plot(*scenario.start, "o", color="tab:blue", ms=7, zorder=4)
+    ax.plot(*scenario.goal, "*", color="tab:green", ms=12, zorder=4)
+    xmin, ymin, xmax, ymax = scenario.bounds
+    ax.set_xlim(xmin, xmax)
+    ax.set_ylim(ymin, ymax)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def trajectories(
+    scenarios: Sequence[Scenario],
+    tracks: dict[str, Sequence[tuple[list[list[float]], bool]]],
+    path: Path,
+) -> None:
+    """A grid: one row per scenario, one column per policy, each with its trajectory."""
+    policies = list(tracks)
+    fig, axes = plt.subplots(len(scenarios), len(policies), figsize=(2.6 * len(policies), 2.6 * len(scenarios)))
+    axes = np.atleast_2d(axes)
+    if len(scenarios) == 1:
+        axes = axes.reshape(1, -1)
+    for row, scenario in enumerate(scenarios):
+        for col, policy in enumerate(policies):
+            ax = axes[row, col]
+            draw_scenario(ax, scenario)
+            track, success = tracks[policy][row]
+            xy = np.asarray(track)
+            ax.plot(xy[:, 0], xy[:, 1], "-", color="tab:red" if not success else "tab:purple", lw=1.2)
+            if row == 0:
+                ax.set_title(policy, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

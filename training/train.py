@@ -1,0 +1,198 @@
+"""Train a Stable-Baselines3 agent on ActuatorNet, top to bottom (CleanRL style).
+
+Usage::
+
+    python -m training.train --algo ppo --timesteps 200000 --seed 0
+    python -m training.train --algo sac --her        # SAC + HER on ActuatorNetGoal-v0
+    tensorboard --logdir runs                         # watch it
+    python -m training.train --algo ppo --resume runs/<run>/checkpoints/<file>.zip
+
+A run folder ``runs/<env>__<algo>__s<seed>__<time>`` holds ``args.json``, TensorBoard logs, periodic
+checkpoints (with the replay buffer for off-policy algorithms), ``evaluations.npz`` (success rate of
+the periodic evaluation) and the final ``model.zip``. Ctrl-C saves ``checkpoints/interrupted.zip``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import itertools
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, get_args
+
+import numpy as np
+from stable_baselines3 import PPO, SAC, TD3, HerReplayBuffer
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.noise import NormalActionNoise
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+import actuator_env  # noqa: F401  (registers the environments)
+from training.config import ALGOS, Algo, load_hyperparams
+
+ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
+
+
+@dataclass
+class Args:
+    """Command-line arguments of a training run."""
+
+    algo: Algo = "ppo"
+    """algorithm: ppo, sac or td3"""
+    scenario: str = "paper-random"
+    """scenario family: a preset name or a scenario JSON file"""
+    noise: float = 1.0
+    """noise level (1 = the environment's default)"""
+    timesteps: int = 200_000
+    """environment steps to train for"""
+    seed: int = 0
+    """seed of the run"""
+    n_envs: int = 0
+    """parallel environments (0 = from the hyperparameters file)"""
+    her: bool = False
+    """use HER replay on ActuatorNetGoal-v0 (sac and td3)"""
+    out: str = "runs"
+    """folder holding run folders"""
+    run_name: str = ""
+    """run folder name (default: <env>__<algo>__s<seed>__<time>)"""
+    eval_freq: int = 10_000
+    """environment steps between evaluations"""
+    eval_episodes: int = 10
+    """episodes per evaluation"""
+    checkpoint_freq: int = 50_000
+    """environment steps between checkpoints"""
+    resume: str = ""
+    """checkpoint .zip to resume from (its step counter continues)"""
+    progress: bool = True
+    """show a progress bar"""
+    device: str = "cpu"
+    """torch device"""
+    env_id: str = field(init=False, default="ActuatorNet-v0")
+
+    def __post_init__(self) -> None:
+        if self.algo not in ALGOS:
+            raise SystemExit(f"--algo must be one of {list(ALGOS)}, got {self.algo!r}")
+        if self.her and self.algo == "ppo":
+            raise SystemExit("--her needs an off-policy algorithm (sac or td3), got ppo")
+        self.env_id = "ActuatorNetGoal-v0" if self.her else "ActuatorNet-v0"
+
+
+def parse_args(argv: list[str] | None = None) -> Args:
+    """Build the parser from :class:`Args`' fields, their types and docstrings."""
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    docs = _field_docs()
+    for f in dataclasses.fields(Args):
+        if not f.init:
+            continue
+        flag = "--" + f.name.replace("_", "-")
+        if f.type in ("bool", bool):
+            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=f.default, help=docs.get(f.name))
+        elif f.name == "algo":
+            parser.add_argument(flag, choices=list(get_args(Algo)), default=f.default, help=docs.get(f.name))
+        else:
+            kind = {"int": int, "float": float}.get(str(f.type), str)
+            parser.add_argument(flag, type=kind, default=f.default, help=docs.get(f.name))
+    return Args(**vars(parser.parse_args(argv)))
+
+
+def _field_docs() -> dict[str, str]:
+    """The string literal under each field of :class:`Args` (CleanRL's convention)."""
+    import ast
+    import inspect
+
+    tree = ast.parse(inspect.getsource(Args))
+    body = tree.body[0].body  # type: ignore[attr-defined]
+    docs: dict[str, str] = {}
+    for node, nxt in itertools.pairwise(body):
+        if isinstance(node, ast.AnnAssign) and isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant):
+            docs[node.target.id] = str(nxt.value.value)  # type: ignore[union-attr]
+    return docs
+
+
+def make_model(args: Args, env: Any, run_dir: Path) -> BaseAlgorithm:
+    """The SB3 algorithm with the project's hyperparameters (or loaded from ``args.resume``)."""
+    algo_cls = ALGORITHMS[args.algo]
+    if args.resume:
+        model = algo_cls.load(args.resume, env=env, device=args.device, tensorboard_log=str(run_dir / "tb"))
+        buffer = Path(args.resume).with_name(Path(args.resume).stem.replace("model", "replay_buffer") + ".pkl")
+        if isinstance(model, OffPolicyAlgorithm) and buffer.exists():
+            model.load_replay_buffer(buffer)
+        return model
+    hp = load_hyperparams(args.algo, args.scenario)
+    kwargs = hp.algorithm_kwargs()
+    n_actions = env.action_space.shape[0]
+    if args.algo == "td3" and hp.action_noise_std:
+        kwargs["action_noise"] = NormalActionNoise(np.zeros(n_actions), hp.action_noise_std * np.ones(n_actions))
+    if args.her:
+        kwargs["replay_buffer_class"] = HerReplayBuffer
+        kwargs["replay_buffer_kwargs"] = {"n_sampled_goal": 4, "goal_selection_strategy": "future"}
+    policy = "MultiInputPolicy" if args.her else "MlpPolicy"
+    return algo_cls(
+        policy, env, seed=args.seed, device=args.device, tensorboard_log=str(run_dir / "tb"), verbose=0, **kwargs
+    )
+
+
+def train(args: Args) -> Path:
+    """Run one training; returns the run folder."""
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    run_dir = Path(args.out) / (args.run_name or f"{args.env_id}__{args.algo}__s{args.seed}__{stamp}")
+    (run_dir / "checkpoints").mkdir(parents=True, exist_ok=True)
+    (run_dir / "args.json").write_text(json.dumps(dataclasses.asdict(args), indent=2) + "\n", encoding="utf-8")
+
+    hp = load_hyperparams(args.algo, args.scenario)
+    n_envs = args.n_envs or hp.n_envs
+    env_kwargs = {"scenario": args.scenario, "noise": args.noise}
+    env = make_vec_env(args.env_id, n_envs=n_envs, seed=args.seed, env_kwargs=env_kwargs)
+    eval_env = make_vec_env(args.env_id, n_envs=1, seed=args.seed + 10_000, env_kwargs=env_kwargs)
+    model = make_model(args, env, run_dir)
+
+    callbacks = CallbackList(
+        [
+            EvalCallback(
+                eval_env,
+                n_eval_episodes=args.eval_episodes,
+                eval_freq=max(args.eval_freq // n_envs, 1),
+                log_path=str(run_dir),
+                best_model_save_path=None,
+                deterministic=True,
+                verbose=0,
+            ),
+            CheckpointCallback(
+                save_freq=max(args.checkpoint_freq // n_envs, 1),
+                save_path=str(run_dir / "checkpoints"),
+                name_prefix="model",
+                save_replay_buffer=True,
+            ),
+        ]
+    )
+    started = time.perf_counter()
+    try:
+        model.learn(
+            total_timesteps=args.timesteps,
+            callback=callbacks,
+            progress_bar=args.progress,
+            reset_num_timesteps=not args.resume,
+            tb_log_name=args.algo,
+        )
+    except KeyboardInterrupt:
+        model.save(run_dir / "checkpoints" / "interrupted")
+        print(f"interrupted at step {model.num_timesteps}: saved {run_dir / 'checkpoints' / 'interrupted.zip'}")
+        raise
+    model.save(run_dir / "model")
+    summary = {"timesteps": model.num_timesteps, "wall_time_s": round(time.perf_counter() - started, 1)}
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    print(f"saved {run_dir / 'model.zip'} after {model.num_timesteps} steps in {summary['wall_time_s']} s")
+    return run_dir
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point of ``python -m training.train``."""
+    train(parse_args(argv))
+
+
+if __name__ == "__main__":
+    main()
