@@ -49,7 +49,8 @@ def minimum_matrix(corners: FloatArray, goals: ArrayLike) -> FloatArray:
     g = np.atleast_2d(np.asarray(goals, dtype=np.float64))
     lam = barycentric(corners, g)  # (B, 3)
     u = g[:, None, :] - corners[None]  # (B, 3, 2)
-    u /= np.linalg.norm(u, axis=2, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):  # a goal on a vertex has no direction: NaN
+        u /= np.linalg.norm(u, axis=2, keepdims=True)
     return np.asarray(np.einsum("bk,bki,bkj->bij", lam, u, u))
 
 
@@ -60,8 +61,10 @@ def minimum_margin(corners: FloatArray, goals: ArrayLike) -> FloatArray:
     """
     g = np.atleast_2d(np.asarray(goals, dtype=np.float64))
     inside = np.all(barycentric(corners, g) > 0, axis=1)
-    margin = np.linalg.eigvalsh(minimum_matrix(corners, g))[:, 0] - MINIMUM_THRESHOLD
-    return np.where(inside, margin, -np.inf)
+    margin = np.full(g.shape[0], -np.inf)
+    if inside.any():
+        margin[inside] = np.linalg.eigvalsh(minimum_matrix(corners, g[inside]))[:, 0] - MINIMUM_THRESHOLD
+    return margin
 
 
 def feasible_region(corners: FloatArray, points: ArrayLike) -> NDArray[np.bool_]:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -51,7 +51,7 @@ def draw_scenario(ax: Any, scenario: Scenario) -> None:
 
 def trajectories(
     scenarios: Sequence[Scenario],
-    tracks: dict[str, Sequence[tuple[list[list[float]], bool]]],
+    tracks: Mapping[str, Sequence[tuple[list[list[float]], bool]]],
     path: Path,
 ) -> None:
     """A grid: one row per scenario, one column per policy, each with its trajectory."""

@@ -1,0 +1,141 @@
+"""Figures in the style of the paper (PNG, matplotlib): feasible and capture regions, and PCS runs.
+
+Usage::
+
+    python -m baselines.figures --out figures
+
+- ``regions.png`` (paper Fig. 3): for two triangles, the feasible region of goals (where a
+  three-actuator cage holds a minimum, ``lambda_min(M) > 1/4``) and the capture regions of several
+  feasible goals.
+- ``paper_pcs.png`` (paper Figs. 5-6): the paper preset with its triangulation, the triangles the
+  obstacle blocks, the capture regions of the incenters along the path, and the noise-free PCS
+  trajectory with its Push / Cage / Squeeze / final steps labelled.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from numpy.typing import NDArray
+
+from actuator_env import DynamicsParams, paper_scenario
+from baselines.amplitudes import cage_amplitudes, minimum_margin
+from baselines.capture import CaptureMap
+from baselines.pcs import PCSController
+from baselines.triangulation import Triangulation, incenters
+
+FloatArray = NDArray[np.float64]
+REGION_TRIANGLES = (
+    np.array([[10.0, 10.0], [90.0, 15.0], [45.0, 85.0]]),  # well shaped
+    np.array([[5.0, 30.0], [95.0, 20.0], [60.0, 55.0]]),  # thin
+)
+GOAL_COLOURS = ("tab:red", "tab:blue", "tab:orange", "tab:purple")
+STEP_LETTERS = {"push": "P", "cage": "C", "squeeze": "S", "final": "F", "hold": "H"}
+
+
+def _outline(ax: Any, corners: FloatArray, **style: Any) -> None:
+    closed = np.vstack([corners, corners[:1]])
+    ax.plot(closed[:, 0], closed[:, 1], **style)
+
+
+def _region(ax: Any, cmap: CaptureMap, colour: str, alpha: float) -> None:
+    ax.contourf(cmap.xs, cmap.ys, cmap.captured.astype(float), levels=[0.5, 1.5], colors=[colour], alpha=alpha)
+
+
+def regions_figure(path: Path, strength: float) -> None:
+    """Feasible region and capture regions of several goals in two triangles (paper Fig. 3)."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.6))
+    for ax, corners in zip(axes, REGION_TRIANGLES, strict=True):
+        xs = np.linspace(corners[:, 0].min(), corners[:, 0].max(), 300)
+        ys = np.linspace(corners[:, 1].min(), corners[:, 1].max(), 300)
+        grid = np.stack(np.meshgrid(xs, ys), -1).reshape(-1, 2)
+        feasible = (minimum_margin(corners, grid) > 0).reshape(ys.size, xs.size)
+        ax.contourf(xs, ys, feasible.astype(float), levels=[0.5, 1.5], colors=["0.8"])
+        centre = incenters(corners[None])[0]
+        goals = [centre]
+        rng = np.random.default_rng(0)
+        while len(goals) < len(GOAL_COLOURS):
+            candidate = rng.dirichlet(np.ones(3)) @ corners
+            if minimum_margin(corners, candidate[None])[0] > 0.02:
+                goals.append(candidate)
+        for goal, colour in zip(goals, GOAL_COLOURS, strict=True):
+            cmap = CaptureMap.build(corners, cage_amplitudes(corners, goal), goal, strength, spacing=0.5)
+            ax.contour(cmap.xs, cmap.ys, cmap.captured.astype(float), levels=[0.5], colors=[colour], linewidths=1.5)
+            ax.plot(*goal, "o", color=colour, ms=6)
+        _outline(ax, corners, color="k", lw=1)
+        ax.plot(*corners.T, "s", color="goldenrod", mec="k", ms=8)
+        ax.set_aspect("equal")
+        ax.set_title("grey: feasible goals; lines: capture regions of the dots\n(red dot: incenter)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def paper_figure(path: Path, dynamics: DynamicsParams) -> None:
+    """The paper preset: triangulation, blocked triangles, capture regions and the PCS run."""
+    scenario = paper_scenario()
+    tri = Triangulation.of(scenario)
+    controller = PCSController(scenario, dynamics)
+    fig, ax = plt.subplots(figsize=(7, 7))
+    for t in range(tri.num_triangles):
+        style = {"color": "0.55", "lw": 0.8} if not tri.blocked[t] else {"color": "tab:red", "lw": 0.8, "ls": "--"}
+        _outline(ax, tri.corners[t], **style)
+    for t in controller.path:
+        _region(ax, controller.capture_map(t), "tab:cyan", 0.25)
+        ax.plot(*tri.incenters[t], "+", color="tab:blue", ms=9)
+    for poly in scenario.obstacles:
+        ax.fill(poly[:, 0], poly[:, 1], color="0.15")
+    x = scenario.start.copy()
+    labels: list[tuple[str, FloatArray]] = []
+    previous = ""
+    for _ in range(2000):
+        if np.linalg.norm(x - scenario.goal) <= 1.0:
+            break
+        kind, _, amplitudes = controller.act(x)
+        nxt = controller.simulate(x, amplitudes).positions[0]
+        colour = {"push": "tab:red", "cage": "tab:orange", "squeeze": "tab:green", "final": "tab:purple"}.get(kind, "k")
+        ax.plot([x[0], nxt[0]], [x[1], nxt[1]], "-", color=colour, lw=2)
+        if kind != previous:
+            labels.append((STEP_LETTERS[kind], x.copy()))
+            previous = kind
+        x = nxt
+    for letter, where in labels:
+        ax.annotate(letter, where, xytext=(4, 4), textcoords="offset points", fontsize=9, weight="bold")
+    ax.plot(*scenario.actuators.T, "s", color="goldenrod", mec="k", ms=9, zorder=5)
+    ax.plot(*scenario.start, "o", color="tab:blue", ms=9, zorder=6)
+    ax.plot(*scenario.goal, "*", color="tab:green", ms=14, zorder=6)
+    xmin, ymin, xmax, ymax = scenario.bounds
+    ax.set_xlim(xmin, xmax)
+    ax.set_ylim(ymin, ymax)
+    ax.set_aspect("equal")
+    ax.set_title(
+        "paper preset: red dashed = blocked triangles, cyan = capture regions on the path;\n"
+        "trajectory: P push (red), C cage (orange), S squeeze (green), F final squeeze (purple)",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Write both figures."""
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", type=Path, default=Path("figures"))
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    dynamics = DynamicsParams()
+    regions_figure(args.out / "regions.png", dynamics.strength)
+    paper_figure(args.out / "paper_pcs.png", dynamics)
+    print(f"wrote {args.out / 'regions.png'} and {args.out / 'paper_pcs.png'}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,132 @@
+"""Speed benchmarks, as ratios against references measured in the same run.
+
+Usage::
+
+    python benchmarks/run.py            # full run
+    python benchmarks/run.py --quick    # fewer repetitions
+
+Measures: single-environment steps/s of ActuatorNet-v0 (paper preset, default noise, random actions,
+``gymnasium.make`` with its default wrappers) against Pendulum-v1 and CartPole-v1; the capture
+region of one triangle on 100 x 100 and 1000 x 1000 grids against the paper's 30 s; and
+``baselines.pcs.plan``'s triangulation-and-squeeze set-up on random layouts of 8, 100 and 1,000
+actuators.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+from collections.abc import Callable
+
+import gymnasium as gym
+import numpy as np
+
+import actuator_env
+from actuator_env import RandomScenarioGenerator
+from actuator_env.dynamics import PAPER_STRENGTH
+from baselines.amplitudes import cage_amplitudes
+from baselines.capture import descend
+from baselines.pcs import PCSController, plan
+from baselines.triangulation import barycentric, incenters
+
+PAPER_CAPTURE_SECONDS = 30.0  # the paper: 100 x 100 grid, Matlab, 2 GHz Core Duo
+
+
+def steps_per_second(env_id: str, steps: int, **kwargs: object) -> float:
+    """Random-action steps per second of ``gymnasium.make(env_id)``, resets included."""
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    started = time.perf_counter()
+    for _ in range(steps):
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            env.reset()
+    return steps / (time.perf_counter() - started)
+
+
+def best_time(fn: Callable[[], object], repeat: int) -> float:
+    """Fastest of ``repeat`` timed calls [s]."""
+    times = []
+    for _ in range(repeat):
+        started = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - started)
+    return min(times)
+
+
+def capture_seconds(resolution: int, repeat: int) -> float:
+    """Seconds for the capture region of one well-shaped triangle on a ``resolution^2`` grid."""
+    corners = np.array([[0.0, 0.0], [100.0, 0.0], [50.0, 86.6]])
+    centre = incenters(corners[None])[0]
+    amplitudes = cage_amplitudes(corners, centre)
+    xs = np.linspace(0.0, 100.0, resolution)
+    grid = np.stack(np.meshgrid(xs, xs), -1).reshape(-1, 2)
+
+    def run() -> None:
+        inside = np.all(barycentric(corners, grid) > 0, axis=1)
+        descend(grid[inside], corners, amplitudes, centre, PAPER_STRENGTH, corners)
+
+    return best_time(run, repeat)
+
+
+FULL_PLAN_LIMIT = 100  # larger layouts: only the set-up is timed (a full plan takes minutes there)
+
+
+def plan_seconds(num_actuators: int, repeat: int) -> tuple[float, float, str]:
+    """Seconds of the controller set-up (triangulation, blocked triangles, path, final squeeze) and of
+    a full noise-free ``plan`` (NaN above ``FULL_PLAN_LIMIT``), on a random layout."""
+    spacing = 18.0 if num_actuators <= 8 else 50.0 / np.sqrt(num_actuators)  # fits the packing limit
+    generator = RandomScenarioGenerator(num_actuators=num_actuators, num_obstacles=1, min_spacing=spacing)
+    scenario = next(s for s in (generator(np.random.default_rng(k)) for k in range(100)) if plan_exists(s))
+    setup = best_time(lambda: PCSController(scenario, actuator_env.DynamicsParams()), repeat)
+    if num_actuators > FULL_PLAN_LIMIT:
+        controller = PCSController(scenario, actuator_env.DynamicsParams())
+        return setup, float("nan"), f"set-up only; {controller.failure or 'path found'}"
+    started = time.perf_counter()
+    result = plan(scenario)
+    full = time.perf_counter() - started
+    outcome = f"{len(result.triangles)}-triangle path" if result else f"no plan: {result.failure}"
+    return setup, full, outcome
+
+
+def plan_exists(scenario: actuator_env.Scenario) -> bool:
+    """Whether the controller set-up finds a path and a final squeeze."""
+    return not PCSController(scenario, actuator_env.DynamicsParams()).reason
+
+
+def main() -> None:
+    """Run the benchmarks and print a table."""
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true")
+    args = parser.parse_args()
+    steps = 2_000 if args.quick else 10_000
+    repeat = 2 if args.quick else 5
+
+    print(f"machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
+          f"numpy {np.__version__}, gymnasium {gym.__version__}, {time.strftime('%Y-%m-%d')}")  # fmt: skip
+    ours = steps_per_second("ActuatorNet-v0", steps)
+    pendulum = steps_per_second("Pendulum-v1", steps * 5)
+    cartpole = steps_per_second("CartPole-v1", steps * 5)
+    print("\n| single env (random actions) | steps/s | ActuatorNet / reference |")
+    print("|---|---|---|")
+    print(f"| ActuatorNet-v0 (paper, noise 1) | {ours:,.0f} | 1.00 |")
+    print(f"| Pendulum-v1 | {pendulum:,.0f} | {ours / pendulum:.3f} |")
+    print(f"| CartPole-v1 | {cartpole:,.0f} | {ours / cartpole:.3f} |")
+
+    print("\n| capture region of one triangle | seconds | speed-up over the paper's 30 s |")
+    print("|---|---|---|")
+    for resolution in (100, 1000):
+        seconds = capture_seconds(resolution, repeat if resolution == 100 else 1)
+        print(f"| {resolution} x {resolution} grid | {seconds:.3f} | {PAPER_CAPTURE_SECONDS / seconds:,.0f}x |")
+
+    print("\n| PCS on a random layout (seed 0, one obstacle) | set-up s | plan s | outcome |")
+    print("|---|---|---|---|")
+    for n in (8, 100, 1000):
+        setup, full, outcome = plan_seconds(n, repeat)
+        print(f"| {n} actuators | {setup:.3f} | {full:.3f} | {outcome} |")
+
+
+if __name__ == "__main__":
+    main()
