@@ -107,7 +107,14 @@ def paper_figure(path: Path, dynamics: DynamicsParams) -> None:
             previous = kind
         x = nxt
     for letter, where in labels:
-        ax.annotate(letter, where, xytext=(4, 4), textcoords="offset points", fontsize=9, weight="bold")
+        ax.annotate(
+            letter,
+            (float(where[0]), float(where[1])),
+            xytext=(4, 4),
+            textcoords="offset points",
+            fontsize=9,
+            weight="bold",
+        )
     ax.plot(*scenario.actuators.T, "s", color="goldenrod", mec="k", ms=9, zorder=5)
     ax.plot(*scenario.start, "o", color="tab:blue", ms=9, zorder=6)
     ax.plot(*scenario.goal, "*", color="tab:green", ms=14, zorder=6)

@@ -1,0 +1,102 @@
+"""Training script and comparison harness: smoke runs, save/load, metrics against a hand-run episode."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import training.train
+from actuator_env import paper_scenario
+from training.config import Algo, Hyperparams, load_hyperparams
+from training.evaluation import Case, markdown_table, run_episode, summarize
+from training.policies import make_policy
+from training.train import ALGORITHMS, parse_args, train
+
+
+@pytest.mark.parametrize(("algo", "her"), [("ppo", False), ("sac", False), ("td3", False), ("sac", True)])
+def test_smoke_training_then_save_load_gives_identical_actions(
+    algo: str, her: bool, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # HER can only sample once an episode (400 steps: the goal env does not end on collisions) is over.
+    steps = "600" if her else "300"
+    argv = ["--algo", algo, "--timesteps", steps, "--n-envs", "1", "--out", str(tmp_path), "--run-name", "run",
+            "--eval-freq", steps, "--eval-episodes", "1", "--no-progress"]  # fmt: skip
+    if her:
+        argv.append("--her")
+    args = parse_args(argv)
+    if algo != "ppo":  # keep the smoke run short: learning starts before the run ends
+        learning_starts = 450 if her else 100
+
+        def small(algo_: Algo, family: str) -> Hyperparams:
+            hp = load_hyperparams(algo_, family)
+            return dataclasses.replace(hp, learning_starts=learning_starts, batch_size=32, buffer_size=1000)
+
+        monkeypatch.setattr(training.train, "load_hyperparams", small)
+    run_dir = train(args)
+    model_file = run_dir / "model.zip"
+    assert model_file.exists()
+    assert json.loads((run_dir / "summary.json").read_text())["timesteps"] >= 300
+    evaluations = np.load(run_dir / "evaluations.npz")
+    assert "successes" in evaluations  # the periodic evaluation logged success rates
+
+    env = gym.make("ActuatorNetGoal-v0" if her else "ActuatorNet-v0")
+    obs, _ = env.reset(seed=1)
+    model = ALGORITHMS[algo].load(model_file, env=env, device="cpu")
+    again = ALGORITHMS[algo].load(model_file, env=env if her else None, device="cpu")  # HER needs the env
+    first, _ = model.predict(obs, deterministic=True)
+    second, _ = again.predict(obs, deterministic=True)
+    np.testing.assert_array_equal(first, second)
+    assert first.shape == env.action_space.shape
+
+
+def test_hyperparameters_load_into_typed_dataclasses() -> None:
+    hp = load_hyperparams("ppo", "paper-random")
+    assert isinstance(hp.net_arch, tuple)
+    kwargs = hp.algorithm_kwargs()
+    assert kwargs["policy_kwargs"] == {"net_arch": list(hp.net_arch)}
+    assert "buffer_size" not in kwargs  # off-policy fields stay out of PPO
+
+
+def test_bad_arguments_are_refused() -> None:
+    with pytest.raises(SystemExit, match="--her needs an off-policy algorithm"):
+        parse_args(["--algo", "ppo", "--her"])
+
+
+def test_harness_metrics_match_a_hand_run_episode() -> None:
+    case = Case("paper", 0, paper_scenario(), seed=5)
+    episode = run_episode("pcs", lambda env: make_policy("pcs", env), case, noise=1.0)
+    # The same episode by hand.
+    env = gym.make("ActuatorNet-v0", scenario=case.scenario, noise=1.0, max_episode_steps=400)
+    policy = make_policy("pcs", env)
+    obs, _ = env.reset(seed=5)
+    positions = [env.unwrapped.position]  # type: ignore[attr-defined]
+    energy, done = 0.0, False
+    info: dict[str, Any] = {}
+    while not done:
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        energy += float(np.abs(info["amplitudes"]).sum()) * 5.0
+        positions.append(env.unwrapped.position)  # type: ignore[attr-defined]
+        done = terminated or truncated
+    track = np.array(positions)
+    assert episode.success == info["is_success"]
+    assert episode.steps == len(positions) - 1
+    assert episode.energy == pytest.approx(energy)
+    assert episode.path_length == pytest.approx(np.linalg.norm(np.diff(track, axis=0), axis=1).sum())
+    assert episode.final_distance == pytest.approx(info["distance"])
+
+    rows = summarize([episode, run_episode("all-off", lambda env: make_policy("all-off", env), case, noise=1.0)])
+    by_policy = {r["policy"]: r for r in rows}
+    assert set(by_policy) == {"pcs", "all-off"}
+    assert by_policy["all-off"]["success_rate"] == 0.0
+    assert by_policy["all-off"]["energy"] == 0.0
+    assert by_policy["pcs"]["success_rate"] == float(episode.success)
+    table = markdown_table(rows)
+    for column in ("success (95% CI)", "time to goal", "path length", "energy", "collision", "exit", "final distance"):
+        assert column in table
