@@ -20,7 +20,7 @@ from actuator_env.generators import ScenarioGenerator, resolve_scenario
 from actuator_env.geometry import polygon_edges
 from actuator_env.observation import ObservationLayout
 from actuator_env.path_distance import PathDistance
-from actuator_env.rewards import RewardParams
+from actuator_env.rewards import TERM_NAMES, RewardParams
 from actuator_env.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
@@ -313,7 +313,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         clipped: bool,
         terms: dict[str, float] | None,
     ) -> dict[str, Any]:
-        zero_terms = dict.fromkeys(("progress", "success", "collision", "exit", "energy"), 0.0)
+        zero_terms = dict.fromkeys(TERM_NAMES, 0.0)
         return {
             "is_success": success,
             "distance": self._distance,

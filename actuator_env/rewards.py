@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 from actuator_env.config import check_fields
 
+TERM_NAMES = ("progress", "success", "collision", "exit", "energy")  # keys of info["reward_terms"]
+
 
 @dataclass(frozen=True)
 class RewardParams:
@@ -50,10 +52,11 @@ class RewardParams:
             success, collided, exited: Events of the step.
             energy: ``sum_i |a_i| * dt`` of the step [amplitude * time].
         """
-        return {
-            "progress": self.progress_weight * (previous_distance - distance),
-            "success": self.success_bonus if success else 0.0,
-            "collision": -self.collision_penalty if collided else 0.0,
-            "exit": -self.exit_penalty if exited else 0.0,
-            "energy": -self.energy_weight * energy,
-        }
+        values = (
+            self.progress_weight * (previous_distance - distance),
+            self.success_bonus if success else 0.0,
+            -self.collision_penalty if collided else 0.0,
+            -self.exit_penalty if exited else 0.0,
+            -self.energy_weight * energy,
+        )
+        return dict(zip(TERM_NAMES, values, strict=True))

@@ -114,34 +114,6 @@ def in_capture_region(
     return bool(status[0] == CAPTURED)
 
 
-def triangle_grid(corners: FloatArray, resolution: int) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """A ``resolution x resolution`` grid over the triangle's bounding box.
-
-    Returns:
-        ``xs (R,)``, ``ys (R,)`` and the grid points ``(R*R, 2)`` in row-major order (y, then x).
-    """
-    lo, hi = corners.min(axis=0), corners.max(axis=0)
-    xs = np.linspace(lo[0], hi[0], resolution)
-    ys = np.linspace(lo[1], hi[1], resolution)
-    grid = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
-    return xs, ys, grid
-
-
-def capture_fraction(
-    corners: FloatArray,
-    amplitudes: ArrayLike,
-    goal: ArrayLike,
-    strength: float,
-    resolution: int = 100,
-    settings: DescentSettings | None = None,
-) -> float:
-    """Fraction of the triangle's interior grid points that its 3-actuator cage captures."""
-    _, _, grid = triangle_grid(corners, resolution)
-    inside = np.all(barycentric(corners, grid) > 0, axis=1)
-    status = descend(grid[inside], corners, amplitudes, goal, strength, corners, settings)
-    return float(np.mean(status == CAPTURED))
-
-
 @dataclass(frozen=True)
 class CaptureMap:
     """The capture region of one cage on a grid, with each point's depth inside it.
@@ -152,14 +124,21 @@ class CaptureMap:
 
     Attributes:
         xs, ys: Grid coordinates ``(C,)`` and ``(R,)`` [units], evenly spaced.
+        interior: ``(R, C)`` booleans, True inside the triangle.
         captured: ``(R, C)`` booleans.
         depth: ``(R, C)`` [units].
     """
 
     xs: FloatArray
     ys: FloatArray
+    interior: NDArray[np.bool_]
     captured: NDArray[np.bool_]
     depth: FloatArray
+
+    @property
+    def fraction(self) -> float:
+        """Fraction of the triangle's interior grid points that are captured."""
+        return float(self.captured.sum() / max(int(self.interior.sum()), 1))
 
     @classmethod
     def build(
@@ -181,7 +160,8 @@ class CaptureMap:
         status[inside] = descend(grid[inside], corners, amplitudes, goal, strength, corners, settings)
         captured = (status == CAPTURED).reshape(ys.size, xs.size)
         depth = distance_transform_edt(captured) * spacing
-        return cls(xs=xs, ys=ys, captured=captured, depth=np.asarray(depth, dtype=np.float64))
+        interior = inside.reshape(ys.size, xs.size)
+        return cls(xs=xs, ys=ys, interior=interior, captured=captured, depth=np.asarray(depth, dtype=np.float64))
 
     def depth_at(self, points: ArrayLike) -> FloatArray:
         """Depth ``(B,)`` [units] at the grid cell nearest each point; 0 off the grid."""

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from actuator_env import DynamicsParams, paper_scenario
+from actuator_env.plotting import draw_scenario
 from baselines.amplitudes import cage_amplitudes, minimum_margin
 from baselines.capture import CaptureMap
 from baselines.pcs import PCSController
@@ -90,8 +91,6 @@ def paper_figure(path: Path, dynamics: DynamicsParams) -> None:
     for t in controller.path:
         _region(ax, controller.capture_map(t), "tab:cyan", 0.25)
         ax.plot(*tri.incenters[t], "+", color="tab:blue", ms=9)
-    for poly in scenario.obstacles:
-        ax.fill(poly[:, 0], poly[:, 1], color="0.15")
     x = scenario.start.copy()
     labels: list[tuple[str, FloatArray]] = []
     previous = ""
@@ -115,13 +114,7 @@ def paper_figure(path: Path, dynamics: DynamicsParams) -> None:
             fontsize=9,
             weight="bold",
         )
-    ax.plot(*scenario.actuators.T, "s", color="goldenrod", mec="k", ms=9, zorder=5)
-    ax.plot(*scenario.start, "o", color="tab:blue", ms=9, zorder=6)
-    ax.plot(*scenario.goal, "*", color="tab:green", ms=14, zorder=6)
-    xmin, ymin, xmax, ymax = scenario.bounds
-    ax.set_xlim(xmin, xmax)
-    ax.set_ylim(ymin, ymax)
-    ax.set_aspect("equal")
+    draw_scenario(ax, scenario, ticks=True)
     ax.set_title(
         "paper preset: red dashed = blocked triangles, cyan = capture regions on the path;\n"
         "trajectory: P push (red), C cage (orange), S squeeze (green), F final squeeze (purple)",

@@ -16,55 +16,36 @@ from numpy.typing import NDArray
 from actuator_env.actions import to_actions
 from actuator_env.dynamics import integrate
 from actuator_env.geometry import polygon_edges
+from baselines.policy import ScriptedPolicy
 
 
-class _Policy:
-    """Shared ``predict`` plumbing: batched or single observations."""
-
-    def __init__(self, env: Any) -> None:
-        self.env = env
-
-    def _act(self, observation: Any) -> NDArray[np.float32]:
-        raise NotImplementedError
-
-    def predict(
-        self,
-        observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[NDArray[np.float32], Any]:
-        """The action for one observation ``(D,)`` or a batch of one ``(1, D)``."""
-        vector = observation["observation"] if isinstance(observation, dict) else observation
-        batched = np.asarray(vector).ndim == 2
-        action = self._act(observation)
-        return (action[None] if batched else action), state
-
-
-class RandomPolicy(_Policy):
+class RandomPolicy(ScriptedPolicy):
     """Uniform random actions from the action space, seeded."""
 
     def __init__(self, env: Any, seed: int = 0) -> None:
         super().__init__(env)
         self._rng = np.random.default_rng(seed)
 
-    def _act(self, observation: Any) -> NDArray[np.float32]:
+    def act(self, observation: Any, episode_start: bool) -> NDArray[np.float32]:
+        """The policy's action; it reads the environment, not the observation."""
         space = self.env.action_space
         return np.asarray(self._rng.uniform(space.low, space.high), dtype=np.float32)
 
 
-class AllOffPolicy(_Policy):
+class AllOffPolicy(ScriptedPolicy):
     """All amplitudes zero."""
 
-    def _act(self, observation: Any) -> NDArray[np.float32]:
+    def act(self, observation: Any, episode_start: bool) -> NDArray[np.float32]:
+        """The policy's action; it reads the environment, not the observation."""
         unwrapped = self.env.unwrapped
         return to_actions(np.zeros(unwrapped.scenario.num_actuators), unwrapped.amplitude_mode)
 
 
-class GreedyPusher(_Policy):
+class GreedyPusher(ScriptedPolicy):
     """One actuator at a time, chosen by a one-step noise-free look-ahead of the path distance."""
 
-    def _act(self, observation: Any) -> NDArray[np.float32]:
+    def act(self, observation: Any, episode_start: bool) -> NDArray[np.float32]:
+        """The policy's action; it reads the environment, not the observation."""
         unwrapped = self.env.unwrapped
         scenario = unwrapped.scenario
         n = scenario.num_actuators

@@ -27,6 +27,7 @@ from actuator_env.observation import denormalize
 from actuator_env.scenario import Scenario
 from baselines.amplitudes import Squeeze, cage_amplitudes, general_squeeze, squeeze_from_cage
 from baselines.capture import CaptureMap, DescentSettings, in_capture_region
+from baselines.policy import ScriptedPolicy
 from baselines.triangulation import PathCost, Triangulation
 
 FloatArray = NDArray[np.float64]
@@ -543,7 +544,7 @@ def execute(plan_: Plan, env: Any) -> tuple[bool, int]:
     return bool(info["is_success"]), count
 
 
-class PCSPolicy:
+class PCSPolicy(ScriptedPolicy):
     """PCS as a closed-loop policy with Stable-Baselines3's ``predict`` interface.
 
     It reads ``env.unwrapped.scenario`` and the environment's dynamics at every episode start (noticed
@@ -555,7 +556,7 @@ class PCSPolicy:
     """
 
     def __init__(self, env: Any, settings: PCSSettings | None = None) -> None:
-        self.env = env
+        super().__init__(env)
         self.settings = settings or PCSSettings()
         self._episode = -1
         self.controller: PCSController | None = None
@@ -566,25 +567,14 @@ class PCSPolicy:
         """Why PCS cannot guide the element in the current episode (``""`` if it can)."""
         return "" if self.controller is None else self.controller.reason
 
-    def predict(
-        self,
-        observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[NDArray[np.float32], Any]:
-        """The action for ``observation`` ``(D,)`` or ``(1, D)`` (or a Dict observation)."""
+    def act(self, observation: Any, episode_start: bool) -> NDArray[np.float32]:
+        """Amplitudes of the controller for the element position the observation holds."""
         unwrapped = self.env.unwrapped
-        new_episode = episode_start is not None and bool(np.any(episode_start))
-        if self.controller is None or new_episode or unwrapped.episode != self._episode:
+        if self.controller is None or episode_start or unwrapped.episode != self._episode:
             self._episode = unwrapped.episode
             self.controller = PCSController(unwrapped.scenario, unwrapped.dynamics, self.settings)
-        position_obs = observation["achieved_goal"] if isinstance(observation, dict) else observation
-        normalized = np.asarray(position_obs, dtype=np.float64)
-        batched = normalized.ndim == 2
-        xy = normalized[0, :2] if batched else normalized[:2]
-        position = denormalize(xy, np.asarray(unwrapped.scenario.bounds))
+        normalized = observation["achieved_goal"] if isinstance(observation, dict) else observation[:2]
+        position = denormalize(np.asarray(normalized, dtype=np.float64), np.asarray(unwrapped.scenario.bounds))
         kind, _, amplitudes = self.controller.act(position)
         self.last_kind = kind
-        action = to_actions(amplitudes, unwrapped.amplitude_mode)
-        return (action[None] if batched else action), state
+        return to_actions(amplitudes, unwrapped.amplitude_mode)

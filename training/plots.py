@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from actuator_env import Scenario
+from actuator_env.plotting import draw_scenario
 
 
 def success_vs_noise(rows: Sequence[dict[str, Any]], path: Path) -> None:
@@ -32,21 +33,6 @@ def success_vs_noise(rows: Sequence[dict[str, Any]], path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
-
-
-def draw_scenario(ax: Any, scenario: Scenario) -> None:
-    """Obstacles, actuators, start and goal on ``ax``."""
-    for poly in scenario.obstacles:
-        ax.fill(poly[:, 0], poly[:, 1], color="0.2")
-    ax.scatter(*scenario.actuators.T, marker="s", s=30, color="goldenrod", edgecolor="k", zorder=3)
-    ax.plot(*scenario.start, "o", color="tab:blue", ms=7, zorder=4)
-    ax.plot(*scenario.goal, "*", color="tab:green", ms=12, zorder=4)
-    xmin, ymin, xmax, ymax = scenario.bounds
-    ax.set_xlim(xmin, xmax)
-    ax.set_ylim(ymin, ymax)
-    ax.set_aspect("equal")
-    ax.set_xticks([])
-    ax.set_yticks([])
 
 
 def trajectories(
