@@ -1,0 +1,68 @@
+"""Copy trained runs into ``agents/`` and write ``agents/manifest.json`` for ``training.compare``.
+
+Usage::
+
+    python -m training.ship runs/ppo_s0 runs/ppo_s1 runs/sac_s0 ...
+
+For each run folder: ``model.zip`` becomes ``agents/<algo>_s<seed>.zip``; the manifest records the
+command that trained it, seed, timesteps, wall time and the last periodic evaluation (success rate
+and mean return over its episodes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from training.policies import AGENTS_DIR
+
+
+def entry(run: Path, agents_dir: Path) -> dict[str, Any]:
+    """Copy one run's model and describe it."""
+    args = json.loads((run / "args.json").read_text(encoding="utf-8"))
+    summary = json.loads((run / "summary.json").read_text(encoding="utf-8"))
+    name = f"{args['algo']}_s{args['seed']}.zip"
+    shutil.copyfile(run / "model.zip", agents_dir / name)
+    evaluations = np.load(run / "evaluations.npz")
+    flags = ["--algo", args["algo"], "--scenario", args["scenario"], "--noise", str(args["noise"]),
+             "--timesteps", str(args["timesteps"]), "--seed", str(args["seed"])]  # fmt: skip
+    if args["her"]:
+        flags.append("--her")
+    return {
+        "algo": args["algo"],
+        "seed": args["seed"],
+        "file": name,
+        "command": "python -m training.train " + " ".join(flags),
+        "env_id": args["env_id"],
+        "scenario": args["scenario"],
+        "noise": args["noise"],
+        "timesteps": summary["timesteps"],
+        "wall_time_s": summary["wall_time_s"],
+        "result": {
+            "last_eval_timestep": int(evaluations["timesteps"][-1]),
+            "last_eval_success_rate": float(np.mean(evaluations["successes"][-1])),
+            "last_eval_mean_return": float(np.mean(evaluations["results"][-1])),
+            "eval_episodes": int(evaluations["results"].shape[1]),
+        },
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Ship the given runs."""
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("runs", nargs="+", type=Path)
+    parser.add_argument("--agents", type=Path, default=AGENTS_DIR)
+    args = parser.parse_args(argv)
+    args.agents.mkdir(parents=True, exist_ok=True)
+    manifest = {"agents": [entry(run, args.agents) for run in args.runs]}
+    (args.agents / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
+    print(f"wrote {args.agents / 'manifest.json'} with {len(manifest['agents'])} agents")
+
+
+if __name__ == "__main__":
+    main()
