@@ -118,13 +118,15 @@ class RandomScenarioGenerator:
         xmin, ymin, xmax, ymax = self.bounds
         lo = np.array([xmin + self.margin, ymin + self.margin])
         hi = np.array([xmax - self.margin, ymax - self.margin])
-        points: list[np.ndarray] = []
+        points = np.empty((self.num_actuators, 2))
+        count = 0
         for _ in range(100 * self.num_actuators):
             candidate = rng.uniform(lo, hi)
-            if all(np.linalg.norm(candidate - p) >= self.min_spacing for p in points):
-                points.append(candidate)
-                if len(points) == self.num_actuators:
-                    return np.asarray(points)
+            if count == 0 or np.min(np.linalg.norm(points[:count] - candidate, axis=1)) >= self.min_spacing:
+                points[count] = candidate
+                count += 1
+                if count == self.num_actuators:
+                    return points
         return None
 
     def _obstacle(self, rng: np.random.Generator, actuators: np.ndarray) -> np.ndarray | None:

@@ -78,7 +78,14 @@ def plan_seconds(num_actuators: int, repeat: int) -> tuple[float, float, str]:
     """Seconds of the controller set-up (triangulation, blocked triangles, path, final squeeze) and of
     a full noise-free ``plan`` (NaN above ``FULL_PLAN_LIMIT``), on a random layout."""
     spacing = 18.0 if num_actuators <= 8 else 50.0 / np.sqrt(num_actuators)  # fits the packing limit
-    generator = RandomScenarioGenerator(num_actuators=num_actuators, num_obstacles=1, min_spacing=spacing)
+    small = num_actuators > 8  # dense layouts: an obstacle and clearances on the scale of the spacing
+    generator = RandomScenarioGenerator(
+        num_actuators=num_actuators,
+        num_obstacles=1,
+        min_spacing=spacing,
+        obstacle_size=(spacing, 3 * spacing) if small else (6.0, 30.0),
+        clearance=spacing / 4 if small else 4.0,
+    )
     scenario = next(s for s in (generator(np.random.default_rng(k)) for k in range(100)) if plan_exists(s))
     setup = best_time(lambda: PCSController(scenario, actuator_env.DynamicsParams()), repeat)
     if num_actuators > FULL_PLAN_LIMIT:
