@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -27,10 +29,9 @@ def scenarios(draw: st.DrawFn) -> Scenario:
         angle = draw(st.floats(0.0, 2 * np.pi))
         radius = draw(st.floats(1.05, 3.0))  # just outside the 1-unit actuator radius
         start = scenario.actuators[0] + radius * np.array([np.cos(angle), np.sin(angle)])
-        try:
+        # Outside the bounds or inside an obstacle: keep the original start.
+        with contextlib.suppress(ScenarioError):
             scenario = scenario.replace(start=start)
-        except ScenarioError:
-            pass  # outside the bounds or inside an obstacle: keep the original start
     return scenario
 
 
