@@ -1,0 +1,26 @@
+"""RL Zoo trains and replays ActuatorNet-v0 with the shipped hyperparameter file."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("rl_zoo3", reason="RL Zoo is the optional 'zoo' extra")
+CONF = Path(__file__).resolve().parent.parent / "training" / "rlzoo" / "ppo.yml"
+
+
+def test_rl_zoo_trains_and_enjoys_a_few_hundred_steps(tmp_path: Path) -> None:
+    common = ["--algo", "ppo", "--env", "ActuatorNet-v0", "--gym-packages", "actuator_env"]
+    logs = tmp_path / "logs"
+    train = [sys.executable, "-m", "rl_zoo3.train", *common, "--conf-file", str(CONF), "-n", "512",
+             "--eval-freq", "-1", "--log-folder", str(logs), "--seed", "0"]  # fmt: skip
+    done = subprocess.run(train, cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert list(logs.glob("ppo/ActuatorNet-v0_1/ActuatorNet-v0.zip"))
+    enjoy = [sys.executable, "-m", "rl_zoo3.enjoy", *common, "-f", str(logs), "-n", "30", "--no-render"]
+    done = subprocess.run(enjoy, cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "Mean reward" in done.stdout
