@@ -26,11 +26,10 @@ import numpy as np
 from tqdm import tqdm
 
 import actuator_env  # noqa: F401  (registers the environments)
-from actuator_env import RandomScenarioGenerator, Scenario, paper_scenario
+from actuator_env import MAX_EPISODE_STEPS, RandomScenarioGenerator, Scenario, paper_scenario
 from baselines.pcs import PCSPolicy, Plan, execute, plan
 
 WILSON_Z = 1.96  # 95% two-sided
-EPISODE_STEP_LIMIT = 400
 
 
 def wilson_interval(successes: int, trials: int, z: float = WILSON_Z) -> tuple[float, float]:
@@ -123,7 +122,7 @@ def main(argv: list[str] | None = None) -> None:
     for seed, scenario, plan_ in tqdm(_cases(args, reasons), total=total, desc=f"PCS on {args.family}"):
         last_seed = seed
         for name, run in runners.items():
-            env = gym.make("ActuatorNet-v0", scenario=scenario, noise=args.noise, max_episode_steps=EPISODE_STEP_LIMIT)
+            env = gym.make("ActuatorNet-v0", scenario=scenario, noise=args.noise, max_episode_steps=MAX_EPISODE_STEPS)
             results[name].append(run(env, seed, plan_))
     elapsed = time.perf_counter() - started
 

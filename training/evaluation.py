@@ -14,7 +14,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from actuator_env import RandomScenarioGenerator, Scenario
+from actuator_env import MAX_EPISODE_STEPS, RandomScenarioGenerator, Scenario
 from actuator_env.generators import RandomEndpointsGenerator, paper_scenario
 from baselines.evaluate import wilson_interval
 
@@ -22,7 +22,6 @@ from baselines.evaluate import wilson_interval
 # streams), so the suite's scenarios are held out.
 PAPER_SUITE_SEED = 900_000
 RANDOM_SUITE_SEED = 1_000_000
-EPISODE_STEP_LIMIT = 400
 
 PolicyFactory = Callable[[gym.Env], Any]
 
@@ -82,7 +81,7 @@ class Episode:
 
 def run_episode(policy_name: str, factory: PolicyFactory, case: Case, noise: float) -> Episode:
     """Run ``factory(env)``'s policy on one case at one noise level."""
-    env = gym.make("ActuatorNet-v0", scenario=case.scenario, noise=noise, max_episode_steps=EPISODE_STEP_LIMIT)
+    env = gym.make("ActuatorNet-v0", scenario=case.scenario, noise=noise, max_episode_steps=MAX_EPISODE_STEPS)
     policy = factory(env)
     obs, info = env.reset(seed=case.seed)
     unwrapped: Any = env.unwrapped
