@@ -19,12 +19,19 @@ __version__ = "0.1.0"
 
 MAX_EPISODE_STEPS = 400
 
-for _env_id, _entry_point in (
-    ("ActuatorNet-v0", "actuator_env.env:ActuatorNetEnv"),
-    ("ActuatorNetGoal-v0", "actuator_env.goal_env:ActuatorNetGoalEnv"),
-):
-    if _env_id not in registry:
-        register(id=_env_id, entry_point=_entry_point, max_episode_steps=MAX_EPISODE_STEPS)
+if "ActuatorNet-v0" not in registry:
+    register(
+        id="ActuatorNet-v0",
+        entry_point="actuator_env.env:ActuatorNetEnv",
+        vector_entry_point="actuator_env.vector_env:ActuatorNetVectorEnv",
+        max_episode_steps=MAX_EPISODE_STEPS,
+    )
+if "ActuatorNetGoal-v0" not in registry:
+    register(
+        id="ActuatorNetGoal-v0",
+        entry_point="actuator_env.goal_env:ActuatorNetGoalEnv",
+        max_episode_steps=MAX_EPISODE_STEPS,
+    )
 
 __all__ = [
     "MAX_EPISODE_STEPS",

@@ -262,9 +262,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
 
     def step(self, action: NDArray[np.float32]) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
         """Hold the amplitudes given by ``action`` for ``dt`` and integrate the element's motion."""
-        clipped_action, clipped = validate_actions(action, (self.layout.num_actuators,))
-        self._amplitudes = to_amplitudes(clipped_action, self.amplitude_mode)
-        heading, drift = self.noise.sample(self.np_random, 1, self.dynamics.dt)
+        heading, drift, clipped = self.prepare_step(action)
         result = integrate(
             self._position[None],
             self._actuators,
@@ -276,7 +274,23 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
             heading=heading,
             drift=drift,
         )
-        self._position = result.positions[0]
+        return self.finish_step(result, clipped)
+
+    def prepare_step(self, action: NDArray[np.float32]) -> tuple[FloatArray, FloatArray, bool]:
+        """First half of :meth:`step`: check the action, set the amplitudes, draw this step's noise.
+
+        Returns the heading angle ``(1,)``, the drift ``(1, 2)`` and whether the action was clipped.
+        The vector environment calls this for every sub-environment, integrates all of them in one
+        call, and hands each its row through :meth:`finish_step`.
+        """
+        clipped_action, clipped = validate_actions(action, (self.layout.num_actuators,))
+        self._amplitudes = to_amplitudes(clipped_action, self.amplitude_mode)
+        heading, drift = self.noise.sample(self.np_random, 1, self.dynamics.dt)
+        return heading, drift, bool(clipped)
+
+    def finish_step(self, result: StepResult, clipped: bool) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
+        """Second half of :meth:`step`: take the integrated motion (one row), score it, observe."""
+        self._position = result.positions[0].copy()
         previous = self._distance
         distance, self._waypoint = self._path.distance_and_waypoint(self._position[None])
         self._distance = float(distance[0])
@@ -296,8 +310,12 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
             self._trail.append(self._position.copy())
         if self.render_mode == "human":
             self.render()
-        info = self._info(success=success, result=result, clipped=bool(clipped), terms=terms)
+        info = self._info(success=success, result=result, clipped=clipped, terms=terms)
         return self._observation(), self._reward(terms, info), terminated, False, info
+
+    def physics_state(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Position ``(2,)``, actuators ``(n, 2)``, bounds ``(4,)`` and obstacle edges ``(E, 2)`` x 2."""
+        return self._position, self._actuators[0], self._bounds[0], self._edge_start[0], self._edge_end[0]
 
     def _reward(self, terms: dict[str, float], info: dict[str, Any]) -> float:
         return float(sum(terms.values()))
