@@ -23,10 +23,11 @@ def test_vector_env_equals_single_envs_with_autoreset(scenario: str) -> None:
     expected = [env.reset(seed=10 + i)[0] for i, env in enumerate(singles)]
     np.testing.assert_array_equal(obs, np.stack(expected))
     rng = np.random.default_rng(0)
+    n = singles[0].action_space.shape[0]  # type: ignore[index]
     done = [False] * N
     resets = 0
     for _ in range(120):
-        actions = rng.uniform(-1, 1, size=(N, vec.single_action_space.shape[0])).astype(np.float32)
+        actions = rng.uniform(-1, 1, size=(N, n)).astype(np.float32)
         obs, rewards, terminations, truncations, _ = vec.step(actions)
         for i, env in enumerate(singles):
             if done[i]:  # NEXT_STEP autoreset: this step resets, ignoring the action
