@@ -5,7 +5,8 @@ Usage::
     python benchmarks/run.py            # full run
     python benchmarks/run.py --quick    # fewer repetitions
 
-Measures: single-environment steps/s of ActuatorNet-v0 (paper preset, default noise, random actions,
+Measures: vector-environment env-steps/s (each project's own ``vector_entry_point``) at N = 1,
+64, 1024; single-environment steps/s of ActuatorNet-v0 (paper preset, default noise, random actions,
 ``gymnasium.make`` with its default wrappers) against Pendulum-v1 and CartPole-v1; the capture
 region of one triangle on 100 x 100 and 1000 x 1000 grids against the paper's 30 s; and
 ``baselines.pcs.plan``'s triangulation-and-squeeze set-up on random layouts of 8, 100 and 1,000
@@ -44,6 +45,17 @@ def steps_per_second(env_id: str, steps: int, **kwargs: object) -> float:
         if terminated or truncated:
             env.reset()
     return steps / (time.perf_counter() - started)
+
+
+def vector_steps_per_second(env_id: str, num_envs: int, steps: int) -> float:
+    """Random-action env-steps per second of ``gymnasium.make_vec(env_id)`` (its own vector env)."""
+    env = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point")
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    started = time.perf_counter()
+    for _ in range(steps):
+        env.step(env.action_space.sample())
+    return steps * num_envs / (time.perf_counter() - started)
 
 
 def best_time(fn: Callable[[], object], repeat: int) -> float:
@@ -121,6 +133,14 @@ def main() -> None:
     print(f"| ActuatorNet-v0 (paper, noise 1) | {ours:,.0f} | 1.00 |")
     print(f"| Pendulum-v1 | {pendulum:,.0f} | {ours / pendulum:.3f} |")
     print(f"| CartPole-v1 | {cartpole:,.0f} | {ours / cartpole:.3f} |")
+
+    print("\n| vector env, N | ActuatorNet-v0 env-steps/s | CartPole-v1 env-steps/s | ratio |")
+    print("|---|---|---|---|")
+    for n in (1, 64, 1024):
+        calls = max(steps // (5 * n), 5)
+        ours_vec = vector_steps_per_second("ActuatorNet-v0", n, calls)
+        cart_vec = vector_steps_per_second("CartPole-v1", n, calls * 10)
+        print(f"| {n} | {ours_vec:,.0f} | {cart_vec:,.0f} | {ours_vec / cart_vec:.4f} |")
 
     print("\n| capture region of one triangle | seconds | speed-up over the paper's 30 s |")
     print("|---|---|---|")
