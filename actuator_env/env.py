@@ -155,7 +155,6 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         self._generator: ScenarioGenerator = resolve_scenario(scenario)
         template = self._generator(np.random.default_rng(TEMPLATE_SEED))
         self.layout = self._make_layout(template, max_obstacles, max_obstacle_vertices)
-        self.layout.check(template)
         n = template.num_actuators
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
         self.observation_space = self._make_observation_space()

@@ -15,7 +15,6 @@ from numpy.typing import NDArray
 
 from actuator_env.actions import to_actions
 from actuator_env.dynamics import integrate
-from actuator_env.geometry import polygon_edges
 from baselines.policy import ScriptedPolicy
 
 
@@ -47,20 +46,15 @@ class GreedyPusher(ScriptedPolicy):
     def act(self, observation: Any, episode_start: bool) -> NDArray[np.float32]:
         """The policy's action; it reads the environment, not the observation."""
         unwrapped = self.env.unwrapped
-        scenario = unwrapped.scenario
-        n = scenario.num_actuators
-        position = unwrapped.position
-        candidates = np.eye(n)  # row i: only actuator i on
-        starts, ends = polygon_edges(scenario.obstacles)
+        position, actuators, bounds, starts, ends = unwrapped.physics_state()  # the env's own arrays
+        n = actuators.shape[0]
+
+        def tile(array: NDArray[np.float64]) -> NDArray[np.float64]:
+            return np.repeat(array[None], n, axis=0)
+
         result = integrate(
-            np.repeat(position[None], n, axis=0),
-            np.repeat(scenario.actuators[None], n, axis=0),
-            candidates,
-            unwrapped.dynamics,
-            np.repeat(np.asarray(scenario.bounds)[None], n, axis=0),
-            np.repeat(starts[None], n, axis=0),
-            np.repeat(ends[None], n, axis=0),
-        )
+            tile(position), tile(actuators), np.eye(n), unwrapped.dynamics, tile(bounds), tile(starts), tile(ends)
+        )  # row i: only actuator i on, at full amplitude
         distance = unwrapped.path_distance(result.positions)
         failed = result.collided | result.exited | result.hit_actuator
         distance = np.where(failed, np.inf, distance)
