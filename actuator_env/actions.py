@@ -24,12 +24,15 @@ def check_amplitude_mode(mode: object) -> AmplitudeMode:
     return mode
 
 
-def validate_actions(action: object, shape: tuple[int, ...]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+def validate_actions(
+    action: object, shape: tuple[int, ...], name: str = "action"
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """Check an action array and clip it to [-1, 1].
 
     Args:
         action: One action ``(n,)`` or a batch ``(B, n)``; any real numeric dtype.
         shape: The expected shape.
+        name: What the error messages call the array.
 
     Returns:
         The clipped action as float64 and, per leading row (or a scalar for one action), whether any
@@ -40,14 +43,14 @@ def validate_actions(action: object, shape: tuple[int, ...]) -> tuple[NDArray[np
     """
     arr = np.asarray(action)
     if arr.dtype == np.bool_ or not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
-        raise ActionError(f"action must hold real numbers, got dtype {arr.dtype}: {action!r}")
+        raise ActionError(f"{name} must hold real numbers, got dtype {arr.dtype}: {action!r}")
     if arr.shape != shape:
-        raise ActionError(f"action must have shape {shape}, got shape {arr.shape}")
+        raise ActionError(f"{name} must have shape {shape}, got shape {arr.shape}")
     values = arr.astype(np.float64)
     bad = ~np.isfinite(values)
     if bad.any():
         index = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise ActionError(f"action{list(index)} must be finite, got {float(values[index])}")
+        raise ActionError(f"{name}{list(index)} must be finite, got {float(values[index])}")
     clipped = np.clip(values, -1.0, 1.0)
     out_of_range = np.any(clipped != values, axis=-1)
     return clipped, np.asarray(out_of_range)

@@ -8,7 +8,8 @@ solves deterministically. Substeps adapt to the field: none moves the element mo
 so Euler stays stable and accurate next to an actuator where ``|grad U|`` grows like ``1/d^3``. Every
 substep's segment is tested against the obstacle edges, so the element cannot tunnel through a wall.
 
-All functions are batched over ``B`` elements and shared by the single and the vector environment.
+All functions are batched over ``B`` elements and shared by the single and the vector environment;
+the arithmetic is :func:`actuator_env.kernel.integrate_batch`.
 """
 
 from __future__ import annotations
@@ -19,10 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from actuator_env import kernel
 from actuator_env.config import check_fields, require_finite
 from actuator_env.errors import ConfigError
-from actuator_env.field import flow_terms, nearest_distance
-from actuator_env.geometry import segment_hits
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -149,27 +149,6 @@ class StepResult:
         )  # fmt: skip
 
 
-def velocity(
-    points: FloatArray,
-    actuators: FloatArray,
-    amplitudes: FloatArray,
-    params: DynamicsParams,
-    heading: FloatArray,
-    drift: FloatArray,
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Element velocity ``(B, 2)``, stiffness bound ``(B,)`` and nearest-actuator distance ``(B,)``."""
-    grad, stiffness, nearest = flow_terms(points, actuators, amplitudes, params.strength)
-    cos, sin = np.cos(heading), np.sin(heading)
-    vel = np.stack([-(cos * grad[:, 0] - sin * grad[:, 1]), -(sin * grad[:, 0] + cos * grad[:, 1])], axis=1)
-    vel += drift
-    if params.max_speed is not None:
-        speed = np.linalg.norm(vel, axis=1, keepdims=True)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            factor = np.where(speed > params.max_speed, params.max_speed / speed, 1.0)
-        vel *= factor
-    return vel, stiffness, nearest
-
-
 def integrate(
     positions: FloatArray,
     actuators: FloatArray,
@@ -182,6 +161,7 @@ def integrate(
     heading: FloatArray | None = None,
     drift: FloatArray | None = None,
     duration: float | None = None,
+    active: BoolArray | None = None,
 ) -> StepResult:
     """Integrate ``duration`` (default ``params.dt``) of the element's motion for ``B`` elements.
 
@@ -196,65 +176,29 @@ def integrate(
         heading: ``(B,)`` heading-noise angles [rad]; zeros when ``None``.
         drift: ``(B, 2)`` diffusion drift velocities [units/time]; zeros when ``None``.
         duration: Time to integrate [time]; ``params.dt`` when ``None``.
+        active: ``(B,)`` rows to integrate (others keep their position, zero substeps); all when ``None``.
     """
-    pos = np.array(positions, dtype=np.float64)
+    pos = np.ascontiguousarray(positions, dtype=np.float64)
     batch = pos.shape[0]
-    heading = np.zeros(batch) if heading is None else heading
-    drift = np.zeros((batch, 2)) if drift is None else drift
-    remaining = np.full(batch, float(params.dt if duration is None else duration))
-    collided = np.zeros(batch, dtype=bool)
-    hit_actuator = np.zeros(batch, dtype=bool)
-    exited = np.zeros(batch, dtype=bool)
-    substeps = np.zeros(batch, dtype=np.int64)
-    active = np.flatnonzero(remaining > 0.0)
-
-    while active.size:
-        p = pos[active]
-        vel, stiffness, _ = velocity(p, actuators[active], amplitudes[active], params, heading[active], drift[active])
-        speed = np.linalg.norm(vel, axis=1)
-        with np.errstate(divide="ignore"):
-            h = np.minimum(params.max_substep_displacement / speed, params.stiffness_fraction / stiffness)
-        rem = remaining[active]
-        h = np.where(h >= rem, rem, h)
-        q = p + h[:, None] * vel
-
-        # Earliest event along the segment: an obstacle edge or the workspace boundary.
-        mask = None if edge_mask is None else edge_mask[active]
-        t_wall = segment_hits(p, q, edge_start[active], edge_end[active], mask)
-        t_exit = _exit_fraction(p, q, bounds[active])
-        wall_first = t_wall <= t_exit
-        t_stop = np.minimum(t_wall, t_exit)
-        stopped = np.isfinite(t_stop)
-        seg_len = h * speed
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t_back = np.where(wall_first, np.maximum(t_stop - COLLISION_BACKOFF / seg_len, 0.0), t_stop)
-        t_final = np.where(stopped, t_back, 1.0)
-        q = p + t_final[:, None] * (q - p)
-        b = bounds[active]
-        q = np.clip(q, b[:, 0:2], b[:, 2:4])  # exact boundary landing despite rounding
-
-        pos[active] = q
-        collided[active] |= stopped & wall_first
-        exited[active] |= stopped & ~wall_first
-        substeps[active] += 1
-        remaining[active] = np.where(stopped, 0.0, rem - h)
-
-        inside = nearest_distance(q, actuators[active]) < params.actuator_radius
-        hit_actuator[active] |= inside
-        remaining[active] = np.where(inside, 0.0, remaining[active])
-
-        active = active[(remaining[active] > 0.0) & (substeps[active] < params.max_substeps)]
-
-    truncated = remaining > 0.0
-    return StepResult(pos, collided, hit_actuator, exited, substeps, truncated)
-
-
-def _exit_fraction(p: FloatArray, q: FloatArray, bounds: FloatArray) -> FloatArray:
-    """Fraction ``t`` of segment ``p q`` at which it leaves the box ``bounds (B, 4)``, else ``inf``."""
-    lo, hi = bounds[:, 0:2], bounds[:, 2:4]
-    d = q - p
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_lo = np.where(q < lo, (lo - p) / d, np.inf)
-        t_hi = np.where(q > hi, (hi - p) / d, np.inf)
-    t = np.minimum(t_lo, t_hi).min(axis=1)
-    return np.where(t <= 1.0, np.maximum(t, 0.0), np.inf)
+    edges = edge_start.shape[1]
+    moved, flags, substeps = kernel.integrate_batch(
+        pos,
+        np.ascontiguousarray(actuators, dtype=np.float64),
+        np.ascontiguousarray(amplitudes, dtype=np.float64),
+        np.ascontiguousarray(bounds, dtype=np.float64),
+        np.ascontiguousarray(edge_start, dtype=np.float64),
+        np.ascontiguousarray(edge_end, dtype=np.float64),
+        np.ones((batch, edges), dtype=bool) if edge_mask is None else edge_mask,
+        np.zeros(batch) if heading is None else heading,
+        np.zeros((batch, 2)) if drift is None else drift,
+        np.ones(batch, dtype=bool) if active is None else active,
+        float(params.dt if duration is None else duration),
+        params.strength,
+        params.max_substep_displacement,
+        params.stiffness_fraction,
+        params.actuator_radius,
+        math.inf if params.max_speed is None else params.max_speed,
+        params.max_substeps,
+        COLLISION_BACKOFF,
+    )
+    return StepResult(moved, flags[:, 0], flags[:, 1], flags[:, 2], substeps, flags[:, 3])

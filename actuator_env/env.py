@@ -13,11 +13,11 @@ from numpy.typing import NDArray
 
 from actuator_env.actions import AmplitudeMode, check_amplitude_mode, to_amplitudes, validate_actions
 from actuator_env.config import build_params, require_finite
-from actuator_env.dynamics import DynamicsParams, NoiseParams, StepResult, integrate
+from actuator_env.batch import NoiseBuffer, ScenarioBatch, advance
+from actuator_env.dynamics import DynamicsParams, NoiseParams, StepResult
 from actuator_env.errors import ConfigError, ScenarioError
 from actuator_env.field import nearest_distance
 from actuator_env.generators import ScenarioGenerator, resolve_scenario
-from actuator_env.geometry import polygon_edges
 from actuator_env.observation import ObservationLayout
 from actuator_env.path_distance import PathDistance
 from actuator_env.rewards import TERM_NAMES, RewardParams
@@ -28,6 +28,7 @@ ObsType = Any
 RESET_OPTION_KEYS = ("scenario",)
 # Seed of the throwaway generator that draws a template scenario to size the spaces.
 TEMPLATE_SEED = 0
+ONE_ROW = np.ones(1, dtype=bool)  # the single environment is a batch of one active row
 
 
 def resolve_noise(noise: object) -> NoiseParams:
@@ -159,6 +160,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
         self.observation_space = self._make_observation_space()
 
+        self._noise_buffer = NoiseBuffer(self.noise, self.dynamics.dt, 1)
         self._set_scenario(template)
         self._renderer: Any = None
         self._trail: list[FloatArray] = []
@@ -182,6 +184,24 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
 
     def _set_scenario(self, scenario: Scenario) -> None:
         """Install ``scenario`` and everything derived from it for the episode."""
+        path = self._path if scenario is getattr(self, "_scenario", None) else self.prepare_scenario(scenario)
+        self._scenario = scenario
+        self._path = path
+        self._arrays = ScenarioBatch.empty(1, self.layout)
+        self._arrays.set_row(0, scenario, path, self.layout)
+        self._noise_buffer.discard(0)
+        self._positions = scenario.start[None].copy()  # (1, 2)
+        self._amplitudes = np.zeros(scenario.num_actuators)
+        distance, self._waypoint = self._arrays.path_to_goal(self._positions, ONE_ROW)
+        self._distance = float(distance[0])
+
+    def prepare_scenario(self, scenario: Scenario) -> PathDistance:
+        """Check that ``scenario`` fits this environment; its shortest-path structure.
+
+        Raises:
+            ScenarioError: it does not fit the observation layout, the start is inside an actuator's
+                radius, or the goal cannot be reached from the start.
+        """
         self.layout.check(scenario)
         nearest = float(nearest_distance(scenario.start[None], scenario.actuators)[0])
         if nearest < self.dynamics.actuator_radius:
@@ -189,19 +209,10 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
                 f"scenario {scenario.name!r}: start {scenario.start.tolist()} lies within "
                 f"dynamics.actuator_radius={self.dynamics.actuator_radius} of an actuator"
             )
-        self._scenario = scenario
-        self._path = PathDistance(scenario)
-        self._actuators = scenario.actuators[None]  # (1, n, 2)
-        self._bounds = np.asarray(scenario.bounds)[None]  # (1, 4)
-        starts, ends = polygon_edges(scenario.obstacles)
-        self._edge_start, self._edge_end = starts[None], ends[None]  # (1, E, 2)
-        self._static = self.layout.static_block(scenario)[None]
-        self._position = scenario.start.copy()
-        self._amplitudes = np.zeros(scenario.num_actuators)
-        distance, self._waypoint = self._path.distance_and_waypoint(self._position[None])
-        if not math.isfinite(float(distance[0])):
+        path = PathDistance(scenario)
+        if not math.isfinite(float(path(scenario.start)[0])):
             raise ScenarioError(f"scenario {scenario.name!r}: the goal cannot be reached from the start")
-        self._distance = float(distance[0])
+        return path
 
     # --- public state ---------------------------------------------------------------------------
     @property
@@ -212,7 +223,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     @property
     def position(self) -> FloatArray:
         """The element's position ``(2,)`` [units] (a copy)."""
-        return self._position.copy()
+        return self._positions[0].copy()
 
     @property
     def amplitudes(self) -> FloatArray:
@@ -235,6 +246,11 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         return self._episode
 
     @property
+    def scenario_source(self) -> ScenarioGenerator:
+        """The generator ``rng -> Scenario`` that draws each episode's scenario."""
+        return self._generator
+
+    @property
     def path_distance(self) -> PathDistance:
         """Obstacle-aware shortest-path distance to the current goal."""
         return self._path
@@ -253,7 +269,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
             if "scenario" in options:
                 self._generator = resolve_scenario(options["scenario"])
         self._set_scenario(self._generator(self.np_random))
-        self._trail = [self._position.copy()] if self.render_mode is not None else []
+        self._trail = [self.position] if self.render_mode is not None else []
         info = self._info(success=self._at_goal(), result=None, clipped=False, terms=None)
         if self.render_mode == "human":
             self.render()
@@ -261,66 +277,47 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
 
     def step(self, action: NDArray[np.float32]) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
         """Hold the amplitudes given by ``action`` for ``dt`` and integrate the element's motion."""
-        heading, drift, clipped = self.prepare_step(action)
-        result = integrate(
-            self._position[None],
-            self._actuators,
-            self._amplitudes[None],
-            self.dynamics,
-            self._bounds,
-            self._edge_start,
-            self._edge_end,
-            heading=heading,
-            drift=drift,
-        )
-        return self.finish_step(result, clipped)
-
-    def prepare_step(self, action: NDArray[np.float32]) -> tuple[FloatArray, FloatArray, bool]:
-        """First half of :meth:`step`: check the action, set the amplitudes, draw this step's noise.
-
-        Returns the heading angle ``(1,)``, the drift ``(1, 2)`` and whether the action was clipped.
-        The vector environment calls this for every sub-environment, integrates all of them in one
-        call, and hands each its row through :meth:`finish_step`.
-        """
         clipped_action, clipped = validate_actions(action, (self.layout.num_actuators,))
         self._amplitudes = to_amplitudes(clipped_action, self.amplitude_mode)
-        heading, drift = self.noise.sample(self.np_random, 1, self.dynamics.dt)
-        return heading, drift, bool(clipped)
-
-    def finish_step(self, result: StepResult, clipped: bool) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
-        """Second half of :meth:`step`: take the integrated motion (one row), score it, observe."""
-        self._position = result.positions[0].copy()
+        heading, drift = self._noise_buffer.take((self.np_random,), ONE_ROW)
+        result = advance(self._arrays, self._positions, self._amplitudes[None], self.dynamics, heading, drift, ONE_ROW)
+        self._positions = result.positions
         previous = self._distance
-        distance, self._waypoint = self._path.distance_and_waypoint(self._position[None])
+        distance, self._waypoint = self._arrays.path_to_goal(self._positions, ONE_ROW)
         self._distance = float(distance[0])
         success = self._at_goal()
         collided = bool(result.collided[0] or result.hit_actuator[0])
         exited = bool(result.exited[0])
-        terms = self.rewards.terms(
-            previous_distance=previous,
-            distance=self._distance,
-            success=success,
-            collided=collided,
-            exited=exited,
-            energy=float(np.sum(np.abs(self._amplitudes))) * self.dynamics.dt,
-        )
+        terms = {
+            name: float(value[0])
+            for name, value in self.rewards.terms(
+                previous_distance=np.array([previous]),
+                distance=distance,
+                success=np.array([success]),
+                collided=np.array([collided]),
+                exited=np.array([exited]),
+                energy=np.abs(self._amplitudes[None]).sum(axis=1) * self.dynamics.dt,
+            ).items()
+        }
         terminated = success or (self.terminate_on_collision and (collided or exited))
         if self.render_mode is not None:
-            self._trail.append(self._position.copy())
+            self._trail.append(self.position)
         if self.render_mode == "human":
             self.render()
-        info = self._info(success=success, result=result, clipped=clipped, terms=terms)
+        info = self._info(success=success, result=result, clipped=bool(clipped), terms=terms)
         return self._observation(), self._reward(terms, info), terminated, False, info
 
     def physics_state(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
         """Position ``(2,)``, actuators ``(n, 2)``, bounds ``(4,)`` and obstacle edges ``(E, 2)`` x 2."""
-        return self._position, self._actuators[0], self._bounds[0], self._edge_start[0], self._edge_end[0]
+        starts, ends = self._path.edges
+        return self._positions[0], self._arrays.actuators[0], self._arrays.bounds[0], starts, ends
 
     def _reward(self, terms: dict[str, float], info: dict[str, Any]) -> float:
         return float(sum(terms.values()))
 
     def _at_goal(self) -> bool:
-        return bool(np.linalg.norm(self._position - self._scenario.goal) <= self.goal_tolerance)
+        gap = self._positions - self._arrays.goals
+        return bool(np.hypot(gap[:, 0], gap[:, 1])[0] <= self.goal_tolerance)
 
     def _info(
         self,
@@ -345,13 +342,9 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         }
 
     def _observation(self) -> ObsType:
+        arrays = self._arrays
         obs = self.layout.encode(
-            self._position[None],
-            self._actuators,
-            self._bounds,
-            self._static,
-            goals=self._scenario.goal[None],
-            waypoints=self._waypoint,
+            self._positions, arrays.actuators, arrays.bounds, arrays.static, goals=arrays.goals, waypoints=self._waypoint
         )
         return obs[0]
 

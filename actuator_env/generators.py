@@ -239,8 +239,13 @@ def _distance_to_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
     return np.where(points_in_any_polygon(points, [polygon]), 0.0, dist)
 
 
+def fixed_scenario(scenario: Scenario) -> ScenarioGenerator:
+    """A generator that returns the same ``scenario`` object at every reset (its derived data is reused)."""
+    return lambda rng: scenario
+
+
 PRESETS: dict[str, Callable[[], ScenarioGenerator]] = {
-    "paper": lambda: lambda rng: paper_scenario(),
+    "paper": lambda: fixed_scenario(paper_scenario()),
     "paper-random": lambda: RandomEndpointsGenerator(paper_scenario()),
     "random": RandomScenarioGenerator,
 }
@@ -253,14 +258,13 @@ def resolve_scenario(source: object) -> ScenarioGenerator:
         ScenarioError: an unknown preset name, or a path that does not hold a valid scenario.
     """
     if isinstance(source, Scenario):
-        return lambda rng: source
+        return fixed_scenario(source)
     if isinstance(source, str) and source in PRESETS:
         return PRESETS[source]()
     if isinstance(source, str | Path):
         path = Path(source)
         if path.suffix.lower() == ".json" or path.exists():
-            fixed = Scenario.from_json(path)
-            return lambda rng: fixed
+            return fixed_scenario(Scenario.from_json(path))
         raise ScenarioError(f"scenario {str(source)!r} is neither a preset {sorted(PRESETS)} nor a JSON file")
     if callable(source):
         return source
@@ -275,6 +279,7 @@ __all__ = [
     "RandomEndpointsGenerator",
     "RandomScenarioGenerator",
     "ScenarioGenerator",
+    "fixed_scenario",
     "paper_scenario",
     "resolve_scenario",
 ]

@@ -12,6 +12,8 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from actuator_env import kernel
+
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
@@ -49,25 +51,21 @@ def segment_hits(
         ``(B,)`` the smallest ``t`` of a proper or touching intersection. Collinear overlaps (moving
         along an edge) do not count as entering the obstacle.
     """
-    p = np.asarray(p, dtype=np.float64)
-    q = np.asarray(q, dtype=np.float64)
+    p = np.atleast_2d(np.asarray(p, dtype=np.float64))
+    q = np.atleast_2d(np.asarray(q, dtype=np.float64))
     a = np.asarray(edge_start, dtype=np.float64)
     b = np.asarray(edge_end, dtype=np.float64)
-    if a.shape[-2] == 0:
-        return np.full(p.shape[0], np.inf)
-    if a.ndim == 2:
-        a, b = a[None], b[None]
-    r = (q - p)[:, None, :]  # (B, 1, 2)
-    s = b - a  # (B|1, E, 2)
-    ap = a - p[:, None, :]  # (B, E, 2)
-    denom = cross2(r, s)  # (B, E)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = cross2(ap, s) / denom
-        u = cross2(ap, r) / denom
-    hit = (denom != 0.0) & (t >= 0.0) & (t <= 1.0) & (u >= 0.0) & (u <= 1.0)
-    if edge_mask is not None:
-        hit &= np.asarray(edge_mask, dtype=bool)
-    return np.asarray(np.min(np.where(hit, t, np.inf), axis=1))
+    batch, edges = p.shape[0], a.shape[-2]
+    mask = np.ones((batch, edges), dtype=bool) if edge_mask is None else np.asarray(edge_mask, dtype=bool)
+    return np.asarray(
+        kernel.first_hits_batch(
+            p,
+            q,
+            np.broadcast_to(a, (batch, edges, 2)),
+            np.broadcast_to(b, (batch, edges, 2)),
+            np.broadcast_to(mask, (batch, edges)),
+        )
+    )
 
 
 def points_in_polygon(points: ArrayLike, polygon: ArrayLike) -> BoolArray:

@@ -58,11 +58,12 @@ class ActuatorNetGoalEnv(ActuatorNetEnv):
         )
 
     def _observation(self) -> dict[str, NDArray[np.float32]]:
-        vector = self.layout.encode(self._position[None], self._actuators, self._bounds, self._static)[0]
+        arrays = self._arrays
+        vector = self.layout.encode(self._positions, arrays.actuators, arrays.bounds, arrays.static)[0]
         return {
             "observation": vector,
-            "achieved_goal": normalize(self._position, self._bounds[0]).astype(np.float32),
-            "desired_goal": normalize(self._scenario.goal, self._bounds[0]).astype(np.float32),
+            "achieved_goal": normalize(self._positions[0], arrays.bounds[0]).astype(np.float32),
+            "desired_goal": normalize(self._scenario.goal, arrays.bounds[0]).astype(np.float32),
         }
 
     def _reward(self, terms: dict[str, float], info: dict[str, Any]) -> float:
@@ -71,7 +72,7 @@ class ActuatorNetGoalEnv(ActuatorNetEnv):
 
     def compute_reward(self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: Any) -> NDArray[np.float64]:
         """Sparse reward ``(...)``: 0 within ``goal_tolerance`` of the desired goal, else -1."""
-        bounds = self._bounds[0]
+        bounds = self._arrays.bounds[0]
         achieved = denormalize(np.asarray(achieved_goal, dtype=np.float64), bounds)
         desired = denormalize(np.asarray(desired_goal, dtype=np.float64), bounds)
         close = np.linalg.norm(achieved - desired, axis=-1) <= self.goal_tolerance

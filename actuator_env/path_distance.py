@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.sparse.csgraph import shortest_path
 
+from actuator_env import kernel
 from actuator_env.geometry import points_in_any_polygon, polygon_edges, segment_hits, signed_area
 from actuator_env.scenario import Scenario
 
@@ -69,6 +70,16 @@ class PathDistance:
         )
         # csgraph treats 0 as "no edge"; an unreachable node comes back as inf, as it should.
 
+    @property
+    def node_to_goal(self) -> FloatArray:
+        """Graph distance ``(V,)`` [units] from each node to the goal (``inf``: unreachable)."""
+        return self._node_to_goal
+
+    @property
+    def edges(self) -> tuple[FloatArray, FloatArray]:
+        """Obstacle edges ``(E, 2)`` start and end points."""
+        return self._edges
+
     def _visible_lengths(self, points: FloatArray) -> FloatArray:
         """``(B, V)`` straight-line lengths from each point to each node, inf where an edge blocks."""
         b, v = points.shape[0], self.nodes.shape[0]
@@ -84,13 +95,27 @@ class PathDistance:
         The waypoint is the goal itself when it is in sight. Unreachable points get ``inf`` and the
         goal as waypoint.
         """
-        pts = np.atleast_2d(np.asarray(points, dtype=np.float64))
-        total = self._visible_lengths(pts) + self._node_to_goal[None, :]
-        best = np.argmin(total, axis=1)
-        dist = total[np.arange(pts.shape[0]), best]
-        waypoint = np.where(np.isfinite(dist)[:, None], self.nodes[best], self.goal[None, :])
-        return dist, waypoint
+        pts = np.ascontiguousarray(np.atleast_2d(np.asarray(points, dtype=np.float64)))
+        batch = pts.shape[0]
+        starts, ends = self._edges
+        dist, best = kernel.path_query_batch(
+            pts,
+            np.broadcast_to(self.nodes, (batch, *self.nodes.shape)),
+            np.broadcast_to(self._node_to_goal, (batch, self._node_to_goal.shape[0])),
+            np.broadcast_to(starts, (batch, *starts.shape)),
+            np.broadcast_to(ends, (batch, *ends.shape)),
+            np.ones((1, starts.shape[0]), dtype=bool).repeat(batch, axis=0),
+            np.ones(batch, dtype=bool),
+        )
+        return dist, waypoints(self.nodes[None], best, self.goal[None])
 
     def __call__(self, points: ArrayLike) -> FloatArray:
         """Distances ``(B,)`` [units] from each point to the goal around the obstacles."""
         return self.distance_and_waypoint(points)[0]
+
+
+def waypoints(nodes: FloatArray, best: NDArray[np.int64], goals: FloatArray) -> FloatArray:
+    """The chosen node ``(B, 2)`` of each row of ``nodes (B|1, V, 2)``; the goal where ``best`` is -1."""
+    rows = np.arange(best.shape[0]) if nodes.shape[0] > 1 else np.zeros(best.shape[0], dtype=np.int64)
+    chosen = nodes[rows, np.maximum(best, 0)]
+    return np.where((best >= 0)[:, None], chosen, goals)

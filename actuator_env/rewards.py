@@ -4,7 +4,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+from numpy.typing import NDArray
+
 from actuator_env.config import check_fields
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
 
 TERM_NAMES = ("progress", "success", "collision", "exit", "energy")  # keys of info["reward_terms"]
 
@@ -38,25 +44,26 @@ class RewardParams:
     def terms(
         self,
         *,
-        previous_distance: float,
-        distance: float,
-        success: bool,
-        collided: bool,
-        exited: bool,
-        energy: float,
-    ) -> dict[str, float]:
-        """The reward terms of one step; the reward is their sum.
+        previous_distance: FloatArray,
+        distance: FloatArray,
+        success: BoolArray,
+        collided: BoolArray,
+        exited: BoolArray,
+        energy: FloatArray,
+    ) -> dict[str, FloatArray]:
+        """The reward terms of one step for ``B`` elements, each ``(B,)``; the reward is their sum.
 
         Args:
-            previous_distance, distance: Shortest-path distance to the goal before and after [units].
-            success, collided, exited: Events of the step.
-            energy: ``sum_i |a_i| * dt`` of the step [amplitude * time].
+            previous_distance, distance: ``(B,)`` shortest-path distance to the goal before and after
+                [units].
+            success, collided, exited: ``(B,)`` events of the step.
+            energy: ``(B,)`` ``sum_i |a_i| * dt`` of the step [amplitude * time].
         """
         values = (
             self.progress_weight * (previous_distance - distance),
-            self.success_bonus if success else 0.0,
-            -self.collision_penalty if collided else 0.0,
-            -self.exit_penalty if exited else 0.0,
+            np.where(success, self.success_bonus, 0.0),
+            np.where(collided, -self.collision_penalty, 0.0),
+            np.where(exited, -self.exit_penalty, 0.0),
             -self.energy_weight * energy,
         )
         return dict(zip(TERM_NAMES, values, strict=True))

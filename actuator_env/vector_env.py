@@ -1,12 +1,17 @@
-"""``ActuatorNetVectorEnv``: N environments whose elements move in one call of the physics kernel.
+"""``ActuatorNetVectorEnv``: N environments stepped by one call of each batched kernel.
 
-Each sub-environment keeps its own scenario, noise stream (``np_random``) and episode bookkeeping
-(an :class:`ActuatorNetEnv` holds them); the integration of all N elements is one batched
-:func:`actuator_env.dynamics.integrate` call, with the obstacle edges padded to a common length and
-masked. Trajectories equal those of N single environments reset with seeds ``seed + i``.
+The N sub-environments live in arrays (:class:`~actuator_env.batch.ScenarioBatch`, positions,
+amplitudes, distances): a step is one integration, one shortest-path query and one observation
+encoding for all of them, with no Python loop over the sub-environments. Python only runs per
+sub-environment at a reset (drawing its scenario) and once every
+:data:`~actuator_env.batch.NOISE_BLOCK` steps (drawing its noise block). Each sub-environment has its
+own scenario and generator, so trajectories equal those of N single environments reset with seeds
+``seed + i``.
 
-Autoreset mode ``NEXT_STEP`` (Gymnasium's default): the step after an episode ends resets that
-sub-environment and returns its first observation, with reward 0 and no termination.
+Autoreset: ``NEXT_STEP`` (Gymnasium's default; the step after an episode ends resets that
+sub-environment and returns its first observation, with reward 0 and no termination) or
+``SAME_STEP`` (the ending step returns the new episode's first observation and puts the last one in
+``info["final_obs"]``, as SB3 expects).
 """
 
 from __future__ import annotations
@@ -14,14 +19,24 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
+from actuator_env.actions import to_amplitudes, validate_actions
+from actuator_env.batch import NoiseBuffer, ScenarioBatch, advance
 from actuator_env.config import require_int
-from actuator_env.dynamics import integrate
-from actuator_env.env import ActuatorNetEnv
-from actuator_env.errors import ActionError, ConfigError
+from actuator_env.env import RESET_OPTION_KEYS, ActuatorNetEnv
+from actuator_env.errors import ConfigError
+from actuator_env.generators import ScenarioGenerator, resolve_scenario
+from actuator_env.path_distance import PathDistance
+from actuator_env.rewards import TERM_NAMES
+from actuator_env.scenario import Scenario
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
 
 
 class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
@@ -30,24 +45,77 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
     Args:
         num_envs: Number of sub-environments.
         max_episode_steps: Steps after which a sub-environment's episode is truncated (``None``: never).
+        autoreset_mode: ``AutoresetMode.NEXT_STEP`` (default) or ``AutoresetMode.SAME_STEP``, or their
+            names.
         **kwargs: Arguments of :class:`ActuatorNetEnv` (``scenario``, ``noise``, ...), shared by all.
+
+    Info: arrays ``(N,)`` under the keys of :class:`ActuatorNetEnv`'s info (``reward_terms`` a dict
+    of arrays), each with its Gymnasium ``_key`` mask; with ``SAME_STEP``, ``final_obs`` and
+    ``final_info`` for the sub-environments whose episode ended.
     """
 
     metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}  # noqa: RUF012
 
-    def __init__(self, num_envs: int, max_episode_steps: int | None = None, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        num_envs: int,
+        max_episode_steps: int | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        **kwargs: Any,
+    ) -> None:
         self.num_envs = require_int("num_envs", num_envs, minimum=1)
+        if max_episode_steps is not None:
+            require_int("max_episode_steps", max_episode_steps, minimum=1)
         if kwargs.get("render_mode") is not None:
             raise ConfigError("ActuatorNetVectorEnv does not render; make single environments to render")
-        self.envs = [ActuatorNetEnv(**kwargs) for _ in range(self.num_envs)]
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            mode = None
+        if mode not in AUTORESET_MODES:
+            names = [m.value for m in AUTORESET_MODES]
+            raise ConfigError(f"autoreset_mode must be one of {names}, got {autoreset_mode!r}")
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
+        self.autoreset_mode = mode
+        # The template validates the arguments once and checks every scenario drawn later.
+        self.template = ActuatorNetEnv(**kwargs)
         self.max_episode_steps = max_episode_steps
-        first = self.envs[0]
-        self.single_observation_space = first.observation_space
-        self.single_action_space = first.action_space
-        self.observation_space = batch_space(first.observation_space, self.num_envs)
-        self.action_space = batch_space(first.action_space, self.num_envs)
-        self._elapsed = np.zeros(self.num_envs, dtype=np.int64)
-        self._needs_reset = np.zeros(self.num_envs, dtype=bool)
+        self.single_observation_space = self.template.observation_space
+        self.single_action_space = self.template.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+
+        n, count = self.template.layout.num_actuators, self.num_envs
+        self._sources: list[ScenarioGenerator] = [self.template.scenario_source] * count
+        self._generators: list[np.random.Generator] = [seeding.np_random()[0] for _ in range(count)]
+        self._scenarios: list[Scenario | None] = [None] * count
+        self._paths: list[PathDistance | None] = [None] * count
+        self._arrays = ScenarioBatch.empty(count, self.template.layout)
+        self._noise = NoiseBuffer(self.template.noise, self.template.dt, count)
+        self._positions = np.zeros((count, 2))
+        self._amplitudes = np.zeros((count, n))
+        self._distances = np.zeros(count)
+        self._waypoints = np.zeros((count, 2))
+        self._elapsed = np.zeros(count, dtype=np.int64)
+        self._needs_reset = np.zeros(count, dtype=bool)
+        self._all = np.ones(count, dtype=bool)
+
+    @property
+    def np_random_generators(self) -> list[np.random.Generator]:
+        """Each sub-environment's generator (scenario draws and noise)."""
+        return self._generators
+
+    @property
+    def positions(self) -> FloatArray:
+        """Element positions ``(N, 2)`` [units] (a copy)."""
+        return self._positions.copy()
+
+    def scenario(self, index: int) -> Scenario:
+        """The current scenario of sub-environment ``index``."""
+        scenario = self._scenarios[index]
+        if scenario is None:
+            raise ConfigError("ActuatorNetVectorEnv: call reset() before asking for a scenario")
+        return scenario
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -60,68 +128,136 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
             seeds = [seed + i for i in range(self.num_envs)]
         else:
             seeds = list(seed)
-        infos: dict[str, Any] = {}
-        observations = []
-        for i, (env, s) in enumerate(zip(self.envs, seeds, strict=True)):
-            obs, info = env.reset(seed=s, options=options)
-            observations.append(obs)
-            infos = self._add_info(infos, info, i)
-        self._elapsed[:] = 0
+            if len(seeds) != self.num_envs:
+                raise ConfigError(f"reset: seed must be an int or a list of {self.num_envs} seeds, got {len(seeds)}")
+        if options:
+            unknown = sorted(set(options) - set(RESET_OPTION_KEYS))
+            if unknown:
+                raise ConfigError(f"reset options: unknown key(s) {unknown}; valid keys are {list(RESET_OPTION_KEYS)}")
+            if "scenario" in options:
+                self._sources = [resolve_scenario(options["scenario"])] * self.num_envs
+        for i, s in enumerate(seeds):
+            if s is not None:
+                self._generators[i] = seeding.np_random(s)[0]
+            self._reset_row(i)
         self._needs_reset[:] = False
-        return np.stack(observations), infos
+        return self._observations(), self._infos(self._all, None, None, np.zeros(self.num_envs, dtype=bool))
+
+    def _reset_row(self, i: int) -> None:
+        """Start a new episode in sub-environment ``i``: draw its scenario from its own generator."""
+        scenario = self._sources[i](self._generators[i])
+        path = self._paths[i]
+        if scenario is not self._scenarios[i] or path is None:
+            path = self.template.prepare_scenario(scenario)
+            self._arrays.set_row(i, scenario, path, self.template.layout)
+        self._scenarios[i], self._paths[i] = scenario, path
+        self._noise.discard(i)
+        self._positions[i] = scenario.start
+        self._amplitudes[i] = 0.0
+        self._elapsed[i] = 0
+        distance, waypoint = path.distance_and_waypoint(scenario.start)
+        self._distances[i], self._waypoints[i] = distance[0], waypoint[0]
 
     def step(
         self, actions: NDArray[np.float32]
-    ) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]:
+    ) -> tuple[NDArray[np.float32], FloatArray, BoolArray, BoolArray, dict[str, Any]]:
         """Step all sub-environments: one batched integration for those not being reset."""
-        actions = np.asarray(actions)
-        if actions.shape != self.action_space.shape:
-            raise ActionError(f"actions must have shape {self.action_space.shape}, got shape {actions.shape}")
-        moving = np.flatnonzero(~self._needs_reset)
-        noise = {int(i): self.envs[i].prepare_step(actions[i]) for i in moving}
-        results = self._integrate(moving, noise)
-        observations: list[Any] = [None] * self.num_envs
-        rewards = np.zeros(self.num_envs)
-        terminations = np.zeros(self.num_envs, dtype=bool)
-        truncations = np.zeros(self.num_envs, dtype=bool)
-        infos: dict[str, Any] = {}
-        for i, env in enumerate(self.envs):
-            if self._needs_reset[i]:
-                observations[i], info = env.reset()
-                self._elapsed[i] = 0
-                self._needs_reset[i] = False
-            else:
-                obs, reward, terminated, _, info = env.finish_step(results[i], noise[i][2])
-                self._elapsed[i] += 1
-                truncated = self.max_episode_steps is not None and self._elapsed[i] >= self.max_episode_steps
-                observations[i], rewards[i] = obs, reward
-                terminations[i], truncations[i] = terminated, truncated and not terminated
-                self._needs_reset[i] = terminated or truncated
-            infos = self._add_info(infos, info, i)
-        return np.stack(observations), rewards, terminations, truncations, infos
-
-    def _integrate(self, moving: NDArray[np.int64], noise: dict[int, tuple[Any, Any, bool]]) -> dict[int, Any]:
-        """One :func:`integrate` call for the sub-environments ``moving``; results by index."""
-        if moving.size == 0:
-            return {}
-        states = [self.envs[i].physics_state() for i in moving]
-        edges = max(state[3].shape[0] for state in states)
-        starts = np.zeros((moving.size, edges, 2))
-        ends = np.zeros((moving.size, edges, 2))
-        mask = np.zeros((moving.size, edges), dtype=bool)
-        for row, state in enumerate(states):
-            count = state[3].shape[0]
-            starts[row, :count], ends[row, :count], mask[row, :count] = state[3], state[4], True
-        result = integrate(
-            np.stack([state[0] for state in states]),
-            np.stack([state[1] for state in states]),
-            np.stack([self.envs[i].amplitudes for i in moving]),
-            self.envs[0].dynamics,
-            np.stack([state[2] for state in states]),
-            starts,
-            ends,
-            edge_mask=mask,
-            heading=np.concatenate([noise[int(i)][0] for i in moving]),
-            drift=np.concatenate([noise[int(i)][1] for i in moving]),
+        clipped_actions, clipped = validate_actions(actions, self.action_space.shape or (), "actions")
+        template = self.template
+        moving = ~self._needs_reset
+        resetting = np.flatnonzero(self._needs_reset)
+        self._amplitudes = np.where(
+            moving[:, None], to_amplitudes(clipped_actions, template.amplitude_mode), self._amplitudes
         )
-        return {int(i): result.row(row) for row, i in enumerate(moving)}
+        heading, drift = self._noise.take(self._generators, moving)
+        result = advance(self._arrays, self._positions, self._amplitudes, template.dynamics, heading, drift, moving)
+        self._positions = result.positions
+        previous = self._distances.copy()
+        distance, waypoint = self._arrays.path_to_goal(self._positions, moving)
+        self._distances = np.where(moving, distance, self._distances)
+        self._waypoints = np.where(moving[:, None], waypoint, self._waypoints)
+
+        success = moving & self._at_goal()
+        hit = result.collided | result.hit_actuator
+        terms = template.rewards.terms(
+            previous_distance=previous,
+            distance=self._distances,
+            success=success,
+            collided=hit,
+            exited=result.exited,
+            energy=np.abs(self._amplitudes).sum(axis=1) * template.dt,
+        )
+        rewards = np.where(moving, sum(terms.values()), 0.0)
+        terminated = moving & (success | (template.terminate_on_collision & (hit | result.exited)))
+        self._elapsed += moving
+        truncated = np.zeros(self.num_envs, dtype=bool)
+        if self.max_episode_steps is not None:
+            truncated = moving & ~terminated & (self._elapsed >= self.max_episode_steps)
+        infos = self._infos(moving, result, terms, clipped & moving)
+
+        for i in resetting:  # NEXT_STEP: these rows ignore the action and start a new episode
+            self._reset_row(int(i))
+        done = terminated | truncated
+        if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
+            infos["final_obs"] = np.array([None] * self.num_envs, dtype=object)
+            final = self._observations()
+            for i in np.flatnonzero(done):
+                infos["final_obs"][i] = final[i]
+                self._reset_row(int(i))
+            infos["_final_obs"] = done.copy()
+            infos["final_info"] = {key: value for key, value in infos.items() if key not in ("final_obs", "_final_obs")}
+            infos["_final_info"] = done.copy()
+            done = np.zeros(self.num_envs, dtype=bool)
+        self._needs_reset = done
+        if resetting.size and self.autoreset_mode == AutoresetMode.NEXT_STEP:
+            infos = self._merge_reset_infos(infos, resetting)
+        return self._observations(), rewards, terminated, truncated, infos
+
+    def _at_goal(self) -> BoolArray:
+        gap = self._positions - self._arrays.goals
+        return np.asarray(np.hypot(gap[:, 0], gap[:, 1]) <= self.template.goal_tolerance)
+
+    def _observations(self) -> NDArray[np.float32]:
+        arrays = self._arrays
+        return self.template.layout.encode(
+            self._positions, arrays.actuators, arrays.bounds, arrays.static, goals=arrays.goals, waypoints=self._waypoints
+        )
+
+    def _infos(
+        self,
+        moving: BoolArray,
+        result: Any,
+        terms: dict[str, FloatArray] | None,
+        clipped: BoolArray,
+    ) -> dict[str, Any]:
+        """The step's info arrays; rows that did not move report a fresh episode's values."""
+        count = self.num_envs
+        zeros = np.zeros(count)
+        false = np.zeros(count, dtype=bool)
+
+        def moved(values: NDArray[Any] | None, empty: NDArray[Any]) -> NDArray[Any]:
+            return empty.copy() if values is None else np.where(moving, values, empty)
+
+        reward_terms = {name: moved(None if terms is None else terms[name], zeros) for name in TERM_NAMES}
+        info: dict[str, Any] = {
+            "is_success": self._at_goal(),
+            "distance": self._distances.copy(),
+            "reward_terms": {**reward_terms, **{f"_{name}": self._all.copy() for name in TERM_NAMES}},
+            "collision": moved(None if result is None else result.collided, false),
+            "hit_actuator": moved(None if result is None else result.hit_actuator, false),
+            "exited": moved(None if result is None else result.exited, false),
+            "substeps": moved(None if result is None else result.substeps, np.zeros(count, dtype=np.int64)),
+            "integration_truncated": moved(None if result is None else result.truncated, false),
+            "action_clipped": clipped.copy(),
+            "amplitudes": self._amplitudes.copy(),
+        }
+        for key in list(info):
+            info[f"_{key}"] = self._all.copy()
+        return info
+
+    def _merge_reset_infos(self, infos: dict[str, Any], rows: NDArray[np.int64]) -> dict[str, Any]:
+        """Overwrite ``rows``' success and distance with their new episode's values (NEXT_STEP)."""
+        infos["is_success"][rows] = self._at_goal()[rows]
+        infos["distance"][rows] = self._distances[rows]
+        infos["amplitudes"][rows] = 0.0
+        return infos

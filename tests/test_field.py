@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from actuator_env.field import flow_terms, gradient, hessian, nearest_distance, potential, stiffness_bound
+from actuator_env.field import gradient, hessian, nearest_distance, potential, stiffness_bound
 
 K = 13_500.0
 
@@ -94,12 +94,20 @@ def test_batched_layouts_match_one_layout_per_call() -> None:
         np.testing.assert_array_equal(batched[b], gradient(points[b : b + 1], layouts[b], amplitudes[b], K)[0])
 
 
-def test_flow_terms_agree_with_separate_functions() -> None:
-    actuators, points, amplitudes = _random_case(4)
-    grad, stiffness, nearest = flow_terms(points, actuators, amplitudes, K)
-    np.testing.assert_allclose(grad, gradient(points, actuators, amplitudes, K), rtol=1e-14)
-    np.testing.assert_allclose(stiffness, stiffness_bound(points, actuators, amplitudes, K), rtol=1e-14)
-    np.testing.assert_allclose(nearest, nearest_distance(points, actuators), rtol=1e-14)
+def test_an_actuator_that_is_off_adds_nothing_even_at_its_position() -> None:
+    actuators = np.array([[10.0, 10.0], [40.0, 10.0]])
+    point = np.array([[10.0, 10.0]])  # on the first actuator, which is off
+    amplitudes = np.array([0.0, 0.5])
+    np.testing.assert_allclose(gradient(point, actuators, amplitudes, K), [[2 * K * 0.5 / 30.0**3, 0.0]], rtol=1e-14)
+    assert potential(point, actuators, amplitudes, K)[0] == pytest.approx(K * 0.5 / 900.0, rel=1e-14)
+    # An actuator that is on is singular at its own position.
+    assert potential(point, actuators, np.array([1.0, 0.5]), K)[0] == np.inf
+
+
+def test_nearest_distance_is_the_euclidean_minimum() -> None:
+    actuators, points, _ = _random_case(6)
+    expected = np.min(np.linalg.norm(points[:, None, :] - actuators[None], axis=2), axis=1)
+    np.testing.assert_allclose(nearest_distance(points, actuators), expected, rtol=1e-14)
 
 
 def test_stiffness_bound_bounds_the_hessian_norm() -> None:

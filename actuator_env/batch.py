@@ -1,0 +1,191 @@
+"""Array state shared by the single and the vector environment: B scenarios, their noise, one step.
+
+The single environment is a batch of one; the vector environment a batch of N. Both keep their
+scenarios in a :class:`ScenarioBatch` (every per-scenario array padded to a common size, rows
+rewritten at reset), draw their noise through a :class:`NoiseBuffer`, and move their elements with
+:func:`advance`, so the two run exactly the same arithmetic.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from actuator_env import kernel
+from actuator_env.dynamics import DynamicsParams, NoiseParams, StepResult, integrate
+from actuator_env.observation import ObservationLayout
+from actuator_env.path_distance import PathDistance, waypoints
+from actuator_env.scenario import Scenario
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+# Steps of noise drawn from a sub-environment's generator at once. Blocks keep the number of
+# generator calls per step small for large batches; an episode's first step starts a fresh block,
+# so a seeded reset always gives the same episode.
+NOISE_BLOCK = 64
+
+
+def _grown(array: FloatArray | BoolArray, axis: int, size: int, fill: float) -> FloatArray | BoolArray:
+    """``array`` padded with ``fill`` along ``axis`` to ``size`` (unchanged when already that long)."""
+    extra = size - array.shape[axis]
+    if extra <= 0:
+        return array
+    shape = list(array.shape)
+    shape[axis] = extra
+    return np.concatenate([array, np.full(shape, fill, dtype=array.dtype)], axis=axis)
+
+
+@dataclass
+class ScenarioBatch:
+    """Per-row arrays of ``B`` scenarios with ``n`` actuators each, padded to common sizes.
+
+    Attributes:
+        actuators: ``(B, n, 2)`` [units].
+        bounds: ``(B, 4)`` ``(xmin, ymin, xmax, ymax)``.
+        goals: ``(B, 2)`` [units].
+        edge_start, edge_end: ``(B, E, 2)`` obstacle edges; ``edge_mask (B, E)`` False for padding.
+        nodes: ``(B, V, 2)`` visibility-graph nodes; ``node_to_goal (B, V)`` their distance to the goal
+            [units], ``inf`` for padding.
+        static: ``(B, S)`` the obstacle block of the observation.
+    """
+
+    actuators: FloatArray
+    bounds: FloatArray
+    goals: FloatArray
+    edge_start: FloatArray
+    edge_end: FloatArray
+    edge_mask: BoolArray
+    nodes: FloatArray
+    node_to_goal: FloatArray
+    static: FloatArray
+
+    @classmethod
+    def empty(cls, batch: int, layout: ObservationLayout) -> ScenarioBatch:
+        """A batch of ``batch`` rows with no edges and no nodes yet, to be filled by :meth:`set_row`."""
+        n = layout.num_actuators
+        static_size = layout.max_obstacles * (2 * layout.max_vertices + 1)
+        return cls(
+            actuators=np.zeros((batch, n, 2)),
+            bounds=np.zeros((batch, 4)),
+            goals=np.zeros((batch, 2)),
+            edge_start=np.zeros((batch, 0, 2)),
+            edge_end=np.zeros((batch, 0, 2)),
+            edge_mask=np.zeros((batch, 0), dtype=bool),
+            nodes=np.zeros((batch, 0, 2)),
+            node_to_goal=np.zeros((batch, 0)),
+            static=np.zeros((batch, static_size)),
+        )
+
+    @property
+    def size(self) -> int:
+        """Number of rows ``B``."""
+        return int(self.actuators.shape[0])
+
+    def set_row(self, row: int, scenario: Scenario, path: PathDistance, layout: ObservationLayout) -> None:
+        """Write ``scenario`` (already checked against ``layout``) into ``row``; padding grows as needed."""
+        starts, ends = path.edges
+        edges, nodes = starts.shape[0], path.nodes.shape[0]
+        self.edge_start = np.asarray(_grown(self.edge_start, 1, edges, 0.0))
+        self.edge_end = np.asarray(_grown(self.edge_end, 1, edges, 0.0))
+        self.edge_mask = np.asarray(_grown(self.edge_mask, 1, edges, False))
+        self.nodes = np.asarray(_grown(self.nodes, 1, nodes, 0.0))
+        self.node_to_goal = np.asarray(_grown(self.node_to_goal, 1, nodes, np.inf))
+        self.actuators[row] = scenario.actuators
+        self.bounds[row] = scenario.bounds
+        self.goals[row] = path.goal
+        self.edge_start[row] = 0.0
+        self.edge_end[row] = 0.0
+        self.edge_mask[row] = False
+        self.edge_start[row, :edges], self.edge_end[row, :edges], self.edge_mask[row, :edges] = starts, ends, True
+        self.nodes[row] = 0.0
+        self.node_to_goal[row] = np.inf
+        self.nodes[row, :nodes], self.node_to_goal[row, :nodes] = path.nodes, path.node_to_goal
+        self.static[row] = layout.static_block(scenario)
+
+    def path_to_goal(self, positions: FloatArray, active: BoolArray) -> tuple[FloatArray, FloatArray]:
+        """Shortest-path distance ``(B,)`` to each row's goal and the first waypoint ``(B, 2)``.
+
+        Rows that are not ``active`` get ``inf`` and their goal.
+        """
+        dist, best = kernel.path_query_batch(
+            positions, self.nodes, self.node_to_goal, self.edge_start, self.edge_end, self.edge_mask, active
+        )
+        return dist, waypoints(self.nodes, best, self.goals)
+
+
+def advance(
+    scenarios: ScenarioBatch,
+    positions: FloatArray,
+    amplitudes: FloatArray,
+    params: DynamicsParams,
+    heading: FloatArray,
+    drift: FloatArray,
+    active: BoolArray,
+) -> StepResult:
+    """Integrate one step of ``params.dt`` for the ``active`` rows (the pure step of the dynamics).
+
+    Args:
+        scenarios: The rows' layouts, bounds and obstacles.
+        positions: ``(B, 2)`` [units].
+        amplitudes: ``(B, n)`` held over the step.
+        params: Dynamics constants.
+        heading, drift: ``(B,)`` [rad] and ``(B, 2)`` [units/time] noise of this step.
+        active: ``(B,)`` rows to move; the others keep their positions.
+    """
+    return integrate(
+        positions,
+        scenarios.actuators,
+        amplitudes,
+        params,
+        scenarios.bounds,
+        scenarios.edge_start,
+        scenarios.edge_end,
+        scenarios.edge_mask,
+        heading,
+        drift,
+        active=active,
+    )
+
+
+class NoiseBuffer:
+    """Per-row blocks of noise drawn from each row's own generator, :data:`NOISE_BLOCK` steps at a time.
+
+    Args:
+        noise: The noise levels.
+        dt: Step length [time] (the drift's variance depends on it).
+        batch: Number of rows ``B``.
+    """
+
+    def __init__(self, noise: NoiseParams, dt: float, batch: int) -> None:
+        self.noise = noise
+        self.dt = dt
+        self._heading = np.zeros((batch, NOISE_BLOCK))
+        self._drift = np.zeros((batch, NOISE_BLOCK, 2))
+        self._cursor = np.full(batch, NOISE_BLOCK, dtype=np.int64)
+        self._rows = np.arange(batch)
+
+    def discard(self, row: int) -> None:
+        """Drop ``row``'s unused noise (at a reset), so its next step draws a fresh block."""
+        self._cursor[row] = NOISE_BLOCK
+
+    def take(self, generators: Sequence[np.random.Generator], active: BoolArray) -> tuple[FloatArray, FloatArray]:
+        """This step's heading ``(B,)`` and drift ``(B, 2)``; zero for inactive rows.
+
+        Args:
+            generators: Row ``i`` draws from ``generators[i]`` when its block is used up.
+            active: ``(B,)`` rows that step.
+        """
+        if self.noise.is_deterministic:
+            return np.zeros(self._rows.size), np.zeros((self._rows.size, 2))
+        for row in np.flatnonzero(active & (self._cursor >= NOISE_BLOCK)):
+            self._heading[row], self._drift[row] = self.noise.sample(generators[row], NOISE_BLOCK, self.dt)
+            self._cursor[row] = 0
+        cursor = np.minimum(self._cursor, NOISE_BLOCK - 1)
+        heading = np.where(active, self._heading[self._rows, cursor], 0.0)
+        drift = np.where(active[:, None], self._drift[self._rows, cursor], 0.0)
+        self._cursor += active
+        return heading, drift
