@@ -106,6 +106,12 @@ class ScenarioBatch:
         self.nodes[row, :nodes], self.node_to_goal[row, :nodes] = path.nodes, path.node_to_goal
         self.static[row] = layout.static_block(scenario)
 
+    def observe(self, layout: ObservationLayout, positions: FloatArray, waypoints: FloatArray) -> NDArray[np.float32]:
+        """Observation vectors ``(B, layout.size)`` of elements at ``positions (B, 2)``."""
+        goals = self.goals if layout.include_goal else None
+        path = waypoints if layout.include_goal else None
+        return layout.encode(positions, self.actuators, self.bounds, self.static, goals=goals, waypoints=path)
+
     def path_to_goal(self, positions: FloatArray, active: BoolArray) -> tuple[FloatArray, FloatArray]:
         """Shortest-path distance ``(B,)`` to each row's goal and the first waypoint ``(B, 2)``.
 
@@ -173,19 +179,19 @@ class NoiseBuffer:
         self._cursor[row] = NOISE_BLOCK
 
     def take(self, generators: Sequence[np.random.Generator], active: BoolArray) -> tuple[FloatArray, FloatArray]:
-        """This step's heading ``(B,)`` and drift ``(B, 2)``; zero for inactive rows.
+        """This step's heading ``(B,)`` and drift ``(B, 2)``; the values of inactive rows are unspecified.
 
         Args:
             generators: Row ``i`` draws from ``generators[i]`` when its block is used up.
-            active: ``(B,)`` rows that step.
+            active: ``(B,)`` rows that step (only they use up noise).
         """
         if self.noise.is_deterministic:
-            return np.zeros(self._rows.size), np.zeros((self._rows.size, 2))
-        for row in np.flatnonzero(active & (self._cursor >= NOISE_BLOCK)):
-            self._heading[row], self._drift[row] = self.noise.sample(generators[row], NOISE_BLOCK, self.dt)
-            self._cursor[row] = 0
+            return self._heading[:, 0], self._drift[:, 0]  # zeros: nothing is ever drawn
+        refill = active & (self._cursor >= NOISE_BLOCK)
+        if refill.any():
+            for row in np.flatnonzero(refill):
+                self._heading[row], self._drift[row] = self.noise.sample(generators[int(row)], NOISE_BLOCK, self.dt)
+                self._cursor[row] = 0
         cursor = np.minimum(self._cursor, NOISE_BLOCK - 1)
-        heading = np.where(active, self._heading[self._rows, cursor], 0.0)
-        drift = np.where(active[:, None], self._drift[self._rows, cursor], 0.0)
         self._cursor += active
-        return heading, drift
+        return self._heading[self._rows, cursor], self._drift[self._rows, cursor]

@@ -12,8 +12,8 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from actuator_env.actions import AmplitudeMode, check_amplitude_mode, to_amplitudes, validate_actions
-from actuator_env.config import build_params, require_finite
 from actuator_env.batch import NoiseBuffer, ScenarioBatch, advance
+from actuator_env.config import build_params, require_finite
 from actuator_env.dynamics import DynamicsParams, NoiseParams, StepResult
 from actuator_env.errors import ConfigError, ScenarioError
 from actuator_env.field import nearest_distance
@@ -184,7 +184,9 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
 
     def _set_scenario(self, scenario: Scenario) -> None:
         """Install ``scenario`` and everything derived from it for the episode."""
-        path = self._path if scenario is getattr(self, "_scenario", None) else self.prepare_scenario(scenario)
+        previous: tuple[Scenario, PathDistance] | None = getattr(self, "_prepared", None)
+        path = previous[1] if previous is not None and previous[0] is scenario else self.prepare_scenario(scenario)
+        self._prepared = (scenario, path)  # a fixed scenario is prepared once
         self._scenario = scenario
         self._path = path
         self._arrays = ScenarioBatch.empty(1, self.layout)
@@ -223,7 +225,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     @property
     def position(self) -> FloatArray:
         """The element's position ``(2,)`` [units] (a copy)."""
-        return self._positions[0].copy()
+        return np.array(self._positions[0])
 
     @property
     def amplitudes(self) -> FloatArray:
@@ -342,11 +344,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         }
 
     def _observation(self) -> ObsType:
-        arrays = self._arrays
-        obs = self.layout.encode(
-            self._positions, arrays.actuators, arrays.bounds, arrays.static, goals=arrays.goals, waypoints=self._waypoint
-        )
-        return obs[0]
+        return self._arrays.observe(self.layout, self._positions, self._waypoint)[0]
 
     # --- rendering ------------------------------------------------------------------------------
     def render(self) -> NDArray[np.uint8] | None:

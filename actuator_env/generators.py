@@ -6,6 +6,7 @@ A generator is a callable ``generator(rng) -> Scenario``. The environment calls 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -179,10 +180,15 @@ def sample_endpoints(
     obstacles: Sequence[np.ndarray],
     clearance: float,
     min_distance: float,
+    hull: Delaunay | None = None,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """A start and a goal inside the actuators' convex hull, ``clearance`` away from actuators and
-    obstacles and at least ``min_distance`` apart; ``None`` if this attempt found none."""
-    hull = Delaunay(actuators)
+    obstacles and at least ``min_distance`` apart; ``None`` if this attempt found none.
+
+    The start is the first valid candidate point, the goal the first later one far enough from it.
+    ``hull`` is the actuators' Delaunay triangulation, when the caller has it already.
+    """
+    hull = Delaunay(actuators) if hull is None else hull
     lo, hi = actuators.min(axis=0), actuators.max(axis=0)
     samples = rng.uniform(lo, hi, size=(ENDPOINT_CANDIDATES, 2))
     ok = hull.find_simplex(samples) >= 0
@@ -191,9 +197,12 @@ def sample_endpoints(
     for poly in obstacles:
         ok &= _distance_to_polygon(samples, poly) >= clearance
     candidates = samples[ok]
-    if candidates.shape[0] < 2 or np.linalg.norm(candidates[1] - candidates[0]) < min_distance:
+    if candidates.shape[0] < 2:
         return None
-    return candidates[0], candidates[1]
+    far = np.flatnonzero(np.linalg.norm(candidates[1:] - candidates[0], axis=1) >= min_distance)
+    if far.size == 0:
+        return None
+    return candidates[0], candidates[1 + far[0]]
 
 
 @dataclass(frozen=True)
@@ -212,12 +221,18 @@ class RandomEndpointsGenerator:
     min_start_goal_distance: float = 40.0
     max_attempts: int = 1_000
 
+    @functools.cached_property
+    def hull(self) -> Delaunay:
+        """Delaunay triangulation of the layout's actuators (its convex hull holds start and goal)."""
+        return Delaunay(self.layout.actuators)
+
     def __call__(self, rng: np.random.Generator) -> Scenario:
         """Draw a start and a goal for the layout."""
         for _ in range(self.max_attempts):
             endpoints = sample_endpoints(
-                rng, self.layout.actuators, self.layout.obstacles, self.clearance, self.min_start_goal_distance
-            )
+                rng, self.layout.actuators, self.layout.obstacles, self.clearance, self.min_start_goal_distance,
+                self.hull,
+            )  # fmt: skip
             if endpoints is None:
                 continue
             scenario = self.layout.replace(start=endpoints[0], goal=endpoints[1])

@@ -59,7 +59,7 @@ class ActuatorNetGoalEnv(ActuatorNetEnv):
 
     def _observation(self) -> dict[str, NDArray[np.float32]]:
         arrays = self._arrays
-        vector = self.layout.encode(self._positions, arrays.actuators, arrays.bounds, arrays.static)[0]
+        vector = arrays.observe(self.layout, self._positions, self._waypoint)[0]
         return {
             "observation": vector,
             "achieved_goal": normalize(self._positions[0], arrays.bounds[0]).astype(np.float32),

@@ -6,7 +6,8 @@ Every quantity of the model is computed here exactly once, per point, inside loo
   stiffness bound, nearest actuator);
 - :func:`integrate_batch` steps ``B`` elements with adaptive Euler substeps (paper Eq. 3);
 - :func:`first_hits_batch` intersects segments with obstacle edges;
-- :func:`path_query_batch` finds the obstacle-aware shortest-path distance to the goal;
+- :func:`path_query_batch` and :func:`dense_dijkstra` give the obstacle-aware shortest-path distance
+  to the goal;
 - :func:`descend_batch` follows the noise-free descent of a cage field (capture regions).
 
 :mod:`actuator_env.field`, :mod:`actuator_env.dynamics`, :mod:`actuator_env.geometry`,
@@ -272,6 +273,33 @@ def path_query_batch(
             dist[b] = total
             best[b] = v
     return dist, best
+
+
+@jit
+def dense_dijkstra(weights: Any, source: int) -> Any:
+    """Shortest-path lengths ``(V,)`` from ``source`` in a dense graph ``weights (V, V)`` (``inf``: no edge).
+
+    O(V^2) Dijkstra: the visibility graphs here have tens of nodes, where this beats a sparse solver.
+    """
+    count = weights.shape[0]
+    dist = np.full(count, math.inf)
+    done = np.zeros(count, dtype=np.bool_)
+    dist[source] = 0.0
+    for _ in range(count):
+        u = -1
+        best = math.inf
+        for v in range(count):
+            if not done[v] and dist[v] < best:
+                best = dist[v]
+                u = v
+        if u < 0:
+            break  # the rest is unreachable
+        done[u] = True
+        for v in range(count):
+            candidate = best + weights[u, v]
+            if candidate < dist[v]:
+                dist[v] = candidate
+    return dist
 
 
 @jit

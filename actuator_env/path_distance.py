@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.sparse.csgraph import shortest_path
 
 from actuator_env import kernel
 from actuator_env.geometry import points_in_any_polygon, polygon_edges, segment_hits, signed_area
@@ -64,11 +63,8 @@ class PathDistance:
             & ~points_in_any_polygon(corners, scenario.obstacles)
         )
         self.nodes = np.concatenate([corners[keep], self.goal[None, :]])  # (V, 2); goal last
-        pairwise = self._visible_lengths(self.nodes)  # (V, V)
-        self._node_to_goal = shortest_path(
-            np.where(np.isfinite(pairwise), pairwise, 0.0), method="D", directed=False, indices=-1
-        )
-        # csgraph treats 0 as "no edge"; an unreachable node comes back as inf, as it should.
+        pairwise = self._visible_lengths(self.nodes)  # (V, V), inf where blocked
+        self._node_to_goal = np.asarray(kernel.dense_dijkstra(pairwise, self.nodes.shape[0] - 1))
 
     @property
     def node_to_goal(self) -> FloatArray:

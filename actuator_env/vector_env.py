@@ -89,7 +89,7 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         self._sources: list[ScenarioGenerator] = [self.template.scenario_source] * count
         self._generators: list[np.random.Generator] = [seeding.np_random()[0] for _ in range(count)]
         self._scenarios: list[Scenario | None] = [None] * count
-        self._paths: list[PathDistance | None] = [None] * count
+        self._last_prepared: tuple[Scenario | None, PathDistance | None] = (None, None)
         self._arrays = ScenarioBatch.empty(count, self.template.layout)
         self._noise = NoiseBuffer(self.template.noise, self.template.dt, count)
         self._positions = np.zeros((count, 2))
@@ -139,24 +139,29 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         for i, s in enumerate(seeds):
             if s is not None:
                 self._generators[i] = seeding.np_random(s)[0]
-            self._reset_row(i)
+        self._reset_rows(np.arange(self.num_envs))
         self._needs_reset[:] = False
         return self._observations(), self._infos(self._all, None, None, np.zeros(self.num_envs, dtype=bool))
 
-    def _reset_row(self, i: int) -> None:
-        """Start a new episode in sub-environment ``i``: draw its scenario from its own generator."""
-        scenario = self._sources[i](self._generators[i])
-        path = self._paths[i]
-        if scenario is not self._scenarios[i] or path is None:
-            path = self.template.prepare_scenario(scenario)
-            self._arrays.set_row(i, scenario, path, self.template.layout)
-        self._scenarios[i], self._paths[i] = scenario, path
-        self._noise.discard(i)
-        self._positions[i] = scenario.start
-        self._amplitudes[i] = 0.0
-        self._elapsed[i] = 0
-        distance, waypoint = path.distance_and_waypoint(scenario.start)
-        self._distances[i], self._waypoints[i] = distance[0], waypoint[0]
+    def _reset_rows(self, rows: NDArray[np.int64]) -> None:
+        """Start a new episode in each sub-environment of ``rows``, drawing from its own generator."""
+        for i in rows:
+            scenario = self._sources[i](self._generators[i])
+            if scenario is not self._scenarios[i]:
+                last_scenario, path = self._last_prepared
+                if scenario is not last_scenario or path is None:  # a fixed scenario is prepared once
+                    path = self.template.prepare_scenario(scenario)
+                    self._last_prepared = (scenario, path)
+                self._arrays.set_row(i, scenario, path, self.template.layout)
+                self._scenarios[i] = scenario
+            self._noise.discard(i)
+            self._positions[i] = scenario.start
+        self._amplitudes[rows] = 0.0
+        self._elapsed[rows] = 0
+        fresh = np.zeros(self.num_envs, dtype=bool)
+        fresh[rows] = True
+        distance, waypoint = self._arrays.path_to_goal(self._positions, fresh)
+        self._distances[rows], self._waypoints[rows] = distance[rows], waypoint[rows]
 
     def step(
         self, actions: NDArray[np.float32]
@@ -192,18 +197,17 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         self._elapsed += moving
         truncated = np.zeros(self.num_envs, dtype=bool)
         if self.max_episode_steps is not None:
-            truncated = moving & ~terminated & (self._elapsed >= self.max_episode_steps)
+            truncated = moving & (self._elapsed >= self.max_episode_steps)  # as TimeLimit: even if terminated
         infos = self._infos(moving, result, terms, clipped & moving)
 
-        for i in resetting:  # NEXT_STEP: these rows ignore the action and start a new episode
-            self._reset_row(int(i))
+        self._reset_rows(resetting)  # NEXT_STEP: these rows ignore the action and start a new episode
         done = terminated | truncated
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
             infos["final_obs"] = np.array([None] * self.num_envs, dtype=object)
             final = self._observations()
             for i in np.flatnonzero(done):
                 infos["final_obs"][i] = final[i]
-                self._reset_row(int(i))
+            self._reset_rows(np.flatnonzero(done))
             infos["_final_obs"] = done.copy()
             infos["final_info"] = {key: value for key, value in infos.items() if key not in ("final_obs", "_final_obs")}
             infos["_final_info"] = done.copy()
@@ -218,10 +222,7 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         return np.asarray(np.hypot(gap[:, 0], gap[:, 1]) <= self.template.goal_tolerance)
 
     def _observations(self) -> NDArray[np.float32]:
-        arrays = self._arrays
-        return self.template.layout.encode(
-            self._positions, arrays.actuators, arrays.bounds, arrays.static, goals=arrays.goals, waypoints=self._waypoints
-        )
+        return self._arrays.observe(self.template.layout, self._positions, self._waypoints)
 
     def _infos(
         self,

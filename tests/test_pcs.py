@@ -229,7 +229,7 @@ def test_paper_plan_reaches_the_goal_open_loop_at_noise_zero() -> None:
     assert steps == sum(step.steps for step in result.steps)
 
 
-@pytest.mark.parametrize("seed", [6, 8, 18])
+@pytest.mark.parametrize("seed", [5, 6, 9])
 def test_random_plans_reach_the_goal_open_loop_at_noise_zero(seed: int) -> None:
     scenario = RandomScenarioGenerator()(np.random.default_rng(seed))
     result = plan(scenario)

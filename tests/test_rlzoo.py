@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import importlib.util
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
-pytest.importorskip("rl_zoo3", reason="RL Zoo is the optional 'zoo' extra")
+# Not imported here: rl_zoo3 patches gymnasium's TimeLimit process-wide, which would change other tests.
+if importlib.util.find_spec("rl_zoo3") is None:
+    pytest.skip("RL Zoo is the optional 'zoo' extra", allow_module_level=True)
 CONF = Path(__file__).resolve().parent.parent / "training" / "rlzoo" / "ppo.yml"
 
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import actuator_env  # noqa: F401
-from actuator_env import ActionError
+from actuator_env import ActionError, ConfigError
 from actuator_env.vector_env import ActuatorNetVectorEnv
 
 N = 4
@@ -53,3 +53,79 @@ def test_vector_env_rejects_wrongly_shaped_actions() -> None:
     vec.reset(seed=0)
     with pytest.raises(ActionError, match=r"actions must have shape \(2, 8\), got shape \(8,\)"):
         vec.step(np.zeros(8, dtype=np.float32))
+
+
+def test_same_step_autoreset_returns_the_new_episode_and_the_final_observation() -> None:
+    vec = ActuatorNetVectorEnv(N, max_episode_steps=LIMIT, autoreset_mode="SameStep", scenario="paper-random")
+    singles = [gym.make("ActuatorNet-v0", scenario="paper-random", max_episode_steps=LIMIT) for _ in range(N)]
+    vec.reset(seed=3)
+    for i, env in enumerate(singles):
+        env.reset(seed=3 + i)
+    rng = np.random.default_rng(1)
+    endings = 0
+    for _ in range(2 * LIMIT):
+        actions = rng.uniform(-1, 1, size=(N, 8)).astype(np.float32)
+        obs, rewards, terminations, truncations, info = vec.step(actions)
+        for i, env in enumerate(singles):
+            expected_obs, reward, terminated, truncated, _ = env.step(actions[i])
+            assert rewards[i] == reward
+            assert (terminations[i], truncations[i]) == (terminated, truncated)
+            if terminated or truncated:
+                endings += 1
+                np.testing.assert_array_equal(info["final_obs"][i], expected_obs)
+                expected_obs, _ = env.reset()
+            np.testing.assert_array_equal(obs[i], expected_obs)
+    assert endings >= N
+
+
+def test_sb3_adapter_steps_like_the_vector_env_and_trains_ppo() -> None:
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from actuator_env.sb3_vec_env import ActuatorNetSB3VecEnv
+
+    adapter = ActuatorNetSB3VecEnv(N, max_episode_steps=LIMIT)
+    reference = ActuatorNetVectorEnv(N, max_episode_steps=LIMIT, autoreset_mode="SameStep")
+    adapter.seed(5)
+    obs = adapter.reset()
+    np.testing.assert_array_equal(obs, reference.reset(seed=5)[0])
+    rng = np.random.default_rng(2)
+    for _ in range(LIMIT + 1):
+        actions = rng.uniform(-1, 1, size=(N, 8)).astype(np.float32)
+        step_obs, rewards, dones, infos = adapter.step(actions)
+        ref_obs, ref_rewards, terminated, truncated, ref_info = reference.step(actions)
+        np.testing.assert_array_equal(step_obs, ref_obs)
+        np.testing.assert_allclose(rewards, ref_rewards.astype(np.float32))
+        np.testing.assert_array_equal(dones, terminated | truncated)
+        for i in map(int, np.flatnonzero(dones)):
+            np.testing.assert_array_equal(infos[i]["terminal_observation"], ref_info["final_obs"][i])
+            assert infos[i]["TimeLimit.truncated"] == bool(truncated[i] and not terminated[i])
+    for j in range(N):
+        np.testing.assert_array_equal(adapter.get_attr("scenario", j)[0].start, reference.scenario(j).start)
+    assert adapter.get_attr("dt") == [reference.template.dt] * N
+    model = PPO("MlpPolicy", VecMonitor(adapter), n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
+    model.learn(2 * 64 * N)
+    assert model.num_timesteps == 2 * 64 * N
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"num_envs": 0}, "num_envs must be >= 1, got 0"),
+        ({"num_envs": 2, "autoreset_mode": "sometimes"}, "autoreset_mode must be one of"),
+        ({"num_envs": 2, "max_episode_steps": 0}, "max_episode_steps must be >= 1, got 0"),
+        ({"num_envs": 2, "render_mode": "human"}, "does not render"),
+    ],
+)
+def test_vector_env_rejects_bad_arguments(kwargs: dict[str, object], message: str) -> None:
+    with pytest.raises(ConfigError, match=message):
+        ActuatorNetVectorEnv(**kwargs)  # type: ignore[arg-type]
+
+
+def test_vector_env_rejects_non_finite_actions_naming_the_entry() -> None:
+    vec = ActuatorNetVectorEnv(2)
+    vec.reset(seed=0)
+    actions = np.zeros((2, 8), dtype=np.float32)
+    actions[1, 3] = np.nan
+    with pytest.raises(ActionError, match=r"actions\[1, 3\] must be finite, got nan"):
+        vec.step(actions)

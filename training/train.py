@@ -30,11 +30,14 @@ from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback,
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
 import actuator_env  # noqa: F401  (registers the environments)
+from actuator_env.sb3_vec_env import ActuatorNetSB3VecEnv
 from training.config import ALGOS, Algo, load_hyperparams
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
+EVAL_SEED_OFFSET = 10_000  # evaluation episodes draw from seeds apart from the training ones
 
 
 @dataclass
@@ -113,6 +116,16 @@ def _field_docs() -> dict[str, str]:
     return docs
 
 
+def make_train_env(args: Args, n_envs: int, env_kwargs: dict[str, Any], seed: int) -> VecEnv:
+    """The training environments: the batched ``ActuatorNetSB3VecEnv`` (one kernel call per step for
+    all of them), or SB3's ``DummyVecEnv`` for the goal-conditioned env that HER needs."""
+    if args.env_id == "ActuatorNet-v0":
+        env = VecMonitor(ActuatorNetSB3VecEnv(n_envs, **env_kwargs))
+        env.seed(seed)
+        return env
+    return make_vec_env(args.env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs)
+
+
 def make_model(args: Args, env: Any, run_dir: Path) -> BaseAlgorithm:
     """The SB3 algorithm with the project's hyperparameters (or loaded from ``args.resume``)."""
     algo_cls = ALGORITHMS[args.algo]
@@ -146,8 +159,8 @@ def train(args: Args) -> Path:
     hp = load_hyperparams(args.algo, args.scenario)
     n_envs = args.n_envs or hp.n_envs
     env_kwargs = {"scenario": args.scenario, "noise": args.noise}
-    env = make_vec_env(args.env_id, n_envs=n_envs, seed=args.seed, env_kwargs=env_kwargs)
-    eval_env = make_vec_env(args.env_id, n_envs=1, seed=args.seed + 10_000, env_kwargs=env_kwargs)
+    env = make_train_env(args, n_envs, env_kwargs, args.seed)
+    eval_env = make_train_env(args, 1, env_kwargs, args.seed + EVAL_SEED_OFFSET)
     model = make_model(args, env, run_dir)
 
     callbacks = CallbackList(

@@ -1,0 +1,115 @@
+"""An SB3 ``VecEnv`` over :class:`~actuator_env.vector_env.ActuatorNetVectorEnv` (needs stable-baselines3).
+
+Stable-Baselines3 cannot consume a Gymnasium ``VectorEnv``; :class:`ActuatorNetSB3VecEnv` gives it
+the batched environment directly, so PPO can collect from 64 or more sub-environments in one process
+with one kernel call per step instead of a Python loop over ``DummyVecEnv``'s environments::
+
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecMonitor
+    from actuator_env.sb3_vec_env import ActuatorNetSB3VecEnv
+
+    env = VecMonitor(ActuatorNetSB3VecEnv(num_envs=64, scenario="paper-random"))
+    PPO("MlpPolicy", env).learn(100_000)
+
+It follows SB3's conventions: an episode that ends resets at once, its last observation is in
+``info["terminal_observation"]`` with ``info["TimeLimit.truncated"]`` and ``info["is_success"]``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode
+from numpy.typing import NDArray
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
+
+from actuator_env.errors import ConfigError
+from actuator_env.vector_env import ActuatorNetVectorEnv
+
+
+class ActuatorNetSB3VecEnv(VecEnv):
+    """``num_envs`` ActuatorNet-v0 sub-environments as one SB3 ``VecEnv``.
+
+    Args:
+        num_envs: Number of sub-environments.
+        max_episode_steps: Time limit per episode (default: that of the registered ``ActuatorNet-v0``).
+        **kwargs: Arguments of :class:`~actuator_env.env.ActuatorNetEnv`, shared by all.
+
+    Attributes are read from the shared template environment (``get_attr("dynamics")``), except
+    ``"scenario"``, which is each sub-environment's current scenario.
+    """
+
+    def __init__(self, num_envs: int, max_episode_steps: int | None = None, **kwargs: Any) -> None:
+        if max_episode_steps is None:
+            max_episode_steps = gym.spec("ActuatorNet-v0").max_episode_steps
+        self.vector = ActuatorNetVectorEnv(
+            num_envs, max_episode_steps=max_episode_steps, autoreset_mode=AutoresetMode.SAME_STEP, **kwargs
+        )
+        self._actions: NDArray[np.float32] | None = None
+        super().__init__(num_envs, self.vector.single_observation_space, self.vector.single_action_space)
+
+    def reset(self) -> NDArray[np.float32]:
+        """Reset every sub-environment with the seeds given to :meth:`seed` (then forgotten)."""
+        seeds = list(self._seeds)
+        obs, _ = self.vector.reset(seed=None if all(s is None for s in seeds) else seeds)
+        self._reset_seeds()
+        self._reset_options()
+        return obs
+
+    def step_async(self, actions: NDArray[np.float32]) -> None:
+        """Store the actions ``(num_envs, n)`` for :meth:`step_wait`."""
+        self._actions = actions
+
+    def step_wait(self) -> VecEnvStepReturn:
+        """Step all sub-environments in one batched call; returns obs, rewards, dones, infos."""
+        if self._actions is None:
+            raise ConfigError("ActuatorNetSB3VecEnv: step_wait() called without step_async()")
+        obs, rewards, terminated, truncated, info = self.vector.step(self._actions)
+        self._actions = None
+        dones = terminated | truncated
+        infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
+        for i in np.flatnonzero(dones):
+            infos[i] = {
+                "terminal_observation": info["final_obs"][i],
+                "TimeLimit.truncated": bool(truncated[i] and not terminated[i]),
+                "is_success": bool(info["final_info"]["is_success"][i]),
+            }
+        return obs, rewards.astype(np.float32), dones, infos
+
+    def close(self) -> None:
+        """Nothing to release: the sub-environments are arrays in this process."""
+
+    def _indices(self, indices: VecEnvIndices) -> Sequence[int]:
+        if indices is None:
+            return range(self.num_envs)
+        if isinstance(indices, int):
+            return [indices]
+        return list(indices) if isinstance(indices, Iterable) else [int(indices)]
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """The attribute of the template environment (``"scenario"``: each sub-environment's own)."""
+        rows = self._indices(indices)
+        if attr_name == "scenario":
+            return [self.vector.scenario(i) for i in rows]
+        if attr_name == "render_mode":
+            return [None for _ in rows]
+        value = getattr(self.vector.template, attr_name)
+        return [value for _ in rows]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Not supported: the sub-environments share one configuration, fixed at construction."""
+        raise ConfigError(f"ActuatorNetSB3VecEnv: cannot set {attr_name!r}; make a new vector env instead")
+
+    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **kw: Any) -> list[Any]:
+        """Call a method of the template environment once per index (shared configuration only)."""
+        method = getattr(self.vector.template, method_name)
+        return [method(*method_args, **kw) for _ in self._indices(indices)]
+
+    def env_is_wrapped(
+        self, wrapper_class: type[gym.Wrapper[Any, Any, Any, Any]], indices: VecEnvIndices = None
+    ) -> list[bool]:
+        """No sub-environment is wrapped (wrap the VecEnv itself, e.g. in ``VecMonitor``)."""
+        return [False for _ in self._indices(indices)]
