@@ -9,7 +9,7 @@ from gymnasium.envs.registration import register, registry
 
 from actuator_env.dynamics import DynamicsParams, NoiseParams
 from actuator_env.env import ActuatorNetEnv
-from actuator_env.errors import ActionError, ActuatorNetError, ConfigError, ScenarioError
+from actuator_env.errors import ActionError, ActuatorNetError, ConfigError, ModelFileError, ScenarioError
 from actuator_env.generators import RandomScenarioGenerator, paper_scenario
 from actuator_env.goal_env import ActuatorNetGoalEnv
 from actuator_env.rewards import RewardParams
@@ -41,6 +41,7 @@ __all__ = [
     "ActuatorNetGoalEnv",
     "ConfigError",
     "DynamicsParams",
+    "ModelFileError",
     "NoiseParams",
     "RandomScenarioGenerator",
     "RewardParams",

@@ -22,3 +22,7 @@ class ConfigError(ActuatorNetError):
 
 class ActionError(ActuatorNetError):
     """An action passed to ``step`` has the wrong shape, dtype or a non-finite value."""
+
+
+class ModelFileError(ActuatorNetError):
+    """A saved agent (SB3 model file) is missing, unreadable or was trained for another environment."""

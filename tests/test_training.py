@@ -4,19 +4,24 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from stable_baselines3 import PPO
 
 import training.train
 from actuator_env import paper_scenario
 from training.config import Algo, Hyperparams, load_hyperparams
 from training.evaluation import Case, markdown_table, run_episode, summarize
 from training.policies import make_policy
-from training.train import ALGORITHMS, parse_args, train
+from training.train import ALGORITHMS, Args, parse_args, train
 
 
 @pytest.mark.parametrize(("algo", "her"), [("ppo", False), ("sac", False), ("td3", False), ("sac", True)])
@@ -100,3 +105,29 @@ def test_harness_metrics_match_a_hand_run_episode() -> None:
     table = markdown_table(rows)
     for column in ("success (95% CI)", "time to goal", "path length", "energy", "collision", "exit", "final distance"):
         assert column in table
+
+
+def test_sigint_saves_a_checkpoint_and_resuming_continues_its_step_counter(tmp_path: Path) -> None:
+    command = [sys.executable, "-m", "training.train", "--algo", "ppo", "--timesteps", "1000000", "--n-envs", "4",
+               "--checkpoint-freq", "1024", "--eval-freq", "1000000", "--no-progress", "--out", str(tmp_path),
+               "--run-name", "run"]  # fmt: skip
+    checkpoints = tmp_path / "run" / "checkpoints"
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 180
+    while not list(checkpoints.glob("model_*_steps.zip")):
+        assert process.poll() is None, process.communicate()[1][-2000:]
+        assert time.monotonic() < deadline, "no periodic checkpoint within 180 s"
+        time.sleep(0.2)
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=120)
+    assert process.returncode != 0  # the interrupt is not swallowed
+    interrupted = checkpoints / "interrupted.zip"
+    assert "interrupted at step" in out, err[-2000:]
+    saved_steps = PPO.load(interrupted, device="cpu").num_timesteps
+    assert saved_steps >= 1024
+
+    args = Args(algo="ppo", timesteps=512, n_envs=4, resume=str(interrupted), out=str(tmp_path), run_name="resumed")
+    resumed = train(dataclasses.replace(args, progress=False, eval_freq=1_000_000))
+    rollout = 256 * 4  # n_steps of the shipped PPO hyperparameters times n_envs
+    summary = json.loads((resumed / "summary.json").read_text(encoding="utf-8"))
+    assert summary["timesteps"] == saved_steps + rollout

@@ -14,6 +14,7 @@ from typing import Any
 
 import gymnasium as gym
 
+from actuator_env.errors import ModelFileError
 from baselines.heuristics import AllOffPolicy, GreedyPusher, RandomPolicy
 from baselines.pcs import PCSPolicy
 
@@ -44,7 +45,36 @@ def load_manifest(agents_dir: Path = AGENTS_DIR) -> list[AgentEntry]:
 def _load_model(algo: str, file: str) -> Any:
     from training.train import ALGORITHMS  # SB3 and torch are only imported for learned agents
 
-    return ALGORITHMS[algo].load(file, device="cpu")
+    path = Path(file)
+    if algo not in ALGORITHMS:
+        raise ModelFileError(f"model {file}: algo must be one of {sorted(ALGORITHMS)}, got {algo!r}")
+    if not path.is_file():
+        raise ModelFileError(f"model file {file} does not exist")
+    try:
+        return ALGORITHMS[algo].load(path, device="cpu")
+    except Exception as error:  # SB3 raises whatever zipfile, pickle or torch raise on a bad file
+        raise ModelFileError(
+            f"model file {file} is not a readable {algo.upper()} model ({type(error).__name__}: {error})"
+        ) from error
+
+
+def load_agent(algo: str, file: str | Path, env: gym.Env[Any, Any]) -> Any:
+    """Load an SB3 model for ``env``, checking that it was trained for the same spaces.
+
+    Model files are pickles: load only files from trusted sources.
+
+    Raises:
+        ModelFileError: the file is missing or unreadable, or its observation or action space differs
+            from ``env``'s (a model for another environment, scenario family or layout size).
+    """
+    model = _load_model(algo, str(file))
+    for name in ("observation_space", "action_space"):
+        expected, found = getattr(env, name), getattr(model, name)
+        if expected != found:
+            raise ModelFileError(
+                f"model file {file} was trained with {name} {found}, but the environment has {expected}"
+            )
+    return model
 
 
 class ModelPolicy:
@@ -63,7 +93,7 @@ class ModelPolicy:
 def make_policy(name: str, env: gym.Env, agent: AgentEntry | None = None) -> Any:
     """The policy ``name`` for ``env`` (``agent`` for learned ones)."""
     if agent is not None:
-        return ModelPolicy(_load_model(agent.algo, agent.file))
+        return ModelPolicy(load_agent(agent.algo, agent.file, env))
     if name == "pcs":
         return PCSPolicy(env)
     if name == "greedy":

@@ -35,6 +35,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 import actuator_env  # noqa: F401  (registers the environments)
 from actuator_env.sb3_vec_env import ActuatorNetSB3VecEnv
 from training.config import ALGOS, Algo, load_hyperparams
+from training.policies import load_agent
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes draw from seeds apart from the training ones
@@ -116,6 +117,21 @@ def _field_docs() -> dict[str, str]:
     return docs
 
 
+def replay_buffer_path(checkpoint: Path) -> Path:
+    """Where the replay buffer of ``checkpoint`` is kept (``CheckpointCallback``'s naming)."""
+    stem = checkpoint.stem
+    name = stem.replace("model", "replay_buffer") if "model" in stem else f"{stem}_replay_buffer"
+    return checkpoint.with_name(name + ".pkl")
+
+
+def save_checkpoint(model: BaseAlgorithm, path: Path) -> Path:
+    """Save ``model`` to ``path.zip`` (and its replay buffer, for off-policy algorithms)."""
+    model.save(path)
+    if isinstance(model, OffPolicyAlgorithm):
+        model.save_replay_buffer(replay_buffer_path(path.with_suffix(".zip")))
+    return path.with_suffix(".zip")
+
+
 def make_train_env(args: Args, n_envs: int, env_kwargs: dict[str, Any], seed: int) -> VecEnv:
     """The training environments: the batched ``ActuatorNetSB3VecEnv`` (one kernel call per step for
     all of them), or SB3's ``DummyVecEnv`` for the goal-conditioned env that HER needs."""
@@ -130,10 +146,12 @@ def make_model(args: Args, env: Any, run_dir: Path) -> BaseAlgorithm:
     """The SB3 algorithm with the project's hyperparameters (or loaded from ``args.resume``)."""
     algo_cls = ALGORITHMS[args.algo]
     if args.resume:
+        load_agent(args.algo, args.resume, env)  # a clear error for a missing, bad or foreign file
         model = algo_cls.load(args.resume, env=env, device=args.device, tensorboard_log=str(run_dir / "tb"))
-        buffer = Path(args.resume).with_name(Path(args.resume).stem.replace("model", "replay_buffer") + ".pkl")
-        if isinstance(model, OffPolicyAlgorithm) and buffer.exists():
-            model.load_replay_buffer(buffer)
+        if isinstance(model, OffPolicyAlgorithm):
+            buffer = replay_buffer_path(Path(args.resume))
+            if buffer.exists():
+                model.load_replay_buffer(buffer)
         return model
     hp = load_hyperparams(args.algo, args.scenario)
     kwargs = hp.algorithm_kwargs()
@@ -192,8 +210,14 @@ def train(args: Args) -> Path:
             tb_log_name=args.algo,
         )
     except KeyboardInterrupt:
-        model.save(run_dir / "checkpoints" / "interrupted")
-        print(f"interrupted at step {model.num_timesteps}: saved {run_dir / 'checkpoints' / 'interrupted.zip'}")
+        saved = save_checkpoint(model, run_dir / "checkpoints" / "interrupted")
+        print(f"interrupted at step {model.num_timesteps}: saved {saved}; resume with --resume {saved}")
+        raise
+    except Exception:
+        # A crash (in the env, a callback or an evaluation episode) is re-raised with its traceback;
+        # the progress so far is kept.
+        saved = save_checkpoint(model, run_dir / "checkpoints" / "crashed")
+        print(f"training crashed at step {model.num_timesteps}: saved {saved}")
         raise
     model.save(run_dir / "model")
     summary = {"timesteps": model.num_timesteps, "wall_time_s": round(time.perf_counter() - started, 1)}
