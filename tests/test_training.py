@@ -19,7 +19,7 @@ from stable_baselines3 import PPO
 import training.train
 from actuator_env import paper_scenario
 from training.config import Algo, Hyperparams, load_hyperparams
-from training.evaluation import Case, markdown_table, run_episode, summarize
+from training.evaluation import Case, markdown_table, run_episode, run_episode_reporting_errors, summarize
 from training.policies import make_policy
 from training.train import ALGORITHMS, Args, parse_args, train
 
@@ -131,3 +131,29 @@ def test_sigint_saves_a_checkpoint_and_resuming_continues_its_step_counter(tmp_p
     rollout = 256 * 4  # n_steps of the shipped PPO hyperparameters times n_envs
     summary = json.loads((resumed / "summary.json").read_text(encoding="utf-8"))
     assert summary["timesteps"] == saved_steps + rollout
+
+
+class _Exploding:
+    """A policy that fails on its third decision."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def predict(self, obs: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> Any:
+        self.calls += 1
+        if self.calls == 3:
+            raise RuntimeError("policy exploded")
+        return np.zeros(8, dtype=np.float32), None
+
+
+def test_a_crashing_evaluation_episode_is_reported_not_swallowed() -> None:
+    case = Case("paper", 0, paper_scenario(), seed=0)
+    episode = run_episode_reporting_errors("bad", lambda env: _Exploding(), case, noise=1.0)
+    assert episode.error == "RuntimeError: policy exploded"
+    assert not episode.success
+    good = run_episode_reporting_errors("bad", lambda env: make_policy("all-off", env), case, noise=1.0)
+    rows = summarize([episode, good])
+    assert rows[0]["errors"] == 1
+    assert rows[0]["success_rate"] == 0.0
+    assert rows[0]["final_distance"] == good.final_distance  # the crashed episode has no final distance
+    assert "| bad | 1 | 2 (1 crashed) |" in markdown_table(rows)

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from training.evaluation import Case, Episode, default_suite, markdown_table, run_episode, summarize
+from training.evaluation import Case, Episode, default_suite, markdown_table, run_episode_reporting_errors, summarize
 from training.plots import success_vs_noise, trajectories
 from training.policies import SCRIPTED, AgentEntry, load_manifest, make_policy
 
@@ -36,8 +36,9 @@ Job = tuple[str, AgentEntry | None, Case, float]
 def _run(job: Job) -> tuple[str, Episode]:
     name, agent, case, noise = job
     variant = "" if agent is None else f"s{agent.seed}"
-    episode = run_episode(name, lambda env: make_policy(name, env, agent), case, noise)
-    return variant, episode
+    # A crash comes back as a failed episode carrying its error: listed at the end, and the exit status
+    # says so.
+    return variant, run_episode_reporting_errors(name, lambda env: make_policy(name, env, agent), case, noise)
 
 
 def _init_worker() -> None:
@@ -112,6 +113,11 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
             f"  {r['policy']} at noise {r['noise']:g}: {r['seeds']} seeds, per-seed success std {r['seed_spread']:.2f}"
         )
     print(f"\nwrote {args.out}/summary.csv, summary.json, episodes.json, success_vs_noise.png, trajectories.png")
+    crashed = [e for e in episodes if e.error]
+    if crashed:
+        for e in crashed:
+            print(f"CRASHED: {e.policy} on {e.family} case {e.index} at noise {e.noise:g}: {e.error}")
+        raise SystemExit(f"{len(crashed)} of {len(episodes)} episodes crashed (counted as failures; listed above)")
     return rows
 
 

@@ -62,6 +62,8 @@ class Episode:
         energy: ``sum_t sum_i |a_i| dt`` [amplitude * time].
         final_distance: Obstacle-aware distance to the goal at the end [units].
         trajectory: Element positions, one per step, as ``[[x, y], ...]``.
+        error: Empty, or the exception that ended the episode (``Type: message``); such an episode
+            counts as a failure and is listed by the harness.
     """
 
     policy: str
@@ -77,6 +79,16 @@ class Episode:
     energy: float
     final_distance: float
     trajectory: list[list[float]]
+    error: str = ""
+
+    @classmethod
+    def crashed(cls, policy: str, case: Case, noise: float, error: BaseException) -> Episode:
+        """The record of an episode that raised ``error``: a failure, with the error kept."""
+        return cls(
+            policy=policy, family=case.family, index=case.index, noise=noise, success=False, collision=False,
+            exited=False, steps=0, time=0.0, path_length=0.0, energy=0.0, final_distance=math.nan,
+            trajectory=[], error=f"{type(error).__name__}: {error}",
+        )  # fmt: skip
 
 
 def run_episode(policy_name: str, factory: PolicyFactory, case: Case, noise: float) -> Episode:
@@ -117,7 +129,17 @@ def run_episode(policy_name: str, factory: PolicyFactory, case: Case, noise: flo
     )
 
 
+def run_episode_reporting_errors(policy_name: str, factory: PolicyFactory, case: Case, noise: float) -> Episode:
+    """:func:`run_episode`, but an exception raised by the policy or the environment is returned as
+    a crashed :class:`Episode` (a failure carrying the error) so one bad episode cannot hide the rest."""
+    try:
+        return run_episode(policy_name, factory, case, noise)
+    except Exception as error:
+        return Episode.crashed(policy_name, case, noise, error)
+
+
 METRICS = (
+    "errors",
     "success_rate",
     "success_ci_low",
     "success_ci_high",
@@ -149,6 +171,7 @@ def summarize(episodes: Sequence[Episode]) -> list[dict[str, Any]]:
                 "policy": policy,
                 "noise": noise,
                 "episodes": len(eps),
+                "errors": sum(bool(e.error) for e in eps),
                 "success_rate": wins / len(eps),
                 "success_ci_low": lo,
                 "success_ci_high": hi,
@@ -157,10 +180,15 @@ def summarize(episodes: Sequence[Episode]) -> list[dict[str, Any]]:
                 "energy": float(np.mean([e.energy for e in eps])),
                 "collision_rate": float(np.mean([e.collision for e in eps])),
                 "exit_rate": float(np.mean([e.exited for e in eps])),
-                "final_distance": float(np.mean([e.final_distance for e in eps])),
+                "final_distance": _mean_of_finished([e.final_distance for e in eps if not e.error]),
             }
         )
     return rows
+
+
+def _mean_of_finished(values: list[float]) -> float:
+    """Mean over the episodes that ran to their end (NaN if every one crashed)."""
+    return float(np.mean(values)) if values else math.nan
 
 
 def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
@@ -172,8 +200,9 @@ def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
     lines = [header, "|" + "---|" * 10]
     for r in rows:
         ttg = "-" if math.isnan(r["time_to_goal"]) else f"{r['time_to_goal']:.0f}"
+        crashed = f" ({r['errors']} crashed)" if r.get("errors") else ""
         lines.append(
-            f"| {r['policy']} | {r['noise']:g} | {r['episodes']} | {r['success_rate']:.0%} "
+            f"| {r['policy']} | {r['noise']:g} | {r['episodes']}{crashed} | {r['success_rate']:.0%} "
             f"({r['success_ci_low']:.0%}-{r['success_ci_high']:.0%}) | {ttg} | {r['path_length']:.1f} | "
             f"{r['energy']:.0f} | {r['collision_rate']:.0%} | {r['exit_rate']:.0%} | {r['final_distance']:.1f} |"
         )
