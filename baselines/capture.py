@@ -1,6 +1,7 @@
 """Capture regions: which points the noise-free descent of a cage field brings to its goal.
 
-One batched descent moves all query points at once with the shared field kernel. Only the path
+One batched descent (:func:`actuator_env.kernel.descend_batch`, on the shared field kernel) moves all
+query points. Only the path
 matters, not its timing, so the descent takes the largest stable Euler steps: each moves at most
 ``max_step`` units and satisfies ``h ||H(x)|| <= step_fraction`` with the exact Hessian, which lets a
 point near the minimum converge in a handful of steps instead of hundreds of time units. A point
@@ -15,12 +16,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import distance_transform_edt
 
-from actuator_env.field import gradient, hessian
-from baselines.triangulation import barycentric
+from actuator_env import kernel
+from actuator_env.kernel import CAPTURED, ESCAPED, UNRESOLVED
+from baselines.triangulation import barycentric, barycentric_matrix
 
 FloatArray = NDArray[np.float64]
 
-CAPTURED, ESCAPED, UNRESOLVED = 1, 0, -1
+__all__ = ["CAPTURED", "ESCAPED", "UNRESOLVED", "CaptureMap", "DescentSettings", "descend", "in_capture_region"]
 
 
 @dataclass(frozen=True)
@@ -66,38 +68,21 @@ def descend(
         ``(B,)`` :data:`CAPTURED`, :data:`ESCAPED` (left the triangle) or :data:`UNRESOLVED`.
     """
     cfg = settings or DescentSettings()
-    pos = np.array(points, dtype=np.float64, ndmin=2)
-    amp = np.asarray(amplitudes, dtype=np.float64)
-    g = np.asarray(goal, dtype=np.float64)
-    status = np.full(pos.shape[0], UNRESOLVED, dtype=np.int64)
-    active = np.arange(pos.shape[0])
-    for _ in range(cfg.max_steps + 1):
-        p = pos[active]
-        near = np.linalg.norm(p - g, axis=1) <= cfg.tolerance
-        outside = np.any(barycentric(region, p) < -cfg.exit_margin, axis=1)
-        status[active[near]] = CAPTURED
-        status[active[outside & ~near]] = ESCAPED
-        keep = ~(near | outside)
-        active, p = active[keep], p[keep]
-        if active.size == 0:
-            break
-        grad = gradient(p, actuators, amp, strength)
-        curvature = _spectral_norm(hessian(p, actuators, amp, strength))
-        singular = ~np.isfinite(curvature)  # on an actuator: no descent is defined
-        status[active[singular]] = ESCAPED
-        active, p, grad, curvature = active[~singular], p[~singular], grad[~singular], curvature[~singular]
-        speed = np.linalg.norm(grad, axis=1)
-        with np.errstate(divide="ignore"):
-            h = np.minimum(cfg.max_step / speed, cfg.step_fraction / curvature)
-        pos[active] = p - h[:, None] * grad
-    return status
-
-
-def _spectral_norm(matrices: FloatArray) -> FloatArray:
-    """Largest absolute eigenvalue ``(B,)`` of symmetric 2 x 2 matrices ``(B, 2, 2)``, in closed form."""
-    a, b, c = matrices[:, 0, 0], matrices[:, 0, 1], matrices[:, 1, 1]
-    with np.errstate(invalid="ignore"):
-        return np.asarray(np.abs(0.5 * (a + c)) + np.hypot(0.5 * (a - c), b))
+    return np.asarray(
+        kernel.descend_batch(
+            np.ascontiguousarray(np.array(points, dtype=np.float64, ndmin=2)),
+            np.ascontiguousarray(actuators, dtype=np.float64),
+            np.ascontiguousarray(amplitudes, dtype=np.float64),
+            np.asarray(goal, dtype=np.float64),
+            float(strength),
+            barycentric_matrix(np.asarray(region, dtype=np.float64)),
+            cfg.max_step,
+            cfg.step_fraction,
+            cfg.tolerance,
+            cfg.exit_margin,
+            cfg.max_steps,
+        )
+    )
 
 
 def in_capture_region(

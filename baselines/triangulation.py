@@ -27,12 +27,16 @@ def incenters(corners: FloatArray) -> FloatArray:
     return np.asarray(np.einsum("tk,tkj->tj", opposite, corners) / opposite.sum(axis=1, keepdims=True))
 
 
+def barycentric_matrix(corners: FloatArray) -> FloatArray:
+    """The ``(3, 3)`` matrix mapping ``(x, y, 1)`` to barycentric coordinates in ``corners (3, 2)``."""
+    return np.asarray(np.linalg.inv(np.vstack([corners.T, np.ones(3)])))
+
+
 def barycentric(corners: FloatArray, points: ArrayLike) -> FloatArray:
     """Barycentric coordinates ``(B, 3)`` of ``points (B, 2)`` in one triangle ``corners (3, 2)``."""
     pts = np.atleast_2d(np.asarray(points, dtype=np.float64))
-    system = np.vstack([corners.T, np.ones(3)])  # (3, 3)
-    rhs = np.vstack([pts.T, np.ones(pts.shape[0])])
-    return np.asarray(np.linalg.solve(system, rhs).T)
+    matrix = barycentric_matrix(corners)
+    return np.asarray(pts @ matrix[:, :2].T + matrix[:, 2])
 
 
 @dataclass(frozen=True)

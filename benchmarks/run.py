@@ -5,9 +5,10 @@ Usage::
     python benchmarks/run.py            # full run
     python benchmarks/run.py --quick    # fewer repetitions
 
-Measures: vector-environment env-steps/s (each project's own ``vector_entry_point``) at N = 1,
-64, 1024; single-environment steps/s of ActuatorNet-v0 (paper preset, default noise, random actions,
-``gymnasium.make`` with its default wrappers) against Pendulum-v1 and CartPole-v1; the capture
+Measures: single-environment steps/s of ActuatorNet-v0 (paper preset, default noise, random
+actions, ``gymnasium.make`` with its default wrappers) against Pendulum-v1 and CartPole-v1;
+vector-environment env-steps/s (each project's own ``vector_entry_point``) at N = 1, 64, 1024,
+8192; SB3 PPO training steps/s on ActuatorNet-v0 and CartPole-v1 with the same settings; the capture
 region of one triangle on 100 x 100 and 1000 x 1000 grids against the paper's 30 s; and
 ``baselines.pcs.plan``'s triangulation-and-squeeze set-up on random layouts of 8, 100 and 1,000
 actuators.
@@ -34,11 +35,18 @@ from baselines.triangulation import barycentric, incenters
 PAPER_CAPTURE_SECONDS = 30.0  # the paper: 100 x 100 grid, Matlab, 2 GHz Core Duo
 
 
+WARMUP_STEPS = 200  # untimed steps first: loading the compiled kernels is not stepping
+
+
 def steps_per_second(env_id: str, steps: int, **kwargs: object) -> float:
     """Random-action steps per second of ``gymnasium.make(env_id)``, resets included."""
     env = gym.make(env_id, **kwargs)
     env.reset(seed=0)
     env.action_space.seed(0)
+    for _ in range(WARMUP_STEPS):
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            env.reset()
     started = time.perf_counter()
     for _ in range(steps):
         _, _, terminated, truncated, _ = env.step(env.action_space.sample())
@@ -52,10 +60,36 @@ def vector_steps_per_second(env_id: str, num_envs: int, steps: int) -> float:
     env = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point")
     env.reset(seed=0)
     env.action_space.seed(0)
+    env.step(env.action_space.sample())
     started = time.perf_counter()
     for _ in range(steps):
         env.step(env.action_space.sample())
     return steps * num_envs / (time.perf_counter() - started)
+
+
+def ppo_fps(env_id: str, timesteps: int) -> float:
+    """Training steps per second of SB3's PPO with its default settings and 8 environments.
+
+    ActuatorNet-v0 trains on :class:`ActuatorNetSB3VecEnv` (what ``training.train`` uses), CartPole-v1
+    on SB3's ``DummyVecEnv``.
+    """
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecEnv, VecMonitor
+
+    from actuator_env.sb3_vec_env import ActuatorNetSB3VecEnv
+
+    envs = 8
+    env: VecEnv = (
+        VecMonitor(ActuatorNetSB3VecEnv(envs, scenario="paper-random"))
+        if env_id == "ActuatorNet-v0"
+        else make_vec_env(env_id, n_envs=envs, seed=0)
+    )
+    model = PPO("MlpPolicy", env, n_steps=256, seed=0, device="cpu")
+    model.learn(2048)  # warm-up: first rollout and update
+    started = time.perf_counter()
+    model.learn(timesteps, reset_num_timesteps=False)
+    return timesteps / (time.perf_counter() - started)
 
 
 def best_time(fn: Callable[[], object], repeat: int) -> float:
@@ -136,11 +170,18 @@ def main() -> None:
 
     print("\n| vector env, N | ActuatorNet-v0 env-steps/s | CartPole-v1 env-steps/s | ratio |")
     print("|---|---|---|---|")
-    for n in (1, 64, 1024):
+    for n in (1, 64, 1024, 8192):
         calls = max(steps // (5 * n), 5)
         ours_vec = vector_steps_per_second("ActuatorNet-v0", n, calls)
         cart_vec = vector_steps_per_second("CartPole-v1", n, calls * 10)
         print(f"| {n} | {ours_vec:,.0f} | {cart_vec:,.0f} | {ours_vec / cart_vec:.4f} |")
+
+    timesteps = 8_192 if args.quick else 32_768
+    ours_fps, cart_fps = ppo_fps("ActuatorNet-v0", timesteps), ppo_fps("CartPole-v1", timesteps)
+    print("\n| PPO training (SB3 defaults, 8 envs) | steps/s | ratio |")
+    print("|---|---|---|")
+    print(f"| ActuatorNet-v0 (paper-random) | {ours_fps:,.0f} | {ours_fps / cart_fps:.2f} |")
+    print(f"| CartPole-v1 | {cart_fps:,.0f} | 1.00 |")
 
     print("\n| capture region of one triangle | seconds | speed-up over the paper's 30 s |")
     print("|---|---|---|")
