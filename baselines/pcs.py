@@ -54,6 +54,8 @@ class PCSSettings:
             weaker minimum takes longer than ``1 / min_squeeze_rate`` to settle (and noise spreads
             the element around it).
         search_steps: Steps simulated per actuator when searching a push into a capture region.
+        push_candidates: Nearest actuators tried when searching a push (a distant one pushes with a
+            speed that falls as ``1/d^3``; this keeps the search independent of the layout's size).
         capture_margin: Depth [units] inside the next capture region at which a push hands over to
             the cage (earlier if the push starts to leave the region).
         capture_spacing: Grid spacing [units] of the capture maps.
@@ -68,6 +70,7 @@ class PCSSettings:
     squeeze_candidates: int = 8
     min_squeeze_rate: float = 2e-3
     search_steps: int = 25
+    push_candidates: int = 16
     capture_margin: float = 2.0
     capture_spacing: float = 1.0
     descent: DescentSettings = field(default_factory=DescentSettings)
@@ -398,13 +401,14 @@ class PCSController:
         # Rank pushes by the triangles left to cross (progress), then by how deep they get into a
         # capture region (robustness to noise), then by the steps taken.
         best: tuple[tuple[int, float, int], int, _PushTrial] | None = None
-        for actuator in range(self.scenario.num_actuators):
-            found = self._search_push(x, actuator, goal_t, exclude=leave)
+        distances = np.linalg.norm(self.scenario.actuators - x, axis=1)
+        for actuator in np.argsort(distances, kind="stable")[: self.settings.push_candidates]:
+            found = self._search_push(x, int(actuator), goal_t, exclude=leave)
             if found is None:
                 continue
             key = (len(found.path), -min(found.depth, DEPTH_CAP * self.settings.capture_margin), found.steps)
             if best is None or key < best[0]:
-                best = (key, actuator, found)
+                best = (key, int(actuator), found)
         if best is None:
             # Nothing works from here: hold still for a step (noise may help) and try again.
             return _Phase("hold", len(self.path) - 1, np.zeros(self.scenario.num_actuators))

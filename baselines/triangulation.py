@@ -69,11 +69,14 @@ class Triangulation:
             reason = str(exc).strip().splitlines()[0]
             raise ScenarioError(f"actuators cannot be triangulated: {reason}") from None
         simplices = np.asarray(delaunay.simplices, dtype=np.int64)
-        corners = scenario.actuators[simplices]
-        blocked = np.array(
-            [any(triangle_intersects_polygon(tri, poly) for poly in scenario.obstacles) for tri in corners],
-            dtype=bool,
-        )
+        corners = scenario.actuators[simplices]  # (T, 3, 2)
+        low, high = corners.min(axis=1), corners.max(axis=1)
+        blocked = np.zeros(simplices.shape[0], dtype=bool)
+        for poly in scenario.obstacles:
+            # Closed sets whose bounding boxes are disjoint cannot meet: only the rest get the exact test.
+            near = np.all((low <= poly.max(axis=0)) & (high >= poly.min(axis=0)), axis=1)
+            for t in np.flatnonzero(near & ~blocked):
+                blocked[t] = triangle_intersects_polygon(corners[t], poly)
         return cls(
             actuators=scenario.actuators,
             simplices=simplices,

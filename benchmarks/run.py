@@ -10,13 +10,14 @@ actions, ``gymnasium.make`` with its default wrappers) against Pendulum-v1 and C
 vector-environment env-steps/s (each project's own ``vector_entry_point``) at N = 1, 64, 1024,
 8192; SB3 PPO training steps/s on ActuatorNet-v0 and CartPole-v1 with the same settings; the capture
 region of one triangle on 100 x 100 and 1000 x 1000 grids against the paper's 30 s; and
-``baselines.pcs.plan``'s triangulation-and-squeeze set-up on random layouts of 8, 100 and 1,000
+``baselines.pcs.plan`` (set-up and the full noise-free plan) on random layouts of 8, 100 and 1,000
 actuators.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import platform
 import time
 from collections.abc import Callable
@@ -117,31 +118,51 @@ def capture_seconds(resolution: int, repeat: int) -> float:
     return best_time(run, repeat)
 
 
-FULL_PLAN_LIMIT = 100  # larger layouts: only the set-up is timed (a full plan takes minutes there)
+PLAN_ATTEMPTS = 40  # layouts tried until one has a complete plan
+TRIP = 50.0  # [units] start-goal distance of a timed plan: the trip stays the same while n grows
+CLEARANCE = 4.0  # [units] kept between the goal and the actuators
+
+
+def plan_layouts(num_actuators: int) -> RandomScenarioGenerator:
+    """Random layouts at the paper's density: the workspace grows with ``n`` (100 x 100 for 8)."""
+    side = 100.0 * math.sqrt(num_actuators / 8)
+    return RandomScenarioGenerator(num_actuators=num_actuators, num_obstacles=1, bounds=(0.0, 0.0, side, side))
 
 
 def plan_seconds(num_actuators: int, repeat: int) -> tuple[float, float, str]:
     """Seconds of the controller set-up (triangulation, blocked triangles, path, final squeeze) and of
-    a full noise-free ``plan`` (NaN above ``FULL_PLAN_LIMIT``), on a random layout."""
-    spacing = 18.0 if num_actuators <= 8 else 50.0 / np.sqrt(num_actuators)  # fits the packing limit
-    small = num_actuators > 8  # dense layouts: an obstacle and clearances on the scale of the spacing
-    generator = RandomScenarioGenerator(
-        num_actuators=num_actuators,
-        num_obstacles=1,
-        min_spacing=spacing,
-        obstacle_size=(spacing, 3 * spacing) if small else (6.0, 30.0),
-        clearance=spacing / 4 if small else 4.0,
-    )
-    scenario = next(s for s in (generator(np.random.default_rng(k)) for k in range(100)) if plan_exists(s))
-    setup = best_time(lambda: PCSController(scenario, actuator_env.DynamicsParams()), repeat)
-    if num_actuators > FULL_PLAN_LIMIT:
-        controller = PCSController(scenario, actuator_env.DynamicsParams())
-        return setup, float("nan"), f"set-up only; {controller.failure or 'path found'}"
-    started = time.perf_counter()
-    result = plan(scenario)
-    full = time.perf_counter() - started
-    outcome = f"{len(result.triangles)}-triangle path" if result else f"no plan: {result.failure}"
-    return setup, full, outcome
+    a full noise-free ``plan``, on the first random layout (seeds 0, 1, ...) with a complete plan for a
+    goal ``TRIP`` units from its start."""
+    generator = plan_layouts(num_actuators)
+    failures: list[str] = []
+    for seed in range(PLAN_ATTEMPTS):
+        scenario = short_trip(generator(np.random.default_rng(seed)))
+        if scenario is None or not plan_exists(scenario):
+            continue
+        started = time.perf_counter()
+        result = plan(scenario)
+        full = time.perf_counter() - started
+        if not result:
+            failures.append(str(result.failure))
+            continue
+        setup = best_time(lambda s=scenario: PCSController(s, actuator_env.DynamicsParams()), repeat)
+        failed = f", {len(failures)} earlier plan(s) failed" if failures else ""
+        return setup, full, f"{len(result.triangles)}-triangle path; layout seed {seed}{failed}"
+    return float("nan"), float("nan"), f"no complete plan in {PLAN_ATTEMPTS} layouts ({failures})"
+
+
+def short_trip(scenario: actuator_env.Scenario) -> actuator_env.Scenario | None:
+    """``scenario`` with its goal moved to ``TRIP`` units from the start (the first of 12 directions that
+    gives a valid scenario ``CLEARANCE`` away from every actuator), or ``None``."""
+    for angle in np.linspace(0.0, 2 * np.pi, 12, endpoint=False):
+        goal = scenario.start + TRIP * np.array([np.cos(angle), np.sin(angle)])
+        if np.min(np.linalg.norm(scenario.actuators - goal, axis=1)) < CLEARANCE:
+            continue
+        try:
+            return scenario.replace(goal=goal)
+        except actuator_env.ScenarioError:
+            continue
+    return None
 
 
 def plan_exists(scenario: actuator_env.Scenario) -> bool:
