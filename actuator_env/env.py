@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
@@ -28,6 +29,7 @@ ObsType = Any
 RESET_OPTION_KEYS = ("scenario",)
 # Seed of the throwaway generator that draws a template scenario to size the spaces.
 TEMPLATE_SEED = 0
+UNLISTED = ("self", "unknown")  # __init__ parameters that are not environment arguments
 ONE_ROW = np.ones(1, dtype=bool)  # the single environment is a batch of one active row
 
 
@@ -138,7 +140,12 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         max_obstacle_vertices: int | None = None,
         terminate_on_collision: bool = True,
         render_mode: str | None = None,
+        **unknown: Any,
     ) -> None:
+        if unknown:
+            # Python's own TypeError would not be an ActuatorNetError; list what is accepted instead.
+            valid = [name for name in inspect.signature(ActuatorNetEnv.__init__).parameters if name not in UNLISTED]
+            raise ConfigError(f"unknown environment argument(s) {sorted(unknown)}; valid arguments are {valid}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ConfigError(
                 f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}"

@@ -236,11 +236,34 @@ def test_wrong_scenarios_at_reset_are_named() -> None:
         ({"render_mode": "ansi"}, r"render_mode must be None or one of \['human', 'rgb_array'\], got 'ansi'"),
         ({"goal_tolerance": 0}, "goal_tolerance must be > 0, got 0"),
         ({"scenario": 42}, "scenario must be a Scenario, a preset name"),
+        ({"scenario": "nope"}, r"scenario 'nope' is neither a preset \['paper', 'paper-random', 'random'\]"),
+        ({"dynamics": "fast"}, "dynamics: expected a DynamicsParams, a mapping or None, got str 'fast'"),
+        ({"dynamics": {"dt": "5"}}, "dynamics.dt must be a real number, got str '5'"),
+        ({"dynamics": {"max_substeps": 0}}, "dynamics.max_substeps must be >= 1, got 0"),
+        ({"rewards": 3}, "rewards: expected a RewardParams, a mapping or None, got int 3"),
+        ({"goal_tolerance": "1"}, "goal_tolerance must be a real number, got str '1'"),
+        ({"noise": True}, "noise must be a level .* got bool True"),
+        ({"noise": float("inf")}, "noise level must be finite, got inf"),
+        ({"amplitude_mode": None}, r"amplitude_mode must be one of \['repulsive', 'mixed'\], got None"),
+        ({"max_obstacles": -1}, "max_obstacles must be >= 0, got -1"),
+        ({"max_obstacles": 1.5}, "max_obstacles must be an integer, got float 1.5"),
+        ({"max_obstacles": 0}, "has 1 obstacles but the observation has max_obstacles=0 slots"),
+        ({"max_obstacle_vertices": 2}, "max_obstacle_vertices must be >= 3, got 2"),
+        ({"terminate_on_collision": "yes"}, "terminate_on_collision must be a bool, got 'yes'"),
+        ({"render_mode": 3}, r"render_mode must be None or one of \['human', 'rgb_array'\], got 3"),
+        ({"colour": "red"}, r"unknown environment argument\(s\) \['colour'\]; valid arguments are \['scenario', "),
     ],
 )
 def test_bad_environment_arguments_are_named(kwargs: dict[str, Any], message: str) -> None:
-    with pytest.raises(ConfigError if "scenario" not in kwargs else ScenarioError, match=message):
-        gym.make("ActuatorNet-v0", **kwargs)
+    expected = ScenarioError if "scenario" in kwargs or kwargs.get("max_obstacles") == 0 else ConfigError
+    with pytest.raises(expected, match=message):
+        ActuatorNetEnv(**kwargs)  # directly: gym.make checks render_mode itself before the env sees it
+    if "render_mode" not in kwargs:
+        with pytest.raises(expected, match=message):
+            gym.make("ActuatorNet-v0", **kwargs)
+    if "colour" in kwargs:
+        with pytest.raises(expected, match=message):
+            gym.make_vec("ActuatorNet-v0", num_envs=2, **kwargs)
 
 
 def test_info_reports_success_and_reward_terms_on_reset_and_step() -> None:

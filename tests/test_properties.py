@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 from actuator_env import ActuatorNetEnv, RandomScenarioGenerator, Scenario, ScenarioError
 from actuator_env.geometry import points_in_any_polygon, polygon_edges, segment_hits
+from actuator_env.vector_env import ActuatorNetVectorEnv
 
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -95,3 +96,30 @@ def test_short_steps_never_cross_an_obstacle_edge(scenario: Scenario, steps: lis
         previous = current
         if terminated:
             break
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenario=scenarios(), steps=actions, seed=st.integers(0, 1000), limit=st.integers(1, 8))
+def test_vector_env_equals_single_envs(scenario: Scenario, steps: list[list[float]], seed: int, limit: int) -> None:
+    count = 3
+    vec = ActuatorNetVectorEnv(count, max_episode_steps=limit, scenario=scenario, max_obstacles=2)
+    singles = [ActuatorNetEnv(scenario=scenario, max_obstacles=2) for _ in range(count)]
+    obs, _ = vec.reset(seed=seed)
+    for i, env in enumerate(singles):
+        np.testing.assert_array_equal(obs[i], env.reset(seed=seed + i)[0])
+    n = scenario.num_actuators
+    elapsed, done = [0] * count, [False] * count
+    for raw in steps:
+        batch = np.tile(np.array(raw[:n], dtype=np.float32), (count, 1))
+        obs, rewards, terminations, truncations, _ = vec.step(batch)
+        for i, env in enumerate(singles):
+            if done[i]:  # NEXT_STEP autoreset
+                expected, reward, terminated, truncated = env.reset()[0], 0.0, False, False
+                elapsed[i], done[i] = 0, False
+            else:
+                expected, reward, terminated, _, _ = env.step(batch[i])
+                elapsed[i] += 1
+                truncated = elapsed[i] >= limit
+                done[i] = terminated or truncated
+            np.testing.assert_array_equal(obs[i], expected)
+            assert (rewards[i], terminations[i], truncations[i]) == (reward, terminated, truncated)
