@@ -88,6 +88,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     ## Rewards
     The sum of the terms in ``info["reward_terms"]`` (weights in :class:`RewardParams`):
     ``progress`` (decrease of the obstacle-aware shortest-path distance to the goal, 0.1 per unit),
+    ``proximity`` (decrease of ``log(1 + distance)``, weight 0 by default: shaping for the last units),
     ``success`` (+10 on reaching the goal), ``collision`` (-10 on hitting an obstacle or entering an
     actuator's radius), ``exit`` (-10 on reaching the workspace bounds) and ``energy``
     (-0.001 per unit of ``sum_i |a_i| dt``).

@@ -12,7 +12,7 @@ from actuator_env.config import check_fields
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
-TERM_NAMES = ("progress", "success", "collision", "exit", "energy")  # keys of info["reward_terms"]
+TERM_NAMES = ("progress", "proximity", "success", "collision", "exit", "energy")  # keys of info["reward_terms"]
 
 
 @dataclass(frozen=True)
@@ -22,6 +22,9 @@ class RewardParams:
     Attributes:
         progress_weight: Reward per unit [1/units] of decrease in the obstacle-aware shortest-path
             distance to the goal.
+        proximity_weight: Reward per unit decrease of ``log(1 + d)``, ``d`` the shortest-path distance
+            [units]: a potential-based shaping term that grows near the goal, where the linear
+            progress term gives little signal for the last units (0 by default).
         success_bonus: Reward on reaching the goal.
         collision_penalty: Subtracted on hitting an obstacle or entering an actuator.
         exit_penalty: Subtracted on reaching the workspace bounds.
@@ -29,6 +32,7 @@ class RewardParams:
     """
 
     progress_weight: float = 0.1
+    proximity_weight: float = 0.0
     success_bonus: float = 10.0
     collision_penalty: float = 10.0
     exit_penalty: float = 10.0
@@ -38,7 +42,14 @@ class RewardParams:
         check_fields(
             self,
             "rewards",
-            nonneg=("progress_weight", "success_bonus", "collision_penalty", "exit_penalty", "energy_weight"),
+            nonneg=(
+                "progress_weight",
+                "proximity_weight",
+                "success_bonus",
+                "collision_penalty",
+                "exit_penalty",
+                "energy_weight",
+            ),
         )
 
     def terms(
@@ -61,6 +72,7 @@ class RewardParams:
         """
         values = (
             self.progress_weight * (previous_distance - distance),
+            self.proximity_weight * (np.log1p(previous_distance) - np.log1p(distance)),
             np.where(success, self.success_bonus, 0.0),
             np.where(collided, -self.collision_penalty, 0.0),
             np.where(exited, -self.exit_penalty, 0.0),

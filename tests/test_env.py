@@ -100,7 +100,18 @@ def test_analytic_push_reaches_the_goal_and_terminates_with_success() -> None:
     assert terms["success"] == 10.0
     np.testing.assert_allclose(terms["progress"], 0.1 * 15.0, atol=0.02)
     np.testing.assert_allclose(terms["energy"], -1e-3 * a * env.dt)
+    assert terms["proximity"] == 0.0  # off by default
     assert reward == pytest.approx(sum(terms.values()))
+
+
+def test_proximity_term_is_the_decrease_of_log_one_plus_distance() -> None:
+    env = ActuatorNetEnv(scenario=LINE, noise=0.0, rewards={"proximity_weight": 2.0})
+    env.reset(seed=0)
+    before = env.path_distance(env.position)[0]
+    _, _, _, _, info = env.step(amplitude_action([0.01, 0.0, 0.0]))
+    after = info["distance"]
+    assert after < before
+    np.testing.assert_allclose(info["reward_terms"]["proximity"], 2.0 * (np.log1p(before) - np.log1p(after)))
 
 
 def step_until_done(env: ActuatorNetEnv, action: np.ndarray, limit: int = 50) -> tuple[bool, dict[str, Any]]:
@@ -270,7 +281,7 @@ def test_info_reports_success_and_reward_terms_on_reset_and_step() -> None:
     env = gym.make("ActuatorNet-v0")
     _, info = env.reset(seed=0)
     assert info["is_success"] is False
-    assert set(info["reward_terms"]) == {"progress", "success", "collision", "exit", "energy"}
+    assert set(info["reward_terms"]) == {"progress", "proximity", "success", "collision", "exit", "energy"}
     _, reward, _, _, info = env.step(env.action_space.sample())
     assert reward == pytest.approx(sum(info["reward_terms"].values()))
 
