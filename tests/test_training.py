@@ -17,7 +17,7 @@ import pytest
 from stable_baselines3 import PPO
 
 import training.train
-from actuator_env import paper_scenario
+from actuator_env import ConfigError, paper_scenario
 from training.config import Algo, Hyperparams, load_hyperparams
 from training.evaluation import Case, markdown_table, run_episode, run_episode_reporting_errors, summarize
 from training.policies import make_policy
@@ -64,8 +64,23 @@ def test_hyperparameters_load_into_typed_dataclasses() -> None:
     hp = load_hyperparams("ppo", "paper-random")
     assert isinstance(hp.net_arch, tuple)
     kwargs = hp.algorithm_kwargs()
-    assert kwargs["policy_kwargs"] == {"net_arch": list(hp.net_arch)}
+    assert kwargs["policy_kwargs"]["net_arch"] == list(hp.net_arch)
+    assert kwargs["policy_kwargs"].get("log_std_init") == hp.log_std_init
     assert "buffer_size" not in kwargs  # off-policy fields stay out of PPO
+    assert "rewards" not in kwargs  # an environment argument, not an algorithm one
+
+
+def test_hyperparameter_file_errors_name_the_entry(tmp_path: Path) -> None:
+    bad = tmp_path / "hp.yml"
+    bad.write_text("version: 1\nppo:\n  default:\n    rewards: {progres_weight: 1.0}\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"ppo\.default\.rewards: unknown key\(s\) \['progres_weight'\]"):
+        load_hyperparams("ppo", "paper", bad)
+    bad.write_text("version: 1\nppo:\n  default:\n    n_step: 128\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"ppo\.default: unknown key\(s\) \['n_step'\]"):
+        load_hyperparams("ppo", "paper", bad)
+    bad.write_text("version: 2\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match="expected 'version: 1', got 2"):
+        load_hyperparams("ppo", "paper", bad)
 
 
 def test_bad_arguments_are_refused() -> None:

@@ -8,7 +8,9 @@ from typing import Any, Literal
 
 import yaml
 
+from actuator_env.config import build_params
 from actuator_env.errors import ConfigError
+from actuator_env.rewards import RewardParams
 
 Algo = Literal["ppo", "sac", "td3"]
 ALGOS: tuple[Algo, ...] = ("ppo", "sac", "td3")
@@ -18,13 +20,20 @@ SUPPORTED_VERSION = 1
 
 @dataclass(frozen=True)
 class Hyperparams:
-    """Hyperparameters of one algorithm; ``None`` means the algorithm does not use the field."""
+    """Hyperparameters of one algorithm; ``None`` means the algorithm does not use the field.
+
+    ``rewards`` holds :class:`~actuator_env.rewards.RewardParams` fields for the training
+    environments (the success criterion, and so every evaluation, is unaffected by them);
+    ``log_std_init`` is the initial log standard deviation of PPO's Gaussian policy.
+    """
 
     n_envs: int = 1
     learning_rate: float = 3e-4
     gamma: float = 0.99
     batch_size: int = 256
     net_arch: tuple[int, ...] = (64, 64)
+    rewards: dict[str, float] | None = None
+    log_std_init: float | None = None
     # on-policy (PPO)
     n_steps: int | None = None
     n_epochs: int | None = None
@@ -41,10 +50,13 @@ class Hyperparams:
 
     def algorithm_kwargs(self) -> dict[str, Any]:
         """Keyword arguments for the SB3 algorithm's constructor (without env and policy)."""
-        skip = {"n_envs", "net_arch", "action_noise_std"}
+        skip = {"n_envs", "net_arch", "action_noise_std", "rewards", "log_std_init"}
         kwargs = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
         kwargs = {k: v for k, v in kwargs.items() if v is not None}
-        kwargs["policy_kwargs"] = {"net_arch": list(self.net_arch)}
+        policy: dict[str, Any] = {"net_arch": list(self.net_arch)}
+        if self.log_std_init is not None:
+            policy["log_std_init"] = self.log_std_init
+        kwargs["policy_kwargs"] = policy
         return kwargs
 
 
@@ -60,14 +72,21 @@ def load_hyperparams(algo: Algo, family: str, path: Path = HYPERPARAMS_FILE) -> 
     table = data.get(algo)
     if not isinstance(table, dict):
         raise ConfigError(f"{path}: no section for algorithm {algo!r}")
-    entry = table.get(family, table.get("default"))
+    key = family if family in table else "default"
+    entry = table.get(key)
     if not isinstance(entry, dict):
         raise ConfigError(f"{path}: {algo}: no entry for family {family!r} and no 'default'")
     names = {f.name for f in fields(Hyperparams)}
     unknown = sorted(set(entry) - names)
     if unknown:
-        raise ConfigError(f"{path}: {algo}.{family}: unknown key(s) {unknown}; valid keys are {sorted(names)}")
+        raise ConfigError(f"{path}: {algo}.{key}: unknown key(s) {unknown}; valid keys are {sorted(names)}")
     values = dict(entry)
     if "net_arch" in values:
         values["net_arch"] = tuple(int(v) for v in values["net_arch"])
+    if "rewards" in values:
+        rewards = values["rewards"]
+        if not isinstance(rewards, dict):
+            raise ConfigError(f"{path}: {algo}.{key}.rewards must be a mapping, got {rewards!r}")
+        build_params(RewardParams, rewards, f"{path}: {algo}.{key}.rewards")  # names and values checked now
+        values["rewards"] = {str(k): float(v) for k, v in rewards.items()}
     return Hyperparams(**values)

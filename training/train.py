@@ -176,7 +176,9 @@ def train(args: Args) -> Path:
 
     hp = load_hyperparams(args.algo, args.scenario)
     n_envs = args.n_envs or hp.n_envs
-    env_kwargs = {"scenario": args.scenario, "noise": args.noise}
+    env_kwargs: dict[str, Any] = {"scenario": args.scenario, "noise": args.noise}
+    if hp.rewards:
+        env_kwargs["rewards"] = hp.rewards
     env = make_train_env(args, n_envs, env_kwargs, args.seed)
     eval_env = make_train_env(args, 1, env_kwargs, args.seed + EVAL_SEED_OFFSET)
     model = make_model(args, env, run_dir)
