@@ -143,7 +143,7 @@ def test_sigint_saves_a_checkpoint_and_resuming_continues_its_step_counter(tmp_p
 
     args = Args(algo="ppo", timesteps=512, n_envs=4, resume=str(interrupted), out=str(tmp_path), run_name="resumed")
     resumed = train(dataclasses.replace(args, progress=False, eval_freq=1_000_000))
-    rollout = 256 * 4  # n_steps of the shipped PPO hyperparameters times n_envs
+    rollout = (load_hyperparams("ppo", "paper-random").n_steps or 0) * 4  # one rollout of the 4 envs
     summary = json.loads((resumed / "summary.json").read_text(encoding="utf-8"))
     assert summary["timesteps"] == saved_steps + rollout
 

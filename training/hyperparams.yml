@@ -1,12 +1,20 @@
 # ActuatorNet training hyperparameters, per algorithm and scenario family.
-# Version 1. Keys are Stable-Baselines3 constructor arguments; `policy_kwargs.net_arch` is a list of
-# layer sizes. Loaded by training.config into typed dataclasses (no eval'd strings).
+# Version 1. Keys are Stable-Baselines3 constructor arguments; `net_arch` is a list of layer sizes,
+# `log_std_init` PPO's initial log standard deviation, `rewards` RewardParams fields for the training
+# environments (evaluation and the comparison judge success only). Loaded by training.config into
+# typed dataclasses (no eval'd strings).
+#
+# Tuning notes (2026-12-12, paper-random, noise 1, 1M PPO steps, 50 held-out episodes): the
+# environment's default reward (0.1 per unit of progress) gave 0% success; progress 1.0 and a
+# narrower initial policy (log_std_init -1) gave 10%; adding the proximity term (10 per unit of
+# log(1 + distance)) gave 18%. The agents get close (median closest approach 3-4 units) but rarely
+# within the 1-unit success radius.
 version: 1
 ppo:
   default:
-    n_envs: 8
+    n_envs: 16
     learning_rate: 3.0e-4
-    n_steps: 256
+    n_steps: 128
     batch_size: 256
     n_epochs: 10
     gamma: 0.99
@@ -14,11 +22,13 @@ ppo:
     clip_range: 0.2
     ent_coef: 0.0
     net_arch: [128, 128]
+    log_std_init: -1.0
+    rewards: {progress_weight: 1.0, proximity_weight: 10.0}
 sac:
   default:
-    n_envs: 1
+    n_envs: 4
     learning_rate: 3.0e-4
-    buffer_size: 200000
+    buffer_size: 300000
     batch_size: 256
     learning_starts: 2000
     gamma: 0.99
@@ -26,11 +36,12 @@ sac:
     train_freq: 1
     gradient_steps: 1
     net_arch: [256, 256]
+    rewards: {progress_weight: 1.0, proximity_weight: 10.0}
 td3:
   default:
-    n_envs: 1
+    n_envs: 4
     learning_rate: 1.0e-3
-    buffer_size: 200000
+    buffer_size: 300000
     batch_size: 256
     learning_starts: 2000
     gamma: 0.99
@@ -39,3 +50,4 @@ td3:
     gradient_steps: 1
     action_noise_std: 0.2
     net_arch: [256, 256]
+    rewards: {progress_weight: 1.0, proximity_weight: 10.0}

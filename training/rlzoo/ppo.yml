@@ -1,17 +1,19 @@
-# RL Zoo hyperparameters for ActuatorNet (same values as training/hyperparams.yml, version 1).
+# RL Zoo hyperparameters for ActuatorNet (the values of training/hyperparams.yml, version 1). The
+# training reward weights are environment arguments, passed with --env-kwargs:
 #   python -m rl_zoo3.train --algo ppo --env ActuatorNet-v0 --gym-packages actuator_env \
-#       --conf-file training/rlzoo/ppo.yml --env-kwargs scenario:"'paper-random'"
+#       --conf-file training/rlzoo/ppo.yml \
+#       --env-kwargs scenario:"'paper-random'" rewards:"dict(progress_weight=1.0, proximity_weight=10.0)"
 #   python -m rl_zoo3.enjoy --algo ppo --env ActuatorNet-v0 --gym-packages actuator_env -f logs/
 ActuatorNet-v0:
-  n_envs: 8
-  n_timesteps: !!float 2e5
+  n_envs: 16
+  n_timesteps: !!float 3e6
   policy: 'MlpPolicy'
   learning_rate: !!float 3e-4
-  n_steps: 256
+  n_steps: 128
   batch_size: 256
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: "dict(net_arch=[128, 128])"
+  policy_kwargs: "dict(net_arch=[128, 128], log_std_init=-1.0)"

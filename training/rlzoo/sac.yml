@@ -1,11 +1,13 @@
-# RL Zoo hyperparameters for ActuatorNet (same values as training/hyperparams.yml, version 1).
+# RL Zoo hyperparameters for ActuatorNet (the values of training/hyperparams.yml, version 1).
 #   python -m rl_zoo3.train --algo sac --env ActuatorNet-v0 --gym-packages actuator_env \
-#       --conf-file training/rlzoo/sac.yml
+#       --conf-file training/rlzoo/sac.yml \
+#       --env-kwargs scenario:"'paper-random'" rewards:"dict(progress_weight=1.0, proximity_weight=10.0)"
 ActuatorNet-v0:
-  n_timesteps: !!float 4e4
+  n_envs: 4
+  n_timesteps: !!float 1.5e5
   policy: 'MlpPolicy'
   learning_rate: !!float 3e-4
-  buffer_size: 200000
+  buffer_size: 300000
   batch_size: 256
   learning_starts: 2000
   gamma: 0.99
