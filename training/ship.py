@@ -31,6 +31,8 @@ def entry(run: Path, agents_dir: Path) -> dict[str, Any]:
     evaluations = np.load(run / "evaluations.npz")
     flags = ["--algo", args["algo"], "--scenario", args["scenario"], "--noise", str(args["noise"]),
              "--timesteps", str(args["timesteps"]), "--seed", str(args["seed"])]  # fmt: skip
+    if args.get("n_envs"):
+        flags += ["--n-envs", str(args["n_envs"])]
     if args["her"]:
         flags.append("--her")
     return {

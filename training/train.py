@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any, get_args
 
 import numpy as np
+import torch
 from stable_baselines3 import PPO, SAC, TD3, HerReplayBuffer
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
@@ -75,6 +76,8 @@ class Args:
     """show a progress bar"""
     device: str = "cpu"
     """torch device"""
+    threads: int = 0
+    """torch CPU threads (0 = torch's default; 1 when running several trainings side by side)"""
     env_id: str = field(init=False, default="ActuatorNet-v0")
 
     def __post_init__(self) -> None:
@@ -174,6 +177,8 @@ def train(args: Args) -> Path:
     (run_dir / "checkpoints").mkdir(parents=True, exist_ok=True)
     (run_dir / "args.json").write_text(json.dumps(dataclasses.asdict(args), indent=2) + "\n", encoding="utf-8")
 
+    if args.threads:
+        torch.set_num_threads(args.threads)
     hp = load_hyperparams(args.algo, args.scenario)
     n_envs = args.n_envs or hp.n_envs
     env_kwargs: dict[str, Any] = {"scenario": args.scenario, "noise": args.noise}
