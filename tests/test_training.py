@@ -19,7 +19,14 @@ from stable_baselines3 import PPO
 import training.train
 from actuator_env import ConfigError, paper_scenario
 from training.config import Algo, Hyperparams, load_hyperparams
-from training.evaluation import Case, markdown_table, run_episode, run_episode_reporting_errors, summarize
+from training.evaluation import (
+    Case,
+    family_table,
+    markdown_table,
+    run_episode,
+    run_episode_reporting_errors,
+    summarize,
+)
 from training.policies import make_policy
 from training.train import ALGORITHMS, Args, parse_args, train
 
@@ -172,3 +179,21 @@ def test_a_crashing_evaluation_episode_is_reported_not_swallowed() -> None:
     assert rows[0]["success_rate"] == 0.0
     assert rows[0]["final_distance"] == good.final_distance  # the crashed episode has no final distance
     assert "| bad | 1 | 2 (1 crashed) |" in markdown_table(rows)
+
+
+def test_summary_by_family_splits_the_cases() -> None:
+    paper = Case("paper", 0, paper_scenario(), seed=0)
+    other = Case("random", 0, paper_scenario().replace(start=np.array([20.0, 80.0])), seed=1)
+    episodes = [
+        run_episode_reporting_errors("greedy", lambda env: make_policy("greedy", env), case, noise=0.0)
+        for case in (paper, other)
+    ]
+    rows = summarize(episodes, by_family=True)
+    assert sorted((r["family"], r["episodes"]) for r in rows) == [("paper", 1), ("random", 1)]
+    pooled = summarize(episodes)
+    assert pooled[0]["family"] == "all"
+    assert pooled[0]["success_rate"] == np.mean([e.success for e in episodes])
+    table = family_table(rows).splitlines()
+    assert table[0] == "| policy | paper, noise 0 | random, noise 0 |"
+    expected = [f"{float(e.success):.0%}" for e in episodes]
+    assert table[2].startswith(f"| greedy | {expected[0]} (")

@@ -26,7 +26,15 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from training.evaluation import Case, Episode, default_suite, markdown_table, run_episode_reporting_errors, summarize
+from training.evaluation import (
+    Case,
+    Episode,
+    default_suite,
+    family_table,
+    markdown_table,
+    run_episode_reporting_errors,
+    summarize,
+)
 from training.plots import success_vs_noise, trajectories
 from training.policies import SCRIPTED, AgentEntry, load_manifest, make_policy
 
@@ -97,6 +105,9 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         writer.writeheader()
         writer.writerows(rows)
     (args.out / "summary.json").write_text(json.dumps(rows, indent=2) + "\n", encoding="utf-8")
+    (args.out / "by_family.json").write_text(
+        json.dumps(summarize(episodes, by_family=True), indent=2) + "\n", encoding="utf-8"
+    )
     (args.out / "episodes.json").write_text(json.dumps([vars(e) for e in episodes]) + "\n", encoding="utf-8")
     success_vs_noise(rows, args.out / "success_vs_noise.png")
     _plot_trajectories(suite, episodes, names, args)
@@ -107,12 +118,19 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         f"noise levels {args.noise}, {len(jobs)} episodes in {elapsed:.0f} s"
     )
     print(markdown_table(rows))
+    by_family = summarize(episodes, by_family=True)
+    by_family.sort(key=lambda r: (names.index(r["policy"]), r["family"], r["noise"]))
+    print("\nSuccess by scenario family:\n")
+    print(family_table(by_family))
     learned = [r for r in rows if r["seeds"]]
     for r in learned:
         print(
             f"  {r['policy']} at noise {r['noise']:g}: {r['seeds']} seeds, per-seed success std {r['seed_spread']:.2f}"
         )
-    print(f"\nwrote {args.out}/summary.csv, summary.json, episodes.json, success_vs_noise.png, trajectories.png")
+    print(
+        f"\nwrote {args.out}/summary.csv, summary.json, by_family.json, episodes.json, success_vs_noise.png, "
+        "trajectories.png"
+    )
     crashed = [e for e in episodes if e.error]
     if crashed:
         for e in crashed:

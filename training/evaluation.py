@@ -152,17 +152,18 @@ METRICS = (
 )
 
 
-def summarize(episodes: Sequence[Episode]) -> list[dict[str, Any]]:
-    """One row per (policy, noise): every metric of :data:`METRICS`, over all families.
+def summarize(episodes: Sequence[Episode], by_family: bool = False) -> list[dict[str, Any]]:
+    """One row per (policy, noise) over all families, or per (policy, noise, family) when ``by_family``:
+    every metric of :data:`METRICS`.
 
     ``time_to_goal`` averages successful episodes only (NaN without success); the other means are
     over all episodes.
     """
-    groups: dict[tuple[str, float], list[Episode]] = {}
+    groups: dict[tuple[str, float, str], list[Episode]] = {}
     for ep in episodes:
-        groups.setdefault((ep.policy, ep.noise), []).append(ep)
+        groups.setdefault((ep.policy, ep.noise, ep.family if by_family else "all"), []).append(ep)
     rows = []
-    for (policy, noise), eps in groups.items():
+    for (policy, noise, family), eps in groups.items():
         wins = sum(e.success for e in eps)
         lo, hi = wilson_interval(wins, len(eps))
         successes = [e.time for e in eps if e.success]
@@ -170,6 +171,7 @@ def summarize(episodes: Sequence[Episode]) -> list[dict[str, Any]]:
             {
                 "policy": policy,
                 "noise": noise,
+                "family": family,
                 "episodes": len(eps),
                 "errors": sum(bool(e.error) for e in eps),
                 "success_rate": wins / len(eps),
@@ -189,6 +191,25 @@ def summarize(episodes: Sequence[Episode]) -> list[dict[str, Any]]:
 def _mean_of_finished(values: list[float]) -> float:
     """Mean over the episodes that ran to their end (NaN if every one crashed)."""
     return float(np.mean(values)) if values else math.nan
+
+
+def family_table(rows: Sequence[dict[str, Any]]) -> str:
+    """Success rate (95% CI) per policy (rows) and family x noise (columns), from ``by_family`` rows."""
+    columns = sorted({(r["family"], r["noise"]) for r in rows})
+    cells = {(r["policy"], r["family"], r["noise"]): r for r in rows}
+    lines = [
+        "| policy | " + " | ".join(f"{family}, noise {noise:g}" for family, noise in columns) + " |",
+        "|---|" + "---|" * len(columns),
+    ]
+    for policy in dict.fromkeys(r["policy"] for r in rows):
+        entries = []
+        for family, noise in columns:
+            r = cells.get((policy, family, noise))
+            entries.append(
+                "-" if r is None else f"{r['success_rate']:.0%} ({r['success_ci_low']:.0%}-{r['success_ci_high']:.0%})"
+            )
+        lines.append(f"| {policy} | " + " | ".join(entries) + " |")
+    return "\n".join(lines)
 
 
 def markdown_table(rows: Sequence[dict[str, Any]]) -> str:

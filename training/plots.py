@@ -58,3 +58,24 @@ def trajectories(
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def training_curves(curves: Mapping[str, Sequence[tuple[Any, Any]]], path: Path) -> None:
+    """Periodic-evaluation success rate against training steps, one panel per algorithm.
+
+    Args:
+        curves: For each algorithm, one ``(timesteps (E,), success_rate (E,))`` pair per seed.
+        path: The PNG to write.
+    """
+    fig, axes = plt.subplots(1, len(curves), figsize=(5 * len(curves), 3.6), squeeze=False)
+    for ax, (algo, runs) in zip(axes[0], curves.items(), strict=True):
+        for seed, (steps, success) in enumerate(runs):
+            ax.plot(np.asarray(steps), np.asarray(success), marker=".", label=f"seed {seed}")
+        ax.set_title(algo.upper())
+        ax.set_xlabel("training steps")
+        ax.set_ylabel("evaluation success rate")
+        ax.set_ylim(-0.02, 1.02)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
