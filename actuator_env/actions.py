@@ -41,6 +41,12 @@ def validate_actions(
     Raises:
         ActionError: wrong shape, a non-numeric dtype, or a NaN or infinite component.
     """
+    if isinstance(action, np.ndarray) and action.dtype.kind == "f" and action.shape == shape:
+        # The common case (a float array of the right shape), checked with cheap ndarray methods.
+        values = action.astype(np.float64)
+        if np.isfinite(values).all():
+            clipped = np.minimum(np.maximum(values, -1.0), 1.0)
+            return clipped, np.asarray((clipped != values).any(axis=-1))
     arr = np.asarray(action)
     if arr.dtype == np.bool_ or not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
         raise ActionError(f"{name} must hold real numbers, got dtype {arr.dtype}: {action!r}")

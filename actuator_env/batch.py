@@ -2,8 +2,8 @@
 
 The single environment is a batch of one; the vector environment a batch of N. Both keep their
 scenarios in a :class:`ScenarioBatch` (every per-scenario array padded to a common size, rows
-rewritten at reset), draw their noise through a :class:`NoiseBuffer`, and move their elements with
-:func:`advance`, so the two run exactly the same arithmetic.
+rewritten at reset), draw their noise through a :class:`NoiseBuffer`, and step with
+:func:`env_step`, so the two run exactly the same arithmetic.
 """
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from actuator_env import kernel
-from actuator_env.dynamics import DynamicsParams, NoiseParams, StepResult, integrate
+from actuator_env.dynamics import DynamicsParams, NoiseParams, StepResult
 from actuator_env.observation import ObservationLayout
-from actuator_env.path_distance import PathDistance, waypoints
+from actuator_env.path_distance import PathDistance
 from actuator_env.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
@@ -117,44 +117,76 @@ class ScenarioBatch:
 
         Rows that are not ``active`` get ``inf`` and their goal.
         """
-        dist, best = kernel.path_query_batch(
-            positions, self.nodes, self.node_to_goal, self.edge_start, self.edge_end, self.edge_mask, active
+        return kernel.path_query_batch(  # type: ignore[no-any-return]
+            positions, self.nodes, self.node_to_goal, self.edge_start, self.edge_end, self.edge_mask, self.goals, active
         )
-        return dist, waypoints(self.nodes, best, self.goals)
 
 
-def advance(
+@dataclass(frozen=True)
+class BatchStep:
+    """What one step did to ``B`` rows (see :func:`env_step`).
+
+    Attributes:
+        motion: Positions and events of the integration.
+        distance: ``(B,)`` shortest-path distance to the goal [units] (``inf`` for inactive rows).
+        waypoints: ``(B, 2)`` first waypoint of that path [units].
+        success: ``(B,)`` within the goal tolerance.
+        observations: ``(B, layout.size)`` float32 (unspecified for inactive rows).
+    """
+
+    motion: StepResult
+    distance: FloatArray
+    waypoints: FloatArray
+    success: BoolArray
+    observations: NDArray[np.float32]
+
+
+def env_step(
     scenarios: ScenarioBatch,
+    layout: ObservationLayout,
     positions: FloatArray,
     amplitudes: FloatArray,
     params: DynamicsParams,
     heading: FloatArray,
     drift: FloatArray,
     active: BoolArray,
-) -> StepResult:
-    """Integrate one step of ``params.dt`` for the ``active`` rows (the pure step of the dynamics).
+    goal_tolerance: float,
+) -> BatchStep:
+    """The pure step of the ``active`` rows: motion, path distance, success and observation in one
+    compiled call (:func:`actuator_env.kernel.env_step`).
 
     Args:
-        scenarios: The rows' layouts, bounds and obstacles.
+        scenarios: The rows' layouts, bounds, obstacles and goals.
+        layout: The observation layout.
         positions: ``(B, 2)`` [units].
         amplitudes: ``(B, n)`` held over the step.
         params: Dynamics constants.
         heading, drift: ``(B,)`` [rad] and ``(B, 2)`` [units/time] noise of this step.
         active: ``(B,)`` rows to move; the others keep their positions.
+        goal_tolerance: Success radius [units].
     """
-    return integrate(
+    moved, flags, substeps, distance, waypoint, success, observations = kernel.env_step(
         positions,
         scenarios.actuators,
         amplitudes,
-        params,
         scenarios.bounds,
         scenarios.edge_start,
         scenarios.edge_end,
         scenarios.edge_mask,
         heading,
         drift,
-        active=active,
+        active,
+        scenarios.nodes,
+        scenarios.node_to_goal,
+        scenarios.goals,
+        scenarios.static,
+        layout.include_goal,
+        layout.size,
+        goal_tolerance,
+        *params.kernel_constants(),
     )
+    motion = StepResult(moved, flags[:, 0], flags[:, 1], flags[:, 2], substeps, flags[:, 3])
+    return BatchStep(motion, distance, waypoint, success, observations)
 
 
 class NoiseBuffer:
@@ -189,7 +221,7 @@ class NoiseBuffer:
             return self._heading[:, 0], self._drift[:, 0]  # zeros: nothing is ever drawn
         refill = active & (self._cursor >= NOISE_BLOCK)
         if refill.any():
-            for row in np.flatnonzero(refill):
+            for row in refill.nonzero()[0]:
                 self._heading[row], self._drift[row] = self.noise.sample(generators[int(row)], NOISE_BLOCK, self.dt)
                 self._cursor[row] = 0
         cursor = np.minimum(self._cursor, NOISE_BLOCK - 1)

@@ -30,6 +30,8 @@ IntArray = NDArray[np.int64]
 
 # k such that an amplitude-1 actuator moves the element at 1 unit/time at distance 30: 2k/30^3 = 1.
 PAPER_STRENGTH = 30.0**3 / 2.0
+# duration, k, max substep displacement, stiffness fraction, actuator radius, speed cap, max substeps, backoff
+KernelConstants = tuple[float, float, float, float, float, float, int, float]
 # A collided element is left this far [units] before the wall it hit, so it is never inside.
 COLLISION_BACKOFF = 1e-6
 
@@ -55,6 +57,20 @@ class DynamicsParams:
     max_substep_displacement: float = 0.5
     stiffness_fraction: float = 0.05
     max_substeps: int = 100_000
+
+    def kernel_constants(self, duration: float | None = None) -> KernelConstants:
+        """The trailing arguments of the compiled integrators: duration (default ``dt``), ``k``, the
+        substep limits, actuator radius, speed cap (``inf`` for none), ``max_substeps``, wall backoff."""
+        return (
+            float(self.dt if duration is None else duration),
+            self.strength,
+            self.max_substep_displacement,
+            self.stiffness_fraction,
+            self.actuator_radius,
+            math.inf if self.max_speed is None else self.max_speed,
+            self.max_substeps,
+            COLLISION_BACKOFF,
+        )
 
     def __post_init__(self) -> None:
         check_fields(
@@ -192,13 +208,6 @@ def integrate(
         np.zeros(batch) if heading is None else heading,
         np.zeros((batch, 2)) if drift is None else drift,
         np.ones(batch, dtype=bool) if active is None else active,
-        float(params.dt if duration is None else duration),
-        params.strength,
-        params.max_substep_displacement,
-        params.stiffness_fraction,
-        params.actuator_radius,
-        math.inf if params.max_speed is None else params.max_speed,
-        params.max_substeps,
-        COLLISION_BACKOFF,
+        *params.kernel_constants(duration),
     )
     return StepResult(moved, flags[:, 0], flags[:, 1], flags[:, 2], substeps, flags[:, 3])

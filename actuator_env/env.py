@@ -13,7 +13,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from actuator_env.actions import AmplitudeMode, check_amplitude_mode, to_amplitudes, validate_actions
-from actuator_env.batch import NoiseBuffer, ScenarioBatch, advance
+from actuator_env.batch import NoiseBuffer, ScenarioBatch, env_step
 from actuator_env.config import build_params, require_finite
 from actuator_env.dynamics import DynamicsParams, NoiseParams, StepResult
 from actuator_env.errors import ConfigError, ScenarioError
@@ -204,6 +204,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         self._amplitudes = np.zeros(scenario.num_actuators)
         distance, self._waypoint = self._arrays.path_to_goal(self._positions, ONE_ROW)
         self._distance = float(distance[0])
+        self._vector = self._arrays.observe(self.layout, self._positions, self._waypoint)[0]
 
     def prepare_scenario(self, scenario: Scenario) -> PathDistance:
         """Check that ``scenario`` fits this environment; its shortest-path structure.
@@ -290,12 +291,16 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         clipped_action, clipped = validate_actions(action, (self.layout.num_actuators,))
         self._amplitudes = to_amplitudes(clipped_action, self.amplitude_mode)
         heading, drift = self._noise_buffer.take((self.np_random,), ONE_ROW)
-        result = advance(self._arrays, self._positions, self._amplitudes[None], self.dynamics, heading, drift, ONE_ROW)
+        step = env_step(
+            self._arrays, self.layout, self._positions, self._amplitudes[None], self.dynamics, heading, drift,
+            ONE_ROW, self.goal_tolerance,
+        )  # fmt: skip
+        result = step.motion
         self._positions = result.positions
         previous = self._distance
-        distance, self._waypoint = self._arrays.path_to_goal(self._positions, ONE_ROW)
+        distance, self._waypoint, self._vector = step.distance, step.waypoints, step.observations[0]
         self._distance = float(distance[0])
-        success = self._at_goal()
+        success = bool(step.success[0])
         collided = bool(result.collided[0] or result.hit_actuator[0])
         exited = bool(result.exited[0])
         terms = {
@@ -303,7 +308,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
             for name, value in self.rewards.terms(
                 previous_distance=np.array([previous]),
                 distance=distance,
-                success=np.array([success]),
+                success=step.success,
                 collided=np.array([collided]),
                 exited=np.array([exited]),
                 energy=np.abs(self._amplitudes[None]).sum(axis=1) * self.dynamics.dt,
@@ -352,7 +357,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         }
 
     def _observation(self) -> ObsType:
-        return self._arrays.observe(self.layout, self._positions, self._waypoint)[0]
+        return self._vector
 
     # --- rendering ------------------------------------------------------------------------------
     def render(self) -> NDArray[np.uint8] | None:

@@ -59,9 +59,8 @@ class ActuatorNetGoalEnv(ActuatorNetEnv):
 
     def _observation(self) -> dict[str, NDArray[np.float32]]:
         arrays = self._arrays
-        vector = arrays.observe(self.layout, self._positions, self._waypoint)[0]
         return {
-            "observation": vector,
+            "observation": self._vector,
             "achieved_goal": normalize(self._positions[0], arrays.bounds[0]).astype(np.float32),
             "desired_goal": normalize(self._scenario.goal, arrays.bounds[0]).astype(np.float32),
         }

@@ -4,10 +4,13 @@ Every quantity of the model is computed here exactly once, per point, inside loo
 
 - :func:`field_at` evaluates the field of a layout at one point (potential, gradient, Hessian,
   stiffness bound, nearest actuator);
-- :func:`integrate_batch` steps ``B`` elements with adaptive Euler substeps (paper Eq. 3);
-- :func:`first_hits_batch` intersects segments with obstacle edges;
-- :func:`path_query_batch` and :func:`dense_dijkstra` give the obstacle-aware shortest-path distance
-  to the goal;
+- :func:`integrate_row` steps an element with adaptive Euler substeps (paper Eq. 3);
+- :func:`first_hit` intersects a segment with obstacle edges;
+- :func:`path_row` and :func:`dense_dijkstra` give the obstacle-aware shortest-path distance to the
+  goal;
+- :func:`encode_row` writes an observation vector;
+- :func:`env_step` is one environment step of ``B`` elements (integration, path distance, success,
+  observation): the pure step function the single and the vector environment share;
 - :func:`descend_batch` follows the noise-free descent of a cage field (capture regions).
 
 :mod:`actuator_env.field`, :mod:`actuator_env.dynamics`, :mod:`actuator_env.geometry`,
@@ -142,6 +145,86 @@ def _exit_fraction(px: float, py: float, qx: float, qy: float, bounds: Any) -> f
 
 
 @jit
+def integrate_row(
+    b: int,
+    positions: Any,
+    actuators: Any,
+    amplitudes: Any,
+    bounds: Any,
+    edge_start: Any,
+    edge_end: Any,
+    edge_mask: Any,
+    heading: Any,
+    drift: Any,
+    duration: float,
+    strength: float,
+    max_displacement: float,
+    stiffness_fraction: float,
+    actuator_radius: float,
+    max_speed: float,
+    max_substeps: int,
+    backoff: float,
+    out: Any,
+    flags: Any,
+    substeps: Any,
+) -> None:
+    """Integrate row ``b`` (see :func:`integrate_batch`), writing ``out[b]``, ``flags[b]``, ``substeps[b]``."""
+    radius_sq = actuator_radius * actuator_radius
+    x = positions[b, 0]
+    y = positions[b, 1]
+    c = math.cos(heading[b])
+    s = math.sin(heading[b])
+    box = bounds[b]
+    remaining = duration
+    steps = 0
+    while remaining > 0.0 and steps < max_substeps:
+        values = field_at(x, y, actuators[b], amplitudes[b], strength)
+        gx = values[GRAD_X]
+        gy = values[GRAD_Y]
+        vx = -(c * gx - s * gy) + drift[b, 0]
+        vy = -(s * gx + c * gy) + drift[b, 1]
+        speed = math.sqrt(vx * vx + vy * vy)
+        if speed > max_speed:
+            vx *= max_speed / speed
+            vy *= max_speed / speed
+            speed = max_speed
+        h = min(max_displacement / speed, stiffness_fraction / values[STIFFNESS])
+        if h >= remaining:
+            h = remaining
+        qx = x + h * vx
+        qy = y + h * vy
+        t_wall = first_hit(x, y, qx, qy, edge_start[b], edge_end[b], edge_mask[b])
+        t_exit = _exit_fraction(x, y, qx, qy, box)
+        steps += 1
+        if t_wall <= t_exit and t_wall < math.inf:
+            t = max(t_wall - backoff / (h * speed), 0.0)
+            flags[b, 0] = True
+            remaining = 0.0
+        elif t_exit < math.inf:
+            t = t_exit
+            flags[b, 2] = True
+            remaining = 0.0
+        else:
+            t = 1.0
+            remaining -= h
+        # The clip makes a boundary landing exact despite rounding.
+        x = min(max(x + t * (qx - x), box[0]), box[2])
+        y = min(max(y + t * (qy - y), box[1]), box[3])
+        near = math.inf
+        for i in range(actuators.shape[1]):
+            dx = x - actuators[b, i, 0]
+            dy = y - actuators[b, i, 1]
+            near = min(near, dx * dx + dy * dy)
+        if near < radius_sq:
+            flags[b, 1] = True
+            remaining = 0.0
+    out[b, 0] = x
+    out[b, 1] = y
+    substeps[b] = steps
+    flags[b, 3] = remaining > 0.0
+
+
+@jit
 def integrate_batch(
     positions: Any,
     actuators: Any,
@@ -176,63 +259,42 @@ def integrate_batch(
     out = positions.copy()
     flags = np.zeros((batch, 4), dtype=np.bool_)
     substeps = np.zeros(batch, dtype=np.int64)
-    radius_sq = actuator_radius * actuator_radius
     for b in range(batch):
-        if not active[b]:
-            continue
-        x = positions[b, 0]
-        y = positions[b, 1]
-        c = math.cos(heading[b])
-        s = math.sin(heading[b])
-        box = bounds[b]
-        remaining = duration
-        steps = 0
-        while remaining > 0.0 and steps < max_substeps:
-            values = field_at(x, y, actuators[b], amplitudes[b], strength)
-            gx = values[GRAD_X]
-            gy = values[GRAD_Y]
-            vx = -(c * gx - s * gy) + drift[b, 0]
-            vy = -(s * gx + c * gy) + drift[b, 1]
-            speed = math.sqrt(vx * vx + vy * vy)
-            if speed > max_speed:
-                vx *= max_speed / speed
-                vy *= max_speed / speed
-                speed = max_speed
-            h = min(max_displacement / speed, stiffness_fraction / values[STIFFNESS])
-            if h >= remaining:
-                h = remaining
-            qx = x + h * vx
-            qy = y + h * vy
-            t_wall = first_hit(x, y, qx, qy, edge_start[b], edge_end[b], edge_mask[b])
-            t_exit = _exit_fraction(x, y, qx, qy, box)
-            steps += 1
-            if t_wall <= t_exit and t_wall < math.inf:
-                t = max(t_wall - backoff / (h * speed), 0.0)
-                flags[b, 0] = True
-                remaining = 0.0
-            elif t_exit < math.inf:
-                t = t_exit
-                flags[b, 2] = True
-                remaining = 0.0
-            else:
-                t = 1.0
-                remaining -= h
-            # The clip makes a boundary landing exact despite rounding.
-            x = min(max(x + t * (qx - x), box[0]), box[2])
-            y = min(max(y + t * (qy - y), box[1]), box[3])
-            near = math.inf
-            for i in range(actuators.shape[1]):
-                dx = x - actuators[b, i, 0]
-                dy = y - actuators[b, i, 1]
-                near = min(near, dx * dx + dy * dy)
-            if near < radius_sq:
-                flags[b, 1] = True
-                remaining = 0.0
-        out[b, 0] = x
-        out[b, 1] = y
-        substeps[b] = steps
-        flags[b, 3] = remaining > 0.0
+        if active[b]:
+            integrate_row(
+                b, positions, actuators, amplitudes, bounds, edge_start, edge_end, edge_mask, heading, drift,
+                duration, strength, max_displacement, stiffness_fraction, actuator_radius, max_speed,
+                max_substeps, backoff, out, flags, substeps,
+            )  # fmt: skip
     return out, flags, substeps
+
+
+@jit
+def path_row(
+    px: float, py: float, nodes: Any, node_to_goal: Any, edge_start: Any, edge_end: Any, edge_mask: Any
+) -> Any:
+    """Shortest obstacle-avoiding distance from ``(px, py)`` to the goal and the first node's index.
+
+    ``nodes (V, 2)`` are visibility-graph nodes (convex obstacle corners and the goal) with their
+    graph distance to the goal ``node_to_goal (V,)`` (``inf`` for padding or unreachable nodes).
+    Returns ``(inf, -1)`` when no node is in sight.
+    """
+    dist = math.inf
+    best = -1
+    for v in range(nodes.shape[0]):
+        rest = node_to_goal[v]
+        if not rest < math.inf:
+            continue
+        nx = nodes[v, 0]
+        ny = nodes[v, 1]
+        total = math.sqrt((nx - px) ** 2 + (ny - py) ** 2) + rest
+        if total >= dist:
+            continue
+        if first_hit(px, py, nx, ny, edge_start, edge_end, edge_mask) < math.inf:
+            continue
+        dist = total
+        best = v
+    return dist, best
 
 
 @jit
@@ -243,36 +305,141 @@ def path_query_batch(
     edge_start: Any,
     edge_end: Any,
     edge_mask: Any,
+    goals: Any,
     active: Any,
 ) -> Any:
-    """Shortest obstacle-avoiding distance to the goal and the first waypoint, for active rows.
+    """:func:`path_row` for the active rows: distances ``(B,)`` and first waypoints ``(B, 2)``.
 
-    ``nodes (B, V, 2)`` are visibility-graph nodes (convex obstacle corners and the goal) with their
-    graph distance to the goal ``node_to_goal (B, V)`` (``inf`` for padding or unreachable nodes).
-    Returns ``(B,)`` distances (``inf`` if no node is in sight) and ``(B,)`` node indices (-1 then).
+    The waypoint is the chosen node, or the row's goal ``goals (B, 2)`` when none is in sight (the
+    distance is then ``inf``). Inactive rows get ``inf`` and their goal.
     """
     batch = points.shape[0]
     dist = np.full(batch, math.inf)
-    best = np.full(batch, -1, dtype=np.int64)
+    waypoint = goals.copy()
+    for b in range(batch):
+        if active[b]:
+            d, best = path_row(
+                points[b, 0], points[b, 1], nodes[b], node_to_goal[b], edge_start[b], edge_end[b], edge_mask[b]
+            )
+            dist[b] = d
+            if best >= 0:
+                waypoint[b, 0] = nodes[b, best, 0]
+                waypoint[b, 1] = nodes[b, best, 1]
+    return dist, waypoint
+
+
+@jit
+def _normalized(value: float, low: float, high: float) -> float:
+    """``value`` mapped from ``[low, high]`` to [-1, 1] and clipped there (the clip removes rounding)."""
+    return min(max((2.0 * value - (low + high)) / (high - low), -1.0), 1.0)
+
+
+@jit
+def encode_row(
+    b: int, positions: Any, actuators: Any, bounds: Any, static: Any, goals: Any, waypoints: Any, out: Any
+) -> None:
+    """Observation row ``out[b]`` (float32): position, [goal, waypoint,] actuator offsets, static block.
+
+    Goal and waypoint are written when ``goals`` has a row for ``b`` (``goals.shape[0] > 0``). Layout
+    and normalization are those of :class:`actuator_env.observation.ObservationLayout`.
+    """
+    box = bounds[b]
+    x = positions[b, 0]
+    y = positions[b, 1]
+    k = 0
+    out[b, k] = _normalized(x, box[0], box[2])
+    out[b, k + 1] = _normalized(y, box[1], box[3])
+    k += 2
+    if goals.shape[0] > 0:
+        out[b, k] = _normalized(goals[b, 0], box[0], box[2])
+        out[b, k + 1] = _normalized(goals[b, 1], box[1], box[3])
+        out[b, k + 2] = _normalized(waypoints[b, 0], box[0], box[2])
+        out[b, k + 3] = _normalized(waypoints[b, 1], box[1], box[3])
+        k += 4
+    width = box[2] - box[0]
+    height = box[3] - box[1]
+    for i in range(actuators.shape[1]):
+        out[b, k] = min(max((actuators[b, i, 0] - x) / width, -1.0), 1.0)
+        out[b, k + 1] = min(max((actuators[b, i, 1] - y) / height, -1.0), 1.0)
+        k += 2
+    for j in range(static.shape[1]):
+        out[b, k + j] = min(max(static[b, j], -1.0), 1.0)
+
+
+@jit
+def encode_batch(
+    positions: Any, actuators: Any, bounds: Any, static: Any, goals: Any, waypoints: Any, rows: Any, out: Any
+) -> None:
+    """:func:`encode_row` for every index in ``rows``, into ``out (B, size)``."""
+    for b in rows:
+        encode_row(b, positions, actuators, bounds, static, goals, waypoints, out)
+
+
+@jit
+def env_step(
+    positions: Any,
+    actuators: Any,
+    amplitudes: Any,
+    bounds: Any,
+    edge_start: Any,
+    edge_end: Any,
+    edge_mask: Any,
+    heading: Any,
+    drift: Any,
+    active: Any,
+    nodes: Any,
+    node_to_goal: Any,
+    goals: Any,
+    static: Any,
+    observe_goal: bool,
+    observation_size: int,
+    goal_tolerance: float,
+    duration: float,
+    strength: float,
+    max_displacement: float,
+    stiffness_fraction: float,
+    actuator_radius: float,
+    max_speed: float,
+    max_substeps: int,
+    backoff: float,
+) -> Any:
+    """One environment step of the active rows: the pure step function of ActuatorNet.
+
+    Integrates (:func:`integrate_row`), then finds the shortest-path distance and waypoint
+    (:func:`path_row`), success (within ``goal_tolerance`` of the goal) and the observation
+    (:func:`encode_row`, with goal and waypoint when ``observe_goal``).
+
+    Returns positions ``(B, 2)``, flags ``(B, 4)``, substeps ``(B,)``, distances ``(B,)``, waypoints
+    ``(B, 2)``, success ``(B,)`` and observations ``(B, observation_size)`` float32; inactive rows
+    keep their positions and get ``inf``, their goal, False and unspecified observations.
+    """
+    batch = positions.shape[0]
+    out = positions.copy()
+    flags = np.zeros((batch, 4), dtype=np.bool_)
+    substeps = np.zeros(batch, dtype=np.int64)
+    dist = np.full(batch, math.inf)
+    waypoint = goals.copy()
+    success = np.zeros(batch, dtype=np.bool_)
+    obs = np.zeros((batch, observation_size), dtype=np.float32)
+    shown_goals = goals if observe_goal else goals[:0]
     for b in range(batch):
         if not active[b]:
             continue
-        px = points[b, 0]
-        py = points[b, 1]
-        for v in range(nodes.shape[1]):
-            rest = node_to_goal[b, v]
-            if not rest < math.inf:
-                continue
-            nx = nodes[b, v, 0]
-            ny = nodes[b, v, 1]
-            total = math.sqrt((nx - px) ** 2 + (ny - py) ** 2) + rest
-            if total >= dist[b]:
-                continue
-            if first_hit(px, py, nx, ny, edge_start[b], edge_end[b], edge_mask[b]) < math.inf:
-                continue
-            dist[b] = total
-            best[b] = v
-    return dist, best
+        integrate_row(
+            b, positions, actuators, amplitudes, bounds, edge_start, edge_end, edge_mask, heading, drift,
+            duration, strength, max_displacement, stiffness_fraction, actuator_radius, max_speed,
+            max_substeps, backoff, out, flags, substeps,
+        )  # fmt: skip
+        x = out[b, 0]
+        y = out[b, 1]
+        d, best = path_row(x, y, nodes[b], node_to_goal[b], edge_start[b], edge_end[b], edge_mask[b])
+        dist[b] = d
+        if best >= 0:
+            waypoint[b, 0] = nodes[b, best, 0]
+            waypoint[b, 1] = nodes[b, best, 1]
+        success[b] = math.hypot(x - goals[b, 0], y - goals[b, 1]) <= goal_tolerance
+        encode_row(b, out, actuators, bounds, static, shown_goals, waypoint, obs)
+    return out, flags, substeps, dist, waypoint, success, obs
 
 
 @jit

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from actuator_env import kernel
 from actuator_env.config import require_int
 from actuator_env.errors import ScenarioError
 from actuator_env.scenario import Scenario
@@ -111,7 +112,7 @@ class ObservationLayout:
         goals: FloatArray | None = None,
         waypoints: FloatArray | None = None,
     ) -> NDArray[np.float32]:
-        """Observations ``(B, size)`` float32.
+        """Observations ``(B, size)`` float32 (computed by :func:`actuator_env.kernel.encode_row`).
 
         Args:
             positions: ``(B, 2)`` element positions [units].
@@ -120,12 +121,20 @@ class ObservationLayout:
             static: ``(B, 2 M V + M)`` from :meth:`static_block`.
             goals, waypoints: ``(B, 2)`` [units]; required when ``include_goal``.
         """
-        extent = (bounds[:, 2:4] - bounds[:, 0:2])[:, None, :]
-        parts = [normalize(positions, bounds)]
-        if self.include_goal:
-            if goals is None or waypoints is None:
-                raise TypeError("encode: goals and waypoints are required when include_goal is True")
-            parts += [normalize(goals, bounds), normalize(waypoints, bounds)]
-        parts += [((actuators - positions[:, None, :]) / extent).reshape(positions.shape[0], -1), static]
-        # Every entry is within [-1, 1] by construction; the clip only removes float rounding.
-        return np.clip(np.concatenate(parts, axis=1), -1.0, 1.0).astype(np.float32)
+        batch = positions.shape[0]
+        if self.include_goal and (goals is None or waypoints is None):
+            raise TypeError("encode: goals and waypoints are required when include_goal is True")
+        shown = np.zeros((0, 2)) if goals is None or not self.include_goal else np.ascontiguousarray(goals)
+        path = shown if waypoints is None or not self.include_goal else np.ascontiguousarray(waypoints)
+        out = np.zeros((batch, self.size), dtype=np.float32)
+        kernel.encode_batch(
+            np.ascontiguousarray(positions, dtype=np.float64),
+            np.ascontiguousarray(actuators, dtype=np.float64),
+            np.ascontiguousarray(bounds, dtype=np.float64),
+            np.ascontiguousarray(static, dtype=np.float64),
+            shown,
+            path,
+            np.arange(batch),
+            out,
+        )
+        return out

@@ -94,24 +94,18 @@ class PathDistance:
         pts = np.ascontiguousarray(np.atleast_2d(np.asarray(points, dtype=np.float64)))
         batch = pts.shape[0]
         starts, ends = self._edges
-        dist, best = kernel.path_query_batch(
+        dist, waypoint = kernel.path_query_batch(
             pts,
             np.broadcast_to(self.nodes, (batch, *self.nodes.shape)),
             np.broadcast_to(self._node_to_goal, (batch, self._node_to_goal.shape[0])),
             np.broadcast_to(starts, (batch, *starts.shape)),
             np.broadcast_to(ends, (batch, *ends.shape)),
-            np.ones((1, starts.shape[0]), dtype=bool).repeat(batch, axis=0),
+            np.ones((batch, starts.shape[0]), dtype=bool),
+            np.repeat(self.goal[None], batch, axis=0),
             np.ones(batch, dtype=bool),
         )
-        return dist, waypoints(self.nodes[None], best, self.goal[None])
+        return dist, waypoint
 
     def __call__(self, points: ArrayLike) -> FloatArray:
         """Distances ``(B,)`` [units] from each point to the goal around the obstacles."""
         return self.distance_and_waypoint(points)[0]
-
-
-def waypoints(nodes: FloatArray, best: NDArray[np.int64], goals: FloatArray) -> FloatArray:
-    """The chosen node ``(B, 2)`` of each row of ``nodes (B|1, V, 2)``; the goal where ``best`` is -1."""
-    rows = np.arange(best.shape[0]) if nodes.shape[0] > 1 else np.zeros(best.shape[0], dtype=np.int64)
-    chosen = nodes[rows, np.maximum(best, 0)]
-    return np.where((best >= 0)[:, None], chosen, goals)

@@ -24,8 +24,9 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
+from actuator_env import kernel
 from actuator_env.actions import to_amplitudes, validate_actions
-from actuator_env.batch import NoiseBuffer, ScenarioBatch, advance
+from actuator_env.batch import NoiseBuffer, ScenarioBatch, env_step
 from actuator_env.config import require_int
 from actuator_env.env import RESET_OPTION_KEYS, ActuatorNetEnv
 from actuator_env.errors import ConfigError
@@ -99,6 +100,7 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         self._elapsed = np.zeros(count, dtype=np.int64)
         self._needs_reset = np.zeros(count, dtype=bool)
         self._all = np.ones(count, dtype=bool)
+        self._obs = np.zeros((count, self.template.layout.size), dtype=np.float32)
 
     @property
     def np_random_generators(self) -> list[np.random.Generator]:
@@ -141,7 +143,7 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
                 self._generators[i] = seeding.np_random(s)[0]
         self._reset_rows(np.arange(self.num_envs))
         self._needs_reset[:] = False
-        return self._observations(), self._infos(self._all, None, None, np.zeros(self.num_envs, dtype=bool))
+        return self._observations(), self._infos(self._all, None, None, np.zeros(self.num_envs, dtype=bool), None)
 
     def _reset_rows(self, rows: NDArray[np.int64]) -> None:
         """Start a new episode in each sub-environment of ``rows``, drawing from its own generator."""
@@ -162,6 +164,11 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         fresh[rows] = True
         distance, waypoint = self._arrays.path_to_goal(self._positions, fresh)
         self._distances[rows], self._waypoints[rows] = distance[rows], waypoint[rows]
+        arrays = self._arrays
+        goals = arrays.goals if self.template.layout.include_goal else arrays.goals[:0]
+        kernel.encode_batch(
+            self._positions, arrays.actuators, arrays.bounds, arrays.static, goals, self._waypoints, rows, self._obs
+        )
 
     def step(
         self, actions: NDArray[np.float32]
@@ -175,14 +182,18 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
             moving[:, None], to_amplitudes(clipped_actions, template.amplitude_mode), self._amplitudes
         )
         heading, drift = self._noise.take(self._generators, moving)
-        result = advance(self._arrays, self._positions, self._amplitudes, template.dynamics, heading, drift, moving)
+        step = env_step(
+            self._arrays, template.layout, self._positions, self._amplitudes, template.dynamics, heading, drift,
+            moving, template.goal_tolerance,
+        )  # fmt: skip
+        result = step.motion
         self._positions = result.positions
         previous = self._distances.copy()
-        distance, waypoint = self._arrays.path_to_goal(self._positions, moving)
-        self._distances = np.where(moving, distance, self._distances)
-        self._waypoints = np.where(moving[:, None], waypoint, self._waypoints)
+        self._distances = np.where(moving, step.distance, self._distances)
+        self._waypoints = np.where(moving[:, None], step.waypoints, self._waypoints)
+        self._obs[moving] = step.observations[moving]
 
-        success = moving & self._at_goal()
+        success = step.success
         hit = result.collided | result.hit_actuator
         terms = template.rewards.terms(
             previous_distance=previous,
@@ -198,7 +209,7 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         truncated = np.zeros(self.num_envs, dtype=bool)
         if self.max_episode_steps is not None:
             truncated = moving & (self._elapsed >= self.max_episode_steps)  # as TimeLimit: even if terminated
-        infos = self._infos(moving, result, terms, clipped & moving)
+        infos = self._infos(moving, result, terms, clipped & moving, success)
 
         self._reset_rows(resetting)  # NEXT_STEP: these rows ignore the action and start a new episode
         done = terminated | truncated
@@ -222,7 +233,7 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         return np.asarray(np.hypot(gap[:, 0], gap[:, 1]) <= self.template.goal_tolerance)
 
     def _observations(self) -> NDArray[np.float32]:
-        return self._arrays.observe(self.template.layout, self._positions, self._waypoints)
+        return self._obs.copy()
 
     def _infos(
         self,
@@ -230,6 +241,7 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         result: Any,
         terms: dict[str, FloatArray] | None,
         clipped: BoolArray,
+        success: BoolArray | None,
     ) -> dict[str, Any]:
         """The step's info arrays; rows that did not move report a fresh episode's values."""
         count = self.num_envs
@@ -241,7 +253,7 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
 
         reward_terms = {name: moved(None if terms is None else terms[name], zeros) for name in TERM_NAMES}
         info: dict[str, Any] = {
-            "is_success": self._at_goal(),
+            "is_success": self._at_goal() if success is None else success.copy(),
             "distance": self._distances.copy(),
             "reward_terms": {**reward_terms, **{f"_{name}": self._all.copy() for name in TERM_NAMES}},
             "collision": moved(None if result is None else result.collided, false),

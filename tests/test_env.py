@@ -86,6 +86,21 @@ def test_observation_layout_and_normalization() -> None:
     assert obs[-1] == 1.0  # obstacle slot occupied
 
 
+def test_step_observation_equals_the_layout_encoding_of_the_new_state() -> None:
+    env = ActuatorNetEnv(scenario="paper-random")
+    env.reset(seed=4)
+    for _ in range(5):
+        obs, _, _, _, _ = env.step(env.action_space.sample())
+        position = env.position[None]
+        scenario = env.scenario
+        distance, waypoint = env.path_distance.distance_and_waypoint(position)
+        expected = env.layout.encode(
+            position, scenario.actuators[None], np.asarray(scenario.bounds)[None],
+            env.layout.static_block(scenario)[None], goals=scenario.goal[None], waypoints=waypoint,
+        )[0]  # fmt: skip
+        np.testing.assert_array_equal(obs, expected)
+
+
 def test_analytic_push_reaches_the_goal_and_terminates_with_success() -> None:
     # One actuator pushes radially: r(t)^4 = r0^4 + 8 k a t. Choose a so that r(dt) = 20 exactly.
     env = ActuatorNetEnv(scenario=LINE, noise=0.0)
