@@ -93,7 +93,7 @@ def test_step_observation_equals_the_layout_encoding_of_the_new_state() -> None:
         obs, _, _, _, _ = env.step(env.action_space.sample())
         position = env.position[None]
         scenario = env.scenario
-        distance, waypoint = env.path_distance.distance_and_waypoint(position)
+        _, waypoint = env.path_distance.distance_and_waypoint(position)
         expected = env.layout.encode(
             position, scenario.actuators[None], np.asarray(scenario.bounds)[None],
             env.layout.static_block(scenario)[None], goals=scenario.goal[None], waypoints=waypoint,
