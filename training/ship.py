@@ -31,8 +31,10 @@ def entry(run: Path, agents_dir: Path) -> dict[str, Any]:
     evaluations = np.load(run / "evaluations.npz")
     flags = ["--algo", args["algo"], "--scenario", args["scenario"], "--noise", str(args["noise"]),
              "--timesteps", str(args["timesteps"]), "--seed", str(args["seed"])]  # fmt: skip
-    if args.get("n_envs"):
-        flags += ["--n-envs", str(args["n_envs"])]
+    # Every other argument that differs from its default, so the command reproduces the run.
+    for name, default in (("n_envs", 0), ("eval_freq", 10_000), ("eval_episodes", 10), ("threads", 0)):
+        if args.get(name, default) != default:
+            flags += ["--" + name.replace("_", "-"), str(args[name])]
     if args["her"]:
         flags.append("--her")
     return {
