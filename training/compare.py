@@ -109,6 +109,9 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         json.dumps(summarize(episodes, by_family=True), indent=2) + "\n", encoding="utf-8"
     )
     (args.out / "episodes.json").write_text(json.dumps([vars(e) for e in episodes]) + "\n", encoding="utf-8")
+    crashed = [e for e in episodes if e.error]
+    for e in crashed:
+        print(f"CRASHED: {e.policy} on {e.family} case {e.index} at noise {e.noise:g}: {e.error}")
     success_vs_noise(rows, args.out / "success_vs_noise.png")
     _plot_trajectories(suite, episodes, names, args)
 
@@ -131,10 +134,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         f"\nwrote {args.out}/summary.csv, summary.json, by_family.json, episodes.json, success_vs_noise.png, "
         "trajectories.png"
     )
-    crashed = [e for e in episodes if e.error]
     if crashed:
-        for e in crashed:
-            print(f"CRASHED: {e.policy} on {e.family} case {e.index} at noise {e.noise:g}: {e.error}")
         raise SystemExit(f"{len(crashed)} of {len(episodes)} episodes crashed (counted as failures; listed above)")
     return rows
 

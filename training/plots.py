@@ -51,7 +51,7 @@ def trajectories(
             ax = axes[row, col]
             draw_scenario(ax, scenario)
             track, success = tracks[policy][row]
-            xy = np.asarray(track)
+            xy = np.asarray(track).reshape(-1, 2)  # empty for an episode that crashed
             ax.plot(xy[:, 0], xy[:, 1], "-", color="tab:red" if not success else "tab:purple", lw=1.2)
             if row == 0:
                 ax.set_title(policy, fontsize=9)

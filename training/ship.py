@@ -32,9 +32,9 @@ def entry(run: Path, agents_dir: Path) -> dict[str, Any]:
     flags = ["--algo", args["algo"], "--scenario", args["scenario"], "--noise", str(args["noise"]),
              "--timesteps", str(args["timesteps"]), "--seed", str(args["seed"])]  # fmt: skip
     # Every other argument that differs from its default, so the command reproduces the run.
-    for name, default in (("n_envs", 0), ("eval_freq", 10_000), ("eval_episodes", 10), ("threads", 0)):
-        if args.get(name, default) != default:
-            flags += ["--" + name.replace("_", "-"), str(args[name])]
+    for option, default in (("n_envs", 0), ("eval_freq", 10_000), ("eval_episodes", 10), ("threads", 0)):
+        if args.get(option, default) != default:
+            flags += ["--" + option.replace("_", "-"), str(args[option])]
     if args["her"]:
         flags.append("--her")
     return {
