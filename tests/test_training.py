@@ -197,3 +197,27 @@ def test_summary_by_family_splits_the_cases() -> None:
     assert table[0] == "| policy | paper, noise 0 | random, noise 0 |"
     expected = [f"{float(e.success):.0%}" for e in episodes]
     assert table[2].startswith(f"| greedy | {expected[0]} (")
+
+
+def test_ship_copies_models_and_writes_a_reproducible_manifest(tmp_path: Path) -> None:
+    from training.ship import main as ship
+
+    run = tmp_path / "runs" / "ppo_s3"
+    run.mkdir(parents=True)
+    args = dataclasses.asdict(Args(algo="ppo", timesteps=1000, seed=3, eval_freq=500, threads=1))
+    (run / "args.json").write_text(json.dumps(args), encoding="utf-8")
+    (run / "summary.json").write_text(json.dumps({"timesteps": 1024, "wall_time_s": 1.5}), encoding="utf-8")
+    (run / "model.zip").write_bytes(b"model bytes")
+    np.savez(run / "evaluations.npz", timesteps=np.array([500, 1000]), results=np.zeros((2, 4)),
+             successes=np.array([[0, 0, 0, 0], [1, 0, 1, 0]]))  # fmt: skip
+    agents = tmp_path / "agents"
+    ship([str(run), "--agents", str(agents)])
+    entry = json.loads((agents / "manifest.json").read_text(encoding="utf-8"))["agents"][0]
+    assert entry["file"] == "ppo_s3.zip"
+    assert (agents / "ppo_s3.zip").read_bytes() == b"model bytes"
+    assert entry["command"] == (
+        "python -m training.train --algo ppo --scenario paper-random --noise 1.0 --timesteps 1000 --seed 3 "
+        "--eval-freq 500 --threads 1"
+    )
+    assert entry["result"]["last_eval_success_rate"] == 0.5
+    assert entry["timesteps"] == 1024
