@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import platform
 import time
 from collections.abc import Callable
 
 import gymnasium as gym
+import numba
 import numpy as np
 
 import actuator_env
@@ -170,6 +172,18 @@ def plan_exists(scenario: actuator_env.Scenario) -> bool:
     return not PCSController(scenario, actuator_env.DynamicsParams()).reason
 
 
+def cpu_model() -> str:
+    """The CPU's model name (Linux), else the machine type."""
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.machine()
+
+
 def main() -> None:
     """Run the benchmarks and print a table."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -178,8 +192,9 @@ def main() -> None:
     steps = 2_000 if args.quick else 10_000
     repeat = 2 if args.quick else 5
 
-    print(f"machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
-          f"numpy {np.__version__}, gymnasium {gym.__version__}, {time.strftime('%Y-%m-%d')}")  # fmt: skip
+    print(f"machine: {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+          f"numpy {np.__version__}, numba {numba.__version__}, gymnasium {gym.__version__}, "
+          f"{time.strftime('%Y-%m-%d %H:%M')}")  # fmt: skip
     ours = steps_per_second("ActuatorNet-v0", steps)
     pendulum = steps_per_second("Pendulum-v1", steps * 5)
     cartpole = steps_per_second("CartPole-v1", steps * 5)
@@ -210,7 +225,7 @@ def main() -> None:
         seconds = capture_seconds(resolution, repeat if resolution == 100 else 1)
         print(f"| {resolution} x {resolution} grid | {seconds:.3f} | {PAPER_CAPTURE_SECONDS / seconds:,.0f}x |")
 
-    print("\n| PCS on a random layout (seed 0, one obstacle) | set-up s | plan s | outcome |")
+    print("\n| PCS, random layout at the paper's density, one obstacle, 50-unit trip | set-up s | plan s | outcome |")
     print("|---|---|---|---|")
     for n in (8, 100, 1000):
         setup, full, outcome = plan_seconds(n, repeat)
