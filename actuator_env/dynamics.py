@@ -97,8 +97,9 @@ class DynamicsParams:
 class NoiseParams:
     """Deviation from steepest descent (the paper's trajectory-uncertainty cone).
 
-    Both noises are drawn once per environment step from the environment's ``np_random`` and held for
-    that step.
+    Both noises take one value per environment step, held for that step; the environments draw them
+    from their ``np_random`` in blocks (:class:`actuator_env.batch.NoiseBuffer`), a new block at
+    every reset.
 
     Attributes:
         heading_std: Standard deviation of the angle [rad] by which the descent direction is rotated.
