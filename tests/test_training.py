@@ -221,3 +221,15 @@ def test_ship_copies_models_and_writes_a_reproducible_manifest(tmp_path: Path) -
     )
     assert entry["result"]["last_eval_success_rate"] == 0.5
     assert entry["timesteps"] == 1024
+
+
+@pytest.mark.parametrize(("scenarios", "policies"), [(1, 1), (2, 1), (1, 3), (2, 3)])
+def test_trajectory_grid_for_any_number_of_scenarios_and_policies(
+    scenarios: int, policies: int, tmp_path: Path
+) -> None:
+    from training.plots import trajectories
+
+    track = ([[15.0, 85.0], [20.0, 80.0]], True)
+    tracks = {f"p{k}": [track] * scenarios for k in range(policies)}
+    trajectories([paper_scenario()] * scenarios, tracks, tmp_path / "grid.png")
+    assert (tmp_path / "grid.png").stat().st_size > 0

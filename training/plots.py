@@ -42,10 +42,9 @@ def trajectories(
 ) -> None:
     """A grid: one row per scenario, one column per policy, each with its trajectory."""
     policies = list(tracks)
-    fig, axes = plt.subplots(len(scenarios), len(policies), figsize=(2.6 * len(policies), 2.6 * len(scenarios)))
-    axes = np.atleast_2d(axes)
-    if len(scenarios) == 1:
-        axes = axes.reshape(1, -1)
+    fig, axes = plt.subplots(
+        len(scenarios), len(policies), figsize=(2.6 * len(policies), 2.6 * len(scenarios)), squeeze=False
+    )
     for row, scenario in enumerate(scenarios):
         for col, policy in enumerate(policies):
             ax = axes[row, col]
