@@ -375,7 +375,8 @@ def encode_batch(
         encode_row(b, positions, actuators, bounds, static, goals, waypoints, out)
 
 
-def _env_step(
+@jit
+def env_step(
     positions: Any,
     actuators: Any,
     amplitudes: Any,
@@ -402,7 +403,16 @@ def _env_step(
     max_substeps: int,
     backoff: float,
 ) -> Any:
-    """The body of :func:`env_step`, compiled twice: serial and threaded."""
+    """One environment step of the active rows: the pure step function of ActuatorNet.
+
+    Integrates (:func:`integrate_row`), then finds the shortest-path distance and waypoint
+    (:func:`path_row`), success (within ``goal_tolerance`` of the goal) and the observation
+    (:func:`encode_row`, with goal and waypoint when ``observe_goal``).
+
+    Returns positions ``(B, 2)``, flags ``(B, 4)``, substeps ``(B,)``, distances ``(B,)``, waypoints
+    ``(B, 2)``, success ``(B,)`` and observations ``(B, observation_size)`` float32; inactive rows
+    keep their positions and get ``inf``, their goal, False and unspecified observations.
+    """
     batch = positions.shape[0]
     out = positions.copy()
     flags = np.zeros((batch, 4), dtype=np.bool_)
@@ -412,7 +422,7 @@ def _env_step(
     success = np.zeros(batch, dtype=np.bool_)
     obs = np.zeros((batch, observation_size), dtype=np.float32)
     shown_goals = goals if observe_goal else goals[:0]
-    for b in numba.prange(batch):  # rows are independent: the parallel build splits them over threads
+    for b in range(batch):
         if not active[b]:
             continue
         integrate_row(
@@ -430,34 +440,6 @@ def _env_step(
         success[b] = math.hypot(x - goals[b, 0], y - goals[b, 1]) <= goal_tolerance
         encode_row(b, out, actuators, bounds, static, shown_goals, waypoint, obs)
     return out, flags, substeps, dist, waypoint, success, obs
-
-
-_env_step_serial = jit(_env_step)
-_env_step_parallel = cast(Callable[[F], F], numba.njit(cache=True, error_model="numpy", nogil=True, parallel=True))(
-    _env_step
-)
-# Rows from which the threaded build pays for its start-up (measured: ~256 rows of the paper preset).
-PARALLEL_MIN_ROWS = 256
-
-
-def env_step(*args: Any) -> Any:
-    """One environment step of the active rows: the pure step function of ActuatorNet.
-
-    Integrates (:func:`integrate_row`), then finds the shortest-path distance and waypoint
-    (:func:`path_row`), success (within ``goal_tolerance`` of the goal) and the observation
-    (:func:`encode_row`, with goal and waypoint when ``observe_goal``). Arguments: positions,
-    actuators, amplitudes, bounds, edge_start, edge_end, edge_mask, heading, drift, active, nodes,
-    node_to_goal, goals, static, observe_goal, observation_size, goal_tolerance, then
-    :meth:`~actuator_env.dynamics.DynamicsParams.kernel_constants`.
-
-    Returns positions ``(B, 2)``, flags ``(B, 4)``, substeps ``(B,)``, distances ``(B,)``, waypoints
-    ``(B, 2)``, success ``(B,)`` and observations ``(B, observation_size)`` float32; inactive rows
-    keep their positions and get ``inf``, their goal, False and unspecified observations. Batches of
-    :data:`PARALLEL_MIN_ROWS` rows or more run on all cores (numba's threads; ``NUMBA_NUM_THREADS``
-    limits them); the rows are independent, so the result is the same either way.
-    """
-    kernel = _env_step_parallel if args[0].shape[0] >= PARALLEL_MIN_ROWS else _env_step_serial
-    return kernel(*args)
 
 
 @jit

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -131,22 +129,3 @@ def test_vector_env_rejects_non_finite_actions_naming_the_entry() -> None:
     actions[1, 3] = np.nan
     with pytest.raises(ActionError, match=r"actions\[1, 3\] must be finite, got nan"):
         vec.step(actions)
-
-
-def test_threaded_kernel_gives_the_serial_results(monkeypatch: pytest.MonkeyPatch) -> None:
-    from actuator_env import kernel
-
-    def run() -> list[np.ndarray[Any, Any]]:
-        vec = ActuatorNetVectorEnv(8, max_episode_steps=LIMIT, scenario="random")
-        out: list[np.ndarray[Any, Any]] = [vec.reset(seed=2)[0]]
-        rng = np.random.default_rng(3)
-        for _ in range(LIMIT + 5):
-            obs, rewards, _, _, _ = vec.step(rng.uniform(-1, 1, size=(8, 8)).astype(np.float32))
-            out += [obs, rewards]
-        return out
-
-    serial = run()
-    monkeypatch.setattr(kernel, "PARALLEL_MIN_ROWS", 1)  # every batch through the threaded build
-    threaded = run()
-    for a, b in zip(serial, threaded, strict=True):
-        np.testing.assert_array_equal(a, b)
