@@ -37,7 +37,8 @@ def test_smoke_training_then_save_load_gives_identical_actions(
 ) -> None:
     # HER can only sample once an episode (400 steps: the goal env does not end on collisions) is over.
     steps = "600" if her else "300"
-    argv = ["--algo", algo, "--timesteps", steps, "--n-envs", "1", "--out", str(tmp_path), "--run-name", "run",
+    envs = "2" if algo == "ppo" else "1"  # PPO: one full 256-sample mini-batch per rollout
+    argv = ["--algo", algo, "--timesteps", steps, "--n-envs", envs, "--out", str(tmp_path), "--run-name", "run",
             "--eval-freq", steps, "--eval-episodes", "1", "--no-progress"]  # fmt: skip
     if her:
         argv.append("--her")
