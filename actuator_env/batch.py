@@ -112,6 +112,18 @@ class ScenarioBatch:
         path = waypoints if layout.include_goal else None
         return layout.encode(positions, self.actuators, self.bounds, self.static, goals=goals, waypoints=path)
 
+    def observe_rows(
+        self,
+        layout: ObservationLayout,
+        positions: FloatArray,
+        waypoints: FloatArray,
+        rows: NDArray[np.int64],
+        out: NDArray[np.float32],
+    ) -> None:
+        """Write the observations of ``rows`` into ``out (B, layout.size)`` in place (other rows kept)."""
+        goals = self.goals if layout.include_goal else self.goals[:0]
+        kernel.encode_batch(positions, self.actuators, self.bounds, self.static, goals, waypoints, rows, out)
+
     def path_to_goal(self, positions: FloatArray, active: BoolArray) -> tuple[FloatArray, FloatArray]:
         """Shortest-path distance ``(B,)`` to each row's goal and the first waypoint ``(B, 2)``.
 

@@ -24,7 +24,6 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
-from actuator_env import kernel
 from actuator_env.actions import to_amplitudes, validate_actions
 from actuator_env.batch import NoiseBuffer, ScenarioBatch, env_step
 from actuator_env.config import require_int
@@ -164,11 +163,7 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         fresh[rows] = True
         distance, waypoint = self._arrays.path_to_goal(self._positions, fresh)
         self._distances[rows], self._waypoints[rows] = distance[rows], waypoint[rows]
-        arrays = self._arrays
-        goals = arrays.goals if self.template.layout.include_goal else arrays.goals[:0]
-        kernel.encode_batch(
-            self._positions, arrays.actuators, arrays.bounds, arrays.static, goals, self._waypoints, rows, self._obs
-        )
+        self._arrays.observe_rows(self.template.layout, self._positions, self._waypoints, rows, self._obs)
 
     def step(
         self, actions: NDArray[np.float32]
