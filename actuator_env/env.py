@@ -105,7 +105,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     (``max_episode_steps=400`` when made with ``gymnasium.make``).
 
     ## Arguments
-    - ``scenario``: a :class:`Scenario`, a preset name (``"paper"``, ``"random"``), a path to a
+    - ``scenario``: a :class:`Scenario`, a preset name (``"paper"``, ``"paper-random"``, ``"random"``), a path to a
       scenario JSON file, or a generator ``rng -> Scenario``. Default ``"paper"``.
     - ``noise``: a level (multiple of the default ``NoiseParams()``: 0.15 rad heading noise and
       0.01 units^2/time diffusion; 0 is deterministic), a :class:`NoiseParams` or a mapping. Default 1.
@@ -118,8 +118,15 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     - ``terminate_on_collision``: default True.
     - ``render_mode``: ``None``, ``"rgb_array"`` or ``"human"``.
 
+    Any other argument raises :class:`~actuator_env.errors.ConfigError` listing the valid ones.
     Reset options: ``{"scenario": ...}`` replaces the scenario source (same forms as the argument)
     for this and later episodes.
+
+    ## Vectorized use
+    ``gymnasium.make_vec("ActuatorNet-v0", num_envs=N)`` gives
+    :class:`~actuator_env.vector_env.ActuatorNetVectorEnv` (all N elements in one call of the step
+    kernel, each sub-environment equal to a single env seeded ``seed + i``);
+    :class:`~actuator_env.sb3_vec_env.ActuatorNetSB3VecEnv` is the same as a Stable-Baselines3 VecEnv.
 
     ## Version History
     - v0: initial release.
