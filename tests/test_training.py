@@ -46,8 +46,8 @@ def test_smoke_training_then_save_load_gives_identical_actions(
     if algo != "ppo":  # keep the smoke run short: learning starts before the run ends
         learning_starts = 450 if her else 100
 
-        def small(algo_: Algo, family: str) -> Hyperparams:
-            hp = load_hyperparams(algo_, family)
+        def small(algo_: Algo, family: str, path: Path) -> Hyperparams:
+            hp = load_hyperparams(algo_, family, path)
             return dataclasses.replace(hp, learning_starts=learning_starts, batch_size=32, buffer_size=1000)
 
         monkeypatch.setattr(training.train, "load_hyperparams", small)

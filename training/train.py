@@ -35,7 +35,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
 import actuator_env  # noqa: F401  (registers the environments)
 from actuator_env.sb3_vec_env import ActuatorNetSB3VecEnv
-from training.config import ALGOS, Algo, load_hyperparams
+from training.config import ALGOS, HYPERPARAMS_FILE, Algo, load_hyperparams
 from training.policies import load_agent
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
@@ -58,6 +58,8 @@ class Args:
     """seed of the run"""
     n_envs: int = 0
     """parallel environments (0 = from the hyperparameters file)"""
+    hyperparams: str = str(HYPERPARAMS_FILE)
+    """hyperparameters YAML file (default: the project's training/hyperparams.yml)"""
     her: bool = False
     """use HER replay on ActuatorNetGoal-v0 (sac and td3)"""
     out: str = "runs"
@@ -156,7 +158,7 @@ def make_model(args: Args, env: Any, run_dir: Path) -> BaseAlgorithm:
             if buffer.exists():
                 model.load_replay_buffer(buffer)
         return model
-    hp = load_hyperparams(args.algo, args.scenario)
+    hp = load_hyperparams(args.algo, args.scenario, Path(args.hyperparams))
     kwargs = hp.algorithm_kwargs()
     n_actions = env.action_space.shape[0]
     if args.algo == "td3" and hp.action_noise_std:
@@ -179,7 +181,7 @@ def train(args: Args) -> Path:
 
     if args.threads:
         torch.set_num_threads(args.threads)
-    hp = load_hyperparams(args.algo, args.scenario)
+    hp = load_hyperparams(args.algo, args.scenario, Path(args.hyperparams))
     n_envs = args.n_envs or hp.n_envs
     env_kwargs: dict[str, Any] = {"scenario": args.scenario, "noise": args.noise}
     if hp.rewards:
