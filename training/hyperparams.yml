@@ -8,7 +8,9 @@
 # environment's default reward (0.1 per unit of progress) gave 0% success; progress 1.0 and a
 # narrower initial policy (log_std_init -1) gave 10%; adding the proximity term (10 per unit of
 # log(1 + distance)) gave 18%. The agents get close (median closest approach 3-4 units) but rarely
-# within the 1-unit success radius.
+# within the 1-unit success radius. SAC with 4 envs and one gradient step per env step reached
+# 0-5% after 150k steps (~13 min); with 16 envs and 4 gradient steps per 16 env steps, 20-25% after
+# 400k steps (~17.5 min), still rising.
 version: 1
 ppo:
   default:
@@ -26,15 +28,15 @@ ppo:
     rewards: {progress_weight: 1.0, proximity_weight: 10.0}
 sac:
   default:
-    n_envs: 4
+    n_envs: 16
     learning_rate: 3.0e-4
-    buffer_size: 300000
+    buffer_size: 500000
     batch_size: 256
-    learning_starts: 2000
+    learning_starts: 5000
     gamma: 0.99
     tau: 0.005
     train_freq: 1
-    gradient_steps: 1
+    gradient_steps: 4
     net_arch: [256, 256]
     rewards: {progress_weight: 1.0, proximity_weight: 10.0}
 td3:

@@ -3,15 +3,15 @@
 #       --conf-file training/rlzoo/sac.yml \
 #       --env-kwargs scenario:"'paper-random'" rewards:"dict(progress_weight=1.0, proximity_weight=10.0)"
 ActuatorNet-v0:
-  n_envs: 4
-  n_timesteps: !!float 1.5e5
+  n_envs: 16
+  n_timesteps: !!float 4e5
   policy: 'MlpPolicy'
   learning_rate: !!float 3e-4
-  buffer_size: 300000
+  buffer_size: 500000
   batch_size: 256
-  learning_starts: 2000
+  learning_starts: 5000
   gamma: 0.99
   tau: 0.005
   train_freq: 1
-  gradient_steps: 1
+  gradient_steps: 4
   policy_kwargs: "dict(net_arch=[256, 256])"
