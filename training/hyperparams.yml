@@ -9,7 +9,7 @@
 # narrower initial policy (log_std_init -1) gave 10%; adding the proximity term (10 per unit of
 # log(1 + distance)) gave 18%. The agents get close (median closest approach 3-4 units) but rarely
 # within the 1-unit success radius. SAC with 4 envs and one gradient step per env step reached
-# 0-5% after 150k steps (~13 min); with 16 envs and 4 gradient steps per 16 env steps, 20-25% after
+# 0-5% after 150k steps (~13 min); with 16 envs and 4 gradient steps per 16 env steps, 20-35% after
 # 400k steps (~17.5 min), still rising.
 version: 1
 ppo:
