@@ -71,6 +71,7 @@ def training_curves(curves: Mapping[str, Sequence[tuple[Any, Any]]], path: Path)
         for seed, (steps, success) in enumerate(runs):
             ax.plot(np.asarray(steps), np.asarray(success), marker=".", label=f"seed {seed}")
         ax.set_title(algo.upper())
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))  # 1e5-scale steps stay readable
         ax.set_xlabel("training steps")
         ax.set_ylabel("evaluation success rate")
         ax.set_ylim(-0.02, 1.02)
