@@ -234,3 +234,23 @@ def test_trajectory_grid_for_any_number_of_scenarios_and_policies(
     tracks = {f"p{k}": [track] * scenarios for k in range(policies)}
     trajectories([paper_scenario()] * scenarios, tracks, tmp_path / "grid.png")
     assert (tmp_path / "grid.png").stat().st_size > 0
+
+
+def test_training_curves_group_runs_by_algorithm(tmp_path: Path) -> None:
+    from training.curves import load_curve
+    from training.curves import main as curves
+
+    runs = []
+    for algo, seed in (("ppo", 0), ("ppo", 1), ("sac", 0)):
+        run = tmp_path / f"{algo}_s{seed}"
+        run.mkdir()
+        (run / "args.json").write_text(json.dumps({"algo": algo}), encoding="utf-8")
+        np.savez(run / "evaluations.npz", timesteps=np.array([10, 20]), successes=np.array([[0, 1], [1, 1]]))
+        runs.append(str(run))
+    algo, (steps, success) = load_curve(Path(runs[0]))
+    assert algo == "ppo"
+    np.testing.assert_array_equal(steps, [10, 20])
+    np.testing.assert_array_equal(success, [0.5, 1.0])
+    out = tmp_path / "curves.png"
+    curves([*runs, "--out", str(out)])
+    assert out.stat().st_size > 0
