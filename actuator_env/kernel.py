@@ -405,40 +405,28 @@ def env_step(
 ) -> Any:
     """One environment step of the active rows: the pure step function of ActuatorNet.
 
-    Integrates (:func:`integrate_row`), then finds the shortest-path distance and waypoint
-    (:func:`path_row`), success (within ``goal_tolerance`` of the goal) and the observation
+    Integrates (:func:`integrate_batch`), then finds the shortest-path distance and waypoint
+    (:func:`path_query_batch`), success (within ``goal_tolerance`` of the goal) and the observation
     (:func:`encode_row`, with goal and waypoint when ``observe_goal``).
 
     Returns positions ``(B, 2)``, flags ``(B, 4)``, substeps ``(B,)``, distances ``(B,)``, waypoints
     ``(B, 2)``, success ``(B,)`` and observations ``(B, observation_size)`` float32; inactive rows
     keep their positions and get ``inf``, their goal, False and unspecified observations.
     """
+    out, flags, substeps = integrate_batch(
+        positions, actuators, amplitudes, bounds, edge_start, edge_end, edge_mask, heading, drift, active,
+        duration, strength, max_displacement, stiffness_fraction, actuator_radius, max_speed, max_substeps,
+        backoff,
+    )  # fmt: skip
+    dist, waypoint = path_query_batch(out, nodes, node_to_goal, edge_start, edge_end, edge_mask, goals, active)
     batch = positions.shape[0]
-    out = positions.copy()
-    flags = np.zeros((batch, 4), dtype=np.bool_)
-    substeps = np.zeros(batch, dtype=np.int64)
-    dist = np.full(batch, math.inf)
-    waypoint = goals.copy()
     success = np.zeros(batch, dtype=np.bool_)
     obs = np.zeros((batch, observation_size), dtype=np.float32)
     shown_goals = goals if observe_goal else goals[:0]
     for b in range(batch):
-        if not active[b]:
-            continue
-        integrate_row(
-            b, positions, actuators, amplitudes, bounds, edge_start, edge_end, edge_mask, heading, drift,
-            duration, strength, max_displacement, stiffness_fraction, actuator_radius, max_speed,
-            max_substeps, backoff, out, flags, substeps,
-        )  # fmt: skip
-        x = out[b, 0]
-        y = out[b, 1]
-        d, best = path_row(x, y, nodes[b], node_to_goal[b], edge_start[b], edge_end[b], edge_mask[b])
-        dist[b] = d
-        if best >= 0:
-            waypoint[b, 0] = nodes[b, best, 0]
-            waypoint[b, 1] = nodes[b, best, 1]
-        success[b] = math.hypot(x - goals[b, 0], y - goals[b, 1]) <= goal_tolerance
-        encode_row(b, out, actuators, bounds, static, shown_goals, waypoint, obs)
+        if active[b]:
+            success[b] = math.hypot(out[b, 0] - goals[b, 0], out[b, 1] - goals[b, 1]) <= goal_tolerance
+            encode_row(b, out, actuators, bounds, static, shown_goals, waypoint, obs)
     return out, flags, substeps, dist, waypoint, success, obs
 
 
