@@ -50,6 +50,20 @@ def resolve_noise(noise: object) -> NoiseParams:
     return NoiseParams().scaled(float(noise))
 
 
+def scenario_option(options: Mapping[str, Any] | None) -> ScenarioGenerator | None:
+    """The scenario source that reset ``options`` ask for, or ``None`` to keep the current one.
+
+    Raises:
+        ConfigError: an unknown option key.
+    """
+    if not options:
+        return None
+    unknown = sorted(set(options) - set(RESET_OPTION_KEYS))
+    if unknown:
+        raise ConfigError(f"reset options: unknown key(s) {unknown}; valid keys are {list(RESET_OPTION_KEYS)}")
+    return resolve_scenario(options["scenario"]) if "scenario" in options else None
+
+
 class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     """Guide a moving element to a goal by setting the amplitudes of fixed inverse-square actuators.
 
@@ -176,6 +190,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         self.observation_space = self._make_observation_space()
 
         self._noise_buffer = NoiseBuffer(self.noise, self.dynamics.dt, 1)
+        self._prepared: tuple[Scenario, PathDistance] | None = None  # the last scenario prepared
         self._set_scenario(template)
         self._renderer: Any = None
         self._trail: list[FloatArray] = []
@@ -199,9 +214,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
 
     def _set_scenario(self, scenario: Scenario) -> None:
         """Install ``scenario`` and everything derived from it for the episode."""
-        previous: tuple[Scenario, PathDistance] | None = getattr(self, "_prepared", None)
-        path = previous[1] if previous is not None and previous[0] is scenario else self.prepare_scenario(scenario)
-        self._prepared = (scenario, path)  # a fixed scenario is prepared once
+        path = self.prepare_scenario(scenario)
         self._scenario = scenario
         self._path = path
         self._arrays = ScenarioBatch.empty(1, self.layout)
@@ -220,6 +233,8 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
             ScenarioError: it does not fit the observation layout, the start is inside an actuator's
                 radius, or the goal cannot be reached from the start.
         """
+        if self._prepared is not None and self._prepared[0] is scenario:
+            return self._prepared[1]  # a fixed scenario is checked and prepared once
         self.layout.check(scenario)
         nearest = float(nearest_distance(scenario.start[None], scenario.actuators)[0])
         if nearest < self.dynamics.actuator_radius:
@@ -230,6 +245,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         path = PathDistance(scenario)
         if not math.isfinite(float(path(scenario.start)[0])):
             raise ScenarioError(f"scenario {scenario.name!r}: the goal cannot be reached from the start")
+        self._prepared = (scenario, path)
         return path
 
     # --- public state ---------------------------------------------------------------------------
@@ -280,12 +296,9 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         """Start an episode; ``options={"scenario": ...}`` replaces the scenario source."""
         super().reset(seed=seed)
         self._episode += 1
-        if options:
-            unknown = sorted(set(options) - set(RESET_OPTION_KEYS))
-            if unknown:
-                raise ConfigError(f"reset options: unknown key(s) {unknown}; valid keys are {list(RESET_OPTION_KEYS)}")
-            if "scenario" in options:
-                self._generator = resolve_scenario(options["scenario"])
+        source = scenario_option(options)
+        if source is not None:
+            self._generator = source
         self._set_scenario(self._generator(self.np_random))
         self._trail = [self.position] if self.render_mode is not None else []
         info = self._info(success=self._at_goal(), result=None, clipped=False, terms=None)

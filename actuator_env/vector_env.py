@@ -27,10 +27,9 @@ from numpy.typing import NDArray
 from actuator_env.actions import to_amplitudes, validate_actions
 from actuator_env.batch import NoiseBuffer, ScenarioBatch, env_step
 from actuator_env.config import require_int
-from actuator_env.env import RESET_OPTION_KEYS, ActuatorNetEnv
+from actuator_env.env import ActuatorNetEnv, scenario_option
 from actuator_env.errors import ConfigError
-from actuator_env.generators import ScenarioGenerator, resolve_scenario
-from actuator_env.path_distance import PathDistance
+from actuator_env.generators import ScenarioGenerator
 from actuator_env.rewards import TERM_NAMES
 from actuator_env.scenario import Scenario
 
@@ -89,7 +88,6 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         self._sources: list[ScenarioGenerator] = [self.template.scenario_source] * count
         self._generators: list[np.random.Generator] = [seeding.np_random()[0] for _ in range(count)]
         self._scenarios: list[Scenario | None] = [None] * count
-        self._last_prepared: tuple[Scenario | None, PathDistance | None] = (None, None)
         self._arrays = ScenarioBatch.empty(count, self.template.layout)
         self._noise = NoiseBuffer(self.template.noise, self.template.dt, count)
         self._positions = np.zeros((count, 2))
@@ -131,12 +129,9 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise ConfigError(f"reset: seed must be an int or a list of {self.num_envs} seeds, got {len(seeds)}")
-        if options:
-            unknown = sorted(set(options) - set(RESET_OPTION_KEYS))
-            if unknown:
-                raise ConfigError(f"reset options: unknown key(s) {unknown}; valid keys are {list(RESET_OPTION_KEYS)}")
-            if "scenario" in options:
-                self._sources = [resolve_scenario(options["scenario"])] * self.num_envs
+        source = scenario_option(options)
+        if source is not None:
+            self._sources = [source] * self.num_envs
         for i, s in enumerate(seeds):
             if s is not None:
                 self._generators[i] = seeding.np_random(s)[0]
@@ -149,10 +144,7 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         for i in rows:
             scenario = self._sources[i](self._generators[i])
             if scenario is not self._scenarios[i]:
-                last_scenario, path = self._last_prepared
-                if scenario is not last_scenario or path is None:  # a fixed scenario is prepared once
-                    path = self.template.prepare_scenario(scenario)
-                    self._last_prepared = (scenario, path)
+                path = self.template.prepare_scenario(scenario)  # cached for a fixed scenario
                 self._arrays.set_row(i, scenario, path, self.template.layout)
                 self._scenarios[i] = scenario
             self._noise.discard(i)
