@@ -80,11 +80,6 @@ class ScenarioBatch:
             static=np.zeros((batch, static_size)),
         )
 
-    @property
-    def size(self) -> int:
-        """Number of rows ``B``."""
-        return int(self.actuators.shape[0])
-
     def set_row(self, row: int, scenario: Scenario, path: PathDistance, layout: ObservationLayout) -> None:
         """Write ``scenario`` (already checked against ``layout``) into ``row``; padding grows as needed."""
         starts, ends = path.edges

@@ -157,14 +157,6 @@ class StepResult:
     substeps: IntArray
     truncated: BoolArray
 
-    def row(self, index: int) -> StepResult:
-        """The result of element ``index`` alone, as a batch of one."""
-        part = slice(index, index + 1)
-        return StepResult(
-            self.positions[part], self.collided[part], self.hit_actuator[part], self.exited[part],
-            self.substeps[part], self.truncated[part],
-        )  # fmt: skip
-
 
 def integrate(
     positions: FloatArray,
