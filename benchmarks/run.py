@@ -17,11 +17,13 @@ actuators.
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import os
 import platform
 import time
 from collections.abc import Callable
+from typing import Any
 
 import gymnasium as gym
 import numba
@@ -41,7 +43,7 @@ PAPER_CAPTURE_SECONDS = 30.0  # the paper: 100 x 100 grid, Matlab, 2 GHz Core Du
 WARMUP_STEPS = 200  # untimed steps first: loading the compiled kernels is not stepping
 
 
-def steps_per_second(env_id: str, steps: int, **kwargs: object) -> float:
+def steps_per_second(env_id: str, steps: int, **kwargs: Any) -> float:
     """Random-action steps per second of ``gymnasium.make(env_id)``, resets included."""
     env = gym.make(env_id, **kwargs)
     env.reset(seed=0)
@@ -147,7 +149,7 @@ def plan_seconds(num_actuators: int, repeat: int) -> tuple[float, float, str]:
         if not result:
             failures.append(str(result.failure))
             continue
-        setup = best_time(lambda s=scenario: PCSController(s, actuator_env.DynamicsParams()), repeat)
+        setup = best_time(functools.partial(PCSController, scenario, actuator_env.DynamicsParams()), repeat)
         failed = f", {len(failures)} earlier plan(s) failed" if failures else ""
         return setup, full, f"{len(result.triangles)}-triangle path; layout seed {seed}{failed}"
     return float("nan"), float("nan"), f"no complete plan in {PLAN_ATTEMPTS} layouts ({failures})"

@@ -21,6 +21,7 @@ from actuator_env import ConfigError, paper_scenario
 from training.config import Algo, Hyperparams, load_hyperparams
 from training.evaluation import (
     Case,
+    Episode,
     family_table,
     markdown_table,
     run_episode,
@@ -254,3 +255,17 @@ def test_training_curves_group_runs_by_algorithm(tmp_path: Path) -> None:
     out = tmp_path / "curves.png"
     curves([*runs, "--out", str(out)])
     assert out.stat().st_size > 0
+
+
+def test_failure_modes_classify_each_ending() -> None:
+    from training.failures import ending
+
+    case = Case("paper", 0, paper_scenario(), seed=0)
+    base = dataclasses.asdict(Episode.crashed("x", case, 1.0, RuntimeError("e")))
+    for flags, expected in [
+        ({"success": True}, "success"),
+        ({"collision": True}, "collision"),
+        ({"exited": True}, "exit"),
+        ({}, "time limit"),
+    ]:
+        assert ending(Episode(**{**base, **flags})) == expected

@@ -4,7 +4,7 @@
 # environments (evaluation and the comparison judge success only). Loaded by training.config into
 # typed dataclasses (no eval'd strings).
 #
-# Tuning notes (2026-12-12, paper-random, noise 1, 1M PPO steps, 50 held-out episodes): the
+# Tuning notes (2026-12-12, exploratory runs: paper-random, noise 1, 1M PPO steps, 50 episodes): the
 # environment's default reward (0.1 per unit of progress) gave 0% success; progress 1.0 and a
 # narrower initial policy (log_std_init -1) gave 10%; adding the proximity term (10 per unit of
 # log(1 + distance)) gave 18%. The agents get close (median closest approach 3-4 units) but rarely

@@ -1,0 +1,64 @@
+"""How the shipped agents' episodes end: ``python -m training.failures [--episodes 30] [--algo ppo]``.
+
+Runs every agent of ``agents/manifest.json`` for ``algo`` on ``--episodes`` paper-layout cases with
+random start/goal pairs (generator seeds 500000, 500001, ...: apart from training and from the
+comparison suite) at ``--noise``, and counts the endings (success, exit, collision, time limit),
+split by whether the obstacle lies on the straight line from start to goal (the shortest path
+around it is longer).
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import functools
+
+import numpy as np
+
+from actuator_env.generators import RandomEndpointsGenerator, paper_scenario
+from actuator_env.path_distance import PathDistance
+from training.evaluation import Case, Episode, run_episode
+from training.policies import load_manifest, make_policy
+
+FAILURE_SEED = 500_000
+DETOUR = 0.5  # [units] a shortest path longer than the straight line by more than this goes around the obstacle
+
+
+def ending(episode: Episode) -> str:
+    """How an episode ended."""
+    if episode.success:
+        return "success"
+    if episode.collision:
+        return "collision"
+    return "exit" if episode.exited else "time limit"
+
+
+def main(argv: list[str] | None = None) -> dict[tuple[str, bool], int]:
+    """Run the episodes, print the counts and return them by (ending, detour)."""
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--algo", default="ppo")
+    parser.add_argument("--episodes", type=int, default=30)
+    parser.add_argument("--noise", type=float, default=1.0)
+    args = parser.parse_args(argv)
+    layouts = RandomEndpointsGenerator(paper_scenario())
+    counts: collections.Counter[tuple[str, bool]] = collections.Counter()
+    agents = [a for a in load_manifest() if a.algo == args.algo]
+    for agent in agents:
+        for k in range(args.episodes):
+            seed = FAILURE_SEED + k
+            scenario = layouts(np.random.default_rng(seed))
+            detour = PathDistance(scenario)(scenario.start)[0] - np.linalg.norm(scenario.goal - scenario.start)
+            factory = functools.partial(make_policy, args.algo, agent=agent)
+            episode = run_episode(args.algo, factory, Case("paper", k, scenario, seed), args.noise)
+            counts[(ending(episode), bool(detour > DETOUR))] += 1
+    total = sum(counts.values())
+    print(f"{args.algo}: {len(agents)} agents x {args.episodes} episodes at noise {args.noise:g} ({total} episodes)")
+    print("| ending | all | obstacle in the way |\n|---|---|---|")
+    for end in ("success", "exit", "collision", "time limit"):
+        both = counts[(end, True)] + counts[(end, False)]
+        print(f"| {end} | {both} ({both / total:.0%}) | {counts[(end, True)]} |")
+    return dict(counts)
+
+
+if __name__ == "__main__":
+    main()
