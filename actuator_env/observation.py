@@ -12,10 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env import kernel
+from actuator_env.physics import kernel
 from actuator_env.config import require_int
 from actuator_env.errors import ScenarioError
-from actuator_env.scenario import Scenario
+from actuator_env.scenarios.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 
@@ -112,7 +112,7 @@ class ObservationLayout:
         goals: FloatArray | None = None,
         waypoints: FloatArray | None = None,
     ) -> NDArray[np.float32]:
-        """Observations ``(B, size)`` float32 (computed by :func:`actuator_env.kernel.encode_row`).
+        """Observations ``(B, size)`` float32 (computed by :func:`actuator_env.physics.kernel.encode_row`).
 
         Args:
             positions: ``(B, 2)`` element positions [units].

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 
-from actuator_env.field import gradient, hessian
+from actuator_env.physics.field import gradient, hessian
 from baselines.triangulation import barycentric
 
 FloatArray = NDArray[np.float64]

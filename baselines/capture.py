@@ -1,6 +1,6 @@
 """Capture regions: which points the noise-free descent of a cage field brings to its goal.
 
-One batched descent (:func:`actuator_env.kernel.descend_batch`, on the shared field kernel) moves all
+One batched descent (:func:`actuator_env.physics.kernel.descend_batch`, on the shared field kernel) moves all
 query points. Only the path
 matters, not its timing, so the descent takes the largest stable Euler steps: each moves at most
 ``max_step`` units and satisfies ``h ||H(x)|| <= step_fraction`` with the exact Hessian, which lets a
@@ -16,8 +16,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import distance_transform_edt
 
-from actuator_env import kernel
-from actuator_env.kernel import CAPTURED, ESCAPED, UNRESOLVED
+from actuator_env.physics import kernel
+from actuator_env.physics.kernel import CAPTURED, ESCAPED, UNRESOLVED
 from baselines.triangulation import barycentric, barycentric_matrix
 
 FloatArray = NDArray[np.float64]

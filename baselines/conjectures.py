@@ -27,8 +27,8 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
 
-from actuator_env.dynamics import PAPER_STRENGTH
-from actuator_env.geometry import cross2
+from actuator_env.physics.dynamics import PAPER_STRENGTH
+from actuator_env.physics.geometry import cross2
 from baselines.amplitudes import cage_amplitudes, minimum_margin
 from baselines.capture import CAPTURED, descend
 from baselines.triangulation import incenters

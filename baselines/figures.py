@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from actuator_env import DynamicsParams, paper_scenario
-from actuator_env.plotting import draw_scenario
+from actuator_env.render.matplotlib_view import draw_scenario
 from baselines.amplitudes import cage_amplitudes, minimum_margin
 from baselines.capture import CaptureMap
 from baselines.pcs import PCSController

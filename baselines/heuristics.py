@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from actuator_env.actions import to_actions
-from actuator_env.dynamics import integrate
+from actuator_env.physics.dynamics import integrate
 from baselines.policy import ScriptedPolicy
 
 

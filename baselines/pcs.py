@@ -21,10 +21,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from actuator_env.actions import to_actions
-from actuator_env.dynamics import DynamicsParams, integrate
-from actuator_env.geometry import cross2, polygon_edges
+from actuator_env.physics.dynamics import DynamicsParams, integrate
+from actuator_env.physics.geometry import cross2, polygon_edges
 from actuator_env.observation import denormalize
-from actuator_env.scenario import Scenario
+from actuator_env.scenarios.scenario import Scenario
 from baselines.amplitudes import Squeeze, cage_amplitudes, general_squeeze, squeeze_from_cage
 from baselines.capture import CaptureMap, DescentSettings, in_capture_region
 from baselines.policy import ScriptedPolicy

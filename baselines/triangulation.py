@@ -12,8 +12,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import Delaunay, QhullError
 
 from actuator_env.errors import ScenarioError
-from actuator_env.geometry import triangle_intersects_polygon
-from actuator_env.scenario import Scenario
+from actuator_env.physics.geometry import triangle_intersects_polygon
+from actuator_env.scenarios.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]

@@ -6,7 +6,7 @@ Usage::
 
 Single env (``gymnasium.make("ActuatorNet-v0")``, paper preset, default noise): microseconds to
 sample a random action, for a whole step (resets included) with pre-drawn actions, and inside
-:func:`actuator_env.batch.env_step`. Vector env at N = 1024: milliseconds per step with pre-drawn
+:func:`actuator_env.scenarios.batch.env_step`. Vector env at N = 1024: milliseconds per step with pre-drawn
 actions, the share spent in the step kernel, env-steps per second and the mean substep count.
 """
 
@@ -19,8 +19,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-import actuator_env.env
-import actuator_env.vector_env
+import actuator_env.envs.single
+import actuator_env.envs.vector
 
 STEPS = 20_000  # single-env steps timed
 VECTOR_ENVS = 1024
@@ -51,7 +51,7 @@ def single() -> None:
     actions = [env.action_space.sample() for _ in range(STEPS + WARMUP)]
     sample = (time.perf_counter() - started) / len(actions)
     spent = [0.0]
-    original = timed(actuator_env.env, spent)
+    original = timed(actuator_env.envs.single, spent)
     for k, action in enumerate(actions):
         if k == WARMUP:
             spent[0], started = 0.0, time.perf_counter()
@@ -59,7 +59,7 @@ def single() -> None:
         if terminated or truncated:
             env.reset()
     total = (time.perf_counter() - started) / STEPS
-    setattr(actuator_env.env, "env_step", original)  # noqa: B010
+    setattr(actuator_env.envs.single, "env_step", original)  # noqa: B010
     print(f"single env: sample {sample * 1e6:.1f} us, step {total * 1e6:.1f} us, "
           f"of which step kernel {spent[0] / STEPS * 1e6:.1f} us")  # fmt: skip
 
@@ -72,13 +72,13 @@ def vector() -> None:
     actions = [env.action_space.sample() for _ in range(VECTOR_STEPS + 1)]
     env.step(actions[0])
     spent = [0.0]
-    original = timed(actuator_env.vector_env, spent)
+    original = timed(actuator_env.envs.vector, spent)
     substeps = []
     started = time.perf_counter()
     for action in actions[1:]:
         substeps.append(float(np.mean(env.step(action)[4]["substeps"])))
     total = (time.perf_counter() - started) / VECTOR_STEPS
-    setattr(actuator_env.vector_env, "env_step", original)  # noqa: B010
+    setattr(actuator_env.envs.vector, "env_step", original)  # noqa: B010
     print(f"vector env, N = {VECTOR_ENVS}: step {total * 1e3:.2f} ms ({VECTOR_ENVS / total:,.0f} env-steps/s), "
           f"step kernel {spent[0] / VECTOR_STEPS / total:.0%}, mean substeps {np.mean(substeps):.1f}")  # fmt: skip
 

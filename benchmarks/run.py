@@ -31,7 +31,7 @@ import numpy as np
 
 import actuator_env
 from actuator_env import RandomScenarioGenerator
-from actuator_env.dynamics import PAPER_STRENGTH
+from actuator_env.physics.dynamics import PAPER_STRENGTH
 from baselines.amplitudes import cage_amplitudes
 from baselines.capture import descend
 from baselines.pcs import PCSController, plan
@@ -82,7 +82,7 @@ def ppo_fps(env_id: str, timesteps: int) -> float:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
-    from actuator_env.sb3_vec_env import ActuatorNetSB3VecEnv
+    from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 
     envs = 8
     env: VecEnv = (

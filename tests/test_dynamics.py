@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from actuator_env.dynamics import DynamicsParams, NoiseParams, StepResult, integrate
+from actuator_env.physics.dynamics import DynamicsParams, NoiseParams, StepResult, integrate
 from actuator_env.errors import ConfigError
-from actuator_env.field import gradient
-from actuator_env.geometry import polygon_edges
+from actuator_env.physics.field import gradient
+from actuator_env.physics.geometry import polygon_edges
 
 K = 13_500.0
 BOUNDS = np.array([[0.0, 0.0, 100.0, 100.0]])

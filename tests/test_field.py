@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from actuator_env.field import gradient, hessian, nearest_distance, potential, stiffness_bound
+from actuator_env.physics.field import gradient, hessian, nearest_distance, potential, stiffness_bound
 
 K = 13_500.0
 

@@ -11,8 +11,8 @@ import pytest
 
 import actuator_env  # noqa: F401
 from actuator_env import DynamicsParams, RandomScenarioGenerator, Scenario, paper_scenario
-from actuator_env.field import gradient, hessian
-from actuator_env.geometry import cross2, triangle_intersects_polygon
+from actuator_env.physics.field import gradient, hessian
+from actuator_env.physics.geometry import cross2, triangle_intersects_polygon
 from baselines.amplitudes import cage_amplitudes, feasible_region, general_squeeze, minimum_margin, minimum_matrix
 from baselines.capture import CAPTURED, ESCAPED, CaptureMap, descend
 from baselines.pcs import PCSController, PCSPolicy, execute, plan

@@ -8,7 +8,7 @@ import pytest
 
 import actuator_env  # noqa: F401
 from actuator_env import ActionError, ConfigError
-from actuator_env.vector_env import ActuatorNetVectorEnv
+from actuator_env.envs.vector import ActuatorNetVectorEnv
 
 N = 4
 LIMIT = 40  # short episodes, so time-limit truncation and autoreset happen in the test
@@ -82,7 +82,7 @@ def test_sb3_adapter_steps_like_the_vector_env_and_trains_ppo() -> None:
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor
 
-    from actuator_env.sb3_vec_env import ActuatorNetSB3VecEnv
+    from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 
     adapter = ActuatorNetSB3VecEnv(N, max_episode_steps=LIMIT)
     reference = ActuatorNetVectorEnv(N, max_episode_steps=LIMIT, autoreset_mode="SameStep")

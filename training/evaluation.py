@@ -15,7 +15,7 @@ import gymnasium as gym
 import numpy as np
 
 from actuator_env import MAX_EPISODE_STEPS, RandomScenarioGenerator, Scenario
-from actuator_env.generators import RandomEndpointsGenerator, paper_scenario
+from actuator_env.scenarios.generators import RandomEndpointsGenerator, paper_scenario
 from baselines.evaluate import wilson_interval
 
 # Seeds far from those training draws from (training layouts come from the environments' own

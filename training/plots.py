@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from actuator_env import Scenario
-from actuator_env.plotting import draw_scenario
+from actuator_env.render.matplotlib_view import draw_scenario
 
 
 def success_vs_noise(rows: Sequence[dict[str, Any]], path: Path) -> None:

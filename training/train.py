@@ -34,7 +34,7 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
 import actuator_env  # noqa: F401  (registers the environments)
-from actuator_env.sb3_vec_env import ActuatorNetSB3VecEnv
+from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from training.config import ALGOS, HYPERPARAMS_FILE, Algo, load_hyperparams
 from training.policies import load_agent
 

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from actuator_env import kernel
+from actuator_env.physics import kernel
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]

@@ -17,9 +17,9 @@ from scipy.spatial import Delaunay
 
 from actuator_env.config import check_fields, require_finite
 from actuator_env.errors import ConfigError, ScenarioError
-from actuator_env.geometry import points_in_any_polygon
-from actuator_env.path_distance import PathDistance
-from actuator_env.scenario import DEFAULT_BOUNDS, Scenario
+from actuator_env.physics.geometry import points_in_any_polygon
+from actuator_env.physics.path_distance import PathDistance
+from actuator_env.scenarios.scenario import DEFAULT_BOUNDS, Scenario
 
 ScenarioGenerator = Callable[[np.random.Generator], Scenario]
 

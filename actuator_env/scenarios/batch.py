@@ -14,11 +14,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env import kernel
-from actuator_env.dynamics import DynamicsParams, NoiseParams, StepResult
+from actuator_env.physics import kernel
+from actuator_env.physics.dynamics import DynamicsParams, NoiseParams, StepResult
 from actuator_env.observation import ObservationLayout
-from actuator_env.path_distance import PathDistance
-from actuator_env.scenario import Scenario
+from actuator_env.physics.path_distance import PathDistance
+from actuator_env.scenarios.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -160,7 +160,7 @@ def env_step(
     goal_tolerance: float,
 ) -> BatchStep:
     """The pure step of the ``active`` rows: motion, path distance, success and observation in one
-    compiled call (:func:`actuator_env.kernel.env_step`).
+    compiled call (:func:`actuator_env.physics.kernel.env_step`).
 
     Args:
         scenarios: The rows' layouts, bounds, obstacles and goals.

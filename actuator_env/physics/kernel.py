@@ -13,8 +13,8 @@ Every quantity of the model is computed here exactly once, per point, inside loo
   observation): the pure step function the single and the vector environment share;
 - :func:`descend_batch` follows the noise-free descent of a cage field (capture regions).
 
-:mod:`actuator_env.field`, :mod:`actuator_env.dynamics`, :mod:`actuator_env.geometry`,
-:mod:`actuator_env.path_distance` and :mod:`baselines.capture` are the typed numpy-facing wrappers;
+:mod:`actuator_env.physics.field`, :mod:`actuator_env.physics.dynamics`, :mod:`actuator_env.physics.geometry`,
+:mod:`actuator_env.physics.path_distance` and :mod:`baselines.capture` are the typed numpy-facing wrappers;
 the single environment, the vector environment and the planner all go through them. Compilation is
 cached on disk (``cache=True``), so only the first import on a machine pays for it.
 

@@ -2,7 +2,7 @@
 
 A scenario is data only: frozen, validated on construction, loadable from and savable to JSON. The
 generators that make scenarios (the paper preset, the random family) live in
-:mod:`actuator_env.generators`.
+:mod:`actuator_env.scenarios.generators`.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from actuator_env.errors import ScenarioError
-from actuator_env.geometry import points_in_polygon, self_intersection, signed_area
+from actuator_env.physics.geometry import points_in_polygon, self_intersection, signed_area
 
 FloatArray = NDArray[np.float64]
 

@@ -8,7 +8,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
-from actuator_env.env import ActuatorNetEnv
+from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.observation import denormalize, normalize
 
 SUCCESS_REWARD = 0.0

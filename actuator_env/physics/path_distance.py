@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from actuator_env import kernel
-from actuator_env.geometry import points_in_any_polygon, polygon_edges, segment_hits, signed_area
-from actuator_env.scenario import Scenario
+from actuator_env.physics import kernel
+from actuator_env.physics.geometry import points_in_any_polygon, polygon_edges, segment_hits, signed_area
+from actuator_env.scenarios.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 

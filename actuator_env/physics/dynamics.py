@@ -9,7 +9,7 @@ so Euler stays stable and accurate next to an actuator where ``|grad U|`` grows 
 substep's segment is tested against the obstacle edges, so the element cannot tunnel through a wall.
 
 All functions are batched over ``B`` elements and shared by the single and the vector environment;
-the arithmetic is :func:`actuator_env.kernel.integrate_batch`.
+the arithmetic is :func:`actuator_env.physics.kernel.integrate_batch`.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env import kernel
+from actuator_env.physics import kernel
 from actuator_env.config import check_fields, require_finite
 from actuator_env.errors import ConfigError
 
@@ -98,7 +98,7 @@ class NoiseParams:
     """Deviation from steepest descent (the paper's trajectory-uncertainty cone).
 
     Both noises take one value per environment step, held for that step; the environments draw them
-    from their ``np_random`` in blocks (:class:`actuator_env.batch.NoiseBuffer`), a new block at
+    from their ``np_random`` in blocks (:class:`actuator_env.scenarios.batch.NoiseBuffer`), a new block at
     every reset.
 
     Attributes:

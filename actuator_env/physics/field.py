@@ -1,7 +1,7 @@
 """The inverse-square potential field of an actuator network, evaluated by the compiled kernel.
 
 Actuator ``i`` at ``x_i`` with amplitude ``a_i`` contributes ``U_i(x) = k a_i / |x - x_i|^2`` (paper
-Eq. 1); the field is their sum (Eq. 2). The values come from :func:`actuator_env.kernel.field_at`,
+Eq. 1); the field is their sum (Eq. 2). The values come from :func:`actuator_env.physics.kernel.field_at`,
 the single implementation used by the environment, the vector environment and the planner.
 
 Shapes: ``points (B, 2)``; ``actuators (n, 2)`` shared by all points or ``(B, n, 2)`` one layout per
@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from actuator_env import kernel
+from actuator_env.physics import kernel
 
 FloatArray = NDArray[np.float64]
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from actuator_env.scenario import Scenario
+from actuator_env.scenarios.scenario import Scenario
 
 
 def draw_scenario(ax: Any, scenario: Scenario, *, ticks: bool = False) -> None:

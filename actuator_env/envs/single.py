@@ -13,16 +13,16 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from actuator_env.actions import AmplitudeMode, check_amplitude_mode, to_amplitudes, validate_actions
-from actuator_env.batch import NoiseBuffer, ScenarioBatch, env_step
+from actuator_env.scenarios.batch import NoiseBuffer, ScenarioBatch, env_step
 from actuator_env.config import build_params, require_finite
-from actuator_env.dynamics import DynamicsParams, NoiseParams, StepResult
+from actuator_env.physics.dynamics import DynamicsParams, NoiseParams, StepResult
 from actuator_env.errors import ConfigError, ScenarioError
-from actuator_env.field import nearest_distance
-from actuator_env.generators import ScenarioGenerator, resolve_scenario
+from actuator_env.physics.field import nearest_distance
+from actuator_env.scenarios.generators import ScenarioGenerator, resolve_scenario
 from actuator_env.observation import ObservationLayout
-from actuator_env.path_distance import PathDistance
+from actuator_env.physics.path_distance import PathDistance
 from actuator_env.rewards import TERM_NAMES, RewardParams
-from actuator_env.scenario import Scenario
+from actuator_env.scenarios.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 ObsType = Any
@@ -73,7 +73,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     element follows steepest descent, ``dx/dt = -grad U(x) + noise``, and must reach the goal without
     touching a polygonal obstacle or leaving the workspace. Each step holds the chosen amplitudes for
     ``dt`` time units while adaptive Euler substeps integrate the flow (see
-    :mod:`actuator_env.dynamics`).
+    :mod:`actuator_env.physics.dynamics`).
 
     ## Action Space
     ``Box(-1, 1, (n,), float32)``. In ``amplitude_mode="repulsive"`` (the paper's model) amplitude
@@ -138,9 +138,9 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
 
     ## Vectorized use
     ``gymnasium.make_vec("ActuatorNet-v0", num_envs=N)`` gives
-    :class:`~actuator_env.vector_env.ActuatorNetVectorEnv` (all N elements in one call of the step
+    :class:`~actuator_env.envs.vector.ActuatorNetVectorEnv` (all N elements in one call of the step
     kernel, each sub-environment equal to a single env seeded ``seed + i``);
-    :class:`~actuator_env.sb3_vec_env.ActuatorNetSB3VecEnv` is the same as a Stable-Baselines3 VecEnv.
+    :class:`~actuator_env.envs.sb3.ActuatorNetSB3VecEnv` is the same as a Stable-Baselines3 VecEnv.
 
     ## Version History
     - v0: initial release.
@@ -385,7 +385,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to make().")
             return None
-        from actuator_env.rendering import FieldRenderer  # pygame is only imported when rendering
+        from actuator_env.render.pygame_view import FieldRenderer  # pygame is only imported when rendering
 
         if self._renderer is None:
             self._renderer = FieldRenderer(self.render_mode, fps=int(self.metadata["render_fps"]))

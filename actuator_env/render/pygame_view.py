@@ -13,8 +13,8 @@ import numpy as np
 from matplotlib import colormaps
 from numpy.typing import NDArray
 
-from actuator_env.field import potential
-from actuator_env.scenario import Scenario
+from actuator_env.physics.field import potential
+from actuator_env.scenarios.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 

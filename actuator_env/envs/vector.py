@@ -1,10 +1,10 @@
 """``ActuatorNetVectorEnv``: N environments stepped by one call of each batched kernel.
 
-The N sub-environments live in arrays (:class:`~actuator_env.batch.ScenarioBatch`, positions,
+The N sub-environments live in arrays (:class:`~actuator_env.scenarios.batch.ScenarioBatch`, positions,
 amplitudes, distances): a step is one integration, one shortest-path query and one observation
 encoding for all of them, with no Python loop over the sub-environments. Python only runs per
 sub-environment at a reset (drawing its scenario) and once every
-:data:`~actuator_env.batch.NOISE_BLOCK` steps (drawing its noise block). Each sub-environment has its
+:data:`~actuator_env.scenarios.batch.NOISE_BLOCK` steps (drawing its noise block). Each sub-environment has its
 own scenario and generator, so trajectories equal those of N single environments reset with seeds
 ``seed + i``.
 
@@ -25,13 +25,13 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from actuator_env.actions import to_amplitudes, validate_actions
-from actuator_env.batch import NoiseBuffer, ScenarioBatch, env_step
+from actuator_env.scenarios.batch import NoiseBuffer, ScenarioBatch, env_step
 from actuator_env.config import require_int
-from actuator_env.env import ActuatorNetEnv, scenario_option
+from actuator_env.envs.single import ActuatorNetEnv, scenario_option
 from actuator_env.errors import ConfigError
-from actuator_env.generators import ScenarioGenerator
+from actuator_env.scenarios.generators import ScenarioGenerator
 from actuator_env.rewards import TERM_NAMES
-from actuator_env.scenario import Scenario
+from actuator_env.scenarios.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]

@@ -1,4 +1,4 @@
-"""An SB3 ``VecEnv`` over :class:`~actuator_env.vector_env.ActuatorNetVectorEnv` (needs stable-baselines3).
+"""An SB3 ``VecEnv`` over :class:`~actuator_env.envs.vector.ActuatorNetVectorEnv` (needs stable-baselines3).
 
 Stable-Baselines3 cannot consume a Gymnasium ``VectorEnv``; :class:`ActuatorNetSB3VecEnv` gives it
 the batched environment directly, so PPO can collect from 64 or more sub-environments in one process
@@ -6,7 +6,7 @@ with one kernel call per step instead of a Python loop over ``DummyVecEnv``'s en
 
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor
-    from actuator_env.sb3_vec_env import ActuatorNetSB3VecEnv
+    from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 
     env = VecMonitor(ActuatorNetSB3VecEnv(num_envs=64, scenario="paper-random"))
     PPO("MlpPolicy", env).learn(100_000)
@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from actuator_env.errors import ConfigError
-from actuator_env.vector_env import ActuatorNetVectorEnv
+from actuator_env.envs.vector import ActuatorNetVectorEnv
 
 
 class ActuatorNetSB3VecEnv(VecEnv):
@@ -36,7 +36,7 @@ class ActuatorNetSB3VecEnv(VecEnv):
     Args:
         num_envs: Number of sub-environments.
         max_episode_steps: Time limit per episode (default: that of the registered ``ActuatorNet-v0``).
-        **kwargs: Arguments of :class:`~actuator_env.env.ActuatorNetEnv`, shared by all.
+        **kwargs: Arguments of :class:`~actuator_env.envs.single.ActuatorNetEnv`, shared by all.
 
     Attributes are read from the shared template environment (``get_attr("dynamics")``), except
     ``"scenario"``, which is each sub-environment's current scenario.
