@@ -1,23 +1,28 @@
 """ActuatorNet: guide a moving element with a network of inverse-square actuators (Gymnasium envs).
 
-Importing this package registers ``ActuatorNet-v0`` and ``ActuatorNetGoal-v0`` and does nothing else.
+Importing this package registers ``ActuatorNet-v0`` (reach the goal), ``ActuatorNetHold-v0`` (bring the
+element to rest at the goal) and ``ActuatorNetGoal-v0`` (goal-conditioned, for HER), and does nothing
+else.
 """
 
 from __future__ import annotations
 
 from gymnasium.envs.registration import register, registry
 
-from actuator_env.physics.dynamics import DynamicsParams, NoiseParams
+from actuator_env.envs.goal import ActuatorNetGoalEnv
 from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.errors import ActionError, ActuatorNetError, ConfigError, ModelFileError, ScenarioError
-from actuator_env.scenarios.generators import RandomScenarioGenerator, paper_scenario
-from actuator_env.envs.goal import ActuatorNetGoalEnv
+from actuator_env.params import EnvParams, TaskParams
+from actuator_env.physics.dynamics import DynamicsParams, NoiseParams
 from actuator_env.rewards import RewardParams
+from actuator_env.scenarios.generators import RandomScenarioGenerator, paper_scenario
 from actuator_env.scenarios.scenario import Scenario
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 MAX_EPISODE_STEPS = 400
+# The hold task's limit leaves a reach of MAX_EPISODE_STEPS steps plus the 40-step hold and slack.
+HOLD_MAX_EPISODE_STEPS = 500
 
 if "ActuatorNet-v0" not in registry:
     register(
@@ -26,14 +31,24 @@ if "ActuatorNet-v0" not in registry:
         vector_entry_point="actuator_env.envs.vector:ActuatorNetVectorEnv",
         max_episode_steps=MAX_EPISODE_STEPS,
     )
+if "ActuatorNetHold-v0" not in registry:
+    register(
+        id="ActuatorNetHold-v0",
+        entry_point="actuator_env.envs.single:ActuatorNetEnv",
+        vector_entry_point="actuator_env.envs.vector:ActuatorNetVectorEnv",
+        max_episode_steps=HOLD_MAX_EPISODE_STEPS,
+        kwargs={"task": "hold"},
+    )
 if "ActuatorNetGoal-v0" not in registry:
     register(
         id="ActuatorNetGoal-v0",
         entry_point="actuator_env.envs.goal:ActuatorNetGoalEnv",
+        vector_entry_point="actuator_env.envs.vector:ActuatorNetGoalVectorEnv",
         max_episode_steps=MAX_EPISODE_STEPS,
     )
 
 __all__ = [
+    "HOLD_MAX_EPISODE_STEPS",
     "MAX_EPISODE_STEPS",
     "ActionError",
     "ActuatorNetEnv",
@@ -41,11 +56,13 @@ __all__ = [
     "ActuatorNetGoalEnv",
     "ConfigError",
     "DynamicsParams",
+    "EnvParams",
     "ModelFileError",
     "NoiseParams",
     "RandomScenarioGenerator",
     "RewardParams",
     "Scenario",
     "ScenarioError",
+    "TaskParams",
     "paper_scenario",
 ]

@@ -124,8 +124,8 @@ class ObservationLayout:
         batch = positions.shape[0]
         if self.include_goal and (goals is None or waypoints is None):
             raise TypeError("encode: goals and waypoints are required when include_goal is True")
-        shown = np.zeros((0, 2)) if goals is None or not self.include_goal else np.ascontiguousarray(goals)
-        path = shown if waypoints is None or not self.include_goal else np.ascontiguousarray(waypoints)
+        shown = np.zeros((batch, 2)) if goals is None else np.ascontiguousarray(goals, dtype=np.float64)
+        path = shown if waypoints is None else np.ascontiguousarray(waypoints, dtype=np.float64)
         out = np.zeros((batch, self.size), dtype=np.float32)
         kernel.encode_batch(
             np.ascontiguousarray(positions, dtype=np.float64),
@@ -134,6 +134,7 @@ class ObservationLayout:
             np.ascontiguousarray(static, dtype=np.float64),
             shown,
             path,
+            self.include_goal,
             np.arange(batch),
             out,
         )

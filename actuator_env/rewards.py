@@ -1,18 +1,17 @@
-"""The reward: named terms, defined in one place and reported in ``info["reward_terms"]``."""
+"""The reward: named terms and their weights, reported in ``info["reward_terms"]``.
+
+The terms themselves are computed in one place, the compiled transition
+(:func:`actuator_env.physics.kernel.transition_row`), in the order of :data:`TERM_NAMES`.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-from numpy.typing import NDArray
-
 from actuator_env.config import check_fields
 
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
-
-TERM_NAMES = ("progress", "proximity", "success", "collision", "exit", "energy")  # keys of info["reward_terms"]
+# Keys of info["reward_terms"], in the order of the kernel's term columns (T_PROGRESS ... T_ENERGY).
+TERM_NAMES = ("progress", "proximity", "dwell", "success", "collision", "exit", "energy")
 
 
 @dataclass(frozen=True)
@@ -25,7 +24,10 @@ class RewardParams:
         proximity_weight: Reward per unit decrease of ``log(1 + d)``, ``d`` the shortest-path distance
             [units]: a potential-based shaping term that grows near the goal, where the linear
             progress term gives little signal for the last units (0 by default).
-        success_bonus: Reward on reaching the goal.
+        dwell_weight: Reward for each step that ends within the goal tolerance before the task is
+            complete (the hold task's signal for staying; never paid in the reach task, whose first
+            such step is the success).
+        success_bonus: Reward on completing the task (reaching the goal, or completing the hold).
         collision_penalty: Subtracted on hitting an obstacle or entering an actuator.
         exit_penalty: Subtracted on reaching the workspace bounds.
         energy_weight: Cost per unit of actuation ``sum_i |a_i| * dt`` [1/(amplitude * time)].
@@ -33,6 +35,7 @@ class RewardParams:
 
     progress_weight: float = 0.1
     proximity_weight: float = 0.0
+    dwell_weight: float = 0.25
     success_bonus: float = 10.0
     collision_penalty: float = 10.0
     exit_penalty: float = 10.0
@@ -45,37 +48,10 @@ class RewardParams:
             nonneg=(
                 "progress_weight",
                 "proximity_weight",
+                "dwell_weight",
                 "success_bonus",
                 "collision_penalty",
                 "exit_penalty",
                 "energy_weight",
             ),
         )
-
-    def terms(
-        self,
-        *,
-        previous_distance: FloatArray,
-        distance: FloatArray,
-        success: BoolArray,
-        collided: BoolArray,
-        exited: BoolArray,
-        energy: FloatArray,
-    ) -> dict[str, FloatArray]:
-        """The reward terms of one step for ``B`` elements, each ``(B,)``; the reward is their sum.
-
-        Args:
-            previous_distance, distance: ``(B,)`` shortest-path distance to the goal before and after
-                [units].
-            success, collided, exited: ``(B,)`` events of the step.
-            energy: ``(B,)`` ``sum_i |a_i| * dt`` of the step [amplitude * time].
-        """
-        values = (
-            self.progress_weight * (previous_distance - distance),
-            self.proximity_weight * (np.log1p(previous_distance) - np.log1p(distance)),
-            np.where(success, self.success_bonus, 0.0),
-            np.where(collided, -self.collision_penalty, 0.0),
-            np.where(exited, -self.exit_penalty, 0.0),
-            -self.energy_weight * energy,
-        )
-        return dict(zip(TERM_NAMES, values, strict=True))

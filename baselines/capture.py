@@ -1,7 +1,7 @@
 """Capture regions: which points the noise-free descent of a cage field brings to its goal.
 
-One batched descent (:func:`actuator_env.physics.kernel.descend_batch`, on the shared field kernel) moves all
-query points. Only the path
+One batched descent (:func:`baselines.descent_kernel.descend_batch`, on the environment's field kernel)
+moves all query points. Only the path
 matters, not its timing, so the descent takes the largest stable Euler steps: each moves at most
 ``max_step`` units and satisfies ``h ||H(x)|| <= step_fraction`` with the exact Hessian, which lets a
 point near the minimum converge in a handful of steps instead of hundreds of time units. A point
@@ -16,8 +16,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import distance_transform_edt
 
-from actuator_env.physics import kernel
-from actuator_env.physics.kernel import CAPTURED, ESCAPED, UNRESOLVED
+from baselines import descent_kernel
+from baselines.descent_kernel import CAPTURED, ESCAPED, UNRESOLVED
 from baselines.triangulation import barycentric, barycentric_matrix
 
 FloatArray = NDArray[np.float64]
@@ -69,7 +69,7 @@ def descend(
     """
     cfg = settings or DescentSettings()
     return np.asarray(
-        kernel.descend_batch(
+        descent_kernel.descend_batch(
             np.ascontiguousarray(np.array(points, dtype=np.float64, ndmin=2)),
             np.ascontiguousarray(actuators, dtype=np.float64),
             np.ascontiguousarray(amplitudes, dtype=np.float64),

@@ -39,9 +39,17 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--trajectories", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
+    defaults = DynamicsParams()
+    parser.add_argument("--tolerance", type=float, default=defaults.tolerance, help="local error per substep [units]")
+    parser.add_argument("--chord-tolerance", type=float, default=defaults.chord_tolerance, help="[units]")
+    parser.add_argument("--max-displacement", type=float, default=defaults.max_substep_displacement, help="[units]")
     args = parser.parse_args(argv)
     scenario = paper_scenario()
-    params = DynamicsParams()
+    params = DynamicsParams(
+        tolerance=args.tolerance,
+        chord_tolerance=args.chord_tolerance,
+        max_substep_displacement=args.max_displacement,
+    )
     actuators = scenario.actuators
     box = np.asarray(scenario.bounds)
     rng = np.random.default_rng(args.seed)

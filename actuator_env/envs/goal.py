@@ -10,9 +10,47 @@ from numpy.typing import ArrayLike, NDArray
 
 from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.observation import denormalize, normalize
+from actuator_env.params import EnvParams
+from actuator_env.transition import Rows
 
 SUCCESS_REWARD = 0.0
 FAILURE_REWARD = -1.0
+
+
+def goal_space(params: EnvParams) -> spaces.Dict:
+    """The Dict observation space of the goal-conditioned envs (one row)."""
+    goal_box = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+    return spaces.Dict(
+        {
+            "observation": spaces.Box(-1.0, 1.0, shape=(params.layout.size,), dtype=np.float32),
+            "achieved_goal": goal_box,
+            "desired_goal": goal_box,
+        }
+    )
+
+
+def goal_observations(rows: Rows) -> dict[str, NDArray[np.float32]]:
+    """The Dict observations of all B rows: vectors ``(B, D)`` and normalized goals ``(B, 2)``."""
+    bounds = rows.arrays.bounds
+    return {
+        "observation": rows.observations.copy(),
+        "achieved_goal": normalize(rows.positions, bounds).astype(np.float32),
+        "desired_goal": normalize(rows.arrays.goals, bounds).astype(np.float32),
+    }
+
+
+def sparse_goal_reward(
+    achieved_goal: ArrayLike, desired_goal: ArrayLike, bounds: ArrayLike, tolerance: float
+) -> NDArray[np.float64]:
+    """0 where the normalized goals ``(..., 2)`` are within ``tolerance`` [units] of each other, else -1.
+
+    Depends on the goals only (and the workspace ``bounds (4,)``), so HER may relabel them.
+    """
+    box = np.asarray(bounds, dtype=np.float64)
+    achieved = denormalize(np.asarray(achieved_goal, dtype=np.float64), box)
+    desired = denormalize(np.asarray(desired_goal, dtype=np.float64), box)
+    close = np.linalg.norm(achieved - desired, axis=-1) <= tolerance
+    return np.where(close, SUCCESS_REWARD, FAILURE_REWARD)
 
 
 class ActuatorNetGoalEnv(ActuatorNetEnv):
@@ -32,13 +70,25 @@ class ActuatorNetGoalEnv(ActuatorNetEnv):
     the goals only, so HER may relabel them. ``info["reward_terms"]`` still reports the dense terms of
     ``ActuatorNet-v0`` for diagnostics.
 
+    ## Tasks
+    ``task="reach"`` (default) and ``task="hold"`` are both supported: the reward above is the same
+    in both (each step within the tolerance earns 0 instead of -1, which is also the hold task's
+    dwell signal); the task decides only success and termination (``info["is_success"]``). A hold's
+    success needs the history of the episode, which HER's relabelling cannot recompute from two
+    goals: relabelled transitions therefore get the per-step reward above, never a hold bonus.
+
     ## Episode End
     ``terminated`` on success. Walls and bounds stop the element without ending the episode
     (``terminate_on_collision=False`` by default): with a -1-per-step reward, ending on a crash would
     reward crashing. Everything else is as in :class:`ActuatorNetEnv`.
 
+    ## Vectorized use
+    ``gymnasium.make_vec("ActuatorNetGoal-v0", num_envs=N)`` gives
+    :class:`~actuator_env.envs.vector.ActuatorNetGoalVectorEnv` (one transition for all N rows).
+
     ## Version History
-    - v0: initial release.
+    - v0 (0.2.0): ``task`` argument; a native vector env; the integrator of ``ActuatorNet-v0`` 0.2.0.
+    - v0 (0.1.0): initial release.
     """
 
     _include_goal: ClassVar[bool] = False
@@ -48,31 +98,14 @@ class ActuatorNetGoalEnv(ActuatorNetEnv):
         super().__init__(**kwargs)
 
     def _make_observation_space(self) -> spaces.Space[Any]:
-        goal_box = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        return spaces.Dict(
-            {
-                "observation": spaces.Box(-1.0, 1.0, shape=(self.layout.size,), dtype=np.float32),
-                "achieved_goal": goal_box,
-                "desired_goal": goal_box,
-            }
-        )
+        return goal_space(self.params)
 
     def _observation(self) -> dict[str, NDArray[np.float32]]:
-        arrays = self._arrays
-        return {
-            "observation": self._vector,
-            "achieved_goal": normalize(self._positions[0], arrays.bounds[0]).astype(np.float32),
-            "desired_goal": normalize(self._scenario.goal, arrays.bounds[0]).astype(np.float32),
-        }
+        return {key: value[0] for key, value in goal_observations(self._rows).items()}
 
-    def _reward(self, terms: dict[str, float], info: dict[str, Any]) -> float:
-        obs = self._observation()
+    def _reward(self, reward: float, obs: Any, info: dict[str, Any]) -> float:
         return float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
 
     def compute_reward(self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: Any) -> NDArray[np.float64]:
         """Sparse reward ``(...)``: 0 within ``goal_tolerance`` of the desired goal, else -1."""
-        bounds = self._arrays.bounds[0]
-        achieved = denormalize(np.asarray(achieved_goal, dtype=np.float64), bounds)
-        desired = denormalize(np.asarray(desired_goal, dtype=np.float64), bounds)
-        close = np.linalg.norm(achieved - desired, axis=-1) <= self.goal_tolerance
-        return np.where(close, SUCCESS_REWARD, FAILURE_REWARD)
+        return sparse_goal_reward(achieved_goal, desired_goal, self._rows.arrays.bounds[0], self.params.goal_tolerance)

@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from actuator_env.errors import ConfigError
-from actuator_env.envs.vector import ActuatorNetVectorEnv
+from actuator_env.envs.vector import ActuatorNetGoalVectorEnv, ActuatorNetVectorEnv
 
 
 class ActuatorNetSB3VecEnv(VecEnv):
@@ -36,17 +36,26 @@ class ActuatorNetSB3VecEnv(VecEnv):
     Args:
         num_envs: Number of sub-environments.
         max_episode_steps: Time limit per episode (default: that of the registered ``ActuatorNet-v0``).
+        env_id: ``"ActuatorNet-v0"``, ``"ActuatorNetHold-v0"`` or ``"ActuatorNetGoal-v0"`` (its registered
+            arguments are the defaults).
         **kwargs: Arguments of :class:`~actuator_env.envs.single.ActuatorNetEnv`, shared by all.
 
-    Attributes are read from the shared template environment (``get_attr("dynamics")``), except
-    ``"scenario"``, which is each sub-environment's current scenario.
+    ``get_attr`` reads the shared parameters (``"params"`` and its fields, e.g. ``"dynamics"``), and
+    ``"scenario"``, each sub-environment's current scenario.
     """
 
-    def __init__(self, num_envs: int, max_episode_steps: int | None = None, **kwargs: Any) -> None:
+    def __init__(
+        self, num_envs: int, max_episode_steps: int | None = None, env_id: str = "ActuatorNet-v0", **kwargs: Any
+    ) -> None:
+        spec = gym.spec(env_id)
         if max_episode_steps is None:
-            max_episode_steps = gym.spec("ActuatorNet-v0").max_episode_steps
-        self.vector = ActuatorNetVectorEnv(
-            num_envs, max_episode_steps=max_episode_steps, autoreset_mode=AutoresetMode.SAME_STEP, **kwargs
+            max_episode_steps = spec.max_episode_steps
+        vector_class = ActuatorNetGoalVectorEnv if env_id == "ActuatorNetGoal-v0" else ActuatorNetVectorEnv
+        self.vector = vector_class(
+            num_envs,
+            max_episode_steps=max_episode_steps,
+            autoreset_mode=AutoresetMode.SAME_STEP,
+            **{**spec.kwargs, **kwargs},
         )
         self._actions: NDArray[np.float32] | None = None
         super().__init__(num_envs, self.vector.single_observation_space, self.vector.single_action_space)
@@ -90,13 +99,18 @@ class ActuatorNetSB3VecEnv(VecEnv):
         return list(indices) if isinstance(indices, Iterable) else [int(indices)]
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        """The attribute of the template environment (``"scenario"``: each sub-environment's own)."""
+        """A shared parameter (``"params"``, ``"dynamics"``, ...) or each row's ``"scenario"``."""
         rows = self._indices(indices)
         if attr_name == "scenario":
             return [self.vector.scenario(i) for i in rows]
         if attr_name == "render_mode":
             return [None for _ in rows]
-        value = getattr(self.vector.template, attr_name)
+        params = self.vector.params
+        if attr_name == "params":
+            return [params for _ in rows]
+        if not hasattr(params, attr_name):
+            raise AttributeError(f"ActuatorNetSB3VecEnv: no attribute {attr_name!r} (ask for 'params' or one of its fields)")
+        value = getattr(params, attr_name)
         return [value for _ in rows]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
@@ -104,8 +118,8 @@ class ActuatorNetSB3VecEnv(VecEnv):
         raise ConfigError(f"ActuatorNetSB3VecEnv: cannot set {attr_name!r}; make a new vector env instead")
 
     def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **kw: Any) -> list[Any]:
-        """Call a method of the template environment once per index (shared configuration only)."""
-        method = getattr(self.vector.template, method_name)
+        """Call a method of the vector env once per index (``compute_reward`` for HER, for example)."""
+        method = getattr(self.vector, method_name)
         return [method(*method_args, **kw) for _ in self._indices(indices)]
 
     def env_is_wrapped(

@@ -1,9 +1,8 @@
-"""The ``ActuatorNet-v0`` environment."""
+"""``ActuatorNet-v0`` and ``ActuatorNetHold-v0``: one environment, a batch of one of the shared transition."""
 
 from __future__ import annotations
 
 import inspect
-import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -12,42 +11,24 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from actuator_env.actions import AmplitudeMode, check_amplitude_mode, to_amplitudes, validate_actions
-from actuator_env.scenarios.batch import NoiseBuffer, ScenarioBatch, env_step
-from actuator_env.config import build_params, require_finite
-from actuator_env.physics.dynamics import DynamicsParams, NoiseParams, StepResult
-from actuator_env.errors import ConfigError, ScenarioError
-from actuator_env.physics.field import nearest_distance
-from actuator_env.scenarios.generators import ScenarioGenerator, resolve_scenario
-from actuator_env.observation import ObservationLayout
+from actuator_env.actions import AmplitudeMode, to_amplitudes, validate_actions
+from actuator_env.control.interface import EnvView
+from actuator_env.errors import ConfigError
+from actuator_env.params import DEFAULT_HOLD_TIME, TEMPLATE_SEED, EnvParams, TaskKind, make_params
+from actuator_env.physics import kernel
+from actuator_env.physics.dynamics import DynamicsParams
 from actuator_env.physics.path_distance import PathDistance
-from actuator_env.rewards import TERM_NAMES, RewardParams
+from actuator_env.rewards import RewardParams
+from actuator_env.scenarios.generators import ScenarioGenerator, resolve_scenario
 from actuator_env.scenarios.scenario import Scenario
+from actuator_env.transition import Rows, row_info
 
 FloatArray = NDArray[np.float64]
 ObsType = Any
 RESET_OPTION_KEYS = ("scenario",)
-# Seed of the throwaway generator that draws a template scenario to size the spaces.
-TEMPLATE_SEED = 0
 UNLISTED = ("self", "unknown")  # __init__ parameters that are not environment arguments
 ONE_ROW = np.ones(1, dtype=bool)  # the single environment is a batch of one active row
-
-
-def resolve_noise(noise: object) -> NoiseParams:
-    """Noise parameters from a level (a multiple of the default), ``NoiseParams``, a mapping or None.
-
-    Raises:
-        ConfigError: a negative or non-finite level, an unknown key, or a wrong type.
-    """
-    if noise is None:
-        return NoiseParams()
-    if isinstance(noise, NoiseParams | Mapping):
-        return build_params(NoiseParams, noise, "noise")
-    if isinstance(noise, bool) or not isinstance(noise, int | float):
-        raise ConfigError(
-            f"noise must be a level (float), a NoiseParams, a mapping or None, got {type(noise).__name__} {noise!r}"
-        )
-    return NoiseParams().scaled(float(noise))
+ROW = np.zeros(1, dtype=np.int64)
 
 
 def scenario_option(options: Mapping[str, Any] | None) -> ScenarioGenerator | None:
@@ -62,6 +43,16 @@ def scenario_option(options: Mapping[str, Any] | None) -> ScenarioGenerator | No
     if unknown:
         raise ConfigError(f"reset options: unknown key(s) {unknown}; valid keys are {list(RESET_OPTION_KEYS)}")
     return resolve_scenario(options["scenario"]) if "scenario" in options else None
+
+
+def reject_unknown(unknown: Mapping[str, Any]) -> None:
+    """Raise :class:`ConfigError` listing the valid environment arguments if ``unknown`` is not empty.
+
+    Python's own TypeError would not be an ActuatorNetError; the message lists what is accepted.
+    """
+    if unknown:
+        valid = [name for name in inspect.signature(ActuatorNetEnv.__init__).parameters if name not in UNLISTED]
+        raise ConfigError(f"unknown environment argument(s) {sorted(unknown)}; valid arguments are {valid}")
 
 
 class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
@@ -158,125 +149,94 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         dynamics: DynamicsParams | Mapping[str, Any] | None = None,
         rewards: RewardParams | Mapping[str, Any] | None = None,
         goal_tolerance: float = 1.0,
+        task: TaskKind = "reach",
+        hold_time: float = DEFAULT_HOLD_TIME,
         max_obstacles: int | None = None,
         max_obstacle_vertices: int | None = None,
         terminate_on_collision: bool = True,
         render_mode: str | None = None,
+        params: EnvParams | None = None,
         **unknown: Any,
     ) -> None:
-        if unknown:
-            # Python's own TypeError would not be an ActuatorNetError; list what is accepted instead.
-            valid = [name for name in inspect.signature(ActuatorNetEnv.__init__).parameters if name not in UNLISTED]
-            raise ConfigError(f"unknown environment argument(s) {sorted(unknown)}; valid arguments are {valid}")
+        reject_unknown(unknown)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ConfigError(
                 f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}"
             )
-        if not isinstance(terminate_on_collision, bool):
-            raise ConfigError(f"terminate_on_collision must be a bool, got {terminate_on_collision!r}")
         self.render_mode = render_mode
-        self.noise = resolve_noise(noise)
-        self.amplitude_mode: AmplitudeMode = check_amplitude_mode(amplitude_mode)
-        self.dynamics = build_params(DynamicsParams, dynamics, "dynamics")
-        self.rewards = build_params(RewardParams, rewards, "rewards")
-        self.goal_tolerance = require_finite("goal_tolerance", goal_tolerance, positive=True)
-        self.terminate_on_collision = terminate_on_collision
-
-        self._generator: ScenarioGenerator = resolve_scenario(scenario)
-        template = self._generator(np.random.default_rng(TEMPLATE_SEED))
-        self.layout = self._make_layout(template, max_obstacles, max_obstacle_vertices)
-        n = template.num_actuators
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
+        built, self._generator = make_params(
+            scenario=scenario,
+            noise=noise,
+            amplitude_mode=amplitude_mode,
+            dynamics=dynamics,
+            rewards=rewards,
+            goal_tolerance=goal_tolerance,
+            task=task,
+            hold_time=hold_time,
+            max_obstacles=max_obstacles,
+            max_obstacle_vertices=max_obstacle_vertices,
+            terminate_on_collision=terminate_on_collision,
+            include_goal=self._include_goal,
+        )
+        if params is not None and params.layout.include_goal != self._include_goal:
+            raise ConfigError(f"params.layout.include_goal must be {self._include_goal} for {type(self).__name__}")
+        self.params: EnvParams = built if params is None else params
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(self.params.num_actuators,), dtype=np.float32)
         self.observation_space = self._make_observation_space()
-
-        self._noise_buffer = NoiseBuffer(self.noise, self.dynamics.dt, 1)
-        self._prepared: tuple[Scenario, PathDistance] | None = None  # the last scenario prepared
-        self._set_scenario(template)
+        self._rows = Rows(self.params, 1)
+        self._rows.start(ROW, [self._generator(np.random.default_rng(TEMPLATE_SEED))])
         self._renderer: Any = None
         self._trail: list[FloatArray] = []
         self._episode = 0
-
-    # --- construction helpers -------------------------------------------------------------------
-    def _make_layout(
-        self, template: Scenario, max_obstacles: int | None, max_vertices: int | None
-    ) -> ObservationLayout:
-        slots = len(template.obstacles) if max_obstacles is None else max_obstacles
-        vertices = max((p.shape[0] for p in template.obstacles), default=4)
-        return ObservationLayout(
-            num_actuators=template.num_actuators,
-            max_obstacles=slots,
-            max_vertices=vertices if max_vertices is None else max_vertices,
-            include_goal=self._include_goal,
-        )
+        self._clipped = np.zeros(1, dtype=bool)
 
     def _make_observation_space(self) -> spaces.Space[Any]:
-        return spaces.Box(-1.0, 1.0, shape=(self.layout.size,), dtype=np.float32)
-
-    def _set_scenario(self, scenario: Scenario) -> None:
-        """Install ``scenario`` and everything derived from it for the episode."""
-        path = self.prepare_scenario(scenario)
-        self._scenario = scenario
-        self._path = path
-        self._arrays = ScenarioBatch.empty(1, self.layout)
-        self._arrays.set_row(0, scenario, path, self.layout)
-        self._noise_buffer.discard(0)
-        self._positions = scenario.start[None].copy()  # (1, 2)
-        self._amplitudes = np.zeros(scenario.num_actuators)
-        distance, self._waypoint = self._arrays.path_to_goal(self._positions, ONE_ROW)
-        self._distance = float(distance[0])
-        self._vector = self._arrays.observe(self.layout, self._positions, self._waypoint)[0]
-
-    def prepare_scenario(self, scenario: Scenario) -> PathDistance:
-        """Check that ``scenario`` fits this environment; its shortest-path structure.
-
-        Raises:
-            ScenarioError: it does not fit the observation layout, the start is inside an actuator's
-                radius, or the goal cannot be reached from the start.
-        """
-        if self._prepared is not None and self._prepared[0] is scenario:
-            return self._prepared[1]  # a fixed scenario is checked and prepared once
-        self.layout.check(scenario)
-        nearest = float(nearest_distance(scenario.start[None], scenario.actuators)[0])
-        if nearest < self.dynamics.actuator_radius:
-            raise ScenarioError(
-                f"scenario {scenario.name!r}: start {scenario.start.tolist()} lies within "
-                f"dynamics.actuator_radius={self.dynamics.actuator_radius} of an actuator"
-            )
-        path = PathDistance(scenario)
-        if not math.isfinite(float(path(scenario.start)[0])):
-            raise ScenarioError(f"scenario {scenario.name!r}: the goal cannot be reached from the start")
-        self._prepared = (scenario, path)
-        return path
+        return spaces.Box(-1.0, 1.0, shape=(self.params.layout.size,), dtype=np.float32)
 
     # --- public state ---------------------------------------------------------------------------
     @property
     def scenario(self) -> Scenario:
         """The current episode's scenario."""
-        return self._scenario
+        return self._rows.scenario(0)
 
     @property
     def position(self) -> FloatArray:
         """The element's position ``(2,)`` [units] (a copy)."""
-        return np.array(self._positions[0])
+        return np.array(self._rows.positions[0])
 
     @property
     def amplitudes(self) -> FloatArray:
         """The amplitudes ``(n,)`` applied during the last step (zeros after reset)."""
-        return self._amplitudes.copy()
+        return self._rows.amplitudes[0].copy()
+
+    @property
+    def amplitude_mode(self) -> AmplitudeMode:
+        """``"repulsive"`` or ``"mixed"`` (see ``params``)."""
+        return self.params.amplitude_mode
+
+    @property
+    def dynamics(self) -> DynamicsParams:
+        """The dynamics constants (``params.dynamics``)."""
+        return self.params.dynamics
+
+    @property
+    def goal_tolerance(self) -> float:
+        """Success radius [units] (``params.goal_tolerance``)."""
+        return self.params.goal_tolerance
 
     @property
     def strength(self) -> float:
         """Field constant ``k`` [units^4/time]."""
-        return self.dynamics.strength
+        return self.params.dynamics.strength
 
     @property
     def dt(self) -> float:
         """Time integrated by one step [time]."""
-        return self.dynamics.dt
+        return self.params.dynamics.dt
 
     @property
     def episode(self) -> int:
-        """Number of resets so far: scripted policies use it to notice a new episode."""
+        """Number of resets so far."""
         return self._episode
 
     @property
@@ -287,7 +247,11 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     @property
     def path_distance(self) -> PathDistance:
         """Obstacle-aware shortest-path distance to the current goal."""
-        return self._path
+        return self._rows.prepare(self.scenario)
+
+    def policy_view(self) -> EnvView:
+        """What a scripted policy may read: parameters, scenario, element state (a batch of one)."""
+        return EnvView.of_rows(self._rows)
 
     # --- Gymnasium API --------------------------------------------------------------------------
     def reset(
@@ -299,85 +263,35 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         source = scenario_option(options)
         if source is not None:
             self._generator = source
-        self._set_scenario(self._generator(self.np_random))
+        self._rows.start(ROW, [self._generator(self.np_random)])
         self._trail = [self.position] if self.render_mode is not None else []
-        info = self._info(success=self._at_goal(), result=None, clipped=False, terms=None)
+        self._clipped[0] = False
+        info = row_info(self._rows.info(None, self._clipped), 0)
         if self.render_mode == "human":
             self.render()
         return self._observation(), info
 
     def step(self, action: NDArray[np.float32]) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
         """Hold the amplitudes given by ``action`` for ``dt`` and integrate the element's motion."""
-        clipped_action, clipped = validate_actions(action, (self.layout.num_actuators,))
-        self._amplitudes = to_amplitudes(clipped_action, self.amplitude_mode)
-        heading, drift = self._noise_buffer.take((self.np_random,), ONE_ROW)
-        step = env_step(
-            self._arrays, self.layout, self._positions, self._amplitudes[None], self.dynamics, heading, drift,
-            ONE_ROW, self.goal_tolerance,
-        )  # fmt: skip
-        result = step.motion
-        self._positions = result.positions
-        previous = self._distance
-        distance, self._waypoint, self._vector = step.distance, step.waypoints, step.observations[0]
-        self._distance = float(distance[0])
-        success = bool(step.success[0])
-        collided = bool(result.collided[0] or result.hit_actuator[0])
-        exited = bool(result.exited[0])
-        terms = {
-            name: float(value[0])
-            for name, value in self.rewards.terms(
-                previous_distance=np.array([previous]),
-                distance=distance,
-                success=step.success,
-                collided=np.array([collided]),
-                exited=np.array([exited]),
-                energy=np.abs(self._amplitudes[None]).sum(axis=1) * self.dynamics.dt,
-            ).items()
-        }
-        terminated = success or (self.terminate_on_collision and (collided or exited))
+        clipped_action, clipped = validate_actions(action, (self.params.num_actuators,))
+        amplitudes = to_amplitudes(clipped_action, self.params.amplitude_mode)[None]
+        out = self._rows.step(amplitudes, (self.np_random,), ONE_ROW)
+        self._clipped[0] = bool(clipped)
+        info = row_info(self._rows.info(out, self._clipped), 0)
         if self.render_mode is not None:
             self._trail.append(self.position)
         if self.render_mode == "human":
             self.render()
-        info = self._info(success=success, result=result, clipped=bool(clipped), terms=terms)
-        return self._observation(), self._reward(terms, info), terminated, False, info
+        obs = self._observation()
+        reward = self._reward(float(out.rewards[0]), obs, info)
+        return obs, reward, bool(out.flags[0, kernel.TERMINATED]), False, info
 
-    def physics_state(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-        """Position ``(2,)``, actuators ``(n, 2)``, bounds ``(4,)`` and obstacle edges ``(E, 2)`` x 2."""
-        starts, ends = self._path.edges
-        return self._positions[0], self._arrays.actuators[0], self._arrays.bounds[0], starts, ends
-
-    def _reward(self, terms: dict[str, float], info: dict[str, Any]) -> float:
-        return float(sum(terms.values()))
-
-    def _at_goal(self) -> bool:
-        gap = self._positions - self._arrays.goals
-        return bool(np.hypot(gap[:, 0], gap[:, 1])[0] <= self.goal_tolerance)
-
-    def _info(
-        self,
-        *,
-        success: bool,
-        result: StepResult | None,
-        clipped: bool,
-        terms: dict[str, float] | None,
-    ) -> dict[str, Any]:
-        zero_terms = dict.fromkeys(TERM_NAMES, 0.0)
-        return {
-            "is_success": success,
-            "distance": self._distance,
-            "reward_terms": zero_terms if terms is None else terms,
-            "collision": bool(result is not None and result.collided[0]),
-            "hit_actuator": bool(result is not None and result.hit_actuator[0]),
-            "exited": bool(result is not None and result.exited[0]),
-            "substeps": 0 if result is None else int(result.substeps[0]),
-            "integration_truncated": bool(result is not None and result.truncated[0]),
-            "action_clipped": clipped,
-            "amplitudes": self._amplitudes.copy(),
-        }
+    def _reward(self, reward: float, obs: ObsType, info: dict[str, Any]) -> float:
+        """The step's reward (the goal env replaces it with its goal-only reward)."""
+        return reward
 
     def _observation(self) -> ObsType:
-        return self._vector
+        return self._rows.observations[0].copy()
 
     # --- rendering ------------------------------------------------------------------------------
     def render(self) -> NDArray[np.uint8] | None:
@@ -390,11 +304,11 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         if self._renderer is None:
             self._renderer = FieldRenderer(self.render_mode, fps=int(self.metadata["render_fps"]))
         return self._renderer.draw(  # type: ignore[no-any-return]
-            scenario=self._scenario,
-            amplitudes=self._amplitudes,
-            strength=self.dynamics.strength,
+            scenario=self.scenario,
+            amplitudes=self.amplitudes,
+            strength=self.params.dynamics.strength,
             trail=self._trail,
-            goal_tolerance=self.goal_tolerance,
+            goal_tolerance=self.params.goal_tolerance,
         )
 
     def close(self) -> None:

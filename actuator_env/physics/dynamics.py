@@ -1,15 +1,16 @@
-"""First-order gradient-flow dynamics of the moving element, integrated with adaptive Euler substeps.
+"""First-order gradient-flow dynamics of the moving element, integrated with an embedded Runge-Kutta pair.
 
 The element obeys ``dx/dt = R(theta) (-grad U(x)) + w`` (paper Eq. 3), where ``R(theta)`` rotates the
 steepest-descent direction by the heading noise ``theta`` and ``w`` is a diffusion drift; both are
 drawn once per environment step and held over it, so a step is an ordinary ODE that the integrator
-solves deterministically. Substeps adapt to the field: none moves the element more than
-``max_substep_displacement``, and ``h * L <= stiffness_fraction`` where ``L`` bounds the Hessian's norm,
-so Euler stays stable and accurate next to an actuator where ``|grad U|`` grows like ``1/d^3``. Every
-substep's segment is tested against the obstacle edges, so the element cannot tunnel through a wall.
+solves deterministically. The integrator is the Bogacki-Shampine 3(2) pair with error control
+(:func:`actuator_env.physics.kernel.integrate_row`): substeps grow where the field is smooth and
+shrink next to an actuator, where ``|grad U|`` grows like ``1/d^3``. Every accepted substep's chord is
+tested exactly against the obstacle edges, the actuator disks and the bounds, and the path's bulge
+away from its chord is bounded, so the element cannot tunnel through a wall or jump over an
+actuator.
 
-All functions are batched over ``B`` elements and shared by the single and the vector environment;
-the arithmetic is :func:`actuator_env.physics.kernel.integrate_batch`.
+All functions are batched over ``B`` elements and shared by the single and the vector environment.
 """
 
 from __future__ import annotations
@@ -20,9 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.physics import kernel
 from actuator_env.config import check_fields, require_finite
-from actuator_env.errors import ConfigError
+from actuator_env.physics import kernel
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -30,8 +30,6 @@ IntArray = NDArray[np.int64]
 
 # k such that an amplitude-1 actuator moves the element at 1 unit/time at distance 30: 2k/30^3 = 1.
 PAPER_STRENGTH = 30.0**3 / 2.0
-# duration, k, max substep displacement, stiffness fraction, actuator radius, speed cap, max substeps, backoff
-KernelConstants = tuple[float, float, float, float, float, float, int, float]
 # A collided element is left this far [units] before the wall it hit, so it is never inside.
 COLLISION_BACKOFF = 1e-6
 
@@ -45,52 +43,52 @@ class DynamicsParams:
         dt: Time integrated by one environment step [time].
         actuator_radius: Physical radius of an actuator [units]; entering it is a collision.
         max_speed: Optional cap on the element's speed [units/time]; ``None`` means no cap.
-        max_substep_displacement: Largest distance one Euler substep may move the element [units].
-        stiffness_fraction: Bound on ``h * L`` per substep (``L``: Hessian norm bound) [-].
-        max_substeps: Substeps per environment step after which integration stops and reports it.
+        max_substep_displacement: Longest chord of one substep [units].
+        tolerance: Local error allowed per substep [units] (the pair's error estimate).
+        chord_tolerance: Largest estimated distance [units] between a substep's path and the chord
+            that the obstacle and actuator tests check.
+        max_substeps: Substep attempts per environment step after which integration stops and says so.
     """
 
     strength: float = PAPER_STRENGTH
     dt: float = 5.0
     actuator_radius: float = 1.0
     max_speed: float | None = None
-    max_substep_displacement: float = 0.5
-    stiffness_fraction: float = 0.05
+    max_substep_displacement: float = 10.0
+    tolerance: float = 0.1
+    chord_tolerance: float = 0.25
     max_substeps: int = 100_000
-
-    def kernel_constants(self, duration: float | None = None) -> KernelConstants:
-        """The trailing arguments of the compiled integrators: duration (default ``dt``), ``k``, the
-        substep limits, actuator radius, speed cap (``inf`` for none), ``max_substeps``, wall backoff."""
-        return (
-            float(self.dt if duration is None else duration),
-            self.strength,
-            self.max_substep_displacement,
-            self.stiffness_fraction,
-            self.actuator_radius,
-            math.inf if self.max_speed is None else self.max_speed,
-            self.max_substeps,
-            COLLISION_BACKOFF,
-        )
 
     def __post_init__(self) -> None:
         check_fields(
             self,
             "dynamics",
-            positive=("strength", "dt", "actuator_radius", "max_substep_displacement", "stiffness_fraction"),
+            positive=(
+                "strength",
+                "dt",
+                "actuator_radius",
+                "max_substep_displacement",
+                "tolerance",
+                "chord_tolerance",
+            ),
             integers={"max_substeps": 1},
         )
         if self.max_speed is not None:
             object.__setattr__(self, "max_speed", require_finite("dynamics.max_speed", self.max_speed, positive=True))
-        if self.max_substep_displacement > self.actuator_radius:
-            # The actuator test looks at substep endpoints: a longer substep could jump over one.
-            raise ConfigError(
-                "dynamics.max_substep_displacement must not exceed dynamics.actuator_radius, got "
-                f"{self.max_substep_displacement!r} > {self.actuator_radius!r}"
-            )
-        if self.stiffness_fraction > 1.0:
-            raise ConfigError(
-                f"dynamics.stiffness_fraction must be <= 1 for a stable Euler step, got {self.stiffness_fraction!r}"
-            )
+
+    def kernel(self, duration: float | None = None) -> kernel.Dynamics:
+        """The integrator's constants for the compiled kernel; ``duration`` defaults to ``dt``."""
+        return kernel.Dynamics(
+            duration=float(self.dt if duration is None else duration),
+            strength=self.strength,
+            max_displacement=self.max_substep_displacement,
+            tolerance=self.tolerance,
+            chord_tolerance=self.chord_tolerance,
+            actuator_radius=self.actuator_radius,
+            max_speed=math.inf if self.max_speed is None else self.max_speed,
+            max_substeps=self.max_substeps,
+            backoff=COLLISION_BACKOFF,
+        )
 
 
 @dataclass(frozen=True)
@@ -144,17 +142,17 @@ class StepResult:
     Attributes:
         positions: Final positions ``(B, 2)`` [units].
         collided: ``(B,)`` True where the element hit an obstacle edge (it stops just before it).
-        hit_actuator: ``(B,)`` True where the element entered an actuator's radius.
+        hit_actuator: ``(B,)`` True where the element entered an actuator's radius (it stops on it).
         exited: ``(B,)`` True where the element reached the workspace bounds (it stops on them).
-        substeps: ``(B,)`` number of Euler substeps taken.
-        truncated: ``(B,)`` True where ``max_substeps`` ran out before ``dt`` was integrated.
+        evaluations: ``(B,)`` field evaluations the integration took.
+        truncated: ``(B,)`` True where ``max_substeps`` ran out before the duration was integrated.
     """
 
     positions: FloatArray
     collided: BoolArray
     hit_actuator: BoolArray
     exited: BoolArray
-    substeps: IntArray
+    evaluations: IntArray
     truncated: BoolArray
 
 
@@ -185,22 +183,32 @@ def integrate(
         heading: ``(B,)`` heading-noise angles [rad]; zeros when ``None``.
         drift: ``(B, 2)`` diffusion drift velocities [units/time]; zeros when ``None``.
         duration: Time to integrate [time]; ``params.dt`` when ``None``.
-        active: ``(B,)`` rows to integrate (others keep their position, zero substeps); all when ``None``.
+        active: ``(B,)`` rows to integrate (others keep their position, no evaluations); all when ``None``.
     """
     pos = np.ascontiguousarray(positions, dtype=np.float64)
     batch = pos.shape[0]
     edges = edge_start.shape[1]
-    moved, flags, substeps = kernel.integrate_batch(
+    noise = kernel.Noise(
+        np.zeros(batch) if heading is None else np.ascontiguousarray(heading, dtype=np.float64),
+        np.zeros((batch, 2)) if drift is None else np.ascontiguousarray(drift, dtype=np.float64),
+    )
+    moved, events, evaluations = kernel.integrate_batch(
         pos,
         np.ascontiguousarray(actuators, dtype=np.float64),
         np.ascontiguousarray(amplitudes, dtype=np.float64),
         np.ascontiguousarray(bounds, dtype=np.float64),
         np.ascontiguousarray(edge_start, dtype=np.float64),
         np.ascontiguousarray(edge_end, dtype=np.float64),
-        np.ones((batch, edges), dtype=bool) if edge_mask is None else edge_mask,
-        np.zeros(batch) if heading is None else heading,
-        np.zeros((batch, 2)) if drift is None else drift,
+        np.ones((batch, edges), dtype=bool) if edge_mask is None else np.ascontiguousarray(edge_mask),
+        noise,
         np.ones(batch, dtype=bool) if active is None else active,
-        *params.kernel_constants(duration),
+        params.kernel(duration),
     )
-    return StepResult(moved, flags[:, 0], flags[:, 1], flags[:, 2], substeps, flags[:, 3])
+    return StepResult(
+        moved,
+        events[:, kernel.EVENT_COLLIDED],
+        events[:, kernel.EVENT_HIT],
+        events[:, kernel.EVENT_EXITED],
+        evaluations,
+        events[:, kernel.EVENT_TRUNCATED],
+    )

@@ -1,34 +1,35 @@
-"""Compiled physics kernel: the inverse-square field, the integrator and the geometry it needs.
+"""Compiled physics kernel: the field, the integrator, the geometry and the one batched transition.
 
 Every quantity of the model is computed here exactly once, per point, inside loops compiled by numba:
 
 - :func:`field_at` evaluates the field of a layout at one point (potential, gradient, Hessian,
   stiffness bound, nearest actuator);
-- :func:`integrate_row` steps an element with adaptive Euler substeps (paper Eq. 3);
+- :func:`integrate_row` integrates one element over one environment step with an embedded
+  Bogacki-Shampine 3(2) pair under error control (paper Eq. 3), every substep's chord tested against
+  obstacle edges, actuator disks and the bounds;
 - :func:`first_hit` intersects a segment with obstacle edges;
-- :func:`path_row` and :func:`dense_dijkstra` give the obstacle-aware shortest-path distance to the
-  goal;
+- :func:`path_row` and :func:`dense_dijkstra` give the obstacle-aware shortest-path distance;
 - :func:`encode_row` writes an observation vector;
-- :func:`env_step` is one environment step of ``B`` elements (integration, path distance, success,
-  observation): the pure step function the single and the vector environment share;
-- :func:`descend_batch` follows the noise-free descent of a cage field (capture regions).
+- :func:`transition_serial` / :func:`transition_parallel` are **the** step of ActuatorNet for ``B``
+  rows: integration, path distance, the task's success rule, reward terms, termination, time limit
+  and observation. The single env is a batch of one, the vector envs a batch of N; nothing outside
+  this function decides a reward, a termination or a success.
 
-:mod:`actuator_env.physics.field`, :mod:`actuator_env.physics.dynamics`, :mod:`actuator_env.physics.geometry`,
-:mod:`actuator_env.physics.path_distance` and :mod:`baselines.capture` are the typed numpy-facing wrappers;
-the single environment, the vector environment and the planner all go through them. Compilation is
-cached on disk (``cache=True``), so only the first import on a machine pays for it.
+Arguments travel bundled in NamedTuples (:class:`Dynamics`, :class:`Rules`, :class:`Layouts`,
+:class:`State`, :class:`Noise`, :class:`Outputs`), which numba passes as typed tuples. Compilation
+is cached on disk (``cache=True``), so only the first import on a machine pays for it.
 
-Arrays are float64 and C-ordered per row; batched inputs always carry the batch axis first:
-points ``(B, 2)``, actuators ``(B, n, 2)``, amplitudes ``(B, n)``, edges ``(B, E, 2)`` with a mask
-``(B, E)``. Division by zero follows IEEE (``error_model="numpy"``): at an actuator the field is
-infinite, as the model says.
+Arrays are float64 and C-ordered per row; batched inputs carry the batch axis first: points
+``(B, 2)``, actuators ``(B, n, 2)``, amplitudes ``(B, n)``, edges ``(B, E, 2)`` with a mask ``(B, E)``.
+Division by zero follows IEEE (``error_model="numpy"``): at an actuator the field is infinite, as the
+model says, and the integrator rejects a substep whose stages meet such a point.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any, TypeVar, cast
+from typing import Any, NamedTuple, TypeVar, cast
 
 import numba
 import numpy as np
@@ -42,8 +43,100 @@ jit = cast(Callable[[F], F], numba.njit(cache=True, error_model="numpy", nogil=T
 POTENTIAL, GRAD_X, GRAD_Y, HESS_XX, HESS_XY, HESS_YY, STIFFNESS, NEAREST_SQ = range(8)
 FIELD_VALUES = 8
 
-# Descent outcomes of descend_batch.
-CAPTURED, ESCAPED, UNRESOLVED = 1, 0, -1
+# Columns of Outputs.flags.
+SUCCESS, TERMINATED, TRUNCATED, COLLIDED, HIT_ACTUATOR, EXITED, INTEGRATION_TRUNCATED, INSIDE = range(8)
+FLAG_COUNT = 8
+# Columns of the integrator's event flags (a prefix-free subset, in this order).
+EVENT_COLLIDED, EVENT_HIT, EVENT_EXITED, EVENT_TRUNCATED = range(4)
+
+# Columns of Outputs.terms: the reward terms, in the order of actuator_env.rewards.TERM_NAMES.
+T_PROGRESS, T_PROXIMITY, T_DWELL, T_SUCCESS, T_COLLISION, T_EXIT, T_ENERGY = range(7)
+TERM_COUNT = 7
+
+# Bogacki-Shampine 3(2) step-size control: safety factor and the bounds of one step-size change.
+BS_SAFETY = 0.9
+BS_GROW = 5.0
+BS_SHRINK = 0.2
+REJECT_SHRINK = 0.25  # step-size factor after a substep whose stages met a singular point
+INITIAL_STEP_SAFETY = 2.0  # measured: fewer evaluations than 1 or 4 at the same accuracy
+TINY = 1e-300  # keeps the first step-size guess finite in a field-free region
+
+
+class Dynamics(NamedTuple):
+    """Constants of the integrator (see :class:`actuator_env.physics.dynamics.DynamicsParams`)."""
+
+    duration: float  # time integrated per call [time]
+    strength: float  # k [units^4/time]
+    max_displacement: float  # largest chord of one substep [units]
+    tolerance: float  # local error allowed per substep [units]
+    chord_tolerance: float  # largest distance between a substep's path and its chord [units]
+    actuator_radius: float  # [units]
+    max_speed: float  # speed cap [units/time] (inf: none)
+    max_substeps: int  # attempted substeps per call before giving up
+    backoff: float  # a collided element stops this far before the wall [units]
+
+
+class Rules(NamedTuple):
+    """The step rules: task, termination, time limit, reward weights and observation switches."""
+
+    goal_tolerance: float  # [units]
+    hold_steps: int  # consecutive step ends within the tolerance that make a success (1: reach)
+    terminate_on_collision: bool
+    max_episode_steps: int  # truncation after this many steps (0: none; the TimeLimit wrapper's job)
+    observe_goal: bool  # the observation holds the goal and the waypoint
+    dt: float  # [time], for the energy term
+    progress_weight: float
+    proximity_weight: float
+    dwell_weight: float
+    success_bonus: float
+    collision_penalty: float
+    exit_penalty: float
+    energy_weight: float
+
+
+class Layouts(NamedTuple):
+    """B scenarios as padded arrays (see :class:`actuator_env.scenarios.batch.ScenarioBatch`)."""
+
+    actuators: Any  # (B, n, 2) [units]
+    bounds: Any  # (B, 4) xmin, ymin, xmax, ymax
+    goals: Any  # (B, 2) [units]
+    edge_start: Any  # (B, E, 2)
+    edge_end: Any  # (B, E, 2)
+    edge_mask: Any  # (B, E) False for padding
+    nodes: Any  # (B, V, 2) visibility-graph nodes
+    node_to_goal: Any  # (B, V) [units], inf for padding
+    static: Any  # (B, S) the obstacle block of the observation
+
+
+class State(NamedTuple):
+    """What a row carries from one step to the next."""
+
+    positions: Any  # (B, 2) [units]
+    distance: Any  # (B,) shortest-path distance to the goal [units]
+    held: Any  # (B,) int64 consecutive step ends within the goal tolerance
+    elapsed: Any  # (B,) int64 steps taken in the episode
+
+
+class Noise(NamedTuple):
+    """The noise of one step, held over it."""
+
+    heading: Any  # (B,) rotation of the descent direction [rad]
+    drift: Any  # (B, 2) diffusion drift velocity [units/time]
+
+
+class Outputs(NamedTuple):
+    """Everything a step produces; rows that are not active are left untouched."""
+
+    positions: Any  # (B, 2) [units]
+    distance: Any  # (B,) [units]
+    waypoints: Any  # (B, 2) first waypoint of the shortest path [units]
+    held: Any  # (B,) int64
+    elapsed: Any  # (B,) int64
+    observations: Any  # (B, D) float32
+    terms: Any  # (B, TERM_COUNT) reward terms
+    rewards: Any  # (B,) their sum
+    flags: Any  # (B, FLAG_COUNT) bool, columns SUCCESS ... INSIDE
+    evaluations: Any  # (B,) int64 field evaluations of the step
 
 
 @jit
@@ -145,83 +238,168 @@ def _exit_fraction(px: float, py: float, qx: float, qy: float, bounds: Any) -> f
 
 
 @jit
+def velocity(
+    x: float,
+    y: float,
+    actuators: Any,
+    amplitudes: Any,
+    strength: float,
+    cos_h: float,
+    sin_h: float,
+    wx: float,
+    wy: float,
+    max_speed: float,
+) -> Any:
+    """The element's velocity ``R(heading) (-grad U) + drift`` at ``(x, y)``, capped at ``max_speed``, and
+    the field's stiffness bound there (:data:`STIFFNESS`)."""
+    values = field_at(x, y, actuators, amplitudes, strength)
+    gx = values[GRAD_X]
+    gy = values[GRAD_Y]
+    vx = -(cos_h * gx - sin_h * gy) + wx
+    vy = -(sin_h * gx + cos_h * gy) + wy
+    speed = math.sqrt(vx * vx + vy * vy)
+    if speed > max_speed:
+        vx *= max_speed / speed
+        vy *= max_speed / speed
+    return vx, vy, values[STIFFNESS]
+
+
+@jit
+def disk_entry(px: float, py: float, qx: float, qy: float, actuators: Any, radius_sq: float) -> float:
+    """Smallest ``t`` in [0, 1] where segment ``p + t (q - p)`` enters an actuator's disk, else ``inf``.
+
+    Exact for the segment (not only its endpoints), so a long substep cannot jump over an actuator.
+    """
+    rx = qx - px
+    ry = qy - py
+    a = rx * rx + ry * ry
+    best = math.inf
+    for i in range(actuators.shape[0]):
+        fx = px - actuators[i, 0]
+        fy = py - actuators[i, 1]
+        c = fx * fx + fy * fy - radius_sq
+        if c <= 0.0:
+            return 0.0  # already inside
+        half_b = fx * rx + fy * ry
+        if a == 0.0 or half_b >= 0.0:
+            continue  # not moving, or moving away from this actuator
+        disc = half_b * half_b - a * c
+        if disc < 0.0:
+            continue
+        t = (-half_b - math.sqrt(disc)) / a
+        if t <= 1.0 and t < best:
+            best = t
+    return best
+
+
+@jit
+def _step_factor(ratio: float) -> float:
+    """Step-size factor after a substep whose error ratio (error / tolerance) is ``ratio``."""
+    if ratio <= 0.0:
+        return BS_GROW
+    return min(BS_GROW, max(BS_SHRINK, BS_SAFETY * ratio ** (-1.0 / 3.0)))
+
+
+@jit
 def integrate_row(
-    b: int,
-    positions: Any,
+    x: float,
+    y: float,
     actuators: Any,
     amplitudes: Any,
     bounds: Any,
     edge_start: Any,
     edge_end: Any,
     edge_mask: Any,
-    heading: Any,
-    drift: Any,
-    duration: float,
-    strength: float,
-    max_displacement: float,
-    stiffness_fraction: float,
-    actuator_radius: float,
-    max_speed: float,
-    max_substeps: int,
-    backoff: float,
-    out: Any,
-    flags: Any,
-    substeps: Any,
-) -> None:
-    """Integrate row ``b`` (see :func:`integrate_batch`), writing ``out[b]``, ``flags[b]``, ``substeps[b]``."""
-    radius_sq = actuator_radius * actuator_radius
-    x = positions[b, 0]
-    y = positions[b, 1]
-    c = math.cos(heading[b])
-    s = math.sin(heading[b])
-    box = bounds[b]
-    remaining = duration
-    steps = 0
-    while remaining > 0.0 and steps < max_substeps:
-        values = field_at(x, y, actuators[b], amplitudes[b], strength)
-        gx = values[GRAD_X]
-        gy = values[GRAD_Y]
-        vx = -(c * gx - s * gy) + drift[b, 0]
-        vy = -(s * gx + c * gy) + drift[b, 1]
-        speed = math.sqrt(vx * vx + vy * vy)
-        if speed > max_speed:
-            vx *= max_speed / speed
-            vy *= max_speed / speed
-            speed = max_speed
-        h = min(max_displacement / speed, stiffness_fraction / values[STIFFNESS])
-        if h >= remaining:
-            h = remaining
-        qx = x + h * vx
-        qy = y + h * vy
-        t_wall = first_hit(x, y, qx, qy, edge_start[b], edge_end[b], edge_mask[b])
-        t_exit = _exit_fraction(x, y, qx, qy, box)
-        steps += 1
-        if t_wall <= t_exit and t_wall < math.inf:
-            t = max(t_wall - backoff / (h * speed), 0.0)
-            flags[b, 0] = True
-            remaining = 0.0
+    heading: float,
+    wx: float,
+    wy: float,
+    dyn: Dynamics,
+) -> Any:
+    """Integrate ``dyn.duration`` of ``dx/dt = R(heading) (-grad U) + w`` from ``(x, y)`` for one layout.
+
+    Bogacki-Shampine 3(2) (three new field evaluations per substep; the last stage is the next
+    substep's first). A substep is accepted when its local error estimate is within
+    ``dyn.tolerance``, its path stays within ``dyn.chord_tolerance`` of its chord (estimated from the
+    end velocities) and the chord is at most ``dyn.max_displacement`` long; otherwise it is retried
+    shorter. A substep whose stages meet an actuator (a non-finite value) is retried 4x shorter. The
+    accepted chord is tested exactly against the obstacle edges (the element stops ``dyn.backoff``
+    before the wall: collided), the actuator disks (it stops on the disk: hit) and the bounds (it
+    stops on them: exited).
+
+    Returns ``(x, y, collided, hit_actuator, exited, truncated, evaluations)``; ``truncated`` when
+    ``dyn.max_substeps`` attempts did not cover the duration.
+    """
+    radius_sq = dyn.actuator_radius * dyn.actuator_radius
+    c = math.cos(heading)
+    s = math.sin(heading)
+    k = dyn.strength
+    cap = dyn.max_speed
+    remaining = dyn.duration
+    k1x, k1y, stiffness = velocity(x, y, actuators, amplitudes, k, c, s, wx, wy, cap)
+    evaluations = 1
+    speed = math.sqrt(k1x * k1x + k1y * k1y)
+    # First guess: the pair's error grows like h^4 |v| L^3 (L: the stiffness bound), so aim at the
+    # tolerance with that model; later substeps use the error estimate instead.
+    h = min(remaining, INITIAL_STEP_SAFETY * (dyn.tolerance / (speed * stiffness**3 + TINY)) ** 0.25)
+    if speed * h > dyn.max_displacement:
+        h = dyn.max_displacement / speed
+    collided = False
+    hit = False
+    exited = False
+    attempts = 0
+    while remaining > 0.0 and attempts < dyn.max_substeps:
+        attempts += 1
+        h = min(h, remaining)
+        k2x, k2y, _ = velocity(x + 0.5 * h * k1x, y + 0.5 * h * k1y, actuators, amplitudes, k, c, s, wx, wy, cap)
+        k3x, k3y, _ = velocity(x + 0.75 * h * k2x, y + 0.75 * h * k2y, actuators, amplitudes, k, c, s, wx, wy, cap)
+        nx = x + h * (2.0 / 9.0 * k1x + 1.0 / 3.0 * k2x + 4.0 / 9.0 * k3x)
+        ny = y + h * (2.0 / 9.0 * k1y + 1.0 / 3.0 * k2y + 4.0 / 9.0 * k3y)
+        k4x, k4y, _ = velocity(nx, ny, actuators, amplitudes, k, c, s, wx, wy, cap)
+        evaluations += 3
+        ex = h * (-5.0 / 72.0 * k1x + 1.0 / 12.0 * k2x + 1.0 / 9.0 * k3x - 1.0 / 8.0 * k4x)
+        ey = h * (-5.0 / 72.0 * k1y + 1.0 / 12.0 * k2y + 1.0 / 9.0 * k3y - 1.0 / 8.0 * k4y)
+        dx = nx - x
+        dy = ny - y
+        chord = math.sqrt(dx * dx + dy * dy)
+        # A path whose velocity turns from k1 to k4 bulges about h |(k4 - k1) x chord| / (8 |chord|).
+        sag = h * abs((k4x - k1x) * dy - (k4y - k1y) * dx) / (8.0 * chord) if chord > 0.0 else 0.0
+        ratio = max(math.sqrt(ex * ex + ey * ey) / dyn.tolerance, sag / dyn.chord_tolerance)
+        if not (math.isfinite(ratio) and math.isfinite(k4x) and math.isfinite(k4y)):
+            h *= REJECT_SHRINK
+            continue
+        if ratio > 1.0 or chord > dyn.max_displacement:
+            factor = _step_factor(ratio) if ratio > 1.0 else 1.0
+            if chord > dyn.max_displacement:
+                factor = min(factor, BS_SAFETY * dyn.max_displacement / chord)
+            h *= factor
+            continue
+        t_wall = first_hit(x, y, nx, ny, edge_start, edge_end, edge_mask)
+        t_hit = disk_entry(x, y, nx, ny, actuators, radius_sq)
+        t_exit = _exit_fraction(x, y, nx, ny, bounds)
+        if t_wall < math.inf and t_wall <= t_hit and t_wall <= t_exit:
+            t = max(t_wall - dyn.backoff / chord, 0.0)
+            collided = True
+        elif t_hit < math.inf and t_hit <= t_exit:
+            t = t_hit
+            hit = True
         elif t_exit < math.inf:
             t = t_exit
-            flags[b, 2] = True
-            remaining = 0.0
+            exited = True
         else:
             t = 1.0
-            remaining -= h
         # The clip makes a boundary landing exact despite rounding.
-        x = min(max(x + t * (qx - x), box[0]), box[2])
-        y = min(max(y + t * (qy - y), box[1]), box[3])
-        near = math.inf
-        for i in range(actuators.shape[1]):
-            dx = x - actuators[b, i, 0]
-            dy = y - actuators[b, i, 1]
-            near = min(near, dx * dx + dy * dy)
-        if near < radius_sq:
-            flags[b, 1] = True
+        x = min(max(x + t * dx, bounds[0]), bounds[2])
+        y = min(max(y + t * dy, bounds[1]), bounds[3])
+        if collided or hit or exited:
             remaining = 0.0
-    out[b, 0] = x
-    out[b, 1] = y
-    substeps[b] = steps
-    flags[b, 3] = remaining > 0.0
+            break
+        remaining -= h
+        k1x, k1y = k4x, k4y
+        h *= _step_factor(ratio)
+        speed = math.sqrt(k1x * k1x + k1y * k1y)
+        if speed * h > dyn.max_displacement:
+            h = dyn.max_displacement / speed
+    return x, y, collided, hit, exited, remaining > 0.0, evaluations
 
 
 @jit
@@ -233,40 +411,31 @@ def integrate_batch(
     edge_start: Any,
     edge_end: Any,
     edge_mask: Any,
-    heading: Any,
-    drift: Any,
+    noise: Noise,
     active: Any,
-    duration: float,
-    strength: float,
-    max_displacement: float,
-    stiffness_fraction: float,
-    actuator_radius: float,
-    max_speed: float,
-    max_substeps: int,
-    backoff: float,
+    dyn: Dynamics,
 ) -> Any:
-    """Integrate ``duration`` of ``dx/dt = R(heading) (-grad U) + drift`` for the rows where ``active``.
-
-    A substep moves at most ``max_displacement`` and keeps ``h * stiffness <= stiffness_fraction``.
-    Its segment is tested against the obstacle edges and the bounds: a wall stops the element
-    ``backoff`` before it (collided), the bounds stop it on them (exited). Entering
-    ``actuator_radius`` of an actuator stops it (hit). ``max_speed`` caps the speed (``inf``: no cap).
-
-    Returns positions ``(B, 2)``, flags ``(B, 4)`` (collided, hit actuator, exited, truncated) and
-    substep counts ``(B,)``; inactive rows keep their positions with zero flags.
-    """
+    """:func:`integrate_row` for the active rows: positions ``(B, 2)``, events ``(B, 4)`` (columns
+    ``EVENT_COLLIDED ... EVENT_TRUNCATED``) and field evaluations ``(B,)``; inactive rows keep their
+    positions with no events."""
     batch = positions.shape[0]
     out = positions.copy()
-    flags = np.zeros((batch, 4), dtype=np.bool_)
-    substeps = np.zeros(batch, dtype=np.int64)
+    events = np.zeros((batch, 4), dtype=np.bool_)
+    evaluations = np.zeros(batch, dtype=np.int64)
     for b in range(batch):
         if active[b]:
-            integrate_row(
-                b, positions, actuators, amplitudes, bounds, edge_start, edge_end, edge_mask, heading, drift,
-                duration, strength, max_displacement, stiffness_fraction, actuator_radius, max_speed,
-                max_substeps, backoff, out, flags, substeps,
+            x, y, collided, hit, exited, truncated, count = integrate_row(
+                positions[b, 0], positions[b, 1], actuators[b], amplitudes[b], bounds[b], edge_start[b],
+                edge_end[b], edge_mask[b], noise.heading[b], noise.drift[b, 0], noise.drift[b, 1], dyn,
             )  # fmt: skip
-    return out, flags, substeps
+            out[b, 0] = x
+            out[b, 1] = y
+            events[b, EVENT_COLLIDED] = collided
+            events[b, EVENT_HIT] = hit
+            events[b, EVENT_EXITED] = exited
+            events[b, EVENT_TRUNCATED] = truncated
+            evaluations[b] = count
+    return out, events, evaluations
 
 
 @jit
@@ -336,12 +505,20 @@ def _normalized(value: float, low: float, high: float) -> float:
 
 @jit
 def encode_row(
-    b: int, positions: Any, actuators: Any, bounds: Any, static: Any, goals: Any, waypoints: Any, out: Any
+    b: int,
+    positions: Any,
+    actuators: Any,
+    bounds: Any,
+    static: Any,
+    goals: Any,
+    waypoints: Any,
+    with_goal: bool,
+    out: Any,
 ) -> None:
     """Observation row ``out[b]`` (float32): position, [goal, waypoint,] actuator offsets, static block.
 
-    Goal and waypoint are written when ``goals`` has a row for ``b`` (``goals.shape[0] > 0``). Layout
-    and normalization are those of :class:`actuator_env.observation.ObservationLayout`.
+    Goal and waypoint are written when ``with_goal``. Layout and normalization are those of
+    :class:`actuator_env.observation.ObservationLayout`.
     """
     box = bounds[b]
     x = positions[b, 0]
@@ -350,7 +527,7 @@ def encode_row(
     out[b, k] = _normalized(x, box[0], box[2])
     out[b, k + 1] = _normalized(y, box[1], box[3])
     k += 2
-    if goals.shape[0] > 0:
+    if with_goal:
         out[b, k] = _normalized(goals[b, 0], box[0], box[2])
         out[b, k + 1] = _normalized(goals[b, 1], box[1], box[3])
         out[b, k + 2] = _normalized(waypoints[b, 0], box[0], box[2])
@@ -368,66 +545,116 @@ def encode_row(
 
 @jit
 def encode_batch(
-    positions: Any, actuators: Any, bounds: Any, static: Any, goals: Any, waypoints: Any, rows: Any, out: Any
+    positions: Any, actuators: Any, bounds: Any, static: Any, goals: Any, waypoints: Any, with_goal: bool, rows: Any, out: Any
 ) -> None:
     """:func:`encode_row` for every index in ``rows``, into ``out (B, size)``."""
     for b in rows:
-        encode_row(b, positions, actuators, bounds, static, goals, waypoints, out)
+        encode_row(b, positions, actuators, bounds, static, goals, waypoints, with_goal, out)
 
 
 @jit
-def env_step(
-    positions: Any,
-    actuators: Any,
+def transition_row(
+    b: int,
+    dyn: Dynamics,
+    rules: Rules,
+    layouts: Layouts,
+    state: State,
     amplitudes: Any,
-    bounds: Any,
-    edge_start: Any,
-    edge_end: Any,
-    edge_mask: Any,
-    heading: Any,
-    drift: Any,
-    active: Any,
-    nodes: Any,
-    node_to_goal: Any,
-    goals: Any,
-    static: Any,
-    observe_goal: bool,
-    observation_size: int,
-    goal_tolerance: float,
-    duration: float,
-    strength: float,
-    max_displacement: float,
-    stiffness_fraction: float,
-    actuator_radius: float,
-    max_speed: float,
-    max_substeps: int,
-    backoff: float,
-) -> Any:
-    """One environment step of the active rows: the pure step function of ActuatorNet.
+    noise: Noise,
+    out: Outputs,
+) -> None:
+    """One step of row ``b``: motion, path distance, success rule, reward terms, termination, observation.
 
-    Integrates (:func:`integrate_batch`), then finds the shortest-path distance and waypoint
-    (:func:`path_query_batch`), success (within ``goal_tolerance`` of the goal) and the observation
-    (:func:`encode_row`, with goal and waypoint when ``observe_goal``).
-
-    Returns positions ``(B, 2)``, flags ``(B, 4)``, substeps ``(B,)``, distances ``(B,)``, waypoints
-    ``(B, 2)``, success ``(B,)`` and observations ``(B, observation_size)`` float32; inactive rows
-    keep their positions and get ``inf``, their goal, False and unspecified observations.
+    The task's rule: a step end within ``rules.goal_tolerance`` of the goal extends the row's run of
+    consecutive such step ends (``held``); any other step end resets it to 0. Success is a run of
+    ``rules.hold_steps`` (1 for the reach task: touching the goal at a step end). ``terminated`` on
+    success, and on a collision, an actuator hit or an exit when ``rules.terminate_on_collision``.
     """
-    out, flags, substeps = integrate_batch(
-        positions, actuators, amplitudes, bounds, edge_start, edge_end, edge_mask, heading, drift, active,
-        duration, strength, max_displacement, stiffness_fraction, actuator_radius, max_speed, max_substeps,
-        backoff,
+    amp = amplitudes[b]
+    x, y, collided, hit, exited, integration_truncated, evaluations = integrate_row(
+        state.positions[b, 0], state.positions[b, 1], layouts.actuators[b], amp, layouts.bounds[b],
+        layouts.edge_start[b], layouts.edge_end[b], layouts.edge_mask[b], noise.heading[b],
+        noise.drift[b, 0], noise.drift[b, 1], dyn,
     )  # fmt: skip
-    dist, waypoint = path_query_batch(out, nodes, node_to_goal, edge_start, edge_end, edge_mask, goals, active)
-    batch = positions.shape[0]
-    success = np.zeros(batch, dtype=np.bool_)
-    obs = np.zeros((batch, observation_size), dtype=np.float32)
-    shown_goals = goals if observe_goal else goals[:0]
-    for b in range(batch):
+    out.positions[b, 0] = x
+    out.positions[b, 1] = y
+    out.evaluations[b] = evaluations
+    distance, node = path_row(
+        x, y, layouts.nodes[b], layouts.node_to_goal[b], layouts.edge_start[b], layouts.edge_end[b],
+        layouts.edge_mask[b],
+    )  # fmt: skip
+    out.distance[b] = distance
+    if node >= 0:
+        out.waypoints[b, 0] = layouts.nodes[b, node, 0]
+        out.waypoints[b, 1] = layouts.nodes[b, node, 1]
+    else:
+        out.waypoints[b, 0] = layouts.goals[b, 0]
+        out.waypoints[b, 1] = layouts.goals[b, 1]
+
+    inside = math.hypot(x - layouts.goals[b, 0], y - layouts.goals[b, 1]) <= rules.goal_tolerance
+    held = state.held[b] + 1 if inside else 0
+    success = held >= rules.hold_steps
+    elapsed = state.elapsed[b] + 1
+    crashed = collided or hit
+    out.held[b] = held
+    out.elapsed[b] = elapsed
+    flags = out.flags[b]
+    flags[SUCCESS] = success
+    flags[TERMINATED] = success or (rules.terminate_on_collision and (crashed or exited))
+    flags[TRUNCATED] = rules.max_episode_steps > 0 and elapsed >= rules.max_episode_steps
+    flags[COLLIDED] = collided
+    flags[HIT_ACTUATOR] = hit
+    flags[EXITED] = exited
+    flags[INTEGRATION_TRUNCATED] = integration_truncated
+    flags[INSIDE] = inside
+
+    previous = state.distance[b]
+    energy = 0.0
+    for i in range(amp.shape[0]):
+        energy += abs(amp[i])
+    terms = out.terms[b]
+    terms[T_PROGRESS] = rules.progress_weight * (previous - distance)
+    terms[T_PROXIMITY] = rules.proximity_weight * (math.log1p(previous) - math.log1p(distance))
+    terms[T_DWELL] = rules.dwell_weight if inside and not success else 0.0
+    terms[T_SUCCESS] = rules.success_bonus if success else 0.0
+    terms[T_COLLISION] = -rules.collision_penalty if crashed else 0.0
+    terms[T_EXIT] = -rules.exit_penalty if exited else 0.0
+    terms[T_ENERGY] = -rules.energy_weight * energy * rules.dt
+    total = 0.0
+    for j in range(TERM_COUNT):
+        total += terms[j]
+    out.rewards[b] = total
+    encode_row(
+        b, out.positions, layouts.actuators, layouts.bounds, layouts.static, layouts.goals, out.waypoints,
+        rules.observe_goal, out.observations,
+    )  # fmt: skip
+
+
+def _transition(
+    dyn: Dynamics,
+    rules: Rules,
+    layouts: Layouts,
+    state: State,
+    amplitudes: Any,
+    noise: Noise,
+    active: Any,
+    out: Outputs,
+) -> None:
+    """:func:`transition_row` for every active row, writing into ``out`` (inactive rows untouched).
+
+    Rows are independent and write only their own slices of ``out``, so the parallel build gives
+    exactly the serial build's results.
+    """
+    for b in numba.prange(active.shape[0]):
         if active[b]:
-            success[b] = math.hypot(out[b, 0] - goals[b, 0], out[b, 1] - goals[b, 1]) <= goal_tolerance
-            encode_row(b, out, actuators, bounds, static, shown_goals, waypoint, obs)
-    return out, flags, substeps, dist, waypoint, success, obs
+            transition_row(b, dyn, rules, layouts, state, amplitudes, noise, out)
+
+
+# The same function compiled twice: prange is a plain range in the serial build.
+transition_serial = cast(Callable[..., None], numba.njit(cache=True, error_model="numpy", nogil=True)(_transition))
+transition_parallel = cast(
+    Callable[..., None], numba.njit(cache=True, error_model="numpy", nogil=True, parallel=True)(_transition)
+)
 
 
 @jit
@@ -457,54 +684,3 @@ def dense_dijkstra(weights: Any, source: int) -> Any:
     return dist
 
 
-@jit
-def descend_batch(
-    points: Any,
-    actuators: Any,
-    amplitudes: Any,
-    goal: Any,
-    strength: float,
-    to_barycentric: Any,
-    max_step: float,
-    step_fraction: float,
-    tolerance: float,
-    exit_margin: float,
-    max_steps: int,
-) -> Any:
-    """Follow the noise-free descent of one field from every point ``(B, 2)``; statuses ``(B,)``.
-
-    ``actuators (m, 2)`` and ``amplitudes (m,)`` are shared by all points. ``to_barycentric (3, 3)``
-    maps ``(x, y, 1)`` to the point's barycentric coordinates in the region it must stay in. Each
-    step moves at most ``max_step`` and keeps ``h ||H|| <= step_fraction`` with the Hessian's exact
-    spectral norm. :data:`CAPTURED` within ``tolerance`` of ``goal``; :data:`ESCAPED` once a
-    coordinate is below ``-exit_margin`` or on an actuator; :data:`UNRESOLVED` after ``max_steps``.
-    """
-    status = np.full(points.shape[0], UNRESOLVED, dtype=np.int64)
-    for b in range(points.shape[0]):
-        x = points[b, 0]
-        y = points[b, 1]
-        for _ in range(max_steps + 1):
-            if math.sqrt((x - goal[0]) ** 2 + (y - goal[1]) ** 2) <= tolerance:
-                status[b] = CAPTURED
-                break
-            outside = False
-            for k in range(3):
-                lam = to_barycentric[k, 0] * x + to_barycentric[k, 1] * y + to_barycentric[k, 2]
-                if lam < -exit_margin:
-                    outside = True
-            if outside:
-                status[b] = ESCAPED
-                break
-            values = field_at(x, y, actuators, amplitudes, strength)
-            a = values[HESS_XX]
-            c = values[HESS_YY]
-            curvature = abs(0.5 * (a + c)) + math.hypot(0.5 * (a - c), values[HESS_XY])
-            if not math.isfinite(curvature):
-                status[b] = ESCAPED  # on an actuator: no descent is defined
-                break
-            gx = values[GRAD_X]
-            gy = values[GRAD_Y]
-            h = min(max_step / math.sqrt(gx * gx + gy * gy), step_fraction / curvature)
-            x -= h * gx
-            y -= h * gy
-    return status

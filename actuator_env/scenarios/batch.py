@@ -1,32 +1,23 @@
-"""Array state shared by the single and the vector environment: B scenarios, their noise, one step.
+"""``ScenarioBatch``: B scenarios as the padded arrays the compiled transition reads.
 
-The single environment is a batch of one; the vector environment a batch of N. Both keep their
-scenarios in a :class:`ScenarioBatch` (every per-scenario array padded to a common size, rows
-rewritten at reset), draw their noise through a :class:`NoiseBuffer`, and step with
-:func:`env_step`, so the two run exactly the same arithmetic.
+Every per-scenario array is padded to a common size and rows are rewritten at reset, so a batch of
+one (the single environment) and a batch of N (the vector environments) are the same structure.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.physics import kernel
-from actuator_env.physics.dynamics import DynamicsParams, NoiseParams, StepResult
 from actuator_env.observation import ObservationLayout
+from actuator_env.physics import kernel
 from actuator_env.physics.path_distance import PathDistance
 from actuator_env.scenarios.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
-
-# Steps of noise drawn from a sub-environment's generator at once. Blocks keep the number of
-# generator calls per step small for large batches; an episode's first step starts a fresh block,
-# so a seeded reset always gives the same episode.
-NOISE_BLOCK = 64
 
 
 def _grown(array: FloatArray | BoolArray, axis: int, size: int, fill: float) -> FloatArray | BoolArray:
@@ -101,11 +92,19 @@ class ScenarioBatch:
         self.nodes[row, :nodes], self.node_to_goal[row, :nodes] = path.nodes, path.node_to_goal
         self.static[row] = layout.static_block(scenario)
 
-    def observe(self, layout: ObservationLayout, positions: FloatArray, waypoints: FloatArray) -> NDArray[np.float32]:
-        """Observation vectors ``(B, layout.size)`` of elements at ``positions (B, 2)``."""
-        goals = self.goals if layout.include_goal else None
-        path = waypoints if layout.include_goal else None
-        return layout.encode(positions, self.actuators, self.bounds, self.static, goals=goals, waypoints=path)
+    def layouts(self) -> kernel.Layouts:
+        """The arrays bundled for the compiled kernel (built on demand: padding may have grown)."""
+        return kernel.Layouts(
+            self.actuators,
+            self.bounds,
+            self.goals,
+            self.edge_start,
+            self.edge_end,
+            self.edge_mask,
+            self.nodes,
+            self.node_to_goal,
+            self.static,
+        )
 
     def observe_rows(
         self,
@@ -116,8 +115,9 @@ class ScenarioBatch:
         out: NDArray[np.float32],
     ) -> None:
         """Write the observations of ``rows`` into ``out (B, layout.size)`` in place (other rows kept)."""
-        goals = self.goals if layout.include_goal else self.goals[:0]
-        kernel.encode_batch(positions, self.actuators, self.bounds, self.static, goals, waypoints, rows, out)
+        kernel.encode_batch(
+            positions, self.actuators, self.bounds, self.static, self.goals, waypoints, layout.include_goal, rows, out
+        )
 
     def path_to_goal(self, positions: FloatArray, active: BoolArray) -> tuple[FloatArray, FloatArray]:
         """Shortest-path distance ``(B,)`` to each row's goal and the first waypoint ``(B, 2)``.
@@ -127,110 +127,3 @@ class ScenarioBatch:
         return kernel.path_query_batch(  # type: ignore[no-any-return]
             positions, self.nodes, self.node_to_goal, self.edge_start, self.edge_end, self.edge_mask, self.goals, active
         )
-
-
-@dataclass(frozen=True)
-class BatchStep:
-    """What one step did to ``B`` rows (see :func:`env_step`).
-
-    Attributes:
-        motion: Positions and events of the integration.
-        distance: ``(B,)`` shortest-path distance to the goal [units] (``inf`` for inactive rows).
-        waypoints: ``(B, 2)`` first waypoint of that path [units].
-        success: ``(B,)`` within the goal tolerance.
-        observations: ``(B, layout.size)`` float32 (unspecified for inactive rows).
-    """
-
-    motion: StepResult
-    distance: FloatArray
-    waypoints: FloatArray
-    success: BoolArray
-    observations: NDArray[np.float32]
-
-
-def env_step(
-    scenarios: ScenarioBatch,
-    layout: ObservationLayout,
-    positions: FloatArray,
-    amplitudes: FloatArray,
-    params: DynamicsParams,
-    heading: FloatArray,
-    drift: FloatArray,
-    active: BoolArray,
-    goal_tolerance: float,
-) -> BatchStep:
-    """The pure step of the ``active`` rows: motion, path distance, success and observation in one
-    compiled call (:func:`actuator_env.physics.kernel.env_step`).
-
-    Args:
-        scenarios: The rows' layouts, bounds, obstacles and goals.
-        layout: The observation layout.
-        positions: ``(B, 2)`` [units].
-        amplitudes: ``(B, n)`` held over the step.
-        params: Dynamics constants.
-        heading, drift: ``(B,)`` [rad] and ``(B, 2)`` [units/time] noise of this step.
-        active: ``(B,)`` rows to move; the others keep their positions.
-        goal_tolerance: Success radius [units].
-    """
-    moved, flags, substeps, distance, waypoint, success, observations = kernel.env_step(
-        positions,
-        scenarios.actuators,
-        amplitudes,
-        scenarios.bounds,
-        scenarios.edge_start,
-        scenarios.edge_end,
-        scenarios.edge_mask,
-        heading,
-        drift,
-        active,
-        scenarios.nodes,
-        scenarios.node_to_goal,
-        scenarios.goals,
-        scenarios.static,
-        layout.include_goal,
-        layout.size,
-        goal_tolerance,
-        *params.kernel_constants(),
-    )
-    motion = StepResult(moved, flags[:, 0], flags[:, 1], flags[:, 2], substeps, flags[:, 3])
-    return BatchStep(motion, distance, waypoint, success, observations)
-
-
-class NoiseBuffer:
-    """Per-row blocks of noise drawn from each row's own generator, :data:`NOISE_BLOCK` steps at a time.
-
-    Args:
-        noise: The noise levels.
-        dt: Step length [time] (the drift's variance depends on it).
-        batch: Number of rows ``B``.
-    """
-
-    def __init__(self, noise: NoiseParams, dt: float, batch: int) -> None:
-        self.noise = noise
-        self.dt = dt
-        self._heading = np.zeros((batch, NOISE_BLOCK))
-        self._drift = np.zeros((batch, NOISE_BLOCK, 2))
-        self._cursor = np.full(batch, NOISE_BLOCK, dtype=np.int64)
-        self._rows = np.arange(batch)
-
-    def discard(self, row: int) -> None:
-        """Drop ``row``'s unused noise (at a reset), so its next step draws a fresh block."""
-        self._cursor[row] = NOISE_BLOCK
-
-    def take(self, generators: Sequence[np.random.Generator], active: BoolArray) -> tuple[FloatArray, FloatArray]:
-        """This step's heading ``(B,)`` and drift ``(B, 2)``; the values of inactive rows are unspecified.
-
-        Args:
-            generators: Row ``i`` draws from ``generators[i]`` when its block is used up.
-            active: ``(B,)`` rows that step (only they use up noise).
-        """
-        if self.noise.is_deterministic:
-            return self._heading[:, 0], self._drift[:, 0]  # zeros: nothing is ever drawn
-        refill = active & (self._cursor >= NOISE_BLOCK)
-        if refill.any():
-            for row in refill.nonzero()[0]:
-                self._heading[row], self._drift[row] = self.noise.sample(generators[int(row)], NOISE_BLOCK, self.dt)
-                self._cursor[row] = 0
-        cursor = np.minimum(self._cursor, NOISE_BLOCK - 1)
-        self._cursor += active
-        return self._heading[self._rows, cursor], self._drift[self._rows, cursor]

@@ -254,13 +254,31 @@ def _distance_to_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
     return np.where(points_in_any_polygon(points, [polygon]), 0.0, dist)
 
 
+@dataclass(frozen=True)
+class FixedScenario:
+    """A generator that returns the same ``scenario`` object at every reset (its derived data is reused).
+
+    A class rather than a closure, so environments built on it pickle (RLlib, subprocess vector envs).
+    """
+
+    scenario: Scenario
+
+    def __call__(self, rng: np.random.Generator) -> Scenario:
+        """The fixed scenario; ``rng`` is not used."""
+        return self.scenario
+
+
 def fixed_scenario(scenario: Scenario) -> ScenarioGenerator:
-    """A generator that returns the same ``scenario`` object at every reset (its derived data is reused)."""
-    return lambda rng: scenario
+    """A :class:`FixedScenario` generator for ``scenario``."""
+    return FixedScenario(scenario)
+
+
+def _paper_preset() -> ScenarioGenerator:
+    return FixedScenario(paper_scenario())
 
 
 PRESETS: dict[str, Callable[[], ScenarioGenerator]] = {
-    "paper": lambda: fixed_scenario(paper_scenario()),
+    "paper": _paper_preset,
     "paper-random": lambda: RandomEndpointsGenerator(paper_scenario()),
     "random": RandomScenarioGenerator,
 }
@@ -291,6 +309,7 @@ def resolve_scenario(source: object) -> ScenarioGenerator:
 
 __all__ = [
     "PRESETS",
+    "FixedScenario",
     "RandomEndpointsGenerator",
     "RandomScenarioGenerator",
     "ScenarioGenerator",

@@ -1,0 +1,117 @@
+"""The one rollout runner: (env, policy, seed) -> :class:`EpisodeRecord`.
+
+The benchmark harness, the planner's ``plan`` and ``execute``, the figures, the failure counts, the
+PCS evaluation and the tests all run their episodes through :func:`rollout`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from actuator_env.control.interface import Policy
+
+FloatArray = NDArray[np.float64]
+Ending = Literal["success", "collision", "hit_actuator", "exit", "time_limit", "stopped"]
+
+
+@dataclass(frozen=True)
+class EpisodeRecord:
+    """One episode as it happened.
+
+    Attributes:
+        seed: The reset seed.
+        positions: ``(T + 1, 2)`` element positions [units], the start first.
+        actions: ``(T, n)`` the actions taken.
+        rewards: ``(T,)``.
+        infos: The step infos (the reset info is not included).
+        success: ``info["is_success"]`` of the last step.
+        terminated, truncated: Of the last step.
+        ending: Why the episode ended: ``"success"``, ``"collision"``, ``"hit_actuator"``, ``"exit"``,
+            ``"time_limit"`` (truncated), or ``"stopped"`` (``max_steps`` reached, or terminated
+            without one of those events).
+    """
+
+    seed: int | None
+    positions: FloatArray
+    actions: NDArray[np.float32]
+    rewards: FloatArray
+    infos: tuple[dict[str, Any], ...]
+    success: bool
+    terminated: bool
+    truncated: bool
+    ending: Ending
+
+    @property
+    def steps(self) -> int:
+        """Number of steps taken."""
+        return int(self.rewards.shape[0])
+
+    @property
+    def total_reward(self) -> float:
+        """The undiscounted return."""
+        return float(self.rewards.sum())
+
+
+def ending_of(info: dict[str, Any], truncated: bool) -> Ending:
+    """Why an episode whose last step reported ``info`` (and ``truncated``) ended."""
+    if info.get("is_success"):
+        return "success"
+    if info.get("collision"):
+        return "collision"
+    if info.get("hit_actuator"):
+        return "hit_actuator"
+    if info.get("exited"):
+        return "exit"
+    return "time_limit" if truncated else "stopped"
+
+
+def _batched(observation: Any) -> Any:
+    if isinstance(observation, dict):
+        return {key: np.asarray(value)[None] for key, value in observation.items()}
+    return np.asarray(observation)[None]
+
+
+def rollout(
+    env: gym.Env[Any, Any],
+    policy: Policy,
+    seed: int | None,
+    *,
+    options: dict[str, Any] | None = None,
+    max_steps: int | None = None,
+) -> EpisodeRecord:
+    """Run one episode of ``policy`` in ``env`` from ``env.reset(seed=seed, options=options)``.
+
+    The policy gets the observation as a batch of one and ``env.unwrapped.policy_view()``. The
+    episode ends when the environment terminates or truncates it, or after ``max_steps`` steps.
+    """
+    observation, _ = env.reset(seed=seed, options=options)
+    unwrapped: Any = env.unwrapped
+    positions = [unwrapped.position]
+    actions: list[NDArray[np.float32]] = []
+    rewards: list[float] = []
+    infos: list[dict[str, Any]] = []
+    terminated = truncated = False
+    while not (terminated or truncated) and (max_steps is None or len(rewards) < max_steps):
+        action = np.asarray(policy.act(_batched(observation), unwrapped.policy_view()))[0]
+        observation, reward, terminated, truncated, info = env.step(action)
+        positions.append(unwrapped.position)
+        actions.append(action)
+        rewards.append(float(reward))
+        infos.append(info)
+    last = infos[-1] if infos else {}
+    return EpisodeRecord(
+        seed=seed,
+        positions=np.asarray(positions),
+        actions=np.asarray(actions, dtype=np.float32).reshape(len(actions), -1),
+        rewards=np.asarray(rewards),
+        infos=tuple(infos),
+        success=bool(last.get("is_success", False)),
+        terminated=bool(terminated),
+        truncated=bool(truncated),
+        ending=ending_of(last, bool(truncated)) if infos else "stopped",
+    )

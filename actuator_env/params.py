@@ -1,0 +1,202 @@
+"""``EnvParams``: everything that configures an ActuatorNet environment, frozen and validated.
+
+The single, vector and goal environments are all built from an :class:`EnvParams` (and a scenario
+source); none of them serves as another's configuration. :func:`make_params` turns the keyword
+arguments that ``gymnasium.make`` passes into one, with errors that name the argument and the value.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from actuator_env.actions import AmplitudeMode, check_amplitude_mode
+from actuator_env.config import build_params, require_finite
+from actuator_env.errors import ConfigError
+from actuator_env.observation import ObservationLayout
+from actuator_env.physics import kernel
+from actuator_env.physics.dynamics import DynamicsParams, NoiseParams
+from actuator_env.rewards import RewardParams
+from actuator_env.scenarios.generators import ScenarioGenerator, resolve_scenario
+from actuator_env.scenarios.scenario import Scenario
+
+TaskKind = Literal["reach", "hold"]
+TASKS: tuple[TaskKind, ...] = ("reach", "hold")
+# Time [time units] the element must stay within the goal tolerance in the hold task: 40 steps of
+# dt = 5. Left alone at a goal at the default noise, the element stays within 1 unit for 10 steps in
+# about half of the episodes but for 40 steps in under 2% (docs/design.md, "The task").
+DEFAULT_HOLD_TIME = 200.0
+# Seed of the throwaway generator that draws a template scenario to size the spaces.
+TEMPLATE_SEED = 0
+# Slack when converting a hold time to whole steps, so 200 / 5 is 40 steps despite rounding.
+STEP_ROUNDING = 1e-9
+
+
+@dataclass(frozen=True)
+class TaskParams:
+    """What counts as success.
+
+    Attributes:
+        kind: ``"reach"``: a step ends within the goal tolerance (touching the goal once, the default).
+            ``"hold"``: the element has stayed within the tolerance for ``hold_time`` consecutive time
+            units, measured at step ends (the paper's positioning task: bring it to rest at the goal).
+        hold_time: Time [time] to stay within the tolerance in the hold task.
+    """
+
+    kind: TaskKind = "reach"
+    hold_time: float = DEFAULT_HOLD_TIME
+
+    def __post_init__(self) -> None:
+        if self.kind not in TASKS:
+            raise ConfigError(f"task must be one of {list(TASKS)}, got {self.kind!r}")
+        object.__setattr__(self, "hold_time", require_finite("hold_time", self.hold_time, positive=True))
+
+    def hold_steps(self, dt: float) -> int:
+        """Consecutive step ends within the tolerance that make a success (1 for the reach task)."""
+        if self.kind == "reach":
+            return 1
+        return max(1, math.ceil(self.hold_time / dt - STEP_ROUNDING))
+
+
+@dataclass(frozen=True)
+class EnvParams:
+    """The complete configuration of an environment, shared by its single, vector and goal forms.
+
+    Attributes:
+        layout: Observation layout: actuator count, obstacle slots, whether the goal is in the vector.
+        dynamics: Field constant, step length and integrator settings.
+        noise: Heading noise and diffusion.
+        rewards: Weights of the reward terms.
+        task: Reach or hold, and the hold time.
+        goal_tolerance: Success radius [units].
+        amplitude_mode: ``"repulsive"`` (amplitudes in [0, 1], the paper's) or ``"mixed"`` ([-1, 1]).
+        terminate_on_collision: End the episode on a collision, an actuator hit or an exit (else walls
+            and bounds only stop the element).
+    """
+
+    layout: ObservationLayout
+    dynamics: DynamicsParams = field(default_factory=DynamicsParams)
+    noise: NoiseParams = field(default_factory=NoiseParams)
+    rewards: RewardParams = field(default_factory=RewardParams)
+    task: TaskParams = field(default_factory=TaskParams)
+    goal_tolerance: float = 1.0
+    amplitude_mode: AmplitudeMode = "repulsive"
+    terminate_on_collision: bool = True
+
+    def __post_init__(self) -> None:
+        for name, cls in (
+            ("layout", ObservationLayout),
+            ("dynamics", DynamicsParams),
+            ("noise", NoiseParams),
+            ("rewards", RewardParams),
+            ("task", TaskParams),
+        ):
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(f"{name} must be a {cls.__name__}, got {getattr(self, name)!r}")
+        object.__setattr__(
+            self, "goal_tolerance", require_finite("goal_tolerance", self.goal_tolerance, positive=True)
+        )
+        check_amplitude_mode(self.amplitude_mode)
+        if not isinstance(self.terminate_on_collision, bool):
+            raise ConfigError(f"terminate_on_collision must be a bool, got {self.terminate_on_collision!r}")
+
+    @property
+    def num_actuators(self) -> int:
+        """``n``, the size of the action space."""
+        return self.layout.num_actuators
+
+    @property
+    def hold_steps(self) -> int:
+        """Consecutive step ends within the tolerance that make a success."""
+        return self.task.hold_steps(self.dynamics.dt)
+
+    def rules(self, max_episode_steps: int | None = None) -> kernel.Rules:
+        """The step rules for the compiled transition (``max_episode_steps=None``: no time limit there)."""
+        r = self.rewards
+        return kernel.Rules(
+            goal_tolerance=self.goal_tolerance,
+            hold_steps=self.hold_steps,
+            terminate_on_collision=self.terminate_on_collision,
+            max_episode_steps=0 if max_episode_steps is None else max_episode_steps,
+            observe_goal=self.layout.include_goal,
+            dt=self.dynamics.dt,
+            progress_weight=r.progress_weight,
+            proximity_weight=r.proximity_weight,
+            dwell_weight=r.dwell_weight,
+            success_bonus=r.success_bonus,
+            collision_penalty=r.collision_penalty,
+            exit_penalty=r.exit_penalty,
+            energy_weight=r.energy_weight,
+        )
+
+
+def resolve_noise(noise: object) -> NoiseParams:
+    """Noise parameters from a level (a multiple of the default), ``NoiseParams``, a mapping or None.
+
+    Raises:
+        ConfigError: a negative or non-finite level, an unknown key, or a wrong type.
+    """
+    if noise is None:
+        return NoiseParams()
+    if isinstance(noise, NoiseParams | Mapping):
+        return build_params(NoiseParams, noise, "noise")
+    if isinstance(noise, bool) or not isinstance(noise, int | float):
+        raise ConfigError(
+            f"noise must be a level (float), a NoiseParams, a mapping or None, got {type(noise).__name__} {noise!r}"
+        )
+    return NoiseParams().scaled(float(noise))
+
+
+def _layout(
+    template: Scenario, max_obstacles: int | None, max_vertices: int | None, include_goal: bool
+) -> ObservationLayout:
+    slots = len(template.obstacles) if max_obstacles is None else max_obstacles
+    vertices = max((p.shape[0] for p in template.obstacles), default=4)
+    return ObservationLayout(
+        num_actuators=template.num_actuators,
+        max_obstacles=slots,
+        max_vertices=vertices if max_vertices is None else max_vertices,
+        include_goal=include_goal,
+    )
+
+
+def make_params(
+    scenario: object = "paper",
+    noise: object = 1.0,
+    amplitude_mode: AmplitudeMode = "repulsive",
+    dynamics: DynamicsParams | Mapping[str, Any] | None = None,
+    rewards: RewardParams | Mapping[str, Any] | None = None,
+    goal_tolerance: float = 1.0,
+    task: TaskKind = "reach",
+    hold_time: float = DEFAULT_HOLD_TIME,
+    max_obstacles: int | None = None,
+    max_obstacle_vertices: int | None = None,
+    terminate_on_collision: bool = True,
+    include_goal: bool = True,
+) -> tuple[EnvParams, ScenarioGenerator]:
+    """Parameters and scenario source from the environments' keyword arguments (see the env card).
+
+    The observation layout is sized from a template scenario drawn with seed :data:`TEMPLATE_SEED`
+    unless ``max_obstacles`` / ``max_obstacle_vertices`` are given.
+
+    Raises:
+        ConfigError: an invalid value, naming the argument.
+        ScenarioError: an invalid scenario source.
+    """
+    source = resolve_scenario(scenario)
+    template = source(np.random.default_rng(TEMPLATE_SEED))
+    params = EnvParams(
+        layout=_layout(template, max_obstacles, max_obstacle_vertices, include_goal),
+        dynamics=build_params(DynamicsParams, dynamics, "dynamics"),
+        noise=resolve_noise(noise),
+        rewards=build_params(RewardParams, rewards, "rewards"),
+        task=TaskParams(kind=task, hold_time=hold_time),
+        goal_tolerance=require_finite("goal_tolerance", goal_tolerance, positive=True),
+        amplitude_mode=check_amplitude_mode(amplitude_mode),
+        terminate_on_collision=terminate_on_collision,
+    )
+    return params, source
