@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.physics import kernel
 from actuator_env.config import require_int
 from actuator_env.errors import ScenarioError
+from actuator_env.physics import kernel
 from actuator_env.scenarios.scenario import Scenario
 
 FloatArray = NDArray[np.float64]

@@ -97,9 +97,7 @@ class EnvParams:
         ):
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(f"{name} must be a {cls.__name__}, got {getattr(self, name)!r}")
-        object.__setattr__(
-            self, "goal_tolerance", require_finite("goal_tolerance", self.goal_tolerance, positive=True)
-        )
+        object.__setattr__(self, "goal_tolerance", require_finite("goal_tolerance", self.goal_tolerance, positive=True))
         check_amplitude_mode(self.amplitude_mode)
         if not isinstance(self.terminate_on_collision, bool):
             raise ConfigError(f"terminate_on_collision must be a bool, got {self.terminate_on_collision!r}")

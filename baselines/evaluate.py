@@ -15,11 +15,9 @@ from __future__ import annotations
 
 import argparse
 import collections
-import math
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -27,19 +25,9 @@ from tqdm import tqdm
 
 import actuator_env  # noqa: F401  (registers the environments)
 from actuator_env import MAX_EPISODE_STEPS, RandomScenarioGenerator, Scenario, paper_scenario
+from actuator_env.control.rollout import rollout
 from baselines.pcs import PCSPolicy, Plan, execute, plan
-
-WILSON_Z = 1.96  # 95% two-sided
-
-
-def wilson_interval(successes: int, trials: int, z: float = WILSON_Z) -> tuple[float, float]:
-    """95% Wilson score interval of a binomial proportion."""
-    if trials == 0:
-        return (0.0, 1.0)
-    p = successes / trials
-    centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
-    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / (1 + z * z / trials)
-    return (max(0.0, centre - half), min(1.0, centre + half))
+from baselines.statistics import wilson_interval
 
 
 @dataclass(frozen=True)
@@ -53,32 +41,14 @@ class Outcome:
 
 def closed_loop(env: gym.Env, seed: int) -> Outcome:
     """One episode of the closed-loop PCS policy."""
-    policy = PCSPolicy(env)
-    obs, _ = env.reset(seed=seed)
-    steps, done = 0, False
-    info: dict[str, Any] = {}
-    while not done:
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        steps += 1
-        done = terminated or truncated
-    return Outcome(bool(info["is_success"]), steps, _end(info, truncated=not terminated))
+    record = rollout(env, PCSPolicy(), seed)
+    return Outcome(record.success, record.steps, record.ending)
 
 
 def open_loop(env: gym.Env, seed: int, plan_: Plan) -> Outcome:
     """One episode replaying the noise-free plan without feedback."""
-    env.reset(seed=seed)
-    success, steps = execute(plan_, env)
+    success, steps = execute(plan_, env, seed)
     return Outcome(success, steps, "success" if success else "failure")
-
-
-def _end(info: dict[str, object], truncated: bool) -> str:
-    if info["is_success"]:
-        return "success"
-    for key in ("collision", "hit_actuator", "exited"):
-        if info[key]:
-            return key
-    return "time limit" if truncated else "other"
 
 
 def _cases(args: argparse.Namespace, reasons: collections.Counter[str]) -> Iterator[tuple[int, Scenario, Plan]]:

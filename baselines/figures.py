@@ -26,10 +26,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from actuator_env import DynamicsParams, paper_scenario
+from actuator_env.control.rollout import rollout
+from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.render.matplotlib_view import draw_scenario
 from baselines.amplitudes import cage_amplitudes, minimum_margin
 from baselines.capture import CaptureMap
-from baselines.pcs import PCSController
+from baselines.pcs import PCSController, PCSPolicy
 from baselines.triangulation import Triangulation, incenters
 
 FloatArray = NDArray[np.float64]
@@ -38,6 +40,7 @@ REGION_TRIANGLES = (
     np.array([[5.0, 30.0], [95.0, 20.0], [60.0, 55.0]]),  # thin
 )
 GOAL_COLOURS = ("tab:red", "tab:blue", "tab:orange", "tab:purple")
+FIGURE_STEPS = 2_000  # budget of the noise-free run drawn
 STEP_LETTERS = {"push": "P", "cage": "C", "squeeze": "S", "final": "F", "hold": "H"}
 
 
@@ -91,20 +94,17 @@ def paper_figure(path: Path, dynamics: DynamicsParams) -> None:
     for t in controller.path:
         _region(ax, controller.capture_map(t), "tab:cyan", 0.25)
         ax.plot(*tri.incenters[t], "+", color="tab:blue", ms=9)
-    x = scenario.start.copy()
+    env = ActuatorNetEnv(scenario=scenario, noise=0.0, dynamics=dynamics)
+    policy = PCSPolicy()
+    record = rollout(env, policy, seed=0, max_steps=FIGURE_STEPS)
     labels: list[tuple[str, FloatArray]] = []
     previous = ""
-    for _ in range(2000):
-        if np.linalg.norm(x - scenario.goal) <= 1.0:
-            break
-        kind, _, amplitudes = controller.act(x)
-        nxt = controller.simulate(x, amplitudes).positions[0]
+    for (kind, _, _, _), x, nxt in zip(policy.traces[0], record.positions[:-1], record.positions[1:], strict=True):
         colour = {"push": "tab:red", "cage": "tab:orange", "squeeze": "tab:green", "final": "tab:purple"}.get(kind, "k")
         ax.plot([x[0], nxt[0]], [x[1], nxt[1]], "-", color=colour, lw=2)
         if kind != previous:
             labels.append((STEP_LETTERS[kind], x.copy()))
             previous = kind
-        x = nxt
     for letter, where in labels:
         ax.annotate(
             letter,

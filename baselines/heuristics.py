@@ -1,4 +1,4 @@
-"""Simple reference policies with the Stable-Baselines3 ``predict`` interface.
+"""Simple reference policies on the policy boundary (:mod:`actuator_env.control.interface`).
 
 - :class:`RandomPolicy`: uniform random actions.
 - :class:`AllOffPolicy`: every actuator off (the element only drifts with the noise).
@@ -13,53 +13,59 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.actions import to_actions
+from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.physics.dynamics import integrate
-from baselines.policy import ScriptedPolicy
+
+FloatArray = NDArray[np.float64]
 
 
 class RandomPolicy(ScriptedPolicy):
-    """Uniform random actions from the action space, seeded."""
+    """Uniform random amplitudes over the amplitude range, seeded."""
 
-    def __init__(self, env: Any, seed: int = 0) -> None:
+    def __init__(self, env: Any = None, seed: int = 0) -> None:
         super().__init__(env)
         self._rng = np.random.default_rng(seed)
 
-    def act(self, observation: Any, episode_start: bool) -> NDArray[np.float32]:
-        """The policy's action; it reads the environment, not the observation."""
-        space = self.env.action_space
-        return np.asarray(self._rng.uniform(space.low, space.high), dtype=np.float32)
+    def amplitudes(self, view: EnvView, row: int) -> FloatArray:
+        """Uniform in [0, 1] (repulsive) or [-1, 1] (mixed)."""
+        low = 0.0 if view.params.amplitude_mode == "repulsive" else -1.0
+        return self._rng.uniform(low, 1.0, size=view.params.num_actuators)
 
 
 class AllOffPolicy(ScriptedPolicy):
     """All amplitudes zero."""
 
-    def act(self, observation: Any, episode_start: bool) -> NDArray[np.float32]:
-        """The policy's action; it reads the environment, not the observation."""
-        unwrapped = self.env.unwrapped
-        return to_actions(np.zeros(unwrapped.scenario.num_actuators), unwrapped.amplitude_mode)
+    def amplitudes(self, view: EnvView, row: int) -> FloatArray:
+        """Zeros ``(n,)``."""
+        return np.zeros(view.params.num_actuators)
 
 
 class GreedyPusher(ScriptedPolicy):
     """One actuator at a time, chosen by a one-step noise-free look-ahead of the path distance."""
 
-    def act(self, observation: Any, episode_start: bool) -> NDArray[np.float32]:
-        """The policy's action; it reads the environment, not the observation."""
-        unwrapped = self.env.unwrapped
-        position, actuators, bounds, starts, ends = unwrapped.physics_state()  # the env's own arrays
-        n = actuators.shape[0]
+    def amplitudes(self, view: EnvView, row: int) -> FloatArray:
+        """The best single actuator at amplitude 1, or all off when none brings the element closer."""
+        scenario, path = view.scenarios[row], view.paths[row]
+        position = view.positions[row]
+        n = scenario.num_actuators
+        starts, ends = path.edges
 
-        def tile(array: NDArray[np.float64]) -> NDArray[np.float64]:
-            return np.repeat(array[None], n, axis=0)
+        def tile(array: FloatArray) -> FloatArray:
+            return np.repeat(np.asarray(array, dtype=np.float64)[None], n, axis=0)
 
         result = integrate(
-            tile(position), tile(actuators), np.eye(n), unwrapped.dynamics, tile(bounds), tile(starts), tile(ends)
+            tile(position),
+            tile(scenario.actuators),
+            np.eye(n),
+            view.params.dynamics,
+            tile(np.asarray(scenario.bounds)),
+            tile(starts),
+            tile(ends),
         )  # row i: only actuator i on, at full amplitude
-        distance = unwrapped.path_distance(result.positions)
         failed = result.collided | result.exited | result.hit_actuator
-        distance = np.where(failed, np.inf, distance)
+        distance = np.where(failed, np.inf, path(result.positions))
         best = int(np.argmin(distance))
         amplitudes = np.zeros(n)
-        if distance[best] < unwrapped.path_distance(position[None])[0]:
+        if distance[best] < path(position[None])[0]:
             amplitudes[best] = 1.0
-        return to_actions(amplitudes, unwrapped.amplitude_mode)
+        return amplitudes

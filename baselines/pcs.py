@@ -6,9 +6,9 @@ shared with the next triangle (a radial push along its angle bisector, through t
 side), switch to the **Cage** of the next incenter as soon as the element is inside that incenter's
 capture region, **Squeeze** it to the incenter, and finally squeeze it to the goal.
 
-:class:`PCSController` holds this logic once. :func:`plan` runs it on a noise-free simulation and
-records the steps; :class:`PCSPolicy` runs it in closed loop in an environment, re-planning when
-noise carries the element off the path.
+:class:`PCSController` holds this logic once; :class:`PCSPolicy` runs it in closed loop on the policy
+boundary, re-planning when noise carries the element off the path; :func:`plan` is that policy's
+noise-free rollout, recorded step by step.
 """
 
 from __future__ import annotations
@@ -20,14 +20,14 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.actions import to_actions
+from actuator_env.control.interface import EnvView, ScriptedPolicy
+from actuator_env.control.rollout import rollout
+from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.physics.dynamics import DynamicsParams, integrate
 from actuator_env.physics.geometry import cross2, polygon_edges
-from actuator_env.observation import denormalize
 from actuator_env.scenarios.scenario import Scenario
 from baselines.amplitudes import Squeeze, cage_amplitudes, general_squeeze, squeeze_from_cage
 from baselines.capture import CaptureMap, DescentSettings, in_capture_region
-from baselines.policy import ScriptedPolicy
 from baselines.triangulation import PathCost, Triangulation
 
 FloatArray = NDArray[np.float64]
@@ -472,7 +472,7 @@ def plan(
     goal_tolerance: float = 1.0,
     max_steps: int = 2_000,
 ) -> Plan:
-    """A PCS plan for ``scenario``: the controller run on a noise-free simulation, step by step.
+    """A PCS plan for ``scenario``: the controller run in a noise-free environment, step by step.
 
     Args:
         scenario: The deployment.
@@ -485,32 +485,23 @@ def plan(
         A :class:`Plan`; empty, with ``reason`` set, when PCS cannot guide the element.
     """
     dyn = dynamics or DynamicsParams()
-    controller = PCSController(scenario, dyn, settings)
-    if controller.reason:
-        return Plan(steps=(), triangles=(), reason=controller.reason, failure=controller.failure)
+    env = ActuatorNetEnv(scenario=scenario, noise=0.0, dynamics=dyn, goal_tolerance=goal_tolerance)
+    policy = PCSPolicy(settings=settings, strict=True)
+    try:
+        record = rollout(env, policy, seed=0, max_steps=max_steps)
+    except NoPlanError as error:
+        triangles = () if policy.controllers[0] is None else tuple(policy.controllers[0].path)
+        return Plan(steps=(), triangles=triangles, reason=str(error), failure=error.code)
+    controller = policy.controllers[0]
+    assert controller is not None  # the rollout took at least one step, or raised
     triangles = tuple(controller.path)
-    records: list[tuple[StepKind, int, FloatArray, FloatArray]] = []
-    x = scenario.start.copy()
-    reached = False
-    for _ in range(max_steps):
-        if np.linalg.norm(x - scenario.goal) <= goal_tolerance:
-            reached = True
-            break
-        kind, triangle, amplitudes = controller.act(x)
-        if kind == "hold":
-            reason = f"no single-actuator push brings the element at {np.round(x, 3).tolist()} into a capture region"
-            return Plan(steps=(), triangles=triangles, reason=reason, failure="no_push")
-        target = scenario.goal if kind == "final" else controller.incenters[triangle]
-        records.append((kind, triangle, target, amplitudes))
-        result = controller.simulate(x, amplitudes)
-        x = result.positions[0]
-        if result.collided[0] or result.exited[0] or result.hit_actuator[0]:
-            reason = f"noise-free simulation left the path at {x.tolist()}"
-            return Plan(steps=(), triangles=triangles, reason=reason, failure="simulation")
-    if not reached:
+    if record.ending in ("collision", "hit_actuator", "exit"):
+        reason = f"noise-free simulation left the path at {record.positions[-1].tolist()}"
+        return Plan(steps=(), triangles=triangles, reason=reason, failure="simulation")
+    if not record.success:
         reason = f"the goal was not reached within {max_steps} steps"
         return Plan(steps=(), triangles=triangles, reason=reason, failure="simulation")
-    return Plan(steps=_merge(records, dyn.dt), triangles=triangles, reached=True)
+    return Plan(steps=_merge(policy.traces[0], dyn.dt), triangles=triangles, reached=True)
 
 
 def _merge(records: list[tuple[StepKind, int, FloatArray, FloatArray]], dt: float) -> tuple[PlanStep, ...]:
@@ -530,55 +521,82 @@ def _merge(records: list[tuple[StepKind, int, FloatArray, FloatArray]], dt: floa
     return tuple(steps)
 
 
-def execute(plan_: Plan, env: Any) -> tuple[bool, int]:
-    """Replay a plan open loop in a reset environment; returns (success, environment steps).
+class PlanPolicy(ScriptedPolicy):
+    """A plan replayed open loop: the amplitudes of its steps in order, then all off."""
 
-    The amplitudes are converted to actions with the environment's amplitude mode.
-    """
-    unwrapped = env.unwrapped
-    info: dict[str, Any] = {"is_success": False}
-    count = 0
-    for step in plan_.steps:
-        action = to_actions(step.amplitudes, unwrapped.amplitude_mode)
-        for _ in range(step.steps):
-            _, _, terminated, truncated, info = env.step(action)
-            count += 1
-            if terminated or truncated:
-                return bool(info["is_success"]), count
-    return bool(info["is_success"]), count
+    def __init__(self, plan_: Plan) -> None:
+        super().__init__()
+        self._schedule = [step.amplitudes for step in plan_.steps for _ in range(step.steps)]
+        self._cursor = 0
+
+    def start(self, view: EnvView, row: int) -> None:
+        """Replay from the first step."""
+        self._cursor = 0
+
+    def amplitudes(self, view: EnvView, row: int) -> FloatArray:
+        """The next scheduled amplitudes."""
+        if self._cursor >= len(self._schedule):
+            return np.zeros(view.params.num_actuators)
+        self._cursor += 1
+        return np.asarray(self._schedule[self._cursor - 1])
+
+
+def execute(plan_: Plan, env: Any, seed: int | None = None) -> tuple[bool, int]:
+    """Replay a plan open loop from ``env.reset(seed=seed)``; returns (success, environment steps)."""
+    record = rollout(env, PlanPolicy(plan_), seed, max_steps=sum(step.steps for step in plan_.steps))
+    return record.success, record.steps
 
 
 class PCSPolicy(ScriptedPolicy):
-    """PCS as a closed-loop policy with Stable-Baselines3's ``predict`` interface.
+    """PCS as a closed-loop policy on the policy boundary, for one environment or a batch.
 
-    It reads ``env.unwrapped.scenario`` and the environment's dynamics at every episode start (noticed
-    through ``env.unwrapped.episode`` or ``episode_start``), so it works on random scenarios.
+    At each row's episode start it builds a :class:`PCSController` from the row's scenario and the
+    environment's dynamics (both from the :class:`~actuator_env.control.interface.EnvView`), so it works
+    on random scenarios and on vector envs.
 
     Args:
-        env: An ``ActuatorNet-v0`` or ``ActuatorNetGoal-v0`` environment (wrapped or not).
+        env: Optional environment for SB3-style :meth:`predict`.
         settings: Controller tuning.
+        strict: Raise :class:`NoPlanError` when the controller has no move (``plan`` uses it) instead of
+            switching everything off.
     """
 
-    def __init__(self, env: Any, settings: PCSSettings | None = None) -> None:
+    def __init__(self, env: Any = None, settings: PCSSettings | None = None, strict: bool = False) -> None:
         super().__init__(env)
         self.settings = settings or PCSSettings()
-        self._episode = -1
-        self.controller: PCSController | None = None
+        self.strict = strict
+        self.controllers: list[PCSController | None] = []
+        self.traces: list[list[tuple[StepKind, int, FloatArray, FloatArray]]] = []
         self.last_kind: StepKind | None = None
 
     @property
     def reason(self) -> str:
-        """Why PCS cannot guide the element in the current episode (``""`` if it can)."""
-        return "" if self.controller is None else self.controller.reason
+        """Why PCS cannot guide the element in row 0's current episode (``""`` if it can)."""
+        controller = self.controllers[0] if self.controllers else None
+        return "" if controller is None else controller.reason
 
-    def act(self, observation: Any, episode_start: bool) -> NDArray[np.float32]:
-        """Amplitudes of the controller for the element position the observation holds."""
-        unwrapped = self.env.unwrapped
-        if self.controller is None or episode_start or unwrapped.episode != self._episode:
-            self._episode = unwrapped.episode
-            self.controller = PCSController(unwrapped.scenario, unwrapped.dynamics, self.settings)
-        normalized = observation["achieved_goal"] if isinstance(observation, dict) else observation[:2]
-        position = denormalize(np.asarray(normalized, dtype=np.float64), np.asarray(unwrapped.scenario.bounds))
-        kind, _, amplitudes = self.controller.act(position)
+    def start(self, view: EnvView, row: int) -> None:
+        """A fresh controller for the row's scenario."""
+        while len(self.controllers) < view.batch:
+            self.controllers.append(None)
+            self.traces.append([])
+        self.controllers[row] = PCSController(view.scenarios[row], view.params.dynamics, self.settings)
+        self.traces[row] = []
+
+    def amplitudes(self, view: EnvView, row: int) -> FloatArray:
+        """The controller's amplitudes for the row's element position."""
+        if row >= len(self.controllers) or self.controllers[row] is None:
+            self.start(view, row)
+        controller = self.controllers[row]
+        assert controller is not None
+        if self.strict and controller.reason:
+            raise NoPlanError(controller.failure, controller.reason)
+        position = view.positions[row]
+        kind, triangle, amplitudes = controller.act(position)
+        if kind == "hold" and self.strict:
+            where = np.round(position, 3).tolist()
+            raise NoPlanError("no_push", f"no single-actuator push brings the element at {where} into a capture region")
+        target = view.scenarios[row].goal if kind == "final" else controller.incenters[triangle]
+        self.traces[row].append((kind, triangle, np.asarray(target), amplitudes))
         self.last_kind = kind
-        return to_actions(amplitudes, unwrapped.amplitude_mode)
+        return amplitudes

@@ -85,7 +85,8 @@ def main(argv: list[str] | None = None) -> None:
     print(f"steps compared: {err.size} ({args.trajectories} trajectories of up to {STEPS} steps, seed {args.seed})")
     print(f"field evaluations per step: mean {np.mean(evaluations):.2f}, max {np.max(evaluations)}")
     print(
-        f"deviation from solve_ivp [units]: max {err.max():.4f}, p95 {np.quantile(err, 0.95):.4f}, mean {err.mean():.5f}"
+        f"deviation from solve_ivp [units]: max {err.max():.4f}, "
+        f"p95 {np.quantile(err, 0.95):.4f}, mean {err.mean():.5f}"
     )
 
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from actuator_env.physics.dynamics import DynamicsParams, NoiseParams, StepResult, integrate
 from actuator_env.errors import ConfigError
+from actuator_env.physics.dynamics import DynamicsParams, NoiseParams, StepResult, integrate
 from actuator_env.physics.field import gradient
 from actuator_env.physics.geometry import polygon_edges
 
@@ -41,7 +41,7 @@ def test_zero_amplitudes_do_not_move_the_element() -> None:
     actuators = np.array([[10.0, 10.0], [90.0, 10.0], [50.0, 90.0]])
     result = run((40.0, 40.0), actuators, np.zeros(3), DynamicsParams())
     np.testing.assert_array_equal(result.positions[0], [40.0, 40.0])
-    assert result.substeps[0] == 1
+    assert result.evaluations[0] == 4  # one substep of the 3(2) pair: the first stage and three more
 
 
 def test_one_actuator_matches_the_analytic_radial_solution() -> None:
@@ -52,8 +52,8 @@ def test_one_actuator_matches_the_analytic_radial_solution() -> None:
     direction = np.array([0.6, 0.8])
     expected_r = (r0**4 + 8 * K * 0.5 * duration) ** 0.25
     default = DynamicsParams()
-    finer = DynamicsParams(stiffness_fraction=default.stiffness_fraction / 5, max_substep_displacement=0.1)
-    for params, rtol in ((default, 1e-2), (finer, 2e-3)):  # Euler is first order: 5x finer, ~5x closer
+    finer = DynamicsParams(tolerance=default.tolerance / 100, chord_tolerance=default.chord_tolerance / 100)
+    for params, rtol in ((default, 1e-2), (finer, 1e-4)):
         result = run(tuple(actuators[0] + r0 * direction), actuators, amplitudes, params, duration=duration)
         offset = result.positions[0] - actuators[0]
         np.testing.assert_allclose(np.linalg.norm(offset), expected_r, rtol=rtol)
@@ -79,19 +79,19 @@ def _reference(
     [((50.0, 45.0), 200.0), ((22.0, 21.0), 20.0)],  # the second starts 2.2 units from an actuator
     ids=["interior", "near-actuator"],
 )
-def test_trajectory_matches_solve_ivp_and_converges_first_order(start: tuple[float, float], duration: float) -> None:
+def test_trajectory_matches_solve_ivp_and_error_control_converges(start: tuple[float, float], duration: float) -> None:
     actuators = np.array([[20.0, 20.0], [80.0, 25.0], [50.0, 85.0]])
     amplitudes = np.array([1.0, 0.6, 0.8])
     reference = _reference(start, actuators, amplitudes, duration)
     travel = np.linalg.norm(reference - np.array(start))
     errors = []
     default = DynamicsParams()
-    finer = DynamicsParams(stiffness_fraction=default.stiffness_fraction / 5, max_substep_displacement=0.1)
+    finer = DynamicsParams(tolerance=default.tolerance / 1000, chord_tolerance=default.chord_tolerance / 1000)
     for params in (default, finer):
         end = run(start, actuators, amplitudes, params, duration=duration).positions[0]
         errors.append(np.linalg.norm(end - reference))
     assert errors[0] < 0.01 * travel  # default accuracy: under 1% of the distance travelled
-    assert errors[1] < 0.3 * errors[0]  # Euler is first order: 5x smaller substeps, ~5x smaller error
+    assert errors[1] < 0.1 * errors[0]  # a 1000x tighter tolerance: error control does its work
 
 
 def test_fast_element_stops_at_a_thin_wall_instead_of_tunnelling() -> None:
@@ -121,7 +121,7 @@ def test_attractive_actuator_captures_the_element_at_its_radius() -> None:
     result = run((50.0, 40.0), actuators, np.array([-1.0, 0.0, 0.0]), params)
     assert result.hit_actuator[0]
     distance = np.linalg.norm(result.positions[0] - actuators[0])
-    assert 0.9 < distance < 1.0
+    np.testing.assert_allclose(distance, 1.0, rtol=1e-9)  # it stops where its chord enters the disk
     assert not result.truncated[0]
 
 
@@ -136,17 +136,27 @@ def test_running_out_of_substeps_is_reported() -> None:
     actuators = np.array([[50.0, 50.0], [99.0, 99.0], [1.0, 99.0]])
     result = run((55.0, 50.0), actuators, np.array([1.0, 0.0, 0.0]), DynamicsParams(max_substeps=2))
     assert result.truncated[0]
-    assert result.substeps[0] == 2
+    assert result.evaluations[0] == 1 + 3 * 2  # two attempted substeps
 
 
 def test_substeps_respect_the_displacement_limit() -> None:
     actuators = np.array([[50.0, 50.0], [99.0, 99.0], [1.0, 99.0]])
-    params = DynamicsParams(dt=0.01, max_substep_displacement=0.25, stiffness_fraction=1.0)
+    params = DynamicsParams(dt=0.01, max_substep_displacement=0.25, tolerance=10.0, chord_tolerance=10.0)
     # Speed 2k/27 = 1000 units/time at the start: the element travels ~2.8 units in dt.
     result = run((53.0, 50.0), actuators, np.array([1.0, 0.0, 0.0]), params)
     travel = np.linalg.norm(result.positions[0] - [53.0, 50.0])
     assert travel > 2.5
-    assert result.substeps[0] >= travel / 0.25
+    assert (result.evaluations[0] - 1) // 3 >= travel / 0.25  # at least one substep per 0.25 units
+
+
+def test_a_long_substep_cannot_jump_over_an_actuator() -> None:
+    # A loose tolerance allows substeps of many units; the exact chord test still sees the actuator
+    # at (60, 50) on the way, which the endpoints of a 10-unit chord would miss.
+    actuators = np.array([[40.0, 50.0], [60.0, 50.2], [99.0, 1.0]])
+    params = DynamicsParams(dt=50.0, tolerance=50.0, chord_tolerance=50.0, max_substep_displacement=10.0)
+    result = run((45.0, 50.0), actuators, np.array([1.0, 0.0, 0.0]), params)
+    assert result.hit_actuator[0]
+    np.testing.assert_allclose(np.linalg.norm(result.positions[0] - actuators[1]), 1.0, rtol=1e-9)
 
 
 def test_heading_noise_rotates_the_velocity() -> None:
@@ -159,7 +169,11 @@ def test_heading_noise_rotates_the_velocity() -> None:
         heading=np.array([np.pi / 2]),
     )  # fmt: skip
     step = result.positions[0] - np.array([80.0, 50.0])
-    np.testing.assert_allclose(step / np.linalg.norm(step), [0.0, 1.0], atol=1e-9)
+    # Rotated by 90 degrees the element moves along +y; over dt the radial direction turns a little,
+    # so the chord deviates by about |step| / (2 r) = 1.7e-5 (the exact flow does the same).
+    unit = step / np.linalg.norm(step)
+    np.testing.assert_allclose(unit, [0.0, 1.0], atol=3e-5)
+    assert abs(unit[0]) > 1e-6
 
 
 def test_noise_sampling_statistics_and_zero_level() -> None:
@@ -183,8 +197,9 @@ def test_noise_sampling_statistics_and_zero_level() -> None:
         ({"strength": float("nan")}, "dynamics.strength must be finite, got nan"),
         ({"max_substeps": 1.5}, "dynamics.max_substeps must be an integer, got float 1.5"),
         ({"max_speed": -1.0}, "dynamics.max_speed must be > 0, got -1.0"),
-        ({"max_substep_displacement": 2.0}, "must not exceed dynamics.actuator_radius, got 2.0 > 1.0"),
-        ({"stiffness_fraction": 3.0}, "dynamics.stiffness_fraction must be <= 1"),
+        ({"max_substep_displacement": 0.0}, "dynamics.max_substep_displacement must be > 0, got 0.0"),
+        ({"tolerance": float("inf")}, "dynamics.tolerance must be finite, got inf"),
+        ({"chord_tolerance": -1.0}, "dynamics.chord_tolerance must be > 0, got -1.0"),
     ],
 )
 def test_invalid_dynamics_parameters_are_named(kwargs: dict[str, float], message: str) -> None:

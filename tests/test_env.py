@@ -94,9 +94,9 @@ def test_step_observation_equals_the_layout_encoding_of_the_new_state() -> None:
         position = env.position[None]
         scenario = env.scenario
         _, waypoint = env.path_distance.distance_and_waypoint(position)
-        expected = env.layout.encode(
+        expected = env.params.layout.encode(
             position, scenario.actuators[None], np.asarray(scenario.bounds)[None],
-            env.layout.static_block(scenario)[None], goals=scenario.goal[None], waypoints=waypoint,
+            env.params.layout.static_block(scenario)[None], goals=scenario.goal[None], waypoints=waypoint,
         )[0]  # fmt: skip
         np.testing.assert_array_equal(obs, expected)
 
@@ -296,7 +296,7 @@ def test_info_reports_success_and_reward_terms_on_reset_and_step() -> None:
     env = gym.make("ActuatorNet-v0")
     _, info = env.reset(seed=0)
     assert info["is_success"] is False
-    assert set(info["reward_terms"]) == {"progress", "proximity", "success", "collision", "exit", "energy"}
+    assert set(info["reward_terms"]) == {"progress", "proximity", "dwell", "success", "collision", "exit", "energy"}
     _, reward, _, _, info = env.step(env.action_space.sample())
     assert reward == pytest.approx(sum(info["reward_terms"].values()))
 

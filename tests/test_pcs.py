@@ -264,5 +264,5 @@ def test_policy_works_on_the_goal_env_and_notices_new_episodes() -> None:
     for seed in (0, 3):
         obs, _ = env.reset(seed=seed)
         policy.predict(obs)
-        assert policy.controller is not None
-        assert policy.controller.scenario is env.unwrapped.scenario  # type: ignore[attr-defined]
+        assert policy.controllers[0] is not None
+        assert policy.controllers[0].scenario is env.unwrapped.scenario  # type: ignore[attr-defined]

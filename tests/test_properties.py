@@ -9,8 +9,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from actuator_env import ActuatorNetEnv, RandomScenarioGenerator, Scenario, ScenarioError
-from actuator_env.physics.geometry import points_in_any_polygon, polygon_edges, segment_hits
 from actuator_env.envs.vector import ActuatorNetVectorEnv
+from actuator_env.physics.geometry import points_in_any_polygon, polygon_edges, segment_hits
 
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

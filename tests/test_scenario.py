@@ -11,9 +11,9 @@ import pytest
 
 from actuator_env import RandomScenarioGenerator, Scenario, ScenarioError, paper_scenario
 from actuator_env.errors import ConfigError
-from actuator_env.scenarios.generators import PRESETS, resolve_scenario
 from actuator_env.physics.geometry import points_in_any_polygon
 from actuator_env.physics.path_distance import PathDistance
+from actuator_env.scenarios.generators import PRESETS, resolve_scenario
 
 VALID: dict[str, Any] = {
     "actuators": [[10.0, 10.0], [90.0, 10.0], [50.0, 90.0]],

@@ -18,6 +18,8 @@ from stable_baselines3 import PPO
 
 import training.train
 from actuator_env import ConfigError, paper_scenario
+from actuator_env.control.interface import EnvView
+from baselines.pcs import PCSPolicy
 from training.config import Algo, Hyperparams, load_hyperparams
 from training.evaluation import (
     Case,
@@ -102,7 +104,7 @@ def test_harness_metrics_match_a_hand_run_episode() -> None:
     episode = run_episode("pcs", lambda env: make_policy("pcs", env), case, noise=1.0)
     # The same episode by hand.
     env = gym.make("ActuatorNet-v0", scenario=case.scenario, noise=1.0, max_episode_steps=400)
-    policy = make_policy("pcs", env)
+    policy = PCSPolicy(env)
     obs, _ = env.reset(seed=5)
     positions = [env.unwrapped.position]  # type: ignore[attr-defined]
     energy, done = 0.0, False
@@ -163,11 +165,11 @@ class _Exploding:
     def __init__(self) -> None:
         self.calls = 0
 
-    def predict(self, obs: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> Any:
+    def act(self, obs: Any, view: EnvView) -> Any:
         self.calls += 1
         if self.calls == 3:
             raise RuntimeError("policy exploded")
-        return np.zeros(8, dtype=np.float32), None
+        return np.zeros((1, 8), dtype=np.float32)
 
 
 def test_a_crashing_evaluation_episode_is_reported_not_swallowed() -> None:

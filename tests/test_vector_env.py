@@ -102,7 +102,7 @@ def test_sb3_adapter_steps_like_the_vector_env_and_trains_ppo() -> None:
             assert infos[i]["TimeLimit.truncated"] == bool(truncated[i] and not terminated[i])
     for j in range(N):
         np.testing.assert_array_equal(adapter.get_attr("scenario", j)[0].start, reference.scenario(j).start)
-    assert adapter.get_attr("dt") == [reference.template.dt] * N
+    assert adapter.get_attr("dynamics") == [reference.params.dynamics] * N
     model = PPO("MlpPolicy", VecMonitor(adapter), n_steps=64, batch_size=64, n_epochs=1, seed=0, device="cpu")
     model.learn(2 * 64 * N)
     assert model.num_timesteps == 2 * 64 * N

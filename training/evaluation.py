@@ -1,7 +1,7 @@
 """The held-out evaluation suite, the episode runner and the metrics of the comparison harness.
 
-Every policy, scripted or learned, is evaluated through the same ``predict(obs) -> (action, state)``
-interface, on the same seeded cases.
+Every policy, scripted or learned, is evaluated through the same policy boundary
+(:mod:`actuator_env.control.interface`) and the one rollout runner, on the same seeded cases.
 """
 
 from __future__ import annotations
@@ -15,8 +15,9 @@ import gymnasium as gym
 import numpy as np
 
 from actuator_env import MAX_EPISODE_STEPS, RandomScenarioGenerator, Scenario
+from actuator_env.control.rollout import rollout
 from actuator_env.scenarios.generators import RandomEndpointsGenerator, paper_scenario
-from baselines.evaluate import wilson_interval
+from baselines.statistics import wilson_interval
 
 # Seeds far from those training draws from (training layouts come from the environments' own
 # streams), so the suite's scenarios are held out.
@@ -92,39 +93,26 @@ class Episode:
 
 
 def run_episode(policy_name: str, factory: PolicyFactory, case: Case, noise: float) -> Episode:
-    """Run ``factory(env)``'s policy on one case at one noise level."""
+    """Run ``factory(env)``'s policy on one case at one noise level (through :func:`rollout`)."""
     env = gym.make("ActuatorNet-v0", scenario=case.scenario, noise=noise, max_episode_steps=MAX_EPISODE_STEPS)
-    policy = factory(env)
-    obs, info = env.reset(seed=case.seed)
-    unwrapped: Any = env.unwrapped
-    positions = [unwrapped.position]
-    energy, done, steps, episode_start = 0.0, False, 0, True
-    collision = exited = False
-    while not done:
-        action, _ = policy.predict(obs, episode_start=np.array([episode_start]), deterministic=True)
-        episode_start = False
-        obs, _, terminated, truncated, info = env.step(action)
-        steps += 1
-        energy += float(np.sum(np.abs(info["amplitudes"]))) * unwrapped.dt
-        positions.append(unwrapped.position)
-        collision |= bool(info["collision"] or info["hit_actuator"])
-        exited |= bool(info["exited"])
-        done = terminated or truncated
-    track = np.array(positions)
+    record = rollout(env, factory(env), case.seed)
     env.close()
+    dt = float(env.unwrapped.dt)  # type: ignore[attr-defined]
+    track = record.positions
+    last = record.infos[-1]
     return Episode(
         policy=policy_name,
         family=case.family,
         index=case.index,
         noise=noise,
-        success=bool(info["is_success"]),
-        collision=collision,
-        exited=exited,
-        steps=steps,
-        time=steps * unwrapped.dt,
+        success=record.success,
+        collision=any(info["collision"] or info["hit_actuator"] for info in record.infos),
+        exited=any(info["exited"] for info in record.infos),
+        steps=record.steps,
+        time=record.steps * dt,
         path_length=float(np.sum(np.linalg.norm(np.diff(track, axis=0), axis=1))),
-        energy=energy,
-        final_distance=float(info["distance"]),
+        energy=float(sum(np.abs(info["amplitudes"]).sum() for info in record.infos)) * dt,
+        final_distance=float(last["distance"]),
         trajectory=track.round(3).tolist(),
     )
 

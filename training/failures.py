@@ -15,8 +15,8 @@ import functools
 
 import numpy as np
 
-from actuator_env.scenarios.generators import RandomEndpointsGenerator, paper_scenario
 from actuator_env.physics.path_distance import PathDistance
+from actuator_env.scenarios.generators import RandomEndpointsGenerator, paper_scenario
 from training.evaluation import Case, Episode, run_episode
 from training.policies import load_manifest, make_policy
 

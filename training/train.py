@@ -25,7 +25,7 @@ from typing import Any, get_args
 
 import numpy as np
 import torch
-from stable_baselines3 import PPO, SAC, TD3, HerReplayBuffer
+from stable_baselines3 import HerReplayBuffer
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
 from stable_baselines3.common.env_util import make_vec_env
@@ -36,9 +36,8 @@ from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 import actuator_env  # noqa: F401  (registers the environments)
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from training.config import ALGOS, HYPERPARAMS_FILE, Algo, load_hyperparams
-from training.policies import load_agent
+from training.model_files import ALGORITHMS, load_agent
 
-ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes draw from seeds apart from the training ones
 
 

@@ -26,8 +26,8 @@ from gymnasium.vector import AutoresetMode
 from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
-from actuator_env.errors import ConfigError
 from actuator_env.envs.vector import ActuatorNetGoalVectorEnv, ActuatorNetVectorEnv
+from actuator_env.errors import ConfigError
 
 
 class ActuatorNetSB3VecEnv(VecEnv):
@@ -109,7 +109,9 @@ class ActuatorNetSB3VecEnv(VecEnv):
         if attr_name == "params":
             return [params for _ in rows]
         if not hasattr(params, attr_name):
-            raise AttributeError(f"ActuatorNetSB3VecEnv: no attribute {attr_name!r} (ask for 'params' or one of its fields)")
+            raise AttributeError(
+                f"ActuatorNetSB3VecEnv: no attribute {attr_name!r} (ask for 'params' or one of its fields)"
+            )
         value = getattr(params, attr_name)
         return [value for _ in rows]
 

@@ -545,7 +545,15 @@ def encode_row(
 
 @jit
 def encode_batch(
-    positions: Any, actuators: Any, bounds: Any, static: Any, goals: Any, waypoints: Any, with_goal: bool, rows: Any, out: Any
+    positions: Any,
+    actuators: Any,
+    bounds: Any,
+    static: Any,
+    goals: Any,
+    waypoints: Any,
+    with_goal: bool,
+    rows: Any,
+    out: Any,
 ) -> None:
     """:func:`encode_row` for every index in ``rows``, into ``out (B, size)``."""
     for b in rows:
@@ -682,5 +690,3 @@ def dense_dijkstra(weights: Any, source: int) -> Any:
             if candidate < dist[v]:
                 dist[v] = candidate
     return dist
-
-
