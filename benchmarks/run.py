@@ -60,16 +60,38 @@ def steps_per_second(env_id: str, steps: int, **kwargs: Any) -> float:
     return steps / (time.perf_counter() - started)
 
 
+ACTION_POOL = 16  # random action batches drawn before the timed loop, used in turn (both envs alike)
+
+
 def vector_steps_per_second(env_id: str, num_envs: int, steps: int) -> float:
-    """Random-action env-steps per second of ``gymnasium.make_vec(env_id)`` (its own vector env)."""
+    """Random-action env-steps per second of ``gymnasium.make_vec(env_id)`` (its own vector env).
+
+    A pool of :data:`ACTION_POOL` random action batches is drawn before the timed loop, so the rate is
+    the environment's, not the action sampler's.
+    """
     env = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point")
     env.reset(seed=0)
     env.action_space.seed(0)
-    env.step(env.action_space.sample())
+    pool = [env.action_space.sample() for _ in range(ACTION_POOL)]
+    env.step(pool[0])
     started = time.perf_counter()
-    for _ in range(steps):
-        env.step(env.action_space.sample())
+    for i in range(steps):
+        env.step(pool[i % ACTION_POOL])
     return steps * num_envs / (time.perf_counter() - started)
+
+
+def evaluations_per_step(steps: int) -> float:
+    """Mean field evaluations per step of ``ActuatorNet-v0`` (paper, noise 1) under random actions."""
+    env = gym.make("ActuatorNet-v0")
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    total = 0
+    for _ in range(steps):
+        _, _, terminated, truncated, info = env.step(env.action_space.sample())
+        total += info["field_evaluations"]
+        if terminated or truncated:
+            env.reset()
+    return total / steps
 
 
 def ppo_fps(env_id: str, timesteps: int) -> float:
@@ -205,6 +227,7 @@ def main() -> None:
     print(f"| ActuatorNet-v0 (paper, noise 1) | {ours:,.0f} | 1.00 |")
     print(f"| Pendulum-v1 | {pendulum:,.0f} | {ours / pendulum:.3f} |")
     print(f"| CartPole-v1 | {cartpole:,.0f} | {ours / cartpole:.3f} |")
+    print(f"\nfield evaluations per step (same random-action run): {evaluations_per_step(steps):.2f}")
 
     print("\n| vector env, N | ActuatorNet-v0 env-steps/s | CartPole-v1 env-steps/s | ratio |")
     print("|---|---|---|---|")
@@ -213,6 +236,10 @@ def main() -> None:
         ours_vec = vector_steps_per_second("ActuatorNet-v0", n, calls)
         cart_vec = vector_steps_per_second("CartPole-v1", n, calls * 10)
         print(f"| {n} | {ours_vec:,.0f} | {cart_vec:,.0f} | {ours_vec / cart_vec:.4f} |")
+    goal_calls = max(steps // (5 * 1024), 5)
+    goal_vec = vector_steps_per_second("ActuatorNetGoal-v0", 1024, goal_calls)
+    box_vec = vector_steps_per_second("ActuatorNet-v0", 1024, goal_calls)
+    print(f"\ngoal env's vector env, N = 1024: {goal_vec:,.0f} env-steps/s = {goal_vec / box_vec:.2f}x the Box env's")
 
     timesteps = 8_192 if args.quick else 32_768
     ours_fps, cart_fps = ppo_fps("ActuatorNet-v0", timesteps), ppo_fps("CartPole-v1", timesteps)

@@ -1,0 +1,229 @@
+"""The one batched transition: golden trajectories, vector = single, threads, tasks, goal vector env."""
+
+from __future__ import annotations
+
+import pickle
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import actuator_env
+from actuator_env.control.interface import EnvView, ScriptedPolicy
+from actuator_env.control.rollout import rollout
+from actuator_env.envs.vector import ActuatorNetGoalVectorEnv, ActuatorNetVectorEnv
+from actuator_env.physics import kernel
+from actuator_env.transition import Rows
+from baselines.heuristics import AllOffPolicy, GreedyPusher
+
+GOLDEN = Path(__file__).parent / "data" / "golden_v0.npz"
+# The integrator changed from explicit Euler (0.1.0) to the 3(2) pair (0.2.0): each step's end moves
+# by the old integrator's own error (benchmarks/integrator_accuracy.py: up to 0.18 units per step at
+# the 95th percentile against solve_ivp), so trajectories agree within a tolerance, not bit for bit.
+# Compared: the recorded paper episodes up to their first termination (the random-layout recordings
+# end within 0-2 steps), noise-free and noisy (the noise draws are unchanged).
+GOLDEN_TOLERANCE = 1.5  # [units]: the integrators drift apart by up to 1.0 over the 21 noisy steps (measured)
+
+
+@pytest.mark.parametrize("noise", [0.0, 1.0])
+def test_trajectories_stay_close_to_the_recorded_v0_ones(noise: float) -> None:
+    data = np.load(GOLDEN)
+    key = f"paper/{noise}"
+    actions, expected = data[f"{key}/action"], data[f"{key}/position"]
+    first_end = int(np.flatnonzero(data[f"{key}/terminated"] | data[f"{key}/truncated"])[0])
+    assert first_end >= 15  # the recording is long enough to compare
+    env = gym.make("ActuatorNet-v0", scenario="paper", noise=noise)
+    env.reset(seed=7)
+    for t in range(first_end):
+        _, _, terminated, _, _ = env.step(actions[t])
+        position = env.unwrapped.position  # type: ignore[attr-defined]
+        assert np.linalg.norm(position - expected[t]) < GOLDEN_TOLERANCE, f"step {t}"
+        assert not terminated
+
+
+def _uniform_actions(rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
+    return rng.uniform(-0.2, 1.0, size=shape).astype(np.float32)
+
+
+@pytest.mark.parametrize("task", ["reach", "hold"])
+def test_vector_env_equals_single_envs_past_the_noise_block_with_infos(task: str) -> None:
+    n_envs, steps, limit = 3, 150, 90  # > NOISE_BLOCK = 64 steps per episode, and time limits
+    vec = ActuatorNetVectorEnv(n_envs, max_episode_steps=limit, autoreset_mode="SameStep", scenario="paper", task=task)
+    singles = [gym.make("ActuatorNet-v0", scenario="paper", task=task, max_episode_steps=limit) for _ in range(n_envs)]
+    obs, _ = vec.reset(seed=3)
+    for i, env in enumerate(singles):
+        np.testing.assert_array_equal(obs[i], env.reset(seed=3 + i)[0])
+    rng = np.random.default_rng(1)
+    endings = 0
+    for _ in range(steps):
+        actions = _uniform_actions(rng, (n_envs, 8))
+        obs, rewards, terminated, truncated, info = vec.step(actions)
+        for i, env in enumerate(singles):
+            single_obs, reward, term, trunc, single_info = env.step(actions[i])
+            assert rewards[i] == reward
+            assert (terminated[i], truncated[i]) == (term, trunc)
+            source = info["final_info"] if term or trunc else info
+            for key in ("is_success", "distance", "held_time", "collision", "exited", "field_evaluations"):
+                assert source[key][i] == single_info[key], key
+            for name, value in single_info["reward_terms"].items():
+                assert source["reward_terms"][name][i] == value
+            if term or trunc:
+                np.testing.assert_array_equal(info["final_obs"][i], single_obs)
+                single_obs, _ = env.reset()
+                endings += 1
+            np.testing.assert_array_equal(obs[i], single_obs)
+    assert endings >= n_envs
+
+
+def test_vector_reset_options_replace_the_scenario_of_every_row() -> None:
+    vec = ActuatorNetVectorEnv(2, scenario="paper")
+    other = actuator_env.RandomScenarioGenerator()(np.random.default_rng(5))
+    vec.reset(seed=0, options={"scenario": other})
+    assert vec.scenario(0) is other
+    assert vec.scenario(1) is other
+    with pytest.raises(actuator_env.ConfigError, match=r"unknown key\(s\) \['colour'\]"):
+        vec.reset(options={"colour": 1})
+
+
+def test_threaded_transition_is_bit_identical_to_the_serial_one() -> None:
+    vec = ActuatorNetVectorEnv(300, scenario="random", noise=1.0)  # >= PARALLEL_MIN_BATCH rows
+    vec.reset(seed=0)
+    rng = np.random.default_rng(0)
+    rows: Rows = vec._rows  # the test compares the two builds on the env's own arrays
+    for _ in range(5):
+        amplitudes = rng.uniform(0.0, 1.0, size=(300, 8))
+        active = rng.uniform(size=300) < 0.9
+        noise = kernel.Noise(rng.normal(0, 0.15, 300), rng.normal(0, 0.05, (300, 2)))
+        state = kernel.State(rows.positions, rows.distance, rows.held, rows.elapsed)
+        outs = []
+        for build in (kernel.transition_serial, kernel.transition_parallel):
+            out = kernel.Outputs(
+                rows.positions.copy(), rows.distance.copy(), rows.waypoints.copy(), rows.held.copy(),
+                rows.elapsed.copy(), rows.observations.copy(), np.zeros((300, kernel.TERM_COUNT)), np.zeros(300),
+                np.zeros((300, kernel.FLAG_COUNT), dtype=bool), np.zeros(300, dtype=np.int64),
+            )  # fmt: skip
+            build(
+                vec.params.dynamics.kernel(), rows.rules, rows.arrays.layouts(), state, amplitudes, noise, active, out
+            )
+            outs.append(out)
+        for serial, parallel in zip(*outs, strict=True):
+            np.testing.assert_array_equal(serial, parallel)
+        rows.positions = outs[0].positions
+
+
+def _at_goal_scenario(offset: float) -> actuator_env.Scenario:
+    """The paper layout with the start ``offset`` units from a goal an LP squeeze can hold."""
+    base = actuator_env.paper_scenario()
+    goal = np.array([50.0, 70.0])
+    return base.replace(start=goal + np.array([offset, 0.0]), goal=goal)
+
+
+def test_a_push_through_the_goal_reaches_but_does_not_hold() -> None:
+    # One actuator pushes the element radially: r^4 = r0^4 + 8 k a t. From r0 = 8 with a = 0.03 the
+    # step ends lie at r = 11.9, 13.8, 15.2, ...: the second is within 1 unit of a goal at r = 14,
+    # and the element flies on.
+    base = actuator_env.paper_scenario()
+    pusher = base.actuators[3]
+    direction = np.array([11.0, 13.0]) / np.hypot(11.0, 13.0)
+    scenario = base.replace(start=pusher + 8.0 * direction, goal=pusher + 14.0 * direction)
+
+    class Push(ScriptedPolicy):
+        def amplitudes(self, view: EnvView, row: int) -> np.ndarray:
+            a = np.zeros(8)
+            a[3] = 0.03
+            return a
+
+    reach = rollout(gym.make("ActuatorNet-v0", scenario=scenario, noise=0.0), Push(), seed=0)
+    hold = rollout(gym.make("ActuatorNetHold-v0", scenario=scenario, noise=0.0), Push(), seed=0)
+    assert reach.success
+    assert reach.steps == 2
+    assert not hold.success
+    assert max(info["held_time"] for info in hold.infos) == 5.0  # one step end within the tolerance
+
+
+def test_switching_off_next_to_the_goal_does_not_hold_at_the_default_noise() -> None:
+    scenario = _at_goal_scenario(0.3)
+    env = gym.make("ActuatorNetHold-v0", scenario=scenario)
+    held = [rollout(env, AllOffPolicy(), seed=s).success for s in range(20)]
+    assert sum(held) <= 4  # measured: 1.5% of 200 episodes hold 40 steps (docs/design.md)
+
+
+def test_a_cage_at_the_goal_holds_and_held_time_counts_up_and_resets() -> None:
+    from baselines.amplitudes import cage_amplitudes
+    from baselines.triangulation import Triangulation
+
+    scenario = actuator_env.paper_scenario()
+    tri = Triangulation.of(scenario)
+    t = next(i for i in range(tri.num_triangles) if not tri.blocked[i])
+    goal = tri.incenters[t]
+    amplitudes = np.zeros(8)
+    amplitudes[tri.simplices[t]] = cage_amplitudes(tri.corners[t], goal)
+    caged = scenario.replace(start=goal + np.array([0.4, 0.0]), goal=goal)
+
+    class Cage(ScriptedPolicy):
+        def amplitudes(self, view: EnvView, row: int) -> np.ndarray:
+            return amplitudes
+
+    env = gym.make("ActuatorNetHold-v0", scenario=caged)
+    record = rollout(env, Cage(), seed=0)
+    assert record.success
+    assert record.steps == 40
+    assert [info["held_time"] for info in record.infos[:3]] == [5.0, 10.0, 15.0]
+    assert record.infos[-1]["reward_terms"]["success"] == 10.0
+    assert record.infos[0]["reward_terms"]["dwell"] == 0.25
+    reach = rollout(gym.make("ActuatorNet-v0", scenario=caged), Cage(), seed=0)
+    assert reach.success
+    assert reach.steps == 1
+
+
+def test_goal_vector_env_equals_goal_envs_and_its_reward_is_compute_reward() -> None:
+    vec = gym.make_vec("ActuatorNetGoal-v0", num_envs=2, scenario="paper-random")
+    assert isinstance(vec.unwrapped, ActuatorNetGoalVectorEnv)
+    singles = [gym.make("ActuatorNetGoal-v0", scenario="paper-random") for _ in range(2)]
+    obs, _ = vec.reset(seed=11)
+    rng = np.random.default_rng(2)
+    for i, env in enumerate(singles):
+        single, _ = env.reset(seed=11 + i)
+        for key in single:
+            np.testing.assert_array_equal(obs[key][i], single[key])
+    for _ in range(30):
+        actions = _uniform_actions(rng, (2, 8))
+        obs, rewards, _, _, info = vec.step(actions)
+        np.testing.assert_array_equal(
+            rewards,
+            vec.unwrapped.compute_reward(obs["achieved_goal"], obs["desired_goal"], info),  # type: ignore[attr-defined]
+        )
+        for i, env in enumerate(singles):
+            single, reward, *_ = env.step(actions[i])
+            assert rewards[i] == reward
+            np.testing.assert_array_equal(obs["observation"][i], single["observation"])
+
+
+def test_scripted_policies_run_on_the_vector_env_as_on_single_envs() -> None:
+    vec = ActuatorNetVectorEnv(2, scenario="random", noise=0.0)
+    obs, _ = vec.reset(seed=4)
+    policy = GreedyPusher()
+    singles = [gym.make("ActuatorNet-v0", scenario="random", noise=0.0) for _ in range(2)]
+    single_obs = [env.reset(seed=4 + i)[0] for i, env in enumerate(singles)]
+    for _ in range(5):
+        actions = policy.act(obs, vec.policy_view())
+        obs, *_ = vec.step(actions)
+        for i, env in enumerate(singles):
+            expected = policy.act(single_obs[i][None], env.unwrapped.policy_view())[0]  # type: ignore[attr-defined]
+            np.testing.assert_array_equal(actions[i], expected)
+            single_obs[i] = env.step(expected)[0]
+
+
+@pytest.mark.parametrize("env_id", ["ActuatorNet-v0", "ActuatorNetHold-v0", "ActuatorNetGoal-v0"])
+@pytest.mark.parametrize("scenario", ["paper", "paper-random", "random"])
+def test_every_preset_pickles_and_steps_alike_after_unpickling(env_id: str, scenario: str) -> None:
+    env = gym.make(env_id, scenario=scenario)
+    env.reset(seed=0)
+    copy: Any = pickle.loads(pickle.dumps(env))
+    action = np.full(8, 0.1, dtype=np.float32)
+    first, second = env.step(action)[0], copy.step(action)[0]
+    if isinstance(first, dict):
+        first, second = first["observation"], second["observation"]
+    np.testing.assert_array_equal(first, second)
