@@ -235,7 +235,7 @@ class Rows:
         info: dict[str, Any] = {
             "is_success": false.copy() if out is None else out.flags[:, kernel.SUCCESS].copy(),
             "distance": self.distance.copy(),
-            "held_time": self.held * self.params.dynamics.dt,
+            "held_time": self.held.astype(np.float64) * self.params.dynamics.dt,
             "reward_terms": {
                 name: np.zeros(b) if out is None else out.terms[:, j].copy() for j, name in enumerate(TERM_NAMES)
             },

@@ -30,8 +30,9 @@ from training.evaluation import (
     run_episode_reporting_errors,
     summarize,
 )
+from training.model_files import ALGORITHMS
 from training.policies import make_policy
-from training.train import ALGORITHMS, Args, parse_args, train
+from training.train import Args, parse_args, train
 
 
 @pytest.mark.parametrize(("algo", "her"), [("ppo", False), ("sac", False), ("td3", False), ("sac", True)])

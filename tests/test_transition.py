@@ -193,7 +193,7 @@ def test_goal_vector_env_equals_goal_envs_and_its_reward_is_compute_reward() -> 
         obs, rewards, _, _, info = vec.step(actions)
         np.testing.assert_array_equal(
             rewards,
-            vec.unwrapped.compute_reward(obs["achieved_goal"], obs["desired_goal"], info),  # type: ignore[attr-defined]
+            vec.unwrapped.compute_reward(obs["achieved_goal"], obs["desired_goal"], info),
         )
         for i, env in enumerate(singles):
             single, reward, *_ = env.step(actions[i])

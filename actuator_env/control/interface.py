@@ -57,7 +57,7 @@ class EnvView:
             paths=tuple(rows.prepare(s) for s in scenarios),
             positions=rows.positions.copy(),
             episode_starts=rows.elapsed == 0,
-            held_time=rows.held * rows.params.dynamics.dt,
+            held_time=rows.held.astype(np.float64) * rows.params.dynamics.dt,
         )
 
     @property

@@ -207,7 +207,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     @property
     def amplitudes(self) -> FloatArray:
         """The amplitudes ``(n,)`` applied during the last step (zeros after reset)."""
-        return self._rows.amplitudes[0].copy()
+        return np.array(self._rows.amplitudes[0])
 
     @property
     def amplitude_mode(self) -> AmplitudeMode:

@@ -297,7 +297,7 @@ def _step_factor(ratio: float) -> float:
     """Step-size factor after a substep whose error ratio (error / tolerance) is ``ratio``."""
     if ratio <= 0.0:
         return BS_GROW
-    return min(BS_GROW, max(BS_SHRINK, BS_SAFETY * ratio ** (-1.0 / 3.0)))
+    return float(min(BS_GROW, max(BS_SHRINK, BS_SAFETY * ratio ** (-1.0 / 3.0))))
 
 
 @jit

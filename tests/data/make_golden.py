@@ -49,7 +49,7 @@ def main() -> None:
     for scenario, noise in CASES:
         for key, value in record(scenario, noise).items():
             arrays[f"{scenario}/{noise}/{key}"] = value
-    np.savez_compressed(OUT, **arrays)
+    np.savez_compressed(OUT, allow_pickle=False, **arrays)
 
 
 if __name__ == "__main__":
