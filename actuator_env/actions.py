@@ -24,47 +24,45 @@ def check_amplitude_mode(mode: object) -> AmplitudeMode:
     return mode
 
 
-def validate_actions(
-    action: object, shape: tuple[int, ...], name: str = "action"
-) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """Check an action array and clip it to [-1, 1].
+def validate_actions(action: object, shape: tuple[int, ...], name: str = "action") -> NDArray[np.float64]:
+    """Check an action array; return it as C-contiguous float64 of ``shape``.
+
+    Components outside [-1, 1] are not an error: the transition clips them and reports it in
+    ``info["action_clipped"]``.
 
     Args:
         action: One action ``(n,)`` or a batch ``(B, n)``; any real numeric dtype.
         shape: The expected shape.
         name: What the error messages call the array.
 
-    Returns:
-        The clipped action as float64 and, per leading row (or a scalar for one action), whether any
-        component was outside [-1, 1] and was clipped.
-
     Raises:
         ActionError: wrong shape, a non-numeric dtype, or a NaN or infinite component.
     """
     if isinstance(action, np.ndarray) and action.dtype.kind == "f" and action.shape == shape:
         # The common case (a float array of the right shape), checked with cheap ndarray methods.
-        values = action.astype(np.float64)
+        values = np.ascontiguousarray(action, dtype=np.float64)
         if np.isfinite(values).all():
-            clipped = np.minimum(np.maximum(values, -1.0), 1.0)
-            return clipped, np.asarray((clipped != values).any(axis=-1))
+            return values
     arr = np.asarray(action)
     if arr.dtype == np.bool_ or not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
         raise ActionError(f"{name} must hold real numbers, got dtype {arr.dtype}: {action!r}")
     if arr.shape != shape:
         raise ActionError(f"{name} must have shape {shape}, got shape {arr.shape}")
-    values = arr.astype(np.float64)
+    values = np.ascontiguousarray(arr, dtype=np.float64)
     bad = ~np.isfinite(values)
     if bad.any():
         index = tuple(int(i) for i in np.argwhere(bad)[0])
         raise ActionError(f"{name}{list(index)} must be finite, got {float(values[index])}")
-    clipped = np.clip(values, -1.0, 1.0)
-    out_of_range = np.any(clipped != values, axis=-1)
-    return clipped, np.asarray(out_of_range)
+    return values
 
 
 def to_amplitudes(action: NDArray[np.float64], mode: AmplitudeMode) -> NDArray[np.float64]:
-    """Amplitudes from clipped actions: ``(a + 1) / 2`` in [0, 1] when repulsive, ``a`` when mixed."""
-    return (action + 1.0) / 2.0 if mode == "repulsive" else action.copy()
+    """Amplitudes from actions clipped to [-1, 1]: ``(a + 1) / 2`` in [0, 1] when repulsive, ``a`` when mixed.
+
+    The transition applies the same map in the kernel; this is its reference for scripted policies.
+    """
+    clipped = np.clip(action, -1.0, 1.0)
+    return (clipped + 1.0) / 2.0 if mode == "repulsive" else clipped
 
 
 def to_actions(amplitudes: NDArray[np.float64], mode: AmplitudeMode) -> NDArray[np.float32]:

@@ -121,6 +121,7 @@ class EnvParams:
             terminate_on_collision=self.terminate_on_collision,
             max_episode_steps=0 if max_episode_steps is None else max_episode_steps,
             observe_goal=self.layout.include_goal,
+            repulsive=self.amplitude_mode == "repulsive",
             dt=self.dynamics.dt,
             progress_weight=r.progress_weight,
             proximity_weight=r.proximity_weight,

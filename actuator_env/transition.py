@@ -1,7 +1,7 @@
 """The batched transition that every ActuatorNet environment runs, and the B-row state it advances.
 
-:func:`transition` is the pure step: ``(params, scenario batch, state, amplitudes, noise)`` ->
-:class:`~actuator_env.physics.kernel.Outputs` (new state, observation, reward terms, terminated,
+:func:`transition` is the pure step: ``(params, scenario batch, state, actions, noise)`` -> the next
+:class:`~actuator_env.physics.kernel.State` (positions, observation, reward terms, terminated,
 truncated, success, collision / exit / actuator-hit flags), computed by one call of the compiled
 kernel. :class:`Rows` holds B episodes' arrays between steps and builds the info arrays; the single
 environment is ``Rows`` with B = 1, the vector environments B = N. No environment computes a reward,
@@ -11,9 +11,10 @@ a termination, a success or an info entry of its own.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -35,8 +36,8 @@ IntArray = NDArray[np.int64]
 # step small for large batches; an episode's first step starts a fresh block, so a seeded reset
 # always gives the same episode.
 NOISE_BLOCK = 64
-# From this many rows on, the threaded build of the transition runs (measured in
-# benchmarks/run.py: below it, starting the threads costs more than they save).
+# From this many rows on, the threaded build of the transition runs (measured with
+# benchmarks/threads.py: below it, waking the threads costs more than they save).
 PARALLEL_MIN_BATCH = 128
 # Scenarios whose checked, prepared form is kept (a fixed scenario is prepared once).
 PREPARED_CACHE = 64
@@ -53,34 +54,54 @@ FLAG_INFO = (
 
 
 def transition(
-    params: EnvParams,
     rules: kernel.Rules,
+    dynamics: kernel.Dynamics,
     scenarios: ScenarioBatch,
     state: kernel.State,
-    amplitudes: FloatArray,
-    noise: kernel.Noise,
+    actions: FloatArray,
+    noise: kernel.NoiseBlock,
     active: BoolArray,
-    out: kernel.Outputs,
-) -> kernel.Outputs:
-    """One step of the ``active`` rows, written into ``out`` (inactive rows are left as they are).
+    out: kernel.State,
+) -> kernel.State:
+    """One step of the ``active`` rows from ``state`` into ``out`` (the other rows copied, no events).
 
     Args:
-        params: The environment's parameters (dynamics and the layout of the observation).
-        rules: ``params.rules(...)``, computed once by the caller.
+        rules: The step rules, :meth:`~actuator_env.params.EnvParams.rules`.
+        dynamics: The integrator's constants, :meth:`~actuator_env.physics.dynamics.DynamicsParams.kernel`.
         scenarios: The rows' layouts, obstacles and goals.
-        state: Positions, path distances, hold counters and step counts before the step.
-        amplitudes: ``(B, n)`` held over the step.
-        noise: This step's heading ``(B,)`` and drift ``(B, 2)``.
+        state: The rows before the step.
+        actions: ``(B, n)`` float64, finite (clipped to [-1, 1] inside).
+        noise: Pre-drawn noise with each row's cursor (advanced for the active rows).
         active: ``(B,)`` rows that step.
-        out: Buffers for the results, holding the state's values in inactive rows.
+        out: Written with the rows after the step.
     """
     step = kernel.transition_parallel if active.shape[0] >= PARALLEL_MIN_BATCH else kernel.transition_serial
-    step(params.dynamics.kernel(), rules, scenarios.layouts(), state, amplitudes, noise, active, out)
+    step(dynamics, rules, scenarios.layouts(), state, actions, noise, active, out)
     return out
+
+
+def empty_state(batch: int, num_actuators: int, observation_size: int) -> kernel.State:
+    """Zeroed arrays of a :class:`~actuator_env.physics.kernel.State` of ``batch`` rows."""
+    return kernel.State(
+        positions=np.zeros((batch, 2)),
+        distance=np.zeros(batch),
+        waypoints=np.zeros((batch, 2)),
+        held=np.zeros(batch, dtype=np.int64),
+        elapsed=np.zeros(batch, dtype=np.int64),
+        observations=np.zeros((batch, observation_size), dtype=np.float32),
+        amplitudes=np.zeros((batch, num_actuators)),
+        terms=np.zeros((batch, kernel.TERM_COUNT)),
+        rewards=np.zeros(batch),
+        flags=np.zeros((batch, kernel.FLAG_COUNT), dtype=np.bool_),
+        evaluations=np.zeros(batch, dtype=np.int64),
+    )
 
 
 class NoiseBuffer:
     """Per-row blocks of noise drawn from each row's own generator, :data:`NOISE_BLOCK` steps at a time.
+
+    The transition reads each row's value at its cursor and advances the cursor; :meth:`refill` draws
+    a new block for the rows about to step whose block is used up.
 
     Args:
         noise: The noise levels.
@@ -91,32 +112,57 @@ class NoiseBuffer:
     def __init__(self, noise: NoiseParams, dt: float, batch: int) -> None:
         self.noise = noise
         self.dt = dt
-        self._heading = np.zeros((batch, NOISE_BLOCK))
-        self._drift = np.zeros((batch, NOISE_BLOCK, 2))
-        self._cursor = np.full(batch, NOISE_BLOCK, dtype=np.int64)
-        self._rows = np.arange(batch)
+        self.block = kernel.NoiseBlock(
+            heading=np.zeros((batch, NOISE_BLOCK)),
+            drift=np.zeros((batch, NOISE_BLOCK, 2)),
+            cursor=np.full(batch, NOISE_BLOCK, dtype=np.int64),
+        )
 
     def discard(self, row: int) -> None:
         """Drop ``row``'s unused noise (at a reset), so its next step draws a fresh block."""
-        self._cursor[row] = NOISE_BLOCK
+        self.block.cursor[row] = NOISE_BLOCK
 
-    def take(self, generators: Sequence[np.random.Generator], active: BoolArray) -> kernel.Noise:
-        """This step's heading ``(B,)`` and drift ``(B, 2)``; the values of inactive rows are unspecified.
+    def refill(self, generators: Sequence[np.random.Generator], active: BoolArray) -> kernel.NoiseBlock:
+        """The noise block, with fresh blocks for the ``active`` rows that used theirs up.
 
-        Args:
-            generators: Row ``i`` draws from ``generators[i]`` when its block is used up.
-            active: ``(B,)`` rows that step (only they use up noise).
+        Row ``i`` draws from ``generators[i]``. Noise-free parameters draw nothing (the block is zeros).
         """
         if self.noise.is_deterministic:
-            return kernel.Noise(self._heading[:, 0], self._drift[:, 0])  # zeros: nothing is ever drawn
-        refill = active & (self._cursor >= NOISE_BLOCK)
-        if refill.any():
-            for row in refill.nonzero()[0]:
-                self._heading[row], self._drift[row] = self.noise.sample(generators[int(row)], NOISE_BLOCK, self.dt)
-                self._cursor[row] = 0
-        cursor = np.minimum(self._cursor, NOISE_BLOCK - 1)
-        self._cursor += active
-        return kernel.Noise(self._heading[self._rows, cursor], self._drift[self._rows, cursor])
+            return self.block
+        cursor = self.block.cursor
+        if cursor.shape[0] == 1:  # the single environment: no array operations for one row
+            if active[0] and cursor[0] >= NOISE_BLOCK:
+                self._draw(0, generators[0])
+            return self.block
+        for row in np.flatnonzero(active & (cursor >= NOISE_BLOCK)):
+            self._draw(int(row), generators[int(row)])
+        return self.block
+
+    def _draw(self, row: int, rng: np.random.Generator) -> None:
+        self.block.heading[row], self.block.drift[row] = self.noise.sample(rng, NOISE_BLOCK, self.dt)
+        self.block.cursor[row] = 0
+
+
+class _FastCall:
+    """A compiled function called through the overload chosen at its first call.
+
+    numba's dispatcher types every argument at every call; for the transition's bundled arguments
+    that costs about 6 us, three times the work of a single env's step. :class:`Rows` keeps its arrays'
+    dtypes and layouts fixed (C-contiguous float64, int64, bool, float32), so after the first call the
+    compiled overload is called directly.
+    """
+
+    def __init__(self, dispatcher: Any) -> None:
+        self.dispatcher = dispatcher
+        self.entry: Callable[..., None] | None = None
+
+    def __call__(self, *args: Any) -> None:
+        if self.entry is not None:
+            self.entry(*args)
+            return
+        self.dispatcher(*args)
+        types = tuple(numba.typeof(a) for a in args)
+        self.entry = self.dispatcher.overloads[types].entry_point
 
 
 class Rows:
@@ -133,18 +179,43 @@ class Rows:
         self.params = params
         self.batch = batch
         self.rules = params.rules(max_episode_steps)
+        self.dynamics = params.dynamics.kernel()
         n, size = params.num_actuators, params.layout.size
         self.arrays = ScenarioBatch.empty(batch, params.layout)
         self.scenarios: list[Scenario | None] = [None] * batch
         self.noise = NoiseBuffer(params.noise, params.dynamics.dt, batch)
-        self.positions = np.zeros((batch, 2))
-        self.distance = np.zeros(batch)
-        self.held = np.zeros(batch, dtype=np.int64)
-        self.elapsed = np.zeros(batch, dtype=np.int64)
-        self.waypoints = np.zeros((batch, 2))
-        self.amplitudes = np.zeros((batch, n))
-        self.observations = np.zeros((batch, size), dtype=np.float32)
+        self.state = empty_state(batch, n, size)
+        self._spare = empty_state(batch, n, size)
+        self._all = np.ones(batch, dtype=bool)
+        build = kernel.transition_parallel if batch >= PARALLEL_MIN_BATCH else kernel.transition_serial
+        self._step = _FastCall(build)
         self._prepared: dict[int, tuple[Scenario, PathDistance]] = {}
+
+    # --- the current state, by name ---------------------------------------------------------------
+    @property
+    def positions(self) -> FloatArray:
+        """``(B, 2)`` element positions [units] (the live array)."""
+        return np.asarray(self.state.positions)
+
+    @property
+    def observations(self) -> NDArray[np.float32]:
+        """``(B, D)`` the last observations (the live array)."""
+        return np.asarray(self.state.observations)
+
+    @property
+    def amplitudes(self) -> FloatArray:
+        """``(B, n)`` amplitudes of the last step (zeros after a reset; the live array)."""
+        return np.asarray(self.state.amplitudes)
+
+    @property
+    def elapsed(self) -> IntArray:
+        """``(B,)`` steps taken in each row's episode (the live array)."""
+        return np.asarray(self.state.elapsed)
+
+    @property
+    def held(self) -> IntArray:
+        """``(B,)`` consecutive step ends within the goal tolerance (the live array)."""
+        return np.asarray(self.state.held)
 
     # --- scenarios ------------------------------------------------------------------------------
     def prepare(self, scenario: Scenario) -> PathDistance:
@@ -175,20 +246,21 @@ class Rows:
     def start(self, rows: Sequence[int] | IntArray, scenarios: Sequence[Scenario]) -> None:
         """Begin a new episode in each of ``rows`` with the matching scenario (its start position)."""
         index = np.asarray(rows, dtype=np.int64)
+        state = self.state
         for row, scenario in zip(index, scenarios, strict=True):
             if scenario is not self.scenarios[row]:
                 self.arrays.set_row(int(row), scenario, self.prepare(scenario), self.params.layout)
                 self.scenarios[row] = scenario
             self.noise.discard(int(row))
-            self.positions[row] = scenario.start
-        self.amplitudes[index] = 0.0
-        self.held[index] = 0
-        self.elapsed[index] = 0
+            state.positions[row] = scenario.start
+        for array in (state.amplitudes, state.held, state.elapsed, state.terms, state.rewards, state.flags):
+            array[index] = 0
+        state.evaluations[index] = 0
         fresh = np.zeros(self.batch, dtype=bool)
         fresh[index] = True
-        distance, waypoint = self.arrays.path_to_goal(self.positions, fresh)
-        self.distance[index], self.waypoints[index] = distance[index], waypoint[index]
-        self.arrays.observe_rows(self.params.layout, self.positions, self.waypoints, index, self.observations)
+        distance, waypoint = self.arrays.path_to_goal(state.positions, fresh)
+        state.distance[index], state.waypoints[index] = distance[index], waypoint[index]
+        self.arrays.observe_rows(self.params.layout, state.positions, state.waypoints, index, state.observations)
 
     def scenario(self, row: int) -> Scenario:
         """The current scenario of ``row``."""
@@ -199,63 +271,56 @@ class Rows:
 
     # --- stepping -------------------------------------------------------------------------------
     def step(
-        self, amplitudes: FloatArray, generators: Sequence[np.random.Generator], active: BoolArray
-    ) -> kernel.Outputs:
-        """Advance the ``active`` rows by one step with ``amplitudes (B, n)``; the step's outputs."""
-        out = kernel.Outputs(
-            positions=self.positions.copy(),
-            distance=self.distance.copy(),
-            waypoints=self.waypoints.copy(),
-            held=self.held.copy(),
-            elapsed=self.elapsed.copy(),
-            observations=self.observations.copy(),
-            terms=np.zeros((self.batch, kernel.TERM_COUNT)),
-            rewards=np.zeros(self.batch),
-            flags=np.zeros((self.batch, kernel.FLAG_COUNT), dtype=np.bool_),
-            evaluations=np.zeros(self.batch, dtype=np.int64),
-        )
-        noise = self.noise.take(generators, active)
-        state = kernel.State(self.positions, self.distance, self.held, self.elapsed)
-        transition(self.params, self.rules, self.arrays, state, amplitudes, noise, active, out)
-        self.positions, self.distance, self.waypoints = out.positions, out.distance, out.waypoints
-        self.held, self.elapsed, self.observations = out.held, out.elapsed, out.observations
-        self.amplitudes = np.where(active[:, None], amplitudes, self.amplitudes)
+        self, actions: FloatArray, generators: Sequence[np.random.Generator], active: BoolArray | None = None
+    ) -> kernel.State:
+        """Advance the ``active`` rows (all when ``None``) by one step with ``actions (B, n)``.
+
+        ``actions`` must be C-contiguous float64 and finite (see
+        :func:`actuator_env.actions.validate_actions`). Returns the new state, valid until the next
+        step (the two state buffers are swapped, never reallocated).
+        """
+        moving = self._all if active is None else active
+        noise = self.noise.refill(generators, moving)
+        out = self._spare
+        self._step(self.dynamics, self.rules, self.arrays.layouts(), self.state, actions, noise, moving, out)
+        self._spare, self.state = self.state, out
         return out
 
-    def info(self, out: kernel.Outputs | None, clipped: BoolArray) -> dict[str, Any]:
-        """The info arrays ``(B,)`` of a step (``out``) or of a reset (``None``: no events yet).
+    def info(self) -> dict[str, Any]:
+        """The info arrays ``(B,)`` of the last step (after a reset: no events yet).
 
         ``is_success``, ``distance`` [units] (shortest path to the goal), ``held_time`` [time] (time
         spent within the tolerance so far, at step ends), ``reward_terms`` (a dict of arrays, keys
         :data:`~actuator_env.rewards.TERM_NAMES`), ``collision``, ``hit_actuator``, ``exited``,
         ``field_evaluations``, ``integration_truncated``, ``action_clipped``, ``amplitudes (B, n)``.
         """
-        b = self.batch
-        false = np.zeros(b, dtype=bool)
+        state = self.state
         info: dict[str, Any] = {
-            "is_success": false.copy() if out is None else out.flags[:, kernel.SUCCESS].copy(),
-            "distance": self.distance.copy(),
-            "held_time": self.held.astype(np.float64) * self.params.dynamics.dt,
-            "reward_terms": {
-                name: np.zeros(b) if out is None else out.terms[:, j].copy() for j, name in enumerate(TERM_NAMES)
-            },
+            "is_success": state.flags[:, kernel.SUCCESS].copy(),
+            "distance": state.distance.copy(),
+            "held_time": state.held.astype(np.float64) * self.params.dynamics.dt,
+            "reward_terms": {name: state.terms[:, j].copy() for j, name in enumerate(TERM_NAMES)},
         }
         for key, column in FLAG_INFO:
-            info[key] = false.copy() if out is None else out.flags[:, column].copy()
-        info["field_evaluations"] = np.zeros(b, dtype=np.int64) if out is None else out.evaluations.copy()
-        info["action_clipped"] = np.asarray(clipped, dtype=bool).copy()
-        info["amplitudes"] = self.amplitudes.copy()
+            info[key] = state.flags[:, column].copy()
+        info["field_evaluations"] = state.evaluations.copy()
+        info["action_clipped"] = state.flags[:, kernel.CLIPPED].copy()
+        info["amplitudes"] = state.amplitudes.copy()
         return info
 
-
-def row_info(info: dict[str, Any], row: int) -> dict[str, Any]:
-    """One row of :meth:`Rows.info` as Python scalars (``amplitudes`` stays an array ``(n,)``)."""
-    single: dict[str, Any] = {}
-    for key, value in info.items():
-        if isinstance(value, dict):
-            single[key] = {name: float(column[row]) for name, column in value.items()}
-        elif value.ndim > 1:
-            single[key] = value[row].copy()
-        else:
-            single[key] = value[row].item()
-    return single
+    def row_info(self, row: int) -> dict[str, Any]:
+        """:meth:`info` of one row as Python scalars (``amplitudes`` an array ``(n,)``), built directly."""
+        state = self.state
+        flags = state.flags[row].tolist()
+        info: dict[str, Any] = {
+            "is_success": flags[kernel.SUCCESS],
+            "distance": float(state.distance[row]),
+            "held_time": int(state.held[row]) * self.params.dynamics.dt,
+            "reward_terms": dict(zip(TERM_NAMES, state.terms[row].tolist(), strict=True)),
+        }
+        for key, column in FLAG_INFO:
+            info[key] = flags[column]
+        info["field_evaluations"] = int(state.evaluations[row])
+        info["action_clipped"] = flags[kernel.CLIPPED]
+        info["amplitudes"] = state.amplitudes[row].copy()
+        return info

@@ -15,7 +15,7 @@ from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.control.rollout import rollout
 from actuator_env.envs.vector import ActuatorNetGoalVectorEnv, ActuatorNetVectorEnv
 from actuator_env.physics import kernel
-from actuator_env.transition import Rows
+from actuator_env.transition import Rows, empty_state, transition
 from baselines.heuristics import AllOffPolicy, GreedyPusher
 
 GOLDEN = Path(__file__).parent / "data" / "golden_v0.npz"
@@ -88,36 +88,46 @@ def test_vector_reset_options_replace_the_scenario_of_every_row() -> None:
 
 
 def test_threaded_transition_is_bit_identical_to_the_serial_one() -> None:
-    vec = ActuatorNetVectorEnv(300, scenario="random", noise=1.0)  # >= PARALLEL_MIN_BATCH rows
+    batch = 300  # >= PARALLEL_MIN_BATCH rows
+    vec = ActuatorNetVectorEnv(batch, scenario="random", noise=1.0)
     vec.reset(seed=0)
-    rng = np.random.default_rng(0)
     rows: Rows = vec._rows  # the test compares the two builds on the env's own arrays
+    rng = np.random.default_rng(0)
+    n, size = vec.params.num_actuators, vec.params.layout.size
+    state = rows.state
     for _ in range(5):
-        amplitudes = rng.uniform(0.0, 1.0, size=(300, 8))
-        active = rng.uniform(size=300) < 0.9
-        noise = kernel.Noise(rng.normal(0, 0.15, 300), rng.normal(0, 0.05, (300, 2)))
-        state = kernel.State(rows.positions, rows.distance, rows.held, rows.elapsed)
+        actions = rng.uniform(-1.2, 1.2, size=(batch, n))
+        active = rng.uniform(size=batch) < 0.9
+        heading = rng.normal(0, 0.15, (batch, 4))
+        drift = rng.normal(0, 0.05, (batch, 4, 2))
+        cursor = rng.integers(0, 4, batch)
         outs = []
         for build in (kernel.transition_serial, kernel.transition_parallel):
-            out = kernel.Outputs(
-                rows.positions.copy(), rows.distance.copy(), rows.waypoints.copy(), rows.held.copy(),
-                rows.elapsed.copy(), rows.observations.copy(), np.zeros((300, kernel.TERM_COUNT)), np.zeros(300),
-                np.zeros((300, kernel.FLAG_COUNT), dtype=bool), np.zeros(300, dtype=np.int64),
-            )  # fmt: skip
-            build(
-                vec.params.dynamics.kernel(), rows.rules, rows.arrays.layouts(), state, amplitudes, noise, active, out
-            )
-            outs.append(out)
-        for serial, parallel in zip(*outs, strict=True):
-            np.testing.assert_array_equal(serial, parallel)
-        rows.positions = outs[0].positions
+            out = empty_state(batch, n, size)
+            noise = kernel.NoiseBlock(heading, drift, cursor.copy())
+            build(rows.dynamics, rows.rules, rows.arrays.layouts(), state, actions, noise, active, out)
+            outs.append((out, noise.cursor))
+        (serial, serial_cursor), (parallel, parallel_cursor) = outs
+        for a, b in zip(serial, parallel, strict=True):
+            np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(serial_cursor, parallel_cursor)
+        np.testing.assert_array_equal(serial_cursor, cursor + active)
+        state = serial
 
 
-def _at_goal_scenario(offset: float) -> actuator_env.Scenario:
-    """The paper layout with the start ``offset`` units from a goal an LP squeeze can hold."""
-    base = actuator_env.paper_scenario()
-    goal = np.array([50.0, 70.0])
-    return base.replace(start=goal + np.array([offset, 0.0]), goal=goal)
+def test_transition_function_steps_like_the_environment() -> None:
+    env = gym.make("ActuatorNet-v0", scenario="paper", noise=0.0)
+    env.reset(seed=0)
+    rows: Rows = env.unwrapped._rows  # type: ignore[attr-defined]
+    before = rows.state
+    actions = np.full((1, 8), 0.25)  # exact in float32 too
+    out = transition(
+        rows.rules, rows.dynamics, rows.arrays, before, actions, rows.noise.block, np.ones(1, dtype=bool),
+        empty_state(1, 8, rows.params.layout.size),
+    )  # fmt: skip
+    obs, reward, *_ = env.step(actions[0].astype(np.float32))
+    np.testing.assert_array_equal(out.observations[0], obs)
+    assert out.rewards[0] == reward
 
 
 def test_a_push_through_the_goal_reaches_but_does_not_hold() -> None:
@@ -141,6 +151,13 @@ def test_a_push_through_the_goal_reaches_but_does_not_hold() -> None:
     assert reach.steps == 2
     assert not hold.success
     assert max(info["held_time"] for info in hold.infos) == 5.0  # one step end within the tolerance
+
+
+def _at_goal_scenario(offset: float) -> actuator_env.Scenario:
+    """The paper layout with the start ``offset`` units from the goal (50, 70)."""
+    base = actuator_env.paper_scenario()
+    goal = np.array([50.0, 70.0])
+    return base.replace(start=goal + np.array([offset, 0.0]), goal=goal)
 
 
 def test_switching_off_next_to_the_goal_does_not_hold_at_the_default_noise() -> None:

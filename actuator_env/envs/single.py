@@ -11,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from actuator_env.actions import AmplitudeMode, to_amplitudes, validate_actions
+from actuator_env.actions import AmplitudeMode, validate_actions
 from actuator_env.control.interface import EnvView
 from actuator_env.errors import ConfigError
 from actuator_env.params import DEFAULT_HOLD_TIME, TEMPLATE_SEED, EnvParams, TaskKind, make_params
@@ -21,14 +21,13 @@ from actuator_env.physics.path_distance import PathDistance
 from actuator_env.rewards import RewardParams
 from actuator_env.scenarios.generators import ScenarioGenerator, resolve_scenario
 from actuator_env.scenarios.scenario import Scenario
-from actuator_env.transition import Rows, row_info
+from actuator_env.transition import Rows
 
 FloatArray = NDArray[np.float64]
 ObsType = Any
 RESET_OPTION_KEYS = ("scenario",)
 UNLISTED = ("self", "unknown")  # __init__ parameters that are not environment arguments
-ONE_ROW = np.ones(1, dtype=bool)  # the single environment is a batch of one active row
-ROW = np.zeros(1, dtype=np.int64)
+ROW = np.zeros(1, dtype=np.int64)  # the single environment is row 0 of a batch of one
 
 
 def scenario_option(options: Mapping[str, Any] | None) -> ScenarioGenerator | None:
@@ -188,7 +187,6 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         self._renderer: Any = None
         self._trail: list[FloatArray] = []
         self._episode = 0
-        self._clipped = np.zeros(1, dtype=bool)
 
     def _make_observation_space(self) -> spaces.Space[Any]:
         return spaces.Box(-1.0, 1.0, shape=(self.params.layout.size,), dtype=np.float32)
@@ -265,19 +263,16 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
             self._generator = source
         self._rows.start(ROW, [self._generator(self.np_random)])
         self._trail = [self.position] if self.render_mode is not None else []
-        self._clipped[0] = False
-        info = row_info(self._rows.info(None, self._clipped), 0)
+        info = self._rows.row_info(0)
         if self.render_mode == "human":
             self.render()
         return self._observation(), info
 
     def step(self, action: NDArray[np.float32]) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
         """Hold the amplitudes given by ``action`` for ``dt`` and integrate the element's motion."""
-        clipped_action, clipped = validate_actions(action, (self.params.num_actuators,))
-        amplitudes = to_amplitudes(clipped_action, self.params.amplitude_mode)[None]
-        out = self._rows.step(amplitudes, (self.np_random,), ONE_ROW)
-        self._clipped[0] = bool(clipped)
-        info = row_info(self._rows.info(out, self._clipped), 0)
+        actions = validate_actions(action, (self.params.num_actuators,))[None]
+        out = self._rows.step(actions, (self.np_random,))
+        info = self._rows.row_info(0)
         if self.render_mode is not None:
             self._trail.append(self.position)
         if self.render_mode == "human":

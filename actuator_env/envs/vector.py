@@ -24,7 +24,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import ArrayLike, NDArray
 
-from actuator_env.actions import to_amplitudes, validate_actions
+from actuator_env.actions import validate_actions
 from actuator_env.config import require_int
 from actuator_env.control.interface import EnvView
 from actuator_env.envs.goal import goal_observations, goal_space, sparse_goal_reward
@@ -170,22 +170,20 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         self._start(np.arange(self.num_envs))
         self._started = True
         self._needs_reset[:] = False
-        clipped = np.zeros(self.num_envs, dtype=bool)
-        return self._observations(), self._masked(self._rows.info(None, clipped))
+        return self._observations(), self._masked(self._rows.info())
 
     def _start(self, rows: NDArray[np.int64]) -> None:
         self._rows.start(rows, [self._sources[i](self._generators[i]) for i in rows])
 
     def step(self, actions: NDArray[np.float32]) -> tuple[Any, FloatArray, BoolArray, BoolArray, dict[str, Any]]:
         """Step all sub-environments: one transition for those not being reset."""
-        clipped_actions, clipped = validate_actions(actions, self.action_space.shape or (), "actions")
+        checked = validate_actions(actions, self.action_space.shape or (), "actions")
         resetting = np.flatnonzero(self._needs_reset)
         if resetting.size:
             self._start(resetting)  # NEXT_STEP: these rows ignore the action and start a new episode
         moving = ~self._needs_reset
-        amplitudes = to_amplitudes(clipped_actions, self.params.amplitude_mode)
-        out = self._rows.step(amplitudes, self._generators, moving)
-        info = self._masked(self._rows.info(out, clipped & moving))
+        out = self._rows.step(checked, self._generators, moving if resetting.size else None)
+        info = self._masked(self._rows.info())
         observations = self._observations()
         rewards = np.where(moving, self._rewards(out, observations, info), 0.0)
         terminated = out.flags[:, kernel.TERMINATED].copy()
@@ -205,8 +203,8 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         self._needs_reset = done
         return observations, rewards, terminated, truncated, info
 
-    def _rewards(self, out: kernel.Outputs, observations: Any, info: dict[str, Any]) -> FloatArray:
-        return np.asarray(out.rewards)
+    def _rewards(self, out: kernel.State, observations: Any, info: dict[str, Any]) -> FloatArray:
+        return np.array(out.rewards)
 
     def _observations(self) -> Any:
         return self._rows.observations.copy()
@@ -244,7 +242,7 @@ class ActuatorNetGoalVectorEnv(ActuatorNetVectorEnv):
     def _row_observation(self, observations: Any, row: int) -> Any:
         return {key: value[row] for key, value in observations.items()}
 
-    def _rewards(self, out: kernel.Outputs, observations: Any, info: dict[str, Any]) -> FloatArray:
+    def _rewards(self, out: kernel.State, observations: Any, info: dict[str, Any]) -> FloatArray:
         return self.compute_reward(observations["achieved_goal"], observations["desired_goal"], info)
 
     def compute_reward(self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: Any) -> FloatArray:

@@ -16,7 +16,7 @@ Every quantity of the model is computed here exactly once, per point, inside loo
   this function decides a reward, a termination or a success.
 
 Arguments travel bundled in NamedTuples (:class:`Dynamics`, :class:`Rules`, :class:`Layouts`,
-:class:`State`, :class:`Noise`, :class:`Outputs`), which numba passes as typed tuples. Compilation
+:class:`State`, :class:`NoiseBlock`), which numba passes as typed tuples. Compilation
 is cached on disk (``cache=True``), so only the first import on a machine pays for it.
 
 Arrays are float64 and C-ordered per row; batched inputs carry the batch axis first: points
@@ -43,13 +43,13 @@ jit = cast(Callable[[F], F], numba.njit(cache=True, error_model="numpy", nogil=T
 POTENTIAL, GRAD_X, GRAD_Y, HESS_XX, HESS_XY, HESS_YY, STIFFNESS, NEAREST_SQ = range(8)
 FIELD_VALUES = 8
 
-# Columns of Outputs.flags.
-SUCCESS, TERMINATED, TRUNCATED, COLLIDED, HIT_ACTUATOR, EXITED, INTEGRATION_TRUNCATED, INSIDE = range(8)
-FLAG_COUNT = 8
+# Columns of State.flags.
+SUCCESS, TERMINATED, TRUNCATED, COLLIDED, HIT_ACTUATOR, EXITED, INTEGRATION_TRUNCATED, INSIDE, CLIPPED = range(9)
+FLAG_COUNT = 9
 # Columns of the integrator's event flags (a prefix-free subset, in this order).
 EVENT_COLLIDED, EVENT_HIT, EVENT_EXITED, EVENT_TRUNCATED = range(4)
 
-# Columns of Outputs.terms: the reward terms, in the order of actuator_env.rewards.TERM_NAMES.
+# Columns of State.terms: the reward terms, in the order of actuator_env.rewards.TERM_NAMES.
 T_PROGRESS, T_PROXIMITY, T_DWELL, T_SUCCESS, T_COLLISION, T_EXIT, T_ENERGY = range(7)
 TERM_COUNT = 7
 
@@ -84,6 +84,7 @@ class Rules(NamedTuple):
     terminate_on_collision: bool
     max_episode_steps: int  # truncation after this many steps (0: none; the TimeLimit wrapper's job)
     observe_goal: bool  # the observation holds the goal and the waypoint
+    repulsive: bool  # amplitude (action + 1) / 2 in [0, 1]; else amplitude = action in [-1, 1]
     dt: float  # [time], for the energy term
     progress_weight: float
     proximity_weight: float
@@ -109,34 +110,38 @@ class Layouts(NamedTuple):
 
 
 class State(NamedTuple):
-    """What a row carries from one step to the next."""
+    """B rows before or after a step: what a row carries to the next step, and what the step did.
+
+    The environments keep two of these and swap them: a step reads one and writes the other, so no
+    array is allocated per step.
+    """
 
     positions: Any  # (B, 2) [units]
     distance: Any  # (B,) shortest-path distance to the goal [units]
+    waypoints: Any  # (B, 2) first waypoint of that path [units]
     held: Any  # (B,) int64 consecutive step ends within the goal tolerance
     elapsed: Any  # (B,) int64 steps taken in the episode
+    observations: Any  # (B, D) float32
+    amplitudes: Any  # (B, n) held over the last step
+    terms: Any  # (B, TERM_COUNT) reward terms of the last step
+    rewards: Any  # (B,) their sum
+    flags: Any  # (B, FLAG_COUNT) bool, columns SUCCESS ... CLIPPED
+    evaluations: Any  # (B,) int64 field evaluations of the last step
+
+
+class NoiseBlock(NamedTuple):
+    """Pre-drawn noise, one value per step, consumed at each row's cursor (held over the step)."""
+
+    heading: Any  # (B, K) rotation of the descent direction [rad]
+    drift: Any  # (B, K, 2) diffusion drift velocity [units/time]
+    cursor: Any  # (B,) int64 next unused column; the transition advances it for active rows
 
 
 class Noise(NamedTuple):
-    """The noise of one step, held over it."""
+    """The noise of one step for every row (the integrator's own input)."""
 
-    heading: Any  # (B,) rotation of the descent direction [rad]
-    drift: Any  # (B, 2) diffusion drift velocity [units/time]
-
-
-class Outputs(NamedTuple):
-    """Everything a step produces; rows that are not active are left untouched."""
-
-    positions: Any  # (B, 2) [units]
-    distance: Any  # (B,) [units]
-    waypoints: Any  # (B, 2) first waypoint of the shortest path [units]
-    held: Any  # (B,) int64
-    elapsed: Any  # (B,) int64
-    observations: Any  # (B, D) float32
-    terms: Any  # (B, TERM_COUNT) reward terms
-    rewards: Any  # (B,) their sum
-    flags: Any  # (B, FLAG_COUNT) bool, columns SUCCESS ... INSIDE
-    evaluations: Any  # (B,) int64 field evaluations of the step
+    heading: Any  # (B,) [rad]
+    drift: Any  # (B, 2) [units/time]
 
 
 @jit
@@ -561,28 +566,55 @@ def encode_batch(
 
 
 @jit
+def _copy_row(b: int, source: State, target: State) -> None:
+    """Row ``b`` of ``source`` into ``target``, with no events (a row that does not step)."""
+    target.positions[b] = source.positions[b]
+    target.distance[b] = source.distance[b]
+    target.waypoints[b] = source.waypoints[b]
+    target.held[b] = source.held[b]
+    target.elapsed[b] = source.elapsed[b]
+    target.observations[b] = source.observations[b]
+    target.amplitudes[b] = source.amplitudes[b]
+    target.terms[b] = 0.0
+    target.rewards[b] = 0.0
+    target.flags[b] = False
+    target.evaluations[b] = 0
+
+
+@jit
 def transition_row(
     b: int,
     dyn: Dynamics,
     rules: Rules,
     layouts: Layouts,
     state: State,
-    amplitudes: Any,
-    noise: Noise,
-    out: Outputs,
+    actions: Any,
+    noise: NoiseBlock,
+    out: State,
 ) -> None:
-    """One step of row ``b``: motion, path distance, success rule, reward terms, termination, observation.
+    """One step of row ``b``: action, motion, path distance, success rule, reward terms, termination,
+    observation.
 
-    The task's rule: a step end within ``rules.goal_tolerance`` of the goal extends the row's run of
-    consecutive such step ends (``held``); any other step end resets it to 0. Success is a run of
-    ``rules.hold_steps`` (1 for the reach task: touching the goal at a step end). ``terminated`` on
-    success, and on a collision, an actuator hit or an exit when ``rules.terminate_on_collision``.
+    The action is clipped to [-1, 1] (``CLIPPED`` says so) and mapped to amplitudes. The task's rule:
+    a step end within ``rules.goal_tolerance`` of the goal extends the row's run of consecutive such
+    step ends (``held``); any other step end resets it to 0. Success is a run of ``rules.hold_steps``
+    (1 for the reach task: touching the goal at a step end). ``terminated`` on success, and on a
+    collision, an actuator hit or an exit when ``rules.terminate_on_collision``.
     """
-    amp = amplitudes[b]
+    amp = out.amplitudes[b]
+    clipped = False
+    for i in range(amp.shape[0]):
+        a = actions[b, i]
+        if a < -1.0 or a > 1.0:
+            clipped = True
+            a = min(max(a, -1.0), 1.0)
+        amp[i] = (a + 1.0) / 2.0 if rules.repulsive else a
+    column = min(noise.cursor[b], noise.heading.shape[1] - 1)
+    noise.cursor[b] += 1
     x, y, collided, hit, exited, integration_truncated, evaluations = integrate_row(
         state.positions[b, 0], state.positions[b, 1], layouts.actuators[b], amp, layouts.bounds[b],
-        layouts.edge_start[b], layouts.edge_end[b], layouts.edge_mask[b], noise.heading[b],
-        noise.drift[b, 0], noise.drift[b, 1], dyn,
+        layouts.edge_start[b], layouts.edge_end[b], layouts.edge_mask[b], noise.heading[b, column],
+        noise.drift[b, column, 0], noise.drift[b, column, 1], dyn,
     )  # fmt: skip
     out.positions[b, 0] = x
     out.positions[b, 1] = y
@@ -615,6 +647,7 @@ def transition_row(
     flags[EXITED] = exited
     flags[INTEGRATION_TRUNCATED] = integration_truncated
     flags[INSIDE] = inside
+    flags[CLIPPED] = clipped
 
     previous = state.distance[b]
     energy = 0.0
@@ -643,19 +676,22 @@ def _transition(
     rules: Rules,
     layouts: Layouts,
     state: State,
-    amplitudes: Any,
-    noise: Noise,
+    actions: Any,
+    noise: NoiseBlock,
     active: Any,
-    out: Outputs,
+    out: State,
 ) -> None:
-    """:func:`transition_row` for every active row, writing into ``out`` (inactive rows untouched).
+    """:func:`transition_row` for every active row, from ``state`` into ``out``; the other rows are
+    copied unchanged, with no events.
 
-    Rows are independent and write only their own slices of ``out``, so the parallel build gives
-    exactly the serial build's results.
+    Rows are independent and write only their own slices of ``out`` and ``noise.cursor``, so the
+    parallel build gives exactly the serial build's results.
     """
     for b in numba.prange(active.shape[0]):
         if active[b]:
-            transition_row(b, dyn, rules, layouts, state, amplitudes, noise, out)
+            transition_row(b, dyn, rules, layouts, state, actions, noise, out)
+        else:
+            _copy_row(b, state, out)
 
 
 # The same function compiled twice: prange is a plain range in the serial build.
