@@ -38,7 +38,7 @@ IntArray = NDArray[np.int64]
 NOISE_BLOCK = 64
 # From this many rows on, the threaded build of the transition runs (measured with
 # benchmarks/threads.py: below it, waking the threads costs more than they save).
-PARALLEL_MIN_BATCH = 128
+PARALLEL_MIN_BATCH = 16
 # Scenarios whose checked, prepared form is kept (a fixed scenario is prepared once).
 PREPARED_CACHE = 64
 

@@ -88,7 +88,7 @@ def test_vector_reset_options_replace_the_scenario_of_every_row() -> None:
 
 
 def test_threaded_transition_is_bit_identical_to_the_serial_one() -> None:
-    batch = 300  # >= PARALLEL_MIN_BATCH rows
+    batch = 300  # well above PARALLEL_MIN_BATCH rows
     vec = ActuatorNetVectorEnv(batch, scenario="random", noise=1.0)
     vec.reset(seed=0)
     rows: Rows = vec._rows  # the test compares the two builds on the env's own arrays

@@ -671,7 +671,8 @@ def transition_row(
     )  # fmt: skip
 
 
-def _transition(
+@jit
+def transition_serial(
     dyn: Dynamics,
     rules: Rules,
     layouts: Layouts,
@@ -682,23 +683,38 @@ def _transition(
     out: State,
 ) -> None:
     """:func:`transition_row` for every active row, from ``state`` into ``out``; the other rows are
-    copied unchanged, with no events.
-
-    Rows are independent and write only their own slices of ``out`` and ``noise.cursor``, so the
-    parallel build gives exactly the serial build's results.
-    """
-    for b in numba.prange(active.shape[0]):
+    copied unchanged, with no events."""
+    for b in range(active.shape[0]):
         if active[b]:
             transition_row(b, dyn, rules, layouts, state, actions, noise, out)
         else:
             _copy_row(b, state, out)
 
 
-# The same function compiled twice: prange is a plain range in the serial build.
-transition_serial = cast(Callable[..., None], numba.njit(cache=True, error_model="numpy", nogil=True)(_transition))
-transition_parallel = cast(
-    Callable[..., None], numba.njit(cache=True, error_model="numpy", nogil=True, parallel=True)(_transition)
-)
+# A function of its own, not a second compilation of transition_serial: numba's on-disk cache is
+# keyed by the function, so one Python function compiled twice shares one cache entry, and the
+# "threaded" build silently loaded the serial one (what kept an earlier threaded build from paying).
+@cast(Callable[[F], F], numba.njit(cache=True, error_model="numpy", nogil=True, parallel=True))
+def transition_parallel(
+    dyn: Dynamics,
+    rules: Rules,
+    layouts: Layouts,
+    state: State,
+    actions: Any,
+    noise: NoiseBlock,
+    active: Any,
+    out: State,
+) -> None:
+    """:func:`transition_serial` with the rows spread over threads (``prange``).
+
+    Rows are independent and write only their own slices of ``out`` and ``noise.cursor``, so this
+    gives exactly the serial build's results.
+    """
+    for b in numba.prange(active.shape[0]):
+        if active[b]:
+            transition_row(b, dyn, rules, layouts, state, actions, noise, out)
+        else:
+            _copy_row(b, state, out)
 
 
 @jit
