@@ -161,7 +161,7 @@ class _FastCall:
             self.entry(*args)
             return
         self.dispatcher(*args)
-        types = tuple(numba.typeof(a) for a in args)
+        types = tuple(numba.typeof(a) for a in args)  # type: ignore[no-untyped-call]
         self.entry = self.dispatcher.overloads[types].entry_point
 
 
