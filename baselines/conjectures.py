@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
 
+from actuator_env.cli import HelpFormatter
 from actuator_env.physics.dynamics import PAPER_STRENGTH
 from actuator_env.physics.geometry import cross2
 from baselines.amplitudes import cage_amplitudes, minimum_margin
@@ -109,7 +110,7 @@ def check_incenter_captured(triangles: FloatArray, goals: int, rng: np.random.Ge
 
 def main(argv: list[str] | None = None) -> int:
     """Run the three checks, print the report; 1 if a counterexample was found."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--feasible", type=int, default=100_000, help="triangles for property 1")
     parser.add_argument("--simulated", type=int, default=300, help="triangles for properties 2 and 3")
     parser.add_argument("--goals", type=int, default=10, help="feasible goals per triangle for property 3")

@@ -25,6 +25,7 @@ from tqdm import tqdm
 
 import actuator_env  # noqa: F401  (registers the environments)
 from actuator_env import MAX_EPISODE_STEPS, RandomScenarioGenerator, Scenario, paper_scenario
+from actuator_env.cli import HelpFormatter
 from actuator_env.control.rollout import rollout
 from baselines.pcs import PCSPolicy, Plan, execute, plan
 from baselines.statistics import wilson_interval
@@ -73,7 +74,7 @@ def _cases(args: argparse.Namespace, reasons: collections.Counter[str]) -> Itera
 
 def main(argv: list[str] | None = None) -> None:
     """Run the evaluation and print its summary."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("family", choices=["paper", "random"])
     parser.add_argument("--episodes", type=int, default=100, help="paper: seeded episodes")
     parser.add_argument("--plans", type=int, default=200, help="random: layouts with a plan to evaluate")

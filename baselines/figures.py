@@ -20,6 +20,8 @@ from typing import Any
 
 import matplotlib
 
+from actuator_env.cli import HelpFormatter
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
@@ -127,7 +129,7 @@ def paper_figure(path: Path, dynamics: DynamicsParams) -> None:
 
 def main(argv: list[str] | None = None) -> None:
     """Write both figures."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--out", type=Path, default=Path("figures"))
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)

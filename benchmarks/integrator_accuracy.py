@@ -16,6 +16,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from actuator_env import paper_scenario
+from actuator_env.cli import HelpFormatter
 from actuator_env.physics.dynamics import DynamicsParams, integrate
 from actuator_env.physics.field import gradient, nearest_distance
 
@@ -36,7 +37,7 @@ def reference_step(x: np.ndarray, actuators: np.ndarray, amplitudes: np.ndarray,
 
 def main(argv: list[str] | None = None) -> None:
     """Run the comparison and print its figures."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--trajectories", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
     defaults = DynamicsParams()

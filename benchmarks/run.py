@@ -31,6 +31,7 @@ import numpy as np
 
 import actuator_env
 from actuator_env import RandomScenarioGenerator
+from actuator_env.cli import HelpFormatter
 from actuator_env.physics.dynamics import PAPER_STRENGTH
 from baselines.amplitudes import cage_amplitudes
 from baselines.capture import descend
@@ -210,7 +211,7 @@ def cpu_model() -> str:
 
 def main() -> None:
     """Run the benchmarks and print a table."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
     steps = 2_000 if args.quick else 10_000

@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 from actuator_env import ActuatorNetEnv, RandomScenarioGenerator, ScenarioError
+from actuator_env.cli import HelpFormatter
 
 REPORT_EVERY = 100_000  # steps between progress lines
 PAGE = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096
@@ -38,7 +39,7 @@ def rss_mb() -> float:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the soak and print its report."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--steps", type=int, default=1_000_000)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)

@@ -112,7 +112,7 @@ def test_capture_region_contains_the_incenter_and_excludes_outside_points() -> N
     status = descend(points, corners, amplitudes, centre, K, corners)
     np.testing.assert_array_equal(status, [CAPTURED, ESCAPED, CAPTURED])
     cmap = CaptureMap.build(corners, amplitudes, centre, K)
-    assert 0.6 < cmap.fraction < 0.9  # a well-shaped triangle: most of it, not all (DESIGN.md fact 5)
+    assert 0.6 < cmap.fraction < 0.9  # a well-shaped triangle: most of it, not all (docs/design.md, fact 5)
     assert cmap.depth_at(centre[None])[0] > 5.0
 
 

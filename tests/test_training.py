@@ -134,22 +134,40 @@ def test_harness_metrics_match_a_hand_run_episode() -> None:
         assert column in table
 
 
-def test_sigint_saves_a_checkpoint_and_resuming_continues_its_step_counter(tmp_path: Path) -> None:
+def _ignore_sigint() -> None:
+    """Child set-up: SIGINT ignored, as a job started with ``nohup`` or ``cmd &`` in a script inherits."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["sigint", "sigterm"])
+def test_a_stop_signal_saves_a_checkpoint_and_resuming_continues_its_step_counter(
+    tmp_path: Path, stop: signal.Signals
+) -> None:
     command = [sys.executable, "-m", "training.train", "--algo", "ppo", "--timesteps", "1000000", "--n-envs", "4",
                "--checkpoint-freq", "1024", "--eval-freq", "1000000", "--no-progress", "--out", str(tmp_path),
                "--run-name", "run"]  # fmt: skip
     checkpoints = tmp_path / "run" / "checkpoints"
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 180
-    while not list(checkpoints.glob("model_*_steps.zip")):
-        assert process.poll() is None, process.communicate()[1][-2000:]
-        assert time.monotonic() < deadline, "no periodic checkpoint within 180 s"
-        time.sleep(0.2)
-    process.send_signal(signal.SIGINT)
-    out, err = process.communicate(timeout=120)
-    assert process.returncode != 0  # the interrupt is not swallowed
+    # The child ignores SIGINT from birth: training must still stop on it (and on SIGTERM).
+    process = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_ignore_sigint
+    )
+    try:
+        deadline = time.monotonic() + 180
+        while not list(checkpoints.glob("model_*_steps.zip")):
+            assert process.poll() is None, process.communicate()[1][-2000:]
+            assert time.monotonic() < deadline, "no periodic checkpoint within 180 s"
+            time.sleep(0.2)
+        process.send_signal(stop)
+        out, err = process.communicate(timeout=120)
+    finally:
+        if process.poll() is None:  # whatever failed above, no training is left running
+            process.kill()
+            process.wait()
+    assert process.returncode != 0  # the stop is not swallowed
+    assert f"interrupted by {stop.name} at step" in out, err[-2000:]
+    assert not list(checkpoints.glob(".*partial*"))  # atomic writes leave no temporary files
     interrupted = checkpoints / "interrupted.zip"
-    assert "interrupted at step" in out, err[-2000:]
     saved_steps = PPO.load(interrupted, device="cpu").num_timesteps
     assert saved_steps >= 1024
 
@@ -158,6 +176,32 @@ def test_sigint_saves_a_checkpoint_and_resuming_continues_its_step_counter(tmp_p
     rollout = (load_hyperparams("ppo", "paper-random").n_steps or 0) * 4  # one rollout of the 4 envs
     summary = json.loads((resumed / "summary.json").read_text(encoding="utf-8"))
     assert summary["timesteps"] == saved_steps + rollout
+
+
+@pytest.mark.integration
+def test_the_readme_her_command_trains_with_the_shipped_hyperparameters(tmp_path: Path) -> None:
+    # `python -m training.train --algo sac --her` as the README gives it, stopped just after the
+    # first HER updates: 16 envs x one 400-step episode before learning starts.
+    argv = ["--algo", "sac", "--her", "--timesteps", "6720", "--no-progress", "--eval-freq", "1000000",
+            "--out", str(tmp_path), "--run-name", "her"]  # fmt: skip
+    run = train(parse_args(argv))
+    summary = json.loads((run / "summary.json").read_text(encoding="utf-8"))
+    assert summary["timesteps"] >= 6720
+
+
+@pytest.mark.parametrize(
+    ("entry", "message"),
+    [
+        ("learning_rate: 3e-4", r"ppo\.default\.learning_rate must be a number .* got str '3e-4'"),
+        ('n_steps: "128"', r"ppo\.default\.n_steps must be an integer, got str '128'"),
+        ("net_arch: [64, 0]", r"ppo\.default\.net_arch must be a list of positive integers, got list \[64, 0\]"),
+    ],
+)
+def test_hyperparameter_values_are_checked_by_type(tmp_path: Path, entry: str, message: str) -> None:
+    path = tmp_path / "hp.yml"
+    path.write_text(f"version: 1\nppo:\n  default:\n    {entry}\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match=message):
+        load_hyperparams("ppo", "paper-random", path)
 
 
 class _Exploding:

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from actuator_env.cli import HelpFormatter
 from training.evaluation import (
     Case,
     Episode,
@@ -57,7 +58,7 @@ def _init_worker() -> None:
 
 def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     """Run the comparison; returns the summary rows."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--episodes", type=int, default=8, help="cases per scenario family")
     parser.add_argument("--noise", type=float, nargs="+", default=[0.0, 1.0, 2.0], help="noise levels")
     parser.add_argument("--policies", nargs="+", default=None, help="subset of policies (default: all)")

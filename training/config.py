@@ -60,6 +60,13 @@ class Hyperparams:
         return kwargs
 
 
+# How each field of Hyperparams is checked when read from YAML (see _checked).
+FIELD_KINDS = {
+    f.name: "layers" if f.name == "net_arch" else "mapping" if f.name == "rewards" else str(f.type).split(" ")[0]
+    for f in fields(Hyperparams)
+}
+
+
 def load_hyperparams(algo: Algo, family: str, path: Path = HYPERPARAMS_FILE) -> Hyperparams:
     """Hyperparameters for ``algo`` on scenario ``family`` (falling back to ``default``).
 
@@ -80,9 +87,7 @@ def load_hyperparams(algo: Algo, family: str, path: Path = HYPERPARAMS_FILE) -> 
     unknown = sorted(set(entry) - names)
     if unknown:
         raise ConfigError(f"{path}: {algo}.{key}: unknown key(s) {unknown}; valid keys are {sorted(names)}")
-    values = dict(entry)
-    if "net_arch" in values:
-        values["net_arch"] = tuple(int(v) for v in values["net_arch"])
+    values = {name: _checked(f"{path}: {algo}.{key}.{name}", value, FIELD_KINDS[name]) for name, value in entry.items()}
     if "rewards" in values:
         rewards = values["rewards"]
         if not isinstance(rewards, dict):
@@ -90,3 +95,32 @@ def load_hyperparams(algo: Algo, family: str, path: Path = HYPERPARAMS_FILE) -> 
         build_params(RewardParams, rewards, f"{path}: {algo}.{key}.rewards")  # names and values checked now
         values["rewards"] = {str(k): float(v) for k, v in rewards.items()}
     return Hyperparams(**values)
+
+
+def _checked(where: str, value: Any, kind: str) -> Any:
+    """``value`` as the field's type, or a :class:`ConfigError` naming ``where``, the value and the type.
+
+    YAML reads ``3e-4`` (no dot) as a string and ``"128"`` is one: neither reaches SB3 as a number.
+    """
+    if value is None:
+        return None
+    if kind == "int" and isinstance(value, int) and not isinstance(value, bool):
+        return value
+    if kind == "float" and isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    if (
+        kind == "layers"
+        and isinstance(value, list)
+        and value
+        and all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in value)
+    ):
+        return tuple(value)
+    if kind == "mapping" and isinstance(value, dict):
+        return value
+    expected = {
+        "int": "an integer",
+        "float": "a number (write 3.0e-4, not 3e-4, which YAML reads as a string)",
+        "layers": "a list of positive integers",
+        "mapping": "a mapping",
+    }[kind]
+    raise ConfigError(f"{where} must be {expected}, got {type(value).__name__} {value!r}")

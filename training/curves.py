@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from actuator_env.cli import HelpFormatter
 from training.plots import training_curves
 
 
@@ -25,7 +26,7 @@ def load_curve(run: Path) -> tuple[str, tuple[Any, Any]]:
 
 def main(argv: list[str] | None = None) -> None:
     """Entry point."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("runs", nargs="+", type=Path)
     parser.add_argument("--out", type=Path, default=Path("figures/training_curves.png"))
     args = parser.parse_args(argv)

@@ -15,6 +15,7 @@ import functools
 
 import numpy as np
 
+from actuator_env.cli import HelpFormatter
 from actuator_env.physics.path_distance import PathDistance
 from actuator_env.scenarios.generators import RandomEndpointsGenerator, paper_scenario
 from training.evaluation import Case, Episode, run_episode
@@ -35,7 +36,7 @@ def ending(episode: Episode) -> str:
 
 def main(argv: list[str] | None = None) -> dict[tuple[str, bool], int]:
     """Run the episodes, print the counts and return them by (ending, detour)."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--algo", default="ppo")
     parser.add_argument("--episodes", type=int, default=30)
     parser.add_argument("--noise", type=float, default=1.0)

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from actuator_env.cli import HelpFormatter
 from training.policies import AGENTS_DIR
 
 
@@ -58,7 +59,7 @@ def entry(run: Path, agents_dir: Path) -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> None:
     """Ship the given runs."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("runs", nargs="+", type=Path)
     parser.add_argument("--agents", type=Path, default=AGENTS_DIR)
     args = parser.parse_args(argv)

@@ -9,35 +9,44 @@ Usage::
 
 A run folder ``runs/<env>__<algo>__s<seed>__<time>`` holds ``args.json``, TensorBoard logs, periodic
 checkpoints (with the replay buffer for off-policy algorithms), ``evaluations.npz`` (success rate of
-the periodic evaluation) and the final ``model.zip``. Ctrl-C saves ``checkpoints/interrupted.zip``.
+the periodic evaluation) and the final ``model.zip``. SIGINT (Ctrl-C) or SIGTERM saves ``checkpoints/interrupted.zip``
+(whatever signal disposition the process inherited) and exits non-zero.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import itertools
 import json
+import signal
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import FrameType
 from typing import Any, get_args
 
+import gymnasium as gym
 import numpy as np
 import torch
 from stable_baselines3 import HerReplayBuffer
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
-from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
 import actuator_env  # noqa: F401  (registers the environments)
+from actuator_env.cli import HelpFormatter
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
+from actuator_env.params import TASKS
+from training.atomic import atomic_write, atomic_write_text
 from training.config import ALGOS, HYPERPARAMS_FILE, Algo, load_hyperparams
 from training.model_files import ALGORITHMS, load_agent
 
+ENV_IDS = {"reach": "ActuatorNet-v0", "hold": "ActuatorNetHold-v0"}
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes draw from seeds apart from the training ones
 
 
@@ -51,6 +60,8 @@ class Args:
     """scenario family: a preset name or a scenario JSON file"""
     noise: float = 1.0
     """noise level (1 = the environment's default)"""
+    task: str = "reach"
+    """task: reach (touch the goal) or hold (stay within the tolerance for the hold time)"""
     timesteps: int = 200_000
     """environment steps to train for"""
     seed: int = 0
@@ -58,7 +69,7 @@ class Args:
     n_envs: int = 0
     """parallel environments (0 = from the hyperparameters file)"""
     hyperparams: str = str(HYPERPARAMS_FILE)
-    """hyperparameters YAML file (default: the project's training/hyperparams.yml)"""
+    """hyperparameters YAML file"""
     her: bool = False
     """use HER replay on ActuatorNetGoal-v0 (sac and td3)"""
     out: str = "runs"
@@ -86,12 +97,14 @@ class Args:
             raise SystemExit(f"--algo must be one of {list(ALGOS)}, got {self.algo!r}")
         if self.her and self.algo == "ppo":
             raise SystemExit("--her needs an off-policy algorithm (sac or td3), got ppo")
-        self.env_id = "ActuatorNetGoal-v0" if self.her else "ActuatorNet-v0"
+        if self.task not in TASKS:
+            raise SystemExit(f"--task must be one of {list(TASKS)}, got {self.task!r}")
+        self.env_id = "ActuatorNetGoal-v0" if self.her else ENV_IDS[self.task]
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
     """Build the parser from :class:`Args`' fields, their types and docstrings."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     docs = _field_docs()
     for f in dataclasses.fields(Args):
         if not f.init:
@@ -101,6 +114,8 @@ def parse_args(argv: list[str] | None = None) -> Args:
             parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=f.default, help=docs.get(f.name))
         elif f.name == "algo":
             parser.add_argument(flag, choices=list(get_args(Algo)), default=f.default, help=docs.get(f.name))
+        elif f.name == "task":
+            parser.add_argument(flag, choices=list(TASKS), default=f.default, help=docs.get(f.name))
         else:
             kind = {"int": int, "float": float}.get(str(f.type), str)
             parser.add_argument(flag, type=kind, default=f.default, help=docs.get(f.name))
@@ -129,21 +144,82 @@ def replay_buffer_path(checkpoint: Path) -> Path:
 
 
 def save_checkpoint(model: BaseAlgorithm, path: Path) -> Path:
-    """Save ``model`` to ``path.zip`` (and its replay buffer, for off-policy algorithms)."""
-    model.save(path)
+    """Save ``model`` to ``path.zip`` atomically (and its replay buffer, for off-policy algorithms)."""
+    target = path.with_suffix(".zip")
     if isinstance(model, OffPolicyAlgorithm):
-        model.save_replay_buffer(replay_buffer_path(path.with_suffix(".zip")))
-    return path.with_suffix(".zip")
+        buffer = replay_buffer_path(target)
+        atomic_write(buffer, lambda tmp: model.save_replay_buffer(tmp), suffix=".partial.pkl")
+    atomic_write(target, lambda tmp: model.save(tmp), suffix=".partial.zip")
+    return target
+
+
+class AtomicCheckpoints(BaseCallback):
+    """Save a checkpoint every ``every`` environment steps, atomically (SB3's own writes in place).
+
+    Files: ``model_<steps>_steps.zip`` (and ``replay_buffer_<steps>_steps.pkl`` for off-policy
+    algorithms) in ``folder``.
+    """
+
+    def __init__(self, every: int, folder: Path) -> None:
+        super().__init__()
+        self.every = every
+        self.folder = folder
+        self._next = every
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self._next:
+            self._next = (self.num_timesteps // self.every + 1) * self.every
+            save_checkpoint(self.model, self.folder / f"model_{self.num_timesteps}_steps")
+        return True
+
+
+class Stopped(KeyboardInterrupt):
+    """SIGINT or SIGTERM arrived during training (a KeyboardInterrupt, so it is not swallowed)."""
+
+
+@contextlib.contextmanager
+def stop_signals() -> Iterator[None]:
+    """Turn SIGINT and SIGTERM into :class:`Stopped` inside the block, whatever disposition the process
+    inherited: a process started with SIGINT ignored (``nohup``, ``cmd &`` in a script) gets no
+    KeyboardInterrupt from Python, and SIGTERM (SLURM, Kubernetes, Ray) would kill it outright.
+    The previous handlers are restored afterwards."""
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        raise Stopped(signal.Signals(signum).name)
+
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
 
 
 def make_train_env(args: Args, n_envs: int, env_kwargs: dict[str, Any], seed: int) -> VecEnv:
-    """The training environments: the batched ``ActuatorNetSB3VecEnv`` (one kernel call per step for
-    all of them), or SB3's ``DummyVecEnv`` for the goal-conditioned env that HER needs."""
-    if args.env_id == "ActuatorNet-v0":
-        env = VecMonitor(ActuatorNetSB3VecEnv(n_envs, **env_kwargs))
-        env.seed(seed)
-        return env
-    return make_vec_env(args.env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs)
+    """The training environments: the batched ``ActuatorNetSB3VecEnv`` (one transition per step for
+    all of them), for ``ActuatorNet-v0`` and for the goal-conditioned env that HER needs."""
+    env = VecMonitor(ActuatorNetSB3VecEnv(n_envs, env_id=args.env_id, **env_kwargs))
+    env.seed(seed)
+    return env
+
+
+def her_learning_starts(learning_starts: int, n_envs: int, env_id: str) -> int:
+    """``learning_starts`` raised, if needed, to one complete episode per environment.
+
+    HER samples goals from finished episodes; SB3 counts ``learning_starts`` over all environments,
+    so 5,000 steps over 16 environments are 312 per environment, less than one 400-step episode, and
+    sampling fails. The raise is printed, never silent.
+    """
+    limit = gym.spec(env_id).max_episode_steps or 0
+    needed = n_envs * limit
+    if learning_starts < needed:
+        print(
+            f"HER: learning_starts raised from {learning_starts} to {needed} "
+            f"(one {limit}-step episode in each of the {n_envs} environments before the first update)",
+            flush=True,
+        )
+        return needed
+    return learning_starts
 
 
 def make_model(args: Args, env: Any, run_dir: Path) -> BaseAlgorithm:
@@ -163,6 +239,7 @@ def make_model(args: Args, env: Any, run_dir: Path) -> BaseAlgorithm:
     if args.algo == "td3" and hp.action_noise_std:
         kwargs["action_noise"] = NormalActionNoise(np.zeros(n_actions), hp.action_noise_std * np.ones(n_actions))
     if args.her:
+        kwargs["learning_starts"] = her_learning_starts(kwargs.get("learning_starts") or 0, env.num_envs, args.env_id)
         kwargs["replay_buffer_class"] = HerReplayBuffer
         kwargs["replay_buffer_kwargs"] = {"n_sampled_goal": 4, "goal_selection_strategy": "future"}
     policy = "MultiInputPolicy" if args.her else "MlpPolicy"
@@ -176,13 +253,13 @@ def train(args: Args) -> Path:
     stamp = time.strftime("%Y%m%d-%H%M%S")
     run_dir = Path(args.out) / (args.run_name or f"{args.env_id}__{args.algo}__s{args.seed}__{stamp}")
     (run_dir / "checkpoints").mkdir(parents=True, exist_ok=True)
-    (run_dir / "args.json").write_text(json.dumps(dataclasses.asdict(args), indent=2) + "\n", encoding="utf-8")
+    atomic_write_text(run_dir / "args.json", json.dumps(dataclasses.asdict(args), indent=2) + "\n")
 
     if args.threads:
         torch.set_num_threads(args.threads)
     hp = load_hyperparams(args.algo, args.scenario, Path(args.hyperparams))
     n_envs = args.n_envs or hp.n_envs
-    env_kwargs: dict[str, Any] = {"scenario": args.scenario, "noise": args.noise}
+    env_kwargs: dict[str, Any] = {"scenario": args.scenario, "noise": args.noise, "task": args.task}
     if hp.rewards:
         env_kwargs["rewards"] = hp.rewards
     env = make_train_env(args, n_envs, env_kwargs, args.seed)
@@ -200,26 +277,25 @@ def train(args: Args) -> Path:
                 deterministic=True,
                 verbose=0,
             ),
-            CheckpointCallback(
-                save_freq=max(args.checkpoint_freq // n_envs, 1),
-                save_path=str(run_dir / "checkpoints"),
-                name_prefix="model",
-                save_replay_buffer=True,
-            ),
+            AtomicCheckpoints(args.checkpoint_freq, run_dir / "checkpoints"),
         ]
     )
     started = time.perf_counter()
     try:
-        model.learn(
-            total_timesteps=args.timesteps,
-            callback=callbacks,
-            progress_bar=args.progress,
-            reset_num_timesteps=not args.resume,
-            tb_log_name=args.algo,
-        )
-    except KeyboardInterrupt:
+        with stop_signals():
+            model.learn(
+                total_timesteps=args.timesteps,
+                callback=callbacks,
+                progress_bar=args.progress,
+                reset_num_timesteps=not args.resume,
+                tb_log_name=args.algo,
+            )
+    except KeyboardInterrupt as stop:
         saved = save_checkpoint(model, run_dir / "checkpoints" / "interrupted")
-        print(f"interrupted at step {model.num_timesteps}: saved {saved}; resume with --resume {saved}")
+        why = f" by {stop}" if isinstance(stop, Stopped) else ""
+        print(
+            f"interrupted{why} at step {model.num_timesteps}: saved {saved}; resume with --resume {saved}", flush=True
+        )
         raise
     except Exception:
         # A crash (in the env, a callback or an evaluation episode) is re-raised with its traceback;
@@ -227,9 +303,9 @@ def train(args: Args) -> Path:
         saved = save_checkpoint(model, run_dir / "checkpoints" / "crashed")
         print(f"training crashed at step {model.num_timesteps}: saved {saved}")
         raise
-    model.save(run_dir / "model")
+    atomic_write(run_dir / "model.zip", lambda tmp: model.save(tmp), suffix=".partial.zip")
     summary = {"timesteps": model.num_timesteps, "wall_time_s": round(time.perf_counter() - started, 1)}
-    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    atomic_write_text(run_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
     print(f"saved {run_dir / 'model.zip'} after {model.num_timesteps} steps in {summary['wall_time_s']} s")
     return run_dir
 

@@ -66,7 +66,7 @@ class ActuatorNetSB3VecEnv(VecEnv):
         obs, _ = self.vector.reset(seed=None if all(s is None for s in seeds) else seeds)
         self._reset_seeds()
         self._reset_options()
-        return np.asarray(obs, dtype=np.float32)
+        return obs  # type: ignore[no-any-return]  # (N, D) float32, or a dict of them for the goal env
 
     def step_async(self, actions: NDArray[np.float32]) -> None:
         """Store the actions ``(num_envs, n)`` for :meth:`step_wait`."""

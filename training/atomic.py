@@ -1,0 +1,35 @@
+"""Atomic writes: a file is written to a temporary name beside it, then renamed over the target.
+
+A stop at any moment (SIGKILL, a full disk, a node pre-empted) leaves either the old file or the new
+one, never half a file: ``os.replace`` is atomic on POSIX and Windows within one file system.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Callable
+from typing import Any
+from pathlib import Path
+
+
+def atomic_write(path: Path, write: Callable[[Path], Any], suffix: str = ".partial") -> Path:
+    """Call ``write(temporary)`` for a temporary path in ``path``'s folder, then rename it to ``path``.
+
+    ``suffix`` is the temporary file's ending (SB3's ``save`` appends ``.zip`` to any other).
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    os.close(handle)
+    temporary = Path(name)
+    try:
+        write(temporary)
+        os.replace(temporary, path)
+    finally:
+        temporary.unlink(missing_ok=True)
+    return path
+
+
+def atomic_write_text(path: Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically."""
+    return atomic_write(path, lambda temporary: temporary.write_text(text, encoding="utf-8"))
