@@ -11,7 +11,7 @@ import pytest
 
 from actuator_env import RandomScenarioGenerator, Scenario, ScenarioError, paper_scenario
 from actuator_env.errors import ConfigError
-from actuator_env.physics.geometry import points_in_any_polygon
+from actuator_env.physics.geometry import points_in_any_polygon, points_in_polygon
 from actuator_env.physics.path_distance import PathDistance
 from actuator_env.scenarios.generators import PRESETS, resolve_scenario
 
@@ -159,3 +159,13 @@ def test_random_generator_is_reproducible_and_valid() -> None:
 def test_impossible_generator_configuration_is_refused() -> None:
     with pytest.raises(ConfigError, match=r"100 actuators with min_spacing 30\.0 do not fit"):
         RandomScenarioGenerator(num_actuators=100, min_spacing=30.0)
+
+
+@pytest.mark.parametrize("point", [(30.0, 44.0), (62.0, 44.0), (40.0, 38.0), (40.0, 50.0), (30.0, 38.0)],
+                         ids=["left", "right", "bottom", "top", "corner"])  # fmt: skip
+def test_obstacles_are_closed_every_edge_counts_as_inside(point: tuple[float, float]) -> None:
+    obstacle = paper_scenario().obstacles[0]  # the rectangle [30, 62] x [38, 50]
+    assert points_in_polygon(np.array([point]), obstacle)[0]
+    assert not points_in_polygon(np.array([[point[0] - 1e-6 if point[0] == 30.0 else point[0], 37.9]]), obstacle)[0]
+    with pytest.raises(ScenarioError, match=r"inside obstacles\[0\] \(or on its boundary\)"):
+        paper_scenario().replace(start=np.array(point))

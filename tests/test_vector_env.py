@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -129,3 +131,22 @@ def test_vector_env_rejects_non_finite_actions_naming_the_entry() -> None:
     actions[1, 3] = np.nan
     with pytest.raises(ActionError, match=r"actions\[1, 3\] must be finite, got nan"):
         vec.step(actions)
+
+
+def test_sb3_adapter_renders_for_vec_video_recorder(tmp_path: Path) -> None:
+    from stable_baselines3.common.vec_env import VecVideoRecorder
+
+    from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
+
+    env = ActuatorNetSB3VecEnv(2, render_mode="rgb_array", scenario="paper")
+    env.reset()
+    frames = env.get_images()
+    assert len(frames) == 2
+    assert frames[0] is not None
+    assert frames[0].shape[2] == 3
+    recorder = VecVideoRecorder(env, str(tmp_path), record_video_trigger=lambda step: step == 0, video_length=5)
+    recorder.reset()
+    for _ in range(6):
+        recorder.step(np.zeros((2, 8), dtype=np.float32))
+    recorder.close()
+    assert list(tmp_path.glob("*.mp4"))

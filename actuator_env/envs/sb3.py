@@ -26,8 +26,11 @@ from gymnasium.vector import AutoresetMode
 from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
+from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.envs.vector import ActuatorNetGoalVectorEnv, ActuatorNetVectorEnv
 from actuator_env.errors import ConfigError
+
+RENDER_FPS = int(ActuatorNetEnv.metadata["render_fps"])
 
 
 class ActuatorNetSB3VecEnv(VecEnv):
@@ -45,8 +48,17 @@ class ActuatorNetSB3VecEnv(VecEnv):
     """
 
     def __init__(
-        self, num_envs: int, max_episode_steps: int | None = None, env_id: str = "ActuatorNet-v0", **kwargs: Any
+        self,
+        num_envs: int,
+        max_episode_steps: int | None = None,
+        env_id: str = "ActuatorNet-v0",
+        render_mode: str | None = None,
+        **kwargs: Any,
     ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ConfigError(f"ActuatorNetSB3VecEnv: render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self._render_mode = render_mode
+        self._renderer: Any = None
         spec = gym.spec(env_id)
         if max_episode_steps is None:
             max_episode_steps = spec.max_episode_steps
@@ -58,6 +70,7 @@ class ActuatorNetSB3VecEnv(VecEnv):
             **{**spec.kwargs, **kwargs},
         )
         self._actions: NDArray[np.float32] | None = None
+        self._trails: list[list[NDArray[np.float64]]] = [[] for _ in range(num_envs)]
         super().__init__(num_envs, self.vector.single_observation_space, self.vector.single_action_space)
 
     def reset(self) -> NDArray[np.float32]:
@@ -66,6 +79,8 @@ class ActuatorNetSB3VecEnv(VecEnv):
         obs, _ = self.vector.reset(seed=None if all(s is None for s in seeds) else seeds)
         self._reset_seeds()
         self._reset_options()
+        if self._render_mode is not None:
+            self._trails = [[p] for p in self.vector.positions]
         return obs  # type: ignore[no-any-return]  # (N, D) float32, or a dict of them for the goal env
 
     def step_async(self, actions: NDArray[np.float32]) -> None:
@@ -79,6 +94,9 @@ class ActuatorNetSB3VecEnv(VecEnv):
         obs, rewards, terminated, truncated, info = self.vector.step(self._actions)
         self._actions = None
         dones = terminated | truncated
+        if self._render_mode is not None:
+            for i, position in enumerate(self.vector.positions):
+                self._trails[i] = [position] if dones[i] else [*self._trails[i], position]
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         for i in np.flatnonzero(dones):
             infos[i] = {
@@ -88,8 +106,32 @@ class ActuatorNetSB3VecEnv(VecEnv):
             }
         return obs, rewards.astype(np.float32), dones, infos
 
+    def get_images(self) -> Sequence[NDArray[np.uint8] | None]:
+        """One RGB frame ``(H, W, 3)`` per sub-environment (``render_mode="rgb_array"``; for
+        ``VecVideoRecorder``): the field heat map, obstacles, actuators and the episode's trail."""
+        if self._render_mode is None:
+            raise ConfigError("ActuatorNetSB3VecEnv: make it with render_mode='rgb_array' to render")
+        from actuator_env.render.pygame_view import FieldRenderer  # pygame is only imported when rendering
+
+        if self._renderer is None:
+            self._renderer = FieldRenderer("rgb_array", fps=RENDER_FPS)
+        params = self.vector.params
+        return [
+            self._renderer.draw(
+                scenario=self.vector.scenario(i),
+                amplitudes=self.vector.amplitudes[i],
+                strength=params.dynamics.strength,
+                trail=self._trails[i],
+                goal_tolerance=params.goal_tolerance,
+            )
+            for i in range(self.num_envs)
+        ]
+
     def close(self) -> None:
-        """Nothing to release: the sub-environments are arrays in this process."""
+        """Release the renderer, if any (the sub-environments are arrays in this process)."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
 
     def _indices(self, indices: VecEnvIndices) -> Sequence[int]:
         if indices is None:
@@ -104,7 +146,7 @@ class ActuatorNetSB3VecEnv(VecEnv):
         if attr_name == "scenario":
             return [self.vector.scenario(i) for i in rows]
         if attr_name == "render_mode":
-            return [None for _ in rows]
+            return [getattr(self, "_render_mode", None) for _ in rows]
         params = self.vector.params
         if attr_name == "params":
             return [params for _ in rows]

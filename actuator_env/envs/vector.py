@@ -135,6 +135,11 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         """Element positions ``(N, 2)`` [units] (a copy)."""
         return self._rows.positions.copy()
 
+    @property
+    def amplitudes(self) -> FloatArray:
+        """Amplitudes ``(N, n)`` of the last step (a copy)."""
+        return self._rows.amplitudes.copy()
+
     def scenario(self, index: int) -> Scenario:
         """The current scenario of sub-environment ``index``."""
         if not self._started:

@@ -16,6 +16,8 @@ from actuator_env.physics import kernel
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
+# Relative tolerance of the on-edge test in points_in_polygon (rounding in the cross product).
+ON_EDGE_TOLERANCE = 1e-12
 
 
 def cross2(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -69,7 +71,13 @@ def segment_hits(
 
 
 def points_in_polygon(points: ArrayLike, polygon: ArrayLike) -> BoolArray:
-    """Whether each point ``(B, 2)`` lies strictly inside ``polygon (m, 2)`` (even-odd rule)."""
+    """Whether each point ``(B, 2)`` lies in the closed ``polygon (m, 2)``: inside or on its boundary.
+
+    The one containment rule of the project: obstacles are closed sets. The kernel stops an element
+    that touches an edge (a collision), scenario validation rejects a start or goal on an edge, and
+    the generators never draw one there. Interior by the even-odd rule; boundary by exact
+    collinearity within the edge's extent (up to :data:`ON_EDGE_TOLERANCE` of the edge's squared length).
+    """
     pts = np.asarray(points, dtype=np.float64)
     poly = np.asarray(polygon, dtype=np.float64)
     x, y = pts[:, 0:1], pts[:, 1:2]  # (B, 1)
@@ -79,7 +87,14 @@ def points_in_polygon(points: ArrayLike, polygon: ArrayLike) -> BoolArray:
     with np.errstate(divide="ignore", invalid="ignore"):
         x_cross = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
     crossings = straddles & (x < x_cross)
-    return np.asarray(np.count_nonzero(crossings, axis=1) % 2 == 1)
+    interior = np.count_nonzero(crossings, axis=1) % 2 == 1
+    ex, ey = x1 - x0, y1 - y0
+    cross = ex * (y - y0) - ey * (x - x0)
+    within = (
+        (np.minimum(x0, x1) <= x) & (x <= np.maximum(x0, x1)) & (np.minimum(y0, y1) <= y) & (y <= np.maximum(y0, y1))
+    )
+    on_edge = (np.abs(cross) <= ON_EDGE_TOLERANCE * (ex * ex + ey * ey)) & within
+    return np.asarray(interior | on_edge.any(axis=1))
 
 
 def points_in_any_polygon(points: ArrayLike, polygons: Sequence[FloatArray]) -> BoolArray:

@@ -102,8 +102,7 @@ class FieldRenderer:
 
         if self.render_mode == "human":
             if self._window is None:
-                pg.init()
-                pg.display.init()
+                pg.display.init()  # only the display: pg.init() would also start audio (ALSA noise)
                 self._window = pg.display.set_mode((width, height))
                 self._clock = pg.time.Clock()
             self._window.blit(canvas, canvas.get_rect())

@@ -118,7 +118,7 @@ class Scenario:
             self._check_inside(name, point[None, :])
             for k, poly in enumerate(obstacles):
                 if points_in_polygon(point[None, :], poly)[0]:
-                    raise ScenarioError(f"{name} {point.tolist()} lies inside obstacles[{k}]")
+                    raise ScenarioError(f"{name} {point.tolist()} lies inside obstacles[{k}] (or on its boundary)")
 
     # --- validation helpers -------------------------------------------------------------------
     @property

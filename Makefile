@@ -1,0 +1,34 @@
+# The two commands of the README, each setting up what it needs on first use:
+#   make compare   the main job: the comparison on the built-in suite (results/)
+#   make test      the tests
+# Both create .venv with the CPU build of torch first (an open torch requirement pulls a multi-GB
+# CUDA build), then the project with its extras; the install is redone when pyproject.toml changes.
+
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+TORCH := torch==2.13.0
+EXTRAS := train,dev,video,zoo
+
+.PHONY: compare test check
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet $(TORCH)
+	$(BIN)/python -m pip install --quiet -e ".[$(EXTRAS)]"
+	touch $(STAMP)
+
+compare: $(STAMP)
+	$(BIN)/python -m training.compare $(ARGS)
+
+test: $(STAMP)
+	$(BIN)/python -m pytest $(ARGS)
+
+# Lint, format check and types, then the tests (what CI runs).
+check: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/mypy
+	$(MAKE) test
