@@ -95,8 +95,8 @@ class ActuatorNetSB3VecEnv(VecEnv):
         self._actions = None
         dones = terminated | truncated
         if self._render_mode is not None:
-            for i, position in enumerate(self.vector.positions):
-                self._trails[i] = [position] if dones[i] else [*self._trails[i], position]
+            for row, position in enumerate(self.vector.positions):
+                self._trails[row] = [position] if dones[row] else [*self._trails[row], position]
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         for i in np.flatnonzero(dones):
             infos[i] = {

@@ -17,7 +17,9 @@ from scipy.spatial import Delaunay
 
 from actuator_env.config import check_fields, require_finite
 from actuator_env.errors import ConfigError, ScenarioError
+from actuator_env.physics.dynamics import PAPER_STRENGTH
 from actuator_env.physics.geometry import points_in_any_polygon
+from actuator_env.physics.holdability import holdability
 from actuator_env.physics.path_distance import PathDistance
 from actuator_env.scenarios.scenario import DEFAULT_BOUNDS, Scenario
 
@@ -64,6 +66,11 @@ class RandomScenarioGenerator:
         obstacle_size: ``(min, max)`` side length [units] of an obstacle rectangle.
         clearance: Distance [units] kept between obstacles and actuators, start and goal.
         min_start_goal_distance: Minimum straight distance [units] between start and goal.
+        min_goal_rate: When > 0, goals are drawn only where non-negative amplitudes of the layout's
+            actuators make a minimum with at least this rate [1/time]
+            (:func:`~actuator_env.physics.holdability.holdability`, the paper's assumption that the goal
+            is feasible). 0 (default): any goal.
+        strength: Field constant ``k`` [units^4/time] the rate is computed with.
         max_attempts: Rejection-sampling attempts before giving up with an error.
     """
 
@@ -75,14 +82,16 @@ class RandomScenarioGenerator:
     obstacle_size: tuple[float, float] = (6.0, 30.0)
     clearance: float = 4.0
     min_start_goal_distance: float = 40.0
+    min_goal_rate: float = 0.0
+    strength: float = PAPER_STRENGTH
     max_attempts: int = 10_000
 
     def __post_init__(self) -> None:
         check_fields(
             self,
             "generator",
-            positive=("min_spacing",),
-            nonneg=("margin", "clearance", "min_start_goal_distance"),
+            positive=("min_spacing", "strength"),
+            nonneg=("margin", "clearance", "min_start_goal_distance", "min_goal_rate"),
             integers={"num_actuators": 3, "num_obstacles": 0, "max_attempts": 1},
         )
         lo, hi = self.obstacle_size
@@ -155,7 +164,10 @@ class RandomScenarioGenerator:
             if poly is None:
                 return None
             obstacles.append(poly)
-        endpoints = sample_endpoints(rng, actuators, obstacles, self.clearance, self.min_start_goal_distance)
+        endpoints = sample_endpoints(
+            rng, actuators, obstacles, self.clearance, self.min_start_goal_distance,
+            goal_rate=(self.min_goal_rate, self.strength),
+        )  # fmt: skip
         if endpoints is None:
             return None
         start, goal = endpoints
@@ -172,6 +184,7 @@ class RandomScenarioGenerator:
 
 
 ENDPOINT_CANDIDATES = 64  # points drawn per attempt when sampling a start and a goal
+GOAL_CHECKS = 8  # goal candidates whose holdability an attempt checks (one LP each)
 
 
 def sample_endpoints(
@@ -181,12 +194,15 @@ def sample_endpoints(
     clearance: float,
     min_distance: float,
     hull: Delaunay | None = None,
+    goal_rate: tuple[float, float] = (0.0, PAPER_STRENGTH),
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """A start and a goal inside the actuators' convex hull, ``clearance`` away from actuators and
     obstacles and at least ``min_distance`` apart; ``None`` if this attempt found none.
 
-    The start is the first valid candidate point, the goal the first later one far enough from it.
-    ``hull`` is the actuators' Delaunay triangulation, when the caller has it already.
+    The start is the first valid candidate point, the goal the first later one far enough from it
+    (and, when ``goal_rate = (rate, k)`` has ``rate > 0``, holdable with at least that rate; up to
+    :data:`GOAL_CHECKS` candidates are checked). ``hull`` is the actuators' Delaunay triangulation,
+    when the caller has it already.
     """
     hull = Delaunay(actuators) if hull is None else hull
     lo, hi = actuators.min(axis=0), actuators.max(axis=0)
@@ -200,9 +216,14 @@ def sample_endpoints(
     if candidates.shape[0] < 2:
         return None
     far = np.flatnonzero(np.linalg.norm(candidates[1:] - candidates[0], axis=1) >= min_distance)
-    if far.size == 0:
-        return None
-    return candidates[0], candidates[1 + far[0]]
+    min_rate, strength = goal_rate
+    if min_rate <= 0.0:
+        return (candidates[0], candidates[1 + far[0]]) if far.size else None
+    for index in far[:GOAL_CHECKS]:
+        goal = candidates[1 + index]
+        if holdability(goal, actuators, strength).rate >= min_rate:
+            return candidates[0], goal
+    return None
 
 
 @dataclass(frozen=True)
@@ -213,12 +234,16 @@ class RandomEndpointsGenerator:
         layout: Supplies actuators, obstacles and bounds.
         clearance: Distance [units] kept between start/goal and actuators and obstacles.
         min_start_goal_distance: Minimum straight distance [units] between start and goal.
+        min_goal_rate, strength: As in :class:`RandomScenarioGenerator`: goals only where a minimum
+            with at least this rate [1/time] exists (0: any goal).
         max_attempts: Rejection-sampling attempts before giving up with an error.
     """
 
     layout: Scenario
     clearance: float = 4.0
     min_start_goal_distance: float = 40.0
+    min_goal_rate: float = 0.0
+    strength: float = PAPER_STRENGTH
     max_attempts: int = 1_000
 
     @functools.cached_property
@@ -231,7 +256,7 @@ class RandomEndpointsGenerator:
         for _ in range(self.max_attempts):
             endpoints = sample_endpoints(
                 rng, self.layout.actuators, self.layout.obstacles, self.clearance, self.min_start_goal_distance,
-                self.hull,
+                self.hull, (self.min_goal_rate, self.strength),
             )  # fmt: skip
             if endpoints is None:
                 continue

@@ -1,0 +1,73 @@
+"""Packaging: the wheel carries its data files, and the envs need neither pygame nor matplotlib."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import sysconfig
+import textwrap
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+TIMEOUT = 600  # [s] for a wheel build with build isolation
+
+
+def _run(command: list[str], cwd: Path, **kwargs: object) -> subprocess.CompletedProcess[str]:
+    done = subprocess.run(command, cwd=cwd, capture_output=True, text=True, timeout=TIMEOUT, check=False, **kwargs)  # type: ignore[call-overload]
+    assert done.returncode == 0, f"{command}: {done.stdout[-2000:]}\n{done.stderr[-3000:]}"
+    return done  # type: ignore[no-any-return]
+
+
+def test_envs_import_and_step_without_pygame_and_matplotlib(tmp_path: Path) -> None:
+    script = textwrap.dedent(
+        """
+        import sys
+        sys.modules["pygame"] = None  # an import of either now fails
+        sys.modules["matplotlib"] = None
+        import gymnasium as gym
+        import actuator_env
+        env = gym.make("ActuatorNetHold-v0", scenario="random")
+        env.reset(seed=0)
+        env.step(env.action_space.sample())
+        vec = gym.make_vec("ActuatorNetGoal-v0", num_envs=3)
+        vec.reset(seed=0)
+        vec.step(vec.action_space.sample())
+        print("ok")
+        """
+    )
+    done = _run([sys.executable, "-c", script], cwd=tmp_path)
+    assert done.stdout.strip() == "ok"
+
+
+@pytest.mark.integration
+def test_the_wheel_installs_outside_the_checkout_with_its_data_files(tmp_path: Path) -> None:
+    _run([sys.executable, "-m", "build", "--wheel", "--outdir", str(tmp_path / "dist"), str(ROOT)], cwd=tmp_path)
+    wheel = next((tmp_path / "dist").glob("actuatornet-*.whl"))
+    venv = tmp_path / "venv"
+    _run([sys.executable, "-m", "venv", str(venv)], cwd=tmp_path)
+    python = venv / "bin" / "python"
+    _run([str(python), "-m", "pip", "install", "--quiet", "--no-deps", str(wheel)], cwd=tmp_path)
+    # The dependencies (numpy, SB3, torch, ...) come from this test's environment, appended after the
+    # fresh venv's own site-packages; the checkout itself is never on the path.
+    site = Path(sysconfig.get_paths()["purelib"])
+    fresh_site = Path(_run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                           cwd=tmp_path).stdout.strip())  # fmt: skip
+    (fresh_site / "dependencies.pth").write_text(f"{site}\n", encoding="utf-8")
+    env = {key: value for key, value in os.environ.items() if key != "PYTHONPATH"}
+    check = textwrap.dedent(
+        """
+        import pathlib, gymnasium as gym, actuator_env, training
+        assert "site-packages" in actuator_env.__file__, actuator_env.__file__
+        here = pathlib.Path(training.__file__).parent
+        assert (here / "hyperparams.yml").is_file() and (here / "rlzoo" / "ppo.yml").is_file()
+        env = gym.make("ActuatorNet-v0"); env.reset(seed=0); env.step(env.action_space.sample())
+        print(actuator_env.__file__)
+        """
+    )
+    done = _run([str(python), "-c", check], cwd=tmp_path, env=env)
+    assert str(ROOT) not in done.stdout
+    helped = _run([str(python), "-m", "training.train", "--help"], cwd=tmp_path, env=env)
+    assert "--algo {ppo,sac,td3}" in helped.stdout
