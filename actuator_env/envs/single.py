@@ -60,10 +60,12 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     ## Description
     A network of ``n`` fixed actuators (lights, speakers, magnets) shapes the potential
     ``U(x) = k sum_i a_i / |x - x_i|^2`` (Schiff et al., "Actuator Networks", ICRA 2008). The moving
-    element follows steepest descent, ``dx/dt = -grad U(x) + noise``, and must reach the goal without
-    touching a polygonal obstacle or leaving the workspace. Each step holds the chosen amplitudes for
-    ``dt`` time units while adaptive Euler substeps integrate the flow (see
-    :mod:`actuator_env.physics.dynamics`).
+    element follows steepest descent, ``dx/dt = -grad U(x) + noise``, and must reach the goal (task
+    ``"reach"``) or be brought to rest there (task ``"hold"``, the paper's positioning task,
+    ``ActuatorNetHold-v0``) without touching a polygonal obstacle or leaving the workspace. Each step
+    holds the chosen amplitudes for ``dt`` time units while an embedded Runge-Kutta pair with error
+    control integrates the flow (see :mod:`actuator_env.physics.dynamics`). Every rule of a step lives
+    in one compiled transition (:mod:`actuator_env.transition`), shared with the vector envs.
 
     ## Action Space
     ``Box(-1, 1, (n,), float32)``. In ``amplitude_mode="repulsive"`` (the paper's model) amplitude
@@ -93,9 +95,10 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     The sum of the terms in ``info["reward_terms"]`` (weights in :class:`RewardParams`):
     ``progress`` (decrease of the obstacle-aware shortest-path distance to the goal, 0.1 per unit),
     ``proximity`` (decrease of ``log(1 + distance)``, weight 0 by default: shaping for the last units),
-    ``success`` (+10 on reaching the goal), ``collision`` (-10 on hitting an obstacle or entering an
-    actuator's radius), ``exit`` (-10 on reaching the workspace bounds) and ``energy``
-    (-0.001 per unit of ``sum_i |a_i| dt``).
+    ``dwell`` (+0.25 for each step that ends within the tolerance before the task is complete: the
+    hold task's signal; never paid in the reach task), ``success`` (+10 on completing the task),
+    ``collision`` (-10 on hitting an obstacle or entering an actuator's radius), ``exit`` (-10 on
+    reaching the workspace bounds) and ``energy`` (-0.001 per unit of ``sum_i |a_i| dt``).
 
     ## Starting State
     The element starts at the scenario's ``start``. The scenario is drawn at every reset from the
@@ -103,10 +106,18 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     ``"paper"``; a new random layout for ``"random"``.
 
     ## Episode End
-    ``terminated`` when the element is within ``goal_tolerance`` of the goal (``info["is_success"]``),
-    hits an obstacle, enters an actuator or reaches the bounds (unless ``terminate_on_collision`` is
+    ``terminated`` on success (``info["is_success"]``) — reach: a step ends within ``goal_tolerance``
+    of the goal; hold: ``hold_time`` consecutive time units of step ends within it (leaving resets the
+    count, ``info["held_time"]`` reports it) — or when the element hits an obstacle (obstacles are
+    closed: touching an edge counts), enters an actuator or reaches the bounds (unless ``terminate_on_collision`` is
     False: then walls and bounds just stop the element). ``truncated`` only at the time limit
-    (``max_episode_steps=400`` when made with ``gymnasium.make``).
+    (``max_episode_steps=400`` for ``ActuatorNet-v0``, 500 for ``ActuatorNetHold-v0``: a reach plus
+    the 40-step hold).
+
+    ## Info
+    ``is_success``, ``distance`` (obstacle-aware shortest path to the goal [units]), ``held_time``
+    [time], ``reward_terms`` (a dict), ``collision``, ``hit_actuator``, ``exited``,
+    ``field_evaluations``, ``integration_truncated``, ``action_clipped``, ``amplitudes (n,)``.
 
     ## Arguments
     - ``scenario``: a :class:`Scenario`, a preset name (``"paper"``, ``"paper-random"``, ``"random"``), a path to a
@@ -117,10 +128,14 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     - ``dynamics``: :class:`DynamicsParams` or a mapping of its fields (``strength``, ``dt``, ...).
     - ``rewards``: :class:`RewardParams` or a mapping of its fields.
     - ``goal_tolerance``: success radius [units], default 1.
+    - ``task``: ``"reach"`` (default) or ``"hold"``; ``hold_time``: [time], default 200 (40 steps).
     - ``max_obstacles``, ``max_obstacle_vertices``: observation slots; default from a template
       scenario drawn with seed 0.
     - ``terminate_on_collision``: default True.
-    - ``render_mode``: ``None``, ``"rgb_array"`` or ``"human"``.
+    - ``render_mode``: ``None``, ``"rgb_array"`` or ``"human"`` (needs the ``render`` extra: pygame).
+
+    The arguments are turned into one frozen :class:`~actuator_env.params.EnvParams` (``env.params``),
+    the configuration the vector and goal envs are built from too.
 
     Any other argument raises :class:`~actuator_env.errors.ConfigError` listing the valid ones.
     Reset options: ``{"scenario": ...}`` replaces the scenario source (same forms as the argument)
@@ -128,12 +143,22 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
 
     ## Vectorized use
     ``gymnasium.make_vec("ActuatorNet-v0", num_envs=N)`` gives
-    :class:`~actuator_env.envs.vector.ActuatorNetVectorEnv` (all N elements in one call of the step
-    kernel, each sub-environment equal to a single env seeded ``seed + i``);
+    :class:`~actuator_env.envs.vector.ActuatorNetVectorEnv` (all N elements in one call of the
+    transition, threaded for N >= 16, each sub-environment equal to a single env seeded ``seed + i``);
     :class:`~actuator_env.envs.sb3.ActuatorNetSB3VecEnv` is the same as a Stable-Baselines3 VecEnv.
 
+    ## Scripted policies
+    ``policy_view()`` returns the :class:`~actuator_env.control.interface.EnvView` (parameters,
+    scenario, shortest-path structure, element position) that scripted policies read; the same
+    method of the vector env gives it for all N rows.
+
     ## Version History
-    - v0: initial release.
+    - v0 (0.2.0): Bogacki-Shampine 3(2) integrator with error control instead of explicit Euler
+      (trajectories move by the old integrator's error: up to a few tenths of a unit per step);
+      obstacles closed (a start on an edge is rejected); ``task`` / ``hold_time``,
+      ``ActuatorNetHold-v0``; ``dwell`` reward term; ``held_time`` and ``field_evaluations`` in
+      ``info`` (``substeps`` is gone); an actuator hit stops the element on the actuator's disk.
+    - v0 (0.1.0): initial release.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 8}  # noqa: RUF012
@@ -154,7 +179,6 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         max_obstacle_vertices: int | None = None,
         terminate_on_collision: bool = True,
         render_mode: str | None = None,
-        params: EnvParams | None = None,
         **unknown: Any,
     ) -> None:
         reject_unknown(unknown)
@@ -163,7 +187,8 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
                 f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}"
             )
         self.render_mode = render_mode
-        built, self._generator = make_params(
+        self.params: EnvParams
+        self.params, self._generator = make_params(
             scenario=scenario,
             noise=noise,
             amplitude_mode=amplitude_mode,
@@ -177,9 +202,6 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
             terminate_on_collision=terminate_on_collision,
             include_goal=self._include_goal,
         )
-        if params is not None and params.layout.include_goal != self._include_goal:
-            raise ConfigError(f"params.layout.include_goal must be {self._include_goal} for {type(self).__name__}")
-        self.params: EnvParams = built if params is None else params
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.params.num_actuators,), dtype=np.float32)
         self.observation_space = self._make_observation_space()
         self._rows = Rows(self.params, 1)

@@ -73,8 +73,6 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         max_episode_steps: Steps after which a sub-environment's episode is truncated (``None``: never).
         autoreset_mode: ``AutoresetMode.NEXT_STEP`` (default) or ``AutoresetMode.SAME_STEP``, or their
             names.
-        params: An :class:`~actuator_env.params.EnvParams` to use instead of building one from the
-            keyword arguments (the scenario source still comes from ``scenario``).
         **kwargs: Arguments of :class:`~actuator_env.envs.single.ActuatorNetEnv` (``scenario``,
             ``noise``, ``task``, ...), shared by all.
 
@@ -91,7 +89,6 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         num_envs: int,
         max_episode_steps: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
-        params: EnvParams | None = None,
         **kwargs: Any,
     ) -> None:
         self.num_envs = require_int("num_envs", num_envs, minimum=1)
@@ -103,8 +100,8 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         self.autoreset_mode = _autoreset_mode(autoreset_mode)
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         self._set_defaults(kwargs)
-        built, source = make_params(**kwargs, include_goal=self._include_goal)
-        self.params: EnvParams = built if params is None else params
+        self.params: EnvParams
+        self.params, source = make_params(**kwargs, include_goal=self._include_goal)
         self.max_episode_steps = max_episode_steps
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(self.params.num_actuators,), dtype=np.float32)
         self.single_observation_space = self._single_observation_space()
