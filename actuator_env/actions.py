@@ -25,10 +25,11 @@ def check_amplitude_mode(mode: object) -> AmplitudeMode:
 
 
 def validate_actions(action: object, shape: tuple[int, ...], name: str = "action") -> NDArray[np.float64]:
-    """Check an action array; return it as C-contiguous float64 of ``shape``.
+    """Check an action array's type and shape; return it as C-contiguous float64 of ``shape``.
 
     Components outside [-1, 1] are not an error: the transition clips them and reports it in
-    ``info["action_clipped"]``.
+    ``info["action_clipped"]``. NaN and infinite components are rejected here for non-float input
+    and by the transition for float arrays (both raise :class:`ActionError` naming the component).
 
     Args:
         action: One action ``(n,)`` or a batch ``(B, n)``; any real numeric dtype.
@@ -39,10 +40,9 @@ def validate_actions(action: object, shape: tuple[int, ...], name: str = "action
         ActionError: wrong shape, a non-numeric dtype, or a NaN or infinite component.
     """
     if isinstance(action, np.ndarray) and action.dtype.kind == "f" and action.shape == shape:
-        # The common case (a float array of the right shape), checked with cheap ndarray methods.
-        values = np.ascontiguousarray(action, dtype=np.float64)
-        if np.isfinite(values).all():
-            return values
+        # The common case (a float array of the right shape): the transition itself rejects NaN and
+        # infinity (it raises before any state changes), so no second pass over the array here.
+        return np.ascontiguousarray(action, dtype=np.float64)
     arr = np.asarray(action)
     if arr.dtype == np.bool_ or not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
         raise ActionError(f"{name} must hold real numbers, got dtype {arr.dtype}: {action!r}")

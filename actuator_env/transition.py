@@ -18,7 +18,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.errors import ScenarioError
+from actuator_env.errors import ActionError, ScenarioError
 from actuator_env.params import EnvParams
 from actuator_env.physics import kernel
 from actuator_env.physics.dynamics import NoiseParams
@@ -271,18 +271,32 @@ class Rows:
 
     # --- stepping -------------------------------------------------------------------------------
     def step(
-        self, actions: FloatArray, generators: Sequence[np.random.Generator], active: BoolArray | None = None
+        self,
+        actions: FloatArray,
+        generators: Sequence[np.random.Generator],
+        active: BoolArray | None = None,
+        name: str = "actions",
     ) -> kernel.State:
         """Advance the ``active`` rows (all when ``None``) by one step with ``actions (B, n)``.
 
-        ``actions`` must be C-contiguous float64 and finite (see
+        ``actions`` must be C-contiguous float64 of shape ``(B, n)`` (see
         :func:`actuator_env.actions.validate_actions`). Returns the new state, valid until the next
         step (the two state buffers are swapped, never reallocated).
+
+        ``name`` is what the error calls the array (a single env says ``"action"`` and indexes ``(n,)``).
+
+        Raises:
+            ActionError: a NaN or infinite action component of an active row (the state is unchanged).
         """
         moving = self._all if active is None else active
         noise = self.noise.refill(generators, moving)
         out = self._spare
         self._step(self.dynamics, self.rules, self.arrays.layouts(), self.state, actions, noise, moving, out)
+        invalid = out.flags[:, kernel.INVALID]
+        if invalid[0] if self.batch == 1 else invalid.any():
+            row, column = (int(i) for i in np.argwhere(~np.isfinite(actions) & moving[:, None])[0])
+            where = [row, column] if name == "actions" else [column]  # a single env's action is (n,)
+            raise ActionError(f"{name}{where} must be finite, got {float(actions[row, column])}")
         self._spare, self.state = self.state, out
         return out
 
@@ -309,18 +323,23 @@ class Rows:
         return info
 
     def row_info(self, row: int) -> dict[str, Any]:
-        """:meth:`info` of one row as Python scalars (``amplitudes`` an array ``(n,)``), built directly."""
+        """:meth:`info` of one row as Python scalars (``amplitudes`` an array ``(n,)``), built directly.
+
+        The single environment's info at every step: written out key by key, because a generic
+        conversion of :meth:`info` costs more than the step's physics.
+        """
         state = self.state
         flags = state.flags[row].tolist()
-        info: dict[str, Any] = {
+        return {
             "is_success": flags[kernel.SUCCESS],
-            "distance": float(state.distance[row]),
-            "held_time": int(state.held[row]) * self.params.dynamics.dt,
+            "distance": state.distance.item(row),
+            "held_time": state.held.item(row) * self.params.dynamics.dt,
             "reward_terms": dict(zip(TERM_NAMES, state.terms[row].tolist(), strict=True)),
+            "collision": flags[kernel.COLLIDED],
+            "hit_actuator": flags[kernel.HIT_ACTUATOR],
+            "exited": flags[kernel.EXITED],
+            "integration_truncated": flags[kernel.INTEGRATION_TRUNCATED],
+            "field_evaluations": state.evaluations.item(row),
+            "action_clipped": flags[kernel.CLIPPED],
+            "amplitudes": state.amplitudes[row].copy(),
         }
-        for key, column in FLAG_INFO:
-            info[key] = flags[column]
-        info["field_evaluations"] = int(state.evaluations[row])
-        info["action_clipped"] = flags[kernel.CLIPPED]
-        info["amplitudes"] = state.amplitudes[row].copy()
-        return info

@@ -244,3 +244,21 @@ def test_every_preset_pickles_and_steps_alike_after_unpickling(env_id: str, scen
     if isinstance(first, dict):
         first, second = first["observation"], second["observation"]
     np.testing.assert_array_equal(first, second)
+
+
+def test_a_non_finite_action_raises_and_leaves_the_episode_untouched() -> None:
+    env = gym.make("ActuatorNet-v0", scenario="paper")
+    twin = gym.make("ActuatorNet-v0", scenario="paper")
+    env.reset(seed=2)
+    twin.reset(seed=2)
+    bad = np.full(8, 0.5, dtype=np.float32)
+    bad[5] = np.nan
+    with pytest.raises(actuator_env.ActionError, match=r"action\[5\] must be finite, got nan"):
+        env.step(bad)
+    good = np.full(8, 0.25, dtype=np.float32)
+    for _ in range(3):  # same positions and noise as an env that never saw the bad action
+        first, second = env.step(good), twin.step(good)
+        np.testing.assert_array_equal(first[0], second[0])
+        assert first[1] == second[1]
+    info_keys = set(env.reset(seed=0)[1])
+    assert info_keys == set(env.step(good)[4])  # reset and step report the same keys

@@ -293,7 +293,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     def step(self, action: NDArray[np.float32]) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
         """Hold the amplitudes given by ``action`` for ``dt`` and integrate the element's motion."""
         actions = validate_actions(action, (self.params.num_actuators,))[None]
-        out = self._rows.step(actions, (self.np_random,))
+        out = self._rows.step(actions, (self.np_random,), name="action")
         info = self._rows.row_info(0)
         if self.render_mode is not None:
             self._trail.append(self.position)

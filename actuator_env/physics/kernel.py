@@ -44,8 +44,10 @@ POTENTIAL, GRAD_X, GRAD_Y, HESS_XX, HESS_XY, HESS_YY, STIFFNESS, NEAREST_SQ = ra
 FIELD_VALUES = 8
 
 # Columns of State.flags.
-SUCCESS, TERMINATED, TRUNCATED, COLLIDED, HIT_ACTUATOR, EXITED, INTEGRATION_TRUNCATED, INSIDE, CLIPPED = range(9)
-FLAG_COUNT = 9
+SUCCESS, TERMINATED, TRUNCATED, COLLIDED, HIT_ACTUATOR, EXITED, INTEGRATION_TRUNCATED, INSIDE, CLIPPED, INVALID = range(
+    10
+)
+FLAG_COUNT = 10
 # Columns of the integrator's event flags (a prefix-free subset, in this order).
 EVENT_COLLIDED, EVENT_HIT, EVENT_EXITED, EVENT_TRUNCATED = range(4)
 
@@ -595,13 +597,20 @@ def transition_row(
     """One step of row ``b``: action, motion, path distance, success rule, reward terms, termination,
     observation.
 
-    The action is clipped to [-1, 1] (``CLIPPED`` says so) and mapped to amplitudes. The task's rule:
+    The action is clipped to [-1, 1] (``CLIPPED`` says so) and mapped to amplitudes; a NaN or infinite
+    component sets ``INVALID`` and nothing else happens (the caller raises and discards ``out``; the
+    row's noise cursor is not advanced). The task's rule:
     a step end within ``rules.goal_tolerance`` of the goal extends the row's run of consecutive such
     step ends (``held``); any other step end resets it to 0. Success is a run of ``rules.hold_steps``
     (1 for the reach task: touching the goal at a step end). ``terminated`` on success, and on a
     collision, an actuator hit or an exit when ``rules.terminate_on_collision``.
     """
     amp = out.amplitudes[b]
+    for i in range(amp.shape[0]):
+        if not math.isfinite(actions[b, i]):
+            out.flags[b, INVALID] = True
+            return
+    out.flags[b, INVALID] = False
     clipped = False
     for i in range(amp.shape[0]):
         a = actions[b, i]

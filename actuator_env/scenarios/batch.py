@@ -6,7 +6,7 @@ one (the single environment) and a batch of N (the vector environments) are the 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -53,6 +53,7 @@ class ScenarioBatch:
     nodes: FloatArray
     node_to_goal: FloatArray
     static: FloatArray
+    _bundle: tuple[FloatArray, FloatArray, kernel.Layouts] | None = field(default=None, repr=False, compare=False)
 
     @classmethod
     def empty(cls, batch: int, layout: ObservationLayout) -> ScenarioBatch:
@@ -93,8 +94,12 @@ class ScenarioBatch:
         self.static[row] = layout.static_block(scenario)
 
     def layouts(self) -> kernel.Layouts:
-        """The arrays bundled for the compiled kernel (built on demand: padding may have grown)."""
-        return kernel.Layouts(
+        """The arrays bundled for the compiled kernel (rebuilt only after :meth:`set_row` grew padding)."""
+        bundle = self._bundle
+        # Edge arrays grow together, and so do node arrays: their identity says whether padding grew.
+        if bundle is not None and bundle[0] is self.edge_start and bundle[1] is self.nodes:
+            return bundle[2]
+        layouts = kernel.Layouts(
             self.actuators,
             self.bounds,
             self.goals,
@@ -105,6 +110,8 @@ class ScenarioBatch:
             self.node_to_goal,
             self.static,
         )
+        self._bundle = (self.edge_start, self.nodes, layouts)
+        return layouts
 
     def observe_rows(
         self,
