@@ -372,7 +372,7 @@ class PCSController:
         while True:
             nxt = self.path[index + 1]
             actuator = self.triangulation.opposite_vertex(triangle, nxt)
-            found = self._search_push(x, actuator, self.path[-1], exclude=triangle)
+            found = self._search_pushes(x, [actuator], exclude=triangle)[0]
             if found is not None and found.path[0] == nxt:
                 push = self.push_field(actuator, x)
                 margin = self.settings.capture_margin
@@ -391,7 +391,6 @@ class PCSController:
     def _recover(self, x: FloatArray, leave: int = -1) -> _Phase:
         """Re-plan from ``x``: cage where it is if captured, else search a push into a capture region."""
         tri = self.triangulation
-        goal_t = self.path[-1]
         here = int(tri.find(x[None])[0])
         if leave < 0 and here >= 0 and not tri.blocked[here]:
             path = self._path_from(here)
@@ -402,8 +401,8 @@ class PCSController:
         # capture region (robustness to noise), then by the steps taken.
         best: tuple[tuple[int, float, int], int, _PushTrial] | None = None
         distances = np.linalg.norm(self.scenario.actuators - x, axis=1)
-        for actuator in np.argsort(distances, kind="stable")[: self.settings.push_candidates]:
-            found = self._search_push(x, int(actuator), goal_t, exclude=leave)
+        candidates = [int(a) for a in np.argsort(distances, kind="stable")[: self.settings.push_candidates]]
+        for actuator, found in zip(candidates, self._search_pushes(x, candidates, exclude=leave), strict=True):
             if found is None:
                 continue
             key = (len(found.path), -min(found.depth, DEPTH_CAP * self.settings.capture_margin), found.steps)
@@ -417,33 +416,48 @@ class PCSController:
         push = self.push_field(actuator, x)
         return _Phase("push", 0, push, switch_depth=-key[1], corridor=trial.corridor)
 
-    def _search_push(self, x: FloatArray, actuator: int, goal_t: int, exclude: int = -1) -> _PushTrial | None:
-        """Simulate a noise-free push from ``x`` into a capture region on a path to the goal.
+    def _search_pushes(self, x: FloatArray, actuators: list[int], exclude: int = -1) -> list[_PushTrial | None]:
+        """Simulate a noise-free push from ``x`` by each of ``actuators`` into a capture region on a path
+        to the goal, all candidates in one batch per step.
 
-        Landing in triangle ``exclude`` (the one being left) does not count. Returns the trial at
-        the deepest capture point, or ``None`` if the push never gets ``capture_margin`` deep.
+        Landing in triangle ``exclude`` (the one being left) does not count. Each trial is the push's
+        deepest capture point, or ``None`` if the push never gets ``capture_margin`` deep. A candidate
+        stops at a collision, an exit, leaving the hull (repulsive actuators cannot bring it back) or
+        once past its deepest point.
         """
         tri = self.triangulation
-        pos = x.copy()
-        amplitudes = self.push_field(actuator, x)
-        corridor = {int(tri.find(x[None])[0])}
-        best: _PushTrial | None = None
+        count = len(actuators)
+        amplitudes = np.stack([self.push_field(a, x) for a in actuators])  # (C, n)
+        pos = np.repeat(x[None], count, axis=0)
+        start = int(tri.find(x[None])[0])
+        corridors: list[set[int]] = [{start} for _ in range(count)]
+        best: list[_PushTrial | None] = [None] * count
+        running = np.ones(count, dtype=bool)
         for steps in range(1, self.settings.search_steps + 1):
-            result = self.simulate(pos, amplitudes)
-            pos = result.positions[0]
-            here = int(tri.find(pos[None])[0])
-            if result.collided[0] or result.exited[0] or result.hit_actuator[0] or here < 0:
-                break  # a push out of the hull cannot be undone by repulsive actuators
-            corridor.add(here)
-            if tri.blocked[here] or here == exclude:
-                continue
-            depth = self.capture_depth(pos, here)
-            if best is not None and depth < best.depth:
-                break  # past the deepest point
-            if depth >= self.settings.capture_margin:
-                path = self._path_from(here)
-                if path is not None:
-                    best = _PushTrial(depth, steps, path, frozenset(corridor))
+            result = integrate(
+                pos, np.repeat(self.scenario.actuators[None], count, axis=0), amplitudes, self.dynamics,
+                np.repeat(self._bounds, count, axis=0), np.repeat(self._edge_start, count, axis=0),
+                np.repeat(self._edge_end, count, axis=0), active=running,
+            )  # fmt: skip
+            pos = result.positions
+            here_all = tri.find(pos)
+            running &= ~(result.collided | result.exited | result.hit_actuator) & (here_all >= 0)
+            for c in np.flatnonzero(running):
+                here = int(here_all[c])
+                corridors[c].add(here)
+                if tri.blocked[here] or here == exclude:
+                    continue
+                depth = self.capture_depth(pos[c], here)
+                trial = best[c]
+                if trial is not None and depth < trial.depth:
+                    running[c] = False  # past the deepest point
+                    continue
+                if depth >= self.settings.capture_margin:
+                    path = self._path_from(here)
+                    if path is not None:
+                        best[c] = _PushTrial(depth, steps, path, frozenset(corridors[c]))
+            if not running.any():
+                break
         return best
 
     def simulate(self, position: FloatArray, amplitudes: FloatArray) -> Any:
