@@ -12,7 +12,7 @@ import pytest
 
 import actuator_env
 from actuator_env.control.interface import EnvView, ScriptedPolicy
-from actuator_env.control.rollout import rollout
+from actuator_env.control.rollout import rollout, rollout_batch
 from actuator_env.envs.vector import ActuatorNetGoalVectorEnv, ActuatorNetVectorEnv
 from actuator_env.physics import kernel
 from actuator_env.transition import Rows, empty_state, transition
@@ -262,3 +262,16 @@ def test_a_non_finite_action_raises_and_leaves_the_episode_untouched() -> None:
         assert first[1] == second[1]
     info_keys = set(env.reset(seed=0)[1])
     assert info_keys == set(env.step(good)[4])  # reset and step report the same keys
+
+
+def test_rollout_batch_gives_each_row_the_single_env_episode() -> None:
+    layouts = [actuator_env.RandomScenarioGenerator()(np.random.default_rng(k)) for k in range(3)]
+    vec = ActuatorNetVectorEnv(3, max_episode_steps=60, scenario=layouts[0])
+    records = rollout_batch(vec, GreedyPusher(), seed=20, options={"scenarios": layouts})
+    for row, record in enumerate(records):
+        env = gym.make("ActuatorNet-v0", scenario=layouts[row], max_episode_steps=60)
+        single = rollout(env, GreedyPusher(), seed=20 + row)
+        np.testing.assert_array_equal(record.positions, single.positions)
+        np.testing.assert_array_equal(record.rewards, single.rewards)
+        assert (record.success, record.ending) == (single.success, single.ending)
+        assert record.infos[-1]["distance"] == single.infos[-1]["distance"]

@@ -38,6 +38,8 @@ class EnvView:
         positions: ``(B, 2)`` element positions [units].
         episode_starts: ``(B,)`` True where no step has been taken in the row's episode yet.
         held_time: ``(B,)`` time [time] the element has stayed within the goal tolerance so far.
+        active: ``(B,)`` rows that need an action (a batch rollout leaves finished rows out: policies
+            may return anything there and need not compute it).
     """
 
     params: EnvParams
@@ -46,6 +48,7 @@ class EnvView:
     positions: FloatArray
     episode_starts: BoolArray
     held_time: FloatArray
+    active: BoolArray
 
     @classmethod
     def of_rows(cls, rows: Rows) -> EnvView:
@@ -58,6 +61,7 @@ class EnvView:
             positions=rows.positions.copy(),
             episode_starts=rows.elapsed == 0,
             held_time=rows.held.astype(np.float64) * rows.params.dynamics.dt,
+            active=np.ones(rows.batch, dtype=bool),
         )
 
     @property
@@ -96,13 +100,14 @@ class ScriptedPolicy:
         raise NotImplementedError
 
     def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
-        """Actions ``(B, n)``: :meth:`amplitudes` of every row, as actions of the env's amplitude mode."""
-        rows = []
-        for row in range(view.batch):
+        """Actions ``(B, n)``: :meth:`amplitudes` of every active row (zeros elsewhere), as actions of the
+        env's amplitude mode."""
+        amplitudes = np.zeros((view.batch, view.params.num_actuators))
+        for row in np.flatnonzero(view.active):
             if view.episode_starts[row]:
-                self.start(view, row)
-            rows.append(self.amplitudes(view, row))
-        return to_actions(np.stack(rows), view.params.amplitude_mode)
+                self.start(view, int(row))
+            amplitudes[row] = self.amplitudes(view, int(row))
+        return to_actions(amplitudes, view.params.amplitude_mode)
 
     def predict(
         self,

@@ -1,11 +1,15 @@
-"""The one rollout runner: (env, policy, seed) -> :class:`EpisodeRecord`.
+"""The rollout runner: (env, policy, seed) -> :class:`EpisodeRecord`, for one env or a batch.
 
-The benchmark harness, the planner's ``plan`` and ``execute``, the figures, the failure counts, the
-PCS evaluation and the tests all run their episodes through :func:`rollout`.
+:func:`rollout` runs one episode in a single env; :func:`rollout_batch` runs the first episode of
+every row of a native vector env at once (one policy call and one transition per step for all rows).
+Both produce the same :class:`EpisodeRecord`. The benchmark harness, the planner's ``plan`` and
+``execute``, the figures, the failure counts, the PCS evaluation and the tests all run their episodes
+through them.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -115,3 +119,77 @@ def rollout(
         truncated=bool(truncated),
         ending=ending_of(last, bool(truncated)) if infos else "stopped",
     )
+
+
+def _row_info(info: dict[str, Any], row: int) -> dict[str, Any]:
+    """Row ``row`` of a vector env's info arrays as a single env's info (Gymnasium masks dropped)."""
+    single: dict[str, Any] = {}
+    for key, value in info.items():
+        if key.startswith("_") or key in ("final_obs", "final_info"):
+            continue
+        if isinstance(value, dict):
+            single[key] = {name: float(col[row]) for name, col in value.items() if not name.startswith("_")}
+        else:
+            item = value[row]
+            single[key] = item.copy() if isinstance(item, np.ndarray) else item.item()
+    return single
+
+
+def rollout_batch(
+    env: Any,
+    policy: Policy,
+    seed: int,
+    *,
+    options: dict[str, Any] | None = None,
+    max_steps: int | None = None,
+) -> list[EpisodeRecord]:
+    """The first episode of every row of a native vector env (``NEXT_STEP`` autoreset), all at once.
+
+    ``env.reset(seed=seed, options=options)`` seeds row ``i`` with ``seed + i``, so row ``i``'s record
+    equals :func:`rollout` in a single env reset with that seed. A row that has ended is left out of
+    the policy's view (``EnvView.active``) while the others go on; the runner stops when every row has
+    ended (or after ``max_steps``).
+    """
+    unwrapped: Any = env.unwrapped
+    observation, _ = env.reset(seed=seed, options=options)
+    count = unwrapped.num_envs
+    positions: list[list[NDArray[np.float64]]] = [[p] for p in unwrapped.positions]
+    actions: list[list[NDArray[np.float32]]] = [[] for _ in range(count)]
+    rewards: list[list[float]] = [[] for _ in range(count)]
+    infos: list[list[dict[str, Any]]] = [[] for _ in range(count)]
+    ended = np.zeros(count, dtype=bool)
+    last_terminated = np.zeros(count, dtype=bool)
+    last_truncated = np.zeros(count, dtype=bool)
+    steps = 0
+    while not ended.all() and (max_steps is None or steps < max_steps):
+        view = dataclasses.replace(unwrapped.policy_view(), active=~ended)
+        action = np.asarray(policy.act(observation, view), dtype=np.float32)
+        observation, reward, terminated, truncated, info = env.step(action)
+        steps += 1
+        now = unwrapped.positions
+        for row in np.flatnonzero(~ended):
+            positions[row].append(now[row])
+            actions[row].append(action[row])
+            rewards[row].append(float(reward[row]))
+            infos[row].append(_row_info(info, int(row)))
+        last_terminated |= terminated & ~ended
+        last_truncated |= truncated & ~ended
+        ended |= terminated | truncated
+    records = []
+    for row in range(count):
+        last = infos[row][-1] if infos[row] else {}
+        trunc = bool(last_truncated[row])
+        records.append(
+            EpisodeRecord(
+                seed=seed + row,
+                positions=np.asarray(positions[row]),
+                actions=np.asarray(actions[row], dtype=np.float32).reshape(len(actions[row]), -1),
+                rewards=np.asarray(rewards[row]),
+                infos=tuple(infos[row]),
+                success=bool(last.get("is_success", False)),
+                terminated=bool(last_terminated[row]),
+                truncated=trunc,
+                ending=ending_of(last, trunc) if infos[row] else "stopped",
+            )
+        )
+    return records

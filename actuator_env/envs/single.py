@@ -30,17 +30,19 @@ UNLISTED = ("self", "unknown")  # __init__ parameters that are not environment a
 ROW = np.zeros(1, dtype=np.int64)  # the single environment is row 0 of a batch of one
 
 
-def scenario_option(options: Mapping[str, Any] | None) -> ScenarioGenerator | None:
+def scenario_option(
+    options: Mapping[str, Any] | None, valid: tuple[str, ...] = RESET_OPTION_KEYS
+) -> ScenarioGenerator | None:
     """The scenario source that reset ``options`` ask for, or ``None`` to keep the current one.
 
     Raises:
-        ConfigError: an unknown option key.
+        ConfigError: an option key not in ``valid``.
     """
     if not options:
         return None
-    unknown = sorted(set(options) - set(RESET_OPTION_KEYS))
+    unknown = sorted(set(options) - set(valid))
     if unknown:
-        raise ConfigError(f"reset options: unknown key(s) {unknown}; valid keys are {list(RESET_OPTION_KEYS)}")
+        raise ConfigError(f"reset options: unknown key(s) {unknown}; valid keys are {list(valid)}")
     return resolve_scenario(options["scenario"]) if "scenario" in options else None
 
 

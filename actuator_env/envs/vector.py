@@ -32,12 +32,13 @@ from actuator_env.envs.single import reject_unknown, scenario_option
 from actuator_env.errors import ConfigError
 from actuator_env.params import EnvParams, make_params
 from actuator_env.physics import kernel
-from actuator_env.scenarios.generators import ScenarioGenerator
+from actuator_env.scenarios.generators import ScenarioGenerator, resolve_scenario
 from actuator_env.scenarios.scenario import Scenario
 from actuator_env.transition import Rows
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
+VECTOR_RESET_OPTIONS = ("scenario", "scenarios")
 AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
 # make_params arguments a vector env accepts (render_mode is refused: render single envs).
 ENV_ARGUMENTS = (
@@ -152,7 +153,8 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
     ) -> tuple[Any, dict[str, Any]]:
         """Reset every sub-environment; an int seed gives sub-environment ``i`` the seed ``seed + i``.
 
-        ``options={"scenario": ...}`` replaces every sub-environment's scenario source.
+        ``options={"scenario": ...}`` replaces every sub-environment's scenario source;
+        ``options={"scenarios": [...]}`` gives each its own (one per row, same forms).
         """
         seeds: list[int | None]
         if seed is None:
@@ -163,9 +165,16 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise ConfigError(f"reset: seed must be an int or a list of {self.num_envs} seeds, got {len(seeds)}")
-        source = scenario_option(options)
+        source = scenario_option(options, VECTOR_RESET_OPTIONS)
+        per_row = (options or {}).get("scenarios")
         if source is not None:
             self._sources = [source] * self.num_envs
+        if per_row is not None:
+            if isinstance(per_row, str | bytes) or len(per_row) != self.num_envs:
+                raise ConfigError(
+                    f"reset: options['scenarios'] must hold one scenario source per row ({self.num_envs})"
+                )
+            self._sources = [resolve_scenario(item) for item in per_row]
         for i, s in enumerate(seeds):
             if s is not None:
                 self._generators[i] = seeding.np_random(s)[0]
