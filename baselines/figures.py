@@ -10,6 +10,10 @@ Usage::
 - ``paper_pcs.png`` (paper Figs. 5-6): the paper preset with its triangulation, the triangles the
   obstacle blocks, the capture regions of the incenters along the path, and the noise-free PCS
   trajectory with its Push / Cage / Squeeze / final steps labelled.
+- ``holdability.png``: the paper layout's holdability map — where non-negative amplitudes of all
+  eight actuators make a point a strict minimum, and how fast it restores the element (the LP of
+  :func:`actuator_env.physics.holdability.holdability`) — beside the points a single triangle's
+  three-actuator cage can hold.
 """
 
 from __future__ import annotations
@@ -25,11 +29,13 @@ from actuator_env.cli import HelpFormatter
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.colors import LogNorm
 from numpy.typing import NDArray
 
 from actuator_env import DynamicsParams, paper_scenario
 from actuator_env.control.rollout import rollout
 from actuator_env.envs.single import ActuatorNetEnv
+from actuator_env.physics.holdability import holdability_map
 from actuator_env.render.matplotlib_view import draw_scenario
 from baselines.amplitudes import cage_amplitudes, minimum_margin
 from baselines.capture import CaptureMap
@@ -42,6 +48,7 @@ REGION_TRIANGLES = (
     np.array([[5.0, 30.0], [95.0, 20.0], [60.0, 55.0]]),  # thin
 )
 GOAL_COLOURS = ("tab:red", "tab:blue", "tab:orange", "tab:purple")
+HOLD_MAP_SPACING = 1.5  # [units]
 FIGURE_STEPS = 2_000  # budget of the noise-free run drawn
 STEP_LETTERS = {"push": "P", "cage": "C", "squeeze": "S", "final": "F", "hold": "H"}
 
@@ -127,6 +134,38 @@ def paper_figure(path: Path, dynamics: DynamicsParams) -> None:
     plt.close(fig)
 
 
+def holdability_figure(path: Path, strength: float, spacing: float = HOLD_MAP_SPACING) -> None:
+    """The paper layout's holdability map: the largest minimum rate non-negative amplitudes of all
+    eight actuators give each point (white: no minimum), beside the points a single triangle's
+    three-actuator cage can hold (lambda_min(M) > 1/4)."""
+    scenario = paper_scenario()
+    xs, ys, rates = holdability_map(scenario.actuators, strength, scenario.bounds, spacing)
+    tri = Triangulation.of(scenario)
+    grid = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
+    triangle = tri.find(grid)
+    three = np.zeros(grid.shape[0], dtype=bool)
+    for t in range(tri.num_triangles):
+        inside = triangle == t
+        if inside.any():
+            three[inside] = minimum_margin(tri.corners[t], grid[inside]) > 0.0
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5))
+    shown = np.ma.masked_less_equal(rates, 0.0)
+    image = axes[0].pcolormesh(xs, ys, shown, cmap="viridis", norm=LogNorm(vmin=1e-4, vmax=shown.max()), shading="auto")
+    fig.colorbar(image, ax=axes[0], label="largest minimum rate [1/time]")
+    held = float((rates > 0).mean())
+    axes[0].set_title(f"all 8 actuators (LP): {held:.0%} of the grid holdable", fontsize=9)
+    axes[1].pcolormesh(xs, ys, three.reshape(ys.size, xs.size), cmap="Greys", vmin=0, vmax=1.5, shading="auto")
+    axes[1].set_title(f"one triangle's three actuators: {three.mean():.0%} of the grid", fontsize=9)
+    for ax in axes:
+        for t in range(tri.num_triangles):
+            _outline(ax, tri.corners[t], color="0.6", lw=0.6)
+        draw_scenario(ax, scenario, ticks=True)
+    fig.suptitle(f"Where the paper layout can hold the element (grid spacing {spacing:g} units)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Write both figures."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
@@ -136,7 +175,8 @@ def main(argv: list[str] | None = None) -> None:
     dynamics = DynamicsParams()
     regions_figure(args.out / "regions.png", dynamics.strength)
     paper_figure(args.out / "paper_pcs.png", dynamics)
-    print(f"wrote {args.out / 'regions.png'} and {args.out / 'paper_pcs.png'}")
+    holdability_figure(args.out / "holdability.png", dynamics.strength)
+    print(f"wrote {args.out / 'regions.png'}, {args.out / 'paper_pcs.png'} and {args.out / 'holdability.png'}")
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from actuator_env.actions import to_actions
 from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.physics.dynamics import integrate
 
@@ -41,31 +42,43 @@ class AllOffPolicy(ScriptedPolicy):
 
 
 class GreedyPusher(ScriptedPolicy):
-    """One actuator at a time, chosen by a one-step noise-free look-ahead of the path distance."""
+    """One actuator at a time, chosen by a one-step noise-free look-ahead of the path distance.
 
-    def amplitudes(self, view: EnvView, row: int) -> FloatArray:
-        """The best single actuator at amplitude 1, or all off when none brings the element closer."""
-        scenario, path = view.scenarios[row], view.paths[row]
-        position = view.positions[row]
-        n = scenario.num_actuators
-        starts, ends = path.edges
+    For a batch, every active row's ``n`` candidate pushes are simulated in one integration call.
+    """
 
-        def tile(array: FloatArray) -> FloatArray:
-            return np.repeat(np.asarray(array, dtype=np.float64)[None], n, axis=0)
-
-        result = integrate(
-            tile(position),
-            tile(scenario.actuators),
-            np.eye(n),
-            view.params.dynamics,
-            tile(np.asarray(scenario.bounds)),
-            tile(starts),
-            tile(ends),
-        )  # row i: only actuator i on, at full amplitude
-        failed = result.collided | result.exited | result.hit_actuator
-        distance = np.where(failed, np.inf, path(result.positions))
-        best = int(np.argmin(distance))
-        amplitudes = np.zeros(n)
-        if distance[best] < path(position[None])[0]:
-            amplitudes[best] = 1.0
-        return amplitudes
+    def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
+        """Actions ``(B, n)``: each active row's best single actuator at amplitude 1 (or all off)."""
+        rows = np.flatnonzero(view.active)
+        n = view.params.num_actuators
+        amplitudes = np.zeros((view.batch, n))
+        if rows.size:
+            edges = max(view.paths[r].edges[0].shape[0] for r in rows)
+            starts = np.zeros((rows.size * n, edges, 2))
+            ends = np.zeros((rows.size * n, edges, 2))
+            mask = np.zeros((rows.size * n, edges), dtype=bool)
+            for k, r in enumerate(rows):
+                e_start, e_end = view.paths[r].edges
+                block = slice(k * n, (k + 1) * n)
+                starts[block, : e_start.shape[0]] = e_start
+                ends[block, : e_end.shape[0]] = e_end
+                mask[block, : e_start.shape[0]] = True
+            result = integrate(
+                np.repeat(view.positions[rows], n, axis=0),
+                np.repeat(np.stack([view.scenarios[r].actuators for r in rows]), n, axis=0),
+                np.tile(np.eye(n), (rows.size, 1)),  # candidate i of a row: only actuator i, at 1
+                view.params.dynamics,
+                np.repeat(np.array([view.scenarios[r].bounds for r in rows], dtype=np.float64), n, axis=0),
+                starts,
+                ends,
+                mask,
+            )
+            failed = (result.collided | result.exited | result.hit_actuator).reshape(rows.size, n)
+            ends_at = result.positions.reshape(rows.size, n, 2)
+            for k, r in enumerate(rows):
+                path = view.paths[r]
+                distance = np.where(failed[k], np.inf, path(ends_at[k]))
+                best = int(np.argmin(distance))
+                if distance[best] < path(view.positions[r][None])[0]:
+                    amplitudes[r, best] = 1.0
+        return to_actions(amplitudes, view.params.amplitude_mode)

@@ -432,6 +432,7 @@ class PCSController:
         start = int(tri.find(x[None])[0])
         corridors: list[set[int]] = [{start} for _ in range(count)]
         best: list[_PushTrial | None] = [None] * count
+        paths: dict[int, list[int] | None] = {}  # triangle path to the goal, per landing triangle
         running = np.ones(count, dtype=bool)
         for steps in range(1, self.settings.search_steps + 1):
             result = integrate(
@@ -442,20 +443,27 @@ class PCSController:
             pos = result.positions
             here_all = tri.find(pos)
             running &= ~(result.collided | result.exited | result.hit_actuator) & (here_all >= 0)
-            for c in np.flatnonzero(running):
+            live = np.flatnonzero(running)
+            depths = np.zeros(count)
+            for t in np.unique(here_all[live]):  # one capture-map lookup per triangle reached
+                if not tri.blocked[t] and t != exclude:
+                    rows = live[here_all[live] == t]
+                    depths[rows] = self.capture_map(int(t)).depth_at(pos[rows])
+            for c in live:
                 here = int(here_all[c])
                 corridors[c].add(here)
                 if tri.blocked[here] or here == exclude:
                     continue
-                depth = self.capture_depth(pos[c], here)
                 trial = best[c]
-                if trial is not None and depth < trial.depth:
+                if trial is not None and depths[c] < trial.depth:
                     running[c] = False  # past the deepest point
                     continue
-                if depth >= self.settings.capture_margin:
-                    path = self._path_from(here)
+                if depths[c] >= self.settings.capture_margin:
+                    if here not in paths:
+                        paths[here] = self._path_from(here)
+                    path = paths[here]
                     if path is not None:
-                        best[c] = _PushTrial(depth, steps, path, frozenset(corridors[c]))
+                        best[c] = _PushTrial(float(depths[c]), steps, list(path), frozenset(corridors[c]))
             if not running.any():
                 break
         return best

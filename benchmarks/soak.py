@@ -1,4 +1,4 @@
-"""Soak run: many random steps on random scenarios; reports speed, substeps, non-finite values, memory.
+"""Soak run: many random steps on random scenarios; reports speed, field evaluations, non-finite values, memory.
 
 Usage::
 
@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(args.seed)
     steps = episodes = bad = max_substeps = truncated = 0
     started = time.perf_counter()
-    print(f"{'steps':>9} {'steps/s':>8} {'episodes':>8} {'max substeps':>12} {'non-finite':>10} {'RSS MB':>7}")
+    print(f"{'steps':>9} {'steps/s':>8} {'episodes':>8} {'max evals':>12} {'non-finite':>10} {'RSS MB':>7}")
     while steps < args.steps:
         generator = RandomScenarioGenerator(
             num_actuators=int(rng.integers(3, 11)), num_obstacles=int(rng.integers(0, 3)), min_spacing=12.0,
@@ -65,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
             action = rng.uniform(-1.5, 1.5, size=scenario.num_actuators).astype(np.float32)
             obs, reward, terminated, _, info = env.step(action)
             steps += 1
-            max_substeps = max(max_substeps, int(info["substeps"]))
+            max_substeps = max(max_substeps, int(info["field_evaluations"]))
             truncated += bool(info["integration_truncated"])
             if not (np.all(np.isfinite(obs)) and np.isfinite(reward) and np.all(np.isfinite(env.position))):
                 if bad == 0:
@@ -78,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
                 )
             if terminated or steps >= args.steps:
                 break
-    print(f"done: {steps} steps, {episodes} episodes, largest substep count {max_substeps}, "
+    print(f"done: {steps} steps, {episodes} episodes, largest field-evaluation count of a step {max_substeps}, "
           f"{truncated} steps ran out of substeps, {bad} non-finite values")  # fmt: skip
     return 1 if bad else 0
 

@@ -21,17 +21,10 @@ from actuator_env import ConfigError, paper_scenario
 from actuator_env.control.interface import EnvView
 from baselines.pcs import PCSPolicy
 from training.config import Algo, Hyperparams, load_hyperparams
-from training.evaluation import (
-    Case,
-    Episode,
-    family_table,
-    markdown_table,
-    run_episode,
-    run_episode_reporting_errors,
-    summarize,
-)
+from training.evaluation import Episode, run_cases, run_episode, summarize, task_table
 from training.model_files import ALGORITHMS
 from training.policies import make_policy
+from training.suite import Case
 from training.train import Args, parse_args, train
 
 
@@ -100,8 +93,13 @@ def test_bad_arguments_are_refused() -> None:
         parse_args(["--algo", "ppo", "--her"])
 
 
+def _case(family: str = "paper", index: int = 0, seed: int = 5, task: str = "reach", **changes: Any) -> Case:
+    scenario = paper_scenario().replace(**changes) if changes else paper_scenario()
+    return Case(family, task, index, scenario, seed, goal_rate=0.0)  # type: ignore[arg-type]
+
+
 def test_harness_metrics_match_a_hand_run_episode() -> None:
-    case = Case("paper", 0, paper_scenario(), seed=5)
+    case = _case()
     episode = run_episode("pcs", lambda env: make_policy("pcs", env), case, noise=1.0)
     # The same episode by hand.
     env = gym.make("ActuatorNet-v0", scenario=case.scenario, noise=1.0, max_episode_steps=400)
@@ -123,15 +121,33 @@ def test_harness_metrics_match_a_hand_run_episode() -> None:
     assert episode.path_length == pytest.approx(np.linalg.norm(np.diff(track, axis=0), axis=1).sum())
     assert episode.final_distance == pytest.approx(info["distance"])
 
-    rows = summarize([episode, run_episode("all-off", lambda env: make_policy("all-off", env), case, noise=1.0)])
-    by_policy = {r["policy"]: r for r in rows}
-    assert set(by_policy) == {"pcs", "all-off"}
-    assert by_policy["all-off"]["success_rate"] == 0.0
-    assert by_policy["all-off"]["energy"] == 0.0
-    assert by_policy["pcs"]["success_rate"] == float(episode.success)
-    table = markdown_table(rows)
-    for column in ("success (95% CI)", "time to goal", "path length", "energy", "collision", "exit", "final distance"):
-        assert column in table
+
+def test_a_batch_of_cases_gives_each_case_its_single_env_episode() -> None:
+    cases = [_case(index=k, seed=10 + k, start=np.array([15.0 + 2 * k, 85.0])) for k in range(3)]
+    batch = run_cases("greedy", lambda env: make_policy("greedy", env), cases, noise=1.0)
+    for case, episode in zip(cases, batch, strict=True):
+        single = run_episode("greedy", lambda env: make_policy("greedy", env), case, noise=1.0)
+        assert episode == single
+
+
+def test_summary_counts_seeds_as_the_unit_and_the_table_shows_both_intervals() -> None:
+    base = dataclasses.asdict(Episode.crashed("ppo", "s0", _case(), 1.0, RuntimeError("x")))
+    base.update(error="", ending="success")
+    episodes = [
+        Episode(**{**base, "variant": f"s{seed}", "index": index, "success": (seed + index) % 3 != 0})
+        for seed in range(3)
+        for index in range(4)
+    ]
+    (row,) = summarize(episodes)
+    assert row["seeds"] == 3
+    assert row["cases"] == 4
+    assert row["per_seed"] == [0.5, 0.75, 0.75]
+    assert row["success_rate"] == pytest.approx(2 / 3)
+    assert row["seed_ci_low"] <= row["success_rate"] <= row["seed_ci_high"]
+    table = task_table([row], "reach").splitlines()
+    assert table[0] == "| policy | paper, noise 1 |"
+    assert table[2].startswith("| ppo | 67% [")
+    assert table[2].count("(") == 1  # the seed-level interval, for a policy with several seeds
 
 
 def _ignore_sigint() -> None:
@@ -214,38 +230,17 @@ class _Exploding:
         self.calls += 1
         if self.calls == 3:
             raise RuntimeError("policy exploded")
-        return np.zeros((1, 8), dtype=np.float32)
+        return np.zeros((view.batch, 8), dtype=np.float32)
 
 
-def test_a_crashing_evaluation_episode_is_reported_not_swallowed() -> None:
-    case = Case("paper", 0, paper_scenario(), seed=0)
-    episode = run_episode_reporting_errors("bad", lambda env: _Exploding(), case, noise=1.0)
-    assert episode.error == "RuntimeError: policy exploded"
-    assert not episode.success
-    good = run_episode_reporting_errors("bad", lambda env: make_policy("all-off", env), case, noise=1.0)
-    rows = summarize([episode, good])
-    assert rows[0]["errors"] == 1
-    assert rows[0]["success_rate"] == 0.0
-    assert rows[0]["final_distance"] == good.final_distance  # the crashed episode has no final distance
-    assert "| bad | 1 | 2 (1 crashed) |" in markdown_table(rows)
-
-
-def test_summary_by_family_splits_the_cases() -> None:
-    paper = Case("paper", 0, paper_scenario(), seed=0)
-    other = Case("random", 0, paper_scenario().replace(start=np.array([20.0, 80.0])), seed=1)
-    episodes = [
-        run_episode_reporting_errors("greedy", lambda env: make_policy("greedy", env), case, noise=0.0)
-        for case in (paper, other)
-    ]
-    rows = summarize(episodes, by_family=True)
-    assert sorted((r["family"], r["episodes"]) for r in rows) == [("paper", 1), ("random", 1)]
-    pooled = summarize(episodes)
-    assert pooled[0]["family"] == "all"
-    assert pooled[0]["success_rate"] == np.mean([e.success for e in episodes])
-    table = family_table(rows).splitlines()
-    assert table[0] == "| policy | paper, noise 0 | random, noise 0 |"
-    expected = [f"{float(e.success):.0%}" for e in episodes]
-    assert table[2].startswith(f"| greedy | {expected[0]} (")
+def test_a_crashing_evaluation_is_reported_not_swallowed() -> None:
+    cases = [_case(index=k, seed=k) for k in range(2)]
+    episodes = run_cases("bad", lambda env: _Exploding(), cases, noise=1.0)
+    assert [e.error for e in episodes] == ["RuntimeError: policy exploded"] * 2
+    assert not any(e.success for e in episodes)
+    (row,) = summarize(episodes)
+    assert row["errors"] == 2
+    assert "(2 crashed)" in task_table([row], "reach")
 
 
 def test_ship_copies_models_and_writes_a_reproducible_manifest(tmp_path: Path) -> None:
@@ -272,16 +267,34 @@ def test_ship_copies_models_and_writes_a_reproducible_manifest(tmp_path: Path) -
     assert entry["timesteps"] == 1024
 
 
-@pytest.mark.parametrize(("scenarios", "policies"), [(1, 1), (2, 1), (1, 3), (2, 3)])
-def test_trajectory_grid_for_any_number_of_scenarios_and_policies(
-    scenarios: int, policies: int, tmp_path: Path
+@pytest.mark.parametrize(("families", "noises"), [(1, 1), (2, 1), (1, 3), (2, 3)])
+def test_figures_and_report_for_any_number_of_families_and_noise_levels(
+    families: int, noises: int, tmp_path: Path
 ) -> None:
-    from training.plots import trajectories
+    from training.plots import success_grid, trajectory_grid
+    from training.report import write_report
 
-    track = ([[15.0, 85.0], [20.0, 80.0]], True)
-    tracks = {f"p{k}": [track] * scenarios for k in range(policies)}
-    trajectories([paper_scenario()] * scenarios, tracks, tmp_path / "grid.png")
-    assert (tmp_path / "grid.png").stat().st_size > 0
+    names = ("paper", "random")[:families]
+    suite = [_case(family=name, index=0, seed=k) for k, name in enumerate(names)]
+    episodes = [
+        dataclasses.replace(
+            Episode.crashed(policy, "", case, float(noise), RuntimeError("x")),
+            error="", ending="success", success=policy == "pcs", trajectory=[[15.0, 85.0], [20.0, 80.0]],
+        )
+        for policy in ("pcs", "greedy")
+        for case in suite
+        for noise in range(noises)
+    ]  # fmt: skip
+    rows = summarize(episodes)
+    success_grid(rows, tmp_path / "success.png")
+    trajectory_grid(suite, episodes, ["pcs", "greedy"], "reach", tmp_path / "tracks.png")
+    figures = {"success": tmp_path / "success.png", "trajectories_reach": tmp_path / "tracks.png"}
+    write_report(tmp_path / "report.md", "a test", rows, suite, episodes, figures, [])
+    report = (tmp_path / "report.md").read_text(encoding="utf-8")
+    assert "## Success: reach" in report
+    assert "![success against noise](success.png)" in report
+    assert "| pcs | 100% [100%-100%]" in report
+    assert (tmp_path / "tracks.png").stat().st_size > 0
 
 
 def test_training_curves_group_runs_by_algorithm(tmp_path: Path) -> None:
@@ -307,12 +320,11 @@ def test_training_curves_group_runs_by_algorithm(tmp_path: Path) -> None:
 def test_failure_modes_classify_each_ending() -> None:
     from training.failures import ending
 
-    case = Case("paper", 0, paper_scenario(), seed=0)
-    base = dataclasses.asdict(Episode.crashed("x", case, 1.0, RuntimeError("e")))
+    base = dataclasses.asdict(Episode.crashed("x", "", _case(), 1.0, RuntimeError("e")))
     for flags, expected in [
-        ({"success": True}, "success"),
-        ({"collision": True}, "collision"),
-        ({"exited": True}, "exit"),
-        ({}, "time limit"),
+        ({"ending": "success"}, "success"),
+        ({"ending": "hit_actuator"}, "collision"),
+        ({"ending": "exit"}, "exit"),
+        ({"ending": "time_limit"}, "time limit"),
     ]:
         assert ending(Episode(**{**base, **flags})) == expected

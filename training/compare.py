@@ -1,21 +1,26 @@
-"""The main job: PCS, the heuristic baselines and the shipped agents on the held-out suite.
+"""The main job: PCS, the heuristic baselines and the shipped agents on the benchmark suite.
 
 Usage::
 
-    python -m training.compare                      # default suite, writes results/
-    python -m training.compare --episodes 20 --noise 0 0.5 1 2 --jobs 2
+    python -m training.compare                  # the default suite (50 cases per family and task)
+    python -m training.compare --quick          # a small suite (smoke test)
+    python -m training.compare --cases 20 --noise 0 1 --tasks hold --policies pcs greedy
 
-Prints a markdown table (success with a 95% Wilson interval, time to goal on successes, path length,
-energy, collision and exit rates, final distance) per policy and noise level, and writes
-``results/summary.csv``, ``results/summary.json``, ``results/episodes.json``,
-``results/success_vs_noise.png`` and ``results/trajectories.png``. Learned agents pool the episodes
-of all their training seeds; ``seed_spread`` is the standard deviation of their per-seed success.
+Both tasks (reach: touch the goal; hold: stay within the tolerance for 200 time units) on four
+families (the paper preset, the paper layout with random start/goal, random 8-actuator layouts,
+random 20-actuator layouts with three obstacles) at noise 0, 1 and 2. The training seed is the unit:
+each learned algorithm's seeds are its runs (a scripted policy is one), and every cell reports the
+mean success with its case-level 95% interval [in brackets] and, for several seeds, the seed-level
+stratified-bootstrap interval (in parentheses). Writes ``results/report.md`` (tables and figures),
+``results/summary.json`` and ``.csv``, ``results/episodes.json``, ``results/cases.json``,
+``results/success_vs_noise.png`` and ``results/trajectories_<task>.png``.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import io
 import json
 import os
 import time
@@ -23,31 +28,28 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from tqdm import tqdm
 
 from actuator_env.cli import HelpFormatter
-from training.evaluation import (
-    Case,
-    Episode,
-    default_suite,
-    family_table,
-    markdown_table,
-    run_episode_reporting_errors,
-    summarize,
-)
-from training.plots import success_vs_noise, trajectories
+from actuator_env.envs.vector import ActuatorNetVectorEnv
+from actuator_env.errors import ModelFileError
+from actuator_env.params import TASKS
+from training.atomic import atomic_write_text
+from training.evaluation import Episode, episode_record, run_cases, summarize, task_table
+from training.plots import success_grid, trajectory_grid
 from training.policies import SCRIPTED, AgentEntry, load_manifest, make_policy
+from training.report import write_report
+from training.suite import FAMILIES, Case, build_suite
 
-Job = tuple[str, AgentEntry | None, Case, float]
+DEFAULT_CASES = 50
+QUICK_CASES = 3
+Job = tuple[str, AgentEntry | None, tuple[Case, ...], float]
 
 
-def _run(job: Job) -> tuple[str, Episode]:
-    name, agent, case, noise = job
+def _run(job: Job) -> list[Episode]:
+    name, agent, cases, noise = job
     variant = "" if agent is None else f"s{agent.seed}"
-    # A crash comes back as a failed episode carrying its error: listed at the end, and the exit status
-    # says so.
-    return variant, run_episode_reporting_errors(name, lambda env: make_policy(name, env, agent), case, noise)
+    return run_cases(name, lambda env: make_policy(name, env, agent), cases, noise, variant)
 
 
 def _init_worker() -> None:
@@ -56,104 +58,108 @@ def _init_worker() -> None:
     torch.set_num_threads(1)  # one process per core; torch's own threads would oversubscribe
 
 
+def _fits(agent: AgentEntry, cases: tuple[Case, ...]) -> bool:
+    """Whether ``agent`` was trained for these cases' spaces (actuator count, obstacle slots)."""
+    from training.model_files import load_agent  # torch only for learned agents
+
+    probe = ActuatorNetVectorEnv(
+        1, scenario=cases[0].scenario, max_obstacles=max(len(c.scenario.obstacles) for c in cases)
+    )
+    try:
+        load_agent(agent.algo, agent.file, probe)
+    except ModelFileError as error:
+        if "was trained with" in str(error):
+            return False
+        raise
+    return True
+
+
 def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     """Run the comparison; returns the summary rows."""
+    agents_all = load_manifest()
+    known = list(SCRIPTED) + list(dict.fromkeys(a.algo for a in agents_all))
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
-    parser.add_argument("--episodes", type=int, default=8, help="cases per scenario family")
+    parser.add_argument("--cases", type=int, default=DEFAULT_CASES, help="cases per family and task")
+    parser.add_argument("--quick", action="store_true", help=f"{QUICK_CASES} cases per family and task")
     parser.add_argument("--noise", type=float, nargs="+", default=[0.0, 1.0, 2.0], help="noise levels")
-    parser.add_argument("--policies", nargs="+", default=None, help="subset of policies (default: all)")
+    parser.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS), help="tasks")
+    parser.add_argument("--families", nargs="+", choices=FAMILIES, default=list(FAMILIES), help="scenario families")
+    parser.add_argument("--policies", nargs="+", choices=known, default=known, metavar="POLICY",
+                        help=f"policies to compare, of {known}")  # fmt: skip
     parser.add_argument("--agents", type=Path, default=None, help="folder with manifest.json (default: agents/)")
     parser.add_argument("--out", type=Path, default=Path("results"), help="output folder")
     parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), help="worker processes")
     args = parser.parse_args(argv)
-
-    agents = load_manifest(args.agents) if args.agents else load_manifest()
-    names = list(SCRIPTED) + list(dict.fromkeys(a.algo for a in agents))
-    if args.policies:
-        unknown = sorted(set(args.policies) - set(names))
-        if unknown:
-            parser.error(f"unknown policies {unknown}; known: {names}")
-        names = [n for n in names if n in args.policies]
-    suite = default_suite(args.episodes)
-    jobs: list[Job] = []
-    for name in names:
-        variants: list[AgentEntry | None] = [a for a in agents if a.algo == name] or [None]
-        jobs += [(name, agent, case, noise) for agent in variants for case in suite for noise in args.noise]
+    agents = load_manifest(args.agents) if args.agents else agents_all
+    cases_per_family = QUICK_CASES if args.quick else args.cases
 
     started = time.perf_counter()
-    results: list[tuple[str, Episode]] = []
-    context = get_context("spawn")
-    with context.Pool(args.jobs, initializer=_init_worker) as pool:
-        for item in tqdm(pool.imap_unordered(_run, jobs, chunksize=4), total=len(jobs), desc="episodes"):
-            results.append(item)
+    suite = build_suite(cases_per_family, tasks=args.tasks, families=args.families)
+    groups: dict[tuple[str, str], tuple[Case, ...]] = {}
+    for case in suite:
+        groups.setdefault((case.family, case.task), ())
+        groups[(case.family, case.task)] += (case,)
+    jobs: list[Job] = []
+    skipped: list[str] = []
+    for name in args.policies:
+        variants: list[AgentEntry | None] = [a for a in agents if a.algo == name] or [None]
+        for cases in groups.values():
+            for agent in variants:
+                if agent is not None and not _fits(agent, cases):
+                    skipped.append(f"{name} s{agent.seed} on {cases[0].family} ({cases[0].task})")
+                    continue
+                jobs += [(name, agent, cases, noise) for noise in args.noise]
+
+    episodes: list[Episode] = []
+    with get_context("spawn").Pool(args.jobs, initializer=_init_worker) as pool:
+        for batch in tqdm(pool.imap_unordered(_run, jobs), total=len(jobs), desc="batches"):
+            episodes += batch
     elapsed = time.perf_counter() - started
 
-    episodes = [ep for _, ep in results]
-    rows = summarize(episodes)
-    for row in rows:
-        per_seed: dict[str, list[bool]] = {}
-        for variant, ep in results:
-            if ep.policy == row["policy"] and ep.noise == row["noise"] and variant:
-                per_seed.setdefault(variant, []).append(ep.success)
-        rates = [float(np.mean(v)) for v in per_seed.values()]
-        row["seeds"] = len(rates) if rates else 0
-        row["seed_spread"] = float(np.std(rates)) if len(rates) > 1 else float("nan")
-    rows.sort(key=lambda r: (names.index(r["policy"]), r["noise"]))
-
-    args.out.mkdir(parents=True, exist_ok=True)
-    with (args.out / "summary.csv").open("w", newline="", encoding="utf-8") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    (args.out / "summary.json").write_text(json.dumps(rows, indent=2) + "\n", encoding="utf-8")
-    (args.out / "by_family.json").write_text(
-        json.dumps(summarize(episodes, by_family=True), indent=2) + "\n", encoding="utf-8"
+    order = {name: k for k, name in enumerate(args.policies)}
+    rows = sorted(summarize(episodes), key=lambda r: (order[r["policy"]], r["task"], r["family"], r["noise"]))
+    _write(args.out, rows, episodes, suite)
+    figures = {"success": args.out / "success_vs_noise.png"}
+    success_grid(rows, figures["success"])
+    for task in args.tasks:
+        figures[f"trajectories_{task}"] = args.out / f"trajectories_{task}.png"
+        trajectory_grid(suite, episodes, list(args.policies), task, figures[f"trajectories_{task}"])
+    header = (
+        f"{len(suite)} cases ({cases_per_family} per family and task; families {', '.join(args.families)}), "
+        f"noise levels {args.noise}, {len(episodes)} episodes in {elapsed:.0f} s on {args.jobs} processes"
     )
-    (args.out / "episodes.json").write_text(json.dumps([vars(e) for e in episodes]) + "\n", encoding="utf-8")
+    write_report(args.out / "report.md", header, rows, suite, episodes, figures, skipped)
+
+    print(f"\nActuatorNet comparison: {header}")
+    for task in args.tasks:
+        print(f"\n## {task}\n\n" + task_table(rows, task))
+    for note in skipped:
+        print(f"not run (trained for other spaces): {note}")
     crashed = [e for e in episodes if e.error]
-    for e in crashed:
-        print(f"CRASHED: {e.policy} on {e.family} case {e.index} at noise {e.noise:g}: {e.error}")
-    success_vs_noise(rows, args.out / "success_vs_noise.png")
-    _plot_trajectories(suite, episodes, names, args)
-
-    families = sorted({c.family for c in suite})
-    print(
-        f"\nActuatorNet comparison: {len(suite)} cases ({', '.join(families)}; {args.episodes} each), "
-        f"noise levels {args.noise}, {len(jobs)} episodes in {elapsed:.0f} s"
-    )
-    print(markdown_table(rows))
-    by_family = summarize(episodes, by_family=True)
-    by_family.sort(key=lambda r: (names.index(r["policy"]), r["family"], r["noise"]))
-    print("\nSuccess by scenario family:\n")
-    print(family_table(by_family))
-    learned = [r for r in rows if r["seeds"]]
-    for r in learned:
-        print(
-            f"  {r['policy']} at noise {r['noise']:g}: {r['seeds']} seeds, per-seed success std {r['seed_spread']:.2f}"
-        )
-    print(
-        f"\nwrote {args.out}/summary.csv, summary.json, by_family.json, episodes.json, success_vs_noise.png, "
-        "trajectories.png"
-    )
+    for e in crashed[:20]:
+        print(f"CRASHED: {e.policy} {e.variant} on {e.family}/{e.task} case {e.index} at noise {e.noise:g}: {e.error}")
+    print(f"\nwrote {args.out}/report.md, summary.json, summary.csv, episodes.json, cases.json and the figures")
     if crashed:
         raise SystemExit(f"{len(crashed)} of {len(episodes)} episodes crashed (counted as failures; listed above)")
     return rows
 
 
-def _plot_trajectories(suite: list[Case], episodes: list[Episode], names: list[str], args: argparse.Namespace) -> None:
-    noise = 1.0 if 1.0 in args.noise else args.noise[0]
-    shown = [suite[0], suite[len(suite) // 2]] if len(suite) > 1 else suite
-    tracks: dict[str, list[tuple[list[list[float]], bool]]] = {}
-    for name in names:
-        tracks[name] = []
-        for case in shown:
-            match = next(
-                e
-                for e in episodes
-                if e.policy == name and e.family == case.family and e.index == case.index and e.noise == noise
-            )
-            tracks[name].append((match.trajectory, match.success))
-    trajectories([c.scenario for c in shown], tracks, args.out / "trajectories.png")
+def _write(out: Path, rows: list[dict[str, Any]], episodes: list[Episode], suite: list[Case]) -> None:
+    """The machine-readable results, each file written atomically."""
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "summary.json", json.dumps(rows, indent=2) + "\n")
+    table = io.StringIO()
+    writer = csv.DictWriter(table, fieldnames=[k for k in rows[0] if k != "per_seed"], extrasaction="ignore")
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write_text(out / "summary.csv", table.getvalue())
+    atomic_write_text(out / "episodes.json", json.dumps([episode_record(e) for e in episodes]) + "\n")
+    cases = [
+        {"family": c.family, "task": c.task, "index": c.index, "seed": c.seed, "goal_rate": c.goal_rate,
+         "scenario": c.scenario.to_dict()}
+        for c in suite
+    ]  # fmt: skip
+    atomic_write_text(out / "cases.json", json.dumps(cases) + "\n")
 
 
 if __name__ == "__main__":

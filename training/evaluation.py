@@ -1,7 +1,9 @@
-"""The held-out evaluation suite, the episode runner and the metrics of the comparison harness.
+"""Episodes of the comparison: run a policy on suite cases, record them, summarize with seed-level intervals.
 
 Every policy, scripted or learned, is evaluated through the same policy boundary
-(:mod:`actuator_env.control.interface`) and the one rollout runner, on the same seeded cases.
+(:mod:`actuator_env.control.interface`) and the rollout runner: :func:`run_cases` runs the cases of
+one (family, task) at one noise level as the rows of one vector env; :func:`run_episode` runs one
+case in a single env (the same episode as its row, tested).
 """
 
 from __future__ import annotations
@@ -14,40 +16,14 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from actuator_env import MAX_EPISODE_STEPS, RandomScenarioGenerator, Scenario
-from actuator_env.control.rollout import rollout
-from actuator_env.scenarios.generators import RandomEndpointsGenerator, paper_scenario
-from baselines.statistics import wilson_interval
+from actuator_env import HOLD_MAX_EPISODE_STEPS, MAX_EPISODE_STEPS
+from actuator_env.control.rollout import EpisodeRecord, rollout, rollout_batch
+from actuator_env.envs.vector import ActuatorNetVectorEnv
+from training.statistics import case_interval, per_seed_rates, seed_interval
+from training.suite import Case
 
-# Seeds far from those training draws from (training layouts come from the environments' own
-# streams), so the suite's scenarios are held out.
-PAPER_SUITE_SEED = 900_000
-RANDOM_SUITE_SEED = 1_000_000
-
-PolicyFactory = Callable[[gym.Env], Any]
-
-
-@dataclass(frozen=True)
-class Case:
-    """One evaluation scenario with its episode seed."""
-
-    family: str
-    index: int
-    scenario: Scenario
-    seed: int
-
-
-def default_suite(episodes_per_family: int = 10) -> list[Case]:
-    """Paper layout with random start/goal pairs, and random 8-actuator layouts with one obstacle."""
-    cases: list[Case] = []
-    paper = RandomEndpointsGenerator(paper_scenario())
-    layouts = RandomScenarioGenerator(num_actuators=8, num_obstacles=1)
-    for i in range(episodes_per_family):
-        cases.append(Case("paper", i, paper(np.random.default_rng(PAPER_SUITE_SEED + i)), PAPER_SUITE_SEED + i))
-    for i in range(episodes_per_family):
-        scenario = layouts(np.random.default_rng(RANDOM_SUITE_SEED + i))
-        cases.append(Case("random", i, scenario, RANDOM_SUITE_SEED + i))
-    return cases
+PolicyFactory = Callable[[Any], Any]
+EPISODE_LIMITS = {"reach": MAX_EPISODE_STEPS, "hold": HOLD_MAX_EPISODE_STEPS}
 
 
 @dataclass(frozen=True)
@@ -55,23 +31,31 @@ class Episode:
     """Measurements of one episode.
 
     Attributes:
-        policy, family, index, noise: Which run this is.
-        success, collision, exited: How it ended (``collision`` includes entering an actuator).
-        steps: Environment steps taken.
-        time: ``steps * dt`` [time].
-        path_length: Distance travelled by the element [units].
+        policy, variant: Which policy (``variant``: the training seed, ``""`` for scripted ones).
+        family, task, index, noise: Which case and noise level.
+        success: The task's success (reach: touched the goal; hold: held it for the hold time).
+        ending: ``success``, ``collision``, ``hit_actuator``, ``exit``, ``time_limit`` or ``stopped``.
+        collision, exited: Whether the episode hit an obstacle or actuator / left the workspace.
+        steps, time: Environment steps taken, and ``steps * dt``.
+        path_length: Distance travelled [units].
         energy: ``sum_t sum_i |a_i| dt`` [amplitude * time].
         final_distance: Obstacle-aware distance to the goal at the end [units].
-        trajectory: Element positions, one per step, as ``[[x, y], ...]``.
-        error: Empty, or the exception that ended the episode (``Type: message``); such an episode
-            counts as a failure and is listed by the harness.
+        held_time: The longest time within the goal tolerance [time].
+        reached: Whether the element was ever within the goal tolerance at a step end.
+        goal_rate: The case's goal holdability rate [1/time].
+        note: A scripted policy's remark (PCS: why it has no plan, ``""`` if it has one).
+        trajectory: Element positions as ``[[x, y], ...]``.
+        error: ``""``, or the exception that ended the episode (``Type: message``): a failure.
     """
 
     policy: str
+    variant: str
     family: str
+    task: str
     index: int
     noise: float
     success: bool
+    ending: str
     collision: bool
     exited: bool
     steps: int
@@ -79,143 +63,174 @@ class Episode:
     path_length: float
     energy: float
     final_distance: float
+    held_time: float
+    reached: bool
+    goal_rate: float
+    note: str
     trajectory: list[list[float]]
     error: str = ""
 
     @classmethod
-    def crashed(cls, policy: str, case: Case, noise: float, error: BaseException) -> Episode:
+    def crashed(cls, policy: str, variant: str, case: Case, noise: float, error: BaseException) -> Episode:
         """The record of an episode that raised ``error``: a failure, with the error kept."""
         return cls(
-            policy=policy, family=case.family, index=case.index, noise=noise, success=False, collision=False,
-            exited=False, steps=0, time=0.0, path_length=0.0, energy=0.0, final_distance=math.nan,
+            policy=policy, variant=variant, family=case.family, task=case.task, index=case.index, noise=noise,
+            success=False, ending="crashed", collision=False, exited=False, steps=0, time=0.0, path_length=0.0,
+            energy=0.0, final_distance=math.nan, held_time=0.0, reached=False, goal_rate=case.goal_rate, note="",
             trajectory=[], error=f"{type(error).__name__}: {error}",
         )  # fmt: skip
 
 
-def run_episode(policy_name: str, factory: PolicyFactory, case: Case, noise: float) -> Episode:
-    """Run ``factory(env)``'s policy on one case at one noise level (through :func:`rollout`)."""
-    env = gym.make("ActuatorNet-v0", scenario=case.scenario, noise=noise, max_episode_steps=MAX_EPISODE_STEPS)
-    record = rollout(env, factory(env), case.seed)
-    env.close()
-    dt = float(env.unwrapped.dt)  # type: ignore[attr-defined]
+def _episode(
+    policy: str, variant: str, case: Case, noise: float, record: EpisodeRecord, dt: float, note: str
+) -> Episode:
+    infos = record.infos
     track = record.positions
-    last = record.infos[-1]
     return Episode(
-        policy=policy_name,
+        policy=policy,
+        variant=variant,
         family=case.family,
+        task=case.task,
         index=case.index,
         noise=noise,
         success=record.success,
-        collision=any(info["collision"] or info["hit_actuator"] for info in record.infos),
-        exited=any(info["exited"] for info in record.infos),
+        ending=record.ending,
+        collision=any(info["collision"] or info["hit_actuator"] for info in infos),
+        exited=any(info["exited"] for info in infos),
         steps=record.steps,
         time=record.steps * dt,
         path_length=float(np.sum(np.linalg.norm(np.diff(track, axis=0), axis=1))),
-        energy=float(sum(np.abs(info["amplitudes"]).sum() for info in record.infos)) * dt,
-        final_distance=float(last["distance"]),
+        energy=float(sum(np.abs(info["amplitudes"]).sum() for info in infos)) * dt,
+        final_distance=float(infos[-1]["distance"]) if infos else math.nan,
+        held_time=max((info["held_time"] for info in infos), default=0.0),
+        reached=any(info["held_time"] > 0.0 for info in infos),
+        goal_rate=case.goal_rate,
+        note=note,
         trajectory=track.round(3).tolist(),
     )
 
 
-def run_episode_reporting_errors(policy_name: str, factory: PolicyFactory, case: Case, noise: float) -> Episode:
-    """:func:`run_episode`, but an exception raised by the policy or the environment is returned as
-    a crashed :class:`Episode` (a failure carrying the error) so one bad episode cannot hide the rest."""
+def _note(policy: Any, row: int) -> str:
+    controllers = getattr(policy, "controllers", None)  # PCS says why it has no plan
+    if controllers and row < len(controllers) and controllers[row] is not None:
+        return str(controllers[row].reason)
+    return ""
+
+
+def run_episode(policy_name: str, factory: PolicyFactory, case: Case, noise: float, variant: str = "") -> Episode:
+    """Run ``factory(env)``'s policy on one case at one noise level, in a single env."""
+    env = gym.make(
+        "ActuatorNet-v0",
+        scenario=case.scenario,
+        noise=noise,
+        task=case.task,
+        max_episode_steps=EPISODE_LIMITS[case.task],
+    )
+    policy = factory(env)
+    record = rollout(env, policy, case.seed)
+    env.close()
+    return _episode(policy_name, variant, case, noise, record, float(env.unwrapped.dt), _note(policy, 0))  # type: ignore[attr-defined]
+
+
+def run_cases(
+    policy_name: str, factory: PolicyFactory, cases: Sequence[Case], noise: float, variant: str = ""
+) -> list[Episode]:
+    """Run ``factory(env)``'s policy on ``cases`` (one task, equal obstacle slots) as the rows of one
+    vector env; a crash of the policy or the env is returned as crashed episodes carrying the error."""
+    task = cases[0].task
     try:
-        return run_episode(policy_name, factory, case, noise)
-    except Exception as error:
-        return Episode.crashed(policy_name, case, noise, error)
+        env = ActuatorNetVectorEnv(
+            len(cases),
+            max_episode_steps=EPISODE_LIMITS[task],
+            scenario=cases[0].scenario,
+            noise=noise,
+            task=task,
+            max_obstacles=max(len(c.scenario.obstacles) for c in cases),
+        )
+        policy = factory(env)
+        records = rollout_batch(
+            env, policy, seed=[c.seed for c in cases], options={"scenarios": [c.scenario for c in cases]}
+        )
+    except Exception as error:  # one bad policy or case must not hide the others: record and go on
+        return [Episode.crashed(policy_name, variant, case, noise, error) for case in cases]
+    dt = env.params.dynamics.dt
+    return [
+        _episode(policy_name, variant, case, noise, record, dt, _note(policy, row))
+        for row, (case, record) in enumerate(zip(cases, records, strict=True))
+    ]
 
 
-METRICS = (
-    "errors",
-    "success_rate",
-    "success_ci_low",
-    "success_ci_high",
-    "time_to_goal",
-    "path_length",
-    "energy",
-    "collision_rate",
-    "exit_rate",
-    "final_distance",
-)
-
-
-def summarize(episodes: Sequence[Episode], by_family: bool = False) -> list[dict[str, Any]]:
-    """One row per (policy, noise) over all families, or per (policy, noise, family) when ``by_family``:
-    every metric of :data:`METRICS`.
-
-    ``time_to_goal`` averages successful episodes only (NaN without success); the other means are
-    over all episodes.
-    """
-    groups: dict[tuple[str, float, str], list[Episode]] = {}
+def summarize(episodes: Sequence[Episode]) -> list[dict[str, Any]]:
+    """One row per (policy, task, family, noise): per-seed success rates, their mean with the
+    seed-level (stratified bootstrap) and case-level intervals, and the episode metrics."""
+    groups: dict[tuple[str, str, str, float], list[Episode]] = {}
     for ep in episodes:
-        groups.setdefault((ep.policy, ep.noise, ep.family if by_family else "all"), []).append(ep)
+        groups.setdefault((ep.policy, ep.task, ep.family, ep.noise), []).append(ep)
     rows = []
-    for (policy, noise, family), eps in groups.items():
-        wins = sum(e.success for e in eps)
-        lo, hi = wilson_interval(wins, len(eps))
+    for (policy, task, family, noise), eps in groups.items():
+        variants = sorted({e.variant for e in eps})
+        indices = sorted({e.index for e in eps})
+        scores = np.zeros((len(variants), len(indices)))
+        for e in eps:
+            scores[variants.index(e.variant), indices.index(e.index)] = float(e.success)
+        seeds, cases = seed_interval(scores), case_interval(scores)
         successes = [e.time for e in eps if e.success]
+        finished = [e.final_distance for e in eps if not e.error]
         rows.append(
             {
                 "policy": policy,
-                "noise": noise,
+                "task": task,
                 "family": family,
-                "episodes": len(eps),
+                "noise": noise,
+                "seeds": len(variants),
+                "cases": len(indices),
                 "errors": sum(bool(e.error) for e in eps),
-                "success_rate": wins / len(eps),
-                "success_ci_low": lo,
-                "success_ci_high": hi,
-                "time_to_goal": float(np.mean(successes)) if successes else math.nan,
-                "path_length": float(np.mean([e.path_length for e in eps])),
-                "energy": float(np.mean([e.energy for e in eps])),
+                "success_rate": seeds.mean,
+                "per_seed": per_seed_rates(scores),
+                "seed_ci_low": seeds.low,
+                "seed_ci_high": seeds.high,
+                "case_ci_low": cases.low,
+                "case_ci_high": cases.high,
+                "reached_rate": float(np.mean([e.reached for e in eps])),
+                "time_to_success": float(np.mean(successes)) if successes else math.nan,
                 "collision_rate": float(np.mean([e.collision for e in eps])),
                 "exit_rate": float(np.mean([e.exited for e in eps])),
-                "final_distance": _mean_of_finished([e.final_distance for e in eps if not e.error]),
+                "energy": float(np.mean([e.energy for e in eps])),
+                "final_distance": float(np.mean(finished)) if finished else math.nan,
             }
         )
     return rows
 
 
-def _mean_of_finished(values: list[float]) -> float:
-    """Mean over the episodes that ran to their end (NaN if every one crashed)."""
-    return float(np.mean(values)) if values else math.nan
+def _cell(row: dict[str, Any] | None) -> str:
+    if row is None:
+        return "-"
+    text = f"{row['success_rate']:.0%} [{row['case_ci_low']:.0%}-{row['case_ci_high']:.0%}]"
+    if row["seeds"] > 1:
+        text += f" ({row['seed_ci_low']:.0%}-{row['seed_ci_high']:.0%})"
+    if row["errors"]:
+        text += f" ({row['errors']} crashed)"
+    return text
 
 
-def family_table(rows: Sequence[dict[str, Any]]) -> str:
-    """Success rate (95% CI) per policy (rows) and family x noise (columns), from ``by_family`` rows."""
-    columns = sorted({(r["family"], r["noise"]) for r in rows})
-    cells = {(r["policy"], r["family"], r["noise"]): r for r in rows}
+def task_table(rows: Sequence[dict[str, Any]], task: str) -> str:
+    """Markdown: success per policy (rows) and family x noise (columns) for ``task``.
+
+    Cells: mean success [case-level 95% interval] (seed-level 95% interval, for several seeds).
+    """
+    mine = [r for r in rows if r["task"] == task]
+    columns = sorted({(r["family"], r["noise"]) for r in mine}, key=lambda c: (FAMILY_ORDER.get(c[0], 99), c[1]))
+    cells = {(r["policy"], r["family"], r["noise"]): r for r in mine}
     lines = [
         "| policy | " + " | ".join(f"{family}, noise {noise:g}" for family, noise in columns) + " |",
         "|---|" + "---|" * len(columns),
     ]
-    for policy in dict.fromkeys(r["policy"] for r in rows):
-        entries = []
-        for family, noise in columns:
-            r = cells.get((policy, family, noise))
-            entries.append(
-                "-" if r is None else f"{r['success_rate']:.0%} ({r['success_ci_low']:.0%}-{r['success_ci_high']:.0%})"
-            )
-        lines.append(f"| {policy} | " + " | ".join(entries) + " |")
+    for policy in dict.fromkeys(r["policy"] for r in mine):
+        lines.append(f"| {policy} | " + " | ".join(_cell(cells.get((policy, f, n))) for f, n in columns) + " |")
     return "\n".join(lines)
 
 
-def markdown_table(rows: Sequence[dict[str, Any]]) -> str:
-    """The summary rows as a markdown table."""
-    header = (
-        "| policy | noise | episodes | success (95% CI) | time to goal | path length | energy | "
-        "collision | exit | final distance |"
-    )
-    lines = [header, "|" + "---|" * 10]
-    for r in rows:
-        ttg = "-" if math.isnan(r["time_to_goal"]) else f"{r['time_to_goal']:.0f}"
-        crashed = f" ({r['errors']} crashed)" if r.get("errors") else ""
-        lines.append(
-            f"| {r['policy']} | {r['noise']:g} | {r['episodes']}{crashed} | {r['success_rate']:.0%} "
-            f"({r['success_ci_low']:.0%}-{r['success_ci_high']:.0%}) | {ttg} | {r['path_length']:.1f} | "
-            f"{r['energy']:.0f} | {r['collision_rate']:.0%} | {r['exit_rate']:.0%} | {r['final_distance']:.1f} |"
-        )
-    return "\n".join(lines)
+FAMILY_ORDER = {"paper": 0, "paper-random": 1, "random": 2, "large": 3}
 
 
 def episode_record(episode: Episode) -> dict[str, Any]:

@@ -18,20 +18,19 @@ import numpy as np
 from actuator_env.cli import HelpFormatter
 from actuator_env.physics.path_distance import PathDistance
 from actuator_env.scenarios.generators import RandomEndpointsGenerator, paper_scenario
-from training.evaluation import Case, Episode, run_episode
+from training.evaluation import Episode, run_episode
 from training.policies import load_manifest, make_policy
+from training.suite import Case
 
 FAILURE_SEED = 500_000
 DETOUR = 0.5  # [units] a shortest path longer than the straight line by more than this goes around the obstacle
 
 
 def ending(episode: Episode) -> str:
-    """How an episode ended."""
-    if episode.success:
-        return "success"
-    if episode.collision:
-        return "collision"
-    return "exit" if episode.exited else "time limit"
+    """How an episode ended (an actuator hit counts as a collision)."""
+    return {"hit_actuator": "collision", "time_limit": "time limit", "stopped": "time limit"}.get(
+        episode.ending, episode.ending
+    )
 
 
 def main(argv: list[str] | None = None) -> dict[tuple[str, bool], int]:
@@ -50,7 +49,8 @@ def main(argv: list[str] | None = None) -> dict[tuple[str, bool], int]:
             scenario = layouts(np.random.default_rng(seed))
             detour = PathDistance(scenario)(scenario.start)[0] - np.linalg.norm(scenario.goal - scenario.start)
             factory = functools.partial(make_policy, args.algo, agent=agent)
-            episode = run_episode(args.algo, factory, Case("paper", k, scenario, seed), args.noise)
+            case = Case("paper-random", "reach", k, scenario, seed, goal_rate=0.0)
+            episode = run_episode(args.algo, factory, case, args.noise, variant=f"s{agent.seed}")
             counts[(ending(episode), bool(detour > DETOUR))] += 1
     total = sum(counts.values())
     print(f"{args.algo}: {len(agents)} agents x {args.episodes} episodes at noise {args.noise:g} ({total} episodes)")

@@ -6,7 +6,6 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 
@@ -30,8 +29,9 @@ def _load_model(algo: str, file: str) -> Any:
         ) from error
 
 
-def load_agent(algo: str, file: str | Path, env: gym.Env[Any, Any]) -> Any:
-    """Load an SB3 model for ``env``, checking that it was trained for the same spaces.
+def load_agent(algo: str, file: str | Path, env: Any) -> Any:
+    """Load an SB3 model for ``env`` (a single or a vector env), checking that it was trained for the
+    same spaces.
 
     Model files are pickles: load only files from trusted sources.
 
@@ -41,7 +41,9 @@ def load_agent(algo: str, file: str | Path, env: gym.Env[Any, Any]) -> Any:
     """
     model = _load_model(algo, str(file))
     for name in ("observation_space", "action_space"):
-        expected, found = getattr(env, name), getattr(model, name)
+        # A vector env is checked by its sub-environments' spaces.
+        expected = getattr(env, f"single_{name}", None) or getattr(env, name)
+        found = getattr(model, name)
         if expected != found:
             raise ModelFileError(
                 f"model file {file} was trained with {name} {found}, but the environment has {expected}"

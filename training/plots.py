@@ -1,4 +1,4 @@
-"""Figures of the comparison: success against noise, and trajectories side by side."""
+"""Figures of the comparison (success against noise, trajectory grids) and of training curves."""
 
 from __future__ import annotations
 
@@ -11,51 +11,94 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.lines import Line2D
 
-from actuator_env import Scenario
 from actuator_env.render.matplotlib_view import draw_scenario
 
+FAMILY_ORDER = {"paper": 0, "paper-random": 1, "random": 2, "large": 3}
 
-def success_vs_noise(rows: Sequence[dict[str, Any]], path: Path) -> None:
-    """Success rate (95% CI) of each policy against the noise level."""
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for policy in dict.fromkeys(r["policy"] for r in rows):
-        mine = sorted((r for r in rows if r["policy"] == policy), key=lambda r: r["noise"])
-        x = [r["noise"] for r in mine]
-        y = np.array([r["success_rate"] for r in mine])
-        err = np.array([[yy - r["success_ci_low"], r["success_ci_high"] - yy] for yy, r in zip(y, mine, strict=True)]).T
-        ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=policy)
-    ax.set_xlabel("noise level (1 = default)")
-    ax.set_ylabel("success rate")
-    ax.set_ylim(-0.02, 1.02)
-    ax.grid(alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
+
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
+OUTCOME_STYLE = {True: "-", False: ":"}  # success solid, failure dotted
+
+
+def success_grid(rows: Sequence[dict[str, Any]], path: Path) -> None:
+    """Success against noise: one panel per (task, family), a line per policy with its case-level 95%
+    interval; one legend below the panels, covering no data."""
+    tasks = list(dict.fromkeys(r["task"] for r in rows))
+    families = sorted({r["family"] for r in rows}, key=lambda f: FAMILY_ORDER.get(f, 99))
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    fig, axes = plt.subplots(len(tasks), len(families), figsize=(3.2 * len(families), 2.8 * len(tasks) + 0.9),
+                             squeeze=False, sharex=True, sharey=True)  # fmt: skip
+    for i, task in enumerate(tasks):
+        for j, family in enumerate(families):
+            ax = axes[i, j]
+            for k, policy in enumerate(policies):
+                mine = sorted(
+                    (r for r in rows if (r["task"], r["family"], r["policy"]) == (task, family, policy)),
+                    key=lambda r: r["noise"],
+                )
+                if not mine:
+                    continue
+                x = np.array([r["noise"] for r in mine]) + 0.03 * (k - len(policies) / 2)  # spread the bars
+                y = np.array([r["success_rate"] for r in mine])
+                err = np.array(
+                    [[r["success_rate"] - r["case_ci_low"], r["case_ci_high"] - r["success_rate"]] for r in mine]
+                ).T
+                err = np.maximum(err, 0.0)  # a percentile bound may sit a rounding error past the mean
+                ax.errorbar(x, y, yerr=err, marker=MARKERS[k % len(MARKERS)], capsize=2, lw=1, ms=4, label=policy,
+                            color=f"C{k}")  # fmt: skip
+            ax.set_title(f"{task} - {family}", fontsize=9)
+            ax.set_ylim(-0.03, 1.03)
+            ax.grid(alpha=0.3)
+            if i == len(tasks) - 1:
+                ax.set_xlabel("noise level (1 = default)")
+            if j == 0:
+                ax.set_ylabel("success rate")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 8), fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.9 / (2.8 * len(tasks) + 0.9), 1, 1))
+    fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def trajectories(
-    scenarios: Sequence[Scenario],
-    tracks: Mapping[str, Sequence[tuple[list[list[float]], bool]]],
-    path: Path,
+def trajectory_grid(
+    suite: Sequence[Any], episodes: Sequence[Any], policies: Sequence[str], task: str, path: Path, index: int = 0
 ) -> None:
-    """A grid: one row per scenario, one column per policy, each with its trajectory."""
-    policies = list(tracks)
-    fig, axes = plt.subplots(
-        len(scenarios), len(policies), figsize=(2.6 * len(policies), 2.6 * len(scenarios)), squeeze=False
-    )
-    for row, scenario in enumerate(scenarios):
-        for col, policy in enumerate(policies):
-            ax = axes[row, col]
-            draw_scenario(ax, scenario)
-            track, success = tracks[policy][row]
-            xy = np.asarray(track).reshape(-1, 2)  # empty for an episode that crashed
-            ax.plot(xy[:, 0], xy[:, 1], "-", color="tab:red" if not success else "tab:purple", lw=1.2)
-            if row == 0:
-                ax.set_title(policy, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    """Trajectories of every policy on case ``index`` of each family (rows) at each noise level
+    (columns) for ``task``: solid where the episode succeeded, dotted where it failed; start (blue
+    dot) and goal (green star); one legend below."""
+    families = [f for f in FAMILY_ORDER if any(c.family == f and c.task == task for c in suite)]
+    noises = sorted({e.noise for e in episodes if e.task == task})
+    fig, axes = plt.subplots(len(families), len(noises), figsize=(2.9 * len(noises), 2.9 * len(families) + 0.8),
+                             squeeze=False)  # fmt: skip
+    for i, family in enumerate(families):
+        case = next(c for c in suite if c.family == family and c.task == task and c.index == index)
+        for j, noise in enumerate(noises):
+            ax = axes[i, j]
+            draw_scenario(ax, case.scenario)
+            for k, policy in enumerate(policies):
+                for e in episodes:
+                    if (e.policy, e.family, e.task, e.index, e.noise) == (policy, family, task, index, noise) and (
+                        e.variant in ("", "s0")
+                    ):
+                        xy = np.asarray(e.trajectory).reshape(-1, 2)
+                        ax.plot(xy[:, 0], xy[:, 1], OUTCOME_STYLE[bool(e.success)], color=f"C{k}", lw=1.2)
+            if i == 0:
+                ax.set_title(f"noise {noise:g}", fontsize=9)
+            if j == 0:
+                ax.set_ylabel(family, fontsize=9)
+    handles = [Line2D([], [], color=f"C{k}", lw=1.5, label=p) for k, p in enumerate(policies)]
+    handles += [
+        Line2D([], [], color="k", ls="-", label="success"),
+        Line2D([], [], color="k", ls=":", label="failure"),
+        Line2D([], [], color="tab:blue", marker="o", ls="", label="start"),
+        Line2D([], [], color="tab:green", marker="*", ls="", ms=10, label="goal"),
+    ]
+    fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 7), fontsize=8, frameon=False)
+    fig.suptitle(f"{task} task: case {index} of each family (learned agents: seed 0)", fontsize=10)
+    fig.tight_layout(rect=(0, 0.8 / (2.9 * len(families) + 0.8), 1, 0.97))
+    fig.savefig(path, dpi=100)
     plt.close(fig)
 
 

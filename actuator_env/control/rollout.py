@@ -10,6 +10,7 @@ through them.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -121,38 +122,46 @@ def rollout(
     )
 
 
-def _row_info(info: dict[str, Any], row: int) -> dict[str, Any]:
-    """Row ``row`` of a vector env's info arrays as a single env's info (Gymnasium masks dropped)."""
-    single: dict[str, Any] = {}
+def _row_infos(info: dict[str, Any], rows: NDArray[np.int64]) -> list[dict[str, Any]]:
+    """Rows of a vector env's info arrays as single-env infos (Gymnasium masks dropped).
+
+    Each column is turned into Python values once (``tolist``), then indexed per row.
+    """
+    columns: dict[str, list[Any]] = {}
     for key, value in info.items():
-        if key.startswith("_") or key in ("final_obs", "final_info"):
+        if key.startswith("_") or key in ("final_obs", "final_info", "reward_terms", "amplitudes"):
             continue
-        if isinstance(value, dict):
-            single[key] = {name: float(col[row]) for name, col in value.items() if not name.startswith("_")}
-        else:
-            item = value[row]
-            single[key] = item.copy() if isinstance(item, np.ndarray) else item.item()
-    return single
+        columns[key] = value.tolist()
+    terms = {name: column.tolist() for name, column in info["reward_terms"].items() if not name.startswith("_")}
+    amplitudes = info["amplitudes"]
+    out = []
+    for row in rows:
+        single = {key: column[row] for key, column in columns.items()}
+        single["reward_terms"] = {name: column[row] for name, column in terms.items()}
+        single["amplitudes"] = amplitudes[row].copy()
+        out.append(single)
+    return out
 
 
 def rollout_batch(
     env: Any,
     policy: Policy,
-    seed: int,
+    seed: int | Sequence[int],
     *,
     options: dict[str, Any] | None = None,
     max_steps: int | None = None,
 ) -> list[EpisodeRecord]:
     """The first episode of every row of a native vector env (``NEXT_STEP`` autoreset), all at once.
 
-    ``env.reset(seed=seed, options=options)`` seeds row ``i`` with ``seed + i``, so row ``i``'s record
-    equals :func:`rollout` in a single env reset with that seed. A row that has ended is left out of
-    the policy's view (``EnvView.active``) while the others go on; the runner stops when every row has
-    ended (or after ``max_steps``).
+    ``env.reset(seed=seed, options=options)`` seeds row ``i`` with ``seed + i`` (or ``seed[i]`` for a
+    list), so row ``i``'s record equals :func:`rollout` in a single env reset with that seed. A row that
+    has ended is left out of the policy's view (``EnvView.active``) while the others go on; the runner
+    stops when every row has ended (or after ``max_steps``).
     """
     unwrapped: Any = env.unwrapped
-    observation, _ = env.reset(seed=seed, options=options)
     count = unwrapped.num_envs
+    seeds = [seed + row for row in range(count)] if isinstance(seed, int) else [int(s) for s in seed]
+    observation, _ = env.reset(seed=seeds, options=options)
     positions: list[list[NDArray[np.float64]]] = [[p] for p in unwrapped.positions]
     actions: list[list[NDArray[np.float32]]] = [[] for _ in range(count)]
     rewards: list[list[float]] = [[] for _ in range(count)]
@@ -167,11 +176,12 @@ def rollout_batch(
         observation, reward, terminated, truncated, info = env.step(action)
         steps += 1
         now = unwrapped.positions
-        for row in np.flatnonzero(~ended):
+        live = np.flatnonzero(~ended)
+        for row, row_info in zip(live, _row_infos(info, live), strict=True):
             positions[row].append(now[row])
             actions[row].append(action[row])
             rewards[row].append(float(reward[row]))
-            infos[row].append(_row_info(info, int(row)))
+            infos[row].append(row_info)
         last_terminated |= terminated & ~ended
         last_truncated |= truncated & ~ended
         ended |= terminated | truncated
@@ -181,7 +191,7 @@ def rollout_batch(
         trunc = bool(last_truncated[row])
         records.append(
             EpisodeRecord(
-                seed=seed + row,
+                seed=seeds[row],
                 positions=np.asarray(positions[row]),
                 actions=np.asarray(actions[row], dtype=np.float32).reshape(len(actions[row]), -1),
                 rewards=np.asarray(rewards[row]),

@@ -1,0 +1,110 @@
+"""The benchmark suite: scenario families x tasks, held out from training, each case described.
+
+Families:
+
+- ``paper``: the paper preset (Fig. 6) with its fixed start and goal; the cases differ in their
+  episode seed (the noise).
+- ``paper-random``: the paper layout with random start and goal.
+- ``random``: random 8-actuator layouts with one obstacle.
+- ``large``: random 20-actuator layouts with three obstacles (learned agents sized for 8 actuators
+  do not run there).
+
+For the hold task every goal is holdable with a rate of at least :data:`HOLD_GOAL_RATE` (the paper's
+assumption that x_f is a feasible goal; the paper preset's own goal is kept as it is and its rate
+recorded). Each case records its goal's holdability rate.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from actuator_env.params import TASKS, TaskKind
+from actuator_env.physics.dynamics import PAPER_STRENGTH
+from actuator_env.physics.holdability import holdability
+from actuator_env.scenarios.generators import (
+    RandomEndpointsGenerator,
+    RandomScenarioGenerator,
+    ScenarioGenerator,
+    fixed_scenario,
+    paper_scenario,
+)
+from actuator_env.scenarios.scenario import Scenario
+
+FAMILIES = ("paper", "paper-random", "random", "large")
+# Goals of the hold suite are minima with at least this rate [1/time]: at the default diffusion
+# (0.01 units^2/time) the noise-free restoring flow then keeps the element's stationary spread
+# sqrt(D / (2 rate)) at 0.5 units, within the 1-unit tolerance.
+HOLD_GOAL_RATE = 0.02
+# Seeds far from those training draws from, one block per family and task.
+SUITE_SEED = 2_000_000
+FAMILY_STRIDE = 100_000
+TASK_STRIDE = 10_000
+LARGE_ACTUATORS = 20
+LARGE_OBSTACLES = 3
+LARGE_OBSTACLE_SIZE = (5.0, 15.0)  # [units] sides: three obstacles fit between 20 actuators
+LARGE_SPACING = 10.0  # [units] between actuators: 20 of them fill 18% of the workspace, quick to draw
+
+
+@dataclass(frozen=True)
+class Case:
+    """One evaluation episode's set-up.
+
+    Attributes:
+        family, task, index: Which case this is.
+        scenario: The layout, start and goal.
+        seed: The episode's reset seed.
+        goal_rate: The goal's holdability rate [1/time] over all actuators (0: not holdable).
+    """
+
+    family: str
+    task: TaskKind
+    index: int
+    scenario: Scenario
+    seed: int
+    goal_rate: float
+
+    @property
+    def holdable(self) -> bool:
+        """Whether non-negative amplitudes can make the goal a strict minimum."""
+        return self.goal_rate > 0.0
+
+
+def family_generator(family: str, task: TaskKind) -> ScenarioGenerator:
+    """The scenario generator of ``family`` for ``task`` (hold: holdable goals only)."""
+    rate = HOLD_GOAL_RATE if task == "hold" else 0.0
+    if family == "paper":
+        return fixed_scenario(paper_scenario())
+    if family == "paper-random":
+        return RandomEndpointsGenerator(paper_scenario(), min_goal_rate=rate)
+    if family == "random":
+        return RandomScenarioGenerator(num_actuators=8, num_obstacles=1, min_goal_rate=rate)
+    if family == "large":
+        return RandomScenarioGenerator(
+            num_actuators=LARGE_ACTUATORS,
+            num_obstacles=LARGE_OBSTACLES,
+            min_spacing=LARGE_SPACING,
+            obstacle_size=LARGE_OBSTACLE_SIZE,
+            min_goal_rate=rate,
+        )
+    raise ValueError(f"unknown family {family!r}; known: {list(FAMILIES)}")
+
+
+def build_suite(
+    cases_per_family: int, tasks: Sequence[TaskKind] = TASKS, families: Sequence[str] = FAMILIES
+) -> list[Case]:
+    """``cases_per_family`` cases for every family and task, reproducible from :data:`SUITE_SEED`."""
+    cases = []
+    for family in families:
+        for task in tasks:
+            generator = family_generator(family, task)
+            for i in range(cases_per_family):
+                # Seeds by the family's and task's place in FAMILIES and TASKS: a subset of the suite
+                # holds the same cases as the whole.
+                seed = SUITE_SEED + FAMILIES.index(family) * FAMILY_STRIDE + TASKS.index(task) * TASK_STRIDE + i
+                scenario = generator(np.random.default_rng(seed))
+                rate = holdability(scenario.goal, scenario.actuators, PAPER_STRENGTH).rate
+                cases.append(Case(family, task, i, scenario, seed, max(rate, 0.0)))
+    return cases
