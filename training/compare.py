@@ -53,9 +53,13 @@ def _run(job: Job) -> list[Episode]:
 
 
 def _init_worker() -> None:
+    import numba
     import torch
 
-    torch.set_num_threads(1)  # one process per core; torch's own threads would oversubscribe
+    # One process per core: torch's and the threaded transition's own threads would oversubscribe
+    # the cores (OpenMP threads spin while they wait), costing more than they bring.
+    torch.set_num_threads(1)
+    numba.set_num_threads(1)
 
 
 def _fits(agent: AgentEntry, cases: tuple[Case, ...]) -> bool:
@@ -117,7 +121,10 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     elapsed = time.perf_counter() - started
 
     order = {name: k for k, name in enumerate(args.policies)}
-    rows = sorted(summarize(episodes), key=lambda r: (order[r["policy"]], r["task"], r["family"], r["noise"]))
+    rows = sorted(
+        summarize(episodes),
+        key=lambda r: (order[r["policy"]], TASKS.index(r["task"]), FAMILIES.index(r["family"]), r["noise"]),
+    )
     _write(args.out, rows, episodes, suite)
     figures = {"success": args.out / "success_vs_noise.png"}
     success_grid(rows, figures["success"])

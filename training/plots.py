@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
+from actuator_env.params import TASKS
 from actuator_env.render.matplotlib_view import draw_scenario
 
 FAMILY_ORDER = {"paper": 0, "paper-random": 1, "random": 2, "large": 3}
@@ -25,7 +26,7 @@ OUTCOME_STYLE = {True: "-", False: ":"}  # success solid, failure dotted
 def success_grid(rows: Sequence[dict[str, Any]], path: Path) -> None:
     """Success against noise: one panel per (task, family), a line per policy with its case-level 95%
     interval; one legend below the panels, covering no data."""
-    tasks = list(dict.fromkeys(r["task"] for r in rows))
+    tasks = [task for task in TASKS if any(r["task"] == task for r in rows)]
     families = sorted({r["family"] for r in rows}, key=lambda f: FAMILY_ORDER.get(f, 99))
     policies = list(dict.fromkeys(r["policy"] for r in rows))
     fig, axes = plt.subplots(len(tasks), len(families), figsize=(3.2 * len(families), 2.8 * len(tasks) + 0.9),

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from actuator_env.params import TASKS
 from training.atomic import atomic_write_text
 from training.evaluation import FAMILY_ORDER, Episode, task_table
 from training.suite import HOLD_GOAL_RATE, Case
@@ -19,7 +20,7 @@ def _suite_table(suite: Sequence[Case], episodes: Sequence[Episode]) -> str:
         "| family | task | cases | holdable goals | median goal rate [1/time] | PCS has a plan |",
         "|---|---|---|---|---|---|",
     ]
-    keys = sorted({(c.family, c.task) for c in suite}, key=lambda k: (FAMILY_ORDER.get(k[0], 99), k[1]))
+    keys = sorted({(c.family, c.task) for c in suite}, key=lambda k: (FAMILY_ORDER.get(k[0], 99), TASKS.index(k[1])))
     for family, task in keys:
         mine = [c for c in suite if (c.family, c.task) == (family, task)]
         pcs = {e.index: e for e in episodes if e.policy == "pcs" and (e.family, e.task) == (family, task)}
@@ -54,7 +55,7 @@ def _endings(episodes: Sequence[Episode]) -> str:
     kinds = ("success", "collision", "hit_actuator", "exit", "time_limit", "crashed")
     lines = ["| policy | task | " + " | ".join(kinds) + " |", "|---|---|" + "---|" * len(kinds)]
     for policy in dict.fromkeys(e.policy for e in episodes):
-        for task in dict.fromkeys(e.task for e in episodes):
+        for task in [t for t in TASKS if any(e.task == t for e in episodes)]:
             mine = [e for e in episodes if (e.policy, e.task) == (policy, task)]
             if mine:
                 counts = [sum(e.ending == k for e in mine) for k in kinds]
@@ -72,7 +73,7 @@ def write_report(
     skipped: Sequence[str],
 ) -> None:
     """Write the markdown report (figures are referenced relative to ``path``'s folder)."""
-    tasks = list(dict.fromkeys(r["task"] for r in rows))
+    tasks = [task for task in TASKS if any(r["task"] == task for r in rows)]
     parts = [
         "# ActuatorNet comparison",
         "",
