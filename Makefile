@@ -11,7 +11,10 @@ STAMP := $(VENV)/.installed
 TORCH := torch==2.13.0
 EXTRAS := train,dev,video,zoo
 
-.PHONY: compare test check
+RAY_VENV := .venv-ray
+RAY_STAMP := $(RAY_VENV)/.installed
+
+.PHONY: compare test check test-ray
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -32,3 +35,15 @@ check: $(STAMP)
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
 	$(MAKE) test
+
+# The Ray Tune sweep and RLlib tests, in their own environment: RLlib pins gymnasium==1.2.2, and the
+# main environment keeps the newest Gymnasium the project supports.
+$(RAY_STAMP): pyproject.toml
+	$(PYTHON) -m venv $(RAY_VENV)
+	$(RAY_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(RAY_VENV)/bin/python -m pip install --quiet $(TORCH)
+	$(RAY_VENV)/bin/python -m pip install --quiet -e ".[train,dev,zoo,ray]"
+	touch $(RAY_STAMP)
+
+test-ray: $(RAY_STAMP)
+	$(RAY_VENV)/bin/python -m pytest -m ray $(ARGS)

@@ -20,6 +20,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+import actuator_env  # noqa: F401  (registers the environments)
+
 STEPS = 20_000  # single-env steps timed
 VECTOR_ENVS = 1024
 VECTOR_STEPS = 100

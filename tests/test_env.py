@@ -354,3 +354,13 @@ def test_record_video_writes_a_file(tmp_path: Path) -> None:
     videos = list((tmp_path / "videos").glob("*.mp4"))
     assert len(videos) == 1
     assert videos[0].stat().st_size > 1000
+
+
+def test_the_arguments_may_come_as_one_positional_mapping_as_rllib_passes_them() -> None:
+    env = ActuatorNetEnv({"scenario": "paper-random", "noise": 2.0, "task": "hold"})
+    assert env.params.task.kind == "hold"
+    assert env.params.noise.heading_std == pytest.approx(0.3)
+    with pytest.raises(ConfigError, match=r"unknown environment argument\(s\) \['colour'\]"):
+        ActuatorNetEnv({"colour": "red"})
+    with pytest.raises(ConfigError, match="either as one mapping or as keywords"):
+        ActuatorNetEnv({"noise": 1.0}, task="hold")

@@ -328,3 +328,20 @@ def test_failure_modes_classify_each_ending() -> None:
         ({"ending": "time_limit"}, "time limit"),
     ]:
         assert ending(Episode(**{**base, **flags})) == expected
+
+
+@pytest.mark.integration
+def test_the_quick_comparison_writes_both_tasks_by_family_and_the_report(tmp_path: Path) -> None:
+    from training.compare import main as compare
+
+    rows = compare(["--quick", "--noise", "1", "--policies", "pcs", "greedy", "all-off", "--out", str(tmp_path)])
+    assert {(r["task"], r["family"]) for r in rows} == {
+        (task, family) for task in ("reach", "hold") for family in ("paper", "paper-random", "random", "large")
+    }
+    assert all(r["cases"] == 3 for r in rows)
+    report = (tmp_path / "report.md").read_text(encoding="utf-8")
+    assert report.index("## Success: reach") < report.index("## Success: hold")
+    for name in ("summary.json", "summary.csv", "episodes.json", "cases.json", "success_vs_noise.png",
+                 "trajectories_reach.png", "trajectories_hold.png"):  # fmt: skip
+        assert (tmp_path / name).stat().st_size > 0
+    assert not list(tmp_path.glob(".*partial*"))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Literal
@@ -124,3 +126,17 @@ def _checked(where: str, value: Any, kind: str) -> Any:
         "mapping": "a mapping",
     }[kind]
     raise ConfigError(f"{where} must be {expected}, got {type(value).__name__} {value!r}")
+
+
+def with_overrides(hyperparams: Hyperparams, overrides: Mapping[str, Any], where: str = "overrides") -> Hyperparams:
+    """``hyperparams`` with some fields replaced, each checked by type as a YAML entry is.
+
+    Raises:
+        ConfigError: an unknown field, or a value of the wrong type (naming ``where``, the field and it).
+    """
+    names = {f.name for f in fields(Hyperparams)}
+    unknown = sorted(set(overrides) - names)
+    if unknown:
+        raise ConfigError(f"{where}: unknown hyperparameter(s) {unknown}; valid ones are {sorted(names)}")
+    values = {name: _checked(f"{where}.{name}", value, FIELD_KINDS[name]) for name, value in overrides.items()}
+    return dataclasses.replace(hyperparams, **values)

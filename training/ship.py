@@ -36,6 +36,8 @@ def entry(run: Path, agents_dir: Path) -> dict[str, Any]:
     for option, default in (("n_envs", 0), ("eval_freq", 10_000), ("eval_episodes", 10), ("threads", 0)):
         if args.get(option, default) != default:
             flags += ["--" + option.replace("_", "-"), str(args[option])]
+    if args.get("task", "reach") != "reach":
+        flags += ["--task", args["task"]]
     if args["her"]:
         flags.append("--her")
     return {
@@ -44,6 +46,8 @@ def entry(run: Path, agents_dir: Path) -> dict[str, Any]:
         "file": name,
         "command": "python -m training.train " + " ".join(flags),
         "env_id": args["env_id"],
+        "task": args.get("task", "reach"),
+        "overrides": args.get("overrides", {}),  # hyperparameters a sweep set beyond the YAML file
         "scenario": args["scenario"],
         "noise": args["noise"],
         "timesteps": summary["timesteps"],

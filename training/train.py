@@ -21,8 +21,9 @@ import dataclasses
 import itertools
 import json
 import signal
+import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import FrameType
@@ -43,7 +44,7 @@ from actuator_env.cli import HelpFormatter
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.params import TASKS
 from training.atomic import atomic_write, atomic_write_text
-from training.config import ALGOS, HYPERPARAMS_FILE, Algo, load_hyperparams
+from training.config import ALGOS, HYPERPARAMS_FILE, Algo, Hyperparams, load_hyperparams, with_overrides
 from training.model_files import ALGORITHMS, load_agent
 
 ENV_IDS = {"reach": "ActuatorNet-v0", "hold": "ActuatorNetHold-v0"}
@@ -187,6 +188,11 @@ def stop_signals() -> Iterator[None]:
     def handler(signum: int, frame: FrameType | None) -> None:
         raise Stopped(signal.Signals(signum).name)
 
+    if threading.current_thread() is not threading.main_thread():
+        # Signal handlers belong to the main thread; a host that runs training in a thread (a Ray
+        # Tune trial) stops it its own way.
+        yield
+        return
     previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
@@ -222,7 +228,7 @@ def her_learning_starts(learning_starts: int, n_envs: int, env_id: str) -> int:
     return learning_starts
 
 
-def make_model(args: Args, env: Any, run_dir: Path) -> BaseAlgorithm:
+def make_model(args: Args, env: Any, run_dir: Path, hp: Hyperparams) -> BaseAlgorithm:
     """The SB3 algorithm with the project's hyperparameters (or loaded from ``args.resume``)."""
     algo_cls = ALGORITHMS[args.algo]
     if args.resume:
@@ -233,7 +239,6 @@ def make_model(args: Args, env: Any, run_dir: Path) -> BaseAlgorithm:
             if buffer.exists():
                 model.load_replay_buffer(buffer)
         return model
-    hp = load_hyperparams(args.algo, args.scenario, Path(args.hyperparams))
     kwargs = hp.algorithm_kwargs()
     n_actions = env.action_space.shape[0]
     if args.algo == "td3" and hp.action_noise_std:
@@ -248,23 +253,28 @@ def make_model(args: Args, env: Any, run_dir: Path) -> BaseAlgorithm:
     )
 
 
-def train(args: Args) -> Path:
-    """Run one training; returns the run folder."""
+def train(args: Args, overrides: Mapping[str, Any] | None = None) -> Path:
+    """Run one training; returns the run folder.
+
+    ``overrides`` replaces hyperparameters of the file's entry (checked by type; a sweep's search
+    space goes through here, with no YAML file per trial).
+    """
     stamp = time.strftime("%Y%m%d-%H%M%S")
     run_dir = Path(args.out) / (args.run_name or f"{args.env_id}__{args.algo}__s{args.seed}__{stamp}")
     (run_dir / "checkpoints").mkdir(parents=True, exist_ok=True)
-    atomic_write_text(run_dir / "args.json", json.dumps(dataclasses.asdict(args), indent=2) + "\n")
+    record = {**dataclasses.asdict(args), "overrides": dict(overrides or {})}
+    atomic_write_text(run_dir / "args.json", json.dumps(record, indent=2) + "\n")
 
     if args.threads:
         torch.set_num_threads(args.threads)
-    hp = load_hyperparams(args.algo, args.scenario, Path(args.hyperparams))
+    hp = with_overrides(load_hyperparams(args.algo, args.scenario, Path(args.hyperparams)), overrides or {})
     n_envs = args.n_envs or hp.n_envs
     env_kwargs: dict[str, Any] = {"scenario": args.scenario, "noise": args.noise, "task": args.task}
     if hp.rewards:
         env_kwargs["rewards"] = hp.rewards
     env = make_train_env(args, n_envs, env_kwargs, args.seed)
     eval_env = make_train_env(args, 1, env_kwargs, args.seed + EVAL_SEED_OFFSET)
-    model = make_model(args, env, run_dir)
+    model = make_model(args, env, run_dir, hp)
 
     callbacks = CallbackList(
         [

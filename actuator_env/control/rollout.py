@@ -186,20 +186,20 @@ def rollout_batch(
         last_truncated |= truncated & ~ended
         ended |= terminated | truncated
     records = []
-    for row in range(count):
-        last = infos[row][-1] if infos[row] else {}
-        trunc = bool(last_truncated[row])
+    for index in range(count):
+        last = infos[index][-1] if infos[index] else {}
+        trunc = bool(last_truncated[index])
         records.append(
             EpisodeRecord(
-                seed=seeds[row],
-                positions=np.asarray(positions[row]),
-                actions=np.asarray(actions[row], dtype=np.float32).reshape(len(actions[row]), -1),
-                rewards=np.asarray(rewards[row]),
-                infos=tuple(infos[row]),
+                seed=seeds[index],
+                positions=np.asarray(positions[index]),
+                actions=np.asarray(actions[index], dtype=np.float32).reshape(len(actions[index]), -1),
+                rewards=np.asarray(rewards[index]),
+                infos=tuple(infos[index]),
                 success=bool(last.get("is_success", False)),
-                terminated=bool(last_terminated[row]),
+                terminated=bool(last_terminated[index]),
                 truncated=trunc,
-                ending=ending_of(last, trunc) if infos[row] else "stopped",
+                ending=ending_of(last, trunc) if infos[index] else "stopped",
             )
         )
     return records

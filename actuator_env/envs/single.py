@@ -139,7 +139,9 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     The arguments are turned into one frozen :class:`~actuator_env.params.EnvParams` (``env.params``),
     the configuration the vector and goal envs are built from too.
 
-    Any other argument raises :class:`~actuator_env.errors.ConfigError` listing the valid ones.
+    Any other argument raises :class:`~actuator_env.errors.ConfigError` listing the valid ones. All
+    arguments may also come as one mapping in the first position (``ActuatorNetEnv({"noise": 2})``,
+    how RLlib passes its ``env_config``).
     Reset options: ``{"scenario": ...}`` replaces the scenario source (same forms as the argument)
     for this and later episodes.
 
@@ -183,6 +185,15 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         render_mode: str | None = None,
         **unknown: Any,
     ) -> None:
+        if isinstance(scenario, Mapping):
+            # RLlib (and other frameworks) pass one config mapping positionally: its keys are the
+            # arguments of this constructor.
+            given = {name: value for name, value in locals().items() if name in DEFAULTS and name != "scenario"}
+            both = sorted(unknown) + sorted(name for name, value in given.items() if value is not DEFAULTS[name])
+            if both:
+                raise ConfigError(f"pass the arguments either as one mapping or as keywords, not both: {both}")
+            self.__init__(**dict(scenario))  # type: ignore[misc]
+            return
         reject_unknown(unknown)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ConfigError(
@@ -335,3 +346,11 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+# The constructor's defaults, to tell a positional config mapping apart from keyword arguments.
+DEFAULTS = {
+    name: parameter.default
+    for name, parameter in inspect.signature(ActuatorNetEnv.__init__).parameters.items()
+    if parameter.default is not inspect.Parameter.empty
+}
