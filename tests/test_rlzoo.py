@@ -15,6 +15,9 @@ if importlib.util.find_spec("rl_zoo3") is None:
 CONF = Path(__file__).resolve().parent.parent / "training" / "rlzoo" / "ppo.yml"
 
 
+pytestmark = pytest.mark.integration
+
+
 def test_rl_zoo_trains_and_enjoys_a_few_hundred_steps(tmp_path: Path) -> None:
     common = ["--algo", "ppo", "--env", "ActuatorNet-v0", "--gym-packages", "actuator_env"]
     logs = tmp_path / "logs"
@@ -27,3 +30,15 @@ def test_rl_zoo_trains_and_enjoys_a_few_hundred_steps(tmp_path: Path) -> None:
     done = subprocess.run(enjoy, cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "Mean reward" in done.stdout
+
+
+def test_rl_zoo_optimize_runs_its_trials_and_finishes(tmp_path: Path) -> None:
+    # Optuna trials, then the report RL Zoo writes with pandas (the step that used to fail).
+    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "ActuatorNet-v0",
+               "--gym-packages", "actuator_env", "--conf-file", str(CONF), "-n", "256", "--optimize",
+               "--n-trials", "2", "--n-jobs", "1", "--n-startup-trials", "1", "--n-evaluations", "1",
+               "--eval-episodes", "1", "--log-folder", str(tmp_path / "logs"), "--seed", "0",
+               "--sampler", "random", "--pruner", "none"]  # fmt: skip
+    done = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=600, check=False)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert list((tmp_path / "logs").rglob("report_*.csv"))

@@ -28,6 +28,7 @@ from training.suite import Case
 from training.train import Args, parse_args, train
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize(("algo", "her"), [("ppo", False), ("sac", False), ("td3", False), ("sac", True)])
 def test_smoke_training_then_save_load_gives_identical_actions(
     algo: str, her: bool, tmp_path: Path, monkeypatch: pytest.MonkeyPatch

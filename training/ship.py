@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from actuator_env.cli import HelpFormatter
+from training.atomic import atomic_write_text
 from training.policies import AGENTS_DIR
 
 
@@ -69,7 +70,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     args.agents.mkdir(parents=True, exist_ok=True)
     manifest = {"agents": [entry(run, args.agents) for run in args.runs]}
-    (args.agents / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
+    atomic_write_text(args.agents / "manifest.json", json.dumps(manifest, indent=2) + "\n")
     print(f"wrote {args.agents / 'manifest.json'} with {len(manifest['agents'])} agents")
 
 
