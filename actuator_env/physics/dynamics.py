@@ -96,7 +96,7 @@ class NoiseParams:
     """Deviation from steepest descent (the paper's trajectory-uncertainty cone).
 
     Both noises take one value per environment step, held for that step; the environments draw them
-    from their ``np_random`` in blocks (:class:`actuator_env.scenarios.batch.NoiseBuffer`), a new block at
+    from their ``np_random`` in blocks (:class:`actuator_env.transition.NoiseBuffer`), a new block at
     every reset.
 
     Attributes:
