@@ -4,8 +4,9 @@ For a triangle of actuators ``x_1, x_2, x_3`` and a goal ``g`` inside it with ba
 coordinates ``lambda_i`` and distances ``d_i``, ``grad U(g) = 0`` holds exactly when
 ``a_i = c lambda_i d_i^4`` (the null space of the paper's Eq. 6 in closed form). The Hessian there is
 ``2ck (4M - I)`` with ``M = sum_i lambda_i u_i u_i^T``, so ``g`` is a minimum iff ``lambda_min(M) > 1/4``.
-With more than three actuators the amplitudes form a cone; :func:`general_squeeze` searches it with a
-linear program for a minimum that three actuators cannot hold.
+With more than three actuators the amplitudes form a cone; :func:`general_squeeze` searches it (the
+linear program of :func:`actuator_env.physics.holdability.holdability`) for a minimum that three
+actuators cannot hold.
 """
 
 from __future__ import annotations
@@ -14,15 +15,14 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import linprog
 
 from actuator_env.physics.field import gradient, hessian
+from actuator_env.physics.holdability import holdability
 from baselines.triangulation import barycentric
 
 FloatArray = NDArray[np.float64]
 
 MINIMUM_THRESHOLD = 0.25  # lambda_min(M) above this <=> positive-definite Hessian
-LP_DIRECTIONS = 16  # directions v on which the LP requires v^T H v >= t (a polygonal inner test)
 STATIONARY_TOLERANCE = 1e-6  # |grad U(g)| relative to the largest single-actuator term
 
 
@@ -91,10 +91,9 @@ def general_squeeze(
     strength: float,
     candidates: ArrayLike | None = None,
 ) -> Squeeze | None:
-    """Non-negative amplitudes (max 1) with ``grad U(goal) = 0`` and a positive-definite Hessian.
-
-    Solves ``max t`` s.t. ``sum_i a_i (g - x_i) / d_i^4 = 0``, ``v_j^T H(a) v_j >= t`` for
-    ``LP_DIRECTIONS`` unit vectors ``v_j``, ``0 <= a <= 1``; then checks the true Hessian.
+    """Non-negative amplitudes (max 1) with ``grad U(goal) = 0`` and the stiffest positive-definite
+    Hessian: :func:`actuator_env.physics.holdability.holdability` over the ``candidates``, verified
+    with the field kernel.
 
     Args:
         actuators: ``(n, 2)`` all actuator positions [units].
@@ -107,31 +106,11 @@ def general_squeeze(
     """
     g = np.asarray(goal, dtype=np.float64)
     idx = np.arange(actuators.shape[0]) if candidates is None else np.asarray(candidates, dtype=np.int64)
-    pts = actuators[idx]
-    offset = g - pts  # (m, 2)
-    d2 = np.sum(offset**2, axis=1)
-    if np.any(d2 == 0):
-        return None
-    m = idx.size
-    angles = np.pi * np.arange(LP_DIRECTIONS) / LP_DIRECTIONS  # v and -v give the same form
-    v = np.stack([np.cos(angles), np.sin(angles)], axis=1)  # (K, 2)
-    unit = offset / np.sqrt(d2)[:, None]
-    # v^T H_i v for unit amplitude: (2k/d^4)(4 (u.v)^2 - 1), shape (K, m)
-    forms = (2.0 * strength / d2**2)[None, :] * (4.0 * (v @ unit.T) ** 2 - 1.0)
-    scale = forms.max() if forms.max() > 0 else 1.0
-    # Variables [a_1..a_m, t]; minimize -t.
-    c = np.zeros(m + 1)
-    c[-1] = -1.0
-    a_ub = np.hstack([-forms / scale, np.ones((LP_DIRECTIONS, 1))])
-    b_ub = np.zeros(LP_DIRECTIONS)
-    a_eq = np.hstack([(offset / d2[:, None] ** 2).T * np.mean(d2) ** 1.5, np.zeros((2, 1))])
-    bounds = [(0.0, 1.0)] * m + [(None, None)]
-    result = linprog(c, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=np.zeros(2), bounds=bounds, method="highs")
-    if result.status != 0 or -result.fun <= 0:
+    held = holdability(g, actuators[idx], strength)
+    if not held.holdable:
         return None
     amplitudes = np.zeros(actuators.shape[0])
-    amplitudes[idx] = np.clip(result.x[:m], 0.0, 1.0)
-    amplitudes /= amplitudes.max()
+    amplitudes[idx] = held.amplitudes / held.amplitudes.max()
     return _verified(actuators, g, amplitudes, strength)
 
 
