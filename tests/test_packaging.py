@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -44,7 +45,13 @@ def test_envs_import_and_step_without_pygame_and_matplotlib(tmp_path: Path) -> N
 
 @pytest.mark.integration
 def test_the_wheel_installs_outside_the_checkout_with_its_data_files(tmp_path: Path) -> None:
-    _run([sys.executable, "-m", "build", "--wheel", "--outdir", str(tmp_path / "dist"), str(ROOT)], cwd=tmp_path)
+    # Built from a copy of the tracked files, so setuptools' build/ folder never lands in the checkout.
+    source = tmp_path / "source"
+    tracked = _run(["git", "ls-files"], cwd=ROOT).stdout.split()
+    for name in tracked:
+        (source / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / name, source / name)
+    _run([sys.executable, "-m", "build", "--wheel", "--outdir", str(tmp_path / "dist"), str(source)], cwd=tmp_path)
     wheel = next((tmp_path / "dist").glob("actuatornet-*.whl"))
     venv = tmp_path / "venv"
     _run([sys.executable, "-m", "venv", str(venv)], cwd=tmp_path)
