@@ -6,9 +6,12 @@ Usage::
     python -m baselines.conjectures --feasible 1000000 --simulated 2000 --seed 1
 
 1. The incenter of a triangle is always a feasible goal (closed form, no simulation).
-2. The incenter's capture region reaches each of the three actuators: the noise-free descent from a
-   point on each angle bisector, ``--vertex-offset`` of the vertex-incenter distance away from the
-   vertex, ends at the incenter.
+2. The incenter's capture region reaches each of the three actuators, tested as stated: around each
+   vertex a fan of ``--directions`` start directions spread over the vertex's interior angle, at each
+   of the shrinking ``--radii`` (fractions of the vertex-incenter distance); the region reaches the
+   vertex when at every radius some start's noise-free descent ends at the incenter. Reported: the
+   captured fraction per vertex, and as counterexamples the vertices with a radius where no start
+   is captured.
 3. The incenter lies in the capture region of every feasible goal of the triangle: for
    ``--goals`` feasible goals per triangle, the descent from the incenter ends at the goal.
 
@@ -21,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -37,6 +41,7 @@ from baselines.triangulation import incenters
 FloatArray = NDArray[np.float64]
 MIN_AREA = 1.0  # [units^2] of a 100 x 100 box; below this a triangle is numerically degenerate
 GOAL_TRIES = 50  # candidate points drawn per wanted feasible goal
+LOW_FRACTION = 0.1  # property 2: vertices whose fan is captured less often than this are counted
 
 
 @dataclass
@@ -72,20 +77,38 @@ def incenter_feasible(triangles: FloatArray) -> NDArray[np.bool_]:
     return np.asarray(np.linalg.eigvalsh(m)[:, 0] > 0.25)
 
 
-def check_reach(triangles: FloatArray, offset: float, report: Report) -> None:
-    """Property 2: points next to each vertex on its bisector descend to the incenter."""
+def fan_starts(tri: FloatArray, vertex: int, radii: Sequence[float], directions: int) -> FloatArray:
+    """Starts ``(R, D, 2)`` around ``tri[vertex]``: ``directions`` rays strictly inside its angle, at
+    ``radii`` times the vertex-incenter distance."""
+    v = tri[vertex]
+    a, b = tri[(vertex + 1) % 3] - v, tri[(vertex + 2) % 3] - v
+    start = np.arctan2(a[1], a[0])
+    span = np.arctan2(cross2(a, b), float(np.dot(a, b)))  # signed interior angle from a to b
+    angles = start + span * (np.arange(directions) + 0.5) / directions
+    rays = np.stack([np.cos(angles), np.sin(angles)], axis=1)  # (D, 2)
+    reach = float(np.linalg.norm(incenters(tri[None])[0] - v))
+    return np.asarray(v + np.asarray(radii)[:, None, None] * reach * rays[None])
+
+
+def check_reach(triangles: FloatArray, radii: Sequence[float], directions: int, report: Report) -> list[float]:
+    """Property 2 with a fan of starts per vertex; returns each vertex's captured fraction."""
+    fractions = []
     for tri in tqdm(triangles, desc="property 2", leave=False):
         centre = incenters(tri[None])[0]
         amplitudes = cage_amplitudes(tri, centre)
-        starts = tri + offset * (centre - tri)
-        status = descend(starts, tri, amplitudes, centre, PAPER_STRENGTH, tri)
         report.tried += 1
-        for k in np.flatnonzero(status != CAPTURED):
-            report.counterexamples.append(
-                f"triangle {np.round(tri, 4).tolist()}: start {np.round(starts[k], 4).tolist()} next to vertex "
-                f"{np.round(tri[k], 4).tolist()} does not reach the incenter {np.round(centre, 4).tolist()} "
-                f"(descent {'escaped' if status[k] == 0 else 'unresolved'})"
-            )
+        for vertex in range(3):
+            starts = fan_starts(tri, vertex, radii, directions)
+            status = descend(starts.reshape(-1, 2), tri, amplitudes, centre, PAPER_STRENGTH, tri)
+            captured = (status == CAPTURED).reshape(len(radii), directions)
+            fractions.append(float(captured.mean()))
+            for r in np.flatnonzero(~captured.any(axis=1)):
+                report.counterexamples.append(
+                    f"triangle {np.round(tri, 4).tolist()}: no start at {radii[int(r)]:g} of the way from vertex "
+                    f"{np.round(tri[vertex], 4).tolist()} to the incenter {np.round(centre, 4).tolist()} is captured "
+                    f"({directions} directions)"
+                )
+    return fractions
 
 
 def check_incenter_captured(triangles: FloatArray, goals: int, rng: np.random.Generator, report: Report) -> None:
@@ -114,9 +137,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--feasible", type=int, default=100_000, help="triangles for property 1")
     parser.add_argument("--simulated", type=int, default=300, help="triangles for properties 2 and 3")
     parser.add_argument("--goals", type=int, default=10, help="feasible goals per triangle for property 3")
-    parser.add_argument(
-        "--vertex-offset", type=float, default=0.05, help="property 2 start, fraction of the way to the incenter"
-    )
+    parser.add_argument("--radii", type=float, nargs="+", default=[0.2, 0.1, 0.05, 0.02, 0.01],
+                        help="property 2: start radii, fractions of the vertex-incenter distance")  # fmt: skip
+    parser.add_argument("--directions", type=int, default=15, help="property 2: start directions per vertex")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--max-print", type=int, default=1000, help="counterexamples printed per property")
     args = parser.parse_args(argv)
@@ -132,9 +155,12 @@ def main(argv: list[str] | None = None) -> int:
         reports[0].counterexamples.append(f"triangle {np.round(tri, 4).tolist()}: incenter infeasible")
     simulated, skipped = random_triangles(rng, args.simulated)
     reports[1].skipped = skipped
-    check_reach(simulated, args.vertex_offset, reports[1])
+    fractions = np.asarray(check_reach(simulated, args.radii, args.directions, reports[1]))
     check_incenter_captured(simulated, args.goals, rng, reports[2])
 
+    low = int((fractions < LOW_FRACTION).sum())
+    print(f"property 2: captured fraction of the fan starts per vertex: median {np.median(fractions):.2f}, "
+          f"lowest {fractions.min():.2f}, below {LOW_FRACTION:.0%}: {low} of {fractions.size} vertices")  # fmt: skip
     found = False
     for report in reports:
         print(f"property {report.name}: {report.tried} triangles tried, {report.skipped} skipped, "

@@ -266,3 +266,24 @@ def test_policy_works_on_the_goal_env_and_notices_new_episodes() -> None:
         policy.predict(obs)
         assert policy.controllers[0] is not None
         assert policy.controllers[0].scenario is env.unwrapped.scenario  # type: ignore[attr-defined]
+
+
+def test_property_two_as_stated_a_fan_finds_captured_starts_where_the_bisector_escapes() -> None:
+    from baselines.conjectures import fan_starts, random_triangles
+
+    triangles, _ = random_triangles(np.random.default_rng(0), 300)
+    escaped = 0
+    for tri in triangles:
+        centre = incenters(tri[None])[0]
+        amplitudes = cage_amplitudes(tri, centre)
+        bisector = tri + 0.05 * (centre - tri)  # the old check: one start per vertex, on the bisector
+        status = descend(bisector, tri, amplitudes, centre, K, tri)
+        for vertex in np.flatnonzero(status != CAPTURED):
+            escaped += 1
+            radii = (0.2, 0.1, 0.05, 0.02, 0.01)
+            fan = fan_starts(tri, int(vertex), radii, 15)
+            inside = np.all(barycentric(tri, fan.reshape(-1, 2)) > 0, axis=1)
+            assert inside.all()  # every fan start lies inside the triangle, inside the vertex's angle
+            captured = descend(fan.reshape(-1, 2), tri, amplitudes, centre, K, tri) == CAPTURED
+            assert captured.reshape(len(radii), 15).any(axis=1).all()  # some start at every radius
+    assert escaped >= 10  # the sample holds slivers whose bisector start escapes
