@@ -31,8 +31,9 @@ from baselines.capture import CaptureMap, DescentSettings, in_capture_region
 from baselines.triangulation import PathCost, Triangulation
 
 FloatArray = NDArray[np.float64]
-StepKind = Literal["push", "cage", "squeeze", "final", "hold"]
+StepKind = Literal["push", "cage", "squeeze", "final", "flyby", "hold"]
 SQUEEZE_FRACTION = 0.5  # a cage is labelled "squeeze" once within this fraction of the inradius
+FLYBY_SLACK = 2  # steps a flyby may run past its noise-free passage before the controller re-plans
 DEPTH_CAP = 3.0  # capture depths beyond this many margins count as equally robust when ranking pushes
 
 
@@ -143,10 +144,11 @@ class NoPlanError(Exception):
 class _Phase:
     """Controller state: what the controller is doing and since when."""
 
-    kind: Literal["cage", "push", "final", "hold"]
+    kind: Literal["cage", "push", "final", "flyby", "hold"]
     index: int  # position in the path of the triangle caged in / pushed towards
     amplitudes: FloatArray  # (n,) held for the whole phase
     steps: int = 0
+    limit: int = 0  # steps after which the phase re-plans (0: PCSSettings.max_phase_steps)
     last_depth: float = 0.0  # capture depth of the target at the previous push step
     switch_depth: float = np.inf  # a push hands over to the cage at this capture depth [units]
     corridor: frozenset[int] = frozenset()  # triangles a push may cross (from its noise-free simulation)
@@ -176,13 +178,24 @@ class PCSController:
         scenario: The deployment.
         dynamics: Field constant and step length (those of the environment it drives).
         settings: Controller tuning.
+        flyby_tolerance: For the reach task [units]: when no squeeze can hold the goal, end with a
+            *flyby* instead — a single-actuator push from the goal triangle's incenter whose noise-free
+            path has a step end within half this distance of the goal (an extension of the paper,
+            which only squeezes). ``None`` (the hold task): no flyby.
 
     Attributes:
         reason: ``""`` when PCS can guide the element, else why not (then :meth:`act` keeps all
             actuators off).
+        flyby: The flyby push ``(n,)`` when the plan ends with one, else ``None``.
     """
 
-    def __init__(self, scenario: Scenario, dynamics: DynamicsParams, settings: PCSSettings | None = None) -> None:
+    def __init__(
+        self,
+        scenario: Scenario,
+        dynamics: DynamicsParams,
+        settings: PCSSettings | None = None,
+        flyby_tolerance: float | None = None,
+    ) -> None:
         self.scenario = scenario
         self.dynamics = dynamics
         self.settings = settings or PCSSettings()
@@ -193,6 +206,9 @@ class PCSController:
         self._bounds = np.asarray(scenario.bounds)[None]
         self.path: list[int] = []
         self.final: Squeeze | None = None
+        self.flyby_tolerance = flyby_tolerance
+        self.flyby: FloatArray | None = None
+        self._flyby_steps = 0
         self.reason = ""
         self.failure: FailureCode = ""
         self._phase: _Phase | None = None
@@ -221,8 +237,39 @@ class PCSController:
             raise NoPlanError(
                 "no_path", f"no path of obstacle-free adjacent triangles from triangle {start_t} to triangle {goal_t}"
             )
-        self.final = self._final_squeeze(goal_t)
+        try:
+            self.final = self._final_squeeze(goal_t)
+        except NoPlanError as no_squeeze:
+            if self.flyby_tolerance is None:
+                raise
+            self.flyby, self._flyby_steps = self._flyby_push(goal_t, str(no_squeeze))
         self.path = path
+
+    def _flyby_push(self, goal_t: int, why: str) -> tuple[FloatArray, int]:
+        """The push from ``goal_t``'s incenter (and its step count) whose noise-free path comes within
+        half the flyby tolerance of the goal soonest, over the ``push_candidates`` nearest actuators."""
+        assert self.flyby_tolerance is not None
+        x = self.incenters[goal_t]
+        order = np.argsort(np.linalg.norm(self.scenario.actuators - x, axis=1), kind="stable")
+        candidates = [int(a) for a in order[: self.settings.push_candidates]]
+        count = len(candidates)
+        amplitudes = np.stack([self.push_field(a, x) for a in candidates])
+        pos = np.repeat(x[None], count, axis=0)
+        running = np.ones(count, dtype=bool)
+        for steps in range(1, self.settings.search_steps + 1):
+            result = integrate(
+                pos, np.repeat(self.scenario.actuators[None], count, axis=0), amplitudes, self.dynamics,
+                np.repeat(self._bounds, count, axis=0), np.repeat(self._edge_start, count, axis=0),
+                np.repeat(self._edge_end, count, axis=0), active=running,
+            )  # fmt: skip
+            pos = result.positions
+            running &= ~(result.collided | result.exited | result.hit_actuator)
+            near = running & (np.linalg.norm(pos - self.scenario.goal, axis=1) <= 0.5 * self.flyby_tolerance)
+            if near.any():
+                return amplitudes[int(np.flatnonzero(near)[0])], steps
+            if not running.any():
+                break
+        raise NoPlanError("final_squeeze", f"{why}; and no single-actuator push from the incenter passes the goal")
 
     def _final_squeeze(self, goal_t: int) -> Squeeze:
         """The squeeze holding the goal, checked to capture the element from the incenter."""
@@ -329,13 +376,13 @@ class PCSController:
     def _continue(self, phase: _Phase, x: FloatArray) -> tuple[StepKind, int, FloatArray] | None:
         """Act in ``phase``, or switch ``self._phase`` and return ``None``."""
         triangle = self.path[phase.index]
-        if phase.kind == "hold" or phase.steps > self.settings.max_phase_steps:
+        if phase.kind == "hold" or phase.steps > (phase.limit or self.settings.max_phase_steps):
             if phase.steps > 0:
                 self._phase = self._recover(x)
                 return None
             return "hold", -1, phase.amplitudes
-        if phase.kind == "final":
-            return "final", triangle, phase.amplitudes
+        if phase.kind in ("final", "flyby"):
+            return phase.kind, triangle, phase.amplitudes
         depth = self.capture_depth(x, triangle)
         if phase.kind == "push":
             # Cage once safely inside the next capture region, or once the push starts to leave it.
@@ -352,8 +399,11 @@ class PCSController:
         distance = float(np.linalg.norm(x - self.incenters[triangle]))
         if distance <= self.cage_tolerance(triangle):
             if phase.index == len(self.path) - 1:
-                assert self.final is not None
-                self._phase = _Phase("final", phase.index, self.final.amplitudes)
+                if self.final is not None:
+                    self._phase = _Phase("final", phase.index, self.final.amplitudes)
+                else:  # the reach task's flyby: a push through the goal (the env ends on touching it)
+                    assert self.flyby is not None
+                    self._phase = _Phase("flyby", phase.index, self.flyby, limit=self._flyby_steps + FLYBY_SLACK)
             else:
                 self._phase = self._next_push(x, phase.index)
             return None
@@ -602,7 +652,9 @@ class PCSPolicy(ScriptedPolicy):
         while len(self.controllers) < view.batch:
             self.controllers.append(None)
             self.traces.append([])
-        self.controllers[row] = PCSController(view.scenarios[row], view.params.dynamics, self.settings)
+        params = view.params
+        flyby = params.goal_tolerance if params.task.kind == "reach" else None  # hold: a flyby is no use
+        self.controllers[row] = PCSController(view.scenarios[row], params.dynamics, self.settings, flyby)
         self.traces[row] = []
 
     def amplitudes(self, view: EnvView, row: int) -> FloatArray:
@@ -618,7 +670,7 @@ class PCSPolicy(ScriptedPolicy):
         if kind == "hold" and self.strict:
             where = np.round(position, 3).tolist()
             raise NoPlanError("no_push", f"no single-actuator push brings the element at {where} into a capture region")
-        target = view.scenarios[row].goal if kind == "final" else controller.incenters[triangle]
+        target = view.scenarios[row].goal if kind in ("final", "flyby") else controller.incenters[triangle]
         self.traces[row].append((kind, triangle, np.asarray(target), amplitudes))
         self.last_kind = kind
         return amplitudes

@@ -287,3 +287,17 @@ def test_property_two_as_stated_a_fan_finds_captured_starts_where_the_bisector_e
             captured = descend(fan.reshape(-1, 2), tri, amplitudes, centre, K, tri) == CAPTURED
             assert captured.reshape(len(radii), 15).any(axis=1).all()  # some start at every radius
     assert escaped >= 10  # the sample holds slivers whose bisector start escapes
+
+
+def test_reach_plans_end_with_a_labelled_flyby_where_no_squeeze_holds_the_goal() -> None:
+
+    scenario = RandomScenarioGenerator()(np.random.default_rng(37))  # a goal no squeeze can hold
+    held = PCSController(scenario, DynamicsParams())  # the hold task: no flyby, no plan
+    assert held.failure == "final_squeeze"
+    assert held.flyby is None
+    result = plan(scenario)  # plan() runs the reach task
+    assert result.reached
+    assert result.steps[-1].kind == "flyby"
+    assert np.count_nonzero(result.steps[-1].amplitudes) == 1  # a single-actuator push
+    env = gym.make("ActuatorNet-v0", scenario=scenario, noise=0.0)
+    assert execute(result, env, seed=0)[0]  # the noise-free replay touches the goal
