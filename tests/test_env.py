@@ -364,3 +364,24 @@ def test_the_arguments_may_come_as_one_positional_mapping_as_rllib_passes_them()
         ActuatorNetEnv({"colour": "red"})
     with pytest.raises(ConfigError, match="either as one mapping or as keywords"):
         ActuatorNetEnv({"noise": 1.0}, task="hold")
+
+
+def test_human_rendering_starts_only_the_display_and_prints_nothing(tmp_path: Path) -> None:
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import gymnasium as gym, actuator_env\n"
+        "env = gym.make('ActuatorNet-v0', render_mode='human')\n"
+        "env.reset(seed=0)\n"
+        "env.step(env.action_space.sample())\n"
+        "env.close()\n"
+    )
+    environment = {k: v for k, v in os.environ.items() if k not in ("SDL_AUDIODRIVER", "PYGAME_HIDE_SUPPORT_PROMPT")}
+    environment["SDL_VIDEODRIVER"] = "dummy"  # a display without a screen; audio left to its defaults
+    done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=environment, capture_output=True,
+                          text=True, timeout=120, check=False)  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "ALSA" not in done.stderr  # pygame.init() would have opened the audio device
+    assert done.stdout == ""  # not even pygame's greeting

@@ -6,6 +6,7 @@ headless and ``"human"`` opens a window. The heat map is the field kernel evalua
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from typing import Any
 
@@ -51,6 +52,7 @@ class FieldRenderer:
     """Draws frames of one environment; keeps the pygame window for ``"human"``."""
 
     def __init__(self, render_mode: str, fps: int) -> None:
+        os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")  # no greeting on stdout from a library
         import pygame
 
         self._pygame = pygame
