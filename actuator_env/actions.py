@@ -42,18 +42,23 @@ def validate_actions(action: object, shape: tuple[int, ...], name: str = "action
     if isinstance(action, np.ndarray) and action.dtype.kind == "f" and action.shape == shape:
         # The common case (a float array of the right shape): the transition itself rejects NaN and
         # infinity (it raises before any state changes), so no second pass over the array here.
-        return np.ascontiguousarray(action, dtype=np.float64)
+        return _writable(np.ascontiguousarray(action, dtype=np.float64))
     arr = np.asarray(action)
     if arr.dtype == np.bool_ or not (np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)):
         raise ActionError(f"{name} must hold real numbers, got dtype {arr.dtype}: {action!r}")
     if arr.shape != shape:
         raise ActionError(f"{name} must have shape {shape}, got shape {arr.shape}")
-    values = np.ascontiguousarray(arr, dtype=np.float64)
+    values = _writable(np.ascontiguousarray(arr, dtype=np.float64))
     bad = ~np.isfinite(values)
     if bad.any():
         index = tuple(int(i) for i in np.argwhere(bad)[0])
         raise ActionError(f"{name}{list(index)} must be finite, got {float(values[index])}")
     return values
+
+
+def _writable(values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``values``, copied if read-only: the compiled transition is called with one fixed array type."""
+    return values if values.flags.writeable else values.copy()
 
 
 def to_amplitudes(action: NDArray[np.float64], mode: AmplitudeMode) -> NDArray[np.float64]:

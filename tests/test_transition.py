@@ -275,3 +275,13 @@ def test_rollout_batch_gives_each_row_the_single_env_episode() -> None:
         np.testing.assert_array_equal(record.rewards, single.rewards)
         assert (record.success, record.ending) == (single.success, single.ending)
         assert record.infos[-1]["distance"] == single.infos[-1]["distance"]
+
+
+def test_read_only_and_float32_actions_step_like_writable_float64_ones() -> None:
+    first, second = (gym.make("ActuatorNet-v0", scenario="paper", noise=0.0) for _ in range(2))
+    first.reset(seed=0)
+    second.reset(seed=0)
+    frozen = np.full(8, 0.5)
+    frozen.setflags(write=False)
+    for action in (frozen, np.full(8, 0.5, dtype=np.float32)):
+        np.testing.assert_array_equal(first.step(action)[0], second.step(np.full(8, 0.5))[0])
