@@ -14,7 +14,7 @@ EXTRAS := train,dev,video,zoo
 RAY_VENV := .venv-ray
 RAY_STAMP := $(RAY_VENV)/.installed
 
-.PHONY: compare test check test-ray
+.PHONY: compare test lint check test-ray
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -29,12 +29,14 @@ compare: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest $(ARGS)
 
-# Lint, format check and types, then the tests (what CI runs).
-check: $(STAMP)
+# Lint, format check and types.
+lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
-	$(MAKE) test
+
+# All of it, then the tests.
+check: lint test
 
 # The Ray Tune sweep and RLlib tests, in their own environment: RLlib pins gymnasium==1.2.2, and the
 # main environment keeps the newest Gymnasium the project supports.

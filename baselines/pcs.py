@@ -257,11 +257,7 @@ class PCSController:
         pos = np.repeat(x[None], count, axis=0)
         running = np.ones(count, dtype=bool)
         for steps in range(1, self.settings.search_steps + 1):
-            result = integrate(
-                pos, np.repeat(self.scenario.actuators[None], count, axis=0), amplitudes, self.dynamics,
-                np.repeat(self._bounds, count, axis=0), np.repeat(self._edge_start, count, axis=0),
-                np.repeat(self._edge_end, count, axis=0), active=running,
-            )  # fmt: skip
+            result = self.simulate(pos, amplitudes, running)
             pos = result.positions
             running &= ~(result.collided | result.exited | result.hit_actuator)
             near = running & (np.linalg.norm(pos - self.scenario.goal, axis=1) <= 0.5 * self.flyby_tolerance)
@@ -485,11 +481,7 @@ class PCSController:
         paths: dict[int, list[int] | None] = {}  # triangle path to the goal, per landing triangle
         running = np.ones(count, dtype=bool)
         for steps in range(1, self.settings.search_steps + 1):
-            result = integrate(
-                pos, np.repeat(self.scenario.actuators[None], count, axis=0), amplitudes, self.dynamics,
-                np.repeat(self._bounds, count, axis=0), np.repeat(self._edge_start, count, axis=0),
-                np.repeat(self._edge_end, count, axis=0), active=running,
-            )  # fmt: skip
+            result = self.simulate(pos, amplitudes, running)
             pos = result.positions
             here_all = tri.find(pos)
             running &= ~(result.collided | result.exited | result.hit_actuator) & (here_all >= 0)
@@ -518,17 +510,16 @@ class PCSController:
                 break
         return best
 
-    def simulate(self, position: FloatArray, amplitudes: FloatArray) -> Any:
-        """One noise-free environment step from ``position`` (the environment's own integrator)."""
+    def simulate(self, positions: FloatArray, amplitudes: FloatArray, active: Any = None) -> Any:
+        """One noise-free environment step (the environment's own integrator) from ``positions``
+        ``(2,)`` or ``(C, 2)`` with ``amplitudes`` ``(n,)`` or ``(C, n)``; rows not ``active`` stay."""
+        pos = np.atleast_2d(positions)
+        count = pos.shape[0]
         return integrate(
-            position[None],
-            self.scenario.actuators[None],
-            amplitudes[None],
-            self.dynamics,
-            self._bounds,
-            self._edge_start,
-            self._edge_end,
-        )
+            pos, np.repeat(self.scenario.actuators[None], count, axis=0), np.atleast_2d(amplitudes), self.dynamics,
+            np.repeat(self._bounds, count, axis=0), np.repeat(self._edge_start, count, axis=0),
+            np.repeat(self._edge_end, count, axis=0), active=active,
+        )  # fmt: skip
 
 
 def _inradius(corners: FloatArray) -> float:
