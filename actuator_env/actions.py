@@ -61,16 +61,8 @@ def _writable(values: NDArray[np.float64]) -> NDArray[np.float64]:
     return values if values.flags.writeable else values.copy()
 
 
-def to_amplitudes(action: NDArray[np.float64], mode: AmplitudeMode) -> NDArray[np.float64]:
-    """Amplitudes from actions clipped to [-1, 1]: ``(a + 1) / 2`` in [0, 1] when repulsive, ``a`` when mixed.
-
-    The transition applies the same map in the kernel; this is its reference for scripted policies.
-    """
-    clipped = np.clip(action, -1.0, 1.0)
-    return (clipped + 1.0) / 2.0 if mode == "repulsive" else clipped
-
-
 def to_actions(amplitudes: NDArray[np.float64], mode: AmplitudeMode) -> NDArray[np.float32]:
-    """Inverse of :func:`to_amplitudes`, for scripted policies that think in amplitudes."""
+    """Actions for amplitudes, for scripted policies that think in amplitudes: the inverse of the
+    transition's map (``a = (action + 1) / 2`` when repulsive, ``a = action`` when mixed)."""
     action = 2.0 * amplitudes - 1.0 if mode == "repulsive" else amplitudes
     return np.asarray(action, dtype=np.float32)
