@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
@@ -163,6 +163,15 @@ def _layout(
     )
 
 
+class EnvSetup(NamedTuple):
+    """What :func:`make_params` builds: the parameters, the scenario source, and the template scenario
+    (drawn with :data:`TEMPLATE_SEED`) they were sized from."""
+
+    params: EnvParams
+    source: ScenarioGenerator
+    template: Scenario
+
+
 def make_params(
     scenario: object = "paper",
     noise: object = 1.0,
@@ -176,7 +185,7 @@ def make_params(
     max_obstacle_vertices: int | None = None,
     terminate_on_collision: bool = True,
     include_goal: bool = True,
-) -> tuple[EnvParams, ScenarioGenerator]:
+) -> EnvSetup:
     """Parameters and scenario source from the environments' keyword arguments (see the env card).
 
     The observation layout is sized from a template scenario drawn with seed :data:`TEMPLATE_SEED`
@@ -198,4 +207,4 @@ def make_params(
         amplitude_mode=check_amplitude_mode(amplitude_mode),
         terminate_on_collision=terminate_on_collision,
     )
-    return params, source
+    return EnvSetup(params, source, template)

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 from actuator_env.actions import AmplitudeMode, validate_actions
 from actuator_env.control.interface import EnvView
 from actuator_env.errors import ConfigError
-from actuator_env.params import DEFAULT_HOLD_TIME, TEMPLATE_SEED, EnvParams, TaskKind, make_params
+from actuator_env.params import DEFAULT_HOLD_TIME, EnvParams, TaskKind, make_params
 from actuator_env.physics import kernel
 from actuator_env.physics.dynamics import DynamicsParams
 from actuator_env.physics.path_distance import PathDistance
@@ -201,7 +201,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
             )
         self.render_mode = render_mode
         self.params: EnvParams
-        self.params, self._generator = make_params(
+        self.params, self._generator, template = make_params(
             scenario=scenario,
             noise=noise,
             amplitude_mode=amplitude_mode,
@@ -218,7 +218,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.params.num_actuators,), dtype=np.float32)
         self.observation_space = self._make_observation_space()
         self._rows = Rows(self.params, 1)
-        self._rows.start(ROW, [self._generator(np.random.default_rng(TEMPLATE_SEED))])
+        self._rows.start(ROW, [template])  # a valid state before the first reset; not drawn twice
         self._renderer: Any = None
         self._trail: list[FloatArray] = []
         self._episode = 0

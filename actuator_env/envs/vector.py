@@ -102,7 +102,7 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         self._set_defaults(kwargs)
         self.params: EnvParams
-        self.params, source = make_params(**kwargs, include_goal=self._include_goal)
+        self.params, source, _ = make_params(**kwargs, include_goal=self._include_goal)
         self.max_episode_steps = max_episode_steps
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(self.params.num_actuators,), dtype=np.float32)
         self.single_observation_space = self._single_observation_space()
