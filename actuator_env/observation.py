@@ -1,23 +1,40 @@
-"""The observation vector: layout, normalization and batched encoding.
+"""The observation: layout, normalization and batched encoding.
 
-Every entry lies in [-1, 1]. Positions are mapped from the workspace bounds to [-1, 1]; actuator
-offsets are divided by the full workspace extent. The layout is fixed per environment: ``n``
-actuators and ``max_obstacles`` obstacle slots of ``max_vertices`` vertices each.
+Two kinds. ``"vector"`` (the default): one flat vector whose layout is fixed per environment (``n``
+actuators and ``max_obstacles`` obstacle slots of ``max_vertices`` vertices each); positions are
+mapped from the workspace bounds to [-1, 1], actuator offsets divided by the full workspace extent.
+``"set"``: ``(n + 1, SET_FEATURES)`` rows, one for the element and one per actuator, with the same
+columns whatever ``n`` and the obstacles are, so that a network that treats the rows as a set runs
+on layouts of any size. Every entry lies in [-1, 1].
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from actuator_env.config import require_int
-from actuator_env.errors import ScenarioError
+from actuator_env.errors import ConfigError, ScenarioError
 from actuator_env.physics import kernel
 from actuator_env.scenarios.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
+ObservationKind = Literal["vector", "set"]
+OBSERVATION_KINDS: tuple[ObservationKind, ...] = ("vector", "set")
+SET_FEATURES = kernel.SET_FEATURES
+# Column names of the set observation: row 0 (the element), rows 1..n (the actuators). L is the
+# larger side of the workspace; u_i the unit push direction of actuator i at the element.
+ELEMENT_COLUMNS = (
+    "x (normalized)", "y (normalized)", "goal dx / L", "goal dy / L", "waypoint dx / L", "waypoint dy / L",
+    "|goal - x| / L", "path distance / L", "within tolerance (0/1)", "is actuator (0)",
+)  # fmt: skip
+ACTUATOR_COLUMNS = (
+    "(x_i - x) / L", "(y_i - y) / L", "u_i x", "u_i y", "reach s / (1 + s)", "u_i . waypoint direction",
+    "(x_i - goal x) / L", "(y_i - goal y) / L", "clearance along u_i / L", "is actuator (1)",
+)  # fmt: skip
 
 
 def normalize(points: FloatArray, bounds: FloatArray) -> FloatArray:
@@ -49,29 +66,72 @@ class ObservationLayout:
     ``obstacle_mask``       M            1 for an occupied obstacle slot, 0 for an empty one
     ======================  ===========  ===============================================================
 
+    The set observation (``kind="set"``), ``(n + 1, 10)``; ``L`` is the larger side of the workspace,
+    ``u_i`` the unit vector from actuator ``i`` to the element (the direction it pushes):
+
+    ===  ==========================================  ==================================================
+    col  row 0: the element                          rows 1..n: actuator i
+    ===  ==========================================  ==================================================
+    0-1  position, normalized                        offset ``(x_i - x) / L``
+    2-3  goal offset ``(g - x) / L``                 ``u_i``
+    4    waypoint offset x ``/ L``                   reach ``s / (1 + s)``, ``s = 2 k dt / r_i^3``: the
+                                                     step length [units] at amplitude 1
+    5    waypoint offset y ``/ L``                   ``u_i`` . (unit vector toward the waypoint)
+    6-7  ``|g - x| / L``, path distance ``/ L``      ``(x_i - g) / L``
+    8    1 within the goal tolerance, else 0         free run along ``u_i`` to an obstacle or the
+                                                     bounds ``/ L`` (clipped to 1)
+    9    0                                           1 (tells actuator rows from the element's)
+    ===  ==========================================  ==================================================
+
+    The obstacles enter through the waypoint (the shortest path around them) and the free runs; no
+    column depends on ``n`` or the obstacle count.
+
     Attributes:
         num_actuators: ``n``.
-        max_obstacles: ``M``, obstacle slots.
-        max_vertices: ``V``, vertices per slot.
+        max_obstacles: ``M``, obstacle slots (vector kind only).
+        max_vertices: ``V``, vertices per slot (vector kind only).
         include_goal: Whether ``goal`` and ``waypoint`` are part of the vector (the goal-conditioned
-            environment passes the goal separately).
+            environment passes the goal separately; the set kind always includes them).
+        kind: ``"vector"`` or ``"set"``.
     """
 
     num_actuators: int
     max_obstacles: int
     max_vertices: int
     include_goal: bool = True
+    kind: ObservationKind = "vector"
 
     def __post_init__(self) -> None:
         require_int("num_actuators", self.num_actuators, minimum=3)
         require_int("max_obstacles", self.max_obstacles, minimum=0)
         require_int("max_obstacle_vertices", self.max_vertices, minimum=3)
+        if self.kind not in OBSERVATION_KINDS:
+            raise ConfigError(f"observation must be one of {list(OBSERVATION_KINDS)}, got {self.kind!r}")
+        if self.kind == "set" and not self.include_goal:
+            raise ConfigError(
+                "observation='set' needs the goal in the observation (its columns are relative to it); "
+                "the goal-conditioned environment supports observation='vector' only"
+            )
 
     @property
     def size(self) -> int:
-        """Length of the observation vector."""
+        """Number of entries of one observation (the vector's length, or rows x columns)."""
+        if self.kind == "set":
+            return (self.num_actuators + 1) * SET_FEATURES
         goal = 4 if self.include_goal else 0
         return 2 + goal + 2 * self.num_actuators + self.max_obstacles * (2 * self.max_vertices + 1)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Shape of one observation: ``(size,)``, or ``(n + 1, SET_FEATURES)`` for the set kind."""
+        if self.kind == "set":
+            return (self.num_actuators + 1, SET_FEATURES)
+        return (self.size,)
+
+    @property
+    def static_size(self) -> int:
+        """Length of the obstacle block of the vector observation (0 for the set kind)."""
+        return 0 if self.kind == "set" else self.max_obstacles * (2 * self.max_vertices + 1)
 
     def check(self, scenario: Scenario) -> None:
         """Raise :class:`ScenarioError` if ``scenario`` does not fit this layout."""
@@ -80,6 +140,8 @@ class ObservationLayout:
                 f"scenario {scenario.name!r} has {scenario.num_actuators} actuators but this environment "
                 f"was built for {self.num_actuators} (its action space has that size)"
             )
+        if self.kind == "set":
+            return  # no obstacle slots
         if len(scenario.obstacles) > self.max_obstacles:
             raise ScenarioError(
                 f"scenario {scenario.name!r} has {len(scenario.obstacles)} obstacles but the observation "
@@ -93,7 +155,9 @@ class ObservationLayout:
                 )
 
     def static_block(self, scenario: Scenario) -> FloatArray:
-        """The obstacle part of the observation ``(2 M V + M,)``, fixed for an episode."""
+        """The obstacle part of the observation ``(2 M V + M,)``, fixed for an episode (empty for sets)."""
+        if self.kind == "set":
+            return np.zeros(0)
         bounds = np.asarray(scenario.bounds)
         vertices = np.zeros((self.max_obstacles, self.max_vertices, 2))
         mask = np.zeros(self.max_obstacles)
@@ -121,6 +185,8 @@ class ObservationLayout:
             static: ``(B, 2 M V + M)`` from :meth:`static_block`.
             goals, waypoints: ``(B, 2)`` [units]; required when ``include_goal``.
         """
+        if self.kind == "set":
+            raise TypeError("encode computes the vector observation only; set observations come from the transition")
         batch = positions.shape[0]
         if self.include_goal and (goals is None or waypoints is None):
             raise TypeError("encode: goals and waypoints are required when include_goal is True")

@@ -17,7 +17,7 @@ import numpy as np
 from actuator_env.actions import AmplitudeMode, check_amplitude_mode
 from actuator_env.config import build_params, require_finite
 from actuator_env.errors import ConfigError
-from actuator_env.observation import ObservationLayout
+from actuator_env.observation import ObservationKind, ObservationLayout
 from actuator_env.physics import kernel
 from actuator_env.physics.dynamics import DynamicsParams, NoiseParams
 from actuator_env.rewards import RewardParams
@@ -121,6 +121,8 @@ class EnvParams:
             terminate_on_collision=self.terminate_on_collision,
             max_episode_steps=0 if max_episode_steps is None else max_episode_steps,
             observe_goal=self.layout.include_goal,
+            observe_set=self.layout.kind == "set",
+            strength=self.dynamics.strength,
             repulsive=self.amplitude_mode == "repulsive",
             dt=self.dynamics.dt,
             progress_weight=r.progress_weight,
@@ -151,7 +153,11 @@ def resolve_noise(noise: object) -> NoiseParams:
 
 
 def _layout(
-    template: Scenario, max_obstacles: int | None, max_vertices: int | None, include_goal: bool
+    template: Scenario,
+    max_obstacles: int | None,
+    max_vertices: int | None,
+    include_goal: bool,
+    kind: ObservationKind,
 ) -> ObservationLayout:
     slots = len(template.obstacles) if max_obstacles is None else max_obstacles
     vertices = max((p.shape[0] for p in template.obstacles), default=4)
@@ -160,6 +166,7 @@ def _layout(
         max_obstacles=slots,
         max_vertices=vertices if max_vertices is None else max_vertices,
         include_goal=include_goal,
+        kind=kind,
     )
 
 
@@ -185,6 +192,7 @@ def make_params(
     max_obstacle_vertices: int | None = None,
     terminate_on_collision: bool = True,
     include_goal: bool = True,
+    observation: ObservationKind = "vector",
 ) -> EnvSetup:
     """Parameters and scenario source from the environments' keyword arguments (see the env card).
 
@@ -198,7 +206,7 @@ def make_params(
     source = resolve_scenario(scenario)
     template = source(np.random.default_rng(TEMPLATE_SEED))
     params = EnvParams(
-        layout=_layout(template, max_obstacles, max_obstacle_vertices, include_goal),
+        layout=_layout(template, max_obstacles, max_obstacle_vertices, include_goal, observation),
         dynamics=build_params(DynamicsParams, dynamics, "dynamics"),
         noise=resolve_noise(noise),
         rewards=build_params(RewardParams, rewards, "rewards"),

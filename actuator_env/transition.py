@@ -199,8 +199,8 @@ class Rows:
 
     @property
     def observations(self) -> NDArray[np.float32]:
-        """``(B, D)`` the last observations (the live array)."""
-        return np.asarray(self.state.observations)
+        """``(B, *layout.shape)`` the last observations (a view of the live array)."""
+        return np.asarray(self.state.observations).reshape((self.batch, *self.params.layout.shape))
 
     @property
     def amplitudes(self) -> FloatArray:
@@ -260,7 +260,9 @@ class Rows:
         fresh[index] = True
         distance, waypoint = self.arrays.path_to_goal(state.positions, fresh)
         state.distance[index], state.waypoints[index] = distance[index], waypoint[index]
-        self.arrays.observe_rows(self.params.layout, state.positions, state.waypoints, index, state.observations)
+        self.arrays.observe_rows(
+            self.rules, state.positions, state.distance, state.waypoints, index, state.observations
+        )
 
     def scenario(self, row: int) -> Scenario:
         """The current scenario of ``row``."""

@@ -15,14 +15,16 @@ ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3
 
 
 @cache
-def _load_model(algo: str, file: str) -> Any:
+def _load_model(algo: str, file: str, set_size: int | None = None) -> Any:
+    """The model in ``file``; ``set_size``: a set policy rebuilt for that many actuators."""
     path = Path(file)
     if algo not in ALGORITHMS:
         raise ModelFileError(f"model {file}: algo must be one of {sorted(ALGORITHMS)}, got {algo!r}")
     if not path.is_file():
         raise ModelFileError(f"model file {file} does not exist")
     try:
-        return ALGORITHMS[algo].load(path, device="cpu")
+        custom = None if set_size is None else _set_spaces(set_size)
+        return ALGORITHMS[algo].load(path, device="cpu", custom_objects=custom)
     except Exception as error:  # SB3 raises whatever zipfile, pickle or torch raise on a bad file
         raise ModelFileError(
             f"model file {file} is not a readable {algo.upper()} model ({type(error).__name__}: {error})"
@@ -33,6 +35,10 @@ def load_agent(algo: str, file: str | Path, env: Any) -> Any:
     """Load an SB3 model for ``env`` (a single or a vector env), checking that it was trained for the
     same spaces.
 
+    A set policy (:mod:`training.set_policy`, trained with ``observation="set"``) has no weight that
+    depends on the actuator count: it is loaded for any ``env`` with the set observation, with that
+    env's spaces (an 8-actuator model runs 12 actuators).
+
     Model files are pickles: load only files from trusted sources.
 
     Raises:
@@ -40,6 +46,14 @@ def load_agent(algo: str, file: str | Path, env: Any) -> Any:
             from ``env``'s (a model for another environment, scenario family or layout size).
     """
     model = _load_model(algo, str(file))
+    observation_space = getattr(env, "single_observation_space", None) or env.observation_space
+    action_space = getattr(env, "single_action_space", None) or env.action_space
+    if (
+        _is_set_policy(model)
+        and _is_set_space(observation_space)
+        and (observation_space != model.observation_space or action_space != model.action_space)
+    ):
+        model = _load_model(algo, str(file), int(action_space.shape[0]))
     for name in ("observation_space", "action_space"):
         # A vector env is checked by its sub-environments' spaces.
         expected = getattr(env, f"single_{name}", None) or getattr(env, name)
@@ -49,3 +63,31 @@ def load_agent(algo: str, file: str | Path, env: Any) -> Any:
                 f"model file {file} was trained with {name} {found}, but the environment has {expected}"
             )
     return model
+
+
+def _is_set_policy(model: Any) -> bool:
+    from training.set_policy import SetActorCriticPolicy, SetSACPolicy
+
+    return isinstance(model.policy, SetActorCriticPolicy | SetSACPolicy)
+
+
+def _is_set_space(space: Any) -> bool:
+    from training.set_policy import check_set_space
+
+    try:
+        check_set_space(space)
+    except ValueError:
+        return False
+    return True
+
+
+def _set_spaces(num_actuators: int) -> dict[str, Any]:
+    import numpy as np
+    from gymnasium import spaces
+
+    from actuator_env.observation import SET_FEATURES
+
+    return {
+        "observation_space": spaces.Box(-1.0, 1.0, shape=(num_actuators + 1, SET_FEATURES), dtype=np.float32),
+        "action_space": spaces.Box(-1.0, 1.0, shape=(num_actuators,), dtype=np.float32),
+    }

@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 from actuator_env.actions import AmplitudeMode, validate_actions
 from actuator_env.control.interface import EnvView
 from actuator_env.errors import ConfigError
+from actuator_env.observation import ObservationKind
 from actuator_env.params import DEFAULT_HOLD_TIME, EnvParams, TaskKind, make_params
 from actuator_env.physics import kernel
 from actuator_env.physics.dynamics import DynamicsParams
@@ -93,6 +94,12 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
 
     With the obstacles in it, the observation is Markov for every scenario family.
 
+    ``observation="set"``: ``Box(-1, 1, (n + 1, 10), float32)``, one row for the element and one
+    per actuator with the same ten columns whatever ``n`` (offsets, push direction, step length,
+    alignment with the waypoint, offset from the goal, free run to an obstacle; the table is in
+    :class:`~actuator_env.observation.ObservationLayout`). A network that treats the rows as a set
+    (:mod:`training.set_policy`) then runs on any number of actuators and obstacles.
+
     ## Rewards
     The sum of the terms in ``info["reward_terms"]`` (weights in :class:`RewardParams`):
     ``progress`` (decrease of the obstacle-aware shortest-path distance to the goal, 0.1 per unit),
@@ -134,6 +141,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     - ``max_obstacles``, ``max_obstacle_vertices``: observation slots; default from a template
       scenario drawn with seed 0.
     - ``terminate_on_collision``: default True.
+    - ``observation``: ``"vector"`` (default) or ``"set"`` (per-actuator rows, above).
     - ``render_mode``: ``None``, ``"rgb_array"`` or ``"human"`` (needs the ``render`` extra: pygame).
 
     The arguments are turned into one frozen :class:`~actuator_env.params.EnvParams` (``env.params``),
@@ -157,6 +165,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     method of the vector env gives it for all N rows.
 
     ## Version History
+    - v0 (0.3.0): ``observation="set"`` (per-actuator rows); the default observation is unchanged.
     - v0 (0.2.0): Bogacki-Shampine 3(2) integrator with error control instead of explicit Euler
       (trajectories move by the old integrator's error: up to a few tenths of a unit per step);
       obstacles closed (a start on an edge is rejected); ``task`` / ``hold_time``,
@@ -182,6 +191,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         max_obstacles: int | None = None,
         max_obstacle_vertices: int | None = None,
         terminate_on_collision: bool = True,
+        observation: ObservationKind = "vector",
         render_mode: str | None = None,
         **unknown: Any,
     ) -> None:
@@ -214,6 +224,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
             max_obstacle_vertices=max_obstacle_vertices,
             terminate_on_collision=terminate_on_collision,
             include_goal=self._include_goal,
+            observation=observation,
         )
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.params.num_actuators,), dtype=np.float32)
         self.observation_space = self._make_observation_space()
@@ -224,7 +235,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         self._episode = 0
 
     def _make_observation_space(self) -> spaces.Space[Any]:
-        return spaces.Box(-1.0, 1.0, shape=(self.params.layout.size,), dtype=np.float32)
+        return spaces.Box(-1.0, 1.0, shape=self.params.layout.shape, dtype=np.float32)
 
     # --- public state ---------------------------------------------------------------------------
     @property

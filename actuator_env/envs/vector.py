@@ -53,6 +53,7 @@ ENV_ARGUMENTS = (
     "max_obstacles",
     "max_obstacle_vertices",
     "terminate_on_collision",
+    "observation",
 )
 
 
@@ -121,7 +122,7 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         """Fill in defaults that differ by env family (the goal env's ``terminate_on_collision``)."""
 
     def _single_observation_space(self) -> spaces.Space[Any]:
-        return spaces.Box(-1.0, 1.0, shape=(self.params.layout.size,), dtype=np.float32)
+        return spaces.Box(-1.0, 1.0, shape=self.params.layout.shape, dtype=np.float32)
 
     @property
     def np_random_generators(self) -> list[np.random.Generator]:

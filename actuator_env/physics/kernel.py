@@ -86,6 +86,8 @@ class Rules(NamedTuple):
     terminate_on_collision: bool
     max_episode_steps: int  # truncation after this many steps (0: none; the TimeLimit wrapper's job)
     observe_goal: bool  # the observation holds the goal and the waypoint
+    observe_set: bool  # the per-actuator rows of ObservationLayout(kind="set") instead of the vector
+    strength: float  # k [units^4/time], for the set observation's reach feature
     repulsive: bool  # amplitude (action + 1) / 2 in [0, 1]; else amplitude = action in [-1, 1]
     dt: float  # [time], for the energy term
     progress_weight: float
@@ -567,6 +569,103 @@ def encode_batch(
         encode_row(b, positions, actuators, bounds, static, goals, waypoints, with_goal, out)
 
 
+# Columns of the set observation (actuator_env.observation.SET_COLUMNS names them). Row 0 is the
+# element's, rows 1..n one per actuator, all SET_FEATURES wide.
+SET_FEATURES = 10
+
+
+@jit
+def _clip_unit(value: float) -> float:
+    return min(max(value, -1.0), 1.0)
+
+
+@jit
+def encode_set_row(
+    b: int,
+    positions: Any,
+    distance: Any,
+    waypoints: Any,
+    layouts: Layouts,
+    goal_tolerance: float,
+    strength: float,
+    dt: float,
+    out: Any,
+) -> None:
+    """Set observation row ``out[b]`` (float32, ``(n + 1) * SET_FEATURES`` long, row-major rows).
+
+    Offsets and lengths are divided by ``L``, the larger side of the workspace; every entry is
+    clipped to [-1, 1]. See :class:`actuator_env.observation.ObservationLayout` for the table.
+    """
+    box = layouts.bounds[b]
+    x = positions[b, 0]
+    y = positions[b, 1]
+    scale = max(box[2] - box[0], box[3] - box[1])
+    diagonal = math.hypot(box[2] - box[0], box[3] - box[1])
+    gx = layouts.goals[b, 0] - x
+    gy = layouts.goals[b, 1] - y
+    wx = waypoints[b, 0] - x
+    wy = waypoints[b, 1] - y
+    w_norm = math.hypot(wx, wy)
+    row = out[b]
+    row[0] = _normalized(x, box[0], box[2])
+    row[1] = _normalized(y, box[1], box[3])
+    row[2] = _clip_unit(gx / scale)
+    row[3] = _clip_unit(gy / scale)
+    row[4] = _clip_unit(wx / scale)
+    row[5] = _clip_unit(wy / scale)
+    row[6] = _clip_unit(math.hypot(gx, gy) / scale)
+    row[7] = _clip_unit(distance[b] / scale) if math.isfinite(distance[b]) else 1.0
+    row[8] = 1.0 if math.hypot(gx, gy) <= goal_tolerance else 0.0
+    row[9] = 0.0
+    actuators = layouts.actuators[b]
+    for i in range(actuators.shape[0]):
+        k = (i + 1) * SET_FEATURES
+        dx = x - actuators[i, 0]
+        dy = y - actuators[i, 1]
+        r = max(math.hypot(dx, dy), TINY)
+        ux = dx / r
+        uy = dy / r
+        step = 2.0 * strength / (r * r * r) * dt  # displacement of one step at amplitude 1 [units]
+        hit = first_hit(
+            x, y, x + ux * diagonal, y + uy * diagonal, layouts.edge_start[b], layouts.edge_end[b],
+            layouts.edge_mask[b],
+        )  # fmt: skip
+        leave = _exit_fraction(x, y, x + ux * diagonal, y + uy * diagonal, box)
+        row[k] = _clip_unit(-dx / scale)
+        row[k + 1] = _clip_unit(-dy / scale)
+        row[k + 2] = ux
+        row[k + 3] = uy
+        row[k + 4] = step / (1.0 + step)
+        row[k + 5] = (ux * wx + uy * wy) / w_norm if w_norm > 0.0 else 0.0
+        row[k + 6] = _clip_unit((actuators[i, 0] - layouts.goals[b, 0]) / scale)
+        row[k + 7] = _clip_unit((actuators[i, 1] - layouts.goals[b, 1]) / scale)
+        row[k + 8] = _clip_unit(min(hit, leave, 1.0) * diagonal / scale)
+        row[k + 9] = 1.0
+
+
+@jit
+def observe_row(
+    b: int, rules: Rules, layouts: Layouts, positions: Any, distance: Any, waypoints: Any, out: Any
+) -> None:
+    """Row ``b`` of the observation the rules ask for: the vector or the set rows."""
+    if rules.observe_set:
+        encode_set_row(b, positions, distance, waypoints, layouts, rules.goal_tolerance, rules.strength, rules.dt, out)
+    else:
+        encode_row(
+            b, positions, layouts.actuators, layouts.bounds, layouts.static, layouts.goals, waypoints,
+            rules.observe_goal, out,
+        )  # fmt: skip
+
+
+@jit
+def observe_batch(
+    rules: Rules, layouts: Layouts, positions: Any, distance: Any, waypoints: Any, rows: Any, out: Any
+) -> None:
+    """:func:`observe_row` for every index in ``rows``, into ``out (B, D)``."""
+    for b in rows:
+        observe_row(b, rules, layouts, positions, distance, waypoints, out)
+
+
 @jit
 def _copy_row(b: int, source: State, target: State) -> None:
     """Row ``b`` of ``source`` into ``target``, with no events (a row that does not step)."""
@@ -674,10 +773,7 @@ def transition_row(
     for j in range(TERM_COUNT):
         total += terms[j]
     out.rewards[b] = total
-    encode_row(
-        b, out.positions, layouts.actuators, layouts.bounds, layouts.static, layouts.goals, out.waypoints,
-        rules.observe_goal, out.observations,
-    )  # fmt: skip
+    observe_row(b, rules, layouts, out.positions, out.distance, out.waypoints, out.observations)
 
 
 @jit

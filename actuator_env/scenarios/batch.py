@@ -59,7 +59,7 @@ class ScenarioBatch:
     def empty(cls, batch: int, layout: ObservationLayout) -> ScenarioBatch:
         """A batch of ``batch`` rows with no edges and no nodes yet, to be filled by :meth:`set_row`."""
         n = layout.num_actuators
-        static_size = layout.max_obstacles * (2 * layout.max_vertices + 1)
+        static_size = layout.static_size
         return cls(
             actuators=np.zeros((batch, n, 2)),
             bounds=np.zeros((batch, 4)),
@@ -115,16 +115,15 @@ class ScenarioBatch:
 
     def observe_rows(
         self,
-        layout: ObservationLayout,
+        rules: kernel.Rules,
         positions: FloatArray,
+        distance: FloatArray,
         waypoints: FloatArray,
         rows: NDArray[np.int64],
         out: NDArray[np.float32],
     ) -> None:
-        """Write the observations of ``rows`` into ``out (B, layout.size)`` in place (other rows kept)."""
-        kernel.encode_batch(
-            positions, self.actuators, self.bounds, self.static, self.goals, waypoints, layout.include_goal, rows, out
-        )
+        """Write the observations of ``rows`` into ``out (B, D)`` in place (other rows kept)."""
+        kernel.observe_batch(rules, self.layouts(), positions, distance, waypoints, rows, out)
 
     def path_to_goal(self, positions: FloatArray, active: BoolArray) -> tuple[FloatArray, FloatArray]:
         """Shortest-path distance ``(B,)`` to each row's goal and the first waypoint ``(B, 2)``.

@@ -1,0 +1,264 @@
+"""Imitation for the set policy: DAgger from a scripted teacher on random layouts, then (optionally)
+PPO fine-tuning. One file, top to bottom, in the spirit of CleanRL.
+
+Usage::
+
+    python -m training.imitate --task reach --teacher greedy --seed 0
+    python -m training.imitate --task hold --teacher pcs+greedy --seed 0 --finetune-timesteps 200000
+
+Round 0 lets the teacher drive; in round ``r`` each row follows the teacher with probability
+``beta ** r`` and the learner otherwise, and every visited observation is labelled with the teacher's
+action (DAgger: the learner is taught in the states it reaches itself). After each round the policy
+(:class:`training.set_policy.SetActorCriticPolicy`) is fitted to all labels gathered so far by
+maximum likelihood, and scored on held-out validation layouts (deterministic actions; seeds apart
+from training and from the benchmark suite). The best round's model is kept. PPO fine-tuning then
+continues from it with the environment's reward, validated the same way.
+
+The run folder holds ``args.json``, ``progress.csv`` (one row per round and fine-tuning check) and
+``model.zip`` (a PPO model file: ``PPO.load`` it, or ship it with :mod:`training.ship`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from numpy.typing import NDArray
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import VecMonitor
+
+import training.set_policy  # noqa: F401  (registers "SetPolicy")
+from actuator_env import HOLD_MAX_EPISODE_STEPS, MAX_EPISODE_STEPS
+from actuator_env.cli import HelpFormatter
+from actuator_env.control.interface import EnvView, ScriptedPolicy
+from actuator_env.control.rollout import rollout_batch
+from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
+from actuator_env.envs.vector import ActuatorNetVectorEnv
+from actuator_env.params import TASKS
+from actuator_env.scenarios.generators import RandomScenarioGenerator
+from baselines.heuristics import GreedyPusher
+from baselines.pcs import PCSPolicy
+from training.atomic import atomic_write_text
+from training.policies import ModelPolicy
+from training.suite import HOLD_GOAL_RATE
+
+TEACHERS = ("greedy", "pcs", "pcs+greedy")
+EPISODE_LIMITS = {"reach": MAX_EPISODE_STEPS, "hold": HOLD_MAX_EPISODE_STEPS}
+VALIDATION_SEED = 3_000_000  # validation layouts: apart from training draws and the suite (2,000,000+)
+FINETUNE_LOG_STD = -1.0  # exploration restored before PPO (maximum likelihood shrinks the std)
+
+
+@dataclass(frozen=True)
+class Args:
+    """Command-line arguments (``--help`` lists them with their defaults)."""
+
+    task: str = "reach"
+    teacher: str = "greedy"
+    seed: int = 0
+    num_actuators: int = 8
+    noise: float = 1.0
+    num_envs: int = 32
+    rounds: int = 10
+    steps_per_round: int = 200
+    beta: float = 0.5
+    epochs: int = 4
+    batch_size: int = 1024
+    learning_rate: float = 1e-3
+    hidden: int = 64
+    validation_cases: int = 64
+    finetune_timesteps: int = 0
+    finetune_check: int = 50_000
+    threads: int = 1
+    out: str = "runs/imitate"
+
+
+class PlanOrGreedy(ScriptedPolicy):
+    """PCS where it has a plan for the row's episode, the greedy pusher where it has none."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.pcs = PCSPolicy()
+        self.greedy = GreedyPusher()
+
+    def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
+        """PCS's actions, with the greedy pusher's in the rows PCS has no plan for."""
+        actions = self.pcs.act(observation, view)
+        unplanned = np.array(
+            [view.active[r] and bool(self.pcs.controllers[r] is not None and self.pcs.controllers[r].reason)
+             for r in range(view.batch)]
+        )  # fmt: skip
+        if unplanned.any():
+            fallback = self.greedy.act(observation, EnvView(**{**view.__dict__, "active": unplanned}))
+            actions[unplanned] = fallback[unplanned]
+        return actions
+
+
+def make_teacher(name: str) -> Any:
+    """The scripted teacher ``name`` (one of :data:`TEACHERS`)."""
+    if name == "greedy":
+        return GreedyPusher()
+    if name == "pcs":
+        return PCSPolicy()
+    if name == "pcs+greedy":
+        return PlanOrGreedy()
+    raise ValueError(f"teacher must be one of {list(TEACHERS)}, got {name!r}")
+
+
+def generator(task: str, num_actuators: int) -> RandomScenarioGenerator:
+    """Random layouts with one obstacle (the suite's ``random`` family; hold: holdable goals only)."""
+    rate = HOLD_GOAL_RATE if task == "hold" else 0.0
+    return RandomScenarioGenerator(num_actuators=num_actuators, num_obstacles=1, min_goal_rate=rate)
+
+
+def validate(model: PPO | None, args: Args, policy: Any = None) -> float:
+    """Success rate on :data:`VALIDATION_SEED` layouts of ``model`` (deterministic) or of a scripted
+    ``policy``, all rows in one vector env."""
+    source = generator(args.task, args.num_actuators)
+    scenarios = [source(np.random.default_rng(VALIDATION_SEED + i)) for i in range(args.validation_cases)]
+    env = ActuatorNetVectorEnv(
+        len(scenarios), max_episode_steps=EPISODE_LIMITS[args.task], scenario=scenarios[0], noise=args.noise,
+        task=args.task, observation="set",
+    )  # fmt: skip
+    seeds = [VALIDATION_SEED + i for i in range(len(scenarios))]
+    records = rollout_batch(env, policy or ModelPolicy(model), seed=seeds, options={"scenarios": scenarios})
+    return float(np.mean([r.success for r in records]))
+
+
+def fit(
+    model: PPO, observations: NDArray[np.float32], labels: NDArray[np.float32], args: Args, rng: np.random.Generator
+) -> float:
+    """Maximum-likelihood epochs of the policy on all labels; the last epoch's mean loss."""
+    policy = model.policy
+    optimizer = th.optim.Adam(policy.parameters(), lr=args.learning_rate)
+    obs_t = th.as_tensor(observations)
+    act_t = th.as_tensor(labels)
+    loss_sum = 0.0
+    for _ in range(args.epochs):
+        order = rng.permutation(len(obs_t))
+        loss_sum, batches = 0.0, 0
+        for start in range(0, len(order), args.batch_size):
+            index = th.as_tensor(order[start : start + args.batch_size])
+            _, log_prob, _ = policy.evaluate_actions(obs_t[index], act_t[index])
+            loss = -log_prob.mean()
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            loss_sum, batches = loss_sum + float(loss.detach()), batches + 1
+        loss_sum /= max(batches, 1)
+    return loss_sum
+
+
+class Validation(BaseCallback):
+    """Validate every ``every`` fine-tuning steps; keep the best model's parameters."""
+
+    def __init__(self, args: Args, log: list[dict[str, Any]], best: dict[str, Any], started: float) -> None:
+        super().__init__()
+        self.args, self.log, self.best, self.started = args, log, best, started
+        self.next_check = args.finetune_check
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self.next_check:
+            self.next_check += self.args.finetune_check
+            rate = validate(self.model, self.args)  # type: ignore[arg-type]
+            self.log.append({"phase": "ppo", "step": self.num_timesteps, "validation_success": rate,
+                             "wall_s": round(time.perf_counter() - self.started, 1)})  # fmt: skip
+            print(f"ppo {self.num_timesteps}: validation success {rate:.3f}")
+            if rate > self.best["rate"]:
+                self.best.update(rate=rate, state=_copy_state(self.model), phase=f"ppo {self.num_timesteps}")
+        return True
+
+
+def _copy_state(model: Any) -> dict[str, th.Tensor]:
+    return {k: v.detach().clone() for k, v in model.policy.state_dict().items()}
+
+
+def main(argv: Sequence[str] | None = None) -> Path:
+    """Run imitation (and fine-tuning); returns the run folder."""
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
+    for name, default in asdict(Args()).items():
+        kind = type(default)
+        choices = {"task": TASKS, "teacher": TEACHERS}.get(name)
+        parser.add_argument(
+            f"--{name.replace('_', '-')}", type=kind, default=default, choices=choices, help=name.replace("_", " ")
+        )
+    args = Args(**vars(parser.parse_args(argv)))
+    th.set_num_threads(args.threads)
+    th.manual_seed(args.seed)
+    rng = np.random.default_rng(args.seed)
+    run = Path(args.out) / f"{args.task}_{args.teacher}_s{args.seed}"
+    run.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(run / "args.json", json.dumps(asdict(args), indent=2) + "\n")
+    started = time.perf_counter()
+
+    # --- environment, learner, teacher -------------------------------------------------------------
+    env = ActuatorNetSB3VecEnv(
+        num_envs=args.num_envs, scenario=generator(args.task, args.num_actuators), noise=args.noise,
+        task=args.task, observation="set", max_episode_steps=EPISODE_LIMITS[args.task],
+    )  # fmt: skip
+    env.seed(args.seed)
+    model = PPO(
+        "SetPolicy", VecMonitor(env), seed=args.seed, policy_kwargs={"hidden": args.hidden}, verbose=0, device="cpu"
+    )
+    teacher = make_teacher(args.teacher)
+    teacher_rate = validate(None, args, make_teacher(args.teacher))
+    log: list[dict[str, Any]] = [{"phase": "teacher", "validation_success": teacher_rate}]
+    print(f"teacher {args.teacher}: validation success {teacher_rate:.3f}")
+    best: dict[str, Any] = {"rate": -1.0, "state": None, "phase": ""}
+
+    # --- DAgger ----------------------------------------------------------------------------------
+    observations: list[NDArray[np.float32]] = []
+    labels: list[NDArray[np.float32]] = []
+    obs = env.reset()
+    for round_ in range(args.rounds):
+        follow_teacher = args.beta**round_
+        for _ in range(args.steps_per_round):
+            label = teacher.act(obs, env.vector.policy_view())
+            learner, _ = model.predict(obs, deterministic=False)
+            use_teacher = rng.random(args.num_envs) < follow_teacher
+            observations.append(obs.copy())
+            labels.append(label)
+            obs, _, _, _ = env.step(np.where(use_teacher[:, None], label, learner))
+        loss = fit(model, np.concatenate(observations), np.concatenate(labels), args, rng)
+        rate = validate(model, args)
+        samples = sum(len(o) for o in observations)
+        wall = round(time.perf_counter() - started, 1)
+        log.append({"phase": "dagger", "step": round_, "samples": samples, "loss": round(loss, 4),
+                    "validation_success": rate, "wall_s": wall})  # fmt: skip
+        print(f"round {round_}: {log[-1]['samples']} labels, loss {loss:.3f}, validation success {rate:.3f}")
+        if rate > best["rate"]:
+            best.update(rate=rate, state=_copy_state(model), phase=f"dagger {round_}")
+
+    # --- PPO fine-tuning ---------------------------------------------------------------------------
+    if args.finetune_timesteps > 0:
+        model.policy.load_state_dict(best["state"])
+        with th.no_grad():
+            model.policy.log_std.fill_(FINETUNE_LOG_STD)
+        model.learn(args.finetune_timesteps, callback=Validation(args, log, best, started))
+
+    model.policy.load_state_dict(best["state"])
+    model.save(run / "model.zip")
+    with (run / "progress.csv").open("w", newline="", encoding="utf-8") as f:
+        writer = csv.DictWriter(f, fieldnames=sorted({k for row in log for k in row}))
+        writer.writeheader()
+        writer.writerows(log)
+    summary = {
+        "best_phase": best["phase"],
+        "validation_success": best["rate"],
+        "wall_time_s": round(time.perf_counter() - started, 1),
+    }
+    atomic_write_text(run / "summary.json", json.dumps(summary, indent=2) + "\n")
+    print(f"kept {best['phase']} (validation success {best['rate']:.3f}); wrote {run}/model.zip")
+    return run
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,288 @@
+"""Policies that treat the actuators as a set, for the ``observation="set"`` environments.
+
+The observation is ``(n + 1, F)`` rows: row 0 the element's, rows ``1..n`` one per actuator with the
+same ``F`` columns (:class:`actuator_env.observation.ObservationLayout`). :class:`ActuatorSetNetwork`
+embeds every actuator row together with the element row by one shared network, pools the embeddings
+(mean and max) into a context, and mixes each embedding with the context. Each actuator's action
+comes from its own mixed embedding through one shared head, so permuting the actuators permutes the
+actions (permutation equivariance, tested), and no weight depends on ``n``: a model trained on 8
+actuators runs on 12 (load it with the new env's spaces, :func:`training.model_files.load_agent`).
+
+- :class:`SetActorCriticPolicy`: for PPO (and A2C). Shared scalar log-std (a per-index one would
+  tie the policy to ``n`` and to the actuators' order).
+- :class:`SetSACPolicy`: for SAC; actor and twin critics are set networks, the critic reads each
+  actuator's action in that actuator's row.
+
+Both are usable by name through :data:`POLICY_KWARGS`-style ``policy_kwargs`` (``hidden``) and by
+class, e.g. ``PPO(SetActorCriticPolicy, env)``; ``rl_zoo3`` takes them by their import path once
+:mod:`training.set_policy` registers them as ``"SetPolicy"`` (see :func:`register_aliases`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch as th
+from gymnasium import spaces
+from stable_baselines3 import A2C, PPO, SAC
+from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from stable_baselines3.common.type_aliases import Schedule
+from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN, Actor, SACPolicy
+from torch import nn
+
+from actuator_env.observation import SET_FEATURES
+
+DEFAULT_HIDDEN = 64  # width of every layer: per-actuator cost is tiny, 64 trains in minutes on a CPU
+ACTION_GAIN = 0.01  # initial scale of the action heads (SB3's choice for its action layer)
+POLICY_ALIAS = "SetPolicy"
+
+
+def _mlp(inputs: int, hidden: int, layers: int = 2) -> nn.Sequential:
+    modules: list[nn.Module] = []
+    for k in range(layers):
+        modules += [nn.Linear(inputs if k == 0 else hidden, hidden), nn.Tanh()]
+    return nn.Sequential(*modules)
+
+
+def check_set_space(space: spaces.Space[Any], extra_columns: int = 0) -> None:
+    """Raise ``ValueError`` unless ``space`` is the set observation's ``Box (n + 1, F)``."""
+    if not isinstance(space, spaces.Box) or len(space.shape) != 2 or space.shape[1] != SET_FEATURES + extra_columns:
+        raise ValueError(
+            f"set policies need the environment's observation='set' (a Box of shape (n + 1, {SET_FEATURES})), "
+            f"got {space}"
+        )
+
+
+class ActuatorSetNetwork(nn.Module):
+    """Per-actuator embeddings and a pooled context from set observations.
+
+    Input ``(B, n + 1, F)`` (or flattened ``(B, (n + 1) F)``): row 0 the element, rows ``1..n`` the
+    actuators. Output ``(B, n, hidden)`` per-actuator embeddings (equivariant) and ``(B, hidden)``
+    context (invariant).
+
+    Args:
+        features: Columns per row ``F``.
+        hidden: Width of every layer.
+    """
+
+    def __init__(self, features: int = SET_FEATURES, hidden: int = DEFAULT_HIDDEN) -> None:
+        super().__init__()
+        self.features = features
+        self.hidden = hidden
+        self.embed = _mlp(2 * features, hidden)  # an actuator's row with the element's
+        self.pool = _mlp(2 * hidden + features, hidden, layers=1)  # mean, max and the element's row
+        self.mix = _mlp(2 * hidden, hidden, layers=1)  # an embedding with the context
+
+    def forward(self, observation: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """``(per_actuator (B, n, hidden), context (B, hidden))``."""
+        rows = observation.reshape(observation.shape[0], -1, self.features)
+        element, actuators = rows[:, 0], rows[:, 1:]
+        paired = th.cat([actuators, element[:, None].expand_as(actuators)], dim=-1)
+        embedded = self.embed(paired)
+        context = self.pool(th.cat([embedded.mean(dim=1), embedded.amax(dim=1), element], dim=-1))
+        mixed = self.mix(th.cat([embedded, context[:, None].expand_as(embedded)], dim=-1))
+        return mixed, context
+
+
+class PerActuatorHead(nn.Module):
+    """One shared linear map from each actuator's embedding ``(B, n, h)`` to its output ``(B, n)``."""
+
+    def __init__(self, hidden: int) -> None:
+        super().__init__()
+        self.linear = nn.Linear(hidden, 1)
+        nn.init.orthogonal_(self.linear.weight, gain=ACTION_GAIN)
+        nn.init.zeros_(self.linear.bias)
+
+    def forward(self, latent: th.Tensor) -> th.Tensor:
+        """``(B, n)``."""
+        return self.linear(latent).squeeze(-1)  # type: ignore[no-any-return]
+
+
+class SetExtractor(nn.Module):
+    """The actor's and the critic's set networks in SB3's ``mlp_extractor`` slot.
+
+    ``latent_dim_pi`` is the per-actuator width (the policy latent is ``(B, n, hidden)``, read by a
+    :class:`PerActuatorHead`); ``latent_dim_vf`` the context width (read by SB3's value layer).
+    """
+
+    def __init__(self, hidden: int) -> None:
+        super().__init__()
+        self.actor = ActuatorSetNetwork(hidden=hidden)
+        self.critic = ActuatorSetNetwork(hidden=hidden)
+        self.latent_dim_pi = hidden
+        self.latent_dim_vf = hidden
+
+    def forward(self, features: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """``(policy latent (B, n, hidden), value latent (B, hidden))``."""
+        return self.forward_actor(features), self.forward_critic(features)
+
+    def forward_actor(self, features: th.Tensor) -> th.Tensor:
+        """Per-actuator policy latent ``(B, n, hidden)``."""
+        return self.actor(features)[0]
+
+    def forward_critic(self, features: th.Tensor) -> th.Tensor:
+        """Value latent ``(B, hidden)``: the critic network's pooled per-actuator embeddings."""
+        mixed, context = self.critic(features)
+        return context + mixed.mean(dim=1)
+
+
+class SetActorCriticPolicy(ActorCriticPolicy):
+    """SB3 actor-critic policy over the set observation (PPO, A2C): equivariant Gaussian actions.
+
+    Extra keyword ``hidden`` (default 64) sets the width; ``net_arch`` is not used.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space[Any],
+        action_space: spaces.Space[Any],
+        lr_schedule: Schedule,
+        *args: Any,
+        hidden: int = DEFAULT_HIDDEN,
+        **kwargs: Any,
+    ) -> None:
+        check_set_space(observation_space)
+        self.hidden = hidden
+        super().__init__(observation_space, action_space, lr_schedule, *args, **kwargs)
+
+    def _build_mlp_extractor(self) -> None:
+        self.mlp_extractor = SetExtractor(self.hidden)  # type: ignore[assignment]
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        super()._build(lr_schedule)
+        # Replace SB3's (latent, n) action layer and (n,) log-std by n-free, order-free ones.
+        self.action_net = PerActuatorHead(self.hidden)
+        self.log_std = nn.Parameter(th.full((1,), float(self.log_std_init)))
+        self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)  # type: ignore[call-arg]
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data["hidden"] = self.hidden
+        return data
+
+
+class SetActor(Actor):
+    """SAC's squashed-Gaussian actor with a set network and per-actuator mean and log-std heads."""
+
+    def __init__(self, *args: Any, hidden: int = DEFAULT_HIDDEN, **kwargs: Any) -> None:
+        kwargs["net_arch"] = []
+        super().__init__(*args, **kwargs)
+        if self.use_sde:
+            raise ValueError("SetSACPolicy does not support gSDE (use_sde=True)")
+        self.hidden = hidden
+        self.latent_pi = ActuatorSetNetwork(hidden=hidden)  # type: ignore[assignment]
+        self.mu = PerActuatorHead(hidden)  # type: ignore[assignment]
+        self.log_std = PerActuatorHead(hidden)  # type: ignore[assignment]
+
+    def get_action_dist_params(self, obs: Any) -> tuple[th.Tensor, th.Tensor, dict[str, th.Tensor]]:
+        """Mean and clamped log-std ``(B, n)`` of each actuator's action."""
+        features = self.extract_features(obs, self.features_extractor)
+        mixed, _ = self.latent_pi(features)
+        log_std = th.clamp(self.log_std(mixed), LOG_STD_MIN, LOG_STD_MAX)
+        return self.mu(mixed), log_std, {}
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data["hidden"] = self.hidden
+        return data
+
+
+class SetCritic(BaseModel):
+    """SAC's twin Q-networks over the set observation with each actuator's action in its own row.
+
+    Same constructor and methods as SB3's ``ContinuousCritic`` (``net_arch`` is not used).
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space[Any],
+        action_space: spaces.Box,
+        net_arch: list[int],
+        features_extractor: BaseFeaturesExtractor,
+        features_dim: int,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        normalize_images: bool = True,
+        n_critics: int = 2,
+        share_features_extractor: bool = True,
+        hidden: int = DEFAULT_HIDDEN,
+    ) -> None:
+        super().__init__(
+            observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
+        )
+        self.share_features_extractor = share_features_extractor
+        self.n_critics = n_critics
+        self.q_networks: list[nn.Module] = []
+        for k in range(n_critics):
+            network = nn.ModuleDict(
+                {"set": ActuatorSetNetwork(features=SET_FEATURES + 1, hidden=hidden), "out": nn.Linear(hidden, 1)}
+            )
+            self.add_module(f"qf{k}", network)
+            self.q_networks.append(network)
+
+    @staticmethod
+    def _rows_with_actions(features: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        rows = features.reshape(features.shape[0], -1, SET_FEATURES)
+        column = th.cat([th.zeros_like(actions[:, :1]), actions], dim=1)[..., None]  # the element's row: 0
+        return th.cat([rows, column], dim=-1)
+
+    @staticmethod
+    def _q(network: nn.Module, rows: th.Tensor) -> th.Tensor:
+        mixed, context = network["set"](rows)  # type: ignore[index]
+        return network["out"](context + mixed.mean(dim=1))  # type: ignore[index,no-any-return]
+
+    def forward(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, ...]:
+        """Q-values ``(B, 1)`` of every critic."""
+        with th.set_grad_enabled(not self.share_features_extractor):
+            features = self.extract_features(obs, self.features_extractor)
+        rows = self._rows_with_actions(features, actions)
+        return tuple(self._q(network, rows) for network in self.q_networks)
+
+    def q1_forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """The first critic's Q-value ``(B, 1)``."""
+        with th.no_grad():
+            features = self.extract_features(obs, self.features_extractor)
+        return self._q(self.q_networks[0], self._rows_with_actions(features, actions))
+
+
+class SetSACPolicy(SACPolicy):
+    """SB3 SAC policy over the set observation: :class:`SetActor` and :class:`SetCritic`.
+
+    Extra keyword ``hidden`` (default 64); ``net_arch`` is not used.
+    """
+
+    def __init__(
+        self, observation_space: spaces.Space[Any], *args: Any, hidden: int = DEFAULT_HIDDEN, **kwargs: Any
+    ) -> None:
+        check_set_space(observation_space)
+        self.hidden = hidden
+        super().__init__(observation_space, *args, **kwargs)
+
+    def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> Actor:
+        """The set actor."""
+        actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
+        return SetActor(**actor_kwargs, hidden=self.hidden).to(self.device)
+
+    def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> SetCritic:  # type: ignore[override]
+        """The set critics."""
+        critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
+        return SetCritic(**critic_kwargs, hidden=self.hidden).to(self.device)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data["hidden"] = self.hidden
+        return data
+
+
+def register_aliases() -> None:
+    """Make ``"SetPolicy"`` a policy name of PPO, A2C (:class:`SetActorCriticPolicy`) and SAC
+    (:class:`SetSACPolicy`), so ``PPO("SetPolicy", env)`` and RL Zoo's ``policy: SetPolicy`` work.
+
+    Importing this module calls it. It adds one entry to each algorithm's ``policy_aliases`` table.
+    """
+    for algo in (PPO, A2C):
+        algo.policy_aliases[POLICY_ALIAS] = SetActorCriticPolicy
+    SAC.policy_aliases[POLICY_ALIAS] = SetSACPolicy
+
+
+register_aliases()
