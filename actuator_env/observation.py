@@ -29,10 +29,10 @@ SET_FEATURES = kernel.SET_FEATURES
 # larger side of the workspace; u_i the unit push direction of actuator i at the element.
 ELEMENT_COLUMNS = (
     "x (normalized)", "y (normalized)", "goal dx / L", "goal dy / L", "waypoint dx / L", "waypoint dy / L",
-    "|goal - x| / L", "path distance / L", "within tolerance (0/1)", "is actuator (0)",
+    "log10 |waypoint - x| / 2", "path distance / L", "within tolerance (0/1)", "is actuator (0)",
 )  # fmt: skip
 ACTUATOR_COLUMNS = (
-    "(x_i - x) / L", "(y_i - y) / L", "u_i x", "u_i y", "reach s / (1 + s)", "u_i . waypoint direction",
+    "(x_i - x) / L", "(y_i - y) / L", "u_i x", "u_i y", "log10 s_i / 3", "u_i . waypoint direction",
     "(x_i - goal x) / L", "(y_i - goal y) / L", "clearance along u_i / L", "is actuator (1)",
 )  # fmt: skip
 
@@ -74,17 +74,20 @@ class ObservationLayout:
     ===  ==========================================  ==================================================
     0-1  position, normalized                        offset ``(x_i - x) / L``
     2-3  goal offset ``(g - x) / L``                 ``u_i``
-    4    waypoint offset x ``/ L``                   reach ``s / (1 + s)``, ``s = 2 k dt / r_i^3``: the
+    4    waypoint offset x ``/ L``                   ``log10(s_i) / 3``, ``s_i = 2 k dt / r_i^3``: the
                                                      step length [units] at amplitude 1
     5    waypoint offset y ``/ L``                   ``u_i`` . (unit vector toward the waypoint)
-    6-7  ``|g - x| / L``, path distance ``/ L``      ``(x_i - g) / L``
+    6    ``log10 |w - x| / 2`` (``w`` the waypoint)  ``(x_i - g_x) / L``
+    7    path distance ``/ L``                       ``(y_i - g_y) / L``
     8    1 within the goal tolerance, else 0         free run along ``u_i`` to an obstacle or the
                                                      bounds ``/ L`` (clipped to 1)
     9    0                                           1 (tells actuator rows from the element's)
     ===  ==========================================  ==================================================
 
     The obstacles enter through the waypoint (the shortest path around them) and the free runs; no
-    column depends on ``n`` or the obstacle count.
+    column depends on ``n`` or the obstacle count. Distances that matter at every scale (the
+    waypoint's, the step length) are logarithmic: a tenth of a unit near the goal is as visible as
+    ten units far away. All entries are clipped to [-1, 1].
 
     Attributes:
         num_actuators: ``n``.

@@ -3,7 +3,9 @@
 - :class:`RandomPolicy`: uniform random actions.
 - :class:`AllOffPolicy`: every actuator off (the element only drifts with the noise).
 - :class:`GreedyPusher`: each step, the single actuator at full amplitude whose noise-free step most
-  reduces the obstacle-aware shortest-path distance to the goal (all off if none does).
+  reduces the obstacle-aware shortest-path distance to the goal (all off if none does); with
+  ``levels``, the best of each actuator at each of several amplitudes (``"greedy-levels"`` in the
+  comparison: fine steps near the goal, so it can also hold).
 """
 
 from __future__ import annotations
@@ -41,44 +43,63 @@ class AllOffPolicy(ScriptedPolicy):
         return np.zeros(view.params.num_actuators)
 
 
+# Amplitudes of the "greedy-levels" pusher: geometric, so that near the goal a step can be a
+# fraction of a unit while far away the full push is still there.
+FINE_LEVELS = (1.0, 0.3, 0.1, 0.03, 0.01)
+
+
 class GreedyPusher(ScriptedPolicy):
     """One actuator at a time, chosen by a one-step noise-free look-ahead of the path distance.
 
-    For a batch, every active row's ``n`` candidate pushes are simulated in one integration call.
+    For a batch, every active row's ``n * len(levels)`` candidate pushes are simulated in one
+    integration call.
+
+    Args:
+        env: Optional environment for ``predict``.
+        levels: Amplitudes tried for every actuator (default: only 1, the full push).
     """
+
+    def __init__(self, env: Any = None, levels: tuple[float, ...] = (1.0,)) -> None:
+        super().__init__(env)
+        if not levels or any(not 0.0 < level <= 1.0 for level in levels):
+            raise ValueError(f"levels must be amplitudes in (0, 1], got {levels!r}")
+        self.levels = np.asarray(levels, dtype=np.float64)
 
     def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
         """Actions ``(B, n)``: each active row's best single actuator at amplitude 1 (or all off)."""
         rows = np.flatnonzero(view.active)
         n = view.params.num_actuators
+        # Candidate c of a row: actuator c % n alone at levels[c // n].
+        candidates = (self.levels[:, None, None] * np.eye(n)[None]).reshape(-1, n)
+        m = candidates.shape[0]
         amplitudes = np.zeros((view.batch, n))
         if rows.size:
             edges = max(view.paths[r].edges[0].shape[0] for r in rows)
-            starts = np.zeros((rows.size * n, edges, 2))
-            ends = np.zeros((rows.size * n, edges, 2))
-            mask = np.zeros((rows.size * n, edges), dtype=bool)
+            starts = np.zeros((rows.size * m, edges, 2))
+            ends = np.zeros((rows.size * m, edges, 2))
+            mask = np.zeros((rows.size * m, edges), dtype=bool)
             for k, r in enumerate(rows):
                 e_start, e_end = view.paths[r].edges
-                block = slice(k * n, (k + 1) * n)
+                block = slice(k * m, (k + 1) * m)
                 starts[block, : e_start.shape[0]] = e_start
                 ends[block, : e_end.shape[0]] = e_end
                 mask[block, : e_start.shape[0]] = True
             result = integrate(
-                np.repeat(view.positions[rows], n, axis=0),
-                np.repeat(np.stack([view.scenarios[r].actuators for r in rows]), n, axis=0),
-                np.tile(np.eye(n), (rows.size, 1)),  # candidate i of a row: only actuator i, at 1
+                np.repeat(view.positions[rows], m, axis=0),
+                np.repeat(np.stack([view.scenarios[r].actuators for r in rows]), m, axis=0),
+                np.tile(candidates, (rows.size, 1)),
                 view.params.dynamics,
-                np.repeat(np.array([view.scenarios[r].bounds for r in rows], dtype=np.float64), n, axis=0),
+                np.repeat(np.array([view.scenarios[r].bounds for r in rows], dtype=np.float64), m, axis=0),
                 starts,
                 ends,
                 mask,
             )
-            failed = (result.collided | result.exited | result.hit_actuator).reshape(rows.size, n)
-            ends_at = result.positions.reshape(rows.size, n, 2)
+            failed = (result.collided | result.exited | result.hit_actuator).reshape(rows.size, m)
+            ends_at = result.positions.reshape(rows.size, m, 2)
             for k, r in enumerate(rows):
                 path = view.paths[r]
                 distance = np.where(failed[k], np.inf, path(ends_at[k]))
                 best = int(np.argmin(distance))
                 if distance[best] < path(view.positions[r][None])[0]:
-                    amplitudes[r, best] = 1.0
+                    amplitudes[r] = candidates[best]
         return to_actions(amplitudes, view.params.amplitude_mode)

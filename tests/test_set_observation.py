@@ -25,8 +25,8 @@ SCENARIO = Scenario(
 )
 
 
-def first_observation(scenario: Scenario = SCENARIO, **kwargs: object) -> np.ndarray:
-    env = gym.make("ActuatorNet-v0", scenario=scenario, observation="set", noise=0.0, **kwargs)
+def first_observation(scenario: Scenario = SCENARIO) -> np.ndarray:
+    env = gym.make("ActuatorNet-v0", scenario=scenario, observation="set", noise=0.0)
     obs, _ = env.reset(seed=0)
     assert env.observation_space.shape == (scenario.num_actuators + 1, SET_FEATURES)
     assert env.observation_space.contains(obs)
@@ -41,7 +41,8 @@ def test_element_row_matches_the_geometry() -> None:
     row = first_observation()[0]
     np.testing.assert_allclose(row[:2], [0.0, 0.0], atol=1e-6)  # the centre of the workspace
     np.testing.assert_allclose(row[2:6], [0.3, 0.0, 0.3, 0.0], atol=1e-6)  # goal = waypoint, 30 units right
-    np.testing.assert_allclose(row[6:8], [0.3, 0.3], atol=1e-6)  # straight line = path distance
+    assert row[6] == pytest.approx(math.log10(30.0) / 2.0, abs=1e-6)  # 30 units to the waypoint (the goal)
+    assert row[7] == pytest.approx(0.3, abs=1e-6)  # in sight: the path distance is the straight line
     assert row[8] == 0.0
     assert row[9] == 0.0
 
@@ -56,7 +57,7 @@ def test_actuator_rows_match_the_field_and_the_obstacle() -> None:
         step = 2.0 * PAPER_STRENGTH / r**3 * dt
         np.testing.assert_allclose(rows[i, 0:2], offset / 100.0, atol=1e-6)
         np.testing.assert_allclose(rows[i, 2:4], u, atol=1e-6)
-        assert rows[i, 4] == pytest.approx(step / (1.0 + step), rel=1e-5)
+        assert rows[i, 4] == pytest.approx(min(1.0, math.log10(step) / 3.0), abs=1e-6)
         assert rows[i, 5] == pytest.approx(u[0], abs=1e-6)  # the waypoint lies along +x
         np.testing.assert_allclose(rows[i, 6:8], (actuator - SCENARIO.goal) / 100.0, atol=1e-6)
         assert rows[i, 9] == 1.0

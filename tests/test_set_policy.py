@@ -74,11 +74,10 @@ def test_an_8_actuator_model_runs_12_actuators(env: ActuatorNetSB3VecEnv, tmp_pa
     assert action.shape == (12,)
     # The same weights: on an 8-actuator observation both models agree.
     eight = env.reset()
-    np.testing.assert_allclose(
-        loaded.policy.get_distribution(th.as_tensor(eight)).distribution.mean.detach().numpy(),
-        model.policy.get_distribution(th.as_tensor(eight)).distribution.mean.detach().numpy(),
-        atol=1e-6,
-    )
+    with th.no_grad():
+        ours = loaded.policy.get_distribution(th.as_tensor(eight)).distribution
+        theirs = model.policy.get_distribution(th.as_tensor(eight)).distribution
+    np.testing.assert_allclose(ours.mean.numpy(), theirs.mean.numpy(), atol=1e-6)  # type: ignore[union-attr]
 
 
 def test_set_policies_reject_the_vector_observation() -> None:

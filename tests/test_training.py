@@ -24,7 +24,7 @@ from training.config import Algo, Hyperparams, load_hyperparams
 from training.evaluation import Episode, run_cases, run_episode, summarize, task_table
 from training.model_files import ALGORITHMS
 from training.policies import make_policy
-from training.suite import Case
+from training.suite import FAMILIES, Case
 from training.train import Args, parse_args, train
 
 
@@ -337,7 +337,7 @@ def test_the_quick_comparison_writes_both_tasks_by_family_and_the_report(tmp_pat
 
     rows = compare(["--quick", "--noise", "1", "--policies", "pcs", "greedy", "all-off", "--out", str(tmp_path)])
     assert {(r["task"], r["family"]) for r in rows} == {
-        (task, family) for task in ("reach", "hold") for family in ("paper", "paper-random", "random", "large")
+        (task, family) for task in ("reach", "hold") for family in FAMILIES
     }
     assert all(r["cases"] == 3 for r in rows)
     report = (tmp_path / "report.md").read_text(encoding="utf-8")

@@ -36,20 +36,23 @@ from actuator_env.errors import ModelFileError
 from actuator_env.params import TASKS
 from training.atomic import atomic_write_text
 from training.evaluation import Episode, episode_record, run_cases, summarize, task_table
-from training.plots import success_grid, trajectory_grid
+from training.plots import layouts_grid, success_grid, trajectory_grid
 from training.policies import SCRIPTED, AgentEntry, load_manifest, make_policy
 from training.report import write_report
 from training.suite import FAMILIES, Case, build_suite
 
 DEFAULT_CASES = 50
 QUICK_CASES = 3
+LAYOUT_POLICIES = ("pcs", "greedy-levels", "dagger")  # drawn side by side on unseen random layouts
+LAYOUT_CASES = 4
 Job = tuple[str, AgentEntry | None, tuple[Case, ...], float]
 
 
 def _run(job: Job) -> list[Episode]:
     name, agent, cases, noise = job
     variant = "" if agent is None else f"s{agent.seed}"
-    return run_cases(name, lambda env: make_policy(name, env, agent), cases, noise, variant)
+    observation = "vector" if agent is None else agent.observation
+    return run_cases(name, lambda env: make_policy(name, env, agent), cases, noise, variant, observation)
 
 
 def _init_worker() -> None:
@@ -66,9 +69,12 @@ def _fits(agent: AgentEntry, cases: tuple[Case, ...]) -> bool:
     """Whether ``agent`` was trained for these cases' spaces (actuator count, obstacle slots)."""
     from training.model_files import load_agent  # torch only for learned agents
 
+    if not agent.runs_on(cases[0].task):
+        return False
     probe = ActuatorNetVectorEnv(
-        1, scenario=cases[0].scenario, max_obstacles=max(len(c.scenario.obstacles) for c in cases)
-    )
+        1, scenario=cases[0].scenario, max_obstacles=max(len(c.scenario.obstacles) for c in cases),
+        observation=agent.observation,
+    )  # fmt: skip
     try:
         load_agent(agent.algo, agent.file, probe)
     except ModelFileError as error:
@@ -81,7 +87,7 @@ def _fits(agent: AgentEntry, cases: tuple[Case, ...]) -> bool:
 def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     """Run the comparison; returns the summary rows."""
     agents_all = load_manifest()
-    known = list(SCRIPTED) + list(dict.fromkeys(a.algo for a in agents_all))
+    known = list(SCRIPTED) + list(dict.fromkeys(a.name for a in agents_all))
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--cases", type=int, default=DEFAULT_CASES, help="cases per family and task")
     parser.add_argument("--quick", action="store_true", help=f"{QUICK_CASES} cases per family and task")
@@ -106,11 +112,12 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     jobs: list[Job] = []
     skipped: list[str] = []
     for name in args.policies:
-        variants: list[AgentEntry | None] = [a for a in agents if a.algo == name] or [None]
+        variants: list[AgentEntry | None] = [a for a in agents if a.name == name] or [None]
         for cases in groups.values():
             for agent in variants:
                 if agent is not None and not _fits(agent, cases):
-                    skipped.append(f"{name} s{agent.seed} on {cases[0].family} ({cases[0].task})")
+                    if agent.runs_on(cases[0].task):  # an agent of the other task is not news
+                        skipped.append(f"{name} s{agent.seed} on {cases[0].family} ({cases[0].task})")
                     continue
                 jobs += [(name, agent, cases, noise) for noise in args.noise]
 
@@ -131,6 +138,12 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     for task in args.tasks:
         figures[f"trajectories_{task}"] = args.out / f"trajectories_{task}.png"
         trajectory_grid(suite, episodes, list(args.policies), task, figures[f"trajectories_{task}"])
+    shown = [p for p in LAYOUT_POLICIES if p in args.policies]
+    if "random" in args.families and 1.0 in args.noise and shown:
+        figures["layouts"] = args.out / "layouts_random.png"
+        layouts_grid(
+            suite, episodes, shown, "random", 1.0, range(min(LAYOUT_CASES, cases_per_family)), figures["layouts"]
+        )
     header = (
         f"{len(suite)} cases ({cases_per_family} per family and task; families {', '.join(args.families)}), "
         f"noise levels {args.noise}, {len(episodes)} episodes in {elapsed:.0f} s on {args.jobs} processes"

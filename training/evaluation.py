@@ -19,6 +19,7 @@ import numpy as np
 from actuator_env import HOLD_MAX_EPISODE_STEPS, MAX_EPISODE_STEPS
 from actuator_env.control.rollout import EpisodeRecord, rollout, rollout_batch
 from actuator_env.envs.vector import ActuatorNetVectorEnv
+from actuator_env.observation import ObservationKind
 from training.statistics import case_interval, per_seed_rates, seed_interval
 from training.suite import Case
 
@@ -117,7 +118,14 @@ def _note(policy: Any, row: int) -> str:
     return ""
 
 
-def run_episode(policy_name: str, factory: PolicyFactory, case: Case, noise: float, variant: str = "") -> Episode:
+def run_episode(
+    policy_name: str,
+    factory: PolicyFactory,
+    case: Case,
+    noise: float,
+    variant: str = "",
+    observation: ObservationKind = "vector",
+) -> Episode:
     """Run ``factory(env)``'s policy on one case at one noise level, in a single env."""
     env = gym.make(
         "ActuatorNet-v0",
@@ -125,6 +133,7 @@ def run_episode(policy_name: str, factory: PolicyFactory, case: Case, noise: flo
         noise=noise,
         task=case.task,
         max_episode_steps=EPISODE_LIMITS[case.task],
+        observation=observation,
     )
     policy = factory(env)
     record = rollout(env, policy, case.seed)
@@ -133,10 +142,16 @@ def run_episode(policy_name: str, factory: PolicyFactory, case: Case, noise: flo
 
 
 def run_cases(
-    policy_name: str, factory: PolicyFactory, cases: Sequence[Case], noise: float, variant: str = ""
+    policy_name: str,
+    factory: PolicyFactory,
+    cases: Sequence[Case],
+    noise: float,
+    variant: str = "",
+    observation: ObservationKind = "vector",
 ) -> list[Episode]:
     """Run ``factory(env)``'s policy on ``cases`` (one task, equal obstacle slots) as the rows of one
-    vector env; a crash of the policy or the env is returned as crashed episodes carrying the error."""
+    vector env with the given observation kind; a crash of the policy or the env is returned as
+    crashed episodes carrying the error."""
     task = cases[0].task
     try:
         env = ActuatorNetVectorEnv(
@@ -146,6 +161,7 @@ def run_cases(
             noise=noise,
             task=task,
             max_obstacles=max(len(c.scenario.obstacles) for c in cases),
+            observation=observation,
         )
         policy = factory(env)
         records = rollout_batch(

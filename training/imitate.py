@@ -45,13 +45,13 @@ from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.params import TASKS
 from actuator_env.scenarios.generators import RandomScenarioGenerator
-from baselines.heuristics import GreedyPusher
+from baselines.heuristics import FINE_LEVELS, GreedyPusher
 from baselines.pcs import PCSPolicy
 from training.atomic import atomic_write_text
 from training.policies import ModelPolicy
 from training.suite import HOLD_GOAL_RATE
 
-TEACHERS = ("greedy", "pcs", "pcs+greedy")
+TEACHERS = ("greedy-levels", "greedy", "pcs", "pcs+greedy")
 EPISODE_LIMITS = {"reach": MAX_EPISODE_STEPS, "hold": HOLD_MAX_EPISODE_STEPS}
 VALIDATION_SEED = 3_000_000  # validation layouts: apart from training draws and the suite (2,000,000+)
 FINETUNE_LOG_STD = -1.0  # exploration restored before PPO (maximum likelihood shrinks the std)
@@ -62,7 +62,7 @@ class Args:
     """Command-line arguments (``--help`` lists them with their defaults)."""
 
     task: str = "reach"
-    teacher: str = "greedy"
+    teacher: str = "greedy-levels"
     seed: int = 0
     num_actuators: int = 8
     noise: float = 1.0
@@ -74,6 +74,7 @@ class Args:
     batch_size: int = 1024
     learning_rate: float = 1e-3
     hidden: int = 64
+    amplitude_decades: float = 3.0
     validation_cases: int = 64
     finetune_timesteps: int = 0
     finetune_check: int = 50_000
@@ -92,10 +93,8 @@ class PlanOrGreedy(ScriptedPolicy):
     def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
         """PCS's actions, with the greedy pusher's in the rows PCS has no plan for."""
         actions = self.pcs.act(observation, view)
-        unplanned = np.array(
-            [view.active[r] and bool(self.pcs.controllers[r] is not None and self.pcs.controllers[r].reason)
-             for r in range(view.batch)]
-        )  # fmt: skip
+        reasons = [c.reason if c is not None else "" for c in self.pcs.controllers]
+        unplanned = view.active & np.array([bool(reasons[r]) if r < len(reasons) else False for r in range(view.batch)])
         if unplanned.any():
             fallback = self.greedy.act(observation, EnvView(**{**view.__dict__, "active": unplanned}))
             actions[unplanned] = fallback[unplanned]
@@ -106,6 +105,8 @@ def make_teacher(name: str) -> Any:
     """The scripted teacher ``name`` (one of :data:`TEACHERS`)."""
     if name == "greedy":
         return GreedyPusher()
+    if name == "greedy-levels":
+        return GreedyPusher(levels=FINE_LEVELS)
     if name == "pcs":
         return PCSPolicy()
     if name == "pcs+greedy":
@@ -133,24 +134,39 @@ def validate(model: PPO | None, args: Args, policy: Any = None) -> float:
     return float(np.mean([r.success for r in records]))
 
 
+def head_outputs(model: PPO, observations: th.Tensor) -> th.Tensor:
+    """The action head's outputs ``(B, n)`` before its exponential map (the ``z`` of
+    :class:`training.set_policy.ExponentialHead`), differentiable."""
+    policy: Any = model.policy
+    latent = policy.mlp_extractor.forward_actor(policy.extract_features(observations, policy.pi_features_extractor))
+    z: th.Tensor = policy.action_net.latent(latent)
+    return z
+
+
 def fit(
-    model: PPO, observations: NDArray[np.float32], labels: NDArray[np.float32], args: Args, rng: np.random.Generator
+    model: PPO,
+    optimizer: th.optim.Optimizer,
+    observations: NDArray[np.float32],
+    labels: NDArray[np.float32],
+    args: Args,
+    rng: np.random.Generator,
 ) -> float:
-    """Maximum-likelihood epochs of the policy on all labels; the last epoch's mean loss."""
-    policy = model.policy
-    optimizer = th.optim.Adam(policy.parameters(), lr=args.learning_rate)
+    """Epochs of mean-squared error between the head's ``z`` and the labels' ``z``; the last epoch's
+    mean loss. (The mean, not the likelihood: with a learned scale the likelihood's gradient grows as
+    the scale shrinks, and the deterministic action is what is evaluated. In ``z`` an amplitude of
+    0.01 is as far from 0.03 as 0.1 from 0.3: holding needs the small ones right.)"""
     obs_t = th.as_tensor(observations)
-    act_t = th.as_tensor(labels)
+    head: Any = model.policy.action_net
+    act_t = head.to_latent(th.as_tensor(labels))
     loss_sum = 0.0
     for _ in range(args.epochs):
         order = rng.permutation(len(obs_t))
         loss_sum, batches = 0.0, 0
         for start in range(0, len(order), args.batch_size):
             index = th.as_tensor(order[start : start + args.batch_size])
-            _, log_prob, _ = policy.evaluate_actions(obs_t[index], act_t[index])
-            loss = -log_prob.mean()
+            loss = th.nn.functional.mse_loss(head_outputs(model, obs_t[index]), act_t[index])
             optimizer.zero_grad()
-            loss.backward()
+            loss.backward()  # type: ignore[no-untyped-call]
             optimizer.step()
             loss_sum, batches = loss_sum + float(loss.detach()), batches + 1
         loss_sum /= max(batches, 1)
@@ -206,18 +222,20 @@ def main(argv: Sequence[str] | None = None) -> Path:
     )  # fmt: skip
     env.seed(args.seed)
     model = PPO(
-        "SetPolicy", VecMonitor(env), seed=args.seed, policy_kwargs={"hidden": args.hidden}, verbose=0, device="cpu"
-    )
+        "SetPolicy", VecMonitor(env), seed=args.seed, verbose=0, device="cpu",
+        policy_kwargs={"hidden": args.hidden, "amplitude_decades": args.amplitude_decades},
+    )  # fmt: skip
     teacher = make_teacher(args.teacher)
     teacher_rate = validate(None, args, make_teacher(args.teacher))
     log: list[dict[str, Any]] = [{"phase": "teacher", "validation_success": teacher_rate}]
-    print(f"teacher {args.teacher}: validation success {teacher_rate:.3f}")
+    print(f"teacher {args.teacher}: validation success {teacher_rate:.3f}", flush=True)
     best: dict[str, Any] = {"rate": -1.0, "state": None, "phase": ""}
 
     # --- DAgger ----------------------------------------------------------------------------------
     observations: list[NDArray[np.float32]] = []
     labels: list[NDArray[np.float32]] = []
-    obs = env.reset()
+    optimizer = th.optim.Adam(model.policy.parameters(), lr=args.learning_rate)
+    obs: Any = env.reset()
     for round_ in range(args.rounds):
         follow_teacher = args.beta**round_
         for _ in range(args.steps_per_round):
@@ -227,13 +245,13 @@ def main(argv: Sequence[str] | None = None) -> Path:
             observations.append(obs.copy())
             labels.append(label)
             obs, _, _, _ = env.step(np.where(use_teacher[:, None], label, learner))
-        loss = fit(model, np.concatenate(observations), np.concatenate(labels), args, rng)
+        loss = fit(model, optimizer, np.concatenate(observations), np.concatenate(labels), args, rng)
         rate = validate(model, args)
         samples = sum(len(o) for o in observations)
         wall = round(time.perf_counter() - started, 1)
         log.append({"phase": "dagger", "step": round_, "samples": samples, "loss": round(loss, 4),
                     "validation_success": rate, "wall_s": wall})  # fmt: skip
-        print(f"round {round_}: {log[-1]['samples']} labels, loss {loss:.3f}, validation success {rate:.3f}")
+        print(f"round {round_}: {samples} labels, loss {loss:.4f}, validation success {rate:.3f}", flush=True)
         if rate > best["rate"]:
             best.update(rate=rate, state=_copy_state(model), phase=f"dagger {round_}")
 

@@ -15,8 +15,9 @@ from matplotlib.lines import Line2D
 
 from actuator_env.params import TASKS
 from actuator_env.render.matplotlib_view import draw_scenario
+from training.suite import FAMILIES
 
-FAMILY_ORDER = {"paper": 0, "paper-random": 1, "random": 2, "large": 3}
+FAMILY_ORDER = {family: k for k, family in enumerate(FAMILIES)}
 
 
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
@@ -99,6 +100,42 @@ def trajectory_grid(
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 7), fontsize=8, frameon=False)
     fig.suptitle(f"{task} task: case {index} of each family (learned agents: seed 0)", fontsize=10)
     fig.tight_layout(rect=(0, 0.8 / (2.9 * len(families) + 0.8), 1, 0.97))
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def layouts_grid(
+    suite: Sequence[Any],
+    episodes: Sequence[Any],
+    policies: Sequence[str],
+    family: str,
+    noise: float,
+    indices: Sequence[int],
+    path: Path,
+) -> None:
+    """Trajectories of ``policies`` on the same cases of ``family`` at ``noise``: one row per task,
+    one column per case index (solid: success, dotted: failure; learned agents: seed 0)."""
+    tasks = [t for t in TASKS if any(c.family == family and c.task == t for c in suite)]
+    fig, axes = plt.subplots(len(tasks), len(indices), figsize=(2.9 * len(indices), 2.9 * len(tasks) + 0.8),
+                             squeeze=False)  # fmt: skip
+    for i, task in enumerate(tasks):
+        for j, index in enumerate(indices):
+            ax = axes[i, j]
+            case = next(c for c in suite if (c.family, c.task, c.index) == (family, task, index))
+            draw_scenario(ax, case.scenario)
+            for k, policy in enumerate(policies):
+                for e in episodes:
+                    if (e.policy, e.family, e.task, e.index, e.noise) == (policy, family, task, index, noise) and (
+                        e.variant in ("", "s0")
+                    ):
+                        xy = np.asarray(e.trajectory).reshape(-1, 2)
+                        ax.plot(xy[:, 0], xy[:, 1], OUTCOME_STYLE[bool(e.success)], color=f"C{k}", lw=1.2)
+            ax.set_title(f"{task}, case {index}", fontsize=9)
+    handles = [Line2D([], [], color=f"C{k}", lw=1.5, label=p) for k, p in enumerate(policies)]
+    handles += [Line2D([], [], color="k", ls="-", label="success"), Line2D([], [], color="k", ls=":", label="failure")]
+    fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 7), fontsize=8, frameon=False)
+    fig.suptitle(f"{family} layouts never trained on, noise {noise:g}", fontsize=10)
+    fig.tight_layout(rect=(0, 0.8 / (2.9 * len(tasks) + 0.8), 1, 0.95))
     fig.savefig(path, dpi=100)
     plt.close(fig)
 

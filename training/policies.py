@@ -1,6 +1,6 @@
 """Every policy the harness compares, by name, on the policy boundary (``act(observation, view)``).
 
-Scripted: ``pcs``, ``greedy``, ``random``, ``all-off``. Learned: the agents listed in
+Scripted: ``pcs``, ``greedy``, ``greedy-levels``, ``random``, ``all-off``. Learned: the agents listed in
 ``agents/manifest.json``, named ``<algo>`` with one variant per training seed.
 """
 
@@ -16,21 +16,40 @@ import numpy as np
 from numpy.typing import NDArray
 
 from actuator_env.control.interface import EnvView
-from baselines.heuristics import AllOffPolicy, GreedyPusher, RandomPolicy
+from actuator_env.observation import ObservationKind
+from baselines.heuristics import FINE_LEVELS, AllOffPolicy, GreedyPusher, RandomPolicy
 from baselines.pcs import PCSPolicy
 
-SCRIPTED = ("pcs", "greedy", "random", "all-off")
+SCRIPTED = ("pcs", "greedy", "greedy-levels", "random", "all-off")
 AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
 
 
 @dataclass(frozen=True)
 class AgentEntry:
-    """One shipped model: its algorithm, seed, file and how it was made."""
+    """One shipped model: its algorithm, seed, file and how it was made.
+
+    Attributes:
+        algo: The SB3 algorithm of the file (``ppo``, ``sac``, ``td3``).
+        seed: The training seed.
+        file: Path of the model file.
+        record: The manifest entry as written.
+        name: The policy name in the comparison (default: ``algo``).
+        task: The only task the comparison runs it on (manifest ``"tasks": [task]``), or ``None``
+            for every task.
+        observation: The observation kind it reads (``"vector"`` or ``"set"``).
+    """
 
     algo: str
     seed: int
     file: str
     record: dict[str, Any]
+    name: str = ""
+    task: str | None = None
+    observation: ObservationKind = "vector"
+
+    def runs_on(self, task: str) -> bool:
+        """Whether the comparison runs this agent on ``task``'s cases."""
+        return self.task is None or self.task == task
 
 
 def load_manifest(agents_dir: Path = AGENTS_DIR) -> list[AgentEntry]:
@@ -39,7 +58,13 @@ def load_manifest(agents_dir: Path = AGENTS_DIR) -> list[AgentEntry]:
     if not path.exists():
         return []
     data = json.loads(path.read_text(encoding="utf-8"))
-    return [AgentEntry(e["algo"], int(e["seed"]), str(agents_dir / e["file"]), e) for e in data["agents"]]
+    return [
+        AgentEntry(
+            e["algo"], int(e["seed"]), str(agents_dir / e["file"]), e, name=e.get("name", e["algo"]),
+            task=(e.get("tasks") or [None])[0], observation=e.get("observation", "vector"),
+        )
+        for e in data["agents"]
+    ]  # fmt: skip
 
 
 class ModelPolicy:
@@ -64,6 +89,8 @@ def make_policy(name: str, env: gym.Env, agent: AgentEntry | None = None) -> Any
         return PCSPolicy()
     if name == "greedy":
         return GreedyPusher()
+    if name == "greedy-levels":
+        return GreedyPusher(levels=FINE_LEVELS)
     if name == "random":
         return RandomPolicy(seed=0)
     if name == "all-off":

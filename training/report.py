@@ -101,6 +101,13 @@ def write_report(
         key = f"trajectories_{task}"
         if key in figures:
             parts += [f"## Trajectories: {task}", "", f"![trajectories, {task}]({figures[key].name})", ""]
+    if "layouts" in figures:
+        parts += [
+            "## Agents beside PCS on unseen layouts",
+            "",
+            f"![unseen random layouts]({figures['layouts'].name})",
+            "",
+        ]
     parts += ["## Learned agents, seed by seed", "", _seed_table(rows), "", "## How episodes ended", "",
               _endings(episodes), ""]  # fmt: skip
     if skipped:

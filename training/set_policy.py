@@ -99,6 +99,44 @@ class PerActuatorHead(nn.Module):
         return self.linear(latent).squeeze(-1)  # type: ignore[no-any-return]
 
 
+class ExponentialHead(nn.Module):
+    """:class:`PerActuatorHead` whose output ``z`` is mapped to repulsive-mode actions exponentially.
+
+    Amplitude ``a(z) = (10^(D (z + 1) / 2) - 1) / (10^D - 1)``, action ``2 a - 1``: ``z = -1`` is off,
+    ``z = 1`` full, ``z = 0`` about ``10^(-D/2)``. Useful amplitudes span decades (an actuator's push
+    falls with the cube of its distance, and holding needs a hundredth of what a push does), and a
+    linear head cannot tell 0.01 from 0.03 in a mean-squared error; in ``z`` they are far apart.
+
+    Args:
+        hidden: Embedding width.
+        decades: ``D``.
+    """
+
+    def __init__(self, hidden: int, decades: float) -> None:
+        super().__init__()
+        self.head = PerActuatorHead(hidden)
+        self.decades = decades
+
+    def latent(self, embedding: th.Tensor) -> th.Tensor:
+        """``z (B, n)``, before the map."""
+        return self.head(embedding)  # type: ignore[no-any-return]
+
+    def forward(self, embedding: th.Tensor) -> th.Tensor:
+        """Actions ``(B, n)`` (repulsive mode)."""
+        return self.to_action(self.latent(embedding))
+
+    def to_action(self, z: th.Tensor) -> th.Tensor:
+        """Action of ``z``."""
+        scale = 10.0**self.decades - 1.0
+        amplitude: th.Tensor = (th.pow(10.0, self.decades * (z + 1.0) / 2.0) - 1.0) / scale
+        return 2.0 * amplitude - 1.0
+
+    def to_latent(self, action: th.Tensor) -> th.Tensor:
+        """``z`` of a repulsive-mode action in [-1, 1] (the inverse of :meth:`to_action`)."""
+        amplitude = (action.clamp(-1.0, 1.0) + 1.0) / 2.0
+        return 2.0 * th.log10(1.0 + amplitude * (10.0**self.decades - 1.0)) / self.decades - 1.0
+
+
 class SetExtractor(nn.Module):
     """The actor's and the critic's set networks in SB3's ``mlp_extractor`` slot.
 
@@ -119,18 +157,22 @@ class SetExtractor(nn.Module):
 
     def forward_actor(self, features: th.Tensor) -> th.Tensor:
         """Per-actuator policy latent ``(B, n, hidden)``."""
-        return self.actor(features)[0]
+        mixed: th.Tensor = self.actor(features)[0]
+        return mixed
 
     def forward_critic(self, features: th.Tensor) -> th.Tensor:
         """Value latent ``(B, hidden)``: the critic network's pooled per-actuator embeddings."""
         mixed, context = self.critic(features)
-        return context + mixed.mean(dim=1)
+        latent: th.Tensor = context + mixed.mean(dim=1)
+        return latent
 
 
 class SetActorCriticPolicy(ActorCriticPolicy):
     """SB3 actor-critic policy over the set observation (PPO, A2C): equivariant Gaussian actions.
 
-    Extra keyword ``hidden`` (default 64) sets the width; ``net_arch`` is not used.
+    Extra keywords: ``hidden`` (default 64) sets the width; ``amplitude_decades`` (default ``None``:
+    a linear head) makes the mean an :class:`ExponentialHead` over that many decades, for the
+    repulsive amplitude mode. ``net_arch`` is not used.
     """
 
     def __init__(
@@ -140,10 +182,14 @@ class SetActorCriticPolicy(ActorCriticPolicy):
         lr_schedule: Schedule,
         *args: Any,
         hidden: int = DEFAULT_HIDDEN,
+        amplitude_decades: float | None = None,
         **kwargs: Any,
     ) -> None:
         check_set_space(observation_space)
+        if amplitude_decades is not None and not amplitude_decades > 0:
+            raise ValueError(f"amplitude_decades must be positive or None, got {amplitude_decades!r}")
         self.hidden = hidden
+        self.amplitude_decades = amplitude_decades
         super().__init__(observation_space, action_space, lr_schedule, *args, **kwargs)
 
     def _build_mlp_extractor(self) -> None:
@@ -152,13 +198,15 @@ class SetActorCriticPolicy(ActorCriticPolicy):
     def _build(self, lr_schedule: Schedule) -> None:
         super()._build(lr_schedule)
         # Replace SB3's (latent, n) action layer and (n,) log-std by n-free, order-free ones.
-        self.action_net = PerActuatorHead(self.hidden)
+        decades = self.amplitude_decades
+        self.action_net = PerActuatorHead(self.hidden) if decades is None else ExponentialHead(self.hidden, decades)
         self.log_std = nn.Parameter(th.full((1,), float(self.log_std_init)))
         self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)  # type: ignore[call-arg]
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
         data["hidden"] = self.hidden
+        data["amplitude_decades"] = self.amplitude_decades
         return data
 
 
@@ -172,14 +220,14 @@ class SetActor(Actor):
             raise ValueError("SetSACPolicy does not support gSDE (use_sde=True)")
         self.hidden = hidden
         self.latent_pi = ActuatorSetNetwork(hidden=hidden)  # type: ignore[assignment]
-        self.mu = PerActuatorHead(hidden)  # type: ignore[assignment]
+        self.mu = PerActuatorHead(hidden)
         self.log_std = PerActuatorHead(hidden)  # type: ignore[assignment]
 
     def get_action_dist_params(self, obs: Any) -> tuple[th.Tensor, th.Tensor, dict[str, th.Tensor]]:
         """Mean and clamped log-std ``(B, n)`` of each actuator's action."""
         features = self.extract_features(obs, self.features_extractor)
         mixed, _ = self.latent_pi(features)
-        log_std = th.clamp(self.log_std(mixed), LOG_STD_MIN, LOG_STD_MAX)
+        log_std = th.clamp(self.log_std(mixed), LOG_STD_MIN, LOG_STD_MAX)  # type: ignore[operator]
         return self.mu(mixed), log_std, {}
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
@@ -193,6 +241,8 @@ class SetCritic(BaseModel):
 
     Same constructor and methods as SB3's ``ContinuousCritic`` (``net_arch`` is not used).
     """
+
+    features_extractor: BaseFeaturesExtractor
 
     def __init__(
         self,

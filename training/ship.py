@@ -3,6 +3,7 @@
 Usage::
 
     python -m training.ship runs/ppo_s0 runs/ppo_s1 runs/sac_s0 ...
+    python -m training.ship --append runs/imitate/reach_greedy-levels_s0 ...   # keep the other entries
 
 For each run folder: ``model.zip`` becomes ``agents/<algo>_s<seed>.zip``; the manifest records the
 command that trained it, seed, timesteps, wall time and the last periodic evaluation (success rate
@@ -23,11 +24,46 @@ from actuator_env.cli import HelpFormatter
 from training.atomic import atomic_write_text
 from training.policies import AGENTS_DIR
 
+IMITATION_NAME = "dagger"  # the comparison's name for the set agents trained by training.imitate
+
+
+def imitation_entry(run: Path, agents_dir: Path, args: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
+    """Copy one :mod:`training.imitate` run's model and describe it (it runs on its own task only)."""
+    from training.imitate import Args
+
+    name = f"{IMITATION_NAME}_{args['task']}_s{args['seed']}.zip"
+    shutil.copyfile(run / "model.zip", agents_dir / name)
+    defaults = Args().__dict__
+    flags = [
+        f"--{key.replace('_', '-')} {value}" for key, value in args.items() if key != "out" and value != defaults[key]
+    ]
+    return {
+        "algo": "ppo",
+        "name": IMITATION_NAME,
+        "seed": args["seed"],
+        "file": name,
+        "command": " ".join(["python -m training.imitate", *flags]),
+        "task": args["task"],
+        "tasks": [args["task"]],
+        "observation": "set",
+        "teacher": args["teacher"],
+        "scenario": f"random ({args['num_actuators']} actuators, 1 obstacle)",
+        "noise": args["noise"],
+        "wall_time_s": summary["wall_time_s"],
+        "result": {
+            "kept": summary["best_phase"],
+            "validation_success": summary["validation_success"],
+            "validation_cases": args["validation_cases"],
+        },
+    }
+
 
 def entry(run: Path, agents_dir: Path) -> dict[str, Any]:
     """Copy one run's model and describe it."""
     args = json.loads((run / "args.json").read_text(encoding="utf-8"))
     summary = json.loads((run / "summary.json").read_text(encoding="utf-8"))
+    if "teacher" in args:
+        return imitation_entry(run, agents_dir, args, summary)
     name = f"{args['algo']}_s{args['seed']}.zip"
     shutil.copyfile(run / "model.zip", agents_dir / name)
     evaluations = np.load(run / "evaluations.npz")
@@ -67,9 +103,16 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("runs", nargs="+", type=Path)
     parser.add_argument("--agents", type=Path, default=AGENTS_DIR)
+    parser.add_argument("--append", action="store_true", help="keep the manifest's other entries")
     args = parser.parse_args(argv)
     args.agents.mkdir(parents=True, exist_ok=True)
-    manifest = {"agents": [entry(run, args.agents) for run in args.runs]}
+    shipped = [entry(run, args.agents) for run in args.runs]
+    kept: list[dict[str, Any]] = []
+    path = args.agents / "manifest.json"
+    if args.append and path.exists():
+        files = {e["file"] for e in shipped}
+        kept = [e for e in json.loads(path.read_text(encoding="utf-8"))["agents"] if e["file"] not in files]
+    manifest = {"agents": kept + shipped}
     atomic_write_text(args.agents / "manifest.json", json.dumps(manifest, indent=2) + "\n")
     print(f"wrote {args.agents / 'manifest.json'} with {len(manifest['agents'])} agents")
 

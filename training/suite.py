@@ -6,6 +6,8 @@ Families:
   episode seed (the noise).
 - ``paper-random``: the paper layout with random start and goal.
 - ``random``: random 8-actuator layouts with one obstacle.
+- ``random-12``: random 12-actuator layouts with one obstacle (agents trained on 8 actuators run
+  there only if their policy does not depend on the count: the set policies).
 - ``large``: random 20-actuator layouts with three obstacles (learned agents sized for 8 actuators
   do not run there).
 
@@ -33,7 +35,7 @@ from actuator_env.scenarios.generators import (
 )
 from actuator_env.scenarios.scenario import Scenario
 
-FAMILIES = ("paper", "paper-random", "random", "large")
+FAMILIES = ("paper", "paper-random", "random", "large", "random-12")
 # Goals of the hold suite are minima with at least this rate [1/time]: at the default diffusion
 # (0.01 units^2/time) the noise-free restoring flow then keeps the element's stationary spread
 # sqrt(D / (2 rate)) at 0.5 units, within the 1-unit tolerance.
@@ -46,6 +48,8 @@ LARGE_ACTUATORS = 20
 LARGE_OBSTACLES = 3
 LARGE_OBSTACLE_SIZE = (5.0, 15.0)  # [units] sides: three obstacles fit between 20 actuators
 LARGE_SPACING = 10.0  # [units] between actuators: 20 of them fill 18% of the workspace, quick to draw
+TWELVE_ACTUATORS = 12
+TWELVE_SPACING = 15.0  # [units]: 18, the 8-actuator spacing, does not fit 12 actuators
 
 
 @dataclass(frozen=True)
@@ -88,6 +92,10 @@ def family_generator(family: str, task: TaskKind) -> ScenarioGenerator:
             min_spacing=LARGE_SPACING,
             obstacle_size=LARGE_OBSTACLE_SIZE,
             min_goal_rate=rate,
+        )
+    if family == "random-12":
+        return RandomScenarioGenerator(
+            num_actuators=TWELVE_ACTUATORS, num_obstacles=1, min_spacing=TWELVE_SPACING, min_goal_rate=rate
         )
     raise ValueError(f"unknown family {family!r}; known: {list(FAMILIES)}")
 

@@ -572,6 +572,11 @@ def encode_batch(
 # Columns of the set observation (actuator_env.observation.SET_COLUMNS names them). Row 0 is the
 # element's, rows 1..n one per actuator, all SET_FEATURES wide.
 SET_FEATURES = 10
+# Logarithmic columns, so that a tenth of a unit near the goal is as visible as ten units far away:
+# log10 of the waypoint distance [units] / 2 (0.01 to 100 units span [-1, 1]) and log10 of an
+# actuator's step length at amplitude 1 [units] / 3 (0.001 to 1000 units).
+LOG_DISTANCE_DECADES = 2.0
+LOG_STEP_DECADES = 3.0
 
 
 @jit
@@ -613,7 +618,7 @@ def encode_set_row(
     row[3] = _clip_unit(gy / scale)
     row[4] = _clip_unit(wx / scale)
     row[5] = _clip_unit(wy / scale)
-    row[6] = _clip_unit(math.hypot(gx, gy) / scale)
+    row[6] = _clip_unit(math.log10(max(w_norm, TINY)) / LOG_DISTANCE_DECADES)
     row[7] = _clip_unit(distance[b] / scale) if math.isfinite(distance[b]) else 1.0
     row[8] = 1.0 if math.hypot(gx, gy) <= goal_tolerance else 0.0
     row[9] = 0.0
@@ -625,7 +630,7 @@ def encode_set_row(
         r = max(math.hypot(dx, dy), TINY)
         ux = dx / r
         uy = dy / r
-        step = 2.0 * strength / (r * r * r) * dt  # displacement of one step at amplitude 1 [units]
+        step = 2.0 * strength / (r * r * r) * dt  # length of one step at amplitude 1 [units]
         hit = first_hit(
             x, y, x + ux * diagonal, y + uy * diagonal, layouts.edge_start[b], layouts.edge_end[b],
             layouts.edge_mask[b],
@@ -635,7 +640,7 @@ def encode_set_row(
         row[k + 1] = _clip_unit(-dy / scale)
         row[k + 2] = ux
         row[k + 3] = uy
-        row[k + 4] = step / (1.0 + step)
+        row[k + 4] = _clip_unit(math.log10(step) / LOG_STEP_DECADES)
         row[k + 5] = (ux * wx + uy * wy) / w_norm if w_norm > 0.0 else 0.0
         row[k + 6] = _clip_unit((actuators[i, 0] - layouts.goals[b, 0]) / scale)
         row[k + 7] = _clip_unit((actuators[i, 1] - layouts.goals[b, 1]) / scale)

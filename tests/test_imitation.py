@@ -1,0 +1,56 @@
+"""DAgger for the set policy: the exponential head, the teachers, and a short run end to end."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch as th
+
+from training.imitate import PlanOrGreedy, main, make_teacher
+from training.model_files import load_agent
+from training.set_policy import ExponentialHead
+
+
+def test_exponential_head_spans_decades_and_inverts() -> None:
+    head = ExponentialHead(hidden=4, decades=3.0)
+    z = th.tensor([-1.0, 0.0, 1.0])
+    actions = head.to_action(z)
+    amplitudes = (actions + 1.0) / 2.0
+    np.testing.assert_allclose(amplitudes.numpy(), [0.0, (10**1.5 - 1.0) / 999.0, 1.0], atol=1e-6)
+    grid = th.linspace(-1.0, 1.0, 41)
+    np.testing.assert_allclose(head.to_latent(head.to_action(grid)).numpy(), grid.numpy(), atol=1e-5)
+    # 0.01 and 0.03 are as far apart in z as 0.1 and 0.3 are, roughly (log spacing).
+
+    def z_of(amplitude: float) -> float:
+        return float(head.to_latent(th.tensor([2.0 * amplitude - 1.0]))[0])
+
+    assert z_of(0.03) - z_of(0.01) == pytest.approx(z_of(0.3) - z_of(0.1), rel=0.35)
+
+
+def test_unknown_teacher_is_an_error() -> None:
+    with pytest.raises(ValueError, match="teacher must be one of"):
+        make_teacher("oracle")
+    assert isinstance(make_teacher("pcs+greedy"), PlanOrGreedy)
+
+
+@pytest.mark.integration
+def test_a_short_dagger_run_writes_a_model_that_loads(tmp_path: Path) -> None:
+    run = main(
+        ["--task", "reach", "--rounds", "2", "--steps-per-round", "20", "--num-envs", "4", "--epochs", "1",
+         "--validation-cases", "4", "--out", str(tmp_path)]
+    )  # fmt: skip
+    summary = json.loads((run / "summary.json").read_text())
+    assert summary["best_phase"] in ("dagger 0", "dagger 1")
+    rows = (run / "progress.csv").read_text().splitlines()
+    assert len(rows) == 1 + 1 + 2  # header, the teacher's validation, two rounds
+    import gymnasium as gym
+
+    env = gym.make("ActuatorNet-v0", scenario="random", observation="set")
+    model = load_agent("ppo", run / "model.zip", env)
+    obs, _ = env.reset(seed=0)
+    action, _ = model.predict(obs, deterministic=True)
+    assert action.shape == (8,)
+    assert model.policy.amplitude_decades == 3.0
