@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 from pathlib import Path
 
@@ -54,3 +55,20 @@ def test_a_short_dagger_run_writes_a_model_that_loads(tmp_path: Path) -> None:
     action, _ = model.predict(obs, deterministic=True)
     assert action.shape == (8,)
     assert model.policy.amplitude_decades == 3.0
+
+    # Fine-tuning only, from that model: validated at the start and every 1,024 PPO steps.
+    tuned = main(
+        ["--task", "reach", "--rounds", "0", "--num-envs", "4", "--validation-cases", "4", "--init",
+         str(run / "model.zip"), "--finetune-timesteps", "2048", "--finetune-check", "1024",
+         "--out", str(tmp_path / "ft")]
+    )  # fmt: skip
+    with (tuned / "progress.csv").open() as f:
+        phases = [row["phase"] for row in csv.DictReader(f)]
+    assert phases == ["teacher", "init", "ppo", "ppo"]
+
+    from training.curves import load_curve
+
+    name, (steps, success) = load_curve(tuned)
+    assert name == "dagger (reach)"
+    np.testing.assert_array_equal(steps, [1024, 2048])
+    assert success.shape == (2,)

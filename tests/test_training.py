@@ -29,9 +29,13 @@ from training.train import Args, parse_args, train
 
 
 @pytest.mark.integration
-@pytest.mark.parametrize(("algo", "her"), [("ppo", False), ("sac", False), ("td3", False), ("sac", True)])
+@pytest.mark.parametrize(
+    ("algo", "her", "observation"),
+    [("ppo", False, "vector"), ("sac", False, "vector"), ("td3", False, "vector"), ("sac", True, "vector"),
+     ("ppo", False, "set"), ("sac", False, "set")],
+)  # fmt: skip
 def test_smoke_training_then_save_load_gives_identical_actions(
-    algo: str, her: bool, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    algo: str, her: bool, observation: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     # HER can only sample once an episode (400 steps: the goal env does not end on collisions) is over.
     steps = "600" if her else "300"
@@ -40,6 +44,7 @@ def test_smoke_training_then_save_load_gives_identical_actions(
             "--eval-freq", steps, "--eval-episodes", "1", "--no-progress"]  # fmt: skip
     if her:
         argv.append("--her")
+    argv += ["--observation", observation]
     args = parse_args(argv)
     if algo != "ppo":  # keep the smoke run short: learning starts before the run ends
         learning_starts = 450 if her else 100
@@ -56,9 +61,13 @@ def test_smoke_training_then_save_load_gives_identical_actions(
     evaluations = np.load(run_dir / "evaluations.npz")
     assert "successes" in evaluations  # the periodic evaluation logged success rates
 
-    env = gym.make("ActuatorNetGoal-v0" if her else "ActuatorNet-v0")
+    env = gym.make("ActuatorNetGoal-v0") if her else gym.make("ActuatorNet-v0", observation=observation)
     obs, _ = env.reset(seed=1)
     model = ALGORITHMS[algo].load(model_file, env=env, device="cpu")
+    if observation == "set":
+        from training.set_policy import SetActorCriticPolicy, SetSACPolicy
+
+        assert isinstance(model.policy, SetActorCriticPolicy | SetSACPolicy)
     again = ALGORITHMS[algo].load(model_file, env=env if her else None, device="cpu")  # HER needs the env
     first, _ = model.predict(obs, deterministic=True)
     second, _ = again.predict(obs, deterministic=True)

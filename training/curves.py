@@ -1,12 +1,15 @@
 """Plot the training curves of run folders: ``python -m training.curves runs/ppo_s0 runs/sac_s0 ...``.
 
 Each run's ``evaluations.npz`` (written by ``training.train``'s periodic evaluation) gives the success
-rate against training steps; runs are grouped by the algorithm in their ``args.json``.
+rate against training steps; runs are grouped by the algorithm in their ``args.json``. An imitation
+run (``training.imitate``) gives its validation success against the environment steps it has taken
+(the labelled DAgger steps, then PPO's), grouped as ``dagger (<task>)``.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 from pathlib import Path
 from typing import Any
@@ -19,7 +22,14 @@ from training.plots import training_curves
 
 def load_curve(run: Path) -> tuple[str, tuple[Any, Any]]:
     """The algorithm of ``run`` and its ``(timesteps, success_rate)`` evaluation curve."""
-    algo = str(json.loads((run / "args.json").read_text(encoding="utf-8"))["algo"])
+    args = json.loads((run / "args.json").read_text(encoding="utf-8"))
+    if "teacher" in args:
+        with (run / "progress.csv").open(encoding="utf-8") as f:
+            rows = [r for r in csv.DictReader(f) if r["phase"] in ("dagger", "ppo")]
+        labelled = [int(r["samples"]) for r in rows if r["phase"] == "dagger"] or [0]
+        steps = [int(r["samples"]) if r["phase"] == "dagger" else labelled[-1] + int(r["step"]) for r in rows]
+        return f"dagger ({args['task']})", (np.array(steps), np.array([float(r["validation_success"]) for r in rows]))
+    algo = str(args["algo"])
     evaluations = np.load(run / "evaluations.npz")
     return algo, (evaluations["timesteps"], np.mean(evaluations["successes"], axis=1))
 

@@ -54,7 +54,9 @@ from training.suite import HOLD_GOAL_RATE
 TEACHERS = ("greedy-levels", "greedy", "pcs", "pcs+greedy")
 EPISODE_LIMITS = {"reach": MAX_EPISODE_STEPS, "hold": HOLD_MAX_EPISODE_STEPS}
 VALIDATION_SEED = 3_000_000  # validation layouts: apart from training draws and the suite (2,000,000+)
-FINETUNE_LOG_STD = -1.0  # exploration restored before PPO (maximum likelihood shrinks the std)
+FINETUNE_LOG_STD = -1.0
+FINETUNE_N_STEPS = 128  # per env and PPO update: 4,096 steps with 32 envs
+FINETUNE_BATCH = 1024  # exploration restored before PPO (maximum likelihood shrinks the std)
 
 
 @dataclass(frozen=True)
@@ -70,13 +72,16 @@ class Args:
     rounds: int = 10
     steps_per_round: int = 200
     beta: float = 0.5
-    epochs: int = 4
+    epochs: int = 8
     batch_size: int = 1024
     learning_rate: float = 1e-3
     hidden: int = 64
     amplitude_decades: float = 3.0
+    z_weight: float = 0.1
     validation_cases: int = 64
+    init: str = ""
     finetune_timesteps: int = 0
+    finetune_learning_rate: float = 1e-4
     finetune_check: int = 50_000
     threads: int = 1
     out: str = "runs/imitate"
@@ -135,8 +140,7 @@ def validate(model: PPO | None, args: Args, policy: Any = None) -> float:
 
 
 def head_outputs(model: PPO, observations: th.Tensor) -> th.Tensor:
-    """The action head's outputs ``(B, n)`` before its exponential map (the ``z`` of
-    :class:`training.set_policy.ExponentialHead`), differentiable."""
+    """The action head's ``z (B, n)`` (:class:`training.set_policy.ExponentialHead`), differentiable."""
     policy: Any = model.policy
     latent = policy.mlp_extractor.forward_actor(policy.extract_features(observations, policy.pi_features_extractor))
     z: th.Tensor = policy.action_net.latent(latent)
@@ -151,20 +155,28 @@ def fit(
     args: Args,
     rng: np.random.Generator,
 ) -> float:
-    """Epochs of mean-squared error between the head's ``z`` and the labels' ``z``; the last epoch's
-    mean loss. (The mean, not the likelihood: with a learned scale the likelihood's gradient grows as
-    the scale shrinks, and the deterministic action is what is evaluated. In ``z`` an amplitude of
-    0.01 is as far from 0.03 as 0.1 from 0.3: holding needs the small ones right.)"""
-    obs_t = th.as_tensor(observations)
+    """Epochs of squared error between the policy's deterministic actions and the labels, in action
+    space plus ``z_weight`` times in the exponential head's ``z``; the last epoch's mean loss.
+
+    Action space: where the teacher's choice between two actuators is a toss-up the fit averages
+    them (both half on), which still pushes. ``z``: an amplitude of 0.01 is as far from 0.03 as 0.1
+    from 0.3, so the small corrections that hold the element are learnt too (in action space alone
+    they vanish next to the pushes, and the fit learns "all off" near the goal). The mean, not the
+    likelihood: the deterministic action is what is evaluated.
+    """
     head: Any = model.policy.action_net
-    act_t = head.to_latent(th.as_tensor(labels))
+    obs_t = th.as_tensor(observations)
+    target = th.as_tensor(labels).clamp(-1.0, 1.0)
+    target_z = head.to_latent(target)
     loss_sum = 0.0
     for _ in range(args.epochs):
         order = rng.permutation(len(obs_t))
         loss_sum, batches = 0.0, 0
         for start in range(0, len(order), args.batch_size):
             index = th.as_tensor(order[start : start + args.batch_size])
-            loss = th.nn.functional.mse_loss(head_outputs(model, obs_t[index]), act_t[index])
+            z = head_outputs(model, obs_t[index])
+            loss = th.nn.functional.mse_loss(head.to_action(z), target[index])
+            loss = loss + args.z_weight * th.nn.functional.mse_loss(z, target_z[index])
             optimizer.zero_grad()
             loss.backward()  # type: ignore[no-untyped-call]
             optimizer.step()
@@ -222,7 +234,8 @@ def main(argv: Sequence[str] | None = None) -> Path:
     )  # fmt: skip
     env.seed(args.seed)
     model = PPO(
-        "SetPolicy", VecMonitor(env), seed=args.seed, verbose=0, device="cpu",
+        "SetPolicy", VecMonitor(env), seed=args.seed, verbose=0, device="cpu", n_steps=FINETUNE_N_STEPS,
+        batch_size=FINETUNE_BATCH, learning_rate=args.finetune_learning_rate, ent_coef=0.0,
         policy_kwargs={"hidden": args.hidden, "amplitude_decades": args.amplitude_decades},
     )  # fmt: skip
     teacher = make_teacher(args.teacher)
@@ -230,6 +243,13 @@ def main(argv: Sequence[str] | None = None) -> Path:
     log: list[dict[str, Any]] = [{"phase": "teacher", "validation_success": teacher_rate}]
     print(f"teacher {args.teacher}: validation success {teacher_rate:.3f}", flush=True)
     best: dict[str, Any] = {"rate": -1.0, "state": None, "phase": ""}
+
+    if args.init:  # continue from a model file (e.g. a finished DAgger run, for fine-tuning only)
+        model.policy.load_state_dict(PPO.load(args.init, device="cpu").policy.state_dict())
+        rate = validate(model, args)
+        log.append({"phase": "init", "step": 0, "validation_success": rate})
+        best.update(rate=rate, state=_copy_state(model), phase="init")
+        print(f"init {args.init}: validation success {rate:.3f}", flush=True)
 
     # --- DAgger ----------------------------------------------------------------------------------
     observations: list[NDArray[np.float32]] = []

@@ -40,8 +40,10 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
 import actuator_env  # noqa: F401  (registers the environments)
+import training.set_policy  # noqa: F401  (registers the "SetPolicy" name)
 from actuator_env.cli import HelpFormatter
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
+from actuator_env.observation import OBSERVATION_KINDS
 from actuator_env.params import TASKS
 from training.atomic import atomic_write, atomic_write_text
 from training.config import ALGOS, HYPERPARAMS_FILE, Algo, Hyperparams, load_hyperparams, with_overrides
@@ -73,6 +75,8 @@ class Args:
     """hyperparameters YAML file"""
     her: bool = False
     """use HER replay on ActuatorNetGoal-v0 (sac and td3)"""
+    observation: str = "vector"
+    """observation kind: vector (MlpPolicy) or set (per-actuator rows, training.set_policy's SetPolicy)"""
     out: str = "runs"
     """folder holding run folders"""
     run_name: str = ""
@@ -100,6 +104,10 @@ class Args:
             raise SystemExit("--her needs an off-policy algorithm (sac or td3), got ppo")
         if self.task not in TASKS:
             raise SystemExit(f"--task must be one of {list(TASKS)}, got {self.task!r}")
+        if self.observation not in OBSERVATION_KINDS:
+            raise SystemExit(f"--observation must be one of {list(OBSERVATION_KINDS)}, got {self.observation!r}")
+        if self.observation == "set" and self.her:
+            raise SystemExit("--her needs the goal env, whose observation is the vector: drop --observation set")
         self.env_id = "ActuatorNetGoal-v0" if self.her else ENV_IDS[self.task]
 
 
@@ -247,7 +255,7 @@ def make_model(args: Args, env: Any, run_dir: Path, hp: Hyperparams) -> BaseAlgo
         kwargs["learning_starts"] = her_learning_starts(kwargs.get("learning_starts") or 0, env.num_envs, args.env_id)
         kwargs["replay_buffer_class"] = HerReplayBuffer
         kwargs["replay_buffer_kwargs"] = {"n_sampled_goal": 4, "goal_selection_strategy": "future"}
-    policy = "MultiInputPolicy" if args.her else "MlpPolicy"
+    policy = "MultiInputPolicy" if args.her else ("SetPolicy" if args.observation == "set" else "MlpPolicy")
     return algo_cls(
         policy, env, seed=args.seed, device=args.device, tensorboard_log=str(run_dir / "tb"), verbose=0, **kwargs
     )
@@ -270,6 +278,8 @@ def train(args: Args, overrides: Mapping[str, Any] | None = None) -> Path:
     hp = with_overrides(load_hyperparams(args.algo, args.scenario, Path(args.hyperparams)), overrides or {})
     n_envs = args.n_envs or hp.n_envs
     env_kwargs: dict[str, Any] = {"scenario": args.scenario, "noise": args.noise, "task": args.task}
+    if args.observation != "vector":
+        env_kwargs["observation"] = args.observation
     if hp.rewards:
         env_kwargs["rewards"] = hp.rewards
     env = make_train_env(args, n_envs, env_kwargs, args.seed)
