@@ -116,8 +116,8 @@ def layouts_grid(
     """Trajectories of ``policies`` on the same cases of ``family`` at ``noise``: one row per task,
     one column per case index (solid: success, dotted: failure; learned agents: seed 0)."""
     tasks = [t for t in TASKS if any(c.family == family and c.task == t for c in suite)]
-    fig, axes = plt.subplots(len(tasks), len(indices), figsize=(2.9 * len(indices), 2.9 * len(tasks) + 0.8),
-                             squeeze=False)  # fmt: skip
+    fig, axes = plt.subplots(len(tasks), len(indices), figsize=(2.9 * len(indices), 3.1 * len(tasks) + 0.6),
+                             squeeze=False, layout="constrained")  # fmt: skip
     for i, task in enumerate(tasks):
         for j, index in enumerate(indices):
             ax = axes[i, j]
@@ -132,10 +132,14 @@ def layouts_grid(
                         ax.plot(xy[:, 0], xy[:, 1], OUTCOME_STYLE[bool(e.success)], color=f"C{k}", lw=1.2)
             ax.set_title(f"{task}, case {index}", fontsize=9)
     handles = [Line2D([], [], color=f"C{k}", lw=1.5, label=p) for k, p in enumerate(policies)]
-    handles += [Line2D([], [], color="k", ls="-", label="success"), Line2D([], [], color="k", ls=":", label="failure")]
-    fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 7), fontsize=8, frameon=False)
+    handles += [
+        Line2D([], [], color="k", ls="-", label="success"),
+        Line2D([], [], color="k", ls=":", label="failure"),
+        Line2D([], [], color="tab:blue", marker="o", ls="", label="start"),
+        Line2D([], [], color="tab:green", marker="*", ls="", ms=10, label="goal"),
+    ]
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 7), fontsize=8, frameon=False)
     fig.suptitle(f"{family} layouts never trained on, noise {noise:g}", fontsize=10)
-    fig.tight_layout(rect=(0, 0.8 / (2.9 * len(tasks) + 0.8), 1, 0.95))
     fig.savefig(path, dpi=100)
     plt.close(fig)
 
