@@ -31,9 +31,13 @@ from baselines.capture import CaptureMap, DescentSettings, in_capture_region
 from baselines.triangulation import PathCost, Triangulation
 
 FloatArray = NDArray[np.float64]
-StepKind = Literal["push", "cage", "squeeze", "final", "flyby", "hold"]
+StepKind = Literal["push", "cage", "squeeze", "final", "flyby", "correct", "hold"]
 SQUEEZE_FRACTION = 0.5  # a cage is labelled "squeeze" once within this fraction of the inradius
 FLYBY_SLACK = 2  # steps a flyby may run past its noise-free passage before the controller re-plans
+# Hold feedback (extension): corrections start beyond this fraction of the goal tolerance, with one
+# actuator's extra amplitude from these levels (geometric: fractions of a unit near the goal).
+FEEDBACK_FRACTION = 0.5
+FEEDBACK_LEVELS = (0.3, 0.1, 0.03, 0.01)
 DEPTH_CAP = 3.0  # capture depths beyond this many margins count as equally robust when ranking pushes
 
 
@@ -195,8 +199,10 @@ class PCSController:
         dynamics: DynamicsParams,
         settings: PCSSettings | None = None,
         flyby_tolerance: float | None = None,
+        feedback_radius: float | None = None,
     ) -> None:
         self.scenario = scenario
+        self.feedback_radius = feedback_radius
         self.dynamics = dynamics
         self.settings = settings or PCSSettings()
         self.triangulation = Triangulation.of(scenario)
@@ -377,6 +383,9 @@ class PCSController:
                 self._phase = self._recover(x)
                 return None
             return "hold", -1, phase.amplitudes
+        if phase.kind == "final" and self.feedback_radius is not None:
+            if float(np.linalg.norm(x - self.scenario.goal)) > self.feedback_radius:
+                return "correct", triangle, self._correction(x, phase.amplitudes)
         if phase.kind in ("final", "flyby"):
             return phase.kind, triangle, phase.amplitudes
         depth = self.capture_depth(x, triangle)
@@ -510,6 +519,17 @@ class PCSController:
                 break
         return best
 
+    def _correction(self, x: FloatArray, squeeze: FloatArray) -> FloatArray:
+        """The squeeze plus at most one actuator's extra push (``FEEDBACK_LEVELS``) whose noise-free step
+        ends nearest the goal (extension: feedback against the drift during the hold)."""
+        n = self.scenario.num_actuators
+        extra = (np.asarray(FEEDBACK_LEVELS)[:, None, None] * np.eye(n)[None]).reshape(-1, n)
+        candidates = np.minimum(np.vstack([squeeze[None], squeeze[None] + extra]), 1.0)
+        result = self.simulate(np.repeat(x[None], candidates.shape[0], axis=0), candidates)
+        failed = result.collided | result.exited | result.hit_actuator
+        distance = np.where(failed, np.inf, np.linalg.norm(result.positions - self.scenario.goal, axis=1))
+        return np.asarray(candidates[int(np.argmin(distance))])
+
     def simulate(self, positions: FloatArray, amplitudes: FloatArray, active: Any = None) -> Any:
         """One noise-free environment step (the environment's own integrator) from ``positions``
         ``(2,)`` or ``(C, 2)`` with ``amplitudes`` ``(n,)`` or ``(C, n)``; rows not ``active`` stay."""
@@ -622,12 +642,18 @@ class PCSPolicy(ScriptedPolicy):
         settings: Controller tuning.
         strict: Raise :class:`NoPlanError` when the controller has no move (``plan`` uses it) instead of
             switching everything off.
+        feedback: Hold task only (extension, labelled ``"correct"``): during the final squeeze, when the
+            element is more than ``FEEDBACK_FRACTION`` of the goal tolerance from the goal, add the one
+            actuator push (of ``FEEDBACK_LEVELS``) whose noise-free step ends nearest the goal.
     """
 
-    def __init__(self, env: Any = None, settings: PCSSettings | None = None, strict: bool = False) -> None:
+    def __init__(
+        self, env: Any = None, settings: PCSSettings | None = None, strict: bool = False, feedback: bool = True
+    ) -> None:
         super().__init__(env)
         self.settings = settings or PCSSettings()
         self.strict = strict
+        self.feedback = feedback
         self.controllers: list[PCSController | None] = []
         self.traces: list[list[tuple[StepKind, int, FloatArray, FloatArray]]] = []
         self.last_kind: StepKind | None = None
@@ -644,8 +670,10 @@ class PCSPolicy(ScriptedPolicy):
             self.controllers.append(None)
             self.traces.append([])
         params = view.params
-        flyby = params.goal_tolerance if params.task.kind == "reach" else None  # hold: a flyby is no use
-        self.controllers[row] = PCSController(view.scenarios[row], params.dynamics, self.settings, flyby)
+        reach = params.task.kind == "reach"
+        flyby = params.goal_tolerance if reach else None  # hold: a flyby is no use
+        feedback = None if reach or not self.feedback else FEEDBACK_FRACTION * params.goal_tolerance
+        self.controllers[row] = PCSController(view.scenarios[row], params.dynamics, self.settings, flyby, feedback)
         self.traces[row] = []
 
     def amplitudes(self, view: EnvView, row: int) -> FloatArray:
@@ -661,7 +689,7 @@ class PCSPolicy(ScriptedPolicy):
         if kind == "hold" and self.strict:
             where = np.round(position, 3).tolist()
             raise NoPlanError("no_push", f"no single-actuator push brings the element at {where} into a capture region")
-        target = view.scenarios[row].goal if kind in ("final", "flyby") else controller.incenters[triangle]
+        target = view.scenarios[row].goal if kind in ("final", "flyby", "correct") else controller.incenters[triangle]
         self.traces[row].append((kind, triangle, np.asarray(target), amplitudes))
         self.last_kind = kind
         return amplitudes

@@ -301,3 +301,42 @@ def test_reach_plans_end_with_a_labelled_flyby_where_no_squeeze_holds_the_goal()
     assert np.count_nonzero(result.steps[-1].amplitudes) == 1  # a single-actuator push
     env = gym.make("ActuatorNet-v0", scenario=scenario, noise=0.0)
     assert execute(result, env, seed=0)[0]  # the noise-free replay touches the goal
+
+
+def test_hold_feedback_keeps_the_paper_preset_where_the_static_squeeze_loses_it() -> None:
+    """Paper preset, hold task, noise 1, the suite's first 10 cases: the static final squeeze (the
+    paper's method) holds 6 of 10; with the labelled feedback extension all 10 hold. Noise-free,
+    feedback only shortens the approach (192 steps against 197) and both hold."""
+    from training.evaluation import run_cases
+    from training.suite import build_suite
+
+    cases = build_suite(10, tasks=["hold"], families=["paper"])
+    static = run_cases("pcs", lambda env: PCSPolicy(feedback=False), cases, 1.0)
+    feedback = run_cases("pcs", lambda env: PCSPolicy(), cases, 1.0)
+    assert sum(e.success for e in static) == 6
+    assert all(e.success for e in feedback)
+    quiet = run_cases("pcs", lambda env: PCSPolicy(), cases[:1], 0.0)[0]
+    quiet_static = run_cases("pcs", lambda env: PCSPolicy(feedback=False), cases[:1], 0.0)[0]
+    assert quiet.success
+    assert quiet_static.success
+    assert (quiet.steps, quiet_static.steps) == (192, 197)
+
+
+def test_hold_feedback_steps_are_the_squeeze_plus_one_push() -> None:
+    env = gym.make("ActuatorNetHold-v0", scenario="paper", noise=1.0)
+    policy = PCSPolicy(env)
+    obs, _ = env.reset(seed=2_000_000 + 10_000)  # hold case 0 of the paper family
+    for _ in range(500):
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+    assert info["is_success"]
+    squeeze = policy.controllers[0].final.amplitudes  # type: ignore[union-attr]
+    corrections = [(target, amplitudes) for kind, _, target, amplitudes in policy.traces[0] if kind == "correct"]
+    assert corrections
+    for target, amplitudes in corrections:
+        np.testing.assert_array_equal(target, env.unwrapped.scenario.goal)  # type: ignore[attr-defined]
+        extra = amplitudes - squeeze
+        assert (extra >= -1e-12).all()
+        assert np.count_nonzero(extra > 1e-12) <= 1  # the squeeze plus at most one actuator's push
