@@ -383,9 +383,9 @@ class PCSController:
                 self._phase = self._recover(x)
                 return None
             return "hold", -1, phase.amplitudes
-        if phase.kind == "final" and self.feedback_radius is not None:
-            if float(np.linalg.norm(x - self.scenario.goal)) > self.feedback_radius:
-                return "correct", triangle, self._correction(x, phase.amplitudes)
+        radius = self.feedback_radius
+        if phase.kind == "final" and radius is not None and float(np.linalg.norm(x - self.scenario.goal)) > radius:
+            return "correct", triangle, self._correction(x, phase.amplitudes)
         if phase.kind in ("final", "flyby"):
             return phase.kind, triangle, phase.amplitudes
         depth = self.capture_depth(x, triangle)
