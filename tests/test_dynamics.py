@@ -252,3 +252,27 @@ def test_forty_step_trajectories_stay_as_close_to_solve_ivp_as_the_old_integrato
                 break
             worst = max(worst, float(np.linalg.norm(ours - exact)))
     assert worst < 2.55
+
+
+def test_noise_2_moves_the_element_out_of_the_tolerance_in_one_step_8_percent_of_the_time() -> None:
+    """The premise of the README's bound on holding at noise 2: with the field off, one step's
+    diffusion displacement has per-axis variance 0.04 * 5 = 0.2, so it leaves a 1-unit disc around
+    its start with probability exp(-1 / 0.4) = 0.082."""
+    import math
+
+    import gymnasium as gym
+
+    from actuator_env.scenarios.scenario import Scenario
+
+    goal = np.array([50.0, 50.0])
+    scenario = Scenario(
+        actuators=np.array([[10.0, 10.0], [90.0, 10.0], [50.0, 90.0]]), start=goal + np.array([1e-6, 0.0]), goal=goal
+    )
+    rows = 4000
+    env = gym.make_vec("ActuatorNetHold-v0", num_envs=rows, scenario=scenario, noise=2.0)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(-np.ones((rows, 3), dtype=np.float32))  # every actuator off
+    distance = np.asarray(info["distance"])  # the goal is in sight: the straight-line distance
+    left = float(np.mean(distance > 1.0))
+    expected = math.exp(-1.0 / (2 * 0.2))
+    assert abs(left - expected) < 4 * math.sqrt(expected * (1 - expected) / rows)
