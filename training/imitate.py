@@ -235,7 +235,8 @@ def main(argv: Sequence[str] | None = None) -> Path:
     env.seed(args.seed)
     model = PPO(
         "SetPolicy", VecMonitor(env), seed=args.seed, verbose=0, device="cpu", n_steps=FINETUNE_N_STEPS,
-        batch_size=FINETUNE_BATCH, learning_rate=args.finetune_learning_rate, ent_coef=0.0,
+        batch_size=min(FINETUNE_BATCH, FINETUNE_N_STEPS * args.num_envs), learning_rate=args.finetune_learning_rate,
+        ent_coef=0.0,
         policy_kwargs={"hidden": args.hidden, "amplitude_decades": args.amplitude_decades},
     )  # fmt: skip
     teacher = make_teacher(args.teacher)
