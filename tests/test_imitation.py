@@ -37,6 +37,25 @@ def test_unknown_teacher_is_an_error() -> None:
     assert isinstance(make_teacher("pcs+greedy"), PlanOrGreedy)
 
 
+def test_plan_or_greedy_uses_pcs_where_it_has_a_plan_and_greedy_elsewhere() -> None:
+    from actuator_env.envs.vector import ActuatorNetVectorEnv
+    from baselines.heuristics import GreedyPusher
+    from baselines.pcs import PCSPolicy
+    from training.suite import build_suite
+
+    cases = build_suite(20, tasks=["hold"], families=["random"])  # PCS plans 34 of the first 50
+    env = ActuatorNetVectorEnv(len(cases), scenario=cases[0].scenario, task="hold")
+    env.reset(seed=[c.seed for c in cases], options={"scenarios": [c.scenario for c in cases]})
+    view = env.policy_view()
+    teacher = PlanOrGreedy()
+    actions = teacher.act(None, view)
+    planned = np.array([c is not None and not c.reason for c in teacher.pcs.controllers])
+    assert planned.any()
+    assert not planned.all()
+    np.testing.assert_array_equal(actions[planned], PCSPolicy().act(None, view)[planned])
+    np.testing.assert_array_equal(actions[~planned], GreedyPusher().act(None, view)[~planned])
+
+
 @pytest.mark.integration
 def test_a_short_dagger_run_writes_a_model_that_loads(tmp_path: Path) -> None:
     run = main(

@@ -25,7 +25,7 @@ import csv
 import json
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -101,7 +101,7 @@ class PlanOrGreedy(ScriptedPolicy):
         reasons = [c.reason if c is not None else "" for c in self.pcs.controllers]
         unplanned = view.active & np.array([bool(reasons[r]) if r < len(reasons) else False for r in range(view.batch)])
         if unplanned.any():
-            fallback = self.greedy.act(observation, EnvView(**{**view.__dict__, "active": unplanned}))
+            fallback = self.greedy.act(observation, replace(view, active=unplanned))
             actions[unplanned] = fallback[unplanned]
         return actions
 

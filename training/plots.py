@@ -64,6 +64,28 @@ def success_grid(rows: Sequence[dict[str, Any]], path: Path) -> None:
     plt.close(fig)
 
 
+def _draw_episodes(
+    ax: Any, episodes: Sequence[Any], policies: Sequence[str], where: tuple[str, str, int, float]
+) -> None:
+    """Each policy's trajectory (seed 0 for learned agents) on the case ``(family, task, index, noise)``:
+    solid where it succeeded, dotted where it failed."""
+    for k, policy in enumerate(policies):
+        for e in episodes:
+            if (e.policy, e.family, e.task, e.index, e.noise) == (policy, *where) and e.variant in ("", "s0"):
+                xy = np.asarray(e.trajectory).reshape(-1, 2)
+                ax.plot(xy[:, 0], xy[:, 1], OUTCOME_STYLE[bool(e.success)], color=f"C{k}", lw=1.2)
+
+
+def _trajectory_legend(policies: Sequence[str]) -> list[Line2D]:
+    return [
+        *(Line2D([], [], color=f"C{k}", lw=1.5, label=p) for k, p in enumerate(policies)),
+        Line2D([], [], color="k", ls="-", label="success"),
+        Line2D([], [], color="k", ls=":", label="failure"),
+        Line2D([], [], color="tab:blue", marker="o", ls="", label="start"),
+        Line2D([], [], color="tab:green", marker="*", ls="", ms=10, label="goal"),
+    ]
+
+
 def trajectory_grid(
     suite: Sequence[Any], episodes: Sequence[Any], policies: Sequence[str], task: str, path: Path, index: int = 0
 ) -> None:
@@ -79,24 +101,12 @@ def trajectory_grid(
         for j, noise in enumerate(noises):
             ax = axes[i, j]
             draw_scenario(ax, case.scenario)
-            for k, policy in enumerate(policies):
-                for e in episodes:
-                    if (e.policy, e.family, e.task, e.index, e.noise) == (policy, family, task, index, noise) and (
-                        e.variant in ("", "s0")
-                    ):
-                        xy = np.asarray(e.trajectory).reshape(-1, 2)
-                        ax.plot(xy[:, 0], xy[:, 1], OUTCOME_STYLE[bool(e.success)], color=f"C{k}", lw=1.2)
+            _draw_episodes(ax, episodes, policies, (family, task, index, noise))
             if i == 0:
                 ax.set_title(f"noise {noise:g}", fontsize=9)
             if j == 0:
                 ax.set_ylabel(family, fontsize=9)
-    handles = [Line2D([], [], color=f"C{k}", lw=1.5, label=p) for k, p in enumerate(policies)]
-    handles += [
-        Line2D([], [], color="k", ls="-", label="success"),
-        Line2D([], [], color="k", ls=":", label="failure"),
-        Line2D([], [], color="tab:blue", marker="o", ls="", label="start"),
-        Line2D([], [], color="tab:green", marker="*", ls="", ms=10, label="goal"),
-    ]
+    handles = _trajectory_legend(policies)
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 7), fontsize=8, frameon=False)
     fig.suptitle(f"{task} task: case {index} of each family (learned agents: seed 0)", fontsize=10)
     fig.tight_layout(rect=(0, 0.8 / (2.9 * len(families) + 0.8), 1, 0.97))
@@ -123,21 +133,9 @@ def layouts_grid(
             ax = axes[i, j]
             case = next(c for c in suite if (c.family, c.task, c.index) == (family, task, index))
             draw_scenario(ax, case.scenario)
-            for k, policy in enumerate(policies):
-                for e in episodes:
-                    if (e.policy, e.family, e.task, e.index, e.noise) == (policy, family, task, index, noise) and (
-                        e.variant in ("", "s0")
-                    ):
-                        xy = np.asarray(e.trajectory).reshape(-1, 2)
-                        ax.plot(xy[:, 0], xy[:, 1], OUTCOME_STYLE[bool(e.success)], color=f"C{k}", lw=1.2)
+            _draw_episodes(ax, episodes, policies, (family, task, index, noise))
             ax.set_title(f"{task}, case {index}", fontsize=9)
-    handles = [Line2D([], [], color=f"C{k}", lw=1.5, label=p) for k, p in enumerate(policies)]
-    handles += [
-        Line2D([], [], color="k", ls="-", label="success"),
-        Line2D([], [], color="k", ls=":", label="failure"),
-        Line2D([], [], color="tab:blue", marker="o", ls="", label="start"),
-        Line2D([], [], color="tab:green", marker="*", ls="", ms=10, label="goal"),
-    ]
+    handles = _trajectory_legend(policies)
     fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 7), fontsize=8, frameon=False)
     fig.suptitle(f"{family} layouts never trained on, noise {noise:g}", fontsize=10)
     fig.savefig(path, dpi=100)
