@@ -38,6 +38,7 @@ FLYBY_SLACK = 2  # steps a flyby may run past its noise-free passage before the 
 # actuator's extra amplitude from these levels (geometric: fractions of a unit near the goal).
 FEEDBACK_FRACTION = 0.5
 FEEDBACK_LEVELS = (0.3, 0.1, 0.03, 0.01)
+FINAL_FEEDBACK_LIMIT = 10**9  # steps: the final phase with feedback never re-plans
 DEPTH_CAP = 3.0  # capture depths beyond this many margins count as equally robust when ranking pushes
 
 
@@ -405,7 +406,9 @@ class PCSController:
         if distance <= self.cage_tolerance(triangle):
             if phase.index == len(self.path) - 1:
                 if self.final is not None:
-                    self._phase = _Phase("final", phase.index, self.final.amplitudes)
+                    # With hold feedback the final phase is where the episode should end: no re-plan.
+                    limit = FINAL_FEEDBACK_LIMIT if self.feedback_radius is not None else 0
+                    self._phase = _Phase("final", phase.index, self.final.amplitudes, limit=limit)
                 else:  # the reach task's flyby: a push through the goal (the env ends on touching it)
                     assert self.flyby is not None
                     self._phase = _Phase("flyby", phase.index, self.flyby, limit=self._flyby_steps + FLYBY_SLACK)

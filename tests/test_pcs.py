@@ -332,6 +332,9 @@ def test_hold_feedback_steps_are_the_squeeze_plus_one_push() -> None:
         if terminated or truncated:
             break
     assert info["is_success"]
+    kinds = [kind for kind, _, _, _ in policy.traces[0]]
+    first = min(kinds.index(k) for k in ("final", "correct") if k in kinds)
+    assert set(kinds[first:]) <= {"final", "correct"}  # with feedback the final phase never re-plans
     squeeze = policy.controllers[0].final.amplitudes  # type: ignore[union-attr]
     corrections = [(target, amplitudes) for kind, _, target, amplitudes in policy.traces[0] if kind == "correct"]
     assert corrections
