@@ -33,7 +33,7 @@ ELEMENT_COLUMNS = (
 )  # fmt: skip
 ACTUATOR_COLUMNS = (
     "(x_i - x) / L", "(y_i - y) / L", "u_i x", "u_i y", "log10 s_i / 3", "u_i . waypoint direction",
-    "(x_i - goal x) / L", "(y_i - goal y) / L", "clearance along u_i / L", "is actuator (1)",
+    "(x_i - goal x) / L", "(y_i - goal y) / L", "free run along u_i / L", "is actuator (1)",
 )  # fmt: skip
 
 

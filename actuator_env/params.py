@@ -122,7 +122,6 @@ class EnvParams:
             max_episode_steps=0 if max_episode_steps is None else max_episode_steps,
             observe_goal=self.layout.include_goal,
             observe_set=self.layout.kind == "set",
-            strength=self.dynamics.strength,
             repulsive=self.amplitude_mode == "repulsive",
             dt=self.dynamics.dt,
             progress_weight=r.progress_weight,

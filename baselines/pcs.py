@@ -38,7 +38,6 @@ FLYBY_SLACK = 2  # steps a flyby may run past its noise-free passage before the 
 # actuator's extra amplitude from these levels (geometric: fractions of a unit near the goal).
 FEEDBACK_FRACTION = 0.5
 FEEDBACK_LEVELS = (0.3, 0.1, 0.03, 0.01)
-FINAL_FEEDBACK_LIMIT = 10**9  # steps: the final phase with feedback never re-plans
 DEPTH_CAP = 3.0  # capture depths beyond this many margins count as equally robust when ranking pushes
 
 
@@ -154,6 +153,7 @@ class _Phase:
     amplitudes: FloatArray  # (n,) held for the whole phase
     steps: int = 0
     limit: int = 0  # steps after which the phase re-plans (0: PCSSettings.max_phase_steps)
+    replans: bool = True  # False: the phase never times out (the final squeeze with hold feedback)
     last_depth: float = 0.0  # capture depth of the target at the previous push step
     switch_depth: float = np.inf  # a push hands over to the cage at this capture depth [units]
     corridor: frozenset[int] = frozenset()  # triangles a push may cross (from its noise-free simulation)
@@ -379,7 +379,8 @@ class PCSController:
     def _continue(self, phase: _Phase, x: FloatArray) -> tuple[StepKind, int, FloatArray] | None:
         """Act in ``phase``, or switch ``self._phase`` and return ``None``."""
         triangle = self.path[phase.index]
-        if phase.kind == "hold" or phase.steps > (phase.limit or self.settings.max_phase_steps):
+        timed_out = phase.replans and phase.steps > (phase.limit or self.settings.max_phase_steps)
+        if phase.kind == "hold" or timed_out:
             if phase.steps > 0:
                 self._phase = self._recover(x)
                 return None
@@ -407,8 +408,8 @@ class PCSController:
             if phase.index == len(self.path) - 1:
                 if self.final is not None:
                     # With hold feedback the final phase is where the episode should end: no re-plan.
-                    limit = FINAL_FEEDBACK_LIMIT if self.feedback_radius is not None else 0
-                    self._phase = _Phase("final", phase.index, self.final.amplitudes, limit=limit)
+                    replans = self.feedback_radius is None
+                    self._phase = _Phase("final", phase.index, self.final.amplitudes, replans=replans)
                 else:  # the reach task's flyby: a push through the goal (the env ends on touching it)
                     assert self.flyby is not None
                     self._phase = _Phase("flyby", phase.index, self.flyby, limit=self._flyby_steps + FLYBY_SLACK)

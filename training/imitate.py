@@ -37,7 +37,6 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecMonitor
 
 import training.set_policy  # noqa: F401  (registers "SetPolicy")
-from actuator_env import HOLD_MAX_EPISODE_STEPS, MAX_EPISODE_STEPS
 from actuator_env.cli import HelpFormatter
 from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.control.rollout import rollout_batch
@@ -48,11 +47,11 @@ from actuator_env.scenarios.generators import RandomScenarioGenerator
 from baselines.heuristics import FINE_LEVELS, GreedyPusher
 from baselines.pcs import PCSPolicy
 from training.atomic import atomic_write_text
+from training.evaluation import EPISODE_LIMITS
 from training.policies import ModelPolicy
 from training.suite import HOLD_GOAL_RATE
 
 TEACHERS = ("greedy-levels", "greedy", "pcs", "pcs+greedy")
-EPISODE_LIMITS = {"reach": MAX_EPISODE_STEPS, "hold": HOLD_MAX_EPISODE_STEPS}
 VALIDATION_SEED = 3_000_000  # validation layouts: apart from training draws and the suite (2,000,000+)
 FINETUNE_LOG_STD = -1.0
 FINETUNE_N_STEPS = 128  # per env and PPO update: 4,096 steps with 32 envs

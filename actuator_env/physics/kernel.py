@@ -87,7 +87,6 @@ class Rules(NamedTuple):
     max_episode_steps: int  # truncation after this many steps (0: none; the TimeLimit wrapper's job)
     observe_goal: bool  # the observation holds the goal and the waypoint
     observe_set: bool  # the per-actuator rows of ObservationLayout(kind="set") instead of the vector
-    strength: float  # k [units^4/time], for the set observation's reach feature
     repulsive: bool  # amplitude (action + 1) / 2 in [0, 1]; else amplitude = action in [-1, 1]
     dt: float  # [time], for the energy term
     progress_weight: float
@@ -569,7 +568,8 @@ def encode_batch(
         encode_row(b, positions, actuators, bounds, static, goals, waypoints, with_goal, out)
 
 
-# Columns of the set observation (actuator_env.observation.SET_COLUMNS names them). Row 0 is the
+# Columns of the set observation (actuator_env.observation.ELEMENT_COLUMNS and ACTUATOR_COLUMNS
+# name them). Row 0 is the
 # element's, rows 1..n one per actuator, all SET_FEATURES wide.
 SET_FEATURES = 10
 # Logarithmic columns, so that a tenth of a unit near the goal is as visible as ten units far away:
@@ -650,11 +650,13 @@ def encode_set_row(
 
 @jit
 def observe_row(
-    b: int, rules: Rules, layouts: Layouts, positions: Any, distance: Any, waypoints: Any, out: Any
+    b: int, dyn: Dynamics, rules: Rules, layouts: Layouts, positions: Any, distance: Any, waypoints: Any, out: Any
 ) -> None:
     """Row ``b`` of the observation the rules ask for: the vector or the set rows."""
     if rules.observe_set:
-        encode_set_row(b, positions, distance, waypoints, layouts, rules.goal_tolerance, rules.strength, rules.dt, out)
+        encode_set_row(
+            b, positions, distance, waypoints, layouts, rules.goal_tolerance, dyn.strength, rules.dt, out
+        )  # fmt: skip
     else:
         encode_row(
             b, positions, layouts.actuators, layouts.bounds, layouts.static, layouts.goals, waypoints,
@@ -664,11 +666,11 @@ def observe_row(
 
 @jit
 def observe_batch(
-    rules: Rules, layouts: Layouts, positions: Any, distance: Any, waypoints: Any, rows: Any, out: Any
+    dyn: Dynamics, rules: Rules, layouts: Layouts, positions: Any, distance: Any, waypoints: Any, rows: Any, out: Any
 ) -> None:
     """:func:`observe_row` for every index in ``rows``, into ``out (B, D)``."""
     for b in rows:
-        observe_row(b, rules, layouts, positions, distance, waypoints, out)
+        observe_row(b, dyn, rules, layouts, positions, distance, waypoints, out)
 
 
 @jit
@@ -778,7 +780,7 @@ def transition_row(
     for j in range(TERM_COUNT):
         total += terms[j]
     out.rewards[b] = total
-    observe_row(b, rules, layouts, out.positions, out.distance, out.waypoints, out.observations)
+    observe_row(b, dyn, rules, layouts, out.positions, out.distance, out.waypoints, out.observations)
 
 
 @jit

@@ -115,6 +115,7 @@ class ScenarioBatch:
 
     def observe_rows(
         self,
+        dynamics: kernel.Dynamics,
         rules: kernel.Rules,
         positions: FloatArray,
         distance: FloatArray,
@@ -123,7 +124,7 @@ class ScenarioBatch:
         out: NDArray[np.float32],
     ) -> None:
         """Write the observations of ``rows`` into ``out (B, D)`` in place (other rows kept)."""
-        kernel.observe_batch(rules, self.layouts(), positions, distance, waypoints, rows, out)
+        kernel.observe_batch(dynamics, rules, self.layouts(), positions, distance, waypoints, rows, out)
 
     def path_to_goal(self, positions: FloatArray, active: BoolArray) -> tuple[FloatArray, FloatArray]:
         """Shortest-path distance ``(B,)`` to each row's goal and the first waypoint ``(B, 2)``.
