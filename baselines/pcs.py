@@ -14,6 +14,8 @@ noise-free rollout, recorded step by step.
 from __future__ import annotations
 
 import dataclasses
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -24,20 +26,31 @@ from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.control.rollout import rollout
 from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.physics.dynamics import DynamicsParams, integrate
-from actuator_env.physics.geometry import cross2, polygon_edges
+from actuator_env.physics.geometry import cross2, polygon_edges, segments_intersect_polygon
 from actuator_env.scenarios.scenario import Scenario
 from baselines.amplitudes import Squeeze, cage_amplitudes, general_squeeze, squeeze_from_cage
-from baselines.capture import CaptureMap, DescentSettings, in_capture_region
+from baselines.capture import CaptureMap, DescentSettings
 from baselines.triangulation import PathCost, Triangulation
 
 FloatArray = NDArray[np.float64]
-StepKind = Literal["push", "cage", "squeeze", "final", "flyby", "correct", "hold"]
+StepKind = Literal["push", "cage", "squeeze", "convey", "final", "flyby", "correct", "hold"]
 SQUEEZE_FRACTION = 0.5  # a cage is labelled "squeeze" once within this fraction of the inradius
 FLYBY_SLACK = 2  # steps a flyby may run past its noise-free passage before the controller re-plans
 # Hold feedback (extension): corrections start beyond this fraction of the goal tolerance, with one
 # actuator's extra amplitude from these levels (geometric: fractions of a unit near the goal).
 FEEDBACK_FRACTION = 0.5
 FEEDBACK_LEVELS = (0.3, 0.1, 0.03, 0.01)
+FLYBY_SCALES = (1.0, 0.5, 0.25)  # first-step displacements of flyby pushes, in push_step
+FLYBY_LAUNCH = 3.0  # [units] from the goal, on an actuator's ray: where a conveyed flyby starts
+FLYBY_ACTUATORS = 4  # nearest the goal: the actuators whose rays a conveyed flyby is launched on
+CHAIN_SPACING = 3.0  # [units] between the waypoints of a chain of squeezes
+CHAIN_MIN_RATE = 0.002  # [1/time] of a chain's intermediate squeezes: weaker ones crawl (~100 steps per e-fold)
+CHAIN_HANDOVER = 1.5  # [units] from a waypoint at which a chain moves on to the next
+PUSH_SCALES = (1.0, 0.5)  # first-step displacements of the pushes searched, in push_step
+PAIR_ACTUATORS = 4  # nearest the element: pairs of them push together in the push search (extension)
+HOLD_RETRY = 10  # steps a controller that found no move holds still before it searches again
+CONVEY_TARGETS = 4  # incenters a recovery by conveying tries
+MARGIN_FRACTION = 0.5  # of a thin triangle's inradius: the capture depth a push must reach there
 DEPTH_CAP = 3.0  # capture depths beyond this many margins count as equally robust when ranking pushes
 
 
@@ -54,10 +67,13 @@ class PCSSettings:
             push amplitude is lowered near the pushing actuator to respect it (max 1).
         path_cost: ``"cycles"`` (fewest PCS cycles) or ``"length"`` (shortest incenter path).
         max_phase_steps: Environment steps a phase may last before the controller re-plans.
-        squeeze_candidates: Nearest actuators the generalized final squeeze may use.
-        min_squeeze_rate: Smallest acceptable Hessian eigenvalue [1/time] of the final squeeze: a
-            weaker minimum takes longer than ``1 / min_squeeze_rate`` to settle (and noise spreads
-            the element around it).
+        final_steps: Time budget of the final squeeze [environment steps]: a squeeze whose noise-free
+            descent from the approach triangle's incenter does not come within ``descent.tolerance``
+            of the goal in this many steps is not a plan (half the reach task's 400-step episode:
+            the pushes and cages need the rest).
+        approach_candidates: Obstacle-free triangles, nearest the goal first, whose incenters are
+            tried as the start of the final squeeze (or flyby) when the goal's own triangle cannot
+            serve (extension: the paper squeezes from the goal's triangle only).
         search_steps: Steps simulated per actuator when searching a push into a capture region.
         push_candidates: Nearest actuators tried when searching a push (a distant one pushes with a
             speed that falls as ``1/d^3``; this keeps the search independent of the layout's size).
@@ -72,8 +88,8 @@ class PCSSettings:
     push_step: float = 4.0
     path_cost: PathCost = "cycles"
     max_phase_steps: int = 150
-    squeeze_candidates: int = 8
-    min_squeeze_rate: float = 2e-3
+    final_steps: int = 200
+    approach_candidates: int = 6
     search_steps: int = 25
     push_candidates: int = 16
     capture_margin: float = 2.0
@@ -148,15 +164,46 @@ class NoPlanError(Exception):
 class _Phase:
     """Controller state: what the controller is doing and since when."""
 
-    kind: Literal["cage", "push", "final", "flyby", "hold"]
+    kind: Literal["cage", "push", "convey", "final", "flyby", "hold"]
     index: int  # position in the path of the triangle caged in / pushed towards
     amplitudes: FloatArray  # (n,) held for the whole phase
     steps: int = 0
     limit: int = 0  # steps after which the phase re-plans (0: PCSSettings.max_phase_steps)
     replans: bool = True  # False: the phase never times out (the final squeeze with hold feedback)
+    waypoint: int = 0  # the final or convey phase's place in its chain of squeezes
+    chain: tuple[_Waypoint, ...] = ()  # a convey phase's squeezes
     last_depth: float = 0.0  # capture depth of the target at the previous push step
     switch_depth: float = np.inf  # a push hands over to the cage at this capture depth [units]
     corridor: frozenset[int] = frozenset()  # triangles a push may cross (from its noise-free simulation)
+
+
+@dataclass(frozen=True)
+class _Waypoint:
+    """A squeeze of a chain: ``amplitudes`` ``(n,)`` hold a minimum at ``point`` ``(2,)`` with ``rate``
+    [1/time] (its smallest Hessian eigenvalue)."""
+
+    point: FloatArray
+    amplitudes: FloatArray
+    rate: float
+
+
+@dataclass(frozen=True)
+class _Approach:
+    """How a plan ends, from ``triangle``'s incenter.
+
+    Attributes:
+        triangle: The obstacle-free triangle whose cage precedes the final step.
+        chain: Squeezes held in turn, the last at the goal (or at the flyby's launch point); empty for
+            a flyby straight from the incenter.
+        flyby: ``(n,)`` the push passing the goal after the chain (reach task), or ``None``.
+        steps: Noise-free environment steps from the incenter through the chain (to the goal for a
+            flyby from the incenter).
+    """
+
+    triangle: int
+    chain: tuple[_Waypoint, ...]
+    flyby: FloatArray | None
+    steps: int
 
 
 @dataclass(frozen=True)
@@ -168,12 +215,14 @@ class _PushTrial:
         steps: Environment steps to reach it.
         path: Triangle path from the landing triangle to the goal's.
         corridor: Triangles the push crossed on the way.
+        amplitudes: ``(n,)`` the push's field.
     """
 
     depth: float
     steps: int
     path: list[int]
     corridor: frozenset[int]
+    amplitudes: FloatArray
 
 
 class PCSController:
@@ -212,7 +261,9 @@ class PCSController:
         self._edge_start, self._edge_end = starts[None], ends[None]  # (1, E, 2)
         self._bounds = np.asarray(scenario.bounds)[None]
         self.path: list[int] = []
-        self.final: Squeeze | None = None
+        self.approach = -1
+        self.chain: tuple[_Waypoint, ...] = ()
+        self._final_steps = 0
         self.flyby_tolerance = flyby_tolerance
         self.flyby: FloatArray | None = None
         self._flyby_steps = 0
@@ -221,6 +272,7 @@ class PCSController:
         self._phase: _Phase | None = None
         self._maps: dict[int, CaptureMap] = {}
         self._banned: frozenset[tuple[int, int]] = frozenset()
+        self._waypoints: dict[tuple[float, float], _Waypoint | None] = {}
         try:
             self._prepare()
         except NoPlanError as exc:
@@ -230,92 +282,226 @@ class PCSController:
     # --- planning ---------------------------------------------------------------------------
     def _prepare(self) -> None:
         tri = self.triangulation
-        start_t, goal_t = (int(t) for t in tri.find(np.stack([self.scenario.start, self.scenario.goal])))
+        start, goal = self.scenario.start, self.scenario.goal
+        start_t, goal_t = (int(t) for t in tri.find(np.stack([start, goal])))
         if start_t < 0:
             raise NoPlanError("start_outside", "start lies outside the triangulation of the actuators")
         if goal_t < 0:
             raise NoPlanError("goal_outside", "goal lies outside the triangulation of the actuators")
-        if tri.blocked[start_t]:
-            raise NoPlanError("start_blocked", f"start lies in triangle {start_t}, which touches an obstacle")
-        if tri.blocked[goal_t]:
-            raise NoPlanError("goal_blocked", f"goal lies in triangle {goal_t}, which touches an obstacle")
-        path = tri.path(start_t, goal_t, self.settings.path_cost)
+        approach = self._approach(goal_t)
+        self.approach, self.chain, self.flyby = approach.triangle, approach.chain, approach.flyby
+        self._final_steps = approach.steps
+        if self.flyby is not None:
+            self._flyby_steps = approach.steps if not self.chain else self.settings.search_steps
+        path = None if tri.blocked[start_t] else tri.path(start_t, approach.triangle, self.settings.path_cost)
+        self.path = [approach.triangle] if path is None else path
         if path is None:
-            raise NoPlanError(
-                "no_path", f"no path of obstacle-free adjacent triangles from triangle {start_t} to triangle {goal_t}"
-            )
-        try:
-            self.final = self._final_squeeze(goal_t)
-        except NoPlanError as no_squeeze:
-            if self.flyby_tolerance is None:
-                raise
-            self.flyby, self._flyby_steps = self._flyby_push(goal_t, str(no_squeeze))
-        self.path = path
+            # Extension: leave a blocked start triangle (or one cut off from the goal's) by a searched
+            # push into a free triangle's capture region; the first act() takes it.
+            self._phase = self._recover(start, leave=start_t)
+            if self._phase.kind == "hold":
+                code: FailureCode = "start_blocked" if tri.blocked[start_t] else "no_path"
+                where = "touches an obstacle" if tri.blocked[start_t] else "has no obstacle-free path to the goal's"
+                raise NoPlanError(
+                    code,
+                    f"start lies in triangle {start_t}, which {where}, and neither a push (one actuator or two) "
+                    f"nor a chain of squeezes from it reaches a capture region on a path to triangle "
+                    f"{approach.triangle}",
+                )
 
-    def _flyby_push(self, goal_t: int, why: str) -> tuple[FloatArray, int]:
-        """The push from ``goal_t``'s incenter (and its step count) whose noise-free path comes within
-        half the flyby tolerance of the goal soonest, over the ``push_candidates`` nearest actuators."""
+    def _approach_triangles(self, goal_t: int) -> list[int]:
+        """Obstacle-free triangles the final step may start from: the goal's own first (the paper's),
+        then the others by their incenter's distance to the goal, ``approach_candidates`` in all."""
+        tri = self.triangulation
+        distances = np.linalg.norm(self.incenters - self.scenario.goal, axis=1)
+        order = [int(t) for t in np.argsort(distances, kind="stable") if not tri.blocked[t] and t != goal_t]
+        first = [] if tri.blocked[goal_t] else [goal_t]
+        return (first + order)[: self.settings.approach_candidates]
+
+    def _goal_squeezes(self, goal_t: int) -> list[Squeeze]:
+        """Squeezes holding the goal: the paper's closed-form one of its triangle (when that triangle
+        is free and the goal feasible) and the stiffest over all actuators (the holdability LP)."""
+        tri, k, goal = self.triangulation, self.dynamics.strength, self.scenario.goal
+        squeezes = []
+        if not tri.blocked[goal_t]:
+            paper = squeeze_from_cage(tri.actuators, tri.simplices[goal_t], goal, k)
+            if paper is not None:
+                squeezes.append(paper)
+        stiffest = general_squeeze(tri.actuators, goal, k)
+        if stiffest is not None:
+            squeezes.append(stiffest)
+        return squeezes
+
+    def _approach(self, goal_t: int) -> _Approach:
+        """How the plan ends, checked noise-free with the environment's own integrator (so every
+        descent avoids the obstacles), within the ``final_steps`` budget:
+
+        1. the paper's: a squeeze of the goal from a free triangle's incenter (the stiffest that
+           arrives; the goal's own triangle first);
+        2. extension, *conveying*: a chain of squeezes at waypoints every ``CHAIN_SPACING`` units on
+           the segment from an incenter to the goal, each captured from the previous one;
+        3. reach task only, extension, *flyby*: a single-actuator push from an incenter, or from a
+           point conveyed to on the actuator's ray through the goal, that passes the goal.
+        """
+        tri, goal = self.triangulation, self.scenario.goal
+        triangles = self._approach_triangles(goal_t)
+        if not triangles:
+            raise NoPlanError("goal_blocked", "every triangle touches an obstacle: no cage can start a final squeeze")
+        squeezes = self._goal_squeezes(goal_t)
+        budget, radius = self.settings.final_steps, self.settings.descent.tolerance
+        starts = self.incenters[triangles]  # (T, 2)
+        why: str
+        if not squeezes:
+            why = f"no non-negative amplitudes of the actuators hold a minimum at the goal {goal.tolist()}"
+        else:
+            by_rate = sorted(squeezes, key=lambda sq: -sq.min_eigenvalue)
+            chains = [
+                (t, (_Waypoint(goal, sq.amplitudes, sq.min_eigenvalue),))
+                for sq in by_rate
+                for t in range(len(triangles))
+            ]
+            found = self._first_arrival(starts, chains, budget, radius)
+            if found is not None:
+                t, chain, steps = found
+                return _Approach(triangles[t], chain, None, steps)
+            conveyed = self._conveyed(triangles, goal, radius)
+            if conveyed is not None:
+                return conveyed
+            rate = by_rate[0].min_eigenvalue
+            distance = float(np.linalg.norm(starts[0] - goal))
+            settle = math.log(max(distance, radius) / radius) / rate / self.dynamics.dt
+            why = (
+                f"no squeeze of the goal {goal.tolist()} (stiffest rate {rate:.2e}/time: linearized settling "
+                f"time {settle:.0f} steps from {distance:.1f} units), direct or conveyed, brings the element "
+                f"from the incenters of triangles {triangles} within {radius} units of it in "
+                f"final_steps={budget} steps"
+            )
+        if self.flyby_tolerance is None:
+            code: FailureCode = "goal_blocked" if tri.blocked[goal_t] and squeezes else "final_squeeze"
+            raise NoPlanError(code, f"infeasible final squeeze: {why}")
+        return self._flyby(triangles, why)
+
+    def _conveyed(self, triangles: list[int], target: FloatArray, radius: float) -> _Approach | None:
+        """The first of ``triangles`` (in order) from whose incenter a chain of squeezes
+        (:meth:`_chain`) conveys the element noise-free within ``radius`` of ``target`` in the
+        ``final_steps`` budget."""
+        for t in triangles:
+            start = self.incenters[t]
+            chain = self._chain(start, target)
+            if chain is None:
+                continue
+            steps = int(self._follow(start[None], [chain], self.settings.final_steps, radius)[0])
+            if steps > 0:
+                return _Approach(t, chain, None, steps)
+        return None
+
+    def _chain(self, start: FloatArray, target: FloatArray) -> tuple[_Waypoint, ...] | None:
+        """Squeezes at waypoints every ``CHAIN_SPACING`` units on the straight segment from ``start`` to
+        ``target``, or ``None`` if the segment meets an obstacle or a waypoint before the target
+        cannot be held at ``CHAIN_MIN_RATE`` or more."""
+        if any(segments_intersect_polygon(start, target, poly) for poly in self.scenario.obstacles):
+            return None
+        count = max(1, math.ceil(float(np.linalg.norm(target - start)) / CHAIN_SPACING))
+        chain = []
+        for i in range(count, 0, -1):  # from the target back: most chains fail, if at all, near it
+            waypoint = self._waypoint(start + (target - start) * (i / count))
+            if waypoint is None or (i < count and waypoint.rate < CHAIN_MIN_RATE):
+                return None
+            chain.append(waypoint)
+        return tuple(chain[::-1])
+
+    def _waypoint(self, point: FloatArray) -> _Waypoint | None:
+        """The stiffest squeeze holding ``point`` (``None`` if none holds it), computed once per point."""
+        key = (float(point[0]), float(point[1]))
+        if key not in self._waypoints:
+            squeeze = general_squeeze(self.scenario.actuators, point, self.dynamics.strength)
+            self._waypoints[key] = (
+                None if squeeze is None else _Waypoint(point, squeeze.amplitudes, squeeze.min_eigenvalue)
+            )
+        return self._waypoints[key]
+
+    def _first_arrival(
+        self, starts: FloatArray, chains: Sequence[tuple[int, tuple[_Waypoint, ...]]], steps: int, radius: float
+    ) -> tuple[int, tuple[_Waypoint, ...], int] | None:
+        """The first of ``chains`` (start index, waypoints), simulated together, whose noise-free run
+        from its start ends a step within ``radius`` of its last waypoint within ``steps``:
+        (start index, chain, steps)."""
+        arrival = self._follow(starts[[t for t, _ in chains]], [c for _, c in chains], steps, radius)
+        for (t, chain), took in zip(chains, arrival, strict=True):
+            if took > 0:
+                return t, chain, int(took)
+        return None
+
+    def _flyby(self, triangles: list[int], why: str) -> _Approach:
+        """A single-actuator push that passes the goal (extension, reach task only): from one of
+        ``triangles``' incenters (every actuator, first-step displacements of ``FLYBY_SCALES`` push
+        steps), or else from a launch point ``FLYBY_LAUNCH`` units from the goal on an actuator's ray
+        through it, conveyed to by a chain of squeezes; the soonest noise-free pass within half the
+        flyby tolerance."""
         assert self.flyby_tolerance is not None
-        x = self.incenters[goal_t]
-        order = np.argsort(np.linalg.norm(self.scenario.actuators - x, axis=1), kind="stable")
-        candidates = [int(a) for a in order[: self.settings.push_candidates]]
-        count = len(candidates)
-        amplitudes = np.stack([self.push_field(a, x) for a in candidates])
-        pos = np.repeat(x[None], count, axis=0)
+        n, goal = self.scenario.num_actuators, self.scenario.goal
+        passing = 0.5 * self.flyby_tolerance
+        rows = [
+            (t, self.push_field(a, self.incenters[t], scale))
+            for t in triangles
+            for scale in FLYBY_SCALES
+            for a in range(n)
+        ]
+        arrival = self._arrival(np.stack([self.incenters[t] for t, _ in rows]), np.stack([f for _, f in rows]), passing)
+        if (arrival > 0).any():
+            best = int(np.argmin(np.where(arrival > 0, arrival, np.iinfo(np.int64).max)))
+            return _Approach(rows[best][0], (), rows[best][1], int(arrival[best]))
+        distances = np.linalg.norm(self.scenario.actuators - goal, axis=1)
+        for a in np.argsort(distances, kind="stable")[:FLYBY_ACTUATORS]:
+            if distances[a] <= FLYBY_LAUNCH + self.settings.min_cage_tolerance:
+                continue
+            launch = goal + FLYBY_LAUNCH * (self.scenario.actuators[a] - goal) / distances[a]
+            push = self.push_field(int(a), launch, passing / self.settings.push_step)
+            if self._waypoint(launch) is None or self._arrival(launch[None], push[None], passing)[0] == 0:
+                continue
+            conveyed = self._conveyed(triangles, launch, passing)
+            if conveyed is not None:
+                return dataclasses.replace(conveyed, flyby=push)
+        raise NoPlanError("final_squeeze", f"{why}; and no single-actuator push from them passes the goal")
+
+    def _arrival(self, starts: FloatArray, fields: FloatArray, radius: float) -> NDArray[np.int64]:
+        """Noise-free steps ``(C,)`` of each push (start ``(C, 2)``, amplitudes ``(C, n)``) until it first
+        ends a step within ``radius`` of the goal, within ``search_steps``; 0 if never."""
+        chains = [(_Waypoint(self.scenario.goal, f, 0.0),) for f in fields]
+        return self._follow(starts, chains, self.settings.search_steps, radius)
+
+    def _follow(
+        self, starts: FloatArray, chains: Sequence[tuple[_Waypoint, ...]], steps: int, radius: float
+    ) -> NDArray[np.int64]:
+        """Run each chain of fields noise-free from its start ``(C, 2)``: hold a waypoint's amplitudes
+        until within ``CHAIN_HANDOVER`` of it, then the next; the steps ``(C,)`` after which a row first
+        ends a step within ``radius`` of its last waypoint, 0 if it does not within ``steps`` or
+        collides, leaves the workspace or hits an actuator first."""
+        count = len(chains)
+        lengths = np.array([len(c) for c in chains])
+        fields = np.zeros((count, int(lengths.max()), self.scenario.num_actuators))
+        points = np.zeros((count, int(lengths.max()), 2))
+        for r, chain in enumerate(chains):
+            fields[r, : len(chain)] = [w.amplitudes for w in chain]
+            points[r, : len(chain)] = [w.point for w in chain]
+        rows = np.arange(count)
+        pos = np.array(starts, dtype=np.float64)
+        index = np.zeros(count, dtype=np.int64)
+        arrival = np.zeros(count, dtype=np.int64)
         running = np.ones(count, dtype=bool)
-        for steps in range(1, self.settings.search_steps + 1):
-            result = self.simulate(pos, amplitudes, running)
+        for step in range(1, steps + 1):
+            result = self.simulate(pos, fields[rows, index], running)
             pos = result.positions
             running &= ~(result.collided | result.exited | result.hit_actuator)
-            near = running & (np.linalg.norm(pos - self.scenario.goal, axis=1) <= 0.5 * self.flyby_tolerance)
-            if near.any():
-                return amplitudes[int(np.flatnonzero(near)[0])], steps
+            distance = np.linalg.norm(pos - points[rows, index], axis=1)
+            last = index == lengths - 1
+            near = running & last & (distance <= radius)
+            arrival[near] = step
+            running &= ~near
+            index = np.where(running & ~last & (distance <= CHAIN_HANDOVER), index + 1, index)
             if not running.any():
                 break
-        raise NoPlanError("final_squeeze", f"{why}; and no single-actuator push from the incenter passes the goal")
-
-    def _final_squeeze(self, goal_t: int) -> Squeeze:
-        """The squeeze holding the goal, checked to capture the element from the incenter."""
-        tri, k = self.triangulation, self.dynamics.strength
-        goal, simplex = self.scenario.goal, tri.simplices[goal_t]
-        squeeze = squeeze_from_cage(tri.actuators, simplex, goal, k)
-        if squeeze is None or not self._usable(squeeze, goal_t):
-            order = np.argsort(np.linalg.norm(tri.actuators - goal, axis=1))
-            squeeze = general_squeeze(tri.actuators, goal, k, order[: self.settings.squeeze_candidates])
-        if squeeze is None:
-            raise NoPlanError(
-                "final_squeeze",
-                f"infeasible final squeeze: no non-negative amplitudes of the {self.settings.squeeze_candidates} "
-                f"nearest actuators hold a minimum at the goal {goal.tolist()}",
-            )
-        if squeeze.min_eigenvalue < self.settings.min_squeeze_rate:
-            raise NoPlanError(
-                "final_squeeze",
-                f"infeasible final squeeze: the strongest minimum at the goal {goal.tolist()} has Hessian "
-                f"eigenvalue {squeeze.min_eigenvalue:.2e} < min_squeeze_rate={self.settings.min_squeeze_rate}",
-            )
-        if not self._squeeze_captures(squeeze, goal_t):
-            raise NoPlanError(
-                "final_squeeze",
-                f"infeasible final squeeze: the incenter of triangle {goal_t} is outside the capture region "
-                f"of the goal {goal.tolist()}",
-            )
-        return squeeze
-
-    def _usable(self, squeeze: Squeeze, goal_t: int) -> bool:
-        return squeeze.min_eigenvalue >= self.settings.min_squeeze_rate and self._squeeze_captures(squeeze, goal_t)
-
-    def _squeeze_captures(self, squeeze: Squeeze, goal_t: int) -> bool:
-        on = squeeze.amplitudes > 0
-        return in_capture_region(
-            self.incenters[goal_t],
-            self.triangulation.actuators[on],
-            squeeze.amplitudes[on],
-            self.scenario.goal,
-            self.dynamics.strength,
-            self.triangulation.corners[goal_t],
-            self.settings.descent,
-        )
+        return arrival
 
     # --- field helpers ----------------------------------------------------------------------
     def cage_field(self, triangle: int) -> FloatArray:
@@ -325,15 +511,16 @@ class PCSController:
         amplitudes[simplex] = cage_amplitudes(self.triangulation.corners[triangle], self.incenters[triangle])
         return amplitudes
 
-    def push_field(self, actuator: int, position: FloatArray) -> FloatArray:
+    def push_field(self, actuator: int, position: FloatArray, scale: float = 1.0) -> FloatArray:
         """Amplitudes ``(n,)`` of a single-actuator push, held for the whole push.
 
         A lone actuator moves the element radially with ``r^4 = r0^4 + 8 k a t``, so the amplitude
         that moves it ``push_step`` in the first ``dt`` is closed-form (capped at 1); later steps,
-        farther away, move it less, so a push never jumps over a capture region.
+        farther away, move it less, so a push never jumps over a capture region. ``scale`` shrinks
+        that first displacement (``scale * push_step``).
         """
         r0 = float(np.linalg.norm(position - self.triangulation.actuators[actuator]))
-        step = self.settings.push_step
+        step = scale * self.settings.push_step
         amplitude = ((r0 + step) ** 4 - r0**4) / (8.0 * self.dynamics.strength * self.dynamics.dt)
         amplitudes = np.zeros(self.scenario.num_actuators)
         amplitudes[actuator] = min(1.0, amplitude)
@@ -381,15 +568,23 @@ class PCSController:
         triangle = self.path[phase.index]
         timed_out = phase.replans and phase.steps > (phase.limit or self.settings.max_phase_steps)
         if phase.kind == "hold" or timed_out:
-            if phase.steps > 0:
+            # A failed search is costly and, without noise, would fail again: retry every few steps.
+            if phase.steps >= (HOLD_RETRY if phase.kind == "hold" else 1):
                 self._phase = self._recover(x)
                 return None
             return "hold", -1, phase.amplitudes
-        radius = self.feedback_radius
-        if phase.kind == "final" and radius is not None and float(np.linalg.norm(x - self.scenario.goal)) > radius:
-            return "correct", triangle, self._correction(x, phase.amplitudes)
-        if phase.kind in ("final", "flyby"):
+        if phase.kind == "final":
+            return self._squeeze_to_goal(phase, x, triangle)
+        if phase.kind == "flyby":
             return phase.kind, triangle, phase.amplitudes
+        if phase.kind == "convey":
+            chain = phase.chain
+            while phase.waypoint < len(chain) - 1 and np.linalg.norm(x - chain[phase.waypoint].point) <= CHAIN_HANDOVER:
+                phase.waypoint += 1
+            if phase.waypoint == len(chain) - 1 and self.capture_depth(x, triangle) > 0.0:
+                self._phase = _Phase("cage", phase.index, self.cage_field(triangle))
+                return None
+            return "convey", triangle, chain[phase.waypoint].amplitudes
         depth = self.capture_depth(x, triangle)
         if phase.kind == "push":
             # Cage once safely inside the next capture region, or once the push starts to leave it.
@@ -406,13 +601,13 @@ class PCSController:
         distance = float(np.linalg.norm(x - self.incenters[triangle]))
         if distance <= self.cage_tolerance(triangle):
             if phase.index == len(self.path) - 1:
-                if self.final is not None:
+                if self.chain:
                     # With hold feedback the final phase is where the episode should end: no re-plan.
-                    replans = self.feedback_radius is None
-                    self._phase = _Phase("final", phase.index, self.final.amplitudes, replans=replans)
+                    replans = self.feedback_radius is None or self.flyby is not None
+                    limit = max(self.settings.max_phase_steps, 2 * self._final_steps)
+                    self._phase = _Phase("final", phase.index, self.chain[0].amplitudes, limit=limit, replans=replans)
                 else:  # the reach task's flyby: a push through the goal (the env ends on touching it)
-                    assert self.flyby is not None
-                    self._phase = _Phase("flyby", phase.index, self.flyby, limit=self._flyby_steps + FLYBY_SLACK)
+                    self._phase = self._flyby_phase(phase.index)
             else:
                 self._phase = self._next_push(x, phase.index)
             return None
@@ -423,6 +618,29 @@ class PCSController:
         kind: StepKind = "squeeze" if distance <= SQUEEZE_FRACTION * inradius else "cage"
         return kind, triangle, phase.amplitudes
 
+    def _squeeze_to_goal(self, phase: _Phase, x: FloatArray, triangle: int) -> tuple[StepKind, int, FloatArray] | None:
+        """The final phase: the chain's squeezes in turn (``"convey"`` until the last), then the goal's
+        (``"final"``, with hold feedback ``"correct"`` steps) or the flyby from the launch point."""
+        chain = self.chain
+        while phase.waypoint < len(chain) - 1 and np.linalg.norm(x - chain[phase.waypoint].point) <= CHAIN_HANDOVER:
+            phase.waypoint += 1
+        waypoint = chain[phase.waypoint]
+        if phase.waypoint < len(chain) - 1:
+            return "convey", triangle, waypoint.amplitudes
+        if self.flyby is not None:
+            if np.linalg.norm(x - waypoint.point) <= self.settings.descent.tolerance:
+                self._phase = self._flyby_phase(phase.index)
+                return None
+            return "convey", triangle, waypoint.amplitudes
+        radius = self.feedback_radius
+        if radius is not None and float(np.linalg.norm(x - self.scenario.goal)) > radius:
+            return "correct", triangle, self._correction(x, waypoint.amplitudes)
+        return "final", triangle, waypoint.amplitudes
+
+    def _flyby_phase(self, index: int) -> _Phase:
+        assert self.flyby is not None
+        return _Phase("flyby", index, self.flyby, limit=self._flyby_steps + FLYBY_SLACK)
+
     def _next_push(self, x: FloatArray, index: int) -> _Phase:
         """The push out of ``path[index]``: the paper's, by the vertex opposite the shared edge, if its
         noise-free simulation gets ``capture_margin`` deep into the next capture region; otherwise
@@ -431,11 +649,11 @@ class PCSController:
         while True:
             nxt = self.path[index + 1]
             actuator = self.triangulation.opposite_vertex(triangle, nxt)
-            found = self._search_pushes(x, [actuator], exclude=triangle)[0]
-            if found is not None and found.path[0] == nxt:
-                push = self.push_field(actuator, x)
-                margin = self.settings.capture_margin
-                return _Phase("push", index + 1, push, switch_depth=margin, corridor=found.corridor)
+            trials = self._search_pushes(x, self._push_fields(x, [actuator]), exclude=triangle)
+            found = next((t for t in trials if t is not None and t.path[0] == nxt), None)  # the paper's step first
+            if found is not None:
+                margin = self._landing_margin(nxt)
+                return _Phase("push", index + 1, found.amplitudes, switch_depth=margin, corridor=found.corridor)
             # This move fails even without noise: never plan it again, and route around it.
             self._banned = self._banned | {(triangle, nxt)}
             detour = self._path_from(triangle)
@@ -458,35 +676,79 @@ class PCSController:
                 return _Phase("cage", 0, self.cage_field(here))
         # Rank pushes by the triangles left to cross (progress), then by how deep they get into a
         # capture region (robustness to noise), then by the steps taken.
-        best: tuple[tuple[int, float, int], int, _PushTrial] | None = None
-        distances = np.linalg.norm(self.scenario.actuators - x, axis=1)
-        candidates = [int(a) for a in np.argsort(distances, kind="stable")[: self.settings.push_candidates]]
-        for actuator, found in zip(candidates, self._search_pushes(x, candidates, exclude=leave), strict=True):
+        best: tuple[tuple[int, float, int], _PushTrial] | None = None
+        for found in self._search_pushes(x, self._push_fields(x, self._nearest(x), pairs=True), exclude=leave):
             if found is None:
                 continue
             key = (len(found.path), -min(found.depth, DEPTH_CAP * self.settings.capture_margin), found.steps)
             if best is None or key < best[0]:
-                best = (key, int(actuator), found)
+                best = (key, found)
         if best is None:
+            conveyed = self._convey_from(x, leave)
+            if conveyed is not None:
+                return conveyed
             # Nothing works from here: hold still for a step (noise may help) and try again.
             return _Phase("hold", len(self.path) - 1, np.zeros(self.scenario.num_actuators))
-        key, actuator, trial = best
+        key, trial = best
         self.path = trial.path  # its first triangle is where the push ends: the push targets index 0
-        push = self.push_field(actuator, x)
-        return _Phase("push", 0, push, switch_depth=-key[1], corridor=trial.corridor)
+        return _Phase("push", 0, trial.amplitudes, switch_depth=-key[1], corridor=trial.corridor)
 
-    def _search_pushes(self, x: FloatArray, actuators: list[int], exclude: int = -1) -> list[_PushTrial | None]:
-        """Simulate a noise-free push from ``x`` by each of ``actuators`` into a capture region on a path
-        to the goal, all candidates in one batch per step.
+    def _convey_from(self, x: FloatArray, leave: int) -> _Phase | None:
+        """Extension, when no push works: a chain of squeezes from ``x`` to the incenter of a free
+        triangle (not ``leave``) on a path to the goal: the ``CONVEY_TARGETS`` with the fewest
+        triangles left, then the nearest, the first whose noise-free run gets into its capture region
+        within ``max_phase_steps``."""
+        tri = self.triangulation
+        options = []
+        for t in range(tri.num_triangles):
+            if tri.blocked[t] or t == leave:
+                continue
+            path = self._path_from(t)
+            if path is not None:
+                options.append((len(path), float(np.linalg.norm(self.incenters[t] - x)), t, path))
+        for _, _, t, path in sorted(options)[:CONVEY_TARGETS]:
+            chain = self._chain(x, self.incenters[t])
+            if chain is None:
+                continue
+            if self._follow(x[None], [chain], self.settings.max_phase_steps, self.cage_tolerance(t))[0] > 0:
+                self.path = path
+                return _Phase("convey", 0, chain[0].amplitudes, chain=chain)
+        return None
+
+    def _nearest(self, x: FloatArray) -> list[int]:
+        """The ``push_candidates`` actuators nearest ``x``, nearest first."""
+        distances = np.linalg.norm(self.scenario.actuators - x, axis=1)
+        return [int(a) for a in np.argsort(distances, kind="stable")[: self.settings.push_candidates]]
+
+    def _push_fields(self, x: FloatArray, actuators: list[int], pairs: bool = False) -> FloatArray:
+        """Candidate push fields ``(C, n)`` from ``x``: each actuator at first-step displacements of
+        ``PUSH_SCALES`` push steps, and with ``pairs`` (extension: the paper pushes with one actuator)
+        the mean of two of the ``PAIR_ACTUATORS`` nearest, whose push points between theirs."""
+        fields = [self.push_field(a, x, scale) for a in actuators for scale in PUSH_SCALES]
+        if pairs:
+            near = actuators[:PAIR_ACTUATORS]
+            fields += [
+                0.5 * (self.push_field(a, x) + self.push_field(b, x)) for i, a in enumerate(near) for b in near[i + 1 :]
+            ]
+        return np.stack(fields)
+
+    def _landing_margin(self, triangle: int) -> float:
+        """Capture depth [units] a push must reach in ``triangle``: ``capture_margin``, or less in a
+        thin triangle (``MARGIN_FRACTION`` of its inradius; never below one grid cell)."""
+        inradius = _inradius(self.triangulation.corners[triangle])
+        return max(self.settings.capture_spacing, min(self.settings.capture_margin, MARGIN_FRACTION * inradius))
+
+    def _search_pushes(self, x: FloatArray, fields: FloatArray, exclude: int = -1) -> list[_PushTrial | None]:
+        """Simulate a noise-free push from ``x`` with each field of ``fields`` ``(C, n)`` into a capture
+        region on a path to the goal, all candidates in one batch per step.
 
         Landing in triangle ``exclude`` (the one being left) does not count. Each trial is the push's
-        deepest capture point, or ``None`` if the push never gets ``capture_margin`` deep. A candidate
-        stops at a collision, an exit, leaving the hull (repulsive actuators cannot bring it back) or
-        once past its deepest point.
+        deepest capture point, or ``None`` if the push never gets the landing triangle's margin deep
+        (:meth:`_landing_margin`). A candidate stops at a collision, an exit, leaving the hull
+        (repulsive actuators cannot bring it back) or once past its deepest point.
         """
         tri = self.triangulation
-        count = len(actuators)
-        amplitudes = np.stack([self.push_field(a, x) for a in actuators])  # (C, n)
+        count = fields.shape[0]
         pos = np.repeat(x[None], count, axis=0)
         start = int(tri.find(x[None])[0])
         corridors: list[set[int]] = [{start} for _ in range(count)]
@@ -494,7 +756,7 @@ class PCSController:
         paths: dict[int, list[int] | None] = {}  # triangle path to the goal, per landing triangle
         running = np.ones(count, dtype=bool)
         for steps in range(1, self.settings.search_steps + 1):
-            result = self.simulate(pos, amplitudes, running)
+            result = self.simulate(pos, fields, running)
             pos = result.positions
             here_all = tri.find(pos)
             running &= ~(result.collided | result.exited | result.hit_actuator) & (here_all >= 0)
@@ -513,12 +775,12 @@ class PCSController:
                 if trial is not None and depths[c] < trial.depth:
                     running[c] = False  # past the deepest point
                     continue
-                if depths[c] >= self.settings.capture_margin:
+                if depths[c] >= self._landing_margin(here):
                     if here not in paths:
                         paths[here] = self._path_from(here)
                     path = paths[here]
                     if path is not None:
-                        best[c] = _PushTrial(float(depths[c]), steps, list(path), frozenset(corridors[c]))
+                        best[c] = _PushTrial(float(depths[c]), steps, list(path), frozenset(corridors[c]), fields[c])
             if not running.any():
                 break
         return best
@@ -528,7 +790,8 @@ class PCSController:
         ends nearest the goal (extension: feedback against the drift during the hold)."""
         n = self.scenario.num_actuators
         extra = (np.asarray(FEEDBACK_LEVELS)[:, None, None] * np.eye(n)[None]).reshape(-1, n)
-        candidates = np.minimum(np.vstack([squeeze[None], squeeze[None] + extra]), 1.0)
+        # Lowering an actuator is a correction too: the stiffest squeeze has actuators at 1 already.
+        candidates = np.clip(np.vstack([squeeze[None], squeeze[None] + extra, squeeze[None] - extra]), 0.0, 1.0)
         result = self.simulate(np.repeat(x[None], candidates.shape[0], axis=0), candidates)
         failed = result.collided | result.exited | result.hit_actuator
         distance = np.where(failed, np.inf, np.linalg.norm(result.positions - self.scenario.goal, axis=1))
@@ -692,7 +955,9 @@ class PCSPolicy(ScriptedPolicy):
         kind, triangle, amplitudes = controller.act(position)
         if kind == "hold" and self.strict:
             where = np.round(position, 3).tolist()
-            raise NoPlanError("no_push", f"no single-actuator push brings the element at {where} into a capture region")
+            raise NoPlanError(
+                "no_push", f"neither a push nor a chain of squeezes brings the element at {where} into a capture region"
+            )
         target = view.scenarios[row].goal if kind in ("final", "flyby", "correct") else controller.incenters[triangle]
         self.traces[row].append((kind, triangle, np.asarray(target), amplitudes))
         self.last_kind = kind

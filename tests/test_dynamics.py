@@ -276,3 +276,31 @@ def test_noise_2_moves_the_element_out_of_the_tolerance_in_one_step_8_percent_of
     left = float(np.mean(distance > 1.0))
     expected = math.exp(-1.0 / (2 * 0.2))
     assert abs(left - expected) < 4 * math.sqrt(expected * (1 - expected) / rows)
+
+
+def test_hold_success_bound_is_the_exact_run_probability_of_independent_steps() -> None:
+    """The README's noise-2 bound: exact on cases with a closed form, and equal to a Monte Carlo
+    estimate of independent Bernoulli step ends; bad input is rejected with its value."""
+    import math
+
+    import pytest
+
+    from actuator_env.physics.holdability import hold_success_bound
+
+    assert math.isclose(hold_success_bound(0.3, 1, 5), 1 - 0.7**5)  # a run of 1: any success
+    assert math.isclose(hold_success_bound(0.9, 5, 5), 0.9**5)  # the whole episode
+    assert hold_success_bound(0.9, 6, 5) == 0.0  # longer than the episode
+    p, run, steps = 1 - math.exp(-2.5), 40, 500  # noise 2, 40-step hold, 500-step episode
+    rng = np.random.default_rng(0)
+    trials = rng.random((20_000, steps)) < p
+    longest = np.zeros(trials.shape[0], dtype=np.int64)
+    current = np.zeros(trials.shape[0], dtype=np.int64)
+    for column in trials.T:
+        current = np.where(column, current + 1, 0)
+        longest = np.maximum(longest, current)
+    estimate = float(np.mean(longest >= run))
+    bound = hold_success_bound(p, run, steps)
+    assert abs(estimate - bound) < 4 * math.sqrt(bound * (1 - bound) / trials.shape[0])
+    assert bound < 0.8  # the issue's 80% target at noise 2 lies above it
+    with pytest.raises(ValueError, match="1.5"):
+        hold_success_bound(1.5, 40, 500)

@@ -15,7 +15,7 @@ from actuator_env.physics.field import gradient, hessian
 from actuator_env.physics.geometry import cross2, triangle_intersects_polygon
 from baselines.amplitudes import cage_amplitudes, feasible_region, general_squeeze, minimum_margin, minimum_matrix
 from baselines.capture import CAPTURED, ESCAPED, CaptureMap, descend
-from baselines.pcs import PCSController, PCSPolicy, execute, plan
+from baselines.pcs import FEEDBACK_LEVELS, PCSController, PCSPolicy, execute, plan
 from baselines.triangulation import PathCost, Triangulation, barycentric, incenters
 
 K = 13_500.0
@@ -181,10 +181,17 @@ def base_scenario(**changes: object) -> Scenario:
     [
         ({"start": np.array([5.0, 50.0])}, "start lies outside the triangulation"),
         ({"goal": np.array([95.0, 50.0])}, "goal lies outside the triangulation"),
-        ({"obstacles": (np.array([[25.0, 35.0], [28.0, 35.0], [28.0, 38.0]]),)}, "start lies in triangle"),
-        ({"obstacles": (np.array([[70.0, 70.0], [72.0, 70.0], [72.0, 72.0]]),)}, "goal lies in triangle"),
         (
-            {
+            {  # both triangles touch an obstacle: nothing to push into, no cage to start a squeeze from
+                "obstacles": (
+                    np.array([[25.0, 35.0], [28.0, 35.0], [28.0, 38.0]]),
+                    np.array([[70.0, 70.0], [72.0, 70.0], [72.0, 72.0]]),
+                ),
+            },
+            "every triangle touches an obstacle",
+        ),
+        (
+            {  # start and goal triangles meet only at the central actuator; no push or chain crosses it
                 "actuators": np.array([[10.0, 10.0], [90.0, 10.0], [90.0, 90.0], [10.0, 90.0], [50.0, 50.0]]),
                 "start": np.array([50.0, 25.0]),
                 "goal": np.array([50.0, 75.0]),
@@ -193,11 +200,11 @@ def base_scenario(**changes: object) -> Scenario:
                     np.array([[78.0, 48.0], [80.0, 48.0], [80.0, 52.0], [78.0, 52.0]]),
                 ),
             },
-            "no path of obstacle-free adjacent triangles",
+            "has no obstacle-free path to the goal's",
         ),
-        ({"goal": np.array([50.0, 11.5])}, "infeasible final squeeze"),
+        ({"goal": np.array([50.0, 11.5])}, "no non-negative amplitudes of the actuators hold a minimum at the goal"),
     ],
-    ids=["start_outside", "goal_outside", "start_blocked", "goal_blocked", "no_path", "final_squeeze"],
+    ids=["start_outside", "goal_outside", "goal_blocked", "no_path", "final_squeeze"],
 )
 def test_impossible_cases_give_an_empty_plan_with_the_reason(
     changes: dict[str, object], reason: str, request: pytest.FixtureRequest
@@ -305,24 +312,24 @@ def test_reach_plans_end_with_a_labelled_flyby_where_no_squeeze_holds_the_goal()
 
 def test_hold_feedback_keeps_the_paper_preset_where_the_static_squeeze_loses_it() -> None:
     """Paper preset, hold task, noise 1, the suite's first 10 cases: the static final squeeze (the
-    paper's method) holds 6 of 10; with the labelled feedback extension all 10 hold. Noise-free,
-    feedback only shortens the approach (192 steps against 197) and both hold."""
+    stiffest the actuators allow) holds 5 of 10; with the labelled feedback extension all 10 hold.
+    Noise-free, feedback only shortens the approach (183 steps against 190) and both hold."""
     from training.evaluation import run_cases
     from training.suite import build_suite
 
     cases = build_suite(10, tasks=["hold"], families=["paper"])
     static = run_cases("pcs", lambda env: PCSPolicy(feedback=False), cases, 1.0)
     feedback = run_cases("pcs", lambda env: PCSPolicy(), cases, 1.0)
-    assert sum(e.success for e in static) == 6
+    assert sum(e.success for e in static) == 5
     assert all(e.success for e in feedback)
     quiet = run_cases("pcs", lambda env: PCSPolicy(), cases[:1], 0.0)[0]
     quiet_static = run_cases("pcs", lambda env: PCSPolicy(feedback=False), cases[:1], 0.0)[0]
     assert quiet.success
     assert quiet_static.success
-    assert (quiet.steps, quiet_static.steps) == (192, 197)
+    assert (quiet.steps, quiet_static.steps) == (183, 190)
 
 
-def test_hold_feedback_steps_are_the_squeeze_plus_one_push() -> None:
+def test_hold_feedback_steps_change_one_actuator_of_the_squeeze() -> None:
     env = gym.make("ActuatorNetHold-v0", scenario="paper", noise=1.0)
     policy = PCSPolicy(env)
     obs, _ = env.reset(seed=2_000_000 + 10_000)  # hold case 0 of the paper family
@@ -335,11 +342,87 @@ def test_hold_feedback_steps_are_the_squeeze_plus_one_push() -> None:
     kinds = [kind for kind, _, _, _ in policy.traces[0]]
     first = min(kinds.index(k) for k in ("final", "correct") if k in kinds)
     assert set(kinds[first:]) <= {"final", "correct"}  # with feedback the final phase never re-plans
-    squeeze = policy.controllers[0].final.amplitudes  # type: ignore[union-attr]
+    controller = policy.controllers[0]
+    assert controller is not None
+    squeeze = controller.chain[-1].amplitudes
     corrections = [(target, amplitudes) for kind, _, target, amplitudes in policy.traces[0] if kind == "correct"]
     assert corrections
+    levels = {0.0, *FEEDBACK_LEVELS}
     for target, amplitudes in corrections:
         np.testing.assert_array_equal(target, env.unwrapped.scenario.goal)  # type: ignore[attr-defined]
-        extra = amplitudes - squeeze
-        assert (extra >= -1e-12).all()
-        assert np.count_nonzero(extra > 1e-12) <= 1  # the squeeze plus at most one actuator's push
+        change = amplitudes - squeeze
+        assert np.count_nonzero(np.abs(change) > 1e-12) <= 1  # at most one actuator differs
+        i = int(np.argmax(np.abs(change)))
+        # by one of the levels, or clipped at 0 or 1
+        assert any(np.isclose(abs(change[i]), level) for level in levels) or amplitudes[i] in (0.0, 1.0)
+
+
+def test_a_start_in_a_blocked_triangle_leaves_it_by_a_searched_push() -> None:
+    from training.suite import build_suite
+
+    scenario = build_suite(6, tasks=["reach"], families=["paper-random"])[5].scenario
+    tri = Triangulation.of(scenario)
+    assert tri.blocked[tri.find(scenario.start[None])[0]]  # the paper's method refuses this start
+    result = plan(scenario)
+    assert result.reached  # the noise-free run touched the goal without a collision
+    assert result.steps[0].kind in ("push", "convey")
+    assert result.steps[-1].kind == "final"
+
+
+def test_a_goal_in_a_blocked_triangle_is_squeezed_to_from_a_free_neighbour() -> None:
+    scenario = base_scenario(obstacles=(np.array([[70.0, 70.0], [72.0, 70.0], [72.0, 72.0]]),))
+    controller = PCSController(scenario, DynamicsParams())
+    goal_t = int(controller.triangulation.find(scenario.goal[None])[0])
+    assert controller.triangulation.blocked[goal_t]
+    assert not controller.reason
+    assert controller.approach != goal_t and not controller.triangulation.blocked[controller.approach]
+    result = plan(scenario)
+    assert result.reached
+    assert result.steps[-1].kind == "final"
+    np.testing.assert_array_equal(result.steps[-1].target, scenario.goal)
+
+
+def test_a_chain_of_squeezes_conveys_to_a_goal_no_incenter_reaches_directly() -> None:
+    """Paper layout, hold case 3 of the suite: the goal's triangle touches the obstacle; the plan
+    ends with a chain of squeezes, each a strict minimum at its waypoint, 3 units or less apart."""
+    from training.suite import build_suite
+
+    case = build_suite(4, tasks=["hold"], families=["paper-random"])[3]
+    scenario = case.scenario
+    env = gym.make("ActuatorNetHold-v0", scenario=scenario, noise=0.0)
+    policy = PCSPolicy(env)
+    obs, _ = env.reset(seed=case.seed)
+    for _ in range(500):
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        if terminated or truncated:
+            break
+    assert info["is_success"]
+    controller = policy.controllers[0]
+    assert controller is not None
+    tri = controller.triangulation
+    assert tri.blocked[tri.find(scenario.goal[None])[0]]
+    chain = controller.chain
+    assert len(chain) > 1
+    np.testing.assert_array_equal(chain[-1].point, scenario.goal)
+    points = np.stack([w.point for w in chain])
+    assert np.all(np.linalg.norm(np.diff(points, axis=0), axis=1) <= 3.0 + 1e-9)
+    for waypoint in chain:
+        grad = gradient(waypoint.point[None], scenario.actuators, waypoint.amplitudes, K)[0]
+        eig = np.linalg.eigvalsh(hessian(waypoint.point[None], scenario.actuators, waypoint.amplitudes, K)[0])
+        assert np.linalg.norm(grad) < 1e-6 * np.abs(waypoint.amplitudes).max() * K / 1e4
+        assert eig[0] > 0
+        np.testing.assert_allclose(eig[0], waypoint.rate, rtol=1e-9)
+    kinds = [kind for kind, _, _, _ in policy.traces[0]]
+    first_convey = kinds.index("convey")
+    assert "final" in kinds[first_convey:] and "push" not in kinds[first_convey:]
+
+
+def test_the_final_squeeze_must_settle_within_its_time_budget() -> None:
+    from baselines.pcs import PCSSettings
+
+    scenario = paper_scenario()
+    assert not PCSController(scenario, DynamicsParams()).reason
+    hurried = PCSController(scenario, DynamicsParams(), PCSSettings(final_steps=10))
+    assert hurried.failure == "final_squeeze"
+    assert "final_steps=10" in hurried.reason
+    assert "linearized settling time" in hurried.reason
