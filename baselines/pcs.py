@@ -14,6 +14,7 @@ noise-free rollout, recorded step by step.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -46,6 +47,8 @@ FLYBY_ACTUATORS = 4  # nearest the goal: the actuators whose rays a conveyed fly
 CHAIN_SPACING = 3.0  # [units] between the waypoints of a chain of squeezes
 CHAIN_MIN_RATE = 0.002  # [1/time] of a chain's intermediate squeezes: weaker ones crawl (~100 steps per e-fold)
 CHAIN_HANDOVER = 1.5  # [units] from a waypoint at which a chain moves on to the next
+WAYPOINT_LATTICE = 1.0  # [units]: intermediate waypoints are rounded to this lattice
+SQUEEZE_CACHE = 1 << 16  # stiffest squeezes kept in memory (a few hundred per layout)
 PUSH_SCALES = (1.0, 0.5)  # first-step displacements of the pushes searched, in push_step
 PAIR_ACTUATORS = 4  # nearest the element: pairs of them push together in the push search (extension)
 HOLD_RETRY = 10  # steps a controller that found no move holds still before it searches again
@@ -257,6 +260,7 @@ class PCSController:
         self.settings = settings or PCSSettings()
         self.triangulation = Triangulation.of(scenario)
         self.incenters = self.triangulation.incenters
+        self._inradii = [_inradius(corners) for corners in self.triangulation.corners]
         starts, ends = polygon_edges(scenario.obstacles)
         self._edge_start, self._edge_end = starts[None], ends[None]  # (1, E, 2)
         self._bounds = np.asarray(scenario.bounds)[None]
@@ -272,7 +276,6 @@ class PCSController:
         self._phase: _Phase | None = None
         self._maps: dict[int, CaptureMap] = {}
         self._banned: frozenset[tuple[int, int]] = frozenset()
-        self._waypoints: dict[tuple[float, float], _Waypoint | None] = {}
         try:
             self._prepare()
         except NoPlanError as exc:
@@ -404,21 +407,22 @@ class PCSController:
         count = max(1, math.ceil(float(np.linalg.norm(target - start)) / CHAIN_SPACING))
         chain = []
         for i in range(count, 0, -1):  # from the target back: most chains fail, if at all, near it
-            waypoint = self._waypoint(start + (target - start) * (i / count))
+            point = start + (target - start) * (i / count)
+            # Intermediate waypoints on a lattice: re-plans from nearby positions share their LPs.
+            point = point if i == count else np.round(point / WAYPOINT_LATTICE) * WAYPOINT_LATTICE
+            waypoint = self._waypoint(point)
             if waypoint is None or (i < count and waypoint.rate < CHAIN_MIN_RATE):
                 return None
             chain.append(waypoint)
         return tuple(chain[::-1])
 
     def _waypoint(self, point: FloatArray) -> _Waypoint | None:
-        """The stiffest squeeze holding ``point`` (``None`` if none holds it), computed once per point."""
-        key = (float(point[0]), float(point[1]))
-        if key not in self._waypoints:
-            squeeze = general_squeeze(self.scenario.actuators, point, self.dynamics.strength)
-            self._waypoints[key] = (
-                None if squeeze is None else _Waypoint(point, squeeze.amplitudes, squeeze.min_eigenvalue)
-            )
-        return self._waypoints[key]
+        """The stiffest squeeze holding ``point`` (``None`` if none holds it)."""
+        actuators = self.scenario.actuators
+        held = _stiffest(
+            actuators.tobytes(), actuators.shape[0], self.dynamics.strength, float(point[0]), float(point[1])
+        )
+        return None if held is None else _Waypoint(point, held[0], held[1])
 
     def _first_arrival(
         self, starts: FloatArray, chains: Sequence[tuple[int, tuple[_Waypoint, ...]]], steps: int, radius: float
@@ -543,7 +547,7 @@ class PCSController:
 
     def cage_tolerance(self, triangle: int) -> float:
         """Distance [units] to ``triangle``'s incenter that ends its cage."""
-        inradius = _inradius(self.triangulation.corners[triangle])
+        inradius = self._inradii[triangle]
         return max(self.settings.min_cage_tolerance, self.settings.cage_tolerance * inradius)
 
     # --- the control law --------------------------------------------------------------------
@@ -614,7 +618,7 @@ class PCSController:
         if depth == 0.0:
             self._phase = self._recover(x)  # noise knocked it out of the basin
             return None
-        inradius = _inradius(self.triangulation.corners[triangle])
+        inradius = self._inradii[triangle]
         kind: StepKind = "squeeze" if distance <= SQUEEZE_FRACTION * inradius else "cage"
         return kind, triangle, phase.amplitudes
 
@@ -735,7 +739,7 @@ class PCSController:
     def _landing_margin(self, triangle: int) -> float:
         """Capture depth [units] a push must reach in ``triangle``: ``capture_margin``, or less in a
         thin triangle (``MARGIN_FRACTION`` of its inradius; never below one grid cell)."""
-        inradius = _inradius(self.triangulation.corners[triangle])
+        inradius = self._inradii[triangle]
         return max(self.settings.capture_spacing, min(self.settings.capture_margin, MARGIN_FRACTION * inradius))
 
     def _search_pushes(self, x: FloatArray, fields: FloatArray, exclude: int = -1) -> list[_PushTrial | None]:
@@ -807,6 +811,16 @@ class PCSController:
             np.repeat(self._bounds, count, axis=0), np.repeat(self._edge_start, count, axis=0),
             np.repeat(self._edge_end, count, axis=0), active=active,
         )  # fmt: skip
+
+
+@functools.lru_cache(maxsize=SQUEEZE_CACHE)
+def _stiffest(actuators: bytes, count: int, strength: float, x: float, y: float) -> tuple[FloatArray, float] | None:
+    """The stiffest squeeze (amplitudes ``(n,)``, rate) holding ``(x, y)`` for the layout whose actuator
+    positions ``(count, 2)`` are the float64 ``actuators`` bytes; cached across controllers (an LP takes
+    ~2 ms, and episodes on one layout, re-plans and noise levels ask for the same points)."""
+    positions = np.frombuffer(actuators, dtype=np.float64).reshape(count, 2)
+    squeeze = general_squeeze(positions, np.array([x, y]), strength)
+    return None if squeeze is None else (squeeze.amplitudes, squeeze.min_eigenvalue)
 
 
 def _inradius(corners: FloatArray) -> float:
