@@ -77,7 +77,8 @@ class PCSSettings:
         approach_candidates: Obstacle-free triangles, nearest the goal first, whose incenters are
             tried as the start of the final squeeze (or flyby) when the goal's own triangle cannot
             serve (extension: the paper squeezes from the goal's triangle only).
-        search_steps: Steps simulated per actuator when searching a push into a capture region.
+        search_steps: Steps simulated per candidate when searching a push into a capture region (more,
+            up to ``max_phase_steps``, while none has landed).
         push_candidates: Nearest actuators tried when searching a push (a distant one pushes with a
             speed that falls as ``1/d^3``; this keeps the search independent of the layout's size).
         capture_margin: Depth [units] inside the next capture region at which a push hands over to
@@ -746,7 +747,8 @@ class PCSController:
         """Simulate a noise-free push from ``x`` with each field of ``fields`` ``(C, n)`` into a capture
         region on a path to the goal, all candidates in one batch per step.
 
-        Landing in triangle ``exclude`` (the one being left) does not count. Each trial is the push's
+        The search runs ``search_steps`` steps, and on up to ``max_phase_steps`` while no candidate has
+        landed. Landing in triangle ``exclude`` (the one being left) does not count. Each trial is the push's
         deepest capture point, or ``None`` if the push never gets the landing triangle's margin deep
         (:meth:`_landing_margin`). A candidate stops at a collision, an exit, leaving the hull
         (repulsive actuators cannot bring it back) or once past its deepest point.
@@ -759,7 +761,11 @@ class PCSController:
         best: list[_PushTrial | None] = [None] * count
         paths: dict[int, list[int] | None] = {}  # triangle path to the goal, per landing triangle
         running = np.ones(count, dtype=bool)
-        for steps in range(1, self.settings.search_steps + 1):
+        for steps in range(1, self.settings.max_phase_steps + 1):
+            # Adaptive horizon: past search_steps only while nothing has been found (a distant
+            # actuator pushes at a fraction of a unit per step).
+            if steps > self.settings.search_steps and any(trial is not None for trial in best):
+                break
             result = self.simulate(pos, fields, running)
             pos = result.positions
             here_all = tri.find(pos)
