@@ -41,7 +41,10 @@ FLYBY_SLACK = 2  # steps a flyby may run past its noise-free passage before the 
 # actuator's extra amplitude from these levels (geometric: fractions of a unit near the goal).
 FEEDBACK_FRACTION = 0.5
 FEEDBACK_LEVELS = (0.3, 0.1, 0.03, 0.01)
+STAND_IN_RADII = (0.5, 0.75)  # of the goal tolerance: rings searched for a holdable stand-in goal
+STAND_IN_ANGLES = 12  # points per ring
 FLYBY_SCALES = (1.0, 0.5, 0.25)  # first-step displacements of flyby pushes, in push_step
+FLYBY_MIXES = 17  # proportions (ends included) in which two actuators are mixed for a flyby push
 FLYBY_LAUNCH = 3.0  # [units] from the goal, on an actuator's ray: where a conveyed flyby starts
 FLYBY_ACTUATORS = 4  # nearest the goal: the actuators whose rays a conveyed flyby is launched on
 CHAIN_SPACING = 3.0  # [units] between the waypoints of a chain of squeezes
@@ -344,8 +347,10 @@ class PCSController:
            arrives; the goal's own triangle first);
         2. extension, *conveying*: a chain of squeezes at waypoints every ``CHAIN_SPACING`` units on
            the segment from an incenter to the goal, each captured from the previous one;
-        3. reach task only, extension, *flyby*: a single-actuator push from an incenter, or from a
-           point conveyed to on the actuator's ray through the goal, that passes the goal.
+        3. reach task only, where no minimum can sit at the goal, extensions: the same, to the
+           stiffest holdable point within the goal tolerance (:meth:`_stand_in`); else a *flyby*, a
+           single-actuator push from an incenter, or from a point conveyed to on the actuator's ray
+           through the goal, that passes the goal.
         """
         tri, goal = self.triangulation, self.scenario.goal
         triangles = self._approach_triangles(goal_t)
@@ -353,26 +358,15 @@ class PCSController:
             raise NoPlanError("goal_blocked", "every triangle touches an obstacle: no cage can start a final squeeze")
         squeezes = self._goal_squeezes(goal_t)
         budget, radius = self.settings.final_steps, self.settings.descent.tolerance
-        starts = self.incenters[triangles]  # (T, 2)
         why: str
         if not squeezes:
             why = f"no non-negative amplitudes of the actuators hold a minimum at the goal {goal.tolist()}"
         else:
-            by_rate = sorted(squeezes, key=lambda sq: -sq.min_eigenvalue)
-            chains = [
-                (t, (_Waypoint(goal, sq.amplitudes, sq.min_eigenvalue),))
-                for sq in by_rate
-                for t in range(len(triangles))
-            ]
-            found = self._first_arrival(starts, chains, budget, radius)
+            found = self._squeeze_approach(triangles, goal, squeezes, radius)
             if found is not None:
-                t, chain, steps = found
-                return _Approach(triangles[t], chain, None, steps)
-            conveyed = self._conveyed(triangles, goal, radius)
-            if conveyed is not None:
-                return conveyed
-            rate = by_rate[0].min_eigenvalue
-            distance = float(np.linalg.norm(starts[0] - goal))
+                return found
+            rate = max(sq.min_eigenvalue for sq in squeezes)
+            distance = float(np.linalg.norm(self.incenters[triangles[0]] - goal))
             settle = math.log(max(distance, radius) / radius) / rate / self.dynamics.dt
             why = (
                 f"no squeeze of the goal {goal.tolist()} (stiffest rate {rate:.2e}/time: linearized settling "
@@ -383,7 +377,45 @@ class PCSController:
         if self.flyby_tolerance is None:
             code: FailureCode = "goal_blocked" if tri.blocked[goal_t] and squeezes else "final_squeeze"
             raise NoPlanError(code, f"infeasible final squeeze: {why}")
+        if not squeezes:
+            stand_in = self._stand_in()
+            if stand_in is not None:
+                slack = self.flyby_tolerance - float(np.linalg.norm(stand_in.point - goal))
+                held = Squeeze(stand_in.amplitudes, stand_in.rate)
+                found = self._squeeze_approach(triangles, stand_in.point, [held], min(radius, slack))
+                if found is not None:
+                    return found
         return self._flyby(triangles, why)
+
+    def _squeeze_approach(
+        self, triangles: list[int], target: FloatArray, squeezes: list[Squeeze], radius: float
+    ) -> _Approach | None:
+        """The stiffest of ``squeezes`` (each holding ``target``) whose noise-free descent from one of
+        ``triangles``' incenters (in order) ends a step within ``radius`` of ``target`` in the budget;
+        else a chain of squeezes conveying it there; ``None`` if neither arrives."""
+        by_rate = sorted(squeezes, key=lambda sq: -sq.min_eigenvalue)
+        chains = [
+            (t, (_Waypoint(target, sq.amplitudes, sq.min_eigenvalue),)) for sq in by_rate for t in range(len(triangles))
+        ]
+        found = self._first_arrival(self.incenters[triangles], chains, self.settings.final_steps, radius)
+        if found is not None:
+            t, chain, steps = found
+            return _Approach(triangles[t], chain, None, steps)
+        return self._conveyed(triangles, target, radius)
+
+    def _stand_in(self) -> _Waypoint | None:
+        """Reach task, extension: the stiffest holdable point on rings of ``STAND_IN_RADII`` of the goal
+        tolerance around a goal no minimum can sit at (touching the goal is all the task asks)."""
+        assert self.flyby_tolerance is not None
+        angles = np.linspace(0.0, 2.0 * math.pi, STAND_IN_ANGLES, endpoint=False)
+        ring = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        best: _Waypoint | None = None
+        for fraction in STAND_IN_RADII:
+            for offset in ring:
+                waypoint = self._waypoint(self.scenario.goal + fraction * self.flyby_tolerance * offset)
+                if waypoint is not None and (best is None or waypoint.rate > best.rate):
+                    best = waypoint
+        return best
 
     def _conveyed(self, triangles: list[int], target: FloatArray, radius: float) -> _Approach | None:
         """The first of ``triangles`` (in order) from whose incenter a chain of squeezes
@@ -452,7 +484,22 @@ class PCSController:
             for scale in FLYBY_SCALES
             for a in range(n)
         ]
-        arrival = self._arrival(np.stack([self.incenters[t] for t, _ in rows]), np.stack([f for _, f in rows]), passing)
+        # Two actuators mixed in FLYBY_MIXES proportions turn the push between their directions, so
+        # some mixture passes a goal that no single actuator's ray from an incenter meets.
+        weights = np.linspace(0.0, 1.0, FLYBY_MIXES)[1:-1]
+        rows += [
+            (
+                t,
+                w * self.push_field(a, self.incenters[t], FLYBY_SCALES[-1])
+                + (1 - w) * self.push_field(b, self.incenters[t], FLYBY_SCALES[-1]),
+            )
+            for t in triangles
+            for a in range(n)
+            for b in range(a + 1, n)
+            for w in weights
+        ]
+        starts = np.stack([self.incenters[t] for t, _ in rows])
+        arrival = self._arrival(starts, np.stack([f for _, f in rows]), passing, self.settings.max_phase_steps)
         if (arrival > 0).any():
             best = int(np.argmin(np.where(arrival > 0, arrival, np.iinfo(np.int64).max)))
             return _Approach(rows[best][0], (), rows[best][1], int(arrival[best]))
@@ -469,11 +516,11 @@ class PCSController:
                 return dataclasses.replace(conveyed, flyby=push)
         raise NoPlanError("final_squeeze", f"{why}; and no single-actuator push from them passes the goal")
 
-    def _arrival(self, starts: FloatArray, fields: FloatArray, radius: float) -> NDArray[np.int64]:
+    def _arrival(self, starts: FloatArray, fields: FloatArray, radius: float, steps: int = 0) -> NDArray[np.int64]:
         """Noise-free steps ``(C,)`` of each push (start ``(C, 2)``, amplitudes ``(C, n)``) until it first
-        ends a step within ``radius`` of the goal, within ``search_steps``; 0 if never."""
+        ends a step within ``radius`` of the goal, within ``steps`` (0: ``search_steps``); 0 if never."""
         chains = [(_Waypoint(self.scenario.goal, f, 0.0),) for f in fields]
-        return self._follow(starts, chains, self.settings.search_steps, radius)
+        return self._follow(starts, chains, steps or self.settings.search_steps, radius)
 
     def _follow(
         self, starts: FloatArray, chains: Sequence[tuple[_Waypoint, ...]], steps: int, radius: float
