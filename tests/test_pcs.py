@@ -384,7 +384,10 @@ def test_a_goal_in_a_blocked_triangle_is_squeezed_to_from_a_free_neighbour() -> 
 
 def test_a_chain_of_squeezes_conveys_to_a_goal_no_incenter_reaches_directly() -> None:
     """Paper layout, hold case 3 of the suite: the goal's triangle touches the obstacle; the plan
-    ends with a chain of squeezes, each a strict minimum at its waypoint, 3 units or less apart."""
+    ends with a chain of squeezes, each a strict minimum at its waypoint, waypoints at most the chain
+    spacing apart plus the diagonal of the lattice they are rounded to."""
+    from baselines.pcs import CHAIN_SPACING, WAYPOINT_LATTICE
+
     from training.suite import build_suite
 
     case = build_suite(4, tasks=["hold"], families=["paper-random"])[3]
@@ -405,7 +408,7 @@ def test_a_chain_of_squeezes_conveys_to_a_goal_no_incenter_reaches_directly() ->
     assert len(chain) > 1
     np.testing.assert_array_equal(chain[-1].point, scenario.goal)
     points = np.stack([w.point for w in chain])
-    assert np.all(np.linalg.norm(np.diff(points, axis=0), axis=1) <= 3.0 + 1e-9)
+    assert np.all(np.linalg.norm(np.diff(points, axis=0), axis=1) <= CHAIN_SPACING + np.sqrt(2) * WAYPOINT_LATTICE)
     for waypoint in chain:
         grad = gradient(waypoint.point[None], scenario.actuators, waypoint.amplitudes, K)[0]
         eig = np.linalg.eigvalsh(hessian(waypoint.point[None], scenario.actuators, waypoint.amplitudes, K)[0])
