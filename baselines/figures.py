@@ -50,7 +50,9 @@ REGION_TRIANGLES = (
 GOAL_COLOURS = ("tab:red", "tab:blue", "tab:orange", "tab:purple")
 HOLD_MAP_SPACING = 1.5  # [units]
 FIGURE_STEPS = 2_000  # budget of the noise-free run drawn
-STEP_LETTERS = {"push": "P", "cage": "C", "squeeze": "S", "final": "F", "flyby": "Y", "correct": "R", "hold": "H"}
+STEP_LETTERS = {
+    "push": "P", "cage": "C", "squeeze": "S", "convey": "V", "final": "F", "flyby": "Y", "correct": "R", "hold": "H",
+}  # fmt: skip
 
 
 def _outline(ax: Any, corners: FloatArray, **style: Any) -> None:

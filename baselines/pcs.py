@@ -6,6 +6,14 @@ shared with the next triangle (a radial push along its angle bisector, through t
 side), switch to the **Cage** of the next incenter as soon as the element is inside that incenter's
 capture region, **Squeeze** it to the incenter, and finally squeeze it to the goal.
 
+Extensions, each labelled by its step kind, take it to cases the paper's method refuses: a start in
+a blocked triangle leaves by a searched push (one actuator or two, adaptive horizon); a goal whose
+own triangle cannot serve is squeezed to from a free neighbour's incenter, or *conveyed* to by a
+chain of squeezes (``"convey"``); the reach task ends with a stand-in goal or a *flyby*
+(``"flyby"``) where no minimum can sit at the goal; the hold task corrects the drift during the final
+squeeze (``"correct"``). Every final step is checked noise-free with the environment's integrator
+within a time budget.
+
 :class:`PCSController` holds this logic once; :class:`PCSPolicy` runs it in closed loop on the policy
 boundary, re-planning when noise carries the element off the path; :func:`plan` is that policy's
 noise-free rollout, recorded step by step.
@@ -31,7 +39,7 @@ from actuator_env.physics.geometry import cross2, polygon_edges, segments_inters
 from actuator_env.scenarios.scenario import Scenario
 from baselines.amplitudes import Squeeze, cage_amplitudes, general_squeeze, squeeze_from_cage
 from baselines.capture import CaptureMap, DescentSettings
-from baselines.triangulation import PathCost, Triangulation
+from baselines.triangulation import PATH_COSTS, PathCost, Triangulation
 
 FloatArray = NDArray[np.float64]
 StepKind = Literal["push", "cage", "squeeze", "convey", "final", "flyby", "correct", "hold"]
@@ -103,6 +111,18 @@ class PCSSettings:
     capture_spacing: float = 1.0
     descent: DescentSettings = field(default_factory=DescentSettings)
 
+    def __post_init__(self) -> None:
+        for name in ("cage_tolerance", "min_cage_tolerance", "push_step", "capture_margin", "capture_spacing"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"PCSSettings.{name} must be a finite number > 0, got {value!r}")
+        for name in ("max_phase_steps", "final_steps", "approach_candidates", "search_steps", "push_candidates"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 1):
+                raise ValueError(f"PCSSettings.{name} must be an integer >= 1, got {value!r}")
+        if self.path_cost not in PATH_COSTS:
+            raise ValueError(f"PCSSettings.path_cost must be one of {list(PATH_COSTS)}, got {self.path_cost!r}")
+
 
 @dataclass(frozen=True)
 class PlanStep:
@@ -110,7 +130,8 @@ class PlanStep:
 
     Attributes:
         kind: ``"push"``, ``"cage"`` (pulling the element into the basin), ``"squeeze"`` (to the
-            incenter) or ``"final"`` (the final squeeze to the goal).
+            incenter), ``"final"`` (the final squeeze to the goal); extensions: ``"convey"`` (a
+            squeeze of a chain), ``"flyby"`` (a push passing the goal), ``"correct"`` (hold feedback).
         triangle: Triangle the step acts in (the pushed-from one for a push).
         target: The point the step drives to ``(2,)``: next incenter, incenter, or goal.
         amplitudes: ``(n,)`` in [0, 1].
@@ -239,14 +260,21 @@ class PCSController:
         scenario: The deployment.
         dynamics: Field constant and step length (those of the environment it drives).
         settings: Controller tuning.
-        flyby_tolerance: For the reach task [units]: when no squeeze can hold the goal, end with a
-            *flyby* instead — a single-actuator push from the goal triangle's incenter whose noise-free
-            path has a step end within half this distance of the goal (an extension of the paper,
-            which only squeezes). ``None`` (the hold task): no flyby.
+        flyby_tolerance: For the reach task, the goal tolerance [units]: when no minimum can sit at
+            the goal, end at a stand-in goal within it or with a *flyby* — a push whose noise-free
+            path has a step end within half this distance of the goal (extensions of the paper,
+            which only squeezes). ``None`` (the hold task): neither.
+        feedback_radius: For the hold task [units]: beyond this distance from the goal the final
+            squeeze is corrected (:meth:`_correction`); ``None``: the static squeeze.
 
     Attributes:
         reason: ``""`` when PCS can guide the element, else why not (then :meth:`act` keeps all
             actuators off).
+        failure: The reason's code (``""`` if none).
+        path: Triangle path from the current triangle to :attr:`approach`.
+        approach: The free triangle whose cage precedes the final step (-1 without a plan).
+        chain: The final squeezes in order (one for the paper's final squeeze, more when conveying);
+            the last holds the goal, a stand-in, or the flyby's launch point.
         flyby: The flyby push ``(n,)`` when the plan ends with one, else ``None``.
     """
 

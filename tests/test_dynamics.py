@@ -302,5 +302,5 @@ def test_hold_success_bound_is_the_exact_run_probability_of_independent_steps() 
     bound = hold_success_bound(p, run, steps)
     assert abs(estimate - bound) < 4 * math.sqrt(bound * (1 - bound) / trials.shape[0])
     assert bound < 0.8  # the 80% target at noise 2 lies above it
-    with pytest.raises(ValueError, match="1.5"):
+    with pytest.raises(ValueError, match=r"1\.5"):
         hold_success_bound(1.5, 40, 500)

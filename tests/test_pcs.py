@@ -375,7 +375,8 @@ def test_a_goal_in_a_blocked_triangle_is_squeezed_to_from_a_free_neighbour() -> 
     goal_t = int(controller.triangulation.find(scenario.goal[None])[0])
     assert controller.triangulation.blocked[goal_t]
     assert not controller.reason
-    assert controller.approach != goal_t and not controller.triangulation.blocked[controller.approach]
+    assert controller.approach != goal_t
+    assert not controller.triangulation.blocked[controller.approach]
     result = plan(scenario)
     assert result.reached
     assert result.steps[-1].kind == "final"
@@ -387,7 +388,6 @@ def test_a_chain_of_squeezes_conveys_to_a_goal_no_incenter_reaches_directly() ->
     ends with a chain of squeezes, each a strict minimum at its waypoint, waypoints at most the chain
     spacing apart plus the diagonal of the lattice they are rounded to."""
     from baselines.pcs import CHAIN_SPACING, WAYPOINT_LATTICE
-
     from training.suite import build_suite
 
     case = build_suite(4, tasks=["hold"], families=["paper-random"])[3]
@@ -417,7 +417,8 @@ def test_a_chain_of_squeezes_conveys_to_a_goal_no_incenter_reaches_directly() ->
         np.testing.assert_allclose(eig[0], waypoint.rate, rtol=1e-9)
     kinds = [kind for kind, _, _, _ in policy.traces[0]]
     first_convey = kinds.index("convey")
-    assert "final" in kinds[first_convey:] and "push" not in kinds[first_convey:]
+    assert "final" in kinds[first_convey:]
+    assert "push" not in kinds[first_convey:]
 
 
 def test_the_final_squeeze_must_settle_within_its_time_budget() -> None:
@@ -429,3 +430,14 @@ def test_the_final_squeeze_must_settle_within_its_time_budget() -> None:
     assert hurried.failure == "final_squeeze"
     assert "final_steps=10" in hurried.reason
     assert "linearized settling time" in hurried.reason
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("final_steps", 0), ("push_step", float("nan")), ("path_cost", "shortest"), ("search_steps", 2.5)],
+)
+def test_pcs_settings_reject_bad_values_by_name(field: str, value: object) -> None:
+    from baselines.pcs import PCSSettings
+
+    with pytest.raises(ValueError, match=f"PCSSettings.{field}.*{value}"):
+        PCSSettings(**{field: value})  # type: ignore[arg-type]
