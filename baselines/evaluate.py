@@ -3,6 +3,7 @@
 Usage::
 
     python -m baselines.evaluate paper --episodes 100 --noise 1.0
+    python -m baselines.evaluate paper --episodes 100 --task hold
     python -m baselines.evaluate random --plans 200 --noise 1.0
 
 ``paper`` runs seeded episodes of the preset. ``random`` walks the generator's seeds 0, 1, 2, ...
@@ -24,11 +25,13 @@ import numpy as np
 from tqdm import tqdm
 
 import actuator_env  # noqa: F401  (registers the environments)
-from actuator_env import MAX_EPISODE_STEPS, RandomScenarioGenerator, Scenario, paper_scenario
+from actuator_env import HOLD_MAX_EPISODE_STEPS, MAX_EPISODE_STEPS, RandomScenarioGenerator, Scenario, paper_scenario
 from actuator_env.cli import HelpFormatter
 from actuator_env.control.rollout import rollout
 from baselines.pcs import PCSPolicy, Plan, execute, plan
 from baselines.statistics import wilson_interval
+
+HOLD_ENV = ("ActuatorNetHold-v0", HOLD_MAX_EPISODE_STEPS)
 
 
 @dataclass(frozen=True)
@@ -79,7 +82,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=100, help="paper: seeded episodes")
     parser.add_argument("--plans", type=int, default=200, help="random: layouts with a plan to evaluate")
     parser.add_argument("--noise", type=float, default=1.0, help="noise level (1 = the environment's default)")
+    parser.add_argument("--task", choices=["reach", "hold"], default="reach", help="hold: paper preset only")
     args = parser.parse_args(argv)
+    if args.task == "hold" and args.family != "paper":
+        parser.error("--task hold runs on the paper preset only (its goal is holdable; random goals need not be)")
 
     reasons: collections.Counter[str] = collections.Counter()
     results: dict[str, list[Outcome]] = {"closed loop": [], "open loop": []}
@@ -87,17 +93,21 @@ def main(argv: list[str] | None = None) -> None:
     started = time.perf_counter()
     runners: dict[str, Callable[[gym.Env, int, Plan], Outcome]] = {
         "closed loop": lambda env, seed, _plan: closed_loop(env, seed),
-        "open loop": open_loop,
     }
+    if args.task == "reach":
+        runners["open loop"] = open_loop
+    else:
+        del results["open loop"]
+    env_id, limit = ("ActuatorNet-v0", MAX_EPISODE_STEPS) if args.task == "reach" else HOLD_ENV
     last_seed = 0
     for seed, scenario, plan_ in tqdm(_cases(args, reasons), total=total, desc=f"PCS on {args.family}"):
         last_seed = seed
         for name, run in runners.items():
-            env = gym.make("ActuatorNet-v0", scenario=scenario, noise=args.noise, max_episode_steps=MAX_EPISODE_STEPS)
+            env = gym.make(env_id, scenario=scenario, noise=args.noise, max_episode_steps=limit)
             results[name].append(run(env, seed, plan_))
     elapsed = time.perf_counter() - started
 
-    print(f"\nPCS on {args.family!r}, noise level {args.noise}, {total} episodes, {elapsed:.0f} s")
+    print(f"\nPCS on {args.family!r}, {args.task} task, noise level {args.noise}, {total} episodes, {elapsed:.0f} s")
     if args.family == "random":
         print(f"generator seeds 0..{last_seed}: {total} with a plan, {sum(reasons.values())} without")
         for reason, count in reasons.most_common():
