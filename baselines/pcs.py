@@ -53,7 +53,7 @@ STAND_IN_RADII = (0.5, 0.75)  # of the goal tolerance: rings searched for a hold
 STAND_IN_ANGLES = 12  # points per ring
 FLYBY_SCALES = (1.0, 0.5, 0.25)  # first-step displacements of flyby pushes, in push_step
 FLYBY_MIXES = 17  # proportions (ends included) in which two actuators are mixed for a flyby push
-FLYBY_LAUNCH = 3.0  # [units] from the goal, on an actuator's ray: where a conveyed flyby starts
+FLYBY_LAUNCH = (3.0, 6.0, 10.0)  # [units] from the goal, on an actuator's ray: where a conveyed flyby starts
 FLYBY_ACTUATORS = 4  # nearest the goal: the actuators whose rays a conveyed flyby is launched on
 CHAIN_SPACING = 3.0  # [units] between the waypoints of a chain of squeezes
 CHAIN_MIN_RATE = 0.002  # [1/time] of a chain's intermediate squeezes: weaker ones crawl (~100 steps per e-fold)
@@ -226,12 +226,14 @@ class _Approach:
         flyby: ``(n,)`` the push passing the goal after the chain (reach task), or ``None``.
         steps: Noise-free environment steps from the incenter through the chain (to the goal for a
             flyby from the incenter).
+        flyby_steps: Noise-free steps of the flyby push until it passes the goal (0: no flyby).
     """
 
     triangle: int
     chain: tuple[_Waypoint, ...]
     flyby: FloatArray | None
     steps: int
+    flyby_steps: int = 0
 
 
 @dataclass(frozen=True)
@@ -327,7 +329,7 @@ class PCSController:
         self.approach, self.chain, self.flyby = approach.triangle, approach.chain, approach.flyby
         self._final_steps = approach.steps
         if self.flyby is not None:
-            self._flyby_steps = approach.steps if not self.chain else self.settings.search_steps
+            self._flyby_steps = approach.flyby_steps
         path = None if tri.blocked[start_t] else tri.path(start_t, approach.triangle, self.settings.path_cost)
         self.path = [approach.triangle] if path is None else path
         if path is None:
@@ -498,11 +500,11 @@ class PCSController:
         return None
 
     def _flyby(self, triangles: list[int], why: str) -> _Approach:
-        """A single-actuator push that passes the goal (extension, reach task only): from one of
+        """A push that passes the goal (extension, reach task only): from one of
         ``triangles``' incenters (every actuator, first-step displacements of ``FLYBY_SCALES`` push
-        steps), or else from a launch point ``FLYBY_LAUNCH`` units from the goal on an actuator's ray
-        through it, conveyed to by a chain of squeezes; the soonest noise-free pass within half the
-        flyby tolerance."""
+        steps, and two actuators mixed), or else from a launch point ``FLYBY_LAUNCH`` units from the
+        goal on an actuator's ray through it, conveyed to by a chain of squeezes; the soonest
+        noise-free pass within half the flyby tolerance."""
         assert self.flyby_tolerance is not None
         n, goal = self.scenario.num_actuators, self.scenario.goal
         passing = 0.5 * self.flyby_tolerance
@@ -530,19 +532,26 @@ class PCSController:
         arrival = self._arrival(starts, np.stack([f for _, f in rows]), passing, self.settings.max_phase_steps)
         if (arrival > 0).any():
             best = int(np.argmin(np.where(arrival > 0, arrival, np.iinfo(np.int64).max)))
-            return _Approach(rows[best][0], (), rows[best][1], int(arrival[best]))
+            return _Approach(rows[best][0], (), rows[best][1], int(arrival[best]), int(arrival[best]))
         distances = np.linalg.norm(self.scenario.actuators - goal, axis=1)
-        for a in np.argsort(distances, kind="stable")[:FLYBY_ACTUATORS]:
-            if distances[a] <= FLYBY_LAUNCH + self.settings.min_cage_tolerance:
-                continue
-            launch = goal + FLYBY_LAUNCH * (self.scenario.actuators[a] - goal) / distances[a]
-            push = self.push_field(int(a), launch, passing / self.settings.push_step)
-            if self._waypoint(launch) is None or self._arrival(launch[None], push[None], passing)[0] == 0:
-                continue
-            conveyed = self._conveyed(triangles, launch, passing)
-            if conveyed is not None:
-                return dataclasses.replace(conveyed, flyby=push)
-        raise NoPlanError("final_squeeze", f"{why}; and no single-actuator push from them passes the goal")
+        for offset in FLYBY_LAUNCH:
+            for a in np.argsort(distances, kind="stable")[:FLYBY_ACTUATORS]:
+                if distances[a] <= offset + self.settings.min_cage_tolerance:
+                    continue
+                launch = goal + offset * (self.scenario.actuators[a] - goal) / distances[a]
+                push = self.push_field(int(a), launch, passing / self.settings.push_step)
+                if self._waypoint(launch) is None:
+                    continue
+                passes = int(self._arrival(launch[None], push[None], passing, self.settings.max_phase_steps)[0])
+                if passes == 0:
+                    continue
+                conveyed = self._conveyed(triangles, launch, passing)
+                if conveyed is not None:
+                    return dataclasses.replace(conveyed, flyby=push, flyby_steps=passes)
+        raise NoPlanError(
+            "final_squeeze",
+            f"{why}; and no push (one actuator or two) from them, nor from a launch point conveyed to, passes the goal",
+        )
 
     def _arrival(self, starts: FloatArray, fields: FloatArray, radius: float, steps: int = 0) -> NDArray[np.int64]:
         """Noise-free steps ``(C,)`` of each push (start ``(C, 2)``, amplitudes ``(C, n)``) until it first
@@ -679,8 +688,12 @@ class PCSController:
             return "push", triangle, phase.amplitudes
         # Cage and squeeze towards the incenter.
         distance = float(np.linalg.norm(x - self.incenters[triangle]))
-        if distance <= self.cage_tolerance(triangle):
-            if phase.index == len(self.path) - 1:
+        last = phase.index == len(self.path) - 1
+        tolerance = self.cage_tolerance(triangle)
+        if last and not self.chain and self.flyby_tolerance is not None:
+            tolerance = min(tolerance, 0.5 * self.flyby_tolerance)  # a flyby misses by its start's offset
+        if distance <= tolerance:
+            if last:
                 if self.chain:
                     # With hold feedback the final phase is where the episode should end: no re-plan.
                     replans = self.feedback_radius is None or self.flyby is not None
