@@ -64,7 +64,7 @@ PUSH_SCALES = (1.0, 0.5)  # first-step displacements of the pushes searched, in 
 PAIR_ACTUATORS = 4  # nearest the element: pairs of them push together in the push search (extension)
 HOLD_RETRY = 10  # steps a controller that found no move holds still before it searches again
 CONVEY_TARGETS = 4  # incenters a recovery by conveying tries
-MARGIN_FRACTION = 0.5  # of a thin triangle's inradius: the capture depth a push must reach there
+MARGIN_FRACTION = 0.25  # of a thin triangle's inradius: the capture depth a push must reach there
 DEPTH_CAP = 3.0  # capture depths beyond this many margins count as equally robust when ranking pushes
 
 
