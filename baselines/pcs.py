@@ -53,6 +53,8 @@ STAND_IN_RADII = (0.5, 0.75)  # of the goal tolerance: rings searched for a hold
 STAND_IN_ANGLES = 12  # points per ring
 FLYBY_SCALES = (1.0, 0.5, 0.25)  # first-step displacements of flyby pushes, in push_step
 FLYBY_MIXES = 17  # proportions (ends included) in which two actuators are mixed for a flyby push
+FLYBY_REAIM = 5  # steps between the closed loop's checks that a flyby still passes the goal
+ACTUATOR_CLEARANCE = 3.0  # actuator radii: searched pushes and chains passing closer are rejected
 FLYBY_LAUNCH = (3.0, 6.0, 10.0)  # [units] from the goal, on an actuator's ray: where a conveyed flyby starts
 FLYBY_ACTUATORS = 4  # nearest the goal: the actuators whose rays a conveyed flyby is launched on
 CHAIN_SPACING = 3.0  # [units] between the waypoints of a chain of squeezes
@@ -506,28 +508,9 @@ class PCSController:
         goal on an actuator's ray through it, conveyed to by a chain of squeezes; the soonest
         noise-free pass within half the flyby tolerance."""
         assert self.flyby_tolerance is not None
-        n, goal = self.scenario.num_actuators, self.scenario.goal
+        goal = self.scenario.goal
         passing = 0.5 * self.flyby_tolerance
-        rows = [
-            (t, self.push_field(a, self.incenters[t], scale))
-            for t in triangles
-            for scale in FLYBY_SCALES
-            for a in range(n)
-        ]
-        # Two actuators mixed in FLYBY_MIXES proportions turn the push between their directions, so
-        # some mixture passes a goal that no single actuator's ray from an incenter meets.
-        weights = np.linspace(0.0, 1.0, FLYBY_MIXES)[1:-1]
-        rows += [
-            (
-                t,
-                w * self.push_field(a, self.incenters[t], FLYBY_SCALES[-1])
-                + (1 - w) * self.push_field(b, self.incenters[t], FLYBY_SCALES[-1]),
-            )
-            for t in triangles
-            for a in range(n)
-            for b in range(a + 1, n)
-            for w in weights
-        ]
+        rows = [(t, f) for t in triangles for f in self._flyby_fields(self.incenters[t])]
         starts = np.stack([self.incenters[t] for t, _ in rows])
         arrival = self._arrival(starts, np.stack([f for _, f in rows]), passing, self.settings.max_phase_steps)
         if (arrival > 0).any():
@@ -552,6 +535,36 @@ class PCSController:
             "final_squeeze",
             f"{why}; and no push (one actuator or two) from them, nor from a launch point conveyed to, passes the goal",
         )
+
+    def _flyby_fields(self, x: FloatArray) -> FloatArray:
+        """Flyby candidates ``(C, n)`` from ``x``: every actuator at first-step displacements of
+        ``FLYBY_SCALES`` push steps, and every pair mixed in ``FLYBY_MIXES`` proportions (which turns
+        the push between their directions, so some mixture passes a goal no single ray meets)."""
+        n = self.scenario.num_actuators
+        fields = [self.push_field(a, x, scale) for scale in FLYBY_SCALES for a in range(n)]
+        slow = [self.push_field(a, x, FLYBY_SCALES[-1]) for a in range(n)]
+        weights = np.linspace(0.0, 1.0, FLYBY_MIXES)[1:-1]
+        fields += [w * slow[a] + (1 - w) * slow[b] for a in range(n) for b in range(a + 1, n) for w in weights]
+        return np.stack(fields)
+
+    def _reaim(self, phase: _Phase, x: FloatArray) -> None:
+        """Closed-loop flyby: every ``FLYBY_REAIM`` steps, if the current push's noise-free path from
+        ``x`` no longer passes the goal, switch to the candidate of :meth:`_flyby_fields` that does
+        soonest (noise bends a long flyby off its line)."""
+        assert self.flyby_tolerance is not None
+        passing, horizon = 0.5 * self.flyby_tolerance, self.settings.max_phase_steps
+        if (
+            phase.steps == 0
+            or phase.steps % FLYBY_REAIM
+            or self._arrival(x[None], phase.amplitudes[None], passing, horizon)[0]
+        ):
+            return
+        fields = self._flyby_fields(x)
+        arrival = self._arrival(np.repeat(x[None], fields.shape[0], axis=0), fields, passing, horizon)
+        if (arrival > 0).any():
+            best = int(np.argmin(np.where(arrival > 0, arrival, np.iinfo(np.int64).max)))
+            phase.amplitudes = fields[best]
+            phase.limit = phase.steps + int(arrival[best]) + FLYBY_SLACK
 
     def _arrival(self, starts: FloatArray, fields: FloatArray, radius: float, steps: int = 0) -> NDArray[np.int64]:
         """Noise-free steps ``(C,)`` of each push (start ``(C, 2)``, amplitudes ``(C, n)``) until it first
@@ -581,7 +594,7 @@ class PCSController:
         for step in range(1, steps + 1):
             result = self.simulate(pos, fields[rows, index], running)
             pos = result.positions
-            running &= ~(result.collided | result.exited | result.hit_actuator)
+            running &= ~self._failed(result)
             distance = np.linalg.norm(pos - points[rows, index], axis=1)
             last = index == lengths - 1
             near = running & last & (distance <= radius)
@@ -665,6 +678,7 @@ class PCSController:
         if phase.kind == "final":
             return self._squeeze_to_goal(phase, x, triangle)
         if phase.kind == "flyby":
+            self._reaim(phase, x)
             return phase.kind, triangle, phase.amplitudes
         if phase.kind == "convey":
             chain = phase.chain
@@ -857,7 +871,7 @@ class PCSController:
             result = self.simulate(pos, fields, running)
             pos = result.positions
             here_all = tri.find(pos)
-            running &= ~(result.collided | result.exited | result.hit_actuator) & (here_all >= 0)
+            running &= ~self._failed(result) & (here_all >= 0)
             live = np.flatnonzero(running)
             depths = np.zeros(count)
             for t in np.unique(here_all[live]):  # one capture-map lookup per triangle reached
@@ -894,6 +908,13 @@ class PCSController:
         failed = result.collided | result.exited | result.hit_actuator
         distance = np.where(failed, np.inf, np.linalg.norm(result.positions - self.scenario.goal, axis=1))
         return np.asarray(candidates[int(np.argmin(distance))])
+
+    def _failed(self, result: Any) -> NDArray[np.bool_]:
+        """Rows of a simulated step that collided, left the workspace, hit an actuator or came within
+        ``ACTUATOR_CLEARANCE`` actuator radii of one (noise would carry the element into it)."""
+        gaps = np.linalg.norm(result.positions[:, None] - self.scenario.actuators[None], axis=2).min(axis=1)
+        close = gaps < ACTUATOR_CLEARANCE * self.dynamics.actuator_radius
+        return np.asarray(result.collided | result.exited | result.hit_actuator | close)
 
     def simulate(self, positions: FloatArray, amplitudes: FloatArray, active: Any = None) -> Any:
         """One noise-free environment step (the environment's own integrator) from ``positions``
