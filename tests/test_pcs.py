@@ -441,3 +441,53 @@ def test_pcs_settings_reject_bad_values_by_name(field: str, value: object) -> No
 
     with pytest.raises(ValueError, match=f"PCSSettings.{field}.*{value}"):
         PCSSettings(**{field: value})  # type: ignore[arg-type]
+
+
+def _reach_case(index: int) -> Scenario:
+    from training.suite import build_suite
+
+    return build_suite(index + 1, tasks=["reach"], families=["random"])[index].scenario
+
+
+def test_a_flyby_mixing_two_actuators_passes_a_goal_no_single_ray_meets() -> None:
+    scenario = _reach_case(2)  # a goal no minimum can hold
+    held = PCSController(scenario, DynamicsParams())  # the hold task: no flyby, no plan
+    assert held.failure == "final_squeeze"
+    result = plan(scenario)
+    assert result.reached
+    assert result.steps[-1].kind == "flyby"
+    assert np.count_nonzero(result.steps[-1].amplitudes) == 2
+    env = gym.make("ActuatorNet-v0", scenario=scenario, noise=0.0)
+    assert execute(result, env, seed=0)[0]  # the noise-free replay touches the goal
+
+
+def test_a_flyby_can_start_from_a_launch_point_conveyed_to_on_an_actuators_ray() -> None:
+    scenario = _reach_case(8)
+    controller = PCSController(scenario, DynamicsParams(), flyby_tolerance=1.0)
+    assert controller.flyby is not None
+    assert len(controller.chain) > 1
+    pusher = int(np.argmax(controller.flyby))
+    assert np.count_nonzero(controller.flyby) == 1
+    launch = controller.chain[-1].point
+    ray = scenario.goal - scenario.actuators[pusher]
+    away = launch - scenario.actuators[pusher]
+    assert abs(float(cross2(ray, away))) < 1e-9 * np.linalg.norm(ray) * np.linalg.norm(away)  # on the ray
+    assert np.linalg.norm(away) < np.linalg.norm(ray)  # between the actuator and the goal
+    kinds = [step.kind for step in plan(scenario).steps]
+    assert kinds[-1] == "flyby"
+    assert "convey" in kinds
+
+
+def test_a_holdable_point_within_the_tolerance_stands_in_for_an_unholdable_reach_goal() -> None:
+    from actuator_env.physics.holdability import holdability
+
+    scenario = _reach_case(44)
+    assert not holdability(scenario.goal, scenario.actuators, K).holdable
+    controller = PCSController(scenario, DynamicsParams(), flyby_tolerance=1.0)
+    assert controller.flyby is None
+    stand_in = controller.chain[-1].point
+    assert 0.0 < np.linalg.norm(stand_in - scenario.goal) <= 0.75 + 1e-9
+    assert holdability(stand_in, scenario.actuators, K).holdable
+    result = plan(scenario)
+    assert result.reached
+    assert result.steps[-1].kind == "final"
