@@ -55,6 +55,7 @@ FLYBY_SCALES = (1.0, 0.5, 0.25)  # first-step displacements of flyby pushes, in 
 FLYBY_MIXES = 17  # proportions (ends included) in which two actuators are mixed for a flyby push
 FLYBY_REAIM = 5  # steps between the closed loop's checks that a flyby still passes the goal
 ACTUATOR_CLEARANCE = 3.0  # actuator radii: searched pushes and chains passing closer are rejected
+TIGHT_CLEARANCE = 1.5  # actuator radii: the clearance a recovery accepts when nothing keeps the wider one
 FLYBY_LAUNCH = (3.0, 6.0, 10.0)  # [units] from the goal, on an actuator's ray: where a conveyed flyby starts
 FLYBY_ACTUATORS = 4  # nearest the goal: the actuators whose rays a conveyed flyby is launched on
 CHAIN_SPACING = 3.0  # [units] between the waypoints of a chain of squeezes
@@ -784,12 +785,16 @@ class PCSController:
         # Rank pushes by the triangles left to cross (progress), then by how deep they get into a
         # capture region (robustness to noise), then by the steps taken.
         best: tuple[tuple[int, float, int], _PushTrial] | None = None
-        for found in self._search_pushes(x, self._push_fields(x, self._nearest(x), pairs=True), exclude=leave):
-            if found is None:
-                continue
-            key = (len(found.path), -min(found.depth, DEPTH_CAP * self.settings.capture_margin), found.steps)
-            if best is None or key < best[0]:
-                best = (key, found)
+        fields = self._push_fields(x, self._nearest(x), pairs=True)
+        for clearance in (ACTUATOR_CLEARANCE, TIGHT_CLEARANCE):  # close to an actuator only if nothing else
+            for found in self._search_pushes(x, fields, exclude=leave, clearance=clearance):
+                if found is None:
+                    continue
+                key = (len(found.path), -min(found.depth, DEPTH_CAP * self.settings.capture_margin), found.steps)
+                if best is None or key < best[0]:
+                    best = (key, found)
+            if best is not None:
+                break
         if best is None:
             conveyed = self._convey_from(x, leave)
             if conveyed is not None:
@@ -845,7 +850,9 @@ class PCSController:
         inradius = self._inradii[triangle]
         return max(self.settings.capture_spacing, min(self.settings.capture_margin, MARGIN_FRACTION * inradius))
 
-    def _search_pushes(self, x: FloatArray, fields: FloatArray, exclude: int = -1) -> list[_PushTrial | None]:
+    def _search_pushes(
+        self, x: FloatArray, fields: FloatArray, exclude: int = -1, clearance: float = ACTUATOR_CLEARANCE
+    ) -> list[_PushTrial | None]:
         """Simulate a noise-free push from ``x`` with each field of ``fields`` ``(C, n)`` into a capture
         region on a path to the goal, all candidates in one batch per step.
 
@@ -871,7 +878,7 @@ class PCSController:
             result = self.simulate(pos, fields, running)
             pos = result.positions
             here_all = tri.find(pos)
-            running &= ~self._failed(result) & (here_all >= 0)
+            running &= ~self._failed(result, clearance) & (here_all >= 0)
             live = np.flatnonzero(running)
             depths = np.zeros(count)
             for t in np.unique(here_all[live]):  # one capture-map lookup per triangle reached
@@ -909,11 +916,11 @@ class PCSController:
         distance = np.where(failed, np.inf, np.linalg.norm(result.positions - self.scenario.goal, axis=1))
         return np.asarray(candidates[int(np.argmin(distance))])
 
-    def _failed(self, result: Any) -> NDArray[np.bool_]:
+    def _failed(self, result: Any, clearance: float = ACTUATOR_CLEARANCE) -> NDArray[np.bool_]:
         """Rows of a simulated step that collided, left the workspace, hit an actuator or came within
-        ``ACTUATOR_CLEARANCE`` actuator radii of one (noise would carry the element into it)."""
+        ``clearance`` actuator radii of one (noise would carry the element into it)."""
         gaps = np.linalg.norm(result.positions[:, None] - self.scenario.actuators[None], axis=2).min(axis=1)
-        close = gaps < ACTUATOR_CLEARANCE * self.dynamics.actuator_radius
+        close = gaps < clearance * self.dynamics.actuator_radius
         return np.asarray(result.collided | result.exited | result.hit_actuator | close)
 
     def simulate(self, positions: FloatArray, amplitudes: FloatArray, active: Any = None) -> Any:

@@ -491,3 +491,23 @@ def test_a_holdable_point_within_the_tolerance_stands_in_for_an_unholdable_reach
     result = plan(scenario)
     assert result.reached
     assert result.steps[-1].kind == "final"
+
+
+def test_a_recovery_passes_nearer_an_actuator_only_when_nothing_else_leaves(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Random hold case 13: from its second triangle every push keeping 3 actuator radii away fails;
+    the closed loop takes one keeping 1.5 and holds the goal noise-free. Without that fallback it
+    stalls there."""
+    import baselines.pcs as pcs
+    from actuator_env.control.rollout import rollout
+    from actuator_env.envs.single import ActuatorNetEnv
+    from training.suite import build_suite
+
+    case = build_suite(14, tasks=["hold"], families=["random"])[13]
+
+    def run() -> str:
+        env = ActuatorNetEnv(scenario=case.scenario, noise=0.0, task="hold")
+        return rollout(env, PCSPolicy(), case.seed, max_steps=500).ending
+
+    assert run() == "success"
+    monkeypatch.setattr(pcs, "TIGHT_CLEARANCE", pcs.ACTUATOR_CLEARANCE)
+    assert run() == "stopped"
