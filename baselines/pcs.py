@@ -37,7 +37,7 @@ from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.physics.dynamics import DynamicsParams, integrate
 from actuator_env.physics.geometry import cross2, polygon_edges, segments_intersect_polygon
 from actuator_env.scenarios.scenario import Scenario
-from baselines.amplitudes import Squeeze, cage_amplitudes, general_squeeze, squeeze_from_cage
+from baselines.amplitudes import cage_amplitudes, general_squeeze, squeeze_from_cage
 from baselines.capture import CaptureMap, DescentSettings
 from baselines.triangulation import PATH_COSTS, PathCost, Triangulation
 
@@ -277,10 +277,6 @@ class PCSController:
             actuators off).
         failure: The reason's code (``""`` if none).
         path: Triangle path from the current triangle to :attr:`approach`.
-        approach: The free triangle whose cage precedes the final step (-1 without a plan).
-        chain: The final squeezes in order (one for the paper's final squeeze, more when conveying);
-            the last holds the goal, a stand-in, or the flyby's launch point.
-        flyby: The flyby push ``(n,)`` when the plan ends with one, else ``None``.
     """
 
     def __init__(
@@ -298,16 +294,16 @@ class PCSController:
         self.triangulation = Triangulation.of(scenario)
         self.incenters = self.triangulation.incenters
         self._inradii = [_inradius(corners) for corners in self.triangulation.corners]
+        # Capture depth [units] a push must reach in each triangle: capture_margin, or less in a thin
+        # one (MARGIN_FRACTION of its inradius; never below one grid cell).
+        spacing, margin = self.settings.capture_spacing, self.settings.capture_margin
+        self._landing_margins = [max(spacing, min(margin, MARGIN_FRACTION * r)) for r in self._inradii]
         starts, ends = polygon_edges(scenario.obstacles)
         self._edge_start, self._edge_end = starts[None], ends[None]  # (1, E, 2)
         self._bounds = np.asarray(scenario.bounds)[None]
         self.path: list[int] = []
-        self.approach = -1
-        self.chain: tuple[_Waypoint, ...] = ()
-        self._final_steps = 0
         self.flyby_tolerance = flyby_tolerance
-        self.flyby: FloatArray | None = None
-        self._flyby_steps = 0
+        self._ending: _Approach | None = None  # how the plan ends (None without a plan)
         self.reason = ""
         self.failure: FailureCode = ""
         self._phase: _Phase | None = None
@@ -319,6 +315,23 @@ class PCSController:
             self.reason = str(exc)
             self.failure = exc.code
 
+    @property
+    def approach(self) -> int:
+        """The free triangle whose cage precedes the final step (-1 without a plan)."""
+        return -1 if self._ending is None else self._ending.triangle
+
+    @property
+    def chain(self) -> tuple[_Waypoint, ...]:
+        """The final squeezes in order: one for the paper's final squeeze, more when conveying; the last
+        holds the goal, a stand-in, or the flyby's launch point (empty without a plan or for a flyby
+        from the incenter)."""
+        return () if self._ending is None else self._ending.chain
+
+    @property
+    def flyby(self) -> FloatArray | None:
+        """The flyby push ``(n,)`` when the plan ends with one, else ``None``."""
+        return None if self._ending is None else self._ending.flyby
+
     # --- planning ---------------------------------------------------------------------------
     def _prepare(self) -> None:
         tri = self.triangulation
@@ -329,10 +342,7 @@ class PCSController:
         if goal_t < 0:
             raise NoPlanError("goal_outside", "goal lies outside the triangulation of the actuators")
         approach = self._approach(goal_t)
-        self.approach, self.chain, self.flyby = approach.triangle, approach.chain, approach.flyby
-        self._final_steps = approach.steps
-        if self.flyby is not None:
-            self._flyby_steps = approach.flyby_steps
+        self._ending = approach
         path = None if tri.blocked[start_t] else tri.path(start_t, approach.triangle, self.settings.path_cost)
         self.path = [approach.triangle] if path is None else path
         if path is None:
@@ -358,16 +368,16 @@ class PCSController:
         first = [] if tri.blocked[goal_t] else [goal_t]
         return (first + order)[: self.settings.approach_candidates]
 
-    def _goal_squeezes(self, goal_t: int) -> list[Squeeze]:
+    def _goal_squeezes(self, goal_t: int) -> list[_Waypoint]:
         """Squeezes holding the goal: the paper's closed-form one of its triangle (when that triangle
         is free and the goal feasible) and the stiffest over all actuators (the holdability LP)."""
-        tri, k, goal = self.triangulation, self.dynamics.strength, self.scenario.goal
+        tri, goal = self.triangulation, self.scenario.goal
         squeezes = []
         if not tri.blocked[goal_t]:
-            paper = squeeze_from_cage(tri.actuators, tri.simplices[goal_t], goal, k)
+            paper = squeeze_from_cage(tri.actuators, tri.simplices[goal_t], goal, self.dynamics.strength)
             if paper is not None:
-                squeezes.append(paper)
-        stiffest = general_squeeze(tri.actuators, goal, k)
+                squeezes.append(_Waypoint(goal, paper.amplitudes, paper.min_eigenvalue))
+        stiffest = self._waypoint(goal)
         if stiffest is not None:
             squeezes.append(stiffest)
         return squeezes
@@ -382,8 +392,8 @@ class PCSController:
            the segment from an incenter to the goal, each captured from the previous one;
         3. reach task only, where no minimum can sit at the goal, extensions: the same, to the
            stiffest holdable point within the goal tolerance (:meth:`_stand_in`); else a *flyby*, a
-           single-actuator push from an incenter, or from a point conveyed to on the actuator's ray
-           through the goal, that passes the goal.
+           push by one actuator or two from an incenter, or by one from a point conveyed to on its
+           ray through the goal, that passes the goal (:meth:`_flyby`).
         """
         tri, goal = self.triangulation, self.scenario.goal
         triangles = self._approach_triangles(goal_t)
@@ -395,10 +405,10 @@ class PCSController:
         if not squeezes:
             why = f"no non-negative amplitudes of the actuators hold a minimum at the goal {goal.tolist()}"
         else:
-            found = self._squeeze_approach(triangles, goal, squeezes, radius)
+            found = self._squeeze_approach(triangles, squeezes, radius)
             if found is not None:
                 return found
-            rate = max(sq.min_eigenvalue for sq in squeezes)
+            rate = max(sq.rate for sq in squeezes)
             distance = float(np.linalg.norm(self.incenters[triangles[0]] - goal))
             settle = math.log(max(distance, radius) / radius) / rate / self.dynamics.dt
             why = (
@@ -414,27 +424,22 @@ class PCSController:
             stand_in = self._stand_in()
             if stand_in is not None:
                 slack = self.flyby_tolerance - float(np.linalg.norm(stand_in.point - goal))
-                held = Squeeze(stand_in.amplitudes, stand_in.rate)
-                found = self._squeeze_approach(triangles, stand_in.point, [held], min(radius, slack))
+                found = self._squeeze_approach(triangles, [stand_in], min(radius, slack))
                 if found is not None:
                     return found
         return self._flyby(triangles, why)
 
-    def _squeeze_approach(
-        self, triangles: list[int], target: FloatArray, squeezes: list[Squeeze], radius: float
-    ) -> _Approach | None:
-        """The stiffest of ``squeezes`` (each holding ``target``) whose noise-free descent from one of
-        ``triangles``' incenters (in order) ends a step within ``radius`` of ``target`` in the budget;
-        else a chain of squeezes conveying it there; ``None`` if neither arrives."""
-        by_rate = sorted(squeezes, key=lambda sq: -sq.min_eigenvalue)
-        chains = [
-            (t, (_Waypoint(target, sq.amplitudes, sq.min_eigenvalue),)) for sq in by_rate for t in range(len(triangles))
-        ]
+    def _squeeze_approach(self, triangles: list[int], squeezes: list[_Waypoint], radius: float) -> _Approach | None:
+        """The stiffest of ``squeezes`` (all holding one target point) whose noise-free descent from one
+        of ``triangles``' incenters (in order) ends a step within ``radius`` of the target in the
+        budget; else a chain of squeezes conveying it there; ``None`` if neither arrives."""
+        by_rate = sorted(squeezes, key=lambda sq: -sq.rate)
+        chains = [(t, (sq,)) for sq in by_rate for t in range(len(triangles))]
         found = self._first_arrival(self.incenters[triangles], chains, self.settings.final_steps, radius)
         if found is not None:
             t, chain, steps = found
             return _Approach(triangles[t], chain, None, steps)
-        return self._conveyed(triangles, target, radius)
+        return self._conveyed(triangles, squeezes[0].point, radius)
 
     def _stand_in(self) -> _Waypoint | None:
         """Reach task, extension: the stiffest holdable point on rings of ``STAND_IN_RADII`` of the goal
@@ -712,7 +717,8 @@ class PCSController:
                 if self.chain:
                     # With hold feedback the final phase is where the episode should end: no re-plan.
                     replans = self.feedback_radius is None or self.flyby is not None
-                    limit = max(self.settings.max_phase_steps, 2 * self._final_steps)
+                    assert self._ending is not None
+                    limit = max(self.settings.max_phase_steps, 2 * self._ending.steps)
                     self._phase = _Phase("final", phase.index, self.chain[0].amplitudes, limit=limit, replans=replans)
                 else:  # the reach task's flyby: a push through the goal (the env ends on touching it)
                     self._phase = self._flyby_phase(phase.index)
@@ -746,8 +752,10 @@ class PCSController:
         return "final", triangle, waypoint.amplitudes
 
     def _flyby_phase(self, index: int) -> _Phase:
-        assert self.flyby is not None
-        return _Phase("flyby", index, self.flyby, limit=self._flyby_steps + FLYBY_SLACK)
+        ending = self._ending
+        assert ending is not None
+        assert ending.flyby is not None
+        return _Phase("flyby", index, ending.flyby, limit=ending.flyby_steps + FLYBY_SLACK)
 
     def _next_push(self, x: FloatArray, index: int) -> _Phase:
         """The push out of ``path[index]``: the paper's, by the vertex opposite the shared edge, if its
@@ -760,7 +768,7 @@ class PCSController:
             trials = self._search_pushes(x, self._push_fields(x, [actuator]), exclude=triangle)
             found = next((t for t in trials if t is not None and t.path[0] == nxt), None)  # the paper's step first
             if found is not None:
-                margin = self._landing_margin(nxt)
+                margin = self._landing_margins[nxt]
                 return _Phase("push", index + 1, found.amplitudes, switch_depth=margin, corridor=found.corridor)
             # This move fails even without noise: never plan it again, and route around it.
             self._banned = self._banned | {(triangle, nxt)}
@@ -844,12 +852,6 @@ class PCSController:
             ]
         return np.stack(fields)
 
-    def _landing_margin(self, triangle: int) -> float:
-        """Capture depth [units] a push must reach in ``triangle``: ``capture_margin``, or less in a
-        thin triangle (``MARGIN_FRACTION`` of its inradius; never below one grid cell)."""
-        inradius = self._inradii[triangle]
-        return max(self.settings.capture_spacing, min(self.settings.capture_margin, MARGIN_FRACTION * inradius))
-
     def _search_pushes(
         self, x: FloatArray, fields: FloatArray, exclude: int = -1, clearance: float = ACTUATOR_CLEARANCE
     ) -> list[_PushTrial | None]:
@@ -859,7 +861,7 @@ class PCSController:
         The search runs ``search_steps`` steps, and on up to ``max_phase_steps`` while no candidate has
         landed. Landing in triangle ``exclude`` (the one being left) does not count. Each trial is the push's
         deepest capture point, or ``None`` if the push never gets the landing triangle's margin deep
-        (:meth:`_landing_margin`). A candidate stops at a collision, an exit, leaving the hull
+        (``_landing_margins``). A candidate stops at a collision, an exit, leaving the hull
         (repulsive actuators cannot bring it back) or once past its deepest point.
         """
         tri = self.triangulation
@@ -894,7 +896,7 @@ class PCSController:
                 if trial is not None and depths[c] < trial.depth:
                     running[c] = False  # past the deepest point
                     continue
-                if depths[c] >= self._landing_margin(here):
+                if depths[c] >= self._landing_margins[here]:
                     if here not in paths:
                         paths[here] = self._path_from(here)
                     path = paths[here]
