@@ -22,7 +22,7 @@ from baselines.triangulation import barycentric, barycentric_matrix
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["CAPTURED", "ESCAPED", "UNRESOLVED", "CaptureMap", "DescentSettings", "descend", "in_capture_region"]
+__all__ = ["CAPTURED", "ESCAPED", "UNRESOLVED", "CaptureMap", "DescentSettings", "descend"]
 
 
 @dataclass(frozen=True)
@@ -83,20 +83,6 @@ def descend(
             cfg.max_steps,
         )
     )
-
-
-def in_capture_region(
-    point: ArrayLike,
-    actuators: FloatArray,
-    amplitudes: ArrayLike,
-    goal: ArrayLike,
-    strength: float,
-    region: FloatArray,
-    settings: DescentSettings | None = None,
-) -> bool:
-    """Whether the noise-free descent from one point ``(2,)`` reaches ``goal`` inside ``region``."""
-    status = descend(np.asarray(point)[None], actuators, amplitudes, goal, strength, region, settings)
-    return bool(status[0] == CAPTURED)
 
 
 @dataclass(frozen=True)
