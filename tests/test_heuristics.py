@@ -20,14 +20,20 @@ def test_levels_are_amplitudes() -> None:
             GreedyPusher(levels=bad)
 
 
-def test_greedy_picks_the_actuator_behind_the_element() -> None:
+def _three_actuators(goal_x: float) -> gym.Env:
+    """Noise-free, reset: actuator 0 is 30 units behind the element at (40, 50); goal on that line."""
     scenario = Scenario(
         actuators=np.array([[10.0, 50.0], [50.0, 90.0], [90.0, 10.0]]),
         start=np.array([40.0, 50.0]),
-        goal=np.array([80.0, 50.0]),
+        goal=np.array([goal_x, 50.0]),
     )
     env = gym.make("ActuatorNet-v0", scenario=scenario, noise=0.0)
     env.reset(seed=0)
+    return env
+
+
+def test_greedy_picks_the_actuator_behind_the_element() -> None:
+    env = _three_actuators(80.0)
     action = GreedyPusher().act(None, env.unwrapped.policy_view())  # type: ignore[attr-defined]
     np.testing.assert_array_equal(action, [[1.0, -1.0, -1.0]])  # actuator 0, full amplitude, others off
 
@@ -35,13 +41,7 @@ def test_greedy_picks_the_actuator_behind_the_element() -> None:
 def test_a_smaller_level_when_the_full_push_overshoots() -> None:
     # Actuator 0 is 30 units behind the element: a full push moves it 5 units (2 k dt / 30^3), ten
     # times past a goal 0.5 units away; amplitude 0.1 moves it about 0.5 units.
-    scenario = Scenario(
-        actuators=np.array([[10.0, 50.0], [50.0, 90.0], [90.0, 10.0]]),
-        start=np.array([40.0, 50.0]),
-        goal=np.array([40.5, 50.0]),
-    )
-    env = gym.make("ActuatorNet-v0", scenario=scenario, noise=0.0)
-    env.reset(seed=0)
+    env = _three_actuators(40.5)
     action = GreedyPusher(levels=FINE_LEVELS).act(None, env.unwrapped.policy_view())  # type: ignore[attr-defined]
     amplitudes = (action[0] + 1.0) / 2.0
     assert amplitudes[0] == pytest.approx(0.1)
