@@ -202,7 +202,7 @@ class _Phase:
     limit: int = 0  # steps after which the phase re-plans (0: PCSSettings.max_phase_steps)
     replans: bool = True  # False: the phase never times out (the final squeeze with hold feedback)
     waypoint: int = 0  # the final or convey phase's place in its chain of squeezes
-    chain: tuple[_Waypoint, ...] = ()  # a convey phase's squeezes
+    chain: tuple[_Waypoint, ...] = ()  # a convey or final phase's squeezes
     last_depth: float = 0.0  # capture depth of the target at the previous push step
     switch_depth: float = np.inf  # a push hands over to the cage at this capture depth [units]
     corridor: frozenset[int] = frozenset()  # triangles a push may cross (from its noise-free simulation)
@@ -583,8 +583,8 @@ class PCSController:
     ) -> NDArray[np.int64]:
         """Run each chain of fields noise-free from its start ``(C, 2)``: hold a waypoint's amplitudes
         until within ``CHAIN_HANDOVER`` of it, then the next; the steps ``(C,)`` after which a row first
-        ends a step within ``radius`` of its last waypoint, 0 if it does not within ``steps`` or
-        collides, leaves the workspace or hits an actuator first."""
+        ends a step within ``radius`` of its last waypoint, 0 if it does not within ``steps`` or fails
+        first (:meth:`_failed`: a collision, an exit, or within ``ACTUATOR_CLEARANCE`` of an actuator)."""
         count = len(chains)
         lengths = np.array([len(c) for c in chains])
         fields = np.zeros((count, int(lengths.max()), self.scenario.num_actuators))
@@ -687,13 +687,10 @@ class PCSController:
             self._reaim(phase, x)
             return phase.kind, triangle, phase.amplitudes
         if phase.kind == "convey":
-            chain = phase.chain
-            while phase.waypoint < len(chain) - 1 and np.linalg.norm(x - chain[phase.waypoint].point) <= CHAIN_HANDOVER:
-                phase.waypoint += 1
-            if phase.waypoint == len(chain) - 1 and self.capture_depth(x, triangle) > 0.0:
+            if _advance(phase, x) and self.capture_depth(x, triangle) > 0.0:
                 self._phase = _Phase("cage", phase.index, self.cage_field(triangle))
                 return None
-            return "convey", triangle, chain[phase.waypoint].amplitudes
+            return "convey", triangle, phase.chain[phase.waypoint].amplitudes
         depth = self.capture_depth(x, triangle)
         if phase.kind == "push":
             # Cage once safely inside the next capture region, or once the push starts to leave it.
@@ -719,7 +716,9 @@ class PCSController:
                     replans = self.feedback_radius is None or self.flyby is not None
                     assert self._ending is not None
                     limit = max(self.settings.max_phase_steps, 2 * self._ending.steps)
-                    self._phase = _Phase("final", phase.index, self.chain[0].amplitudes, limit=limit, replans=replans)
+                    self._phase = _Phase(
+                        "final", phase.index, self.chain[0].amplitudes, limit=limit, replans=replans, chain=self.chain
+                    )
                 else:  # the reach task's flyby: a push through the goal (the env ends on touching it)
                     self._phase = self._flyby_phase(phase.index)
             else:
@@ -735,11 +734,9 @@ class PCSController:
     def _squeeze_to_goal(self, phase: _Phase, x: FloatArray, triangle: int) -> tuple[StepKind, int, FloatArray] | None:
         """The final phase: the chain's squeezes in turn (``"convey"`` until the last), then the goal's
         (``"final"``, with hold feedback ``"correct"`` steps) or the flyby from the launch point."""
-        chain = self.chain
-        while phase.waypoint < len(chain) - 1 and np.linalg.norm(x - chain[phase.waypoint].point) <= CHAIN_HANDOVER:
-            phase.waypoint += 1
-        waypoint = chain[phase.waypoint]
-        if phase.waypoint < len(chain) - 1:
+        last = _advance(phase, x)
+        waypoint = phase.chain[phase.waypoint]
+        if not last:
             return "convey", triangle, waypoint.amplitudes
         if self.flyby is not None:
             if np.linalg.norm(x - waypoint.point) <= self.settings.descent.tolerance:
@@ -945,6 +942,15 @@ def _stiffest(actuators: bytes, count: int, strength: float, x: float, y: float)
     positions = np.frombuffer(actuators, dtype=np.float64).reshape(count, 2)
     squeeze = general_squeeze(positions, np.array([x, y]), strength)
     return None if squeeze is None else (squeeze.amplitudes, squeeze.min_eigenvalue)
+
+
+def _advance(phase: _Phase, x: FloatArray) -> bool:
+    """Move ``phase`` on along its chain past every waypoint within ``CHAIN_HANDOVER`` of ``x``; whether
+    it is now on the chain's last squeeze."""
+    last = len(phase.chain) - 1
+    while phase.waypoint < last and np.linalg.norm(x - phase.chain[phase.waypoint].point) <= CHAIN_HANDOVER:
+        phase.waypoint += 1
+    return phase.waypoint == last
 
 
 def _inradius(corners: FloatArray) -> float:
