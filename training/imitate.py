@@ -44,11 +44,11 @@ from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.params import TASKS
 from actuator_env.scenarios.generators import RandomScenarioGenerator
-from baselines.heuristics import FINE_LEVELS, GreedyPusher
+from baselines.heuristics import GreedyPusher
 from baselines.pcs import PCSPolicy
 from training.atomic import atomic_write_text
 from training.evaluation import EPISODE_LIMITS
-from training.policies import ModelPolicy
+from training.policies import ModelPolicy, scripted_policy
 from training.suite import HOLD_GOAL_RATE
 
 TEACHERS = ("greedy-levels", "greedy", "pcs", "pcs+greedy")
@@ -107,15 +107,9 @@ class PlanOrGreedy(ScriptedPolicy):
 
 def make_teacher(name: str) -> Any:
     """The scripted teacher ``name`` (one of :data:`TEACHERS`)."""
-    if name == "greedy":
-        return GreedyPusher()
-    if name == "greedy-levels":
-        return GreedyPusher(levels=FINE_LEVELS)
-    if name == "pcs":
-        return PCSPolicy()
-    if name == "pcs+greedy":
-        return PlanOrGreedy()
-    raise ValueError(f"teacher must be one of {list(TEACHERS)}, got {name!r}")
+    if name not in TEACHERS:
+        raise ValueError(f"teacher must be one of {list(TEACHERS)}, got {name!r}")
+    return PlanOrGreedy() if name == "pcs+greedy" else scripted_policy(name)
 
 
 def generator(task: str, num_actuators: int) -> RandomScenarioGenerator:

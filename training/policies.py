@@ -15,7 +15,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.control.interface import EnvView
+from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.observation import ObservationKind
 from baselines.heuristics import FINE_LEVELS, AllOffPolicy, GreedyPusher, RandomPolicy
 from baselines.pcs import PCSPolicy
@@ -85,6 +85,13 @@ def make_policy(name: str, env: gym.Env, agent: AgentEntry | None = None) -> Any
         from training.model_files import load_agent  # SB3 and torch are only imported for learned agents
 
         return ModelPolicy(load_agent(agent.algo, agent.file, env))
+    if name not in SCRIPTED:
+        raise ValueError(f"unknown policy {name!r}; known: {list(SCRIPTED)} and the agents in the manifest")
+    return scripted_policy(name)
+
+
+def scripted_policy(name: str) -> ScriptedPolicy:
+    """A fresh scripted policy ``name`` (one of :data:`SCRIPTED`)."""
     if name == "pcs":
         return PCSPolicy()
     if name == "greedy":
@@ -95,4 +102,4 @@ def make_policy(name: str, env: gym.Env, agent: AgentEntry | None = None) -> Any
         return RandomPolicy(seed=0)
     if name == "all-off":
         return AllOffPolicy()
-    raise ValueError(f"unknown policy {name!r}; known: {list(SCRIPTED)} and the agents in the manifest")
+    raise ValueError(f"unknown scripted policy {name!r}; known: {list(SCRIPTED)}")
