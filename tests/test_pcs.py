@@ -497,9 +497,10 @@ def test_a_recovery_passes_nearer_an_actuator_only_when_nothing_else_leaves(monk
     """Random hold case 13: from its second triangle every push keeping 3 actuator radii away fails;
     the closed loop takes one keeping 1.5 and holds the goal noise-free. Without that fallback it
     stalls there."""
-    import baselines.pcs as pcs
+    import baselines.pcs.replanning as replanning
     from actuator_env.control.rollout import rollout
     from actuator_env.envs.single import ActuatorNetEnv
+    from baselines.pcs.simulation import ACTUATOR_CLEARANCE
     from training.suite import build_suite
 
     case = build_suite(14, tasks=["hold"], families=["random"])[13]
@@ -509,5 +510,5 @@ def test_a_recovery_passes_nearer_an_actuator_only_when_nothing_else_leaves(monk
         return rollout(env, PCSPolicy(), case.seed, max_steps=500).ending
 
     assert run() == "success"
-    monkeypatch.setattr(pcs, "TIGHT_CLEARANCE", pcs.ACTUATOR_CLEARANCE)
+    monkeypatch.setattr(replanning, "TIGHT_CLEARANCE", ACTUATOR_CLEARANCE)
     assert run() == "stopped"

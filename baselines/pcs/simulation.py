@@ -1,0 +1,90 @@
+"""The planner's noise-free look-ahead: the environment's own integrator stepped over candidate fields.
+
+Every search of the planner (pushes, chains, flybys, hold corrections) simulates its candidates
+here, all of them in one batch per step, so what it plans is what the environment does without
+noise, obstacles and actuators included.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from actuator_env.physics.dynamics import DynamicsParams, StepResult, integrate
+from actuator_env.physics.geometry import polygon_edges
+from actuator_env.scenarios.scenario import Scenario
+from baselines.pcs.fields import CHAIN_HANDOVER, Waypoint
+
+FloatArray = NDArray[np.float64]
+ACTUATOR_CLEARANCE = 3.0  # actuator radii: searched pushes and chains passing closer are rejected
+
+
+class LookAhead:
+    """Noise-free steps of ``scenario`` under ``dynamics`` for batches of candidate fields."""
+
+    def __init__(self, scenario: Scenario, dynamics: DynamicsParams) -> None:
+        self.scenario = scenario
+        self.dynamics = dynamics
+        starts, ends = polygon_edges(scenario.obstacles)
+        self._edge_start, self._edge_end = starts[None], ends[None]  # (1, E, 2)
+        self._bounds = np.asarray(scenario.bounds)[None]
+
+    def step(self, positions: FloatArray, amplitudes: FloatArray, active: Any = None) -> StepResult:
+        """One noise-free environment step (the environment's own integrator) from ``positions``
+        ``(2,)`` or ``(C, 2)`` with ``amplitudes`` ``(n,)`` or ``(C, n)``; rows not ``active`` stay."""
+        pos = np.atleast_2d(positions)
+        count = pos.shape[0]
+        return integrate(
+            pos, np.repeat(self.scenario.actuators[None], count, axis=0), np.atleast_2d(amplitudes), self.dynamics,
+            np.repeat(self._bounds, count, axis=0), np.repeat(self._edge_start, count, axis=0),
+            np.repeat(self._edge_end, count, axis=0), active=active,
+        )  # fmt: skip
+
+    def failed(self, result: StepResult, clearance: float = ACTUATOR_CLEARANCE) -> NDArray[np.bool_]:
+        """Rows of a simulated step that collided, left the workspace, hit an actuator or came within
+        ``clearance`` actuator radii of one (noise would carry the element into it)."""
+        gaps = np.linalg.norm(result.positions[:, None] - self.scenario.actuators[None], axis=2).min(axis=1)
+        close = gaps < clearance * self.dynamics.actuator_radius
+        return np.asarray(result.collided | result.exited | result.hit_actuator | close)
+
+    def follow(
+        self, starts: FloatArray, chains: Sequence[tuple[Waypoint, ...]], steps: int, radius: float
+    ) -> NDArray[np.int64]:
+        """Run each chain of fields noise-free from its start ``(C, 2)``: hold a waypoint's amplitudes
+        until within ``CHAIN_HANDOVER`` of it, then the next; the steps ``(C,)`` after which a row first
+        ends a step within ``radius`` of its last waypoint, 0 if it does not within ``steps`` or fails
+        first (:meth:`failed`: a collision, an exit, or within ``ACTUATOR_CLEARANCE`` of an actuator)."""
+        count = len(chains)
+        lengths = np.array([len(c) for c in chains])
+        fields = np.zeros((count, int(lengths.max()), self.scenario.num_actuators))
+        points = np.zeros((count, int(lengths.max()), 2))
+        for r, waypoints in enumerate(chains):
+            fields[r, : len(waypoints)] = [w.amplitudes for w in waypoints]
+            points[r, : len(waypoints)] = [w.point for w in waypoints]
+        rows = np.arange(count)
+        pos = np.array(starts, dtype=np.float64)
+        index = np.zeros(count, dtype=np.int64)
+        arrival = np.zeros(count, dtype=np.int64)
+        running = np.ones(count, dtype=bool)
+        for step in range(1, steps + 1):
+            result = self.step(pos, fields[rows, index], running)
+            pos = result.positions
+            running &= ~self.failed(result)
+            distance = np.linalg.norm(pos - points[rows, index], axis=1)
+            last = index == lengths - 1
+            near = running & last & (distance <= radius)
+            arrival[near] = step
+            running &= ~near
+            index = np.where(running & ~last & (distance <= CHAIN_HANDOVER), index + 1, index)
+            if not running.any():
+                break
+        return arrival
+
+    def arrival(self, starts: FloatArray, fields: FloatArray, radius: float, steps: int) -> NDArray[np.int64]:
+        """Noise-free steps ``(C,)`` of each push (start ``(C, 2)``, amplitudes ``(C, n)``) until it first
+        ends a step within ``radius`` of the goal, within ``steps``; 0 if never."""
+        chains = [(Waypoint(self.scenario.goal, f, 0.0),) for f in fields]
+        return self.follow(starts, chains, steps, radius)
