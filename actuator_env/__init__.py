@@ -18,7 +18,7 @@ from actuator_env.rewards import RewardParams
 from actuator_env.scenarios.generators import RandomScenarioGenerator, paper_scenario
 from actuator_env.scenarios.scenario import Scenario
 
-__version__ = "0.4.0"
+__version__ = "0.5.0"
 
 MAX_EPISODE_STEPS = 400
 # The hold task's limit leaves a reach of MAX_EPISODE_STEPS steps plus the 40-step hold and slack.

@@ -127,6 +127,7 @@ class EnvParams:
             progress_weight=r.progress_weight,
             proximity_weight=r.proximity_weight,
             dwell_weight=r.dwell_weight,
+            discount=r.discount,
             success_bonus=r.success_bonus,
             collision_penalty=r.collision_penalty,
             exit_penalty=r.exit_penalty,

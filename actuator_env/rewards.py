@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from actuator_env.config import check_fields
+from actuator_env.errors import ConfigError
 
 # Keys of info["reward_terms"], in the order of the kernel's term columns (T_PROGRESS ... T_ENERGY).
 TERM_NAMES = ("progress", "proximity", "dwell", "success", "collision", "exit", "energy")
@@ -24,9 +25,16 @@ class RewardParams:
         proximity_weight: Reward per unit decrease of ``log(1 + d)``, ``d`` the shortest-path distance
             [units]: a potential-based shaping term that grows near the goal, where the linear
             progress term gives little signal for the last units (0 by default).
-        dwell_weight: Reward for each step that ends within the goal tolerance before the task is
-            complete (the hold task's signal for staying; never paid in the reach task, whose first
-            such step is the success).
+        dwell_weight: Weight ``w`` of the hold task's potential-based dwell shaping
+            ``F = w (discount * held' - held)``, ``held`` the run of consecutive step ends within the
+            tolerance before the step and ``held'`` after it (Ng, Harada and Russell 1999: shaping of
+            the form ``discount * Phi(s') - Phi(s)`` leaves the optimal policies unchanged). Staying
+            earns about ``w`` a step; leaving gives back everything the run earned, so over an episode
+            the term sums to ``discount^T * w * held_T`` whatever the schedule: it cannot be farmed by
+            leaving and coming back. Never paid in the reach task (a run of one step is its success).
+        discount: The learner's discount ``gamma`` for which the dwell shaping is potential-based
+            (0.99, the default of Stable-Baselines3's algorithms and of this project's
+            hyperparameters); in [0, 1].
         success_bonus: Reward on completing the task (reaching the goal, or completing the hold).
         collision_penalty: Subtracted on hitting an obstacle or entering an actuator.
         exit_penalty: Subtracted on reaching the workspace bounds.
@@ -36,6 +44,7 @@ class RewardParams:
     progress_weight: float = 0.1
     proximity_weight: float = 0.0
     dwell_weight: float = 0.25
+    discount: float = 0.99
     success_bonus: float = 10.0
     collision_penalty: float = 10.0
     exit_penalty: float = 10.0
@@ -53,5 +62,8 @@ class RewardParams:
                 "collision_penalty",
                 "exit_penalty",
                 "energy_weight",
+                "discount",
             ),
         )
+        if self.discount > 1.0:
+            raise ConfigError(f"rewards.discount must be in [0, 1], got {self.discount!r}")

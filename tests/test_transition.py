@@ -189,7 +189,8 @@ def test_a_cage_at_the_goal_holds_and_held_time_counts_up_and_resets() -> None:
     assert record.steps == 40
     assert [info["held_time"] for info in record.infos[:3]] == [5.0, 10.0, 15.0]
     assert record.infos[-1]["reward_terms"]["success"] == 10.0
-    assert record.infos[0]["reward_terms"]["dwell"] == 0.25
+    # Potential-based dwell: the first step end inside raises the potential from 0 to 0.25.
+    assert record.infos[0]["reward_terms"]["dwell"] == pytest.approx(0.99 * 0.25, rel=1e-12)
     reach = rollout(gym.make("ActuatorNet-v0", scenario=caged), Cage(), seed=0)
     assert reach.success
     assert reach.steps == 1

@@ -104,8 +104,10 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     The sum of the terms in ``info["reward_terms"]`` (weights in :class:`RewardParams`):
     ``progress`` (decrease of the obstacle-aware shortest-path distance to the goal, 0.1 per unit),
     ``proximity`` (decrease of ``log(1 + distance)``, weight 0 by default: shaping for the last units),
-    ``dwell`` (+0.25 for each step that ends within the tolerance before the task is complete: the
-    hold task's signal; never paid in the reach task), ``success`` (+10 on completing the task),
+    ``dwell`` (the hold task's potential-based shaping ``0.25 (0.99 held' - held)``, ``held`` the run
+    of consecutive step ends within the tolerance: about +0.25 a step while the element stays, and
+    leaving gives back what the run earned, so no leave-and-return schedule earns more than
+    completing; never paid in the reach task), ``success`` (+10 on completing the task),
     ``collision`` (-10 on hitting an obstacle or entering an actuator's radius), ``exit`` (-10 on
     reaching the workspace bounds) and ``energy`` (-0.001 per unit of ``sum_i |a_i| dt``).
 
@@ -165,6 +167,10 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     method of the vector env gives it for all N rows.
 
     ## Version History
+    - v0 (0.5.0): the hold task's ``dwell`` term is potential-based (``RewardParams.discount``); the
+      constant +0.25 per step inside of 0.2.0-0.4.0 paid a schedule that leaves the tolerance and
+      comes back more than completing the hold (~111 against ~19 over a 500-step episode). Returns
+      of the hold task change; dynamics, observations, success and the reach task's reward do not.
     - v0 (0.3.0): ``observation="set"`` (per-actuator rows); the default observation is unchanged.
     - v0 (0.2.0): Bogacki-Shampine 3(2) integrator with error control instead of explicit Euler
       (trajectories move by the old integrator's error: up to a few tenths of a unit per step);

@@ -92,6 +92,7 @@ class Rules(NamedTuple):
     progress_weight: float
     proximity_weight: float
     dwell_weight: float
+    discount: float  # the learner's gamma, for which the dwell shaping is potential-based
     success_bonus: float
     collision_penalty: float
     exit_penalty: float
@@ -771,7 +772,9 @@ def transition_row(
     terms = out.terms[b]
     terms[T_PROGRESS] = rules.progress_weight * (previous - distance)
     terms[T_PROXIMITY] = rules.proximity_weight * (math.log1p(previous) - math.log1p(distance))
-    terms[T_DWELL] = rules.dwell_weight if inside and not success else 0.0
+    # Potential-based (Phi = dwell_weight * held): leaving gives back what staying earned.
+    hold_task = rules.hold_steps > 1
+    terms[T_DWELL] = rules.dwell_weight * (rules.discount * held - state.held[b]) if hold_task else 0.0
     terms[T_SUCCESS] = rules.success_bonus if success else 0.0
     terms[T_COLLISION] = -rules.collision_penalty if crashed else 0.0
     terms[T_EXIT] = -rules.exit_penalty if exited else 0.0
