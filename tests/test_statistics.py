@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from training.statistics import case_interval, per_seed_rates, seed_interval
+from training.statistics import case_interval, mcnemar_p, paired_difference, per_seed_rates, seed_interval
 
 
 def test_identical_seeds_give_a_point_and_cases_give_the_binomial_spread() -> None:
@@ -32,3 +32,51 @@ def test_per_seed_rates_and_bad_shapes() -> None:
     assert per_seed_rates([[1, 0], [1, 1]]) == [0.5, 1.0]
     with pytest.raises(ValueError, match=r"\(seeds, cases\) matrix, got shape \(3,\)"):
         seed_interval([1, 0, 1])
+
+
+def test_a_paired_difference_is_tighter_than_the_two_unpaired_intervals() -> None:
+    # Policy a solves every case b solves plus 8 more of 50: +16 points. Their own case intervals
+    # overlap (each is +-13 points), but the per-case difference is 0 or 1 with p = 8/50, so its
+    # bootstrap is that of a mean of 50 Bernoulli(0.16): +16 +- ~10, excluding 0.
+    base = np.array([1.0] * 30 + [0.0] * 20)
+    better = base.copy()
+    better[30:38] = 1.0
+    a, b = better[None], base[None]
+    assert case_interval(a).low < case_interval(b).high  # unpaired: overlapping
+    diff = paired_difference(a, b, reps=20_000)
+    assert diff.mean == pytest.approx(0.16)
+    half = 1.96 * np.sqrt(0.16 * 0.84 / 50)
+    assert diff.low == pytest.approx(0.16 - half, abs=0.03)
+    assert diff.high == pytest.approx(0.16 + half, abs=0.03)
+    assert diff.low > 0.0
+
+
+def test_a_constant_paired_difference_is_a_point_and_seeds_are_averaged_per_case() -> None:
+    a = np.array([[1.0, 1.0, 0.0, 0.0], [0.0, 1.0, 0.0, 1.0]])  # per case 0.5, 1, 0, 0.5
+    b = np.array([[0.0, 0.5, -0.5, 0.0]]) + 0.5  # per case 0.5, 1, 0, 0.5 -> differences all 0
+    diff = paired_difference(a, b)
+    assert (diff.mean, diff.low, diff.high) == (0.0, 0.0, 0.0)
+    with pytest.raises(ValueError, match="same cases"):
+        paired_difference(a, b[:, :3])
+
+
+@pytest.mark.parametrize(
+    ("only_first", "only_second", "p"),
+    [(0, 0, 1.0), (0, 6, 2 * 0.5**6), (9, 1, 2 * 11 / 1024), (3, 3, 1.0)],  # exact binomial tails
+)
+def test_mcnemar_exact_p_values(only_first: int, only_second: int, p: float) -> None:
+    assert mcnemar_p(only_first, only_second) == pytest.approx(p, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("successes", "trials", "low", "high"),
+    # Newcombe (1998), Table I, method 3 (Wilson's score interval): 0/10, 5/10 (from the closed form),
+    # and 81/263 -> 0.2553-0.3662.
+    [(0, 10, 0.0, 0.2775), (5, 10, 0.2366, 0.7634), (81, 263, 0.2553, 0.3662)],
+)
+def test_wilson_interval_against_published_values(successes: int, trials: int, low: float, high: float) -> None:
+    from baselines.statistics import wilson_interval
+
+    lo, hi = wilson_interval(successes, trials)
+    assert lo == pytest.approx(low, abs=5e-5)
+    assert hi == pytest.approx(high, abs=5e-5)

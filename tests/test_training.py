@@ -351,7 +351,14 @@ def test_the_quick_comparison_writes_both_tasks_by_family_and_the_report(tmp_pat
     assert all(r["cases"] == 3 for r in rows)
     report = (tmp_path / "report.md").read_text(encoding="utf-8")
     assert report.index("## Success: reach") < report.index("## Success: hold")
-    for name in ("summary.json", "summary.csv", "episodes.json", "cases.json", "success_vs_noise.png",
-                 "trajectories_reach.png", "trajectories_hold.png"):  # fmt: skip
+    for name in ("summary.json", "summary.csv", "paired.json", "episodes.json", "cases.json",
+                 "success_vs_noise.png", "trajectories_reach.png", "trajectories_hold.png"):  # fmt: skip
         assert (tmp_path / name).stat().st_size > 0
+    # The report is of the test split, and ranks against pcs per case.
+    assert "test split" in report
+    assert {c["split"] for c in json.loads((tmp_path / "cases.json").read_text(encoding="utf-8"))} == {"test"}
+    paired = json.loads((tmp_path / "paired.json").read_text(encoding="utf-8"))
+    assert {p["policy"] for p in paired} == {"greedy", "all-off"}
+    assert len(paired) == 2 * 2 * len(FAMILIES)  # two policies x two tasks x the families, at one noise level
+    assert "## Paired differences to pcs" in report
     assert not list(tmp_path.glob(".*partial*"))

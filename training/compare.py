@@ -2,7 +2,8 @@
 
 Usage::
 
-    python -m training.compare                  # the default suite (50 cases per family and task)
+    python -m training.compare                  # the test split (50 cases per family and task)
+    python -m training.compare --split dev      # the development split: tune and ablate here
     python -m training.compare --quick          # a small suite (smoke test)
     python -m training.compare --cases 20 --noise 0 1 --tasks hold --policies pcs greedy
 
@@ -12,7 +13,8 @@ random 20-actuator layouts with three obstacles) at noise 0, 1 and 2. The traini
 each learned algorithm's seeds are its runs (a scripted policy is one), and every cell reports the
 mean success with its case-level 95% interval [in brackets] and, for several seeds, the seed-level
 stratified-bootstrap interval (in parentheses). Writes ``results/report.md`` (tables and figures),
-``results/summary.json`` and ``.csv``, ``results/episodes.json``, ``results/cases.json``,
+``results/summary.json`` and ``.csv``, ``results/paired.json`` (every policy's paired difference to
+``pcs``), ``results/episodes.json``, ``results/cases.json``,
 ``results/success_vs_noise.png`` and ``results/trajectories_<task>.png``.
 """
 
@@ -35,11 +37,11 @@ from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.errors import ModelFileError
 from actuator_env.params import TASKS
 from training.atomic import atomic_write_text
-from training.evaluation import Episode, episode_record, run_cases, summarize, task_table
+from training.evaluation import Episode, episode_record, paired_rows, run_cases, summarize, task_table
 from training.plots import layouts_grid, success_grid, trajectory_grid
 from training.policies import SCRIPTED, AgentEntry, load_manifest, make_policy
 from training.report import write_report
-from training.suite import FAMILIES, Case, build_suite
+from training.suite import FAMILIES, SPLITS, Case, build_suite
 
 DEFAULT_CASES = 50
 QUICK_CASES = 3
@@ -89,6 +91,8 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     agents_all = load_manifest()
     known = list(SCRIPTED) + list(dict.fromkeys(a.name for a in agents_all))
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
+    parser.add_argument("--split", choices=SPLITS, default="test",
+                        help="suite split: test (reporting, the default) or dev (tuning)")  # fmt: skip
     parser.add_argument("--cases", type=int, default=DEFAULT_CASES, help="cases per family and task")
     parser.add_argument("--quick", action="store_true", help=f"{QUICK_CASES} cases per family and task")
     parser.add_argument("--noise", type=float, nargs="+", default=[0.0, 1.0, 2.0], help="noise levels")
@@ -104,7 +108,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     cases_per_family = QUICK_CASES if args.quick else args.cases
 
     started = time.perf_counter()
-    suite = build_suite(cases_per_family, tasks=args.tasks, families=args.families)
+    suite = build_suite(cases_per_family, tasks=args.tasks, families=args.families, split=args.split)
     groups: dict[tuple[str, str], tuple[Case, ...]] = {}
     for case in suite:
         groups.setdefault((case.family, case.task), ())
@@ -132,7 +136,9 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         summarize(episodes),
         key=lambda r: (order[r["policy"]], TASKS.index(r["task"]), FAMILIES.index(r["family"]), r["noise"]),
     )
+    paired = paired_rows(episodes) if "pcs" in args.policies else []
     _write(args.out, rows, episodes, suite)
+    atomic_write_text(args.out / "paired.json", json.dumps(paired, indent=2) + "\n")
     figures = {"success": args.out / "success_vs_noise.png"}
     success_grid(rows, figures["success"])
     for task in args.tasks:
@@ -145,10 +151,11 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
             suite, episodes, shown, "random", 1.0, range(min(LAYOUT_CASES, cases_per_family)), figures["layouts"]
         )
     header = (
-        f"{len(suite)} cases ({cases_per_family} per family and task; families {', '.join(args.families)}), "
+        f"{args.split} split, {len(suite)} cases ({cases_per_family} per family and task; "
+        f"families {', '.join(args.families)}), "
         f"noise levels {args.noise}, {len(episodes)} episodes in {elapsed:.0f} s on {args.jobs} processes"
     )
-    write_report(args.out / "report.md", header, rows, suite, episodes, figures, skipped)
+    write_report(args.out / "report.md", header, rows, suite, episodes, figures, skipped, paired)
 
     print(f"\nActuatorNet comparison: {header}")
     for task in args.tasks:
@@ -175,8 +182,8 @@ def _write(out: Path, rows: list[dict[str, Any]], episodes: list[Episode], suite
     atomic_write_text(out / "summary.csv", table.getvalue())
     atomic_write_text(out / "episodes.json", json.dumps([episode_record(e) for e in episodes]) + "\n")
     cases = [
-        {"family": c.family, "task": c.task, "index": c.index, "seed": c.seed, "goal_rate": c.goal_rate,
-         "scenario": c.scenario.to_dict()}
+        {"split": c.split, "family": c.family, "task": c.task, "index": c.index, "seed": c.seed,
+         "goal_rate": c.goal_rate, "scenario": c.scenario.to_dict()}
         for c in suite
     ]  # fmt: skip
     atomic_write_text(out / "cases.json", json.dumps(cases) + "\n")

@@ -20,8 +20,8 @@ from actuator_env import HOLD_MAX_EPISODE_STEPS, MAX_EPISODE_STEPS
 from actuator_env.control.rollout import EpisodeRecord, rollout, rollout_batch
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.observation import ObservationKind
-from training.statistics import case_interval, per_seed_rates, seed_interval
-from training.suite import Case
+from training.statistics import case_interval, mcnemar_p, paired_difference, per_seed_rates, seed_interval
+from training.suite import FAMILY_ORDER, Case
 
 PolicyFactory = Callable[[Any], Any]
 EPISODE_LIMITS = {"reach": MAX_EPISODE_STEPS, "hold": HOLD_MAX_EPISODE_STEPS}
@@ -218,6 +218,68 @@ def summarize(episodes: Sequence[Episode]) -> list[dict[str, Any]]:
     return rows
 
 
+def _score_matrices(episodes: Sequence[Episode]) -> dict[tuple[str, str, str, float], dict[int, list[float]]]:
+    """Per (policy, task, family, noise): each case's successes, one per seed."""
+    cells: dict[tuple[str, str, str, float], dict[int, list[float]]] = {}
+    for ep in episodes:
+        cells.setdefault((ep.policy, ep.task, ep.family, ep.noise), {}).setdefault(ep.index, []).append(
+            float(ep.success)
+        )
+    return cells
+
+
+def paired_rows(episodes: Sequence[Episode], reference: str = "pcs") -> list[dict[str, Any]]:
+    """Every other policy against ``reference`` on the cases both ran, per (task, family, noise): the
+    mean difference in success with its paired 95% interval (:func:`paired_difference`), the
+    discordant case counts, McNemar's exact p, and the verdict: ``"win"`` / ``"loss"`` only where the
+    interval excludes 0, else ``"tie"``."""
+    cells = _score_matrices(episodes)
+    rows = []
+    for (policy, task, family, noise), mine in cells.items():
+        theirs = cells.get((reference, task, family, noise))
+        if policy == reference or theirs is None:
+            continue
+        shared = sorted(set(mine) & set(theirs))
+        seeds = min(len(mine[c]) for c in shared)
+        a = np.array([[mine[c][s] for c in shared] for s in range(seeds)])
+        b = np.array([[float(np.mean(theirs[c])) for c in shared]])
+        diff = paired_difference(a, b)
+        case_a, case_b = a.mean(axis=0), b[0]
+        only_mine, only_theirs = int((case_a > case_b).sum()), int((case_a < case_b).sum())
+        verdict = "win" if diff.low > 0 else "loss" if diff.high < 0 else "tie"
+        rows.append(
+            {
+                "policy": policy, "reference": reference, "task": task, "family": family, "noise": noise,
+                "cases": len(shared), "difference": diff.mean, "low": diff.low, "high": diff.high,
+                "only_policy": only_mine, "only_reference": only_theirs,
+                "mcnemar_p": mcnemar_p(only_mine, only_theirs), "verdict": verdict,
+            }
+        )  # fmt: skip
+    return rows
+
+
+def paired_table(rows: Sequence[dict[str, Any]], task: str) -> str:
+    """Markdown: each policy's paired difference to the reference (rows) per family x noise (columns):
+    ``+12 [+4, +20] win``, in success percentage points."""
+    mine = [r for r in rows if r["task"] == task]
+    columns = sorted({(r["family"], r["noise"]) for r in mine}, key=lambda c: (FAMILY_ORDER.get(c[0], 99), c[1]))
+    cells = {(r["policy"], r["family"], r["noise"]): r for r in mine}
+
+    def cell(r: dict[str, Any] | None) -> str:
+        if r is None:
+            return "-"
+        text = f"{100 * r['difference']:+.0f} [{100 * r['low']:+.0f}, {100 * r['high']:+.0f}]"
+        return text + (f" **{r['verdict']}**" if r["verdict"] != "tie" else "")
+
+    lines = [
+        "| policy | " + " | ".join(f"{family}, noise {noise:g}" for family, noise in columns) + " |",
+        "|---|" + "---|" * len(columns),
+    ]
+    for policy in dict.fromkeys(r["policy"] for r in mine):
+        lines.append(f"| {policy} | " + " | ".join(cell(cells.get((policy, f, n))) for f, n in columns) + " |")
+    return "\n".join(lines)
+
+
 def _cell(row: dict[str, Any] | None) -> str:
     if row is None:
         return "-"
@@ -244,9 +306,6 @@ def task_table(rows: Sequence[dict[str, Any]], task: str) -> str:
     for policy in dict.fromkeys(r["policy"] for r in mine):
         lines.append(f"| {policy} | " + " | ".join(_cell(cells.get((policy, f, n))) for f, n in columns) + " |")
     return "\n".join(lines)
-
-
-FAMILY_ORDER = {"paper": 0, "paper-random": 1, "random": 2, "large": 3}
 
 
 def episode_record(episode: Episode) -> dict[str, Any]:

@@ -15,10 +15,7 @@ from matplotlib.lines import Line2D
 
 from actuator_env.params import TASKS
 from actuator_env.render.matplotlib_view import draw_scenario
-from training.suite import FAMILIES
-
-FAMILY_ORDER = {family: k for k, family in enumerate(FAMILIES)}
-
+from training.suite import FAMILY_ORDER
 
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
 OUTCOME_STYLE = {True: "-", False: ":"}  # success solid, failure dotted

@@ -10,8 +10,8 @@ import numpy as np
 
 from actuator_env.params import TASKS
 from training.atomic import atomic_write_text
-from training.evaluation import FAMILY_ORDER, Episode, task_table
-from training.suite import HOLD_GOAL_RATE, Case
+from training.evaluation import Episode, paired_table, task_table
+from training.suite import FAMILY_ORDER, HOLD_GOAL_RATE, Case
 
 
 def _suite_table(suite: Sequence[Case], episodes: Sequence[Episode]) -> str:
@@ -71,6 +71,7 @@ def write_report(
     episodes: Sequence[Episode],
     figures: Mapping[str, Path],
     skipped: Sequence[str],
+    paired: Sequence[dict[str, Any]] = (),
 ) -> None:
     """Write the markdown report (figures are referenced relative to ``path``'s folder)."""
     tasks = [task for task in TASKS if any(r["task"] == task for r in rows)]
@@ -96,6 +97,19 @@ def write_report(
     ]
     for task in tasks:
         parts += [f"## Success: {task}", "", task_table(rows, task), ""]
+    if paired:
+        parts += [
+            "## Paired differences to pcs",
+            "",
+            "Every policy runs the same cases as `pcs`, so the right comparison is per case: each cell is the "
+            "policy's mean success minus pcs's, in percentage points, with the 95% interval of a paired "
+            "bootstrap over the cases (seeds averaged per case first). **win** / **loss** only where the "
+            "interval excludes 0; every other cell is a tie at this suite size. `paired.json` also holds the "
+            "discordant case counts and McNemar's exact p.",
+            "",
+        ]
+        for task in tasks:
+            parts += [f"### {task}", "", paired_table(paired, task), ""]
     parts += ["## Success against noise", "", f"![success against noise]({figures['success'].name})", ""]
     for task in tasks:
         key = f"trajectories_{task}"

@@ -10,6 +10,10 @@ each of its S training seeds (a scripted policy is one seed) on each of the C su
   trained; for one seed it is a point.
 - :func:`case_interval`: the same mean with the cases resampled (paired across seeds): how much the
   result depends on which cases the suite drew.
+- :func:`paired_difference`: the difference of two policies' mean success on the same cases, with
+  the cases resampled together (a paired bootstrap): every policy runs the same cases, so the case
+  draw's variation, which dominates each policy's own interval, cancels in the difference. This is
+  what a ranking reads; :func:`mcnemar_p` is the exact test on the discordant cases beside it.
 
 rliable itself (1.2) installs but does not import beside the pandas that SB3's tooling brings
 (its ``arch`` dependency fails), hence this plain version; tests check it on data whose bootstrap
@@ -22,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.stats import binom
 
 BOOTSTRAP_REPS = 2000
 CONFIDENCE = 0.95
@@ -75,3 +80,28 @@ def case_interval(
 def per_seed_rates(scores: ArrayLike) -> list[float]:
     """Each seed's success rate over the cases."""
     return [float(row.mean()) for row in _scores(scores)]
+
+
+def paired_difference(
+    scores: ArrayLike, reference: ArrayLike, reps: int = BOOTSTRAP_REPS, confidence: float = CONFIDENCE, seed: int = 0
+) -> Interval:
+    """Mean of ``scores (S, C)`` minus mean of ``reference (R, C)`` on the same C cases, with the cases
+    resampled with replacement for both at once (each case's success averaged over its seeds first)."""
+    mine, theirs = _scores(scores), _scores(reference)
+    if mine.shape[1] != theirs.shape[1]:
+        raise ValueError(f"paired scores need the same cases, got {mine.shape[1]} and {theirs.shape[1]}")
+    per_case = mine.mean(axis=0) - theirs.mean(axis=0)  # (C,)
+    rng = np.random.default_rng(seed)
+    picks = rng.integers(0, per_case.size, size=(reps, per_case.size))
+    return _percentiles(per_case[picks].mean(axis=1), float(per_case.mean()), confidence)
+
+
+def mcnemar_p(only_first: int, only_second: int) -> float:
+    """Two-sided exact McNemar p-value: ``only_first`` cases one policy solved and the other did not,
+    ``only_second`` the reverse; under the null each discordant case goes either way with 1/2."""
+    if only_first < 0 or only_second < 0:
+        raise ValueError(f"counts must be >= 0, got {only_first} and {only_second}")
+    discordant = only_first + only_second
+    if discordant == 0:
+        return 1.0
+    return float(min(1.0, 2.0 * binom.cdf(min(only_first, only_second), discordant, 0.5)))

@@ -1,5 +1,8 @@
 """The benchmark suite: scenario families x tasks, held out from training, each case described.
 
+Two splits of the same families: ``dev`` (tuning, ablations, the tests) and ``test`` (what the
+comparison reports). No tuning decision may quote a ``test`` figure.
+
 Families:
 
 - ``paper``: the paper preset (Fig. 6) with its fixed start and goal; the cases differ in their
@@ -20,6 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -36,12 +40,17 @@ from actuator_env.scenarios.generators import (
 from actuator_env.scenarios.scenario import Scenario
 
 FAMILIES = ("paper", "paper-random", "random", "large", "random-12")
+FAMILY_ORDER = {family: k for k, family in enumerate(FAMILIES)}  # the families' order in every table and figure
 # Goals of the hold suite are minima with at least this rate [1/time]: at the default diffusion
 # (0.01 units^2/time) the noise-free restoring flow then keeps the element's stationary spread
 # sqrt(D / (2 rate)) at 0.5 units, within the 1-unit tolerance.
 HOLD_GOAL_RATE = 0.02
-# Seeds far from those training draws from, one block per family and task.
-SUITE_SEED = 2_000_000
+# Two disjoint streams of cases, far from the seeds training (small integers) and imitation's
+# validation (3,000,000+) draw from, one block per family and task in each: ``dev`` for tuning and
+# ablations (every seed PCS was ever tuned on is here), ``test`` for reporting, looked at by no tuning.
+SPLITS = ("dev", "test")
+SplitName = Literal["dev", "test"]
+SPLIT_SEEDS: dict[str, int] = {"dev": 2_000_000, "test": 4_000_000}
 FAMILY_STRIDE = 100_000
 TASK_STRIDE = 10_000
 LARGE_ACTUATORS = 20
@@ -61,6 +70,7 @@ class Case:
         scenario: The layout, start and goal.
         seed: The episode's reset seed.
         goal_rate: The goal's holdability rate [1/time] over all actuators (0: not holdable).
+        split: ``"dev"`` or ``"test"``.
     """
 
     family: str
@@ -69,6 +79,7 @@ class Case:
     scenario: Scenario
     seed: int
     goal_rate: float
+    split: str = "dev"
 
     @property
     def holdable(self) -> bool:
@@ -101,9 +112,15 @@ def family_generator(family: str, task: TaskKind) -> ScenarioGenerator:
 
 
 def build_suite(
-    cases_per_family: int, tasks: Sequence[TaskKind] = TASKS, families: Sequence[str] = FAMILIES
+    cases_per_family: int,
+    tasks: Sequence[TaskKind] = TASKS,
+    families: Sequence[str] = FAMILIES,
+    split: SplitName = "dev",
 ) -> list[Case]:
-    """``cases_per_family`` cases for every family and task, reproducible from :data:`SUITE_SEED`."""
+    """``cases_per_family`` cases for every family and task of ``split``, reproducible from
+    :data:`SPLIT_SEEDS` (``"dev"`` by default: tuning never looks at ``"test"``)."""
+    if split not in SPLIT_SEEDS:
+        raise ValueError(f"split must be one of {list(SPLITS)}, got {split!r}")
     cases = []
     for family in families:
         for task in tasks:
@@ -111,8 +128,8 @@ def build_suite(
             for i in range(cases_per_family):
                 # Seeds by the family's and task's place in FAMILIES and TASKS: a subset of the suite
                 # holds the same cases as the whole.
-                seed = SUITE_SEED + FAMILIES.index(family) * FAMILY_STRIDE + TASKS.index(task) * TASK_STRIDE + i
+                seed = SPLIT_SEEDS[split] + FAMILIES.index(family) * FAMILY_STRIDE + TASKS.index(task) * TASK_STRIDE + i
                 scenario = generator(np.random.default_rng(seed))
                 rate = holdability(scenario.goal, scenario.actuators, PAPER_STRENGTH).rate
-                cases.append(Case(family, task, i, scenario, seed, max(rate, 0.0)))
+                cases.append(Case(family, task, i, scenario, seed, max(rate, 0.0), split))
     return cases
