@@ -136,18 +136,22 @@ class EnvParams:
 
 
 def resolve_noise(noise: object) -> NoiseParams:
-    """Noise parameters from a level (a multiple of the default), ``NoiseParams``, a mapping or None.
+    """Noise parameters from a level (a multiple of the default), ``"paper"`` (the paper's heading cone
+    alone, :meth:`NoiseParams.paper`), ``NoiseParams``, a mapping or None.
 
     Raises:
         ConfigError: a negative or non-finite level, an unknown key, or a wrong type.
     """
     if noise is None:
         return NoiseParams()
+    if noise == "paper":
+        return NoiseParams.paper()
     if isinstance(noise, NoiseParams | Mapping):
         return build_params(NoiseParams, noise, "noise")
     if isinstance(noise, bool) or not isinstance(noise, int | float):
         raise ConfigError(
-            f"noise must be a level (float), a NoiseParams, a mapping or None, got {type(noise).__name__} {noise!r}"
+            f"noise must be a level (float), 'paper', a NoiseParams, a mapping or None, "
+            f"got {type(noise).__name__} {noise!r}"
         )
     return NoiseParams().scaled(float(noise))
 

@@ -39,7 +39,8 @@ from actuator_env.physics.holdability import holdability_map
 from actuator_env.render.matplotlib_view import draw_scenario
 from baselines.amplitudes import cage_amplitudes, minimum_margin
 from baselines.capture import CaptureMap
-from baselines.pcs import PCSController, PCSPolicy
+from baselines.pcs import PCSController, PCSPolicy, PCSSettings
+from baselines.pcs.settings import PUSH_KINDS
 from baselines.triangulation import Triangulation, incenters
 
 FloatArray = NDArray[np.float64]
@@ -51,8 +52,14 @@ GOAL_COLOURS = ("tab:red", "tab:blue", "tab:orange", "tab:purple")
 HOLD_MAP_SPACING = 1.5  # [units]
 FIGURE_STEPS = 2_000  # budget of the noise-free run drawn
 STEP_LETTERS = {
-    "push": "P", "cage": "C", "squeeze": "S", "convey": "V", "final": "F", "flyby": "Y", "correct": "R", "hold": "H",
+    "push": "P", "cage": "C", "squeeze": "S", "final": "F", "search_push": "P*", "pair_push": "P2",
+    "lp_final": "F*", "stand_in": "F~", "convey": "V", "flyby": "Y", "correct": "R", "hold": "H",
 }  # fmt: skip
+STEP_COLOURS = (
+    {"cage": "tab:orange", "squeeze": "tab:green"}
+    | dict.fromkeys(PUSH_KINDS, "tab:red")
+    | dict.fromkeys(("final", "lp_final", "stand_in"), "tab:purple")
+)
 
 
 def _outline(ax: Any, corners: FloatArray, **style: Any) -> None:
@@ -94,10 +101,11 @@ def regions_figure(path: Path, strength: float) -> None:
 
 
 def paper_figure(path: Path, dynamics: DynamicsParams) -> None:
-    """The paper preset: triangulation, blocked triangles, capture regions and the PCS run."""
+    """The paper preset: triangulation, blocked triangles, capture regions and the run of the paper's
+    method (``PCSSettings.paper()``: no extension)."""
     scenario = paper_scenario()
     tri = Triangulation.of(scenario)
-    controller = PCSController(scenario, dynamics)
+    controller = PCSController(scenario, dynamics, PCSSettings.paper())
     fig, ax = plt.subplots(figsize=(7, 7))
     for t in range(tri.num_triangles):
         style = {"color": "0.55", "lw": 0.8} if not tri.blocked[t] else {"color": "tab:red", "lw": 0.8, "ls": "--"}
@@ -106,12 +114,12 @@ def paper_figure(path: Path, dynamics: DynamicsParams) -> None:
         _region(ax, controller.capture_map(t), "tab:cyan", 0.25)
         ax.plot(*tri.incenters[t], "+", color="tab:blue", ms=9)
     env = ActuatorNetEnv(scenario=scenario, noise=0.0, dynamics=dynamics)
-    policy = PCSPolicy()
+    policy = PCSPolicy(settings=PCSSettings.paper())
     record = rollout(env, policy, seed=0, max_steps=FIGURE_STEPS)
     labels: list[tuple[str, FloatArray]] = []
     previous = ""
     for (kind, _, _, _), x, nxt in zip(policy.traces[0], record.positions[:-1], record.positions[1:], strict=True):
-        colour = {"push": "tab:red", "cage": "tab:orange", "squeeze": "tab:green", "final": "tab:purple"}.get(kind, "k")
+        colour = STEP_COLOURS.get(kind, "k")
         ax.plot([x[0], nxt[0]], [x[1], nxt[1]], "-", color=colour, lw=2)
         if kind != previous:
             labels.append((STEP_LETTERS[kind], x.copy()))

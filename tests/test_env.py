@@ -385,3 +385,24 @@ def test_human_rendering_starts_only_the_display_and_prints_nothing(tmp_path: Pa
     assert done.returncode == 0, done.stderr[-2000:]
     assert "ALSA" not in done.stderr  # pygame.init() would have opened the audio device
     assert done.stdout == ""  # not even pygame's greeting
+
+
+def test_the_papers_noise_model_is_the_heading_cone_alone() -> None:
+    """Under the paper's model an element in a field-free spot stays put (a rotated zero velocity is
+    zero); this project's diffusion moves it."""
+    from actuator_env.physics.dynamics import NoiseParams
+
+    assert NoiseParams.paper() == NoiseParams(heading_std=0.15, diffusion=0.0)
+    assert NoiseParams.paper(2.0) == NoiseParams(heading_std=0.3, diffusion=0.0)
+    moved = {}
+    for noise in ("paper", 1.0):
+        env = gym.make("ActuatorNet-v0", noise=noise)
+        env.reset(seed=3)
+        start = env.unwrapped.position.copy()  # type: ignore[attr-defined]
+        for _ in range(5):
+            env.step(-np.ones(env.action_space.shape, dtype=np.float32))  # all off: no field at all
+        moved[noise] = float(np.linalg.norm(env.unwrapped.position - start))  # type: ignore[attr-defined]
+    assert moved["paper"] == 0.0
+    assert moved[1.0] > 0.1  # 5 steps of per-axis variance 0.05: ~0.5 units
+    with pytest.raises(ConfigError, match="noise must be a level"):
+        gym.make("ActuatorNet-v0", noise="cone")

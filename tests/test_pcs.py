@@ -15,7 +15,7 @@ from actuator_env.physics.field import gradient, hessian
 from actuator_env.physics.geometry import cross2, triangle_intersects_polygon
 from baselines.amplitudes import cage_amplitudes, feasible_region, general_squeeze, minimum_margin, minimum_matrix
 from baselines.capture import CAPTURED, ESCAPED, CaptureMap, descend
-from baselines.pcs import FEEDBACK_LEVELS, PCSController, PCSPolicy, execute, plan
+from baselines.pcs import FEEDBACK_LEVELS, PCSController, PCSPolicy, PCSSettings, execute, plan
 from baselines.triangulation import PathCost, Triangulation, barycentric, incenters
 
 K = 13_500.0
@@ -223,8 +223,8 @@ def test_paper_plan_reaches_the_goal_open_loop_at_noise_zero() -> None:
     assert result.reached
     assert result.num_cycles >= 4  # around the obstacle through five triangles
     kinds = [step.kind for step in result.steps]
-    assert kinds[-1] == "final"
-    assert {"push", "cage", "squeeze", "final"} <= set(kinds)
+    assert kinds[-1] == "lp_final"  # the stiffest squeeze over all actuators beats the closed form here
+    assert {"push", "cage", "squeeze"} <= set(kinds)
     for step in result.steps:
         assert step.amplitudes.min() >= 0
         assert step.amplitudes.max() <= 1
@@ -318,12 +318,12 @@ def test_hold_feedback_keeps_the_paper_preset_where_the_static_squeeze_loses_it(
     from training.suite import build_suite
 
     cases = build_suite(10, tasks=["hold"], families=["paper"])
-    static = run_cases("pcs", lambda env: PCSPolicy(feedback=False), cases, 1.0)
+    static = run_cases("pcs", lambda env: PCSPolicy(settings=PCSSettings(hold_feedback=False)), cases, 1.0)
     feedback = run_cases("pcs", lambda env: PCSPolicy(), cases, 1.0)
     assert sum(e.success for e in static) == 5
     assert all(e.success for e in feedback)
     quiet = run_cases("pcs", lambda env: PCSPolicy(), cases[:1], 0.0)[0]
-    quiet_static = run_cases("pcs", lambda env: PCSPolicy(feedback=False), cases[:1], 0.0)[0]
+    quiet_static = run_cases("pcs", lambda env: PCSPolicy(settings=PCSSettings(hold_feedback=False)), cases[:1], 0.0)[0]
     assert quiet.success
     assert quiet_static.success
     assert (quiet.steps, quiet_static.steps) == (183, 190)
@@ -340,8 +340,8 @@ def test_hold_feedback_steps_change_one_actuator_of_the_squeeze() -> None:
             break
     assert info["is_success"]
     kinds = [kind for kind, _, _, _ in policy.traces[0]]
-    first = min(kinds.index(k) for k in ("final", "correct") if k in kinds)
-    assert set(kinds[first:]) <= {"final", "correct"}  # with feedback the final phase never re-plans
+    first = min(kinds.index(k) for k in ("final", "lp_final", "correct") if k in kinds)
+    assert set(kinds[first:]) <= {"final", "lp_final", "correct"}  # with feedback the final phase never re-plans
     controller = policy.controllers[0]
     assert controller is not None
     squeeze = controller.chain[-1].amplitudes
@@ -365,8 +365,8 @@ def test_a_start_in_a_blocked_triangle_leaves_it_by_a_searched_push() -> None:
     assert tri.blocked[tri.find(scenario.start[None])[0]]  # the paper's method refuses this start
     result = plan(scenario)
     assert result.reached  # the noise-free run touched the goal without a collision
-    assert result.steps[0].kind in ("push", "convey")
-    assert result.steps[-1].kind == "final"
+    assert result.steps[0].kind in ("search_push", "pair_push", "convey")  # a searched move, labelled so
+    assert result.steps[-1].kind in ("final", "lp_final")
 
 
 def test_a_goal_in_a_blocked_triangle_is_squeezed_to_from_a_free_neighbour() -> None:
@@ -379,7 +379,7 @@ def test_a_goal_in_a_blocked_triangle_is_squeezed_to_from_a_free_neighbour() -> 
     assert not controller.triangulation.blocked[controller.approach]
     result = plan(scenario)
     assert result.reached
-    assert result.steps[-1].kind == "final"
+    assert result.steps[-1].kind == "lp_final"  # a goal in a blocked triangle: no closed form of its own
     np.testing.assert_array_equal(result.steps[-1].target, scenario.goal)
 
 
@@ -417,7 +417,7 @@ def test_a_chain_of_squeezes_conveys_to_a_goal_no_incenter_reaches_directly() ->
         np.testing.assert_allclose(eig[0], waypoint.rate, rtol=1e-9)
     kinds = [kind for kind, _, _, _ in policy.traces[0]]
     first_convey = kinds.index("convey")
-    assert "final" in kinds[first_convey:]
+    assert "lp_final" in kinds[first_convey:]
     assert "push" not in kinds[first_convey:]
 
 
@@ -490,7 +490,7 @@ def test_a_holdable_point_within_the_tolerance_stands_in_for_an_unholdable_reach
     assert holdability(stand_in, scenario.actuators, K).holdable
     result = plan(scenario)
     assert result.reached
-    assert result.steps[-1].kind == "final"
+    assert result.steps[-1].kind == "stand_in"
 
 
 def test_a_recovery_passes_nearer_an_actuator_only_when_nothing_else_leaves(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -512,3 +512,95 @@ def test_a_recovery_passes_nearer_an_actuator_only_when_nothing_else_leaves(monk
     assert run() == "success"
     monkeypatch.setattr(replanning, "TIGHT_CLEARANCE", ACTUATOR_CLEARANCE)
     assert run() == "stopped"
+
+
+def _closed_form(corners: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """The paper's Eq. 6 null space in closed form (DESIGN fact 1): a_i ~ lambda_i d_i^4, max 1."""
+    lam = barycentric(corners, goal[None])[0]
+    a = lam * np.linalg.norm(corners - goal, axis=1) ** 4
+    return np.asarray(a / a.max())
+
+
+def _pushed_by(step: Any) -> int:
+    nonzero = np.flatnonzero(step.amplitudes)
+    assert nonzero.size == 1, f"{step.kind} with actuators {nonzero.tolist()}"
+    return int(nonzero[0])
+
+
+def test_the_papers_method_alone_runs_the_paper_preset_as_the_paper_does() -> None:
+    """PCSSettings.paper(): four PCS cycles and a final squeeze (paper Sec. V), every push a single
+    actuator at the vertex opposite the edge it crosses, every cage, squeeze and the final squeeze
+    three actuators of their triangle, the final one the closed form of the goal's triangle."""
+    scenario = paper_scenario()
+    tri = Triangulation.of(scenario)
+    result = plan(scenario, settings=PCSSettings.paper())
+    assert result.reached, result.reason
+    assert {s.kind for s in result.steps} <= {"push", "cage", "squeeze", "final"}
+    assert result.num_cycles == 4
+    here = int(tri.find(scenario.start[None])[0])
+    for step in result.steps:
+        if step.kind == "push":  # the step's triangle is the one pushed into
+            assert _pushed_by(step) == tri.opposite_vertex(here, step.triangle)
+            here = step.triangle
+        else:
+            assert step.triangle == here
+            assert set(np.flatnonzero(step.amplitudes)) <= set(tri.simplices[here].tolist())
+    final = result.steps[-1]
+    goal_t = int(tri.find(scenario.goal[None])[0])
+    assert final.kind == "final"
+    assert final.triangle == goal_t
+    expected = np.zeros(scenario.num_actuators)
+    expected[tri.simplices[goal_t]] = _closed_form(tri.corners[goal_t], scenario.goal)
+    np.testing.assert_allclose(final.amplitudes, expected, rtol=1e-9, atol=1e-12)
+
+
+def test_every_step_is_labelled_by_the_rule_that_made_it() -> None:
+    """With the extensions on: a "push" is one actuator at the opposite vertex, a "search_push" one
+    actuator, a "pair_push" two; a "final" is the closed form of its triangle and an "lp_final" holds
+    the goal with more than three actuators or other amplitudes (the paper preset's stiffest squeeze)."""
+    from training.suite import build_suite
+
+    cases = [paper_scenario()] + [c.scenario for c in build_suite(6, tasks=["reach"], families=["random"])]
+    seen: set[str] = set()
+    for scenario in cases:
+        tri = Triangulation.of(scenario)
+        result = plan(scenario)
+        if not result:
+            continue
+        here = int(tri.find(scenario.start[None])[0])
+        for step in result.steps:
+            seen.add(step.kind)
+            if step.kind == "push":
+                assert _pushed_by(step) == tri.opposite_vertex(here, step.triangle)
+            elif step.kind == "search_push":
+                _pushed_by(step)
+            elif step.kind == "pair_push":
+                assert np.count_nonzero(step.amplitudes) == 2
+            elif step.kind == "final":
+                expected = np.zeros(scenario.num_actuators)
+                expected[tri.simplices[step.triangle]] = _closed_form(tri.corners[step.triangle], scenario.goal)
+                np.testing.assert_allclose(step.amplitudes, expected, rtol=1e-9, atol=1e-12)
+            elif step.kind == "lp_final":
+                goal_t = int(tri.find(scenario.goal[None])[0])
+                paper = np.zeros(scenario.num_actuators)
+                if not tri.blocked[goal_t]:
+                    paper[tri.simplices[goal_t]] = _closed_form(tri.corners[goal_t], scenario.goal)
+                assert not np.allclose(step.amplitudes, paper)
+            if step.kind in ("push", "search_push", "pair_push"):
+                here = step.triangle
+    assert {"push", "pair_push", "lp_final"} <= seen  # the paper preset's plan has each (its first push is a pair)
+
+
+def test_pcs_settings_switch_extensions_by_name() -> None:
+    from baselines.pcs.settings import EXTENSIONS
+
+    paper = PCSSettings.paper()
+    assert not any(getattr(paper, name) for name in EXTENSIONS)
+    assert all(getattr(PCSSettings(), name) for name in EXTENSIONS)
+    without = PCSSettings().without("flyby")
+    assert not without.flyby
+    assert all(getattr(without, name) for name in EXTENSIONS if name != "flyby")
+    with pytest.raises(ValueError, match="unknown PCS extension 'teleport'"):
+        PCSSettings().without("teleport")
+    with pytest.raises(ValueError, match=r"PCSSettings\.flyby must be True or False, got 1"):
+        PCSSettings(flyby=1)  # type: ignore[arg-type]

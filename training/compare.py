@@ -39,7 +39,7 @@ from actuator_env.params import TASKS
 from training.atomic import atomic_write_text
 from training.evaluation import Episode, episode_record, paired_rows, run_cases, summarize, task_table
 from training.plots import layouts_grid, success_grid, trajectory_grid
-from training.policies import SCRIPTED, AgentEntry, load_manifest, make_policy
+from training.policies import ABLATIONS, SCRIPTED, AgentEntry, load_manifest, make_policy
 from training.report import write_report
 from training.suite import FAMILIES, SPLITS, Case, build_suite
 
@@ -89,7 +89,8 @@ def _fits(agent: AgentEntry, cases: tuple[Case, ...]) -> bool:
 def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     """Run the comparison; returns the summary rows."""
     agents_all = load_manifest()
-    known = list(SCRIPTED) + list(dict.fromkeys(a.name for a in agents_all))
+    default = list(SCRIPTED) + list(dict.fromkeys(a.name for a in agents_all))
+    known = default + list(ABLATIONS)
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--split", choices=SPLITS, default="test",
                         help="suite split: test (reporting, the default) or dev (tuning)")  # fmt: skip
@@ -98,8 +99,8 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     parser.add_argument("--noise", type=float, nargs="+", default=[0.0, 1.0, 2.0], help="noise levels")
     parser.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS), help="tasks")
     parser.add_argument("--families", nargs="+", choices=FAMILIES, default=list(FAMILIES), help="scenario families")
-    parser.add_argument("--policies", nargs="+", choices=known, default=known, metavar="POLICY",
-                        help=f"policies to compare, of {known}")  # fmt: skip
+    parser.add_argument("--policies", nargs="+", choices=known, default=default, metavar="POLICY",
+                        help=f"policies to compare (default: {default}; ablations: {list(ABLATIONS)})")  # fmt: skip
     parser.add_argument("--agents", type=Path, default=None, help="folder with manifest.json (default: agents/)")
     parser.add_argument("--out", type=Path, default=Path("results"), help="output folder")
     parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), help="worker processes")

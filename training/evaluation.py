@@ -130,7 +130,7 @@ def run_episode(
     env = gym.make(
         "ActuatorNet-v0",
         scenario=case.scenario,
-        noise=noise,
+        noise=case.noise(noise),
         task=case.task,
         max_episode_steps=EPISODE_LIMITS[case.task],
         observation=observation,
@@ -158,7 +158,7 @@ def run_cases(
             len(cases),
             max_episode_steps=EPISODE_LIMITS[task],
             scenario=cases[0].scenario,
-            noise=noise,
+            noise=cases[0].noise(noise),  # the family's noise model at this level
             task=task,
             max_obstacles=max(len(c.scenario.obstacles) for c in cases),
             observation=observation,

@@ -1,12 +1,17 @@
 """Every policy the harness compares, by name, on the policy boundary (``act(observation, view)``).
 
-Scripted: ``pcs``, ``greedy``, ``greedy-levels``, ``random``, ``all-off``. Learned: the agents listed in
-``agents/manifest.json``, named ``<algo>`` with one variant per training seed.
+Scripted (:data:`SCRIPTED_POLICIES`, name -> factory): ``pcs`` (the paper's method with this
+project's extensions), ``pcs-paper`` (the paper's method alone), ``greedy``, ``greedy-levels``,
+``random``, ``all-off``; for ablations, ``pcs-without-<extension>`` (:data:`ABLATIONS`, not run by
+default). Learned: the agents listed in ``agents/manifest.json``, named ``<algo>`` with one variant
+per training seed.
 """
 
 from __future__ import annotations
 
+import functools
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -18,9 +23,23 @@ from numpy.typing import NDArray
 from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.observation import ObservationKind
 from baselines.heuristics import FINE_LEVELS, AllOffPolicy, GreedyPusher, RandomPolicy
-from baselines.pcs import PCSPolicy
+from baselines.pcs import PCSPolicy, PCSSettings
+from baselines.pcs.settings import EXTENSIONS
 
-SCRIPTED = ("pcs", "greedy", "greedy-levels", "random", "all-off")
+SCRIPTED_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {
+    "pcs": PCSPolicy,
+    "pcs-paper": lambda: PCSPolicy(settings=PCSSettings.paper()),
+    "greedy": GreedyPusher,
+    "greedy-levels": lambda: GreedyPusher(levels=FINE_LEVELS),
+    "random": lambda: RandomPolicy(seed=0),
+    "all-off": AllOffPolicy,
+}
+# pcs with one extension switched off: the ablation table's rows (python -m training.compare --split dev ...).
+ABLATIONS: dict[str, Callable[[], ScriptedPolicy]] = {
+    f"pcs-without-{name}": functools.partial(lambda n: PCSPolicy(settings=PCSSettings().without(n)), name)
+    for name in EXTENSIONS
+}
+SCRIPTED = tuple(SCRIPTED_POLICIES)  # run by default
 AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
 
 
@@ -85,21 +104,15 @@ def make_policy(name: str, env: gym.Env, agent: AgentEntry | None = None) -> Any
         from training.model_files import load_agent  # SB3 and torch are only imported for learned agents
 
         return ModelPolicy(load_agent(agent.algo, agent.file, env))
-    if name not in SCRIPTED:
-        raise ValueError(f"unknown policy {name!r}; known: {list(SCRIPTED)} and the agents in the manifest")
+    if name not in SCRIPTED_POLICIES and name not in ABLATIONS:
+        known = list(SCRIPTED_POLICIES) + list(ABLATIONS)
+        raise ValueError(f"unknown policy {name!r}; known: {known} and the agents in the manifest")
     return scripted_policy(name)
 
 
 def scripted_policy(name: str) -> ScriptedPolicy:
-    """A fresh scripted policy ``name`` (one of :data:`SCRIPTED`)."""
-    if name == "pcs":
-        return PCSPolicy()
-    if name == "greedy":
-        return GreedyPusher()
-    if name == "greedy-levels":
-        return GreedyPusher(levels=FINE_LEVELS)
-    if name == "random":
-        return RandomPolicy(seed=0)
-    if name == "all-off":
-        return AllOffPolicy()
-    raise ValueError(f"unknown scripted policy {name!r}; known: {list(SCRIPTED)}")
+    """A fresh scripted policy ``name`` (of :data:`SCRIPTED_POLICIES` or :data:`ABLATIONS`)."""
+    factory = SCRIPTED_POLICIES.get(name) or ABLATIONS.get(name)
+    if factory is None:
+        raise ValueError(f"unknown scripted policy {name!r}; known: {list(SCRIPTED_POLICIES) + list(ABLATIONS)}")
+    return factory()

@@ -13,6 +13,9 @@ Families:
   there only if their policy does not depend on the count: the set policies).
 - ``large``: random 20-actuator layouts with three obstacles (learned agents sized for 8 actuators
   do not run there).
+- ``paper-cone``: the paper preset under the paper's own noise model, the heading cone alone
+  (:meth:`~actuator_env.physics.dynamics.NoiseParams.paper`; every other family adds this
+  project's diffusion).
 
 For the hold task every goal is holdable with a rate of at least :data:`HOLD_GOAL_RATE` (the paper's
 assumption that x_f is a feasible goal; the paper preset's own goal is kept as it is and its rate
@@ -28,7 +31,7 @@ from typing import Literal
 import numpy as np
 
 from actuator_env.params import TASKS, TaskKind
-from actuator_env.physics.dynamics import PAPER_STRENGTH
+from actuator_env.physics.dynamics import PAPER_STRENGTH, NoiseParams
 from actuator_env.physics.holdability import holdability
 from actuator_env.scenarios.generators import (
     RandomEndpointsGenerator,
@@ -39,7 +42,11 @@ from actuator_env.scenarios.generators import (
 )
 from actuator_env.scenarios.scenario import Scenario
 
-FAMILIES = ("paper", "paper-random", "random", "large", "random-12")
+NoiseModel = Literal["project", "paper"]
+FAMILIES = ("paper", "paper-random", "random", "large", "random-12", "paper-cone")
+# The noise model a family's noise levels scale: this project's (heading cone + diffusion) unless named
+# here; "paper": the paper's heading cone alone (NoiseParams.paper()).
+FAMILY_NOISE: dict[str, NoiseModel] = {"paper-cone": "paper"}
 FAMILY_ORDER = {family: k for k, family in enumerate(FAMILIES)}  # the families' order in every table and figure
 # Goals of the hold suite are minima with at least this rate [1/time]: at the default diffusion
 # (0.01 units^2/time) the noise-free restoring flow then keeps the element's stationary spread
@@ -71,6 +78,7 @@ class Case:
         seed: The episode's reset seed.
         goal_rate: The goal's holdability rate [1/time] over all actuators (0: not holdable).
         split: ``"dev"`` or ``"test"``.
+        noise_model: ``"project"`` (heading cone and diffusion) or ``"paper"`` (the cone alone).
     """
 
     family: str
@@ -80,6 +88,12 @@ class Case:
     seed: int
     goal_rate: float
     split: str = "dev"
+    noise_model: NoiseModel = "project"
+
+    def noise(self, level: float) -> NoiseParams:
+        """The case's noise at ``level``: its family's noise model scaled."""
+        base = NoiseParams.paper() if self.noise_model == "paper" else NoiseParams()
+        return base.scaled(level)
 
     @property
     def holdable(self) -> bool:
@@ -90,7 +104,7 @@ class Case:
 def family_generator(family: str, task: TaskKind) -> ScenarioGenerator:
     """The scenario generator of ``family`` for ``task`` (hold: holdable goals only)."""
     rate = HOLD_GOAL_RATE if task == "hold" else 0.0
-    if family == "paper":
+    if family in ("paper", "paper-cone"):
         return fixed_scenario(paper_scenario())
     if family == "paper-random":
         return RandomEndpointsGenerator(paper_scenario(), min_goal_rate=rate)
@@ -131,5 +145,6 @@ def build_suite(
                 seed = SPLIT_SEEDS[split] + FAMILIES.index(family) * FAMILY_STRIDE + TASKS.index(task) * TASK_STRIDE + i
                 scenario = generator(np.random.default_rng(seed))
                 rate = holdability(scenario.goal, scenario.actuators, PAPER_STRENGTH).rate
-                cases.append(Case(family, task, i, scenario, seed, max(rate, 0.0), split))
+                model = FAMILY_NOISE.get(family, "project")
+                cases.append(Case(family, task, i, scenario, seed, max(rate, 0.0), split, model))
     return cases

@@ -134,7 +134,10 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     - ``scenario``: a :class:`Scenario`, a preset name (``"paper"``, ``"paper-random"``, ``"random"``), a path to a
       scenario JSON file, or a generator ``rng -> Scenario``. Default ``"paper"``.
     - ``noise``: a level (multiple of the default ``NoiseParams()``: 0.15 rad heading noise and
-      0.01 units^2/time diffusion; 0 is deterministic), a :class:`NoiseParams` or a mapping. Default 1.
+      0.01 units^2/time diffusion; 0 is deterministic), ``"paper"``, a :class:`NoiseParams` or a
+      mapping. Default 1. The heading noise is the paper's trajectory-error cone; the diffusion is
+      this project's addition (it moves an element even at a balanced point, which makes holding
+      hard); ``"paper"`` (``NoiseParams.paper()``) is the paper's model alone.
     - ``amplitude_mode``: ``"repulsive"`` (default) or ``"mixed"``.
     - ``dynamics``: :class:`DynamicsParams` or a mapping of its fields (``strength``, ``dt``, ...).
     - ``rewards``: :class:`RewardParams` or a mapping of its fields.

@@ -93,7 +93,13 @@ class DynamicsParams:
 
 @dataclass(frozen=True)
 class NoiseParams:
-    """Deviation from steepest descent (the paper's trajectory-uncertainty cone).
+    """Deviation from steepest descent.
+
+    The paper models trajectory error as a *cone*: the element's heading deviates from steepest
+    descent, so its uncertainty grows with the distance travelled (``heading_std``). The additive
+    *diffusion* is this project's addition, not the paper's: it moves an element even where the field
+    is flat or balanced, which is what makes holding a weak minimum hard. :meth:`paper` is the
+    paper's model alone (the comparison's ``paper-cone`` family runs the paper preset under it).
 
     Both noises take one value per environment step, held for that step; the environments draw them
     from their ``np_random`` in blocks (:class:`actuator_env.transition.NoiseBuffer`), a new block at
@@ -110,6 +116,11 @@ class NoiseParams:
 
     def __post_init__(self) -> None:
         check_fields(self, "noise", nonneg=("heading_std", "diffusion"))
+
+    @classmethod
+    def paper(cls, level: float = 1.0) -> NoiseParams:
+        """The paper's noise model at ``level``: the heading cone alone (no diffusion)."""
+        return cls(diffusion=0.0).scaled(level)
 
     @property
     def is_deterministic(self) -> bool:

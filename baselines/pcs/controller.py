@@ -200,7 +200,7 @@ class PCSController:
             if phase.steps > 0 and space.find(x) not in phase.corridor:
                 self._phase = recover(space, self.look, x, phase.path)  # noise took it off the path
                 return None
-            return "push", triangle, phase.amplitudes
+            return phase.label, triangle, phase.amplitudes
         return self._cage(phase, x, depth)
 
     def _cage(self, phase: Phase, x: FloatArray, depth: float) -> tuple[StepKind, int, FloatArray] | None:
@@ -216,7 +216,8 @@ class PCSController:
                 self._phase = next_push(self.space, self.look, x, phase.path, phase.index)
             elif self.chain:
                 # With hold feedback the final phase is where the episode should end: no re-plan.
-                replans = self.feedback_radius is None or self.flyby is not None
+                # Without the noise-free check there is no time to exceed: the paper holds its squeeze.
+                replans = (self.feedback_radius is None or self.flyby is not None) and self.settings.checked_final
                 assert self._ending is not None
                 limit = max(self.settings.max_phase_steps, 2 * self._ending.steps)
                 self._phase = Phase(
@@ -247,7 +248,7 @@ class PCSController:
         radius = self.feedback_radius
         if radius is not None and float(np.linalg.norm(x - self.scenario.goal)) > radius:
             return "correct", phase.triangle, self._correction(x, waypoint.amplitudes)
-        return "final", phase.triangle, waypoint.amplitudes
+        return waypoint.kind, phase.triangle, waypoint.amplitudes
 
     def _flyby_phase(self, phase: Phase) -> Phase:
         ending = self._ending

@@ -87,7 +87,8 @@ class Endgame:
         tri, goal, settings = self.space.triangulation, self.goal, self.space.settings
         triangles = self.approach_triangles(goal_t)
         if not triangles:
-            raise NoPlanError("goal_blocked", "every triangle touches an obstacle: no cage can start a final squeeze")
+            where = "every triangle" if settings.approach_neighbours else "the goal's triangle"
+            raise NoPlanError("goal_blocked", f"{where} touches an obstacle: no cage can start a final squeeze")
         squeezes = self.goal_squeezes(goal_t)
         budget, radius = settings.final_steps, settings.descent.tolerance
         why: str
@@ -106,25 +107,30 @@ class Endgame:
                 f"from the incenters of triangles {triangles} within {radius} units of it in "
                 f"final_steps={budget} steps"
             )
-        if self.flyby_tolerance is None:
+        if self.flyby_tolerance is None or not (settings.stand_in or settings.flyby):
             code: FailureCode = "goal_blocked" if tri.blocked[goal_t] and squeezes else "final_squeeze"
             raise NoPlanError(code, f"infeasible final squeeze: {why}")
-        if not squeezes:
+        if not squeezes and settings.stand_in:
             stand_in = self.stand_in()
             if stand_in is not None:
                 slack = self.flyby_tolerance - float(np.linalg.norm(stand_in.point - goal))
                 found = self.squeeze_approach(triangles, [stand_in], min(radius, slack))
                 if found is not None:
                     return found
+        if not settings.flyby:
+            raise NoPlanError("final_squeeze", f"infeasible final squeeze: {why}; and no stand-in goal arrives")
         return self.flyby(triangles, why)
 
     def approach_triangles(self, goal_t: int) -> list[int]:
         """Obstacle-free triangles the final step may start from: the goal's own first (the paper's),
-        then the others by their incenter's distance to the goal, ``approach_candidates`` in all."""
+        then (extension) the others by their incenter's distance to the goal, ``approach_candidates``
+        in all."""
         tri = self.space.triangulation
+        first = [] if tri.blocked[goal_t] else [goal_t]
+        if not self.space.settings.approach_neighbours:
+            return first
         distances = np.linalg.norm(self.space.incenters - self.goal, axis=1)
         order = [int(t) for t in np.argsort(distances, kind="stable") if not tri.blocked[t] and t != goal_t]
-        first = [] if tri.blocked[goal_t] else [goal_t]
         return (first + order)[: self.space.settings.approach_candidates]
 
     def goal_squeezes(self, goal_t: int) -> list[Waypoint]:
@@ -135,10 +141,11 @@ class Endgame:
         if not tri.blocked[goal_t]:
             paper = squeeze_from_cage(tri.actuators, tri.simplices[goal_t], goal, self.strength)
             if paper is not None:
-                squeezes.append(Waypoint(goal, paper.amplitudes, paper.min_eigenvalue))
-        stiffest = stiffest_squeeze(self.space.scenario, self.strength, goal)
-        if stiffest is not None:
-            squeezes.append(stiffest)
+                squeezes.append(Waypoint(goal, paper.amplitudes, paper.min_eigenvalue, kind="final"))
+        if self.space.settings.lp_squeeze:
+            stiffest = stiffest_squeeze(self.space.scenario, self.strength, goal)
+            if stiffest is not None:
+                squeezes.append(stiffest)
         return squeezes
 
     def squeeze_approach(self, triangles: list[int], squeezes: list[Waypoint], radius: float) -> Approach | None:
@@ -146,13 +153,15 @@ class Endgame:
         of ``triangles``' incenters (in order) ends a step within ``radius`` of the target in the
         budget; else a chain of squeezes conveying it there; ``None`` if neither arrives."""
         by_rate = sorted(squeezes, key=lambda sq: -sq.rate)
+        if not self.space.settings.checked_final:  # the paper's: a feasible minimum is enough
+            return Approach(triangles[0], (by_rate[0],), None, 0)
         chains = [(t, (sq,)) for sq in by_rate for t in range(len(triangles))]
         starts = self.space.incenters[triangles]
         found = self.first_arrival(starts, chains, self.space.settings.final_steps, radius)
         if found is not None:
             t, waypoints, steps = found
             return Approach(triangles[t], waypoints, None, steps)
-        return self.conveyed(triangles, squeezes[0].point, radius)
+        return self.conveyed(triangles, squeezes[0].point, radius) if self.space.settings.conveying else None
 
     def stand_in(self) -> Waypoint | None:
         """Reach task, extension: the stiffest holdable point on rings of ``STAND_IN_RADII`` of the goal
@@ -167,7 +176,7 @@ class Endgame:
                 waypoint = stiffest_squeeze(self.space.scenario, self.strength, point)
                 if waypoint is not None and (best is None or waypoint.rate > best.rate):
                     best = waypoint
-        return best
+        return None if best is None else dataclasses.replace(best, kind="stand_in")
 
     def conveyed(self, triangles: list[int], target: FloatArray, radius: float) -> Approach | None:
         """The first of ``triangles`` (in order) from whose incenter a chain of squeezes
@@ -212,7 +221,7 @@ class Endgame:
             return Approach(rows[best][0], (), rows[best][1], int(arrival[best]), int(arrival[best]))
         actuators = space.scenario.actuators
         distances = np.linalg.norm(actuators - goal, axis=1)
-        for offset in FLYBY_LAUNCH:
+        for offset in FLYBY_LAUNCH if space.settings.conveying else ():
             for a in np.argsort(distances, kind="stable")[:FLYBY_ACTUATORS]:
                 if distances[a] <= offset + space.settings.min_cage_tolerance:
                     continue

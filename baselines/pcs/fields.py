@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from actuator_env.physics.geometry import segments_intersect_polygon
 from actuator_env.scenarios.scenario import Scenario
 from baselines.amplitudes import general_squeeze
+from baselines.pcs.settings import StepKind
 
 FloatArray = NDArray[np.float64]
 CHAIN_SPACING = 3.0  # [units] between the waypoints of a chain of squeezes
@@ -29,11 +30,14 @@ SQUEEZE_CACHE = 1 << 16  # stiffest squeezes kept in memory (a few hundred per l
 @dataclass(frozen=True)
 class Waypoint:
     """A squeeze of a chain: ``amplitudes`` ``(n,)`` hold a minimum at ``point`` ``(2,)`` with ``rate``
-    [1/time] (its smallest Hessian eigenvalue)."""
+    [1/time] (its smallest Hessian eigenvalue); ``kind``: the step kind it is labelled with when it
+    ends a plan (``"final"`` for the paper's closed form, ``"lp_final"`` for the stiffest over all
+    actuators, ``"stand_in"``)."""
 
     point: FloatArray
     amplitudes: FloatArray
     rate: float
+    kind: StepKind = "lp_final"
 
 
 @functools.lru_cache(maxsize=SQUEEZE_CACHE)

@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from baselines.pcs.fields import CHAIN_HANDOVER, Waypoint
+from baselines.pcs.settings import StepKind
 
 FloatArray = NDArray[np.float64]
 PhaseKind = Literal["cage", "push", "convey", "final", "flyby", "hold"]
@@ -34,6 +35,7 @@ class Phase:
     last_depth: float = 0.0  # capture depth of the target at the previous push step
     switch_depth: float = np.inf  # a push hands over to the cage at this capture depth [units]
     corridor: frozenset[int] = frozenset()  # triangles a push may cross (from its noise-free simulation)
+    label: StepKind = "push"  # a push phase's step kind: the paper's "push", a "search_push" or a "pair_push"
 
     @property
     def triangle(self) -> int:

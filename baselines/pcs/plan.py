@@ -15,7 +15,7 @@ from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.physics.dynamics import DynamicsParams
 from actuator_env.scenarios.scenario import Scenario
 from baselines.pcs.policy import PCSPolicy, Trace
-from baselines.pcs.settings import FailureCode, NoPlanError, PCSSettings, StepKind
+from baselines.pcs.settings import PUSH_KINDS, FailureCode, NoPlanError, PCSSettings, StepKind
 
 FloatArray = NDArray[np.float64]
 
@@ -25,10 +25,12 @@ class PlanStep:
     """One step of a PCS plan: hold ``amplitudes`` for ``duration``.
 
     Attributes:
-        kind: ``"push"``, ``"cage"`` (pulling the element into the basin), ``"squeeze"`` (to the
-            incenter), ``"final"`` (the final squeeze to the goal); extensions: ``"convey"`` (a
-            squeeze of a chain), ``"flyby"`` (a push passing the goal), ``"correct"`` (hold feedback).
-        triangle: Triangle the step acts in (the pushed-from one for a push).
+        kind: The rule that produced it (:data:`~baselines.pcs.settings.StepKind`): the paper's
+            ``"push"``, ``"cage"`` (pulling the element into the basin), ``"squeeze"`` (to the
+            incenter), ``"final"`` (the closed-form squeeze to the goal); extensions
+            ``"search_push"``, ``"pair_push"``, ``"lp_final"``, ``"stand_in"``, ``"convey"``,
+            ``"flyby"``, ``"correct"``.
+        triangle: Triangle the step acts in (for a push: the triangle pushed into).
         target: The point the step drives to ``(2,)``: next incenter, incenter, or goal.
         amplitudes: ``(n,)`` in [0, 1].
         steps: Environment steps the step lasts.
@@ -67,7 +69,7 @@ class Plan:
     @property
     def num_cycles(self) -> int:
         """Number of pushes (PCS cycles) in the plan."""
-        return sum(1 for s in self.steps if s.kind == "push")
+        return sum(1 for s in self.steps if s.kind in PUSH_KINDS)
 
 
 def plan(

@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 
 from actuator_env.control.interface import EnvView, ScriptedPolicy
 from baselines.pcs.controller import FEEDBACK_FRACTION, PCSController
-from baselines.pcs.settings import NoPlanError, PCSSettings, StepKind
+from baselines.pcs.settings import FINAL_KINDS, NoPlanError, PCSSettings, StepKind
 
 FloatArray = NDArray[np.float64]
 Trace = list[tuple[StepKind, int, FloatArray, FloatArray]]  # (kind, triangle, target (2,), amplitudes (n,))
@@ -27,18 +27,16 @@ class PCSPolicy(ScriptedPolicy):
         settings: Controller tuning.
         strict: Raise :class:`NoPlanError` when the controller has no move (``plan`` uses it) instead of
             switching everything off.
-        feedback: Hold task only (extension, labelled ``"correct"``): during the final squeeze, when the
-            element is more than ``FEEDBACK_FRACTION`` of the goal tolerance from the goal, add the one
-            actuator push (of ``FEEDBACK_LEVELS``) whose noise-free step ends nearest the goal.
+
+    With ``settings.hold_feedback`` (the hold task only; extension, labelled ``"correct"``): during the
+    final squeeze, when the element is more than ``FEEDBACK_FRACTION`` of the goal tolerance from the
+    goal, add the one actuator push (of ``FEEDBACK_LEVELS``) whose noise-free step ends nearest it.
     """
 
-    def __init__(
-        self, env: Any = None, settings: PCSSettings | None = None, strict: bool = False, feedback: bool = True
-    ) -> None:
+    def __init__(self, env: Any = None, settings: PCSSettings | None = None, strict: bool = False) -> None:
         super().__init__(env)
         self.settings = settings or PCSSettings()
         self.strict = strict
-        self.feedback = feedback
         self.controllers: list[PCSController | None] = []
         self.traces: list[Trace] = []
         self.last_kind: StepKind | None = None
@@ -57,7 +55,7 @@ class PCSPolicy(ScriptedPolicy):
         params = view.params
         reach = params.task.kind == "reach"
         flyby = params.goal_tolerance if reach else None  # hold: a flyby is no use
-        feedback = None if reach or not self.feedback else FEEDBACK_FRACTION * params.goal_tolerance
+        feedback = None if reach or not self.settings.hold_feedback else FEEDBACK_FRACTION * params.goal_tolerance
         self.controllers[row] = PCSController(view.scenarios[row], params.dynamics, self.settings, flyby, feedback)
         self.traces[row] = []
 
@@ -76,7 +74,7 @@ class PCSPolicy(ScriptedPolicy):
             raise NoPlanError(
                 "no_push", f"neither a push nor a chain of squeezes brings the element at {where} into a capture region"
             )
-        target = view.scenarios[row].goal if kind in ("final", "flyby", "correct") else controller.incenters[triangle]
+        target = view.scenarios[row].goal if kind in FINAL_KINDS else controller.incenters[triangle]
         self.traces[row].append((kind, triangle, np.asarray(target), amplitudes))
         self.last_kind = kind
         return amplitudes

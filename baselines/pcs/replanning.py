@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 from baselines.pcs.fields import chain
 from baselines.pcs.phases import Phase
 from baselines.pcs.push_search import PushTrial, push_fields, search_pushes
+from baselines.pcs.settings import StepKind
 from baselines.pcs.simulation import ACTUATOR_CLEARANCE, LookAhead
 from baselines.pcs.workspace import Workspace
 
@@ -28,14 +29,24 @@ def next_push(space: Workspace, look: LookAhead, x: FloatArray, path: tuple[int,
     paper's push on a detour around the failed move, or the best push any actuator gives (as when
     recovering)."""
     triangle, target = path[index], path[-1]
+    if not space.settings.searched_pushes:  # the paper's push, unchecked: it hands over once captured
+        nxt = path[index + 1]
+        field = space.push_field(space.triangulation.opposite_vertex(triangle, nxt), x)
+        corridor = frozenset({triangle, nxt})
+        return Phase("push", path, index + 1, field, switch_depth=space.landing_margins[nxt], corridor=corridor)
     while True:
         nxt = path[index + 1]
         actuator = space.triangulation.opposite_vertex(triangle, nxt)
         trials = search_pushes(space, look, x, push_fields(space, x, [actuator]), target, exclude=triangle)
-        found = next((t for t in trials if t is not None and t.path[0] == nxt), None)  # the paper's step first
+        # The paper's step first: the opposite vertex at the full first step, then at PUSH_SCALES' others.
+        found = next(((k, t) for k, t in enumerate(trials) if t is not None and t.path[0] == nxt), None)
         if found is not None:
+            k, trial = found
             margin = space.landing_margins[nxt]
-            return Phase("push", path, index + 1, found.amplitudes, switch_depth=margin, corridor=found.corridor)
+            return Phase(
+                "push", path, index + 1, trial.amplitudes, switch_depth=margin, corridor=trial.corridor,
+                label="push" if k == 0 else "search_push",
+            )  # fmt: skip
         # This move fails even without noise: never plan it again, and route around it.
         space.ban((triangle, nxt))
         detour = space.path(triangle, target)
@@ -47,13 +58,20 @@ def next_push(space: Workspace, look: LookAhead, x: FloatArray, path: tuple[int,
 def recover(space: Workspace, look: LookAhead, x: FloatArray, path: tuple[int, ...], leave: int = -1) -> Phase:
     """Re-plan from ``x`` towards ``path``'s last triangle: cage where it is if captured, else the best
     searched push into a capture region (one actuator or two, extension), else a chain of squeezes
-    (:func:`convey_from`); else hold still (noise may help) on ``path``."""
+    (:func:`convey_from`); else hold still (noise may help) on ``path``. Without ``searched_pushes``
+    (the paper's method): cage if captured, else the paper's push to the next triangle on the path
+    from here, else hold still."""
     tri, target = space.triangulation, path[-1]
     here = space.find(x)
+    hold = Phase("hold", path, len(path) - 1, np.zeros(space.scenario.num_actuators))
     if leave < 0 and here >= 0 and not tri.blocked[here]:
         route = space.path(here, target)
         if route is not None and space.capture_depth(x, here) > 0.0:
             return Phase("cage", tuple(route), 0, space.cage_field(here))
+        if not space.settings.searched_pushes:  # the paper's: push on to the next triangle of the path
+            return hold if route is None or len(route) < 2 else next_push(space, look, x, tuple(route), 0)
+    if not space.settings.searched_pushes:
+        return hold
     # Rank pushes by the triangles left to cross (progress), then by how deep they get into a
     # capture region (robustness to noise), then by the steps taken.
     best: tuple[tuple[int, float, int], PushTrial] | None = None
@@ -68,13 +86,14 @@ def recover(space: Workspace, look: LookAhead, x: FloatArray, path: tuple[int, .
         if best is not None:
             break
     if best is None:
-        conveyed = convey_from(space, look, x, target, leave)
-        if conveyed is not None:
-            return conveyed
-        return Phase("hold", path, len(path) - 1, np.zeros(space.scenario.num_actuators))
+        conveyed = convey_from(space, look, x, target, leave) if space.settings.conveying else None
+        return hold if conveyed is None else conveyed
     key, trial = best
     # The push targets index 0: its path's first triangle is where it lands.
-    return Phase("push", tuple(trial.path), 0, trial.amplitudes, switch_depth=-key[1], corridor=trial.corridor)
+    label: StepKind = "pair_push" if np.count_nonzero(trial.amplitudes) > 1 else "search_push"
+    return Phase(
+        "push", tuple(trial.path), 0, trial.amplitudes, switch_depth=-key[1], corridor=trial.corridor, label=label
+    )
 
 
 def convey_from(space: Workspace, look: LookAhead, x: FloatArray, target: int, leave: int) -> Phase | None:

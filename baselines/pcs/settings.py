@@ -2,14 +2,30 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 from baselines.capture import DescentSettings
 from baselines.triangulation import PATH_COSTS, PathCost
 
-StepKind = Literal["push", "cage", "squeeze", "convey", "final", "flyby", "correct", "hold"]
+# The paper's steps: "push" (by the vertex opposite the shared edge), "cage", "squeeze", "final" (the
+# closed-form squeeze of the goal's triangle). Extensions, each its own kind: "search_push" (a
+# single-actuator push found by search), "pair_push" (two actuators together), "lp_final" (the
+# stiffest final squeeze over all actuators), "stand_in" (a squeeze to a holdable point within the
+# reach tolerance), "convey" (a squeeze of a chain), "flyby" (a push passing the goal), "correct"
+# (hold feedback); "hold" (all off: no move from here).
+StepKind = Literal[
+    "push", "cage", "squeeze", "final", "search_push", "pair_push", "lp_final", "stand_in", "convey", "flyby",
+    "correct", "hold",
+]  # fmt: skip
+PUSH_KINDS: tuple[StepKind, ...] = ("push", "search_push", "pair_push")
+FINAL_KINDS: tuple[StepKind, ...] = ("final", "lp_final", "stand_in", "flyby", "correct")  # steps aimed at the goal
+EXTENSIONS = (
+    "searched_pushes", "lp_squeeze", "approach_neighbours", "conveying", "stand_in", "flyby", "hold_feedback",
+    "checked_final",
+)  # fmt: skip
 FailureCode = Literal[
     "", "start_outside", "goal_outside", "start_blocked", "goal_blocked", "no_path", "final_squeeze", "no_push",
     "simulation",
@@ -52,6 +68,21 @@ class PCSSettings:
             the cage (earlier if the push starts to leave the region).
         capture_spacing: Grid spacing [units] of the capture maps.
         descent: Settings of the capture-region descent.
+        searched_pushes: Extension (each of the following is one, on by default, off in
+            :meth:`paper`): where the paper's push does not land noise-free, search pushes by other
+            actuators, pairs and step sizes (adaptive horizon), detour around failed moves, and leave
+            a blocked start triangle; else only the paper's push by the opposite vertex.
+        lp_squeeze: The final squeeze may be the stiffest over all actuators (the holdability LP);
+            else only the closed form of the goal's triangle.
+        approach_neighbours: The final squeeze may start from a free neighbour's incenter; else only
+            from the goal's own triangle.
+        conveying: Chains of squeezes (to the goal, to a flyby's launch point, and as a recovery).
+        stand_in: Reach task: a squeeze to a holdable point within the tolerance of an unholdable goal.
+        flyby: Reach task: a push that passes the goal where no squeeze serves.
+        hold_feedback: Hold task: one-actuator corrections during the final squeeze.
+        checked_final: The final step must bring the element to the goal noise-free within
+            ``final_steps`` (else it is not a plan, and a slow final phase re-plans); the paper only
+            asks that the goal be a feasible minimum, and its final squeeze is held to the end.
     """
 
     cage_tolerance: float = 0.15
@@ -66,6 +97,26 @@ class PCSSettings:
     capture_margin: float = 2.0
     capture_spacing: float = 1.0
     descent: DescentSettings = field(default_factory=DescentSettings)
+    searched_pushes: bool = True
+    lp_squeeze: bool = True
+    approach_neighbours: bool = True
+    conveying: bool = True
+    stand_in: bool = True
+    flyby: bool = True
+    hold_feedback: bool = True
+    checked_final: bool = True
+
+    @classmethod
+    def paper(cls, **overrides: Any) -> PCSSettings:
+        """The paper's method alone (Schiff et al. 2008, Sec. IV-H): every extension off."""
+        return cls(**{**dict.fromkeys(EXTENSIONS, False), **overrides})
+
+    def without(self, extension: str) -> PCSSettings:
+        """These settings with one extension (a name of :data:`EXTENSIONS`) switched off."""
+        if extension not in EXTENSIONS:
+            raise ValueError(f"unknown PCS extension {extension!r}; known: {list(EXTENSIONS)}")
+        changes: dict[str, Any] = {extension: False}
+        return dataclasses.replace(self, **changes)
 
     def __post_init__(self) -> None:
         for name in ("cage_tolerance", "min_cage_tolerance", "push_step", "capture_margin", "capture_spacing"):
@@ -76,5 +127,8 @@ class PCSSettings:
             value = getattr(self, name)
             if not (isinstance(value, int) and value >= 1):
                 raise ValueError(f"PCSSettings.{name} must be an integer >= 1, got {value!r}")
+        for name in EXTENSIONS:
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"PCSSettings.{name} must be True or False, got {getattr(self, name)!r}")
         if self.path_cost not in PATH_COSTS:
             raise ValueError(f"PCSSettings.path_cost must be one of {list(PATH_COSTS)}, got {self.path_cost!r}")
