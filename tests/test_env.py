@@ -399,8 +399,9 @@ def test_the_papers_noise_model_is_the_heading_cone_alone() -> None:
         env = gym.make("ActuatorNet-v0", noise=noise)
         env.reset(seed=3)
         start = env.unwrapped.position.copy()  # type: ignore[attr-defined]
+        off = -np.ones(env.unwrapped.scenario.num_actuators, dtype=np.float32)  # type: ignore[attr-defined]
         for _ in range(5):
-            env.step(-np.ones(env.action_space.shape, dtype=np.float32))  # all off: no field at all
+            env.step(off)  # all off: no field at all
         moved[noise] = float(np.linalg.norm(env.unwrapped.position - start))  # type: ignore[attr-defined]
     assert moved["paper"] == 0.0
     assert moved[1.0] > 0.1  # 5 steps of per-axis variance 0.05: ~0.5 units
