@@ -254,53 +254,34 @@ def test_forty_step_trajectories_stay_as_close_to_solve_ivp_as_the_old_integrato
     assert worst < 2.55
 
 
-def test_noise_2_moves_the_element_out_of_the_tolerance_in_one_step_8_percent_of_the_time() -> None:
-    """The premise of the README's bound on holding at noise 2: with the field off, one step's
-    diffusion displacement has per-axis variance 0.04 * 5 = 0.2, so it leaves a 1-unit disc around
-    its start with probability exp(-1 / 0.4) = 0.082."""
+def test_at_noise_2_a_field_keeps_the_element_within_the_tolerance_more_often_than_all_off() -> None:
+    """Why 0.4.0's noise-2 hold bound was withdrawn: its premise was that no step end stays within
+    the tolerance with more than all-off's probability, exp(-1 / (2 * 0.2)) = 0.918 from the goal
+    (diffusion variance 0.04 * 5 per axis per step). A field contracts the stiff axis within the
+    step, so the paper goal's stiffest squeeze keeps more step ends inside (0.936 measured on 20,000
+    rows; the two estimates are ~7 standard errors apart)."""
     import math
 
     import gymnasium as gym
 
-    from actuator_env.scenarios.scenario import Scenario
+    from actuator_env import paper_scenario
+    from actuator_env.physics.dynamics import PAPER_STRENGTH
+    from baselines.amplitudes import general_squeeze
 
-    goal = np.array([50.0, 50.0])
-    scenario = Scenario(
-        actuators=np.array([[10.0, 10.0], [90.0, 10.0], [50.0, 90.0]]), start=goal + np.array([1e-6, 0.0]), goal=goal
-    )
-    rows = 4000
-    env = gym.make_vec("ActuatorNetHold-v0", num_envs=rows, scenario=scenario, noise=2.0)
-    env.reset(seed=0)
-    _, _, _, _, info = env.step(-np.ones((rows, 3), dtype=np.float32))  # every actuator off
-    distance = np.asarray(info["distance"])  # the goal is in sight: the straight-line distance
-    left = float(np.mean(distance > 1.0))
-    expected = math.exp(-1.0 / (2 * 0.2))
-    assert abs(left - expected) < 4 * math.sqrt(expected * (1 - expected) / rows)
-
-
-def test_hold_success_bound_is_the_exact_run_probability_of_independent_steps() -> None:
-    """The README's noise-2 bound: exact on cases with a closed form, and equal to a Monte Carlo
-    estimate of independent Bernoulli step ends; bad input is rejected with its value."""
-    import math
-
-    import pytest
-
-    from actuator_env.physics.holdability import hold_success_bound
-
-    assert math.isclose(hold_success_bound(0.3, 1, 5), 1 - 0.7**5)  # a run of 1: any success
-    assert math.isclose(hold_success_bound(0.9, 5, 5), 0.9**5)  # the whole episode
-    assert hold_success_bound(0.9, 6, 5) == 0.0  # longer than the episode
-    p, run, steps = 1 - math.exp(-2.5), 40, 500  # noise 2, 40-step hold, 500-step episode
-    rng = np.random.default_rng(0)
-    trials = rng.random((20_000, steps)) < p
-    longest = np.zeros(trials.shape[0], dtype=np.int64)
-    current = np.zeros(trials.shape[0], dtype=np.int64)
-    for column in trials.T:
-        current = np.where(column, current + 1, 0)
-        longest = np.maximum(longest, current)
-    estimate = float(np.mean(longest >= run))
-    bound = hold_success_bound(p, run, steps)
-    assert abs(estimate - bound) < 4 * math.sqrt(bound * (1 - bound) / trials.shape[0])
-    assert bound < 0.8  # the issue's 80% target at noise 2 lies above it
-    with pytest.raises(ValueError, match=r"1\.5"):
-        hold_success_bound(1.5, 40, 500)
+    base = paper_scenario()
+    scenario = base.replace(start=base.goal + np.array([1e-6, 0.0]))
+    squeeze = general_squeeze(base.actuators, base.goal, PAPER_STRENGTH)
+    assert squeeze is not None
+    rows = 20_000
+    stayed = {}
+    for name, amplitudes in (("off", np.zeros(8)), ("squeeze", squeeze.amplitudes)):
+        env = gym.make_vec("ActuatorNetHold-v0", num_envs=rows, scenario=scenario, noise=2.0)
+        env.reset(seed=0)
+        action = np.repeat((2.0 * amplitudes - 1.0)[None].astype(np.float32), rows, axis=0)
+        _, _, _, _, info = env.step(action)
+        stayed[name] = float(np.mean(np.asarray(info["distance"]) <= 1.0))
+        env.close()
+    expected_off = 1.0 - math.exp(-1.0 / (2 * 0.2))
+    error = math.sqrt(expected_off * (1 - expected_off) / rows)
+    assert abs(stayed["off"] - expected_off) < 4 * error
+    assert stayed["squeeze"] - stayed["off"] > 4 * math.sqrt(2) * error

@@ -126,27 +126,3 @@ def holdability_map(
     ys = np.arange(ymin + spacing / 2, ymax, spacing)
     rates = np.array([[holdability((px, py), actuators, strength).rate for px in xs] for py in ys])
     return xs, ys, rates
-
-
-def hold_success_bound(step_hold_probability: float, hold_steps: int, episode_steps: int) -> float:
-    """Upper bound on the hold task's success probability for any policy acting once per step.
-
-    If, whatever the history, a step ends within the tolerance with probability at most
-    ``step_hold_probability``, the episode's step ends are dominated by independent Bernoulli trials
-    with that probability, and success (``hold_steps`` consecutive step ends within the tolerance
-    among ``episode_steps``) is an increasing event: its probability is at most that of a run of
-    ``hold_steps`` successes in ``episode_steps`` such trials, computed exactly here by dynamic
-    programming over the current run length.
-    """
-    p = float(step_hold_probability)
-    if not 0.0 <= p <= 1.0:
-        raise ValueError(f"step_hold_probability must lie in [0, 1], got {step_hold_probability!r}")
-    if hold_steps < 1 or episode_steps < 0:
-        raise ValueError(f"need hold_steps >= 1 and episode_steps >= 0, got {hold_steps} and {episode_steps}")
-    run = np.zeros(hold_steps)  # probability of each current run length, not yet succeeded
-    run[0] = 1.0
-    done = 0.0
-    for _ in range(episode_steps):
-        done += run[-1] * p
-        run = np.concatenate([[run.sum() * (1.0 - p)], run[:-1] * p])
-    return done
