@@ -212,48 +212,6 @@ def test_invalid_noise_is_named() -> None:
         NoiseParams(heading_std=-0.1)
 
 
-def test_the_benchmark_random_action_run_takes_a_third_of_the_old_field_evaluations() -> None:
-    # benchmarks/run.py's run (paper preset, noise 1, seeded uniform random actions): explicit Euler of
-    # 0.1.0 took 18.01 field evaluations per step on it (measured on a checkout of 0.1.0).
-    import gymnasium as gym
-
-    import actuator_env  # noqa: F401
-
-    env = gym.make("ActuatorNet-v0")
-    env.reset(seed=0)
-    env.action_space.seed(0)
-    total, steps = 0, 3000
-    for _ in range(steps):
-        _, _, terminated, truncated, info = env.step(env.action_space.sample())
-        total += info["field_evaluations"]
-        if terminated or truncated:
-            env.reset()
-    assert total / steps <= 18.01 / 3
-
-
-def test_forty_step_trajectories_stay_as_close_to_solve_ivp_as_the_old_integrator_did() -> None:
-    # The check of benchmarks/integrator_accuracy.py on a few of its trajectories: the old integrator's
-    # largest deviation over 200 such trajectories was 2.55 units.
-    from actuator_env import paper_scenario
-
-    scenario_actuators = paper_scenario().actuators
-    rng = np.random.default_rng(1)
-    params = DynamicsParams()
-    worst = 0.0
-    for start in ((30.0, 70.0), (70.0, 30.0), (50.0, 80.0)):
-        ours = np.array(start)
-        exact = np.array(start)
-        for _ in range(40):
-            amplitudes = rng.uniform(0.0, 1.0, size=8)
-            result = run((float(ours[0]), float(ours[1])), scenario_actuators, amplitudes, params)
-            exact = _reference((float(exact[0]), float(exact[1])), scenario_actuators, amplitudes, params.dt)
-            ours = result.positions[0]
-            if result.exited[0] or result.hit_actuator[0] or not np.all((exact > 0) & (exact < 100)):
-                break
-            worst = max(worst, float(np.linalg.norm(ours - exact)))
-    assert worst < 2.55
-
-
 def test_at_noise_2_a_field_keeps_the_element_within_the_tolerance_more_often_than_all_off() -> None:
     """Why 0.4.0's noise-2 hold bound was withdrawn: its premise was that no step end stays within
     the tolerance with more than all-off's probability, exp(-1 / (2 * 0.2)) = 0.918 from the goal

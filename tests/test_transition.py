@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import pickle
 from pathlib import Path
 from typing import Any
@@ -15,32 +16,31 @@ from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.control.rollout import rollout, rollout_batch
 from actuator_env.envs.vector import ActuatorNetGoalVectorEnv, ActuatorNetVectorEnv
 from actuator_env.physics import kernel
+from actuator_env.rewards import TERM_NAMES
 from actuator_env.transition import Rows, empty_state, transition
 from baselines.heuristics import AllOffPolicy, GreedyPusher
 
-GOLDEN = Path(__file__).parent / "data" / "golden_v0.npz"
-# The integrator changed from explicit Euler (0.1.0) to the 3(2) pair (0.2.0): each step's end moves
-# by the old integrator's own error (benchmarks/integrator_accuracy.py: up to 0.18 units per step at
-# the 95th percentile against solve_ivp), so trajectories agree within a tolerance, not bit for bit.
-# Compared: the recorded paper episodes up to their first termination (the random-layout recordings
-# end within 0-2 steps), noise-free and noisy (the noise draws are unchanged).
-GOLDEN_TOLERANCE = 1.5  # [units]: the integrators drift apart by up to 1.0 over the 21 noisy steps (measured)
+GOLDEN = Path(__file__).parent / "data" / "golden.npz"
+_spec = importlib.util.spec_from_file_location("make_golden", GOLDEN.with_name("make_golden.py"))
+assert _spec is not None
+assert _spec.loader is not None
+make_golden = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(make_golden)
 
 
-@pytest.mark.parametrize("noise", [0.0, 1.0])
-def test_trajectories_stay_close_to_the_recorded_v0_ones(noise: float) -> None:
+@pytest.mark.parametrize("case", [f"{s}/{n}/{t}" for s, n, t in make_golden.CASES])
+def test_trajectories_equal_the_recorded_ones(case: str) -> None:
+    """Exact trajectories under a seed: the recorded actions replayed give the recorded positions,
+    rewards and flags (to round-off; re-record with tests/data/make_golden.py and say why)."""
     data = np.load(GOLDEN)
-    key = f"paper/{noise}"
-    actions, expected = data[f"{key}/action"], data[f"{key}/position"]
-    first_end = int(np.flatnonzero(data[f"{key}/terminated"] | data[f"{key}/truncated"])[0])
-    assert first_end >= 15  # the recording is long enough to compare
-    env = gym.make("ActuatorNet-v0", scenario="paper", noise=noise)
-    env.reset(seed=7)
-    for t in range(first_end):
-        _, _, terminated, _, _ = env.step(actions[t])
-        position = env.unwrapped.position  # type: ignore[attr-defined]
-        assert np.linalg.norm(position - expected[t]) < GOLDEN_TOLERANCE, f"step {t}"
-        assert not terminated
+    assert str(data["version"]) == actuator_env.__version__
+    scenario, noise, task = case.split("/")
+    replay = make_golden.record(scenario, float(noise), task)
+    np.testing.assert_array_equal(replay["action"], data[f"{case}/action"])
+    np.testing.assert_allclose(replay["position"], data[f"{case}/position"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(replay["reward"], data[f"{case}/reward"], rtol=1e-12, atol=1e-12)
+    for flag in ("terminated", "truncated", "success"):
+        np.testing.assert_array_equal(replay[flag], data[f"{case}/{flag}"])
 
 
 def _uniform_actions(rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
@@ -128,6 +128,25 @@ def test_transition_function_steps_like_the_environment() -> None:
     obs, reward, *_ = env.step(actions[0].astype(np.float32))
     np.testing.assert_array_equal(out.observations[0], obs)
     assert out.rewards[0] == reward
+    # And what both computed is the physics, checked independently: the noise-free step against
+    # solve_ivp of dx/dt = -grad U (amplitude (0.25 + 1) / 2 each), the energy term by hand.
+    from scipy.integrate import solve_ivp
+
+    from actuator_env.physics.field import gradient
+
+    params = rows.params
+    amplitudes = np.full(8, 0.625)
+    actuators = env.unwrapped.scenario.actuators  # type: ignore[attr-defined]
+    exact = solve_ivp(
+        lambda _t, x: -gradient(x[None], actuators, amplitudes, params.dynamics.strength)[0],
+        (0.0, params.dynamics.dt), before.positions[0].copy(), method="DOP853", rtol=1e-11, atol=1e-11,
+    ).y[:, -1]  # fmt: skip
+    travel = float(np.linalg.norm(exact - before.positions[0]))
+    assert travel > 0.5
+    assert np.linalg.norm(out.positions[0] - exact) < 0.01 * travel
+    energy = out.terms[0, list(TERM_NAMES).index("energy")]
+    assert energy == pytest.approx(-1e-3 * 8 * 0.625 * params.dynamics.dt, rel=1e-12)
+    assert out.rewards[0] == pytest.approx(out.terms[0].sum(), rel=1e-12)
 
 
 def test_a_push_through_the_goal_reaches_but_does_not_hold() -> None:

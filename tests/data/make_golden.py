@@ -1,8 +1,10 @@
 """Record reference trajectories of ``ActuatorNet-v0`` (``python tests/data/make_golden.py``).
 
-The file ``golden_v0.npz`` was written by this script with the explicit-Euler integrator of
-version 0.1.0, before the core was redesigned; ``tests/test_golden.py`` compares today's
-trajectories with it (see that module for the tolerance and why).
+``golden.npz`` is this script's output for the version in ``VERSION``; ``tests/test_transition.py``
+replays the recorded actions and asserts the same positions, rewards and flags to round-off. A change
+that moves trajectories (the integrator, the noise draws, a reward term) re-records the file in the
+same commit, says why, and bumps the version. Recorded for 0.5.0 (the hold task's potential-based
+dwell term; 0.2.0-0.4.0 had a tolerance test against 0.1.0's explicit-Euler trajectories instead).
 """
 
 from __future__ import annotations
@@ -14,15 +16,19 @@ import numpy as np
 
 import actuator_env  # noqa: F401
 
-CASES = (("paper", 1.0), ("paper", 0.0), ("paper-random", 1.0), ("random", 1.0), ("random", 0.0))
+CASES = (
+    ("paper", 1.0, "reach"), ("paper", 0.0, "reach"), ("paper-random", 1.0, "reach"), ("random", 1.0, "reach"),
+    ("random", 0.0, "reach"), ("paper", 1.0, "hold"), ("random", 2.0, "hold"),
+)  # fmt: skip
 STEPS = 150
 SEED = 7
-OUT = Path(__file__).with_name("golden_v0.npz")
+VERSION = "0.5.0"
+OUT = Path(__file__).with_name("golden.npz")
 
 
-def record(scenario: str, noise: float) -> dict[str, np.ndarray]:
+def record(scenario: str, noise: float, task: str) -> dict[str, np.ndarray]:
     """Positions, rewards and flags of ``STEPS`` steps with seeded uniform actions (resets included)."""
-    env = gym.make("ActuatorNet-v0", scenario=scenario, noise=noise)
+    env = gym.make("ActuatorNet-v0", scenario=scenario, noise=noise, task=task)
     rng = np.random.default_rng(SEED)
     env.reset(seed=SEED)
     n = env.action_space.shape[0]  # type: ignore[index]
@@ -44,11 +50,11 @@ def record(scenario: str, noise: float) -> dict[str, np.ndarray]:
 
 
 def main() -> None:
-    """Write ``golden_v0.npz``."""
-    arrays = {}
-    for scenario, noise in CASES:
-        for key, value in record(scenario, noise).items():
-            arrays[f"{scenario}/{noise}/{key}"] = value
+    """Write ``golden.npz``."""
+    arrays: dict[str, np.ndarray] = {"version": np.asarray(VERSION)}
+    for scenario, noise, task in CASES:
+        for key, value in record(scenario, noise, task).items():
+            arrays[f"{scenario}/{noise}/{task}/{key}"] = value
     np.savez_compressed(OUT, allow_pickle=False, **arrays)
 
 
