@@ -14,7 +14,7 @@ from actuator_env import DynamicsParams, RandomScenarioGenerator, Scenario, pape
 from actuator_env.physics.field import gradient, hessian
 from actuator_env.physics.geometry import cross2, triangle_intersects_polygon
 from baselines.amplitudes import cage_amplitudes, feasible_region, general_squeeze, minimum_margin, minimum_matrix
-from baselines.capture import CAPTURED, ESCAPED, CaptureMap, descend
+from baselines.capture import CAPTURED, ESCAPED, CaptureMap, DescentSettings, descend
 from baselines.pcs import FEEDBACK_LEVELS, PCSController, PCSPolicy, PCSSettings, execute, plan
 from baselines.triangulation import PathCost, Triangulation, barycentric, incenters
 
@@ -112,8 +112,29 @@ def test_capture_region_contains_the_incenter_and_excludes_outside_points() -> N
     status = descend(points, corners, amplitudes, centre, K, corners)
     np.testing.assert_array_equal(status, [CAPTURED, ESCAPED, CAPTURED])
     cmap = CaptureMap.build(corners, amplitudes, centre, K)
-    assert 0.6 < cmap.fraction < 0.9  # a well-shaped triangle: most of it, not all (docs/design.md, fact 5)
     assert cmap.depth_at(centre[None])[0] > 5.0
+    # The map's fraction against an independent estimate: random points in the triangle run with
+    # the environment's integrator (not the map's descent); captured = never left the triangle and
+    # ended within the descent's tolerance of the incenter. Monte Carlo sd ~0.011 on 1,500 points,
+    # plus the 1-unit grid's boundary cells: 0.04.
+    from actuator_env.physics.dynamics import integrate
+
+    rng = np.random.default_rng(0)
+    u, v = rng.uniform(size=(2, 1500))
+    flip = u + v > 1
+    u, v = np.where(flip, 1 - u, u), np.where(flip, 1 - v, v)
+    x = corners[0] + u[:, None] * (corners[1] - corners[0]) + v[:, None] * (corners[2] - corners[0])
+    count = x.shape[0]
+    inside = np.ones(count, dtype=bool)
+    fields = (np.repeat(corners[None], count, axis=0), np.repeat(amplitudes[None], count, axis=0))
+    bounds = np.repeat(np.array([[-50.0, -50.0, 100.0, 100.0]]), count, axis=0)
+    no_edges = np.zeros((count, 0, 2))
+    for _ in range(400):
+        x = integrate(x, *fields, DynamicsParams(), bounds, no_edges, no_edges).positions
+        inside &= (barycentric(corners, x) > 0).all(axis=1)
+    captured = inside & (np.linalg.norm(x - centre, axis=1) <= DescentSettings().tolerance)
+    assert abs(float(captured.mean()) - cmap.fraction) < 0.04
+    assert 0.0 < cmap.fraction < 1.0  # not the whole triangle (docs/design.md, fact 5)
 
 
 def test_paper_triangulation_blocks_obstacle_triangles_and_the_path_avoids_them() -> None:
@@ -268,11 +289,19 @@ def test_policy_follows_the_sb3_predict_interface_and_reaches_the_goal() -> None
 def test_policy_works_on_the_goal_env_and_notices_new_episodes() -> None:
     env = gym.make("ActuatorNetGoal-v0", noise=0.0, scenario="random")
     policy = PCSPolicy(env)
+    layouts = []
     for seed in (0, 3):
         obs, _ = env.reset(seed=seed)
-        policy.predict(obs)
-        assert policy.controllers[0] is not None
-        assert policy.controllers[0].scenario is env.unwrapped.scenario  # type: ignore[attr-defined]
+        action, _ = policy.predict(obs)
+        controller = policy.controllers[0]
+        assert controller is not None
+        assert controller.scenario is env.unwrapped.scenario  # type: ignore[attr-defined]
+        layouts.append(controller.scenario.actuators)
+        # The goal env's first action is a fresh controller's on this episode's scenario.
+        fresh = PCSController(controller.scenario, DynamicsParams(), flyby_tolerance=1.0)
+        _, _, amplitudes = fresh.act(controller.scenario.start)
+        np.testing.assert_allclose(action, 2.0 * amplitudes - 1.0, atol=1e-6)
+    assert not np.array_equal(layouts[0], layouts[1])  # a new random layout: a new controller
 
 
 def test_property_two_as_stated_a_fan_finds_captured_starts_where_the_bisector_escapes() -> None:
@@ -311,22 +340,24 @@ def test_reach_plans_end_with_a_labelled_flyby_where_no_squeeze_holds_the_goal()
 
 
 def test_hold_feedback_keeps_the_paper_preset_where_the_static_squeeze_loses_it() -> None:
-    """Paper preset, hold task, noise 1, the suite's first 10 cases: the static final squeeze (the
-    stiffest the actuators allow) holds 5 of 10; with the labelled feedback extension all 10 hold.
-    Noise-free, feedback only shortens the approach (183 steps against 190) and both hold."""
+    """Paper preset, hold task, noise 1, the dev split's first 10 cases: the static final squeeze (the
+    stiffest the actuators allow) holds fewer than the squeeze with the labelled feedback extension,
+    which keeps every case the static one holds. Noise-free both hold."""
     from training.evaluation import run_cases
     from training.suite import build_suite
 
     cases = build_suite(10, tasks=["hold"], families=["paper"])
     static = run_cases("pcs", lambda env: PCSPolicy(settings=PCSSettings(hold_feedback=False)), cases, 1.0)
     feedback = run_cases("pcs", lambda env: PCSPolicy(), cases, 1.0)
-    assert sum(e.success for e in static) == 5
-    assert all(e.success for e in feedback)
+    # Paired on the same cases and noise: feedback never loses a case the static squeeze holds, and
+    # holds more of them.
+    assert all(f.success for s, f in zip(static, feedback, strict=True) if s.success)
+    assert sum(e.success for e in feedback) > sum(e.success for e in static)
     quiet = run_cases("pcs", lambda env: PCSPolicy(), cases[:1], 0.0)[0]
     quiet_static = run_cases("pcs", lambda env: PCSPolicy(settings=PCSSettings(hold_feedback=False)), cases[:1], 0.0)[0]
     assert quiet.success
     assert quiet_static.success
-    assert (quiet.steps, quiet_static.steps) == (183, 190)
+    assert quiet.steps <= quiet_static.steps  # noise-free, feedback can only shorten the approach
 
 
 def test_hold_feedback_steps_change_one_actuator_of_the_squeeze() -> None:

@@ -62,7 +62,11 @@ def test_observations_and_rewards_stay_finite_and_outside_obstacles(
     for state, reward in trace:
         assert np.all(np.isfinite(state))
         assert np.isfinite(reward)
-        assert np.all(np.abs(state[:-2]) <= 1.0)  # the observation stays in its box
+        # The observation's first entries are the element's and the goal's positions, the bounds mapped
+        # to [-1, 1] (both lie inside the bounds, so no clipping hides an error here).
+        low, extent = np.array(scenario.bounds[:2]), np.array(scenario.bounds[2:]) - np.array(scenario.bounds[:2])
+        np.testing.assert_allclose(state[:2], 2.0 * (state[-2:] - low) / extent - 1.0, atol=1e-6)
+        np.testing.assert_allclose(state[2:4], 2.0 * (scenario.goal - low) / extent - 1.0, atol=1e-6)
     assert not points_in_any_polygon(positions, scenario.obstacles).any()
     xmin, ymin, xmax, ymax = scenario.bounds
     assert np.all((positions >= [xmin, ymin]) & (positions <= [xmax, ymax]))

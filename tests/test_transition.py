@@ -179,11 +179,28 @@ def _at_goal_scenario(offset: float) -> actuator_env.Scenario:
     return base.replace(start=goal + np.array([offset, 0.0]), goal=goal)
 
 
-def test_switching_off_next_to_the_goal_does_not_hold_at_the_default_noise() -> None:
+def test_switching_off_next_to_the_goal_does_not_hold_at_the_default_noise_a_cage_does() -> None:
+    """Paired on 200 episodes (the same seeds, so the same noise draws): all off, the diffusion
+    carries the element out of the 1-unit tolerance long before 40 steps in almost every episode (6%
+    hold anywhere in 500 steps, docs/design.md); the stiffest squeeze at the goal brings it back."""
+    from baselines.amplitudes import general_squeeze
+
     scenario = _at_goal_scenario(0.3)
-    env = gym.make("ActuatorNetHold-v0", scenario=scenario)
-    held = [rollout(env, AllOffPolicy(), seed=s).success for s in range(20)]
-    assert sum(held) <= 4  # measured: 1.5% of 200 episodes hold 40 steps (docs/design.md)
+    squeeze = general_squeeze(scenario.actuators, scenario.goal, actuator_env.DynamicsParams().strength)
+    assert squeeze is not None
+    held = squeeze.amplitudes
+
+    class Squeeze(ScriptedPolicy):
+        def amplitudes(self, view: EnvView, row: int) -> np.ndarray:
+            return np.asarray(held)
+
+    rates = {}
+    for name, policy in (("off", AllOffPolicy()), ("squeeze", Squeeze())):
+        env = ActuatorNetVectorEnv(200, max_episode_steps=500, scenario=scenario, task="hold")
+        records = rollout_batch(env, policy, seed=0)
+        rates[name] = float(np.mean([r.success for r in records]))
+    assert rates["off"] < 0.15
+    assert rates["squeeze"] > rates["off"] + 0.5
 
 
 def test_a_cage_at_the_goal_holds_and_held_time_counts_up_and_resets() -> None:
