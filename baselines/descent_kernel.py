@@ -8,17 +8,24 @@ takes the largest stable Euler steps rather than integrating time.
 from __future__ import annotations
 
 import math
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
 
+import numba
 import numpy as np
 
-from actuator_env.physics.kernel import GRAD_X, GRAD_Y, HESS_XX, HESS_XY, HESS_YY, field_at, jit
+from actuator_env.physics.kernel import GRAD_X, GRAD_Y, HESS_XX, HESS_XY, HESS_YY, field_at
+
+F = TypeVar("F", bound=Callable[..., Any])
+# Not cached on disk: numba's cache is keyed by this file alone, and would keep using the field law
+# of an older actuator_env/physics/kernel.py after that file changed (compiling takes ~1 s).
+jit_uncached = cast(Callable[[F], F], numba.njit(cache=False, error_model="numpy", nogil=True))
 
 # Descent outcomes of descend_batch.
 CAPTURED, ESCAPED, UNRESOLVED = 1, 0, -1
 
 
-@jit
+@jit_uncached
 def descend_batch(
     points: Any,
     actuators: Any,

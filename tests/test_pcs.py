@@ -635,3 +635,13 @@ def test_pcs_settings_switch_extensions_by_name() -> None:
         PCSSettings().without("teleport")
     with pytest.raises(ValueError, match=r"PCSSettings\.flyby must be True or False, got 1"):
         PCSSettings(flyby=1)  # type: ignore[arg-type]
+
+
+def test_the_descent_kernel_is_not_disk_cached() -> None:
+    """It calls the env kernel's field_at from another file; numba's disk cache is keyed by the
+    caller's file only and would keep an old field law after actuator_env/physics/kernel.py changed."""
+    from actuator_env.physics.kernel import transition_serial
+    from baselines.descent_kernel import descend_batch
+
+    assert type(descend_batch._cache).__name__ == "NullCache"
+    assert type(transition_serial._cache).__name__ == "FunctionCache"  # the env's own kernel is cached
