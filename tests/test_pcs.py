@@ -643,5 +643,5 @@ def test_the_descent_kernel_is_not_disk_cached() -> None:
     from actuator_env.physics.kernel import transition_serial
     from baselines.descent_kernel import descend_batch
 
-    assert type(descend_batch._cache).__name__ == "NullCache"
-    assert type(transition_serial._cache).__name__ == "FunctionCache"  # the env's own kernel is cached
+    assert type(descend_batch._cache).__name__ == "NullCache"  # type: ignore[attr-defined]
+    assert type(transition_serial._cache).__name__ == "FunctionCache"  # type: ignore[attr-defined]  # the env kernel: cached
