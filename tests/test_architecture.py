@@ -1,0 +1,57 @@
+"""The import rules of docs/architecture.md, read from every module's imports."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = ("actuator_env", "baselines", "training")
+MAY_IMPORT = {"actuator_env": set(), "baselines": {"actuator_env"}, "training": {"actuator_env", "baselines"}}
+PCS_ORDER = (
+    "settings", "workspace", "fields", "simulation", "phases", "push_search", "endgame", "replanning",
+    "controller", "policy", "plan",
+)  # fmt: skip
+
+
+def _imports(path: Path) -> set[str]:
+    """Absolute module names ``path`` imports anywhere in its body."""
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            names |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+    return names
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_packages_import_only_the_layers_below(package: str) -> None:
+    wrong = []
+    for path in sorted((ROOT / package).rglob("*.py")):
+        for name in _imports(path):
+            top = name.split(".")[0]
+            if top in PACKAGES and top != package and top not in MAY_IMPORT[package]:
+                wrong.append(f"{path.relative_to(ROOT)} imports {name}")
+    assert not wrong, wrong
+
+
+def test_the_pcs_modules_import_only_those_above_them() -> None:
+    files = {p.stem for p in (ROOT / "baselines" / "pcs").glob("*.py")} - {"__init__"}
+    assert files == set(PCS_ORDER)  # every module has its place in the documented order
+    wrong = []
+    for rank, module in enumerate(PCS_ORDER):
+        for name in _imports(ROOT / "baselines" / "pcs" / f"{module}.py"):
+            if name.startswith("baselines.pcs"):
+                target = name.removeprefix("baselines.pcs").lstrip(".")
+                if target not in PCS_ORDER[:rank]:
+                    wrong.append(f"{module} imports {name}")
+    assert not wrong, wrong
+
+
+def test_the_rule_reader_sees_imports_inside_functions(tmp_path: Path) -> None:
+    source = tmp_path / "m.py"
+    source.write_text("import os\n\ndef f():\n    from training.suite import Case\n", encoding="utf-8")
+    assert _imports(source) == {"os", "training.suite"}
