@@ -645,3 +645,21 @@ def test_the_descent_kernel_is_not_disk_cached() -> None:
 
     assert type(descend_batch._cache).__name__ == "NullCache"  # type: ignore[attr-defined]
     assert type(transition_serial._cache).__name__ == "FunctionCache"  # type: ignore[attr-defined]  # the env kernel: cached
+
+
+def test_the_papers_method_refuses_a_goal_outside_its_triangles_feasible_region() -> None:
+    """A hold goal the LP over all actuators holds but the goal's triangle's closed form does not
+    (lambda_min(M) <= 1/4, DESIGN fact 2): pcs plans it, pcs-paper says why it cannot."""
+    from baselines.amplitudes import feasible_region
+    from training.suite import build_suite
+
+    case = build_suite(1, tasks=["hold"], families=["random"])[0]
+    tri = Triangulation.of(case.scenario)
+    goal_t = int(tri.find(case.scenario.goal[None])[0])
+    assert not feasible_region(tri.corners[goal_t], case.scenario.goal[None])[0]
+    assert case.holdable
+    assert plan(case.scenario)
+    paper = plan(case.scenario, settings=PCSSettings.paper())
+    assert not paper
+    assert paper.failure == "final_squeeze"
+    assert "closed-form squeeze of its triangle" in paper.reason

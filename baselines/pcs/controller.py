@@ -143,12 +143,15 @@ class PCSController:
             if self._phase.kind == "hold":
                 code: FailureCode = "start_blocked" if tri.blocked[start_t] else "no_path"
                 where = "touches an obstacle" if tri.blocked[start_t] else "has no obstacle-free path to the goal's"
-                raise NoPlanError(
-                    code,
-                    f"start lies in triangle {start_t}, which {where}, and neither a push (one actuator or two) "
-                    f"nor a chain of squeezes from it reaches a capture region on a path to triangle "
-                    f"{approach.triangle}",
+                escape = (
+                    "neither a push (one actuator or two) nor a chain of squeezes from it reaches a capture region"
+                    if self.settings.searched_pushes
+                    else "the paper's method has no move out of it (searched pushes are an extension)"
                 )
+                raise NoPlanError(
+                    code, f"start lies in triangle {start_t}, which {where}, and {escape} on a path to triangle "
+                    f"{approach.triangle}",
+                )  # fmt: skip
 
     # --- the control law --------------------------------------------------------------------
     def act(self, position: FloatArray) -> tuple[StepKind, int, FloatArray]:

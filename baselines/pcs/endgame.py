@@ -92,7 +92,12 @@ class Endgame:
         squeezes = self.goal_squeezes(goal_t)
         budget, radius = settings.final_steps, settings.descent.tolerance
         why: str
-        if not squeezes:
+        if not squeezes and not settings.lp_squeeze:
+            why = (
+                f"the goal {goal.tolist()} is not a minimum the closed-form squeeze of its triangle can hold "
+                f"(the paper's feasible region, lambda_min(M) > 1/4)"
+            )
+        elif not squeezes:
             why = f"no non-negative amplitudes of the actuators hold a minimum at the goal {goal.tolist()}"
         else:
             found = self.squeeze_approach(triangles, squeezes, radius)
