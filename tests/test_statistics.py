@@ -80,3 +80,34 @@ def test_wilson_interval_against_published_values(successes: int, trials: int, l
     lo, hi = wilson_interval(successes, trials)
     assert lo == pytest.approx(low, abs=5e-5)
     assert hi == pytest.approx(high, abs=5e-5)
+
+
+def test_paired_rows_call_a_cell_only_where_interval_and_mcnemar_agree() -> None:
+    import dataclasses
+
+    from training.evaluation import Episode, paired_rows
+    from training.suite import build_suite
+
+    case = build_suite(1, tasks=["reach"], families=["paper"])[0]
+    blank = Episode.crashed("pcs", "", case, 1.0, RuntimeError("template"))
+
+    def episodes(policy: str, successes: list[bool], family: str) -> list[Episode]:
+        return [
+            dataclasses.replace(blank, policy=policy, index=i, success=s, error="", family=family)
+            for i, s in enumerate(successes)
+        ]
+
+    base = [True] * 30 + [False] * 20
+    clear = [True] * 38 + [False] * 12  # 8 more cases, none fewer: p = 2 * 0.5^8
+    margin = [True] * 30 + [True] * 5 + [False] * 15  # 5 more: p = 0.0625 though the interval may exclude 0
+    rows = paired_rows(
+        episodes("pcs", base, "paper") + episodes("a", clear, "paper")
+        + episodes("pcs", base, "random") + episodes("a", margin, "random")
+    )  # fmt: skip
+    by_family = {r["family"]: r for r in rows}
+    assert by_family["paper"]["verdict"] == "win"
+    assert by_family["paper"]["mcnemar_p"] == pytest.approx(2 * 0.5**8)
+    assert (by_family["paper"]["only_policy"], by_family["paper"]["only_reference"]) == (8, 0)
+    assert by_family["random"]["mcnemar_p"] == pytest.approx(0.0625)
+    assert by_family["random"]["verdict"] == "tie"
+    assert {r["policy"] for r in rows} == {"a"}

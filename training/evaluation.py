@@ -25,6 +25,7 @@ from training.suite import FAMILY_ORDER, Case
 
 PolicyFactory = Callable[[Any], Any]
 EPISODE_LIMITS = {"reach": MAX_EPISODE_STEPS, "hold": HOLD_MAX_EPISODE_STEPS}
+SIGNIFICANCE = 0.05  # McNemar's p below which (with a paired interval excluding 0) a cell is a win or a loss
 
 
 @dataclass(frozen=True)
@@ -232,7 +233,7 @@ def paired_rows(episodes: Sequence[Episode], reference: str = "pcs") -> list[dic
     """Every other policy against ``reference`` on the cases both ran, per (task, family, noise): the
     mean difference in success with its paired 95% interval (:func:`paired_difference`), the
     discordant case counts, McNemar's exact p, and the verdict: ``"win"`` / ``"loss"`` only where the
-    interval excludes 0, else ``"tie"``."""
+    interval excludes 0 and McNemar's p is below ``SIGNIFICANCE``, else ``"tie"``."""
     cells = _score_matrices(episodes)
     rows = []
     for (policy, task, family, noise), mine in cells.items():
@@ -246,13 +247,16 @@ def paired_rows(episodes: Sequence[Episode], reference: str = "pcs") -> list[dic
         diff = paired_difference(a, b)
         case_a, case_b = a.mean(axis=0), b[0]
         only_mine, only_theirs = int((case_a > case_b).sum()), int((case_a < case_b).sum())
-        verdict = "win" if diff.low > 0 else "loss" if diff.high < 0 else "tie"
+        # Both must agree: the percentile bootstrap of 50 cases can be narrow at the margin.
+        p = mcnemar_p(only_mine, only_theirs)
+        significant = p < SIGNIFICANCE
+        verdict = "win" if diff.low > 0 and significant else "loss" if diff.high < 0 and significant else "tie"
         rows.append(
             {
                 "policy": policy, "reference": reference, "task": task, "family": family, "noise": noise,
                 "cases": len(shared), "difference": diff.mean, "low": diff.low, "high": diff.high,
                 "only_policy": only_mine, "only_reference": only_theirs,
-                "mcnemar_p": mcnemar_p(only_mine, only_theirs), "verdict": verdict,
+                "mcnemar_p": p, "verdict": verdict,
             }
         )  # fmt: skip
     return rows

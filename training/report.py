@@ -104,8 +104,9 @@ def write_report(
             "Every policy runs the same cases as `pcs`, so the right comparison is per case: each cell is the "
             "policy's mean success minus pcs's, in percentage points, with the 95% interval of a paired "
             "bootstrap over the cases (seeds averaged per case first). **win** / **loss** only where the "
-            "interval excludes 0; every other cell is a tie at this suite size. `paired.json` also holds the "
-            "discordant case counts and McNemar's exact p.",
+            "interval excludes 0 and McNemar's exact test on the discordant cases agrees (p < 0.05); every "
+            "other cell is a tie at this suite size. `paired.json` holds the discordant counts and p. The "
+            "interval is over cases: for learned agents the seed-level spread is in the tables above.",
             "",
         ]
         for task in tasks:
