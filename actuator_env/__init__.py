@@ -12,7 +12,7 @@ from gymnasium.envs.registration import register, registry
 from actuator_env.envs.goal import ActuatorNetGoalEnv
 from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.errors import ActionError, ActuatorNetError, ConfigError, ModelFileError, ScenarioError
-from actuator_env.params import EnvParams, TaskParams
+from actuator_env.params import TASK_SPECS, EnvParams, TaskParams
 from actuator_env.physics.dynamics import DynamicsParams, NoiseParams
 from actuator_env.rewards import RewardParams
 from actuator_env.scenarios.generators import RandomScenarioGenerator, paper_scenario
@@ -20,25 +20,18 @@ from actuator_env.scenarios.scenario import Scenario
 
 __version__ = "0.5.0"
 
-MAX_EPISODE_STEPS = 400
-# The hold task's limit leaves a reach of MAX_EPISODE_STEPS steps plus the 40-step hold and slack.
-HOLD_MAX_EPISODE_STEPS = 500
+MAX_EPISODE_STEPS = TASK_SPECS["reach"].max_episode_steps
+HOLD_MAX_EPISODE_STEPS = TASK_SPECS["hold"].max_episode_steps
 
-if "ActuatorNet-v0" not in registry:
-    register(
-        id="ActuatorNet-v0",
-        entry_point="actuator_env.envs.single:ActuatorNetEnv",
-        vector_entry_point="actuator_env.envs.vector:ActuatorNetVectorEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
-    )
-if "ActuatorNetHold-v0" not in registry:
-    register(
-        id="ActuatorNetHold-v0",
-        entry_point="actuator_env.envs.single:ActuatorNetEnv",
-        vector_entry_point="actuator_env.envs.vector:ActuatorNetVectorEnv",
-        max_episode_steps=HOLD_MAX_EPISODE_STEPS,
-        kwargs={"task": "hold"},
-    )
+for _task, _spec in TASK_SPECS.items():
+    if _spec.env_id not in registry:
+        register(
+            id=_spec.env_id,
+            entry_point="actuator_env.envs.single:ActuatorNetEnv",
+            vector_entry_point="actuator_env.envs.vector:ActuatorNetVectorEnv",
+            max_episode_steps=_spec.max_episode_steps,
+            kwargs={} if _task == "reach" else {"task": _task},
+        )
 if "ActuatorNetGoal-v0" not in registry:
     register(
         id="ActuatorNetGoal-v0",

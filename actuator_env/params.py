@@ -26,6 +26,23 @@ from actuator_env.scenarios.scenario import Scenario
 
 TaskKind = Literal["reach", "hold"]
 TASKS: tuple[TaskKind, ...] = ("reach", "hold")
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """A task's registration: its environment id and episode limit [steps]."""
+
+    env_id: str
+    max_episode_steps: int
+
+
+# The one table of tasks: actuator_env registers these ids, and training, the comparison and the
+# PCS evaluation read their ids and limits from here. Hold: a reach's 400 steps plus the 40-step hold
+# and slack.
+TASK_SPECS: dict[TaskKind, TaskSpec] = {
+    "reach": TaskSpec("ActuatorNet-v0", 400),
+    "hold": TaskSpec("ActuatorNetHold-v0", 500),
+}
 # Time [time units] the element must stay within the goal tolerance in the hold task: 40 steps of
 # dt = 5. Left alone at a goal at the default noise, the element stays within 1 unit for 10 steps in
 # about half of the episodes but for 40 steps in under 2% (docs/design.md, "The task").

@@ -25,13 +25,12 @@ import numpy as np
 from tqdm import tqdm
 
 import actuator_env  # noqa: F401  (registers the environments)
-from actuator_env import HOLD_MAX_EPISODE_STEPS, MAX_EPISODE_STEPS, RandomScenarioGenerator, Scenario, paper_scenario
+from actuator_env import RandomScenarioGenerator, Scenario, paper_scenario
 from actuator_env.cli import HelpFormatter
 from actuator_env.control.rollout import rollout
+from actuator_env.params import TASK_SPECS
 from baselines.pcs import PCSPolicy, Plan, execute, plan
 from baselines.statistics import wilson_interval
-
-HOLD_ENV = ("ActuatorNetHold-v0", HOLD_MAX_EPISODE_STEPS)
 
 
 @dataclass(frozen=True)
@@ -98,7 +97,7 @@ def main(argv: list[str] | None = None) -> None:
         runners["open loop"] = open_loop
     else:
         del results["open loop"]
-    env_id, limit = ("ActuatorNet-v0", MAX_EPISODE_STEPS) if args.task == "reach" else HOLD_ENV
+    env_id, limit = TASK_SPECS[args.task].env_id, TASK_SPECS[args.task].max_episode_steps
     last_seed = 0
     for seed, scenario, plan_ in tqdm(_cases(args, reasons), total=total, desc=f"PCS on {args.family}"):
         last_seed = seed

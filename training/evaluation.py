@@ -16,15 +16,15 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from actuator_env import HOLD_MAX_EPISODE_STEPS, MAX_EPISODE_STEPS
 from actuator_env.control.rollout import EpisodeRecord, rollout, rollout_batch
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.observation import ObservationKind
+from actuator_env.params import TASK_SPECS
 from training.statistics import case_interval, mcnemar_p, paired_difference, per_seed_rates, seed_interval
 from training.suite import FAMILY_ORDER, Case
 
 PolicyFactory = Callable[[Any], Any]
-EPISODE_LIMITS = {"reach": MAX_EPISODE_STEPS, "hold": HOLD_MAX_EPISODE_STEPS}
+EPISODE_LIMITS: dict[str, int] = {task: spec.max_episode_steps for task, spec in TASK_SPECS.items()}
 SIGNIFICANCE = 0.05  # McNemar's p below which (with a paired interval excluding 0) a cell is a win or a loss
 
 

@@ -44,12 +44,12 @@ import training.set_policy  # noqa: F401  (registers the "SetPolicy" name)
 from actuator_env.cli import HelpFormatter
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.observation import OBSERVATION_KINDS
-from actuator_env.params import TASKS
+from actuator_env.params import TASK_SPECS, TASKS
 from training.atomic import atomic_write, atomic_write_text
 from training.config import ALGOS, HYPERPARAMS_FILE, Algo, Hyperparams, load_hyperparams, with_overrides
 from training.model_files import ALGORITHMS, load_agent
 
-ENV_IDS = {"reach": "ActuatorNet-v0", "hold": "ActuatorNetHold-v0"}
+ENV_IDS = {task: spec.env_id for task, spec in TASK_SPECS.items()}
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes draw from seeds apart from the training ones
 
 
