@@ -135,7 +135,7 @@ def paper_figure(path: Path, dynamics: DynamicsParams) -> None:
         )
     draw_scenario(ax, scenario, ticks=True)
     ax.set_title(
-        "paper preset: red dashed = blocked triangles, cyan = capture regions on the path;\n"
+        "paper preset, the paper's method alone: red dashed = blocked triangles, cyan = capture regions on the path;\n"
         "trajectory: P push (red), C cage (orange), S squeeze (green), F final squeeze (purple)",
         fontsize=9,
     )
