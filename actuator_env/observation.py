@@ -5,7 +5,10 @@ actuators and ``max_obstacles`` obstacle slots of ``max_vertices`` vertices each
 mapped from the workspace bounds to [-1, 1], actuator offsets divided by the full workspace extent.
 ``"set"``: ``(n + 1, SET_FEATURES)`` rows, one for the element and one per actuator, with the same
 columns whatever ``n`` and the obstacles are, so that a network that treats the rows as a set runs
-on layouts of any size. Every entry lies in [-1, 1].
+on layouts of any size. ``"blind"``: the setting of the unmonitored element (Schiff et al., CASE
+2008), where the element's position is never observed: the start, the goal, the elapsed steps and
+the layout, the same at every step of an episode but for the elapsed steps. Every entry lies in
+[-1, 1].
 """
 
 from __future__ import annotations
@@ -22,8 +25,11 @@ from actuator_env.physics import kernel
 from actuator_env.scenarios.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
-ObservationKind = Literal["vector", "set"]
-OBSERVATION_KINDS: tuple[ObservationKind, ...] = ("vector", "set")
+ObservationKind = Literal["vector", "set", "blind"]
+OBSERVATION_KINDS: tuple[ObservationKind, ...] = ("vector", "set", "blind")
+# The blind observation's elapsed-steps entry is 2 min(t / BLIND_ELAPSED_STEPS, 1) - 1: twice the
+# hold task's episode, so the entry still changes at every step of every registered task.
+BLIND_ELAPSED_STEPS = 1000
 SET_FEATURES = kernel.SET_FEATURES
 # Column names of the set observation: row 0 (the element), rows 1..n (the actuators). L is the
 # larger side of the workspace; u_i the unit push direction of actuator i at the element.
@@ -84,6 +90,11 @@ class ObservationLayout:
     9    0                                           1 (tells actuator rows from the element's)
     ===  ==========================================  ==================================================
 
+    The blind observation (``kind="blind"``), ``(2 + 2 + 1 + 2 n + M (2 V + 1),)``: the start
+    position, the goal, the elapsed steps ``2 min(t / BLIND_ELAPSED_STEPS, 1) - 1``, the actuator
+    positions (all normalized like the position) and the obstacle block of the vector kind. Nothing
+    in it depends on where the element is.
+
     The obstacles enter through the waypoint (the shortest path around them) and the free runs; no
     column depends on ``n`` or the obstacle count. Distances that matter at every scale (the
     waypoint's, the step length) are logarithmic: a tenth of a unit near the goal is as visible as
@@ -95,7 +106,7 @@ class ObservationLayout:
         max_vertices: ``V``, vertices per slot (vector kind only).
         include_goal: Whether ``goal`` and ``waypoint`` are part of the vector (the goal-conditioned
             environment passes the goal separately; the set kind always includes them).
-        kind: ``"vector"`` or ``"set"``.
+        kind: ``"vector"``, ``"set"`` or ``"blind"``.
     """
 
     num_actuators: int
@@ -115,14 +126,22 @@ class ObservationLayout:
                 "observation='set' needs the goal in the observation (its columns are relative to it); "
                 "the goal-conditioned environment supports observation='vector' only"
             )
+        if self.kind == "blind" and not self.include_goal:
+            raise ConfigError(
+                "observation='blind' is not offered by the goal-conditioned environment: its achieved_goal "
+                "is the element's position, which a blind policy must never see; use ActuatorNet-v0 or "
+                "ActuatorNetHold-v0 with observation='blind'"
+            )
 
     @property
     def size(self) -> int:
         """Number of entries of one observation (the vector's length, or rows x columns)."""
         if self.kind == "set":
             return (self.num_actuators + 1) * SET_FEATURES
+        if self.kind == "blind":
+            return self.static_size + 1
         goal = 4 if self.include_goal else 0
-        return 2 + goal + 2 * self.num_actuators + self.max_obstacles * (2 * self.max_vertices + 1)
+        return 2 + goal + 2 * self.num_actuators + self.obstacle_size
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -132,9 +151,17 @@ class ObservationLayout:
         return (self.size,)
 
     @property
-    def static_size(self) -> int:
-        """Length of the obstacle block of the vector observation (0 for the set kind)."""
+    def obstacle_size(self) -> int:
+        """Length of the obstacle block ``M (2 V + 1)`` (0 for the set kind)."""
         return 0 if self.kind == "set" else self.max_obstacles * (2 * self.max_vertices + 1)
+
+    @property
+    def static_size(self) -> int:
+        """Length of the part of the observation fixed for an episode: the obstacle block (vector),
+        everything but the elapsed steps (blind), nothing (set)."""
+        if self.kind == "blind":
+            return 4 + 2 * self.num_actuators + self.obstacle_size
+        return self.obstacle_size
 
     def check(self, scenario: Scenario) -> None:
         """Raise :class:`ScenarioError` if ``scenario`` does not fit this layout."""
@@ -158,10 +185,17 @@ class ObservationLayout:
                 )
 
     def static_block(self, scenario: Scenario) -> FloatArray:
-        """The obstacle part of the observation ``(2 M V + M,)``, fixed for an episode (empty for sets)."""
+        """The part of the observation fixed for an episode ``(static_size,)``: the obstacle block
+        ``(2 M V + M,)``; for the blind kind the start, the goal and the actuators before it."""
         if self.kind == "set":
             return np.zeros(0)
         bounds = np.asarray(scenario.bounds)
+        if self.kind == "blind":
+            known = np.concatenate([scenario.start[None], scenario.goal[None], scenario.actuators])
+            return np.concatenate([normalize(known, bounds).ravel(), self._obstacle_block(scenario, bounds)])
+        return self._obstacle_block(scenario, bounds)
+
+    def _obstacle_block(self, scenario: Scenario, bounds: FloatArray) -> FloatArray:
         vertices = np.zeros((self.max_obstacles, self.max_vertices, 2))
         mask = np.zeros(self.max_obstacles)
         for k, poly in enumerate(scenario.obstacles):
@@ -188,8 +222,8 @@ class ObservationLayout:
             static: ``(B, 2 M V + M)`` from :meth:`static_block`.
             goals, waypoints: ``(B, 2)`` [units]; required when ``include_goal``.
         """
-        if self.kind == "set":
-            raise TypeError("encode computes the vector observation only; set observations come from the transition")
+        if self.kind != "vector":
+            raise TypeError("encode computes the vector observation only; set and blind ones come from the transition")
         batch = positions.shape[0]
         if self.include_goal and (goals is None or waypoints is None):
             raise TypeError("encode: goals and waypoints are required when include_goal is True")

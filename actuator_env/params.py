@@ -17,7 +17,7 @@ import numpy as np
 from actuator_env.actions import AmplitudeMode, check_amplitude_mode
 from actuator_env.config import build_params, require_finite
 from actuator_env.errors import ConfigError
-from actuator_env.observation import ObservationKind, ObservationLayout
+from actuator_env.observation import BLIND_ELAPSED_STEPS, ObservationKind, ObservationLayout
 from actuator_env.physics import kernel
 from actuator_env.physics.dynamics import DynamicsParams, NoiseParams
 from actuator_env.rewards import RewardParams
@@ -139,6 +139,8 @@ class EnvParams:
             max_episode_steps=0 if max_episode_steps is None else max_episode_steps,
             observe_goal=self.layout.include_goal,
             observe_set=self.layout.kind == "set",
+            observe_blind=self.layout.kind == "blind",
+            blind_elapsed_steps=float(BLIND_ELAPSED_STEPS),
             repulsive=self.amplitude_mode == "repulsive",
             dt=self.dynamics.dt,
             progress_weight=r.progress_weight,

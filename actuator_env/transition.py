@@ -261,8 +261,9 @@ class Rows:
         distance, waypoint = self.arrays.path_to_goal(state.positions, fresh)
         state.distance[index], state.waypoints[index] = distance[index], waypoint[index]
         self.arrays.observe_rows(
-            self.dynamics, self.rules, state.positions, state.distance, state.waypoints, index, state.observations
-        )
+            self.dynamics, self.rules, state.positions, state.distance, state.waypoints, state.elapsed, index,
+            state.observations,
+        )  # fmt: skip
 
     def scenario(self, row: int) -> Scenario:
         """The current scenario of ``row``."""

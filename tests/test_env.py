@@ -407,3 +407,42 @@ def test_the_papers_noise_model_is_the_heading_cone_alone() -> None:
     assert moved[1.0] > 0.1  # 5 steps of per-axis variance 0.05: ~0.5 units
     with pytest.raises(ConfigError, match="noise must be a level"):
         gym.make("ActuatorNet-v0", noise="cone")
+
+
+@pytest.mark.parametrize("task", ["reach", "hold"])
+def test_the_blind_observation_never_shows_where_the_element_is(task: str) -> None:
+    """Same scenario, different noise: the positions part ways, the observations stay identical; they
+    hold the start, the goal, the layout and the elapsed steps only."""
+    from actuator_env.observation import BLIND_ELAPSED_STEPS, normalize
+
+    runs = []
+    for seed in (1, 2):
+        env = gym.make("ActuatorNet-v0", scenario="paper", task=task, observation="blind", noise=2.0)
+        obs, _ = env.reset(seed=seed)
+        trace, positions = [obs], []
+        action = np.full(8, -0.2, dtype=np.float32)
+        for _ in range(6):
+            obs, *_ = env.step(action)
+            trace.append(obs)
+            positions.append(env.unwrapped.position.copy())  # type: ignore[attr-defined]
+        runs.append((np.array(trace), np.array(positions)))
+    (obs_a, pos_a), (obs_b, pos_b) = runs
+    np.testing.assert_array_equal(obs_a, obs_b)
+    assert np.linalg.norm(pos_a[-1] - pos_b[-1]) > 0.1
+    scenario = actuator_env.paper_scenario()
+    bounds = np.asarray(scenario.bounds)
+    known = normalize(np.concatenate([scenario.start[None], scenario.goal[None], scenario.actuators]), bounds)
+    np.testing.assert_allclose(obs_a[:, : known.size], np.repeat(known.ravel()[None], 7, axis=0), atol=1e-6)
+    clock = obs_a[:, -1]
+    np.testing.assert_allclose(clock, 2.0 * np.arange(7) / BLIND_ELAPSED_STEPS - 1.0, atol=1e-6)
+
+
+def test_the_blind_vector_env_equals_single_envs_and_the_goal_env_refuses_blind() -> None:
+    vec = gym.make_vec("ActuatorNetHold-v0", num_envs=2, scenario="random", observation="blind")
+    obs, _ = vec.reset(seed=4)
+    for i in range(2):
+        single = gym.make("ActuatorNetHold-v0", scenario="random", observation="blind")
+        np.testing.assert_array_equal(obs[i], single.reset(seed=4 + i)[0])
+    assert vec.single_observation_space.shape == (4 + 1 + 16 + 9,)  # 8 actuators, one 4-gon slot
+    with pytest.raises(ConfigError, match="achieved_goal is the element's position"):
+        gym.make("ActuatorNetGoal-v0", observation="blind")

@@ -100,6 +100,14 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     :class:`~actuator_env.observation.ObservationLayout`). A network that treats the rows as a set
     (:mod:`training.set_policy`) then runs on any number of actuators and obstacles.
 
+    ``observation="blind"``: ``Box(-1, 1, (2 + 2 + 1 + 2n + M(2V + 1),), float32)``, the unmonitored
+    element of Schiff et al. (CASE 2008): the start, the goal, the elapsed steps
+    (``2 min(t / 1000, 1) - 1``), the actuator positions (normalized) and the obstacle block — never
+    the element's current position (the start is known: the element is placed there). Reward, success
+    and termination are unchanged; ``env.unwrapped.position`` and ``info["distance"]`` still report
+    where the element is, for evaluation, not for a blind policy. The goal-conditioned env refuses it
+    (its ``achieved_goal`` is the position).
+
     ## Rewards
     The sum of the terms in ``info["reward_terms"]`` (weights in :class:`RewardParams`):
     ``progress`` (decrease of the obstacle-aware shortest-path distance to the goal, 0.1 per unit),
@@ -146,7 +154,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     - ``max_obstacles``, ``max_obstacle_vertices``: observation slots; default from a template
       scenario drawn with seed 0.
     - ``terminate_on_collision``: default True.
-    - ``observation``: ``"vector"`` (default) or ``"set"`` (per-actuator rows, above).
+    - ``observation``: ``"vector"`` (default), ``"set"`` (per-actuator rows) or ``"blind"`` (above).
     - ``render_mode``: ``None``, ``"rgb_array"`` or ``"human"`` (needs the ``render`` extra: pygame).
 
     The arguments are turned into one frozen :class:`~actuator_env.params.EnvParams` (``env.params``),
@@ -170,7 +178,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     method of the vector env gives it for all N rows.
 
     ## Version History
-    - v0 (0.5.0): the hold task's ``dwell`` term is potential-based (``RewardParams.discount``); the
+    - v0 (0.5.0): ``observation="blind"``; the hold task's ``dwell`` term is potential-based (``RewardParams.discount``); the
       constant +0.25 per step inside of 0.2.0-0.4.0 paid a schedule that leaves the tolerance and
       comes back more than completing the hold (~111 against ~19 over a 500-step episode). Returns
       of the hold task change; dynamics, observations, success and the reach task's reward do not.

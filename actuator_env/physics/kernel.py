@@ -87,6 +87,8 @@ class Rules(NamedTuple):
     max_episode_steps: int  # truncation after this many steps (0: none; the TimeLimit wrapper's job)
     observe_goal: bool  # the observation holds the goal and the waypoint
     observe_set: bool  # the per-actuator rows of ObservationLayout(kind="set") instead of the vector
+    observe_blind: bool  # ObservationLayout(kind="blind"): the static block and the elapsed steps only
+    blind_elapsed_steps: float  # elapsed steps at which the blind observation's clock entry reaches 1
     repulsive: bool  # amplitude (action + 1) / 2 in [0, 1]; else amplitude = action in [-1, 1]
     dt: float  # [time], for the energy term
     progress_weight: float
@@ -651,10 +653,20 @@ def encode_set_row(
 
 @jit
 def observe_row(
-    b: int, dyn: Dynamics, rules: Rules, layouts: Layouts, positions: Any, distance: Any, waypoints: Any, out: Any
+    b: int,
+    dyn: Dynamics,
+    rules: Rules,
+    layouts: Layouts,
+    positions: Any,
+    distance: Any,
+    waypoints: Any,
+    elapsed: Any,
+    out: Any,
 ) -> None:
-    """Row ``b`` of the observation the rules ask for: the vector or the set rows."""
-    if rules.observe_set:
+    """Row ``b`` of the observation the rules ask for: the vector, the set rows, or the blind vector."""
+    if rules.observe_blind:
+        encode_blind_row(b, layouts.static, elapsed[b], rules.blind_elapsed_steps, out)
+    elif rules.observe_set:
         encode_set_row(
             b, positions, distance, waypoints, layouts, rules.goal_tolerance, dyn.strength, rules.dt, out
         )  # fmt: skip
@@ -666,12 +678,31 @@ def observe_row(
 
 
 @jit
+def encode_blind_row(b: int, static: Any, elapsed: int, scale: float, out: Any) -> None:
+    """Blind observation row ``out[b]``: the episode's static block (start, goal, actuators,
+    obstacles; :class:`actuator_env.observation.ObservationLayout`) and the elapsed steps, never the
+    element's position."""
+    size = static.shape[1]
+    for j in range(size):
+        out[b, j] = min(max(static[b, j], -1.0), 1.0)
+    out[b, size] = 2.0 * min(elapsed / scale, 1.0) - 1.0
+
+
+@jit
 def observe_batch(
-    dyn: Dynamics, rules: Rules, layouts: Layouts, positions: Any, distance: Any, waypoints: Any, rows: Any, out: Any
+    dyn: Dynamics,
+    rules: Rules,
+    layouts: Layouts,
+    positions: Any,
+    distance: Any,
+    waypoints: Any,
+    elapsed: Any,
+    rows: Any,
+    out: Any,
 ) -> None:
     """:func:`observe_row` for every index in ``rows``, into ``out (B, D)``."""
     for b in rows:
-        observe_row(b, dyn, rules, layouts, positions, distance, waypoints, out)
+        observe_row(b, dyn, rules, layouts, positions, distance, waypoints, elapsed, out)
 
 
 @jit
@@ -783,7 +814,7 @@ def transition_row(
     for j in range(TERM_COUNT):
         total += terms[j]
     out.rewards[b] = total
-    observe_row(b, dyn, rules, layouts, out.positions, out.distance, out.waypoints, out.observations)
+    observe_row(b, dyn, rules, layouts, out.positions, out.distance, out.waypoints, out.elapsed, out.observations)
 
 
 @jit

@@ -120,11 +120,12 @@ class ScenarioBatch:
         positions: FloatArray,
         distance: FloatArray,
         waypoints: FloatArray,
+        elapsed: NDArray[np.int64],
         rows: NDArray[np.int64],
         out: NDArray[np.float32],
     ) -> None:
         """Write the observations of ``rows`` into ``out (B, D)`` in place (other rows kept)."""
-        kernel.observe_batch(dynamics, rules, self.layouts(), positions, distance, waypoints, rows, out)
+        kernel.observe_batch(dynamics, rules, self.layouts(), positions, distance, waypoints, elapsed, rows, out)
 
     def path_to_goal(self, positions: FloatArray, active: BoolArray) -> tuple[FloatArray, FloatArray]:
         """Shortest-path distance ``(B,)`` to each row's goal and the first waypoint ``(B, 2)``.
