@@ -1,0 +1,136 @@
+"""The roadmap planner of the unmonitored element: its estimates, its search, its blind policy."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from actuator_env.control.interface import EnvView, ScriptedPolicy
+from actuator_env.control.rollout import rollout, rollout_batch
+from actuator_env.envs.single import ActuatorNetEnv
+from actuator_env.envs.vector import ActuatorNetVectorEnv
+from actuator_env.physics.dynamics import DynamicsParams, NoiseParams
+from actuator_env.scenarios.generators import RandomScenarioGenerator
+from actuator_env.scenarios.scenario import Scenario
+from baselines.pcs.fields import Waypoint
+from baselines.roadmap import (
+    Edge,
+    Roadmap,
+    RoadmapPolicy,
+    RoadmapSettings,
+    _best_path,
+    _estimate,
+    _Rollouts,
+    build_roadmap,
+    plan_roadmap,
+)
+
+HULL_10 = RandomScenarioGenerator(num_actuators=10, num_obstacles=0, min_goal_rate=0.02, min_spacing=15.0)
+
+
+def _layout(seed: int = 201) -> Scenario:
+    return HULL_10(np.random.default_rng(seed))
+
+
+def test_settings_are_validated_by_name() -> None:
+    with pytest.raises(ValueError, match=r"RoadmapSettings\.spacing must be a finite number > 0, got -1"):
+        RoadmapSettings(spacing=-1)
+    with pytest.raises(ValueError, match=r"RoadmapSettings\.screen_samples must be an integer >= 1, got 0"):
+        RoadmapSettings(screen_samples=0)
+
+
+def test_a_goal_no_field_holds_has_no_roadmap() -> None:
+    scenario = Scenario(
+        actuators=np.array([[10.0, 10.0], [20.0, 12.0], [30.0, 9.0]]), start=np.array([20.0, 60.0]),
+        goal=np.array([20.0, 40.0]),
+    )  # fmt: skip
+    with pytest.raises(ValueError, match="no non-negative amplitudes hold a minimum at the goal"):
+        build_roadmap(scenario)
+
+
+def test_an_edges_estimate_is_the_environments_frequency() -> None:
+    """The roadmap's rollouts against the vector env stepping the same switch on 600 rows: the two
+    frequencies agree within 4 standard errors (the env's integrator and noise model are the ones
+    the roadmap samples)."""
+    scenario = _layout()
+    roadmap = build_roadmap(scenario, settings=RoadmapSettings(screen_samples=4))
+    edge = max(roadmap.edges.values(), key=lambda e: e.steps)  # the longest switch: the noise matters most
+    settings = RoadmapSettings(screen_samples=600)
+    rollouts = _Rollouts(scenario, DynamicsParams(), NoiseParams())
+    fresh = Roadmap(scenario, roadmap.nodes, roadmap.goal)
+    _estimate(fresh, rollouts, [(edge.source, edge.target)], settings, 600, np.random.default_rng(5))
+    ours = fresh.edges[(edge.source, edge.target)].successes / 600
+    source, target = roadmap.nodes[edge.source], roadmap.nodes[edge.target]
+
+    class Switch(ScriptedPolicy):
+        """The source's field for the burn-in, then the target's."""
+
+        steps: dict[int, int] = {}  # noqa: RUF012
+
+        def start(self, view: EnvView, row: int) -> None:
+            self.steps[row] = 0
+
+        def amplitudes(self, view: EnvView, row: int) -> np.ndarray:
+            held = self.steps[row]
+            self.steps[row] = held + 1
+            return np.asarray(source.amplitudes if held < settings.burn_in else target.amplitudes)
+
+    rows = 600
+    env = ActuatorNetVectorEnv(
+        rows, scenario=scenario.replace(start=source.point), task="hold", hold_time=1e6, max_obstacles=0,
+        max_episode_steps=settings.burn_in + edge.steps,
+    )  # fmt: skip
+    records = rollout_batch(env, Switch(), seed=11)
+    final = np.array([r.positions[-1] for r in records])
+    crashed = np.array([r.ending in ("collision", "hit_actuator", "exit") for r in records])
+    theirs = float(np.mean(~crashed & (np.linalg.norm(final - target.point, axis=1) <= settings.arrival_radius)))
+    p = 0.5 * (ours + theirs)
+    assert 0.05 < p < 0.95  # a switch whose outcome the noise decides, so the comparison can fail
+    assert abs(ours - theirs) < 4 * math.sqrt(2 * p * (1 - p) / rows)
+
+
+def test_the_search_maximizes_the_probability_product() -> None:
+    """Two legs at 0.9 each (0.81) beat one at 0.7; Dijkstra on -log p finds them."""
+    nodes = [Waypoint(np.array([float(k), 0.0]), np.zeros(3), 0.1) for k in range(3)]  # goal = node 0
+    roadmap = Roadmap(Scenario(np.array([[0.0, 0.0], [10.0, 0.0], [5.0, 9.0]]), np.array([5.0, 3.0]),
+                               np.array([5.0, 2.0])), nodes, goal=0)  # fmt: skip
+
+    def edge(source: int, target: int, p: float) -> Edge:
+        return Edge(source, target, 5, round(p * 1000) - 1, 998)  # Laplace-smoothed to exactly p
+
+    roadmap.edges = {(1, 2): edge(1, 2, 0.9), (2, 0): edge(2, 0, 0.9), (1, 0): edge(1, 0, 0.7)}
+    path = _best_path(roadmap, {1: edge(-1, 1, 1.0 - 1e-3)})
+    assert path is not None
+    assert [(e.source, e.target) for e in path] == [(-1, 1), (1, 2), (2, 0)]
+    roadmap.edges[(1, 0)] = edge(1, 0, 0.85)
+    path = _best_path(roadmap, {1: edge(-1, 1, 1.0 - 1e-3)})
+    assert path is not None
+    assert [(e.source, e.target) for e in path] == [(-1, 1), (1, 0)]
+
+
+def test_noise_free_the_blind_plan_is_certain_and_reaches_and_holds_the_goal() -> None:
+    scenario = _layout()
+    roadmap = build_roadmap(scenario, noise=NoiseParams(heading_std=0.0, diffusion=0.0))
+    plan = plan_roadmap(roadmap, noise=NoiseParams(heading_std=0.0, diffusion=0.0))
+    assert plan, plan.reason
+    assert plan.probability > 0.9  # every edge succeeded in every rollout (Laplace: 257/258 each)
+    assert plan.nodes[-1] == roadmap.goal
+    env = ActuatorNetEnv(scenario=scenario, noise=0.0, task="hold", observation="blind", max_obstacles=0)
+    assert rollout(env, RoadmapPolicy(), seed=0, max_steps=500).success
+
+
+def test_the_blind_policy_acts_the_same_whatever_the_noise_did() -> None:
+    """Open loop: the actions depend on the scenario only, not on where the noise took the element."""
+    scenario = _layout()
+    actions = []
+    for seed in (1, 2):
+        env = ActuatorNetEnv(scenario=scenario, noise=2.0, task="hold", observation="blind", max_obstacles=0)
+        record = rollout(env, RoadmapPolicy(), seed=seed, max_steps=60)
+        actions.append(np.array([info["amplitudes"] for info in record.infos]))
+        positions = record.positions
+    steps = min(len(a) for a in actions)
+    np.testing.assert_array_equal(actions[0][:steps], actions[1][:steps])
+    assert steps > 20
+    assert positions.shape[0] > 1
