@@ -178,8 +178,9 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     method of the vector env gives it for all N rows.
 
     ## Version History
-    - v0 (0.5.0): ``observation="blind"``; the hold task's ``dwell`` term is potential-based (``RewardParams.discount``); the
-      constant +0.25 per step inside of 0.2.0-0.4.0 paid a schedule that leaves the tolerance and
+    - v0 (0.5.0): ``observation="blind"``; the hold task's ``dwell`` term is potential-based
+      (``RewardParams.discount``); the constant +0.25 per step inside of 0.2.0-0.4.0 paid a schedule
+      that leaves the tolerance and
       comes back more than completing the hold (~111 against ~19 over a 500-step episode). Returns
       of the hold task change; dynamics, observations, success and the reach task's reward do not.
     - v0 (0.3.0): ``observation="set"`` (per-actuator rows); the default observation is unchanged.
