@@ -39,7 +39,7 @@ from actuator_env.params import TASKS
 from training.atomic import atomic_write_text
 from training.evaluation import Episode, episode_record, paired_rows, run_cases, summarize, task_table
 from training.plots import layouts_grid, success_grid, trajectory_grid
-from training.policies import ABLATIONS, SCRIPTED, AgentEntry, load_manifest, make_policy
+from training.policies import OPTIONAL, SCRIPTED, SCRIPTED_OBSERVATIONS, AgentEntry, load_manifest, make_policy
 from training.report import write_report
 from training.suite import FAMILIES, SPLITS, Case, build_suite
 
@@ -53,7 +53,7 @@ Job = tuple[str, AgentEntry | None, tuple[Case, ...], float]
 def _run(job: Job) -> list[Episode]:
     name, agent, cases, noise = job
     variant = "" if agent is None else f"s{agent.seed}"
-    observation = "vector" if agent is None else agent.observation
+    observation = SCRIPTED_OBSERVATIONS.get(name, "vector") if agent is None else agent.observation
     return run_cases(name, lambda env: make_policy(name, env, agent), cases, noise, variant, observation)
 
 
@@ -90,7 +90,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     """Run the comparison; returns the summary rows."""
     agents_all = load_manifest()
     default = list(SCRIPTED) + list(dict.fromkeys(a.name for a in agents_all))
-    known = default + list(ABLATIONS)
+    known = default + list(OPTIONAL)
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--split", choices=SPLITS, default="test",
                         help="suite split: test (reporting, the default) or dev (tuning)")  # fmt: skip
@@ -100,7 +100,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     parser.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS), help="tasks")
     parser.add_argument("--families", nargs="+", choices=FAMILIES, default=list(FAMILIES), help="scenario families")
     parser.add_argument("--policies", nargs="+", choices=known, default=default, metavar="POLICY",
-                        help=f"policies to compare (default: {default}; ablations: {list(ABLATIONS)})")  # fmt: skip
+                        help=f"policies to compare (default: {default}; also: {list(OPTIONAL)})")  # fmt: skip
     parser.add_argument("--agents", type=Path, default=None, help="folder with manifest.json (default: agents/)")
     parser.add_argument("--out", type=Path, default=Path("results"), help="output folder")
     parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), help="worker processes")

@@ -16,6 +16,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from actuator_env.control.interface import ScriptedPolicy
 from actuator_env.control.rollout import EpisodeRecord, rollout, rollout_batch
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.observation import ObservationKind
@@ -113,10 +114,8 @@ def _episode(
 
 
 def _note(policy: Any, row: int) -> str:
-    controllers = getattr(policy, "controllers", None)  # PCS says why it has no plan
-    if controllers and row < len(controllers) and controllers[row] is not None:
-        return str(controllers[row].reason)
-    return ""
+    """A scripted policy's "no plan here" for the row (``ScriptedPolicy.reason``); ``""`` otherwise."""
+    return str(policy.reason(row)) if isinstance(policy, ScriptedPolicy) else ""
 
 
 def run_episode(

@@ -2,8 +2,9 @@
 
 Scripted (:data:`SCRIPTED_POLICIES`, name -> factory): ``pcs`` (the paper's method with this
 project's extensions), ``pcs-paper`` (the paper's method alone), ``greedy``, ``greedy-levels``,
-``random``, ``all-off``; for ablations, ``pcs-without-<extension>`` (:data:`ABLATIONS`, not run by
-default). Learned: the agents listed in ``agents/manifest.json``, named ``<algo>`` with one variant
+``random``, ``all-off``; for ablations, ``pcs-without-<extension>`` (:data:`ABLATIONS`), and the
+unmonitored element's ``roadmap``, ``roadmap-blind`` and ``pcs-replay`` (:data:`ROADMAP_POLICIES`),
+not run by default. Learned: the agents listed in ``agents/manifest.json``, named ``<algo>`` with one variant
 per training seed.
 """
 
@@ -23,8 +24,9 @@ from numpy.typing import NDArray
 from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.observation import ObservationKind
 from baselines.heuristics import FINE_LEVELS, AllOffPolicy, GreedyPusher, RandomPolicy
-from baselines.pcs import PCSPolicy, PCSSettings
+from baselines.pcs import PCSPolicy, PCSReplayPolicy, PCSSettings
 from baselines.pcs.settings import EXTENSIONS
+from baselines.roadmap import RoadmapPolicy
 
 SCRIPTED_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {
     "pcs": PCSPolicy,
@@ -39,7 +41,18 @@ ABLATIONS: dict[str, Callable[[], ScriptedPolicy]] = {
     f"pcs-without-{name}": functools.partial(lambda n: PCSPolicy(settings=PCSSettings().without(n)), name)
     for name in EXTENSIONS
 }
+# The roadmap planner of the unmonitored element (not run by default: a roadmap per layout costs
+# ~2 s; `python -m training.compare --policies pcs roadmap roadmap-blind pcs-replay all-off ...`).
+ROADMAP_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {
+    "roadmap": lambda: RoadmapPolicy(closed_loop=True),
+    "roadmap-blind": RoadmapPolicy,
+    "pcs-replay": PCSReplayPolicy,
+}
+# The observation a scripted policy is evaluated with ("vector" unless named): the blind ones run
+# on observation="blind", so nothing but the layout, start, goal and clock reaches them.
+SCRIPTED_OBSERVATIONS: dict[str, ObservationKind] = {"roadmap-blind": "blind", "pcs-replay": "blind"}
 SCRIPTED = tuple(SCRIPTED_POLICIES)  # run by default
+OPTIONAL = {**ABLATIONS, **ROADMAP_POLICIES}  # known by name, run when asked for
 AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
 
 
@@ -104,15 +117,15 @@ def make_policy(name: str, env: gym.Env, agent: AgentEntry | None = None) -> Any
         from training.model_files import load_agent  # SB3 and torch are only imported for learned agents
 
         return ModelPolicy(load_agent(agent.algo, agent.file, env))
-    if name not in SCRIPTED_POLICIES and name not in ABLATIONS:
-        known = list(SCRIPTED_POLICIES) + list(ABLATIONS)
+    if name not in SCRIPTED_POLICIES and name not in OPTIONAL:
+        known = list(SCRIPTED_POLICIES) + list(OPTIONAL)
         raise ValueError(f"unknown policy {name!r}; known: {known} and the agents in the manifest")
     return scripted_policy(name)
 
 
 def scripted_policy(name: str) -> ScriptedPolicy:
     """A fresh scripted policy ``name`` (of :data:`SCRIPTED_POLICIES` or :data:`ABLATIONS`)."""
-    factory = SCRIPTED_POLICIES.get(name) or ABLATIONS.get(name)
+    factory = SCRIPTED_POLICIES.get(name) or OPTIONAL.get(name)
     if factory is None:
-        raise ValueError(f"unknown scripted policy {name!r}; known: {list(SCRIPTED_POLICIES) + list(ABLATIONS)}")
+        raise ValueError(f"unknown scripted policy {name!r}; known: {list(SCRIPTED_POLICIES) + list(OPTIONAL)}")
     return factory()

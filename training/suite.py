@@ -13,6 +13,9 @@ Families:
   there only if their policy does not depend on the count: the set policies).
 - ``large``: random 20-actuator layouts with three obstacles (learned agents sized for 8 actuators
   do not run there).
+- ``hull-10``: random 10-actuator layouts without obstacles and with holdable goals (so inside the
+  actuators' hull) for both tasks: the setting of the follow-up paper on the unmonitored element
+  (Schiff et al., CASE 2008: random destinations inside the convex hull of a 10-actuator network).
 - ``paper-cone``: the paper preset under the paper's own noise model, the heading cone alone
   (:meth:`~actuator_env.physics.dynamics.NoiseParams.paper`; every other family adds this
   project's diffusion).
@@ -43,7 +46,7 @@ from actuator_env.scenarios.generators import (
 from actuator_env.scenarios.scenario import Scenario
 
 NoiseModel = Literal["project", "paper"]
-FAMILIES = ("paper", "paper-random", "random", "large", "random-12", "paper-cone")
+FAMILIES = ("paper", "paper-random", "random", "large", "random-12", "paper-cone", "hull-10")
 # The noise model a family's noise levels scale: this project's (heading cone + diffusion) unless named
 # here; "paper": the paper's heading cone alone (NoiseParams.paper()).
 FAMILY_NOISE: dict[str, NoiseModel] = {"paper-cone": "paper"}
@@ -66,6 +69,8 @@ LARGE_OBSTACLE_SIZE = (5.0, 15.0)  # [units] sides: three obstacles fit between 
 LARGE_SPACING = 10.0  # [units] between actuators: 20 of them fill 18% of the workspace, quick to draw
 TWELVE_ACTUATORS = 12
 TWELVE_SPACING = 15.0  # [units]: 18, the 8-actuator spacing, does not fit 12 actuators
+HULL_ACTUATORS = 10
+HULL_SPACING = 15.0  # [units]: as for 12 actuators (18 does not fit 10 either)
 
 
 @dataclass(frozen=True)
@@ -121,6 +126,10 @@ def family_generator(family: str, task: TaskKind) -> ScenarioGenerator:
     if family == "random-12":
         return RandomScenarioGenerator(
             num_actuators=TWELVE_ACTUATORS, num_obstacles=1, min_spacing=TWELVE_SPACING, min_goal_rate=rate
+        )
+    if family == "hull-10":
+        return RandomScenarioGenerator(
+            num_actuators=HULL_ACTUATORS, num_obstacles=0, min_spacing=HULL_SPACING, min_goal_rate=HOLD_GOAL_RATE
         )
     raise ValueError(f"unknown family {family!r}; known: {list(FAMILIES)}")
 

@@ -99,6 +99,10 @@ class ScriptedPolicy:
         """The amplitudes ``(n,)`` for ``row``."""
         raise NotImplementedError
 
+    def reason(self, row: int) -> str:
+        """Why the policy has no plan for ``row``'s current episode (``""``: it has one, or plans none)."""
+        return ""
+
     def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
         """Actions ``(B, n)``: :meth:`amplitudes` of every active row (zeros elsewhere), as actions of the
         env's amplitude mode."""

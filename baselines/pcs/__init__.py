@@ -26,7 +26,7 @@ boundary) and :mod:`~baselines.pcs.plan` (the noise-free plan and its open-loop 
 
 from baselines.pcs.controller import FEEDBACK_FRACTION, FEEDBACK_LEVELS, PCSController
 from baselines.pcs.fields import CHAIN_SPACING, WAYPOINT_LATTICE, Waypoint
-from baselines.pcs.plan import Plan, PlanPolicy, PlanStep, execute, plan
+from baselines.pcs.plan import PCSReplayPolicy, Plan, PlanPolicy, PlanStep, execute, plan
 from baselines.pcs.policy import PCSPolicy
 from baselines.pcs.settings import FailureCode, NoPlanError, PCSSettings, StepKind
 
@@ -39,6 +39,7 @@ __all__ = [
     "NoPlanError",
     "PCSController",
     "PCSPolicy",
+    "PCSReplayPolicy",
     "PCSSettings",
     "Plan",
     "PlanPolicy",

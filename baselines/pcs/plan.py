@@ -148,6 +148,50 @@ class PlanPolicy(ScriptedPolicy):
         return np.asarray(self._schedule[self._cursor - 1])
 
 
+class PCSReplayPolicy(ScriptedPolicy):
+    """PCS open loop, for any scenario: at each row's episode start the noise-free plan of its
+    scenario (:func:`plan`), replayed step by step, its last field then held to the episode's end (a
+    final squeeze keeps holding the goal). Blind by construction: it never reads the element's
+    position; all off where PCS has no plan (:meth:`reason` says why).
+
+    Args:
+        env: Optional environment for SB3-style :meth:`predict`.
+        settings: Controller tuning of the plans.
+    """
+
+    def __init__(self, env: Any = None, settings: PCSSettings | None = None) -> None:
+        super().__init__(env)
+        self.settings = settings
+        self._schedules: list[list[FloatArray]] = []
+        self._reasons: list[str] = []
+        self._cursor: list[int] = []
+
+    def start(self, view: EnvView, row: int) -> None:
+        """Plan the row's scenario noise-free."""
+        while len(self._schedules) <= row:
+            self._schedules.append([])
+            self._reasons.append("")
+            self._cursor.append(0)
+        params = view.params
+        result = plan(view.scenarios[row], params.dynamics, self.settings, params.goal_tolerance)
+        self._schedules[row] = [step.amplitudes for step in result.steps for _ in range(step.steps)]
+        self._reasons[row] = result.reason
+        self._cursor[row] = 0
+
+    def reason(self, row: int) -> str:
+        """Why the row's scenario has no PCS plan (``""`` if it has one)."""
+        return self._reasons[row] if row < len(self._reasons) else ""
+
+    def amplitudes(self, view: EnvView, row: int) -> FloatArray:
+        """The next scheduled field; the last one once the schedule is done; all off without a plan."""
+        schedule = self._schedules[row]
+        if not schedule:
+            return np.zeros(view.params.num_actuators)
+        k = min(self._cursor[row], len(schedule) - 1)
+        self._cursor[row] += 1
+        return np.asarray(schedule[k])
+
+
 def execute(plan_: Plan, env: Any, seed: int | None = None) -> tuple[bool, int]:
     """Replay a plan open loop from ``env.reset(seed=seed)``; returns (success, environment steps)."""
     record = rollout(env, PlanPolicy(plan_), seed, max_steps=sum(step.steps for step in plan_.steps))

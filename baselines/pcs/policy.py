@@ -41,10 +41,9 @@ class PCSPolicy(ScriptedPolicy):
         self.traces: list[Trace] = []
         self.last_kind: StepKind | None = None
 
-    @property
-    def reason(self) -> str:
-        """Why PCS cannot guide the element in row 0's current episode (``""`` if it can)."""
-        controller = self.controllers[0] if self.controllers else None
+    def reason(self, row: int = 0) -> str:
+        """Why PCS cannot guide the element in ``row``'s current episode (``""`` if it can)."""
+        controller = self.controllers[row] if row < len(self.controllers) else None
         return "" if controller is None else controller.reason
 
     def start(self, view: EnvView, row: int) -> None:
