@@ -14,6 +14,10 @@ Usage::
   eight actuators make a point a strict minimum, and how fast it restores the element (the LP of
   :func:`actuator_env.physics.holdability.holdability`) — beside the points a single triangle's
   three-actuator cage can hold.
+- ``roadmap.png``: the roadmap of the unmonitored element (:mod:`baselines.roadmap`) on a dev case
+  of the ``hull-10`` family: nodes (the minima of static fields), edges shaded by their estimated
+  probability, the maximum-probability plan, and one blind episode at noise 1 (the policy never saw
+  the element's position).
 """
 
 from __future__ import annotations
@@ -51,6 +55,7 @@ REGION_TRIANGLES = (
 GOAL_COLOURS = ("tab:red", "tab:blue", "tab:orange", "tab:purple")
 HOLD_MAP_SPACING = 1.5  # [units]
 FIGURE_STEPS = 2_000  # budget of the noise-free run drawn
+ROADMAP_CASE = 1  # the hull-10 dev hold case whose roadmap is drawn
 STEP_LETTERS = {
     "push": "P", "cage": "C", "squeeze": "S", "final": "F", "search_push": "P*", "pair_push": "P2",
     "lp_final": "F*", "stand_in": "F~", "convey": "V", "flyby": "Y", "correct": "R", "hold": "H",
@@ -176,8 +181,43 @@ def holdability_figure(path: Path, strength: float, spacing: float = HOLD_MAP_SP
     plt.close(fig)
 
 
+def roadmap_figure(path: Path) -> None:
+    """The roadmap of a ``hull-10`` dev case, its plan and one blind episode (noise 1, hold task)."""
+    from baselines.roadmap import RoadmapPolicy, build_roadmap, plan_roadmap
+    from training.suite import build_suite
+
+    case = build_suite(ROADMAP_CASE + 1, tasks=["hold"], families=["hull-10"])[ROADMAP_CASE]
+    roadmap = build_roadmap(case.scenario)
+    plan = plan_roadmap(roadmap)
+    env = ActuatorNetEnv(scenario=case.scenario, task="hold", observation="blind", max_obstacles=0)
+    record = rollout(env, RoadmapPolicy(), seed=case.seed)
+    points = roadmap.points
+    fig, ax = plt.subplots(figsize=(7, 7))
+    for edge in roadmap.edges.values():
+        (x0, y0), (x1, y1) = points[edge.source], points[edge.target]
+        ax.plot([x0, x1], [y0, y1], "-", color="tab:blue", lw=0.6, alpha=0.05 + 0.45 * edge.probability)
+    ax.scatter(
+        points[:, 0], points[:, 1], s=8 + 40 * np.sqrt([n.rate for n in roadmap.nodes]), color="tab:blue", zorder=3
+    )
+    legs = [case.scenario.start] + [points[j] for j in plan.nodes if j >= 0]
+    ax.plot(
+        *np.array(legs).T, "-o", color="tab:orange", lw=2, ms=4, zorder=4, label=f"plan (p = {plan.probability:.2f})"
+    )
+    ax.plot(*record.positions.T, "-", color="k", lw=1, zorder=5, label=f"blind episode ({record.ending})")
+    draw_scenario(ax, case.scenario, ticks=True)
+    ax.legend(loc="lower left", fontsize=8)
+    ax.set_title(
+        f"roadmap: {len(roadmap.nodes)} static fields, {len(roadmap.edges)} switches (built in "
+        f"{roadmap.build_seconds:.1f} s);\nedges darker = likelier; the blind policy never sees the element",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> None:
-    """Write both figures."""
+    """Write the figures."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--out", type=Path, default=Path("figures"))
     args = parser.parse_args(argv)
@@ -186,7 +226,9 @@ def main(argv: list[str] | None = None) -> None:
     regions_figure(args.out / "regions.png", dynamics.strength)
     paper_figure(args.out / "paper_pcs.png", dynamics)
     holdability_figure(args.out / "holdability.png", dynamics.strength)
-    print(f"wrote {args.out / 'regions.png'}, {args.out / 'paper_pcs.png'} and {args.out / 'holdability.png'}")
+    roadmap_figure(args.out / "roadmap.png")
+    names = ("regions.png", "paper_pcs.png", "holdability.png", "roadmap.png")
+    print("wrote " + ", ".join(str(args.out / name) for name in names))
 
 
 if __name__ == "__main__":
