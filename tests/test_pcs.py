@@ -663,3 +663,27 @@ def test_the_papers_method_refuses_a_goal_outside_its_triangles_feasible_region(
     assert not paper
     assert paper.failure == "final_squeeze"
     assert "closed-form squeeze of its triangle" in paper.reason
+
+
+def test_the_replay_is_blind_and_holds_its_last_field() -> None:
+    """PCSReplayPolicy: the same actions whatever the noise did (it never reads the position), and on
+    the paper preset noise-free it reaches the goal and keeps its final squeeze there (hold task)."""
+    from actuator_env.control.rollout import rollout
+    from actuator_env.envs.single import ActuatorNetEnv
+    from baselines.pcs import PCSReplayPolicy
+
+    actions = []
+    for seed in (1, 2):
+        env = ActuatorNetEnv(scenario="paper", noise=2.0, task="hold", observation="blind")
+        record = rollout(env, PCSReplayPolicy(), seed=seed, max_steps=80)
+        actions.append(np.array([info["amplitudes"] for info in record.infos]))
+    steps = min(len(a) for a in actions)
+    assert steps > 40
+    np.testing.assert_array_equal(actions[0][:steps], actions[1][:steps])
+    quiet = ActuatorNetEnv(scenario="paper", noise=0.0, task="hold", observation="blind")
+    policy = PCSReplayPolicy()
+    record = rollout(quiet, policy, seed=0, max_steps=500)
+    assert record.success
+    assert policy.reason(0) == ""
+    final = plan(paper_scenario()).steps[-1].amplitudes
+    np.testing.assert_allclose(record.infos[-1]["amplitudes"], final, atol=1e-6)  # the last field (float32 actions)
