@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from scipy.spatial import Delaunay
 
 from actuator_env.control.interface import EnvView, ScriptedPolicy
+from actuator_env.params import TASK_SPECS
 from actuator_env.physics.dynamics import DynamicsParams, NoiseParams, integrate
 from actuator_env.physics.geometry import points_in_any_polygon, polygon_edges
 from actuator_env.scenarios.scenario import Scenario
@@ -47,6 +48,9 @@ IntArray = NDArray[np.int64]
 ENTRY_FACTOR = 4  # entries from a point: this many times the neighbours and the edge horizon
 ENTRY_PUSH_STEPS = (2.0, 4.0)  # [units] an entry push moves the element in its first step
 ENTRY_PUSH_DURATIONS = (3, 6, 12, 24)  # steps an entry push is held
+# Costs per step [1/step] added to -log p to find faster paths when the likeliest does not fit the
+# time left: 0.01 trades a 1% lower probability for one step less.
+STEP_COSTS = (0.0, 0.002, 0.005, 0.01, 0.02, 0.05)
 
 
 @dataclass(frozen=True)
@@ -394,12 +398,18 @@ def _arrivals(
     return [(j, int(s), push, push_steps) for j, a, s in zip(near, arrival, steps, strict=True) if a > 0 and s <= limit]
 
 
-def _best_path(roadmap: Roadmap, entries: dict[int, Edge]) -> list[Edge] | None:
-    """The edges of the maximum-probability path from the entry point to the goal (Dijkstra on -log p)."""
+def _steps(edge: Edge) -> int:
+    """Environment steps an edge takes (its push, then its switch)."""
+    return edge.push_steps + edge.steps
+
+
+def _best_path(roadmap: Roadmap, entries: dict[int, Edge], step_cost: float = 0.0) -> list[Edge] | None:
+    """The edges of the path from the entry point to the goal minimizing ``sum(-log p + step_cost *
+    steps)`` (Dijkstra; ``step_cost = 0``: the maximum-probability path)."""
     outgoing: dict[int, list[Edge]] = {}
     for edge in roadmap.edges.values():
         outgoing.setdefault(edge.source, []).append(edge)
-    cost = {j: -math.log(edge.probability) for j, edge in entries.items()}
+    cost = {j: -math.log(edge.probability) + step_cost * _steps(edge) for j, edge in entries.items()}
     came: dict[int, Edge] = dict(entries)
     heap = [(c, j) for j, c in cost.items()]
     heapq.heapify(heap)
@@ -412,7 +422,7 @@ def _best_path(roadmap: Roadmap, entries: dict[int, Edge]) -> list[Edge] | None:
         if i == roadmap.goal:
             break
         for edge in outgoing.get(i, []):
-            candidate = c - math.log(edge.probability)
+            candidate = c - math.log(edge.probability) + step_cost * _steps(edge)
             if candidate < cost.get(edge.target, math.inf):
                 cost[edge.target] = candidate
                 came[edge.target] = edge
@@ -425,6 +435,22 @@ def _best_path(roadmap: Roadmap, entries: dict[int, Edge]) -> list[Edge] | None:
     return path[::-1]
 
 
+def _within_budget(
+    roadmap: Roadmap, entries: dict[int, Edge], budget: int | None
+) -> list[Edge] | None:  # fmt: skip
+    """The maximum-probability path if it fits in ``budget`` steps; else, of the paths that trade
+    probability for time (``STEP_COSTS``), the likeliest that fits; else the shortest of them."""
+    paths = [p for p in (_best_path(roadmap, entries, c) for c in STEP_COSTS) if p is not None]
+    if not paths:
+        return None
+    if budget is None:
+        return paths[0]
+    fitting = [p for p in paths if sum(_steps(e) for e in p) <= budget]
+    if fitting:
+        return max(fitting, key=lambda p: sum(math.log(e.probability) for e in p))
+    return min(paths, key=lambda p: sum(_steps(e) for e in p))
+
+
 def plan_roadmap(
     roadmap: Roadmap,
     start: FloatArray | None = None,
@@ -432,8 +458,11 @@ def plan_roadmap(
     noise: NoiseParams | None = None,
     settings: RoadmapSettings | None = None,
     rng: np.random.Generator | None = None,
+    budget: int | None = None,
 ) -> RoadmapPlan:
-    """The maximum-probability schedule from ``start`` (default: the scenario's) to the goal node.
+    """The maximum-probability schedule from ``start`` (default: the scenario's) to the goal node that
+    arrives within ``budget`` steps (``None``: any time; a policy passes the steps its episode has
+    left for the approach, so a likelier but slower path does not run into the time limit).
 
     The path's edges are re-estimated with ``path_samples`` rollouts and the path re-planned until it
     no longer changes (at most 4 rounds), so the reported probability rests on the larger samples.
@@ -448,7 +477,7 @@ def plan_roadmap(
     entries = _entries(roadmap, rollouts, x, settings, settings.screen_samples, rng)
     path = None
     for _ in range(4):
-        path = _best_path(roadmap, entries)
+        path = _within_budget(roadmap, entries, budget)
         if path is None:
             return RoadmapPlan.empty("no push and switch sequence of the roadmap reaches the goal from here")
         stale = [(e.source, e.target) for e in path[1:] if e.samples < settings.path_samples]
@@ -526,6 +555,7 @@ class RoadmapPolicy(ScriptedPolicy):
         self._cache: dict[bytes, Roadmap] = {}
         self.plans: list[RoadmapPlan | None] = []
         self._leg: list[tuple[int, int]] = []  # (leg index, steps into it), per row
+        self._elapsed: list[int] = []  # steps taken in the row's episode
         self._rng = np.random.default_rng(self.settings.seed + 2)
 
     def roadmap(self, view: EnvView, row: int) -> Roadmap:
@@ -549,6 +579,7 @@ class RoadmapPolicy(ScriptedPolicy):
         while len(self.plans) < view.batch:
             self.plans.append(None)
             self._leg.append((0, 0))
+            self._elapsed.append(0)
         try:
             roadmap = self.roadmap(view, row)
         except ValueError as error:
@@ -556,10 +587,15 @@ class RoadmapPolicy(ScriptedPolicy):
         else:
             self.plans[row] = self._plan(view, roadmap, roadmap.scenario.start)
         self._leg[row] = (0, 0)
+        self._elapsed[row] = 0
 
-    def _plan(self, view: EnvView, roadmap: Roadmap, x: FloatArray) -> RoadmapPlan:
-        noise = self.noise or view.params.noise
-        return plan_roadmap(roadmap, x, view.params.dynamics, noise, self.settings, self._rng)
+    def _plan(self, view: EnvView, roadmap: Roadmap, x: FloatArray, elapsed: int = 0) -> RoadmapPlan:
+        """A plan from ``x`` that arrives in time: the task's episode limit less the steps already
+        taken and the hold (:data:`actuator_env.params.TASK_SPECS`)."""
+        params = view.params
+        noise = self.noise or params.noise
+        budget = TASK_SPECS[params.task.kind].max_episode_steps - params.hold_steps - elapsed
+        return plan_roadmap(roadmap, x, params.dynamics, noise, self.settings, self._rng, budget=max(budget, 1))
 
     def amplitudes(self, view: EnvView, row: int) -> FloatArray:
         """The scheduled field of the row's current leg (all off without a plan)."""
@@ -570,9 +606,11 @@ class RoadmapPolicy(ScriptedPolicy):
         if leg < len(plan.nodes) - 1 and steps >= plan.steps[leg]:
             leg, steps = leg + 1, 0
             if self.closed_loop:  # re-plan from where the element is
-                replanned = self._plan(view, self.roadmap(view, row), np.asarray(view.positions[row]))
+                position = np.asarray(view.positions[row])
+                replanned = self._plan(view, self.roadmap(view, row), position, self._elapsed[row])
                 if replanned:
                     plan = self.plans[row] = replanned
                     leg = 0
         self._leg[row] = (leg, steps + 1)
+        self._elapsed[row] += 1
         return np.asarray(plan.fields[leg])
