@@ -261,19 +261,11 @@ def paired_rows(episodes: Sequence[Episode], reference: str = "pcs") -> list[dic
     return rows
 
 
-def paired_table(rows: Sequence[dict[str, Any]], task: str) -> str:
-    """Markdown: each policy's paired difference to the reference (rows) per family x noise (columns):
-    ``+12 [+4, +20] win``, in success percentage points."""
+def _matrix(rows: Sequence[dict[str, Any]], task: str, cell: Callable[[dict[str, Any] | None], str]) -> str:
+    """Markdown: one line per policy, one column per family x noise of ``task``, ``cell(row)`` in each."""
     mine = [r for r in rows if r["task"] == task]
     columns = sorted({(r["family"], r["noise"]) for r in mine}, key=lambda c: (FAMILY_ORDER.get(c[0], 99), c[1]))
     cells = {(r["policy"], r["family"], r["noise"]): r for r in mine}
-
-    def cell(r: dict[str, Any] | None) -> str:
-        if r is None:
-            return "-"
-        text = f"{100 * r['difference']:+.0f} [{100 * r['low']:+.0f}, {100 * r['high']:+.0f}]"
-        return text + (f" **{r['verdict']}**" if r["verdict"] != "tie" else "")
-
     lines = [
         "| policy | " + " | ".join(f"{family}, noise {noise:g}" for family, noise in columns) + " |",
         "|---|" + "---|" * len(columns),
@@ -281,6 +273,19 @@ def paired_table(rows: Sequence[dict[str, Any]], task: str) -> str:
     for policy in dict.fromkeys(r["policy"] for r in mine):
         lines.append(f"| {policy} | " + " | ".join(cell(cells.get((policy, f, n))) for f, n in columns) + " |")
     return "\n".join(lines)
+
+
+def _paired_cell(row: dict[str, Any] | None) -> str:
+    if row is None:
+        return "-"
+    text = f"{100 * row['difference']:+.0f} [{100 * row['low']:+.0f}, {100 * row['high']:+.0f}]"
+    return text + (f" **{row['verdict']}**" if row["verdict"] != "tie" else "")
+
+
+def paired_table(rows: Sequence[dict[str, Any]], task: str) -> str:
+    """Markdown: each policy's paired difference to the reference (rows) per family x noise (columns):
+    ``+12 [+4, +20] win``, in success percentage points."""
+    return _matrix(rows, task, _paired_cell)
 
 
 def _cell(row: dict[str, Any] | None) -> str:
@@ -299,16 +304,7 @@ def task_table(rows: Sequence[dict[str, Any]], task: str) -> str:
 
     Cells: mean success [case-level 95% interval] (seed-level 95% interval, for several seeds).
     """
-    mine = [r for r in rows if r["task"] == task]
-    columns = sorted({(r["family"], r["noise"]) for r in mine}, key=lambda c: (FAMILY_ORDER.get(c[0], 99), c[1]))
-    cells = {(r["policy"], r["family"], r["noise"]): r for r in mine}
-    lines = [
-        "| policy | " + " | ".join(f"{family}, noise {noise:g}" for family, noise in columns) + " |",
-        "|---|" + "---|" * len(columns),
-    ]
-    for policy in dict.fromkeys(r["policy"] for r in mine):
-        lines.append(f"| {policy} | " + " | ".join(_cell(cells.get((policy, f, n))) for f, n in columns) + " |")
-    return "\n".join(lines)
+    return _matrix(rows, task, _cell)
 
 
 def episode_record(episode: Episode) -> dict[str, Any]:
