@@ -178,11 +178,11 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     method of the vector env gives it for all N rows.
 
     ## Version History
-    - v0 (0.5.0): ``observation="blind"``; the hold task's ``dwell`` term is potential-based
-      (``RewardParams.discount``); the constant +0.25 per step inside of 0.2.0-0.4.0 paid a schedule
-      that leaves the tolerance and
+    - v0 (0.5.0): the hold task's ``dwell`` term is potential-based (``RewardParams.discount``): the
+      constant +0.25 per step inside of 0.2.0-0.4.0 paid a schedule that leaves the tolerance and
       comes back more than completing the hold (~111 against ~19 over a 500-step episode). Returns
-      of the hold task change; dynamics, observations, success and the reach task's reward do not.
+      of the hold task change; dynamics, the existing observations, success and the reach task's
+      reward do not. New: ``observation="blind"``; ``noise="paper"``.
     - v0 (0.3.0): ``observation="set"`` (per-actuator rows); the default observation is unchanged.
     - v0 (0.2.0): Bogacki-Shampine 3(2) integrator with error control instead of explicit Euler
       (trajectories move by the old integrator's error: up to a few tenths of a unit per step);
