@@ -14,8 +14,8 @@ Usage::
   eight actuators make a point a strict minimum, and how fast it restores the element (the LP of
   :func:`actuator_env.physics.holdability.holdability`) — beside the points a single triangle's
   three-actuator cage can hold.
-- ``roadmap.png``: the roadmap of the unmonitored element (:mod:`baselines.roadmap`) on a dev case
-  of the ``hull-10`` family: nodes (the minima of static fields), edges shaded by their estimated
+- ``roadmap.png``: the roadmap of the unmonitored element (:mod:`baselines.roadmap`) on a random
+  10-actuator layout without obstacles: nodes (the minima of static fields), edges shaded by their estimated
   probability, the maximum-probability plan, and one blind episode at noise 1 (the policy never saw
   the element's position).
 """
@@ -36,7 +36,7 @@ import numpy as np
 from matplotlib.colors import LogNorm
 from numpy.typing import NDArray
 
-from actuator_env import DynamicsParams, paper_scenario
+from actuator_env import DynamicsParams, RandomScenarioGenerator, paper_scenario
 from actuator_env.control.rollout import rollout
 from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.physics.holdability import holdability_map
@@ -55,7 +55,7 @@ REGION_TRIANGLES = (
 GOAL_COLOURS = ("tab:red", "tab:blue", "tab:orange", "tab:purple")
 HOLD_MAP_SPACING = 1.5  # [units]
 FIGURE_STEPS = 2_000  # budget of the noise-free run drawn
-ROADMAP_CASE = 1  # the hull-10 dev hold case whose roadmap is drawn
+ROADMAP_SEED = 7  # the layout (and episode) of the roadmap figure
 STEP_LETTERS = {
     "push": "P", "cage": "C", "squeeze": "S", "final": "F", "search_push": "P*", "pair_push": "P2",
     "lp_final": "F*", "stand_in": "F~", "convey": "V", "flyby": "Y", "correct": "R", "hold": "H",
@@ -182,15 +182,16 @@ def holdability_figure(path: Path, strength: float, spacing: float = HOLD_MAP_SP
 
 
 def roadmap_figure(path: Path) -> None:
-    """The roadmap of a ``hull-10`` dev case, its plan and one blind episode (noise 1, hold task)."""
+    """A roadmap on a random 10-actuator layout without obstacles (the follow-up paper's setting), its
+    plan and one blind episode (noise 1, hold task)."""
     from baselines.roadmap import RoadmapPolicy, build_roadmap, plan_roadmap
-    from training.suite import build_suite
 
-    case = build_suite(ROADMAP_CASE + 1, tasks=["hold"], families=["hull-10"])[ROADMAP_CASE]
-    roadmap = build_roadmap(case.scenario)
+    generator = RandomScenarioGenerator(num_actuators=10, num_obstacles=0, min_spacing=15.0, min_goal_rate=0.02)
+    scenario = generator(np.random.default_rng(ROADMAP_SEED))
+    roadmap = build_roadmap(scenario)
     plan = plan_roadmap(roadmap)
-    env = ActuatorNetEnv(scenario=case.scenario, task="hold", observation="blind", max_obstacles=0)
-    record = rollout(env, RoadmapPolicy(), seed=case.seed)
+    env = ActuatorNetEnv(scenario=scenario, task="hold", observation="blind", max_obstacles=0)
+    record = rollout(env, RoadmapPolicy(), seed=ROADMAP_SEED)
     points = roadmap.points
     fig, ax = plt.subplots(figsize=(7, 7))
     for edge in roadmap.edges.values():
@@ -199,12 +200,12 @@ def roadmap_figure(path: Path) -> None:
     ax.scatter(
         points[:, 0], points[:, 1], s=8 + 40 * np.sqrt([n.rate for n in roadmap.nodes]), color="tab:blue", zorder=3
     )
-    legs = [case.scenario.start] + [points[j] for j in plan.nodes if j >= 0]
+    legs = [scenario.start] + [points[j] for j in plan.nodes if j >= 0]
     ax.plot(
         *np.array(legs).T, "-o", color="tab:orange", lw=2, ms=4, zorder=4, label=f"plan (p = {plan.probability:.2f})"
     )
     ax.plot(*record.positions.T, "-", color="k", lw=1, zorder=5, label=f"blind episode ({record.ending})")
-    draw_scenario(ax, case.scenario, ticks=True)
+    draw_scenario(ax, scenario, ticks=True)
     ax.legend(loc="lower left", fontsize=8)
     ax.set_title(
         f"roadmap: {len(roadmap.nodes)} static fields, {len(roadmap.edges)} switches (built in "
