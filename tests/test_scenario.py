@@ -124,7 +124,9 @@ def test_missing_file_is_named(tmp_path: Path) -> None:
 
 def test_unknown_preset_is_named() -> None:
     with pytest.raises(
-        ScenarioError, match=r"scenario 'papr' is neither a preset \['paper', 'paper-random', 'random'\]"
+        ScenarioError,
+        match=r"scenario 'papr' is neither a preset \['hull-10', 'large', 'paper', 'paper-random', 'random', "
+        r"'random-12'\] nor a JSON file",
     ):
         resolve_scenario("papr")
 
@@ -169,3 +171,24 @@ def test_obstacles_are_closed_every_edge_counts_as_inside(point: tuple[float, fl
     assert not points_in_polygon(np.array([[point[0] - 1e-6 if point[0] == 30.0 else point[0], 37.9]]), obstacle)[0]
     with pytest.raises(ScenarioError, match=r"inside obstacles\[0\] \(or on its boundary\)"):
         paper_scenario().replace(start=np.array(point))
+
+
+def test_every_suite_family_is_an_environment_preset() -> None:
+    """One table of families: the suite's generators are the env presets (for the reach task, any
+    goal), so `gymnasium.make(..., scenario="large")` trains where the comparison evaluates."""
+    import gymnasium as gym
+
+    from actuator_env.scenarios.generators import PRESETS, family
+    from training.suite import FAMILIES, family_generator
+
+    assert set(FAMILIES) - {"paper-cone"} == set(PRESETS)  # paper-cone is the paper preset, another noise
+    for name in PRESETS:
+        suite = family_generator(name, "reach")(np.random.default_rng(3))
+        preset = PRESETS[name]()(np.random.default_rng(3))
+        np.testing.assert_array_equal(suite.actuators, preset.actuators)
+        np.testing.assert_array_equal(suite.goal, family(name)(np.random.default_rng(3)).goal)
+    env = gym.make("ActuatorNet-v0", scenario="large")
+    env.reset(seed=0)
+    assert env.unwrapped.scenario.num_actuators == 20  # type: ignore[attr-defined]
+    with pytest.raises(ScenarioError, match="unknown scenario family 'huge'"):
+        family("huge")

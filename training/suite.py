@@ -36,13 +36,8 @@ import numpy as np
 from actuator_env.params import TASKS, TaskKind
 from actuator_env.physics.dynamics import PAPER_STRENGTH, NoiseParams
 from actuator_env.physics.holdability import holdability
-from actuator_env.scenarios.generators import (
-    RandomEndpointsGenerator,
-    RandomScenarioGenerator,
-    ScenarioGenerator,
-    fixed_scenario,
-    paper_scenario,
-)
+from actuator_env.scenarios.generators import ScenarioGenerator
+from actuator_env.scenarios.generators import family as scenario_family
 from actuator_env.scenarios.scenario import Scenario
 
 NoiseModel = Literal["project", "paper"]
@@ -63,14 +58,6 @@ SplitName = Literal["dev", "test"]
 SPLIT_SEEDS: dict[str, int] = {"dev": 2_000_000, "test": 4_000_000}
 FAMILY_STRIDE = 100_000
 TASK_STRIDE = 10_000
-LARGE_ACTUATORS = 20
-LARGE_OBSTACLES = 3
-LARGE_OBSTACLE_SIZE = (5.0, 15.0)  # [units] sides: three obstacles fit between 20 actuators
-LARGE_SPACING = 10.0  # [units] between actuators: 20 of them fill 18% of the workspace, quick to draw
-TWELVE_ACTUATORS = 12
-TWELVE_SPACING = 15.0  # [units]: 18, the 8-actuator spacing, does not fit 12 actuators
-HULL_ACTUATORS = 10
-HULL_SPACING = 15.0  # [units]: as for 12 actuators (18 does not fit 10 either)
 
 
 @dataclass(frozen=True)
@@ -109,29 +96,11 @@ class Case:
 def family_generator(family: str, task: TaskKind) -> ScenarioGenerator:
     """The scenario generator of ``family`` for ``task`` (hold: holdable goals only)."""
     rate = HOLD_GOAL_RATE if task == "hold" else 0.0
-    if family in ("paper", "paper-cone"):
-        return fixed_scenario(paper_scenario())
-    if family == "paper-random":
-        return RandomEndpointsGenerator(paper_scenario(), min_goal_rate=rate)
-    if family == "random":
-        return RandomScenarioGenerator(num_actuators=8, num_obstacles=1, min_goal_rate=rate)
-    if family == "large":
-        return RandomScenarioGenerator(
-            num_actuators=LARGE_ACTUATORS,
-            num_obstacles=LARGE_OBSTACLES,
-            min_spacing=LARGE_SPACING,
-            obstacle_size=LARGE_OBSTACLE_SIZE,
-            min_goal_rate=rate,
-        )
-    if family == "random-12":
-        return RandomScenarioGenerator(
-            num_actuators=TWELVE_ACTUATORS, num_obstacles=1, min_spacing=TWELVE_SPACING, min_goal_rate=rate
-        )
-    if family == "hull-10":
-        return RandomScenarioGenerator(
-            num_actuators=HULL_ACTUATORS, num_obstacles=0, min_spacing=HULL_SPACING, min_goal_rate=HOLD_GOAL_RATE
-        )
-    raise ValueError(f"unknown family {family!r}; known: {list(FAMILIES)}")
+    if family == "paper-cone":  # the paper preset; its noise model is the family's difference
+        return scenario_family("paper")
+    if family not in FAMILIES:
+        raise ValueError(f"unknown family {family!r}; known: {list(FAMILIES)}")
+    return scenario_family(family, rate)
 
 
 def build_suite(

@@ -139,7 +139,8 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     ``field_evaluations``, ``integration_truncated``, ``action_clipped``, ``amplitudes (n,)``.
 
     ## Arguments
-    - ``scenario``: a :class:`Scenario`, a preset name (``"paper"``, ``"paper-random"``, ``"random"``), a path to a
+    - ``scenario``: a :class:`Scenario`, a preset name (the benchmark's families: ``"paper"``,
+      ``"paper-random"``, ``"random"``, ``"large"``, ``"random-12"``, ``"hull-10"``), a path to a
       scenario JSON file, or a generator ``rng -> Scenario``. Default ``"paper"``.
     - ``noise``: a level (multiple of the default ``NoiseParams()``: 0.15 rad heading noise and
       0.01 units^2/time diffusion; 0 is deterministic), ``"paper"``, a :class:`NoiseParams` or a

@@ -298,15 +298,54 @@ def fixed_scenario(scenario: Scenario) -> ScenarioGenerator:
     return FixedScenario(scenario)
 
 
-def _paper_preset() -> ScenarioGenerator:
-    return FixedScenario(paper_scenario())
+LARGE_ACTUATORS = 20
+LARGE_OBSTACLES = 3
+LARGE_OBSTACLE_SIZE = (5.0, 15.0)  # [units] sides: three obstacles fit between 20 actuators
+LARGE_SPACING = 10.0  # [units] between actuators: 20 of them fill 18% of the workspace, quick to draw
+TWELVE_ACTUATORS = 12
+TWELVE_SPACING = 15.0  # [units]: 18, the 8-actuator spacing, does not fit 12 actuators
+HULL_ACTUATORS = 10
+HULL_SPACING = 15.0  # [units]: as for 12 actuators (18 does not fit 10 either)
+HULL_GOAL_RATE = 0.02  # [1/time]: hull-10's goals are holdable (so inside the hull), for both tasks
 
 
-PRESETS: dict[str, Callable[[], ScenarioGenerator]] = {
-    "paper": _paper_preset,
-    "paper-random": lambda: RandomEndpointsGenerator(paper_scenario()),
-    "random": RandomScenarioGenerator,
-}
+def family(name: str, min_goal_rate: float = 0.0) -> ScenarioGenerator:
+    """The scenario family ``name`` (the benchmark suite's families are these; :data:`PRESETS` names
+    them for the environments), its goals holdable with at least ``min_goal_rate`` [1/time] (0: any).
+
+    - ``paper``: the paper preset (its own start and goal whatever the rate).
+    - ``paper-random``: the paper layout with random start and goal.
+    - ``random``: 8 actuators, one obstacle.
+    - ``large``: 20 actuators, three obstacles.
+    - ``random-12``: 12 actuators, one obstacle.
+    - ``hull-10``: 10 actuators, no obstacle, goals holdable (inside the hull) at any ``min_goal_rate``.
+    """
+    if name == "paper":
+        return FixedScenario(paper_scenario())
+    if name == "paper-random":
+        return RandomEndpointsGenerator(paper_scenario(), min_goal_rate=min_goal_rate)
+    if name == "random":
+        return RandomScenarioGenerator(num_actuators=8, num_obstacles=1, min_goal_rate=min_goal_rate)
+    if name == "large":
+        return RandomScenarioGenerator(
+            num_actuators=LARGE_ACTUATORS, num_obstacles=LARGE_OBSTACLES, min_spacing=LARGE_SPACING,
+            obstacle_size=LARGE_OBSTACLE_SIZE, min_goal_rate=min_goal_rate,
+        )  # fmt: skip
+    if name == "random-12":
+        return RandomScenarioGenerator(
+            num_actuators=TWELVE_ACTUATORS, num_obstacles=1, min_spacing=TWELVE_SPACING, min_goal_rate=min_goal_rate
+        )
+    if name == "hull-10":
+        return RandomScenarioGenerator(
+            num_actuators=HULL_ACTUATORS, num_obstacles=0, min_spacing=HULL_SPACING,
+            min_goal_rate=max(min_goal_rate, HULL_GOAL_RATE),
+        )  # fmt: skip
+    raise ScenarioError(f"unknown scenario family {name!r}; known: {sorted(FAMILY_NAMES)}")
+
+
+FAMILY_NAMES = ("paper", "paper-random", "random", "large", "random-12", "hull-10")
+# Preset names the environments accept: every family, with any goal.
+PRESETS: dict[str, Callable[[], ScenarioGenerator]] = {name: functools.partial(family, name) for name in FAMILY_NAMES}
 
 
 def resolve_scenario(source: object) -> ScenarioGenerator:
@@ -333,11 +372,13 @@ def resolve_scenario(source: object) -> ScenarioGenerator:
 
 
 __all__ = [
+    "FAMILY_NAMES",
     "PRESETS",
     "FixedScenario",
     "RandomEndpointsGenerator",
     "RandomScenarioGenerator",
     "ScenarioGenerator",
+    "family",
     "fixed_scenario",
     "paper_scenario",
     "resolve_scenario",
