@@ -559,13 +559,15 @@ class RoadmapPolicy(ScriptedPolicy):
         self._rng = np.random.default_rng(self.settings.seed + 2)
 
     def roadmap(self, view: EnvView, row: int) -> Roadmap:
-        """The roadmap of the row's layout and goal (built on first use)."""
+        """The roadmap of the row's layout, goal, dynamics and noise (built on first use)."""
         scenario = view.scenarios[row]
-        key = b"".join(
-            [scenario.actuators.tobytes(), scenario.goal.tobytes(), *(p.tobytes() for p in scenario.obstacles)]
-        )
+        noise = self.noise or view.params.noise
+        # The probabilities depend on the noise and the dynamics as much as on the layout and goal.
+        key = b"".join([
+            scenario.actuators.tobytes(), scenario.goal.tobytes(), *(p.tobytes() for p in scenario.obstacles),
+            repr((noise, view.params.dynamics)).encode(),
+        ])  # fmt: skip
         if key not in self._cache:
-            noise = self.noise or view.params.noise
             self._cache[key] = build_roadmap(scenario, view.params.dynamics, noise, self.settings)
         return self._cache[key]
 
