@@ -40,6 +40,7 @@ from actuator_env.params import TASK_SPECS
 from actuator_env.physics.dynamics import DynamicsParams, NoiseParams, integrate
 from actuator_env.physics.geometry import points_in_any_polygon, polygon_edges
 from actuator_env.scenarios.scenario import Scenario
+from baselines.pcs.endgame import STAND_IN_ANGLES, STAND_IN_RADII
 from baselines.pcs.fields import Waypoint, stiffest_squeeze
 from baselines.statistics import wilson_interval
 
@@ -249,22 +250,41 @@ def _candidate_points(scenario: Scenario, settings: RoadmapSettings) -> FloatArr
     return np.asarray(grid[inside & clear & free], dtype=np.float64)
 
 
+def _stand_in(scenario: Scenario, strength: float, tolerance: float) -> Waypoint | None:
+    """The stiffest holdable point on the rings of ``STAND_IN_RADII`` of ``tolerance`` around the
+    goal (PCS's stand-in, :mod:`baselines.pcs.endgame`): for the reach task, touching is enough."""
+    angles = np.linspace(0.0, 2.0 * math.pi, STAND_IN_ANGLES, endpoint=False)
+    ring = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    held = [
+        stiffest_squeeze(scenario, strength, scenario.goal + fraction * tolerance * offset)
+        for fraction in STAND_IN_RADII for offset in ring
+    ]  # fmt: skip
+    return max((w for w in held if w is not None), key=lambda w: w.rate, default=None)
+
+
 def build_roadmap(
     scenario: Scenario,
     dynamics: DynamicsParams | None = None,
     noise: NoiseParams | None = None,
     settings: RoadmapSettings | None = None,
+    stand_in_tolerance: float | None = None,
 ) -> Roadmap:
     """The roadmap of ``scenario``'s layout and goal under ``noise`` (default: the env's level 1).
 
+    ``stand_in_tolerance``: for the reach task, the goal tolerance [units]: where no minimum can sit
+    at the goal, the stiffest holdable point within it stands in as the goal node.
+
     Raises:
-        ValueError: no non-negative amplitudes hold a minimum at the goal (no goal node).
+        ValueError: no non-negative amplitudes hold a minimum at the goal (nor at a stand-in).
     """
     started = time.perf_counter()
     dyn, noise, settings = dynamics or DynamicsParams(), noise or NoiseParams(), settings or RoadmapSettings()
     goal = stiffest_squeeze(scenario, dyn.strength, scenario.goal)
+    if goal is None and stand_in_tolerance is not None:
+        goal = _stand_in(scenario, dyn.strength, stand_in_tolerance)
     if goal is None:
-        raise ValueError(f"no non-negative amplitudes hold a minimum at the goal {scenario.goal.tolist()}")
+        where = "" if stand_in_tolerance is None else f" or within {stand_in_tolerance} units of it"
+        raise ValueError(f"no non-negative amplitudes hold a minimum at the goal {scenario.goal.tolist()}{where}")
     nodes = [goal]
     for point in _candidate_points(scenario, settings):
         node = stiffest_squeeze(scenario, dyn.strength, point)
@@ -565,10 +585,12 @@ class RoadmapPolicy(ScriptedPolicy):
         # The probabilities depend on the noise and the dynamics as much as on the layout and goal.
         key = b"".join([
             scenario.actuators.tobytes(), scenario.goal.tobytes(), *(p.tobytes() for p in scenario.obstacles),
-            repr((noise, view.params.dynamics)).encode(),
+            repr((noise, view.params.dynamics, view.params.task, view.params.goal_tolerance)).encode(),
         ])  # fmt: skip
         if key not in self._cache:
-            self._cache[key] = build_roadmap(scenario, view.params.dynamics, noise, self.settings)
+            reach = view.params.task.kind == "reach"
+            tolerance = view.params.goal_tolerance if reach else None  # a stand-in goal serves a reach only
+            self._cache[key] = build_roadmap(scenario, view.params.dynamics, noise, self.settings, tolerance)
         return self._cache[key]
 
     def reason(self, row: int) -> str:

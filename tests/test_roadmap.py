@@ -134,3 +134,20 @@ def test_the_blind_policy_acts_the_same_whatever_the_noise_did() -> None:
     np.testing.assert_array_equal(actions[0][:steps], actions[1][:steps])
     assert steps > 20
     assert positions.shape[0] > 1
+
+
+def test_a_reach_roadmap_ends_at_a_stand_in_where_no_minimum_holds_the_goal() -> None:
+    """Dev random reach case 44 (the goal is unholdable; PCS's stand-in test uses it too): with the
+    reach tolerance the goal node is the stiffest holdable point within it; without, no roadmap."""
+    from actuator_env.physics.holdability import holdability
+    from training.suite import build_suite
+
+    scenario = build_suite(45, tasks=["reach"], families=["random"])[44].scenario
+    strength = DynamicsParams().strength
+    assert not holdability(scenario.goal, scenario.actuators, strength).holdable
+    with pytest.raises(ValueError, match="no non-negative amplitudes hold a minimum at the goal"):
+        build_roadmap(scenario, settings=RoadmapSettings(screen_samples=2))
+    roadmap = build_roadmap(scenario, settings=RoadmapSettings(screen_samples=2), stand_in_tolerance=1.0)
+    goal = roadmap.nodes[roadmap.goal]
+    assert 0.5 - 1e-9 <= np.linalg.norm(goal.point - scenario.goal) <= 0.75 + 1e-9
+    assert holdability(goal.point, scenario.actuators, strength).holdable
