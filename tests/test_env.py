@@ -262,7 +262,7 @@ def test_wrong_scenarios_at_reset_are_named() -> None:
         ({"render_mode": "ansi"}, r"render_mode must be None or one of \['human', 'rgb_array'\], got 'ansi'"),
         ({"goal_tolerance": 0}, "goal_tolerance must be > 0, got 0"),
         ({"scenario": 42}, "scenario must be a Scenario, a preset name"),
-        ({"scenario": "nope"}, r"scenario 'nope' is neither a preset \['paper', 'paper-random', 'random'\]"),
+        ({"scenario": "nope"}, r"scenario 'nope' is neither a preset \['hull-10', 'large', 'paper', 'paper-random'"),
         ({"dynamics": "fast"}, "dynamics: expected a DynamicsParams, a mapping or None, got str 'fast'"),
         ({"dynamics": {"dt": "5"}}, "dynamics.dt must be a real number, got str '5'"),
         ({"dynamics": {"max_substeps": 0}}, "dynamics.max_substeps must be >= 1, got 0"),
