@@ -36,11 +36,12 @@ import numpy as np
 from matplotlib.colors import LogNorm
 from numpy.typing import NDArray
 
-from actuator_env import DynamicsParams, RandomScenarioGenerator, paper_scenario
+from actuator_env import DynamicsParams, paper_scenario
 from actuator_env.control.rollout import rollout
 from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.physics.holdability import holdability_map
 from actuator_env.render.matplotlib_view import draw_scenario
+from actuator_env.scenarios.generators import family
 from baselines.amplitudes import cage_amplitudes, minimum_margin
 from baselines.capture import CaptureMap
 from baselines.pcs import PCSController, PCSPolicy, PCSSettings
@@ -186,8 +187,7 @@ def roadmap_figure(path: Path) -> None:
     plan and one blind episode (noise 1, hold task)."""
     from baselines.roadmap import RoadmapPolicy, build_roadmap, plan_roadmap
 
-    generator = RandomScenarioGenerator(num_actuators=10, num_obstacles=0, min_spacing=15.0, min_goal_rate=0.02)
-    scenario = generator(np.random.default_rng(ROADMAP_SEED))
+    scenario = family("hull-10")(np.random.default_rng(ROADMAP_SEED))
     roadmap = build_roadmap(scenario)
     plan = plan_roadmap(roadmap)
     env = ActuatorNetEnv(scenario=scenario, task="hold", observation="blind", max_obstacles=0)

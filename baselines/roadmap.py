@@ -40,8 +40,7 @@ from actuator_env.params import TASK_SPECS
 from actuator_env.physics.dynamics import DynamicsParams, NoiseParams, integrate
 from actuator_env.physics.geometry import points_in_any_polygon, polygon_edges
 from actuator_env.scenarios.scenario import Scenario
-from baselines.pcs.endgame import STAND_IN_ANGLES, STAND_IN_RADII
-from baselines.pcs.fields import Waypoint, stiffest_squeeze
+from baselines.pcs.fields import Waypoint, stand_in, stiffest_squeeze
 from baselines.statistics import wilson_interval
 
 FloatArray = NDArray[np.float64]
@@ -190,6 +189,17 @@ class _Rollouts:
         starts, ends = polygon_edges(scenario.obstacles)
         self._edges = (starts[None], ends[None])
         self._bounds = np.asarray(scenario.bounds, dtype=np.float64)[None]
+        self._repeated: dict[int, tuple[FloatArray, FloatArray, FloatArray, FloatArray]] = {}
+
+    def _layout(self, count: int) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The layout's arrays repeated for ``count`` rows (kept: arrival searches step one batch size
+        many times)."""
+        if count not in self._repeated:
+            self._repeated[count] = (
+                np.repeat(self.scenario.actuators[None], count, axis=0), np.repeat(self._bounds, count, axis=0),
+                np.repeat(self._edges[0], count, axis=0), np.repeat(self._edges[1], count, axis=0),
+            )  # fmt: skip
+        return self._repeated[count]
 
     def run(
         self, positions: FloatArray, fields: FloatArray, steps: IntArray, rng: np.random.Generator | None
@@ -199,10 +209,7 @@ class _Rollouts:
         count = positions.shape[0]
         pos = np.array(positions, dtype=np.float64)
         failed = np.zeros(count, dtype=bool)
-        repeat = (
-            np.repeat(self.scenario.actuators[None], count, axis=0), np.repeat(self._bounds, count, axis=0),
-            np.repeat(self._edges[0], count, axis=0), np.repeat(self._edges[1], count, axis=0),
-        )  # fmt: skip
+        repeat = self._layout(count)
         for t in range(int(steps.max(initial=0))):
             active = (t < steps) & ~failed
             if not active.any():
@@ -250,18 +257,6 @@ def _candidate_points(scenario: Scenario, settings: RoadmapSettings) -> FloatArr
     return np.asarray(grid[inside & clear & free], dtype=np.float64)
 
 
-def _stand_in(scenario: Scenario, strength: float, tolerance: float) -> Waypoint | None:
-    """The stiffest holdable point on the rings of ``STAND_IN_RADII`` of ``tolerance`` around the
-    goal (PCS's stand-in, :mod:`baselines.pcs.endgame`): for the reach task, touching is enough."""
-    angles = np.linspace(0.0, 2.0 * math.pi, STAND_IN_ANGLES, endpoint=False)
-    ring = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    held = [
-        stiffest_squeeze(scenario, strength, scenario.goal + fraction * tolerance * offset)
-        for fraction in STAND_IN_RADII for offset in ring
-    ]  # fmt: skip
-    return max((w for w in held if w is not None), key=lambda w: w.rate, default=None)
-
-
 def build_roadmap(
     scenario: Scenario,
     dynamics: DynamicsParams | None = None,
@@ -281,7 +276,7 @@ def build_roadmap(
     dyn, noise, settings = dynamics or DynamicsParams(), noise or NoiseParams(), settings or RoadmapSettings()
     goal = stiffest_squeeze(scenario, dyn.strength, scenario.goal)
     if goal is None and stand_in_tolerance is not None:
-        goal = _stand_in(scenario, dyn.strength, stand_in_tolerance)
+        goal = stand_in(scenario, dyn.strength, stand_in_tolerance)
     if goal is None:
         where = "" if stand_in_tolerance is None else f" or within {stand_in_tolerance} units of it"
         raise ValueError(f"no non-negative amplitudes hold a minimum at the goal {scenario.goal.tolist()}{where}")

@@ -36,10 +36,15 @@ SCRIPTED_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {
     "random": lambda: RandomPolicy(seed=0),
     "all-off": AllOffPolicy,
 }
+
+
 # pcs with one extension switched off: the ablation table's rows (python -m training.compare --split dev ...).
+def _pcs_without(extension: str) -> ScriptedPolicy:
+    return PCSPolicy(settings=PCSSettings().without(extension))
+
+
 ABLATIONS: dict[str, Callable[[], ScriptedPolicy]] = {
-    f"pcs-without-{name}": functools.partial(lambda n: PCSPolicy(settings=PCSSettings().without(n)), name)
-    for name in EXTENSIONS
+    f"pcs-without-{name}": functools.partial(_pcs_without, name) for name in EXTENSIONS
 }
 # The roadmap planner of the unmonitored element (not run by default: a roadmap per layout costs
 # ~2 s; `python -m training.compare --policies pcs roadmap roadmap-blind pcs-replay all-off ...`).

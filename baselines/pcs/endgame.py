@@ -17,14 +17,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from baselines.amplitudes import squeeze_from_cage
-from baselines.pcs.fields import Waypoint, chain, stiffest_squeeze
+from baselines.pcs.fields import Waypoint, chain, stand_in, stiffest_squeeze
 from baselines.pcs.settings import FailureCode, NoPlanError
 from baselines.pcs.simulation import LookAhead
 from baselines.pcs.workspace import Workspace
 
 FloatArray = NDArray[np.float64]
-STAND_IN_RADII = (0.5, 0.75)  # of the goal tolerance: rings searched for a holdable stand-in goal
-STAND_IN_ANGLES = 12  # points per ring
 FLYBY_SCALES = (1.0, 0.5, 0.25)  # first-step displacements of flyby pushes, in push_step
 FLYBY_MIXES = 17  # proportions (ends included) in which two actuators are mixed for a flyby push
 FLYBY_LAUNCH = (3.0, 6.0, 10.0)  # [units] from the goal, on an actuator's ray: where a conveyed flyby starts
@@ -169,19 +167,10 @@ class Endgame:
         return self.conveyed(triangles, squeezes[0].point, radius) if self.space.settings.conveying else None
 
     def stand_in(self) -> Waypoint | None:
-        """Reach task, extension: the stiffest holdable point on rings of ``STAND_IN_RADII`` of the goal
-        tolerance around a goal no minimum can sit at (touching the goal is all the task asks)."""
+        """Reach task, extension: the stiffest holdable point within the goal tolerance
+        (:func:`~baselines.pcs.fields.stand_in`)."""
         assert self.flyby_tolerance is not None
-        angles = np.linspace(0.0, 2.0 * math.pi, STAND_IN_ANGLES, endpoint=False)
-        ring = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-        best: Waypoint | None = None
-        for fraction in STAND_IN_RADII:
-            for offset in ring:
-                point = self.goal + fraction * self.flyby_tolerance * offset
-                waypoint = stiffest_squeeze(self.space.scenario, self.strength, point)
-                if waypoint is not None and (best is None or waypoint.rate > best.rate):
-                    best = waypoint
-        return None if best is None else dataclasses.replace(best, kind="stand_in")
+        return stand_in(self.space.scenario, self.strength, self.flyby_tolerance)
 
     def conveyed(self, triangles: list[int], target: FloatArray, radius: float) -> Approach | None:
         """The first of ``triangles`` (in order) from whose incenter a chain of squeezes

@@ -7,6 +7,7 @@ holdability LP), and *convey* the element along a segment by a chain of such squ
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -25,6 +26,8 @@ CHAIN_MIN_RATE = 0.002  # [1/time] of a chain's intermediate squeezes: weaker on
 CHAIN_HANDOVER = 1.5  # [units] from a waypoint at which a chain moves on to the next
 WAYPOINT_LATTICE = 1.0  # [units]: intermediate waypoints are rounded to this lattice
 SQUEEZE_CACHE = 1 << 16  # stiffest squeezes kept in memory (a few hundred per layout)
+STAND_IN_RADII = (0.5, 0.75)  # of the goal tolerance: rings searched for a holdable stand-in goal
+STAND_IN_ANGLES = 12  # points per ring
 
 
 @dataclass(frozen=True)
@@ -55,6 +58,21 @@ def stiffest_squeeze(scenario: Scenario, strength: float, point: FloatArray) -> 
     actuators = scenario.actuators
     held = _stiffest(actuators.tobytes(), actuators.shape[0], strength, float(point[0]), float(point[1]))
     return None if held is None else Waypoint(point, held[0], held[1])
+
+
+def stand_in(scenario: Scenario, strength: float, tolerance: float) -> Waypoint | None:
+    """The stiffest holdable point on rings of ``STAND_IN_RADII`` of ``tolerance`` around ``scenario``'s
+    goal, labelled ``"stand_in"`` (for the reach task, where no minimum can sit at the goal: touching
+    it is all the task asks); ``None`` if none of them is holdable."""
+    angles = np.linspace(0.0, 2.0 * math.pi, STAND_IN_ANGLES, endpoint=False)
+    ring = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    best: Waypoint | None = None
+    for fraction in STAND_IN_RADII:
+        for offset in ring:
+            waypoint = stiffest_squeeze(scenario, strength, scenario.goal + fraction * tolerance * offset)
+            if waypoint is not None and (best is None or waypoint.rate > best.rate):
+                best = waypoint
+    return None if best is None else dataclasses.replace(best, kind="stand_in")
 
 
 def chain(scenario: Scenario, strength: float, start: FloatArray, target: FloatArray) -> tuple[Waypoint, ...] | None:
