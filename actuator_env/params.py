@@ -30,18 +30,29 @@ TASKS: tuple[TaskKind, ...] = ("reach", "hold")
 
 @dataclass(frozen=True)
 class TaskSpec:
-    """A task's registration: its environment id and episode limit [steps]."""
+    """A task's registration.
+
+    Attributes:
+        env_id: The Gymnasium id registered for the task.
+        max_episode_steps: Episode limit [steps].
+        goal_rate: Minimum holding rate [1/time] of the goals that the benchmark suite and the
+            training scripts draw for the task (0: any goal). A hold goal where no non-negative
+            amplitudes make a stable minimum cannot be held, so episodes there teach nothing.
+    """
 
     env_id: str
     max_episode_steps: int
+    goal_rate: float = 0.0
 
 
 # The one table of tasks: actuator_env registers these ids, and training, the comparison and the
 # PCS evaluation read their ids and limits from here. Hold: a reach's 400 steps plus the 40-step hold
-# and slack.
+# and slack; its goals are minima with a rate of at least 0.02 [1/time]: at the default diffusion
+# (0.01 units^2/time) the noise-free restoring flow then keeps the element's stationary spread
+# sqrt(D / (2 rate)) at 0.5 units, within the 1-unit tolerance.
 TASK_SPECS: dict[TaskKind, TaskSpec] = {
     "reach": TaskSpec("ActuatorNet-v0", 400),
-    "hold": TaskSpec("ActuatorNetHold-v0", 500),
+    "hold": TaskSpec("ActuatorNetHold-v0", 500, goal_rate=0.02),
 }
 # Time [time units] the element must stay within the goal tolerance in the hold task: 40 steps of
 # dt = 5. Left alone at a goal at the default noise, the element stays within 1 unit for 10 steps in

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from training.imitate import VALIDATION_SEED
 from training.suite import FAMILIES, build_suite
+from training.validation import VALIDATION_SEED
 
 
 def test_dev_and_test_splits_are_disjoint_and_apart_from_validation() -> None:

@@ -19,6 +19,7 @@ from stable_baselines3 import PPO
 import training.train
 from actuator_env import ConfigError, paper_scenario
 from actuator_env.control.interface import EnvView
+from actuator_env.observation import ObservationKind
 from baselines.pcs import PCSPolicy
 from training.config import Algo, Hyperparams, load_hyperparams
 from training.evaluation import Episode, run_cases, run_episode, summarize, task_table
@@ -49,8 +50,8 @@ def test_smoke_training_then_save_load_gives_identical_actions(
     if algo != "ppo":  # keep the smoke run short: learning starts before the run ends
         learning_starts = 450 if her else 100
 
-        def small(algo_: Algo, family: str, path: Path) -> Hyperparams:
-            hp = load_hyperparams(algo_, family, path)
+        def small(algo_: Algo, family: str, path: Path, observation: ObservationKind) -> Hyperparams:
+            hp = load_hyperparams(algo_, family, path, observation)
             return dataclasses.replace(hp, learning_starts=learning_starts, batch_size=32, buffer_size=1000)
 
         monkeypatch.setattr(training.train, "load_hyperparams", small)

@@ -12,6 +12,7 @@ import yaml
 
 from actuator_env.config import build_params
 from actuator_env.errors import ConfigError
+from actuator_env.observation import ObservationKind
 from actuator_env.rewards import RewardParams
 
 Algo = Literal["ppo", "sac", "td3"]
@@ -69,8 +70,12 @@ FIELD_KINDS = {
 }
 
 
-def load_hyperparams(algo: Algo, family: str, path: Path = HYPERPARAMS_FILE) -> Hyperparams:
-    """Hyperparameters for ``algo`` on scenario ``family`` (falling back to ``default``).
+def load_hyperparams(
+    algo: Algo, family: str, path: Path = HYPERPARAMS_FILE, observation: ObservationKind = "vector"
+) -> Hyperparams:
+    """Hyperparameters for ``algo`` on scenario ``family`` with ``observation``: the first entry of
+    ``<observation>/<family>``, ``<observation>`` (for an observation other than the vector), then
+    ``<family>`` and ``default``.
 
     Raises:
         ConfigError: the file's version is unsupported or an entry has an unknown key.
@@ -81,10 +86,11 @@ def load_hyperparams(algo: Algo, family: str, path: Path = HYPERPARAMS_FILE) -> 
     table = data.get(algo)
     if not isinstance(table, dict):
         raise ConfigError(f"{path}: no section for algorithm {algo!r}")
-    key = family if family in table else "default"
+    keys = ([f"{observation}/{family}", observation] if observation != "vector" else []) + [family, "default"]
+    key = next((k for k in keys if k in table), "default")
     entry = table.get(key)
     if not isinstance(entry, dict):
-        raise ConfigError(f"{path}: {algo}: no entry for family {family!r} and no 'default'")
+        raise ConfigError(f"{path}: {algo}: no entry for any of {keys}")
     names = {f.name for f in fields(Hyperparams)}
     unknown = sorted(set(entry) - names)
     if unknown:

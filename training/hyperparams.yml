@@ -13,6 +13,23 @@
 # 400k steps (~17.5 min), still rising.
 version: 1
 ppo:
+  # The set policy (observation "set"), from scratch on random layouts. Measured 2026-12-15, one
+  # thread: the gradient updates dominate (collection alone runs ~7k steps/s at 64 envs); 64 envs with
+  # 512-sample minibatches and 4 epochs learn at ~3.9k fps, 16 envs with 256 and 10 epochs at ~1.9k.
+  # Pilot (dev only: validation layouts, 1M steps, seed 0): validation success 0 -> ~0.45 by 700k.
+  set:
+    n_envs: 64
+    learning_rate: 3.0e-4
+    n_steps: 64
+    batch_size: 512
+    n_epochs: 4
+    gamma: 0.99
+    gae_lambda: 0.95
+    clip_range: 0.2
+    ent_coef: 0.0
+    net_arch: [64, 64]
+    log_std_init: -1.0
+    rewards: {progress_weight: 1.0, proximity_weight: 10.0}
   default:
     n_envs: 16
     learning_rate: 3.0e-4

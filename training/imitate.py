@@ -39,20 +39,17 @@ from stable_baselines3.common.vec_env import VecMonitor
 import training.set_policy  # noqa: F401  (registers "SetPolicy")
 from actuator_env.cli import HelpFormatter
 from actuator_env.control.interface import EnvView, ScriptedPolicy
-from actuator_env.control.rollout import rollout_batch
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
-from actuator_env.envs.vector import ActuatorNetVectorEnv
-from actuator_env.params import TASKS
+from actuator_env.params import TASK_SPECS, TASKS, TaskKind
 from actuator_env.scenarios.generators import RandomScenarioGenerator
 from baselines.heuristics import GreedyPusher
 from baselines.pcs import PCSPolicy
 from training.atomic import atomic_write_text
 from training.evaluation import EPISODE_LIMITS
 from training.policies import ModelPolicy, scripted_policy
-from training.suite import HOLD_GOAL_RATE
+from training.validation import VALIDATION_SEED, validation_successes
 
 TEACHERS = ("greedy-levels", "greedy", "pcs", "pcs+greedy")
-VALIDATION_SEED = 3_000_000  # validation layouts: apart from training draws and the suite (2,000,000+)
 FINETUNE_LOG_STD = -1.0
 FINETUNE_N_STEPS = 128  # per env and PPO update: 4,096 steps with 32 envs
 FINETUNE_BATCH = 1024  # exploration restored before PPO (maximum likelihood shrinks the std)
@@ -114,22 +111,17 @@ def make_teacher(name: str) -> Any:
 
 def generator(task: str, num_actuators: int) -> RandomScenarioGenerator:
     """Random layouts with one obstacle (the suite's ``random`` family; hold: holdable goals only)."""
-    rate = HOLD_GOAL_RATE if task == "hold" else 0.0
+    rate = TASK_SPECS[task].goal_rate  # type: ignore[index]
     return RandomScenarioGenerator(num_actuators=num_actuators, num_obstacles=1, min_goal_rate=rate)
 
 
 def validate(model: PPO | None, args: Args, policy: Any = None) -> float:
-    """Success rate on :data:`VALIDATION_SEED` layouts of ``model`` (deterministic) or of a scripted
-    ``policy``, all rows in one vector env."""
+    """Success rate on the validation layouts (:data:`~training.validation.VALIDATION_SEED` + i) of
+    ``model`` (deterministic) or of a scripted ``policy``, all rows in one vector env."""
     source = generator(args.task, args.num_actuators)
     scenarios = [source(np.random.default_rng(VALIDATION_SEED + i)) for i in range(args.validation_cases)]
-    env = ActuatorNetVectorEnv(
-        len(scenarios), max_episode_steps=EPISODE_LIMITS[args.task], scenario=scenarios[0], noise=args.noise,
-        task=args.task, observation="set",
-    )  # fmt: skip
-    seeds = [VALIDATION_SEED + i for i in range(len(scenarios))]
-    records = rollout_batch(env, policy or ModelPolicy(model), seed=seeds, options={"scenarios": scenarios})
-    return float(np.mean([r.success for r in records]))
+    task: TaskKind = args.task  # type: ignore[assignment]
+    return float(validation_successes(policy or ModelPolicy(model), scenarios, task, args.noise, "set").mean())
 
 
 def head_outputs(model: PPO, observations: th.Tensor) -> th.Tensor:

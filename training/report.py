@@ -8,10 +8,10 @@ from typing import Any
 
 import numpy as np
 
-from actuator_env.params import TASKS
+from actuator_env.params import TASK_SPECS, TASKS
 from training.atomic import atomic_write_text
 from training.evaluation import Episode, paired_table, task_table
-from training.suite import FAMILY_ORDER, HOLD_GOAL_RATE, Case
+from training.suite import FAMILY_ORDER, Case
 
 
 def _suite_table(suite: Sequence[Case], episodes: Sequence[Episode]) -> str:
@@ -83,7 +83,7 @@ def write_report(
         "**Tasks.** *reach*: the element's position at the end of a step is within 1 unit of the goal "
         "(a fly-by counts). *hold*: it stays within 1 unit for 200 consecutive time units (40 steps), "
         "the paper's task of bringing it to rest at the goal; leaving resets the count. "
-        f"Hold goals are holdable with a rate of at least {HOLD_GOAL_RATE} per time unit.",
+        f"Hold goals are holdable with a rate of at least {TASK_SPECS['hold'].goal_rate} per time unit.",
         "",
         "**How to read a cell.** Mean success over the cases, then [the case-level 95% interval: how much "
         "the figure depends on which cases the suite drew] and, for learned agents with several training "

@@ -13,6 +13,7 @@ and mean return over its episodes).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -23,8 +24,11 @@ import numpy as np
 from actuator_env.cli import HelpFormatter
 from training.atomic import atomic_write_text
 from training.policies import AGENTS_DIR
+from training.train import Args
 
 IMITATION_NAME = "dagger"  # the comparison's name for the set agents trained by training.imitate
+REPRODUCED = ("algo", "scenario", "noise", "timesteps", "seed")  # always in a shipped command
+NOT_REPRODUCED = ("out", "run_name", "resume", "progress", "device", "hyperparams")  # where, not what
 
 
 def imitation_entry(run: Path, agents_dir: Path, args: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
@@ -64,26 +68,35 @@ def entry(run: Path, agents_dir: Path) -> dict[str, Any]:
     summary = json.loads((run / "summary.json").read_text(encoding="utf-8"))
     if "teacher" in args:
         return imitation_entry(run, agents_dir, args, summary)
-    name = f"{args['algo']}_s{args['seed']}.zip"
+    observation = args.get("observation", "vector")
+    policy_name = args["algo"] if observation == "vector" else f"{args['algo']}-{observation}"
+    task = args.get("task", "reach")
+    name = (
+        f"{args['algo']}_s{args['seed']}.zip"
+        if observation == "vector"
+        else f"{policy_name}_{task}_s{args['seed']}.zip"
+    )
     shutil.copyfile(run / "model.zip", agents_dir / name)
     evaluations = np.load(run / "evaluations.npz")
     flags = ["--algo", args["algo"], "--scenario", args["scenario"], "--noise", str(args["noise"]),
              "--timesteps", str(args["timesteps"]), "--seed", str(args["seed"])]  # fmt: skip
     # Every other argument that differs from its default, so the command reproduces the run.
-    for option, default in (("n_envs", 0), ("eval_freq", 10_000), ("eval_episodes", 10), ("threads", 0)):
-        if args.get(option, default) != default:
-            flags += ["--" + option.replace("_", "-"), str(args[option])]
-    if args.get("task", "reach") != "reach":
-        flags += ["--task", args["task"]]
-    if args["her"]:
-        flags.append("--her")
+    defaults = dataclasses.asdict(Args())
+    for option, default in defaults.items():
+        if option in REPRODUCED or option in NOT_REPRODUCED or option not in args or args[option] == default:
+            continue
+        flag = "--" + option.replace("_", "-")
+        if isinstance(default, bool):
+            flags.append(flag if args[option] else "--no-" + flag[2:])
+        else:
+            flags += [flag, str(args[option])]
     return {
         "algo": args["algo"],
         "seed": args["seed"],
         "file": name,
         "command": "python -m training.train " + " ".join(flags),
         "env_id": args["env_id"],
-        "task": args.get("task", "reach"),
+        "task": task,
         "overrides": args.get("overrides", {}),  # hyperparameters a sweep set beyond the YAML file
         "scenario": args["scenario"],
         "noise": args["noise"],

@@ -20,7 +20,7 @@ Families:
   (:meth:`~actuator_env.physics.dynamics.NoiseParams.paper`; every other family adds this
   project's diffusion).
 
-For the hold task every goal is holdable with a rate of at least :data:`HOLD_GOAL_RATE` (the paper's
+For the hold task every goal is holdable with a rate of at least the task's ``TaskSpec.goal_rate`` (the paper's
 assumption that x_f is a feasible goal; the paper preset's own goal is kept as it is and its rate
 recorded). Each case records its goal's holdability rate.
 """
@@ -33,7 +33,7 @@ from typing import Literal
 
 import numpy as np
 
-from actuator_env.params import TASKS, TaskKind
+from actuator_env.params import TASK_SPECS, TASKS, TaskKind
 from actuator_env.physics.dynamics import PAPER_STRENGTH, NoiseParams
 from actuator_env.physics.holdability import holdability
 from actuator_env.scenarios.generators import ScenarioGenerator
@@ -46,10 +46,6 @@ FAMILIES = ("paper", "paper-random", "random", "large", "random-12", "paper-cone
 # here; "paper": the paper's heading cone alone (NoiseParams.paper()).
 FAMILY_NOISE: dict[str, NoiseModel] = {"paper-cone": "paper"}
 FAMILY_ORDER = {family: k for k, family in enumerate(FAMILIES)}  # the families' order in every table and figure
-# Goals of the hold suite are minima with at least this rate [1/time]: at the default diffusion
-# (0.01 units^2/time) the noise-free restoring flow then keeps the element's stationary spread
-# sqrt(D / (2 rate)) at 0.5 units, within the 1-unit tolerance.
-HOLD_GOAL_RATE = 0.02
 # Two disjoint streams of cases, far from the seeds training (small integers) and imitation's
 # validation (3,000,000+) draw from, one block per family and task in each: ``dev`` for tuning and
 # ablations (every seed PCS was ever tuned on is here), ``test`` for reporting, looked at by no tuning.
@@ -95,7 +91,7 @@ class Case:
 
 def family_generator(family: str, task: TaskKind) -> ScenarioGenerator:
     """The scenario generator of ``family`` for ``task`` (hold: holdable goals only)."""
-    rate = HOLD_GOAL_RATE if task == "hold" else 0.0
+    rate = TASK_SPECS[task].goal_rate
     if family == "paper-cone":  # the paper preset; its noise model is the family's difference
         return scenario_family("paper")
     if family not in FAMILIES:

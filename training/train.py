@@ -7,9 +7,12 @@ Usage::
     tensorboard --logdir runs                         # watch it
     python -m training.train --algo ppo --resume runs/<run>/checkpoints/<file>.zip
 
-A run folder ``runs/<env>__<algo>__s<seed>__<time>`` holds ``args.json``, TensorBoard logs, periodic
-checkpoints (with the replay buffer for off-policy algorithms), ``evaluations.npz`` (success rate of
-the periodic evaluation) and the final ``model.zip``. SIGINT (Ctrl-C) or SIGTERM saves ``checkpoints/interrupted.zip``
+A run folder ``runs/<task>-<observation>-<scenario>__<algo>__s<seed>__<time>`` holds ``args.json``,
+TensorBoard logs, periodic checkpoints (with the replay buffer for off-policy algorithms),
+``evaluations.npz`` (the periodic evaluation's success on validation layouts the run never trains on,
+:mod:`training.validation`) and the final ``model.zip``. For a family name, training draws the
+family's layouts with the task's goal rate (hold: holdable goals only, as in the benchmark suite).
+SIGINT (Ctrl-C) or SIGTERM saves ``checkpoints/interrupted.zip``
 (whatever signal disposition the process inherited) and exits non-zero.
 """
 
@@ -43,11 +46,12 @@ import actuator_env  # noqa: F401  (registers the environments)
 import training.set_policy  # noqa: F401  (registers the "SetPolicy" name)
 from actuator_env.cli import HelpFormatter
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
-from actuator_env.observation import OBSERVATION_KINDS
-from actuator_env.params import TASK_SPECS, TASKS
+from actuator_env.observation import OBSERVATION_KINDS, ObservationKind
+from actuator_env.params import TASK_SPECS, TASKS, TaskKind
 from training.atomic import atomic_write, atomic_write_text
 from training.config import ALGOS, HYPERPARAMS_FILE, Algo, Hyperparams, load_hyperparams, with_overrides
 from training.model_files import ALGORITHMS, load_agent
+from training.validation import ValidationCallback, training_scenarios, validation_scenarios
 
 ENV_IDS = {task: spec.env_id for task, spec in TASK_SPECS.items()}
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes draw from seeds apart from the training ones
@@ -83,8 +87,8 @@ class Args:
     """run folder name (default: <env>__<algo>__s<seed>__<time>)"""
     eval_freq: int = 10_000
     """environment steps between evaluations"""
-    eval_episodes: int = 10
-    """episodes per evaluation"""
+    eval_episodes: int = 64
+    """validation layouts per evaluation (one episode each, all in one vector env)"""
     checkpoint_freq: int = 50_000
     """environment steps between checkpoints"""
     resume: str = ""
@@ -236,6 +240,32 @@ def her_learning_starts(learning_starts: int, n_envs: int, env_id: str) -> int:
     return learning_starts
 
 
+def run_label(args: Args) -> str:
+    """``<task>-<observation>-<scenario>`` (``-her`` for the goal env): what a run folder is named by."""
+    scenario = Path(args.scenario).stem if args.scenario.endswith(".json") else args.scenario
+    return f"{args.task}-{'her' if args.her else args.observation}-{scenario}"
+
+
+def make_evaluation(args: Args, env_kwargs: dict[str, Any], run_dir: Path, n_envs: int) -> BaseCallback:
+    """The periodic evaluation: on ``args.eval_episodes`` validation layouts, batched
+    (:class:`~training.validation.ValidationCallback`); the goal env's dictionary observations go
+    through SB3's ``EvalCallback`` on as many episodes of a separate env."""
+    task: TaskKind = args.task  # type: ignore[assignment]
+    if not args.her:
+        scenarios = validation_scenarios(args.scenario, task, args.eval_episodes)
+        return ValidationCallback(args.eval_freq, run_dir, scenarios, task, args.noise, args.observation)  # type: ignore[arg-type]
+    eval_env = make_train_env(args, 1, env_kwargs, args.seed + EVAL_SEED_OFFSET)
+    return EvalCallback(
+        eval_env,
+        n_eval_episodes=args.eval_episodes,
+        eval_freq=max(args.eval_freq // n_envs, 1),  # counted in calls of the n_envs training envs
+        log_path=str(run_dir),
+        best_model_save_path=None,
+        deterministic=True,
+        verbose=0,
+    )
+
+
 def make_model(args: Args, env: Any, run_dir: Path, hp: Hyperparams) -> BaseAlgorithm:
     """The SB3 algorithm with the project's hyperparameters (or loaded from ``args.resume``)."""
     algo_cls = ALGORITHMS[args.algo]
@@ -268,35 +298,33 @@ def train(args: Args, overrides: Mapping[str, Any] | None = None) -> Path:
     space goes through here, with no YAML file per trial).
     """
     stamp = time.strftime("%Y%m%d-%H%M%S")
-    run_dir = Path(args.out) / (args.run_name or f"{args.env_id}__{args.algo}__s{args.seed}__{stamp}")
+    run_dir = Path(args.out) / (args.run_name or f"{run_label(args)}__{args.algo}__s{args.seed}__{stamp}")
     (run_dir / "checkpoints").mkdir(parents=True, exist_ok=True)
     record = {**dataclasses.asdict(args), "overrides": dict(overrides or {})}
     atomic_write_text(run_dir / "args.json", json.dumps(record, indent=2) + "\n")
 
     if args.threads:
         torch.set_num_threads(args.threads)
-    hp = with_overrides(load_hyperparams(args.algo, args.scenario, Path(args.hyperparams)), overrides or {})
+    observation: ObservationKind = args.observation  # type: ignore[assignment]  # checked in Args.__post_init__
+    hp = with_overrides(
+        load_hyperparams(args.algo, args.scenario, Path(args.hyperparams), observation), overrides or {}
+    )
     n_envs = args.n_envs or hp.n_envs
-    env_kwargs: dict[str, Any] = {"scenario": args.scenario, "noise": args.noise, "task": args.task}
+    task: TaskKind = args.task  # type: ignore[assignment]  # checked in Args.__post_init__
+    env_kwargs: dict[str, Any] = {
+        "scenario": training_scenarios(args.scenario, task),
+        "noise": args.noise,
+        "task": task,
+    }
     if args.observation != "vector":
         env_kwargs["observation"] = args.observation
     if hp.rewards:
         env_kwargs["rewards"] = hp.rewards
     env = make_train_env(args, n_envs, env_kwargs, args.seed)
-    eval_env = make_train_env(args, 1, env_kwargs, args.seed + EVAL_SEED_OFFSET)
     model = make_model(args, env, run_dir, hp)
-
     callbacks = CallbackList(
         [
-            EvalCallback(
-                eval_env,
-                n_eval_episodes=args.eval_episodes,
-                eval_freq=max(args.eval_freq // n_envs, 1),
-                log_path=str(run_dir),
-                best_model_save_path=None,
-                deterministic=True,
-                verbose=0,
-            ),
+            make_evaluation(args, env_kwargs, run_dir, n_envs),
             AtomicCheckpoints(args.checkpoint_freq, run_dir / "checkpoints"),
         ]
     )

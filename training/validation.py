@@ -1,0 +1,157 @@
+"""Validation layouts and the periodic evaluation of a learner on them.
+
+A learner is validated on layouts it never trains on: the family's generator drawn with seeds
+:data:`VALIDATION_SEED` + i, apart from the small seeds training draws from and from the benchmark
+suite's splits (2,000,000+ and 4,000,000+). All validation episodes run at once, as the rows of one
+vector env, so an evaluation costs one batched forward pass per step rather than one per episode.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from stable_baselines3.common.callbacks import BaseCallback
+
+from actuator_env.control.interface import Policy
+from actuator_env.control.rollout import rollout_batch
+from actuator_env.envs.vector import ActuatorNetVectorEnv
+from actuator_env.observation import ObservationKind
+from actuator_env.params import TASK_SPECS, TaskKind
+from actuator_env.scenarios.generators import FAMILY_NAMES, ScenarioGenerator, resolve_scenario
+from actuator_env.scenarios.generators import family as scenario_family
+from actuator_env.scenarios.scenario import Scenario
+from training.atomic import atomic_write
+from training.policies import ModelPolicy
+
+VALIDATION_SEED = 3_000_000  # validation layouts: apart from training draws and the suite's splits
+
+
+def training_scenarios(scenario: str, task: TaskKind) -> str | ScenarioGenerator:
+    """What the training envs draw from for ``scenario`` (a family name or a JSON file): a family's
+    generator with the task's goal rate (hold: holdable goals only, as in the suite), or the file."""
+    if scenario in FAMILY_NAMES:
+        return scenario_family(scenario, TASK_SPECS[task].goal_rate)
+    return scenario
+
+
+def validation_scenarios(scenario: str, task: TaskKind, cases: int) -> list[Scenario]:
+    """``cases`` validation scenarios of ``scenario`` for ``task``: draws ``VALIDATION_SEED + i``."""
+    if cases < 1:
+        raise ValueError(f"validation cases must be at least 1, got {cases}")
+    source = resolve_scenario(training_scenarios(scenario, task))
+    return [source(np.random.default_rng(VALIDATION_SEED + i)) for i in range(cases)]
+
+
+def validation_episodes(
+    policy: Policy,
+    scenarios: Sequence[Scenario],
+    task: TaskKind,
+    noise: float,
+    observation: ObservationKind,
+    env_kwargs: dict[str, Any] | None = None,
+) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+    """Success and return ``(cases,)`` of ``policy`` on ``scenarios``, one episode each (reset seed
+    ``VALIDATION_SEED + i``), all in one vector env."""
+    env = ActuatorNetVectorEnv(
+        len(scenarios),
+        max_episode_steps=TASK_SPECS[task].max_episode_steps,
+        scenario=scenarios[0],
+        noise=noise,
+        task=task,
+        observation=observation,
+        max_obstacles=max(len(s.obstacles) for s in scenarios),
+        **(env_kwargs or {}),
+    )
+    seeds = [VALIDATION_SEED + i for i in range(len(scenarios))]
+    records = rollout_batch(env, policy, seed=seeds, options={"scenarios": list(scenarios)})
+    env.close()
+    successes = np.array([r.success for r in records], dtype=bool)
+    return successes, np.array([r.total_reward for r in records])
+
+
+def validation_successes(
+    policy: Policy,
+    scenarios: Sequence[Scenario],
+    task: TaskKind,
+    noise: float,
+    observation: ObservationKind,
+) -> NDArray[np.bool_]:
+    """Success ``(cases,)`` of ``policy`` on ``scenarios`` (:func:`validation_episodes`)."""
+    return validation_episodes(policy, scenarios, task, noise, observation)[0]
+
+
+class ValidationCallback(BaseCallback):
+    """Every ``every`` environment steps, the deterministic policy's success on the validation layouts.
+
+    Writes ``evaluations.npz`` in ``folder`` after every evaluation (``timesteps (E,)``, ``successes
+    (E, cases)``, ``results (E, cases)`` the returns: the layout of SB3's ``EvalCallback``, which
+    :mod:`training.curves` and :mod:`training.ship` read) and logs ``eval/success_rate``. Evaluates
+    once more when training ends, so the curve ends at the final model.
+    """
+
+    def __init__(
+        self,
+        every: int,
+        folder: Path,
+        scenarios: Sequence[Scenario],
+        task: TaskKind,
+        noise: float,
+        observation: ObservationKind,
+        verbose: int = 0,
+    ) -> None:
+        super().__init__(verbose)
+        if every < 1:
+            raise ValueError(f"evaluation frequency must be at least 1 step, got {every}")
+        self.every = every
+        self.folder = folder
+        self.scenarios = list(scenarios)
+        self.task = task
+        self.noise = noise
+        self.observation = observation
+        self.timesteps: list[int] = []
+        self.successes: list[NDArray[np.bool_]] = []
+        self.returns: list[NDArray[np.float64]] = []
+        self._next = every
+
+    def _on_training_start(self) -> None:
+        self._next = (self.num_timesteps // self.every + 1) * self.every
+        previous = self.folder / "evaluations.npz"
+        if previous.exists() and not self.timesteps:  # a resumed run continues its curve
+            with np.load(previous) as data:
+                kept = data["timesteps"] <= self.num_timesteps
+                self.timesteps = [int(t) for t in data["timesteps"][kept]]
+                self.successes = list(data["successes"][kept].astype(bool))
+                self.returns = list(data["results"][kept])
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self._next:
+            self._next = (self.num_timesteps // self.every + 1) * self.every
+            self.evaluate()
+        return True
+
+    def _on_training_end(self) -> None:
+        if not self.timesteps or self.timesteps[-1] != self.num_timesteps:
+            self.evaluate()
+
+    def evaluate(self) -> float:
+        """Run the validation episodes now; record, log and return the success rate."""
+        policy = ModelPolicy(self.model)
+        success, returns = validation_episodes(policy, self.scenarios, self.task, self.noise, self.observation)
+        self.timesteps.append(int(self.num_timesteps))
+        self.successes.append(success)
+        self.returns.append(returns)
+        rate = float(success.mean())
+        self.logger.record("eval/success_rate", rate)
+        if self.verbose:
+            print(f"step {self.num_timesteps}: validation success {rate:.3f} ({len(success)} layouts)", flush=True)
+        timesteps, successes, results = np.array(self.timesteps), np.stack(self.successes), np.stack(self.returns)
+        atomic_write(
+            self.folder / "evaluations.npz",
+            lambda tmp: np.savez(tmp, timesteps=timesteps, successes=successes, results=results),
+            suffix=".partial.npz",
+        )
+        return rate
