@@ -1,7 +1,7 @@
 """ActuatorNet: guide a moving element with a network of inverse-square actuators (Gymnasium envs).
 
-Importing this package registers ``ActuatorNet-v0`` (reach the goal), ``ActuatorNetHold-v0`` (bring the
-element to rest at the goal) and ``ActuatorNetGoal-v0`` (goal-conditioned, for HER), and does nothing
+Importing this package registers ``ActuatorNet-v1`` (reach the goal), ``ActuatorNetHold-v1`` (bring the
+element to rest at the goal) and ``ActuatorNetGoal-v1`` (goal-conditioned, for HER), and does nothing
 else.
 """
 
@@ -18,7 +18,7 @@ from actuator_env.rewards import RewardParams
 from actuator_env.scenarios.generators import RandomScenarioGenerator, paper_scenario
 from actuator_env.scenarios.scenario import Scenario
 
-__version__ = "0.5.0"
+__version__ = "0.6.0"
 
 MAX_EPISODE_STEPS = TASK_SPECS["reach"].max_episode_steps
 HOLD_MAX_EPISODE_STEPS = TASK_SPECS["hold"].max_episode_steps
@@ -32,9 +32,9 @@ for _task, _spec in TASK_SPECS.items():
             max_episode_steps=_spec.max_episode_steps,
             kwargs={} if _task == "reach" else {"task": _task},
         )
-if "ActuatorNetGoal-v0" not in registry:
+if "ActuatorNetGoal-v1" not in registry:
     register(
-        id="ActuatorNetGoal-v0",
+        id="ActuatorNetGoal-v1",
         entry_point="actuator_env.envs.goal:ActuatorNetGoalEnv",
         vector_entry_point="actuator_env.envs.vector:ActuatorNetGoalVectorEnv",
         max_episode_steps=MAX_EPISODE_STEPS,

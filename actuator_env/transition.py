@@ -32,10 +32,8 @@ FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.int64]
 
-# Steps of noise drawn from a row's generator at once. Blocks keep the number of generator calls per
-# step small for large batches; an episode's first step starts a fresh block, so a seeded reset
-# always gives the same episode.
-NOISE_BLOCK = 64
+# Keys of the rows' noise streams are drawn below this bound (Philox4x32's key words are 32 bits).
+KEY_BOUND = 2**32
 # From this many rows on, the threaded build of the transition runs (measured with
 # benchmarks/threads.py: below it, waking the threads costs more than they save).
 PARALLEL_MIN_BATCH = 16
@@ -59,7 +57,7 @@ def transition(
     scenarios: ScenarioBatch,
     state: kernel.State,
     actions: FloatArray,
-    noise: kernel.NoiseBlock,
+    noise: kernel.NoiseStream,
     active: BoolArray,
     out: kernel.State,
 ) -> kernel.State:
@@ -71,7 +69,7 @@ def transition(
         scenarios: The rows' layouts, obstacles and goals.
         state: The rows before the step.
         actions: ``(B, n)`` float64, finite (clipped to [-1, 1] inside).
-        noise: Pre-drawn noise with each row's cursor (advanced for the active rows).
+        noise: Each row's noise stream (its counter advanced for the active rows).
         active: ``(B,)`` rows that step.
         out: Written with the rows after the step.
     """
@@ -97,50 +95,35 @@ def empty_state(batch: int, num_actuators: int, observation_size: int) -> kernel
     )
 
 
-class NoiseBuffer:
-    """Per-row blocks of noise drawn from each row's own generator, :data:`NOISE_BLOCK` steps at a time.
+class NoiseStreams:
+    """Each row's noise stream (:class:`~actuator_env.physics.kernel.NoiseStream`): a Philox key drawn
+    from the row's generator at a reset, and the episode's step counter the transition advances.
 
-    The transition reads each row's value at its cursor and advances the cursor; :meth:`refill` draws
-    a new block for the rows about to step whose block is used up.
+    The transition draws a step's heading and drift from the key and the counter inside the compiled
+    row, so no noise is drawn ahead in Python and a row's noise does not depend on the batch it is in.
 
     Args:
         noise: The noise levels.
-        dt: Step length [time] (the drift's variance depends on it).
+        dt: Step length [time] (the drift's standard deviation depends on it).
         batch: Number of rows ``B``.
     """
 
     def __init__(self, noise: NoiseParams, dt: float, batch: int) -> None:
         self.noise = noise
-        self.dt = dt
-        self.block = kernel.NoiseBlock(
-            heading=np.zeros((batch, NOISE_BLOCK)),
-            drift=np.zeros((batch, NOISE_BLOCK, 2)),
-            cursor=np.full(batch, NOISE_BLOCK, dtype=np.int64),
+        scale = np.array([noise.heading_std, math.sqrt(noise.diffusion / dt)], dtype=np.float64)
+        self.stream = kernel.NoiseStream(
+            key=np.zeros((batch, 2), dtype=np.uint64), counter=np.zeros(batch, dtype=np.int64), scale=scale
         )
 
-    def discard(self, row: int) -> None:
-        """Drop ``row``'s unused noise (at a reset), so its next step draws a fresh block."""
-        self.block.cursor[row] = NOISE_BLOCK
-
-    def refill(self, generators: Sequence[np.random.Generator], active: BoolArray) -> kernel.NoiseBlock:
-        """The noise block, with fresh blocks for the ``active`` rows that used theirs up.
-
-        Row ``i`` draws from ``generators[i]``. Noise-free parameters draw nothing (the block is zeros).
-        """
-        if self.noise.is_deterministic:
-            return self.block
-        cursor = self.block.cursor
-        if cursor.shape[0] == 1:  # the single environment: no array operations for one row
-            if active[0] and cursor[0] >= NOISE_BLOCK:
-                self._draw(0, generators[0])
-            return self.block
-        for row in np.flatnonzero(active & (cursor >= NOISE_BLOCK)):
-            self._draw(int(row), generators[int(row)])
-        return self.block
-
-    def _draw(self, row: int, rng: np.random.Generator) -> None:
-        self.block.heading[row], self.block.drift[row] = self.noise.sample(rng, NOISE_BLOCK, self.dt)
-        self.block.cursor[row] = 0
+    def seed(self, row: int, rng: np.random.Generator | None) -> None:
+        """Start ``row``'s stream for a new episode: a key from ``rng`` (zeros for ``None``: a state
+        set up before any reset), counter 0. One draw of two words, whatever the noise level, so a
+        reset seed gives the same scenario and the same standard normals at every level."""
+        if rng is not None:
+            self.stream.key[row] = rng.integers(0, KEY_BOUND, size=2, dtype=np.uint64)
+        else:
+            self.stream.key[row] = 0
+        self.stream.counter[row] = 0
 
 
 class _FastCall:
@@ -183,7 +166,7 @@ class Rows:
         n, size = params.num_actuators, params.layout.size
         self.arrays = ScenarioBatch.empty(batch, params.layout)
         self.scenarios: list[Scenario | None] = [None] * batch
-        self.noise = NoiseBuffer(params.noise, params.dynamics.dt, batch)
+        self.noise = NoiseStreams(params.noise, params.dynamics.dt, batch)
         self.state = empty_state(batch, n, size)
         self._spare = empty_state(batch, n, size)
         self._all = np.ones(batch, dtype=bool)
@@ -243,15 +226,23 @@ class Rows:
         self._prepared[id(scenario)] = (scenario, path)
         return path
 
-    def start(self, rows: Sequence[int] | IntArray, scenarios: Sequence[Scenario]) -> None:
-        """Begin a new episode in each of ``rows`` with the matching scenario (its start position)."""
+    def start(
+        self,
+        rows: Sequence[int] | IntArray,
+        scenarios: Sequence[Scenario],
+        generators: Sequence[np.random.Generator | None] | None = None,
+    ) -> None:
+        """Begin a new episode in each of ``rows`` with the matching scenario (its start position) and
+        a noise stream keyed from the matching generator (drawn after the scenario; ``None``: a zero
+        key, for a state set up before any reset)."""
         index = np.asarray(rows, dtype=np.int64)
         state = self.state
-        for row, scenario in zip(index, scenarios, strict=True):
+        sources = generators if generators is not None else [None] * len(index)
+        for row, scenario, rng in zip(index, scenarios, sources, strict=True):
             if scenario is not self.scenarios[row]:
                 self.arrays.set_row(int(row), scenario, self.prepare(scenario), self.params.layout)
                 self.scenarios[row] = scenario
-            self.noise.discard(int(row))
+            self.noise.seed(int(row), rng)
             state.positions[row] = scenario.start
         for array in (state.amplitudes, state.held, state.elapsed, state.terms, state.rewards, state.flags):
             array[index] = 0
@@ -276,7 +267,6 @@ class Rows:
     def step(
         self,
         actions: FloatArray,
-        generators: Sequence[np.random.Generator],
         active: BoolArray | None = None,
         name: str = "actions",
     ) -> kernel.State:
@@ -292,9 +282,10 @@ class Rows:
             ActionError: a NaN or infinite action component of an active row (the state is unchanged).
         """
         moving = self._all if active is None else active
-        noise = self.noise.refill(generators, moving)
         out = self._spare
-        self._step(self.dynamics, self.rules, self.arrays.layouts(), self.state, actions, noise, moving, out)
+        self._step(
+            self.dynamics, self.rules, self.arrays.layouts(), self.state, actions, self.noise.stream, moving, out
+        )
         invalid = out.flags[:, kernel.INVALID]
         if invalid[0] if self.batch == 1 else invalid.any():
             row, column = (int(i) for i in np.argwhere(~np.isfinite(actions) & moving[:, None])[0])

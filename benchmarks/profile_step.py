@@ -1,12 +1,13 @@
-"""Where a step's time goes: the compiled transition, the noise draws, and the bookkeeping around them.
+"""Where a step's time goes: the compiled transition (noise included), the resets, and the bookkeeping.
 
 Usage::
 
     python benchmarks/profile_step.py
 
-Single env (``gymnasium.make("ActuatorNet-v0")``, paper preset, default noise): microseconds to
+Single env (``gymnasium.make("ActuatorNet-v1")``, paper preset, default noise): microseconds to
 sample a random action, for a whole step (resets included) with pre-drawn actions, inside the
-compiled transition and in the noise draws. Vector env at N = 1024: the same split per step, with
+compiled transition (which draws the noise) and in starting episodes (drawing a scenario and a noise
+key, preparing the layout). Vector env at N = 1024: the same split per step, with
 env-steps per second and the mean field evaluations per env step. The profiler wraps the env's own
 ``Rows`` (a look inside, not an interface).
 """
@@ -41,15 +42,15 @@ def _timed(function: Callable[..., Any], spent: list[float]) -> Callable[..., An
 
 
 def _instrument(rows: Any) -> tuple[list[float], list[float]]:
-    kernel, noise = [0.0], [0.0]
+    kernel, resets = [0.0], [0.0]
     rows._step = _timed(rows._step, kernel)
-    rows.noise.refill = _timed(rows.noise.refill, noise)
-    return kernel, noise
+    rows.start = _timed(rows.start, resets)
+    return kernel, resets
 
 
 def single() -> None:
     """Print the single-env split."""
-    env = gym.make("ActuatorNet-v0")
+    env = gym.make("ActuatorNet-v1")
     env.reset(seed=0)
     env.action_space.seed(0)
     started = time.perf_counter()
@@ -65,12 +66,12 @@ def single() -> None:
             env.reset()
     total = (time.perf_counter() - started) / STEPS
     print(f"single env: sample {sample * 1e6:.1f} us, step {total * 1e6:.1f} us, of which transition "
-          f"{kernel[0] / STEPS * 1e6:.1f} us and noise draws {noise[0] / STEPS * 1e6:.1f} us")  # fmt: skip
+          f"{kernel[0] / STEPS * 1e6:.1f} us and resets {noise[0] / STEPS * 1e6:.1f} us")  # fmt: skip
 
 
 def vector() -> None:
     """Print the vector-env split."""
-    env = gym.make_vec("ActuatorNet-v0", num_envs=VECTOR_ENVS, vectorization_mode="vector_entry_point")
+    env = gym.make_vec("ActuatorNet-v1", num_envs=VECTOR_ENVS, vectorization_mode="vector_entry_point")
     env.reset(seed=0)
     env.action_space.seed(0)
     actions = [env.action_space.sample() for _ in range(VECTOR_STEPS + 1)]
@@ -82,7 +83,7 @@ def vector() -> None:
         evaluations.append(float(np.mean(env.step(action)[4]["field_evaluations"])))
     total = (time.perf_counter() - started) / VECTOR_STEPS
     print(f"vector env, N = {VECTOR_ENVS}: step {total * 1e3:.2f} ms ({VECTOR_ENVS / total:,.0f} env-steps/s), "
-          f"transition {kernel[0] / VECTOR_STEPS / total:.0%}, noise draws {noise[0] / VECTOR_STEPS / total:.0%}, "
+          f"transition {kernel[0] / VECTOR_STEPS / total:.0%}, resets {noise[0] / VECTOR_STEPS / total:.0%}, "
           f"field evaluations per env step {np.mean(evaluations):.2f}")  # fmt: skip
 
 

@@ -5,10 +5,10 @@ Usage::
     python benchmarks/run.py            # full run
     python benchmarks/run.py --quick    # fewer repetitions
 
-Measures: single-environment steps/s of ActuatorNet-v0 (paper preset, default noise, random
+Measures: single-environment steps/s of ActuatorNet-v1 (paper preset, default noise, random
 actions, ``gymnasium.make`` with its default wrappers) against Pendulum-v1 and CartPole-v1;
 vector-environment env-steps/s (each project's own ``vector_entry_point``) at N = 1, 64, 1024,
-8192; SB3 PPO training steps/s on ActuatorNet-v0 and CartPole-v1 with the same settings; the capture
+8192; SB3 PPO training steps/s on ActuatorNet-v1 and CartPole-v1 with the same settings; the capture
 region of one triangle on 100 x 100 and 1000 x 1000 grids against the paper's 30 s; and
 ``baselines.pcs.plan`` (set-up and the full noise-free plan) on random layouts of 8, 100 and 1,000
 actuators.
@@ -82,8 +82,8 @@ def vector_steps_per_second(env_id: str, num_envs: int, steps: int) -> float:
 
 
 def evaluations_per_step(steps: int) -> float:
-    """Mean field evaluations per step of ``ActuatorNet-v0`` (paper, noise 1) under random actions."""
-    env = gym.make("ActuatorNet-v0")
+    """Mean field evaluations per step of ``ActuatorNet-v1`` (paper, noise 1) under random actions."""
+    env = gym.make("ActuatorNet-v1")
     env.reset(seed=0)
     env.action_space.seed(0)
     total = 0
@@ -98,7 +98,7 @@ def evaluations_per_step(steps: int) -> float:
 def ppo_fps(env_id: str, timesteps: int) -> float:
     """Training steps per second of SB3's PPO with its default settings and 8 environments.
 
-    ActuatorNet-v0 trains on :class:`ActuatorNetSB3VecEnv` (what ``training.train`` uses), CartPole-v1
+    ActuatorNet-v1 trains on :class:`ActuatorNetSB3VecEnv` (what ``training.train`` uses), CartPole-v1
     on SB3's ``DummyVecEnv``.
     """
     from stable_baselines3 import PPO
@@ -110,7 +110,7 @@ def ppo_fps(env_id: str, timesteps: int) -> float:
     envs = 8
     env: VecEnv = (
         VecMonitor(ActuatorNetSB3VecEnv(envs, scenario="paper-random"))
-        if env_id == "ActuatorNet-v0"
+        if env_id == "ActuatorNet-v1"
         else make_vec_env(env_id, n_envs=envs, seed=0)
     )
     model = PPO("MlpPolicy", env, n_steps=256, seed=0, device="cpu")
@@ -220,33 +220,33 @@ def main() -> None:
     print(f"machine: {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
           f"numpy {np.__version__}, numba {numba.__version__}, gymnasium {gym.__version__}, "
           f"{time.strftime('%Y-%m-%d %H:%M')}")  # fmt: skip
-    ours = steps_per_second("ActuatorNet-v0", steps)
+    ours = steps_per_second("ActuatorNet-v1", steps)
     pendulum = steps_per_second("Pendulum-v1", steps * 5)
     cartpole = steps_per_second("CartPole-v1", steps * 5)
     print("\n| single env (random actions) | steps/s | ActuatorNet / reference |")
     print("|---|---|---|")
-    print(f"| ActuatorNet-v0 (paper, noise 1) | {ours:,.0f} | 1.00 |")
+    print(f"| ActuatorNet-v1 (paper, noise 1) | {ours:,.0f} | 1.00 |")
     print(f"| Pendulum-v1 | {pendulum:,.0f} | {ours / pendulum:.3f} |")
     print(f"| CartPole-v1 | {cartpole:,.0f} | {ours / cartpole:.3f} |")
     print(f"\nfield evaluations per step (same random-action run): {evaluations_per_step(steps):.2f}")
 
-    print("\n| vector env, N | ActuatorNet-v0 env-steps/s | CartPole-v1 env-steps/s | ratio |")
+    print("\n| vector env, N | ActuatorNet-v1 env-steps/s | CartPole-v1 env-steps/s | ratio |")
     print("|---|---|---|---|")
     for n in (1, 64, 1024, 8192):
         calls = max(steps // (5 * n), 5)
-        ours_vec = vector_steps_per_second("ActuatorNet-v0", n, calls)
+        ours_vec = vector_steps_per_second("ActuatorNet-v1", n, calls)
         cart_vec = vector_steps_per_second("CartPole-v1", n, calls * 10)
         print(f"| {n} | {ours_vec:,.0f} | {cart_vec:,.0f} | {ours_vec / cart_vec:.4f} |")
     goal_calls = max(steps // (5 * 1024), 5)
-    goal_vec = vector_steps_per_second("ActuatorNetGoal-v0", 1024, goal_calls)
-    box_vec = vector_steps_per_second("ActuatorNet-v0", 1024, goal_calls)
+    goal_vec = vector_steps_per_second("ActuatorNetGoal-v1", 1024, goal_calls)
+    box_vec = vector_steps_per_second("ActuatorNet-v1", 1024, goal_calls)
     print(f"\ngoal env's vector env, N = 1024: {goal_vec:,.0f} env-steps/s = {goal_vec / box_vec:.2f}x the Box env's")
 
     timesteps = 8_192 if args.quick else 32_768
-    ours_fps, cart_fps = ppo_fps("ActuatorNet-v0", timesteps), ppo_fps("CartPole-v1", timesteps)
+    ours_fps, cart_fps = ppo_fps("ActuatorNet-v1", timesteps), ppo_fps("CartPole-v1", timesteps)
     print("\n| PPO training (SB3 defaults, 8 envs) | steps/s | ratio |")
     print("|---|---|---|")
-    print(f"| ActuatorNet-v0 (paper-random) | {ours_fps:,.0f} | {ours_fps / cart_fps:.2f} |")
+    print(f"| ActuatorNet-v1 (paper-random) | {ours_fps:,.0f} | {ours_fps / cart_fps:.2f} |")
     print(f"| CartPole-v1 | {cart_fps:,.0f} | 1.00 |")
 
     print("\n| capture region of one triangle | seconds | speed-up over the paper's 30 s |")

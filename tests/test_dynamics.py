@@ -233,7 +233,7 @@ def test_at_noise_2_a_field_keeps_the_element_within_the_tolerance_more_often_th
     rows = 20_000
     stayed = {}
     for name, amplitudes in (("off", np.zeros(8)), ("squeeze", squeeze.amplitudes)):
-        env = gym.make_vec("ActuatorNetHold-v0", num_envs=rows, scenario=scenario, noise=2.0)
+        env = gym.make_vec("ActuatorNetHold-v1", num_envs=rows, scenario=scenario, noise=2.0)
         env.reset(seed=0)
         action = np.repeat((2.0 * amplitudes - 1.0)[None].astype(np.float32), rows, axis=0)
         _, _, _, _, info = env.step(action)
@@ -243,3 +243,63 @@ def test_at_noise_2_a_field_keeps_the_element_within_the_tolerance_more_often_th
     error = math.sqrt(expected_off * (1 - expected_off) / rows)
     assert abs(stayed["off"] - expected_off) < 4 * error
     assert stayed["squeeze"] - stayed["off"] > 4 * math.sqrt(2) * error
+
+
+# Random123's published known-answer vectors for Philox4x32-10 (counter, key, output).
+PHILOX_KNOWN_ANSWERS = [
+    ((0, 0, 0, 0), (0, 0), (0x6627E8D5, 0xE169C58D, 0xBC57AC4C, 0x9B00DBD8)),
+    ((0xFFFFFFFF,) * 4, (0xFFFFFFFF,) * 2, (0x408F276D, 0x41C83B0E, 0xA20BC7C6, 0x6D5451FD)),
+    (
+        (0x243F6A88, 0x85A308D3, 0x13198A2E, 0x03707344),
+        (0xA4093822, 0x299F31D0),
+        (0xD16CFE09, 0x94FDCCEB, 0x5001E420, 0x24126EA1),
+    ),
+]
+
+
+@pytest.mark.parametrize(("counter", "key", "expected"), PHILOX_KNOWN_ANSWERS)
+def test_philox_gives_the_reference_known_answers(
+    counter: tuple[int, ...], key: tuple[int, int], expected: tuple[int, ...]
+) -> None:
+    from actuator_env.physics.kernel import philox4x32
+
+    c0, c1, c2, c3 = counter
+    assert tuple(int(word) for word in philox4x32(c0, c1, c2, c3, key[0], key[1])) == expected
+
+
+def test_noise_stream_draws_independent_standard_normals() -> None:
+    from actuator_env.physics.kernel import standard_normals
+
+    steps = 100_000
+    z = np.array([standard_normals(12345, 678, t) for t in range(steps)])  # (steps, 3)
+    tolerance = 5 / np.sqrt(steps)  # five standard errors
+    np.testing.assert_allclose(z.mean(axis=0), 0.0, atol=tolerance)
+    np.testing.assert_allclose(z.std(axis=0), 1.0, atol=tolerance)
+    correlations = np.corrcoef(np.column_stack([z, np.roll(z[:, 0], 1)]).T)  # the three and a lag of one step
+    assert np.abs(correlations[np.triu_indices(4, 1)]).max() < tolerance
+    other = np.array([standard_normals(12346, 678, t) for t in range(1000)])  # a neighbouring key
+    assert abs(np.corrcoef(z[:1000, 0], other[:, 0])[0, 1]) < 0.15
+
+
+def test_one_noise_stream_scales_with_the_noise_level() -> None:
+    # All actuators off, the field vanishes: a step moves the element by the drift alone, drift * dt.
+    # A reset seed gives one stream at every level, and the drift's standard deviation scales with the
+    # level, so the displacement at level 2 is twice that at level 1, at every step.
+    import gymnasium as gym
+
+    displacements = []
+    for level in (1.0, 2.0):
+        env = gym.make("ActuatorNet-v1", scenario="paper", noise=level, amplitude_mode="mixed")
+        env.reset(seed=7)
+        start = env.unwrapped.position  # type: ignore[attr-defined]
+        moves = []
+        for _ in range(3):
+            env.step(np.zeros(8, dtype=np.float32))
+            position = env.unwrapped.position  # type: ignore[attr-defined]
+            moves.append(position - start)
+            start = position
+        displacements.append(np.array(moves))
+    assert np.abs(displacements[0]).min() > 0.0
+    np.testing.assert_allclose(displacements[1], 2.0 * displacements[0], rtol=1e-9)
+    dt, diffusion = 5.0, NoiseParams().diffusion
+    assert np.abs(displacements[0]).max() < 6 * np.sqrt(diffusion * dt)  # within six standard deviations

@@ -68,7 +68,7 @@ def test_a_short_dagger_run_writes_a_model_that_loads(tmp_path: Path) -> None:
     assert len(rows) == 1 + 1 + 2  # header, the teacher's validation, two rounds
     import gymnasium as gym
 
-    env = gym.make("ActuatorNet-v0", scenario="random", observation="set")
+    env = gym.make("ActuatorNet-v1", scenario="random", observation="set")
     model = load_agent("ppo", run / "model.zip", env)
     obs, _ = env.reset(seed=0)
     action, _ = model.predict(obs, deterministic=True)

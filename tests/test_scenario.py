@@ -187,7 +187,7 @@ def test_every_suite_family_is_an_environment_preset() -> None:
         preset = PRESETS[name]()(np.random.default_rng(3))
         np.testing.assert_array_equal(suite.actuators, preset.actuators)
         np.testing.assert_array_equal(suite.goal, family(name)(np.random.default_rng(3)).goal)
-    env = gym.make("ActuatorNet-v0", scenario="large")
+    env = gym.make("ActuatorNet-v1", scenario="large")
     env.reset(seed=0)
     assert env.unwrapped.scenario.num_actuators == 20  # type: ignore[attr-defined]
     with pytest.raises(ScenarioError, match="unknown scenario family 'huge'"):

@@ -26,7 +26,7 @@ SCENARIO = Scenario(
 
 
 def first_observation(scenario: Scenario = SCENARIO) -> np.ndarray:
-    env = gym.make("ActuatorNet-v0", scenario=scenario, observation="set", noise=0.0)
+    env = gym.make("ActuatorNet-v1", scenario=scenario, observation="set", noise=0.0)
     obs, _ = env.reset(seed=0)
     assert env.observation_space.shape == (scenario.num_actuators + 1, SET_FEATURES)
     assert env.observation_space.contains(obs)
@@ -95,8 +95,8 @@ def test_permuting_the_actuators_permutes_the_rows() -> None:
 
 
 def test_vector_env_rows_equal_single_envs_over_steps() -> None:
-    vector = gym.make_vec("ActuatorNet-v0", num_envs=3, scenario="random", observation="set")
-    single = [gym.make("ActuatorNet-v0", scenario="random", observation="set") for _ in range(3)]
+    vector = gym.make_vec("ActuatorNet-v1", num_envs=3, scenario="random", observation="set")
+    single = [gym.make("ActuatorNet-v1", scenario="random", observation="set") for _ in range(3)]
     obs, _ = vector.reset(seed=10)
     singles = [env.reset(seed=10 + i)[0] for i, env in enumerate(single)]
     rng = np.random.default_rng(0)
@@ -115,9 +115,9 @@ def test_vector_env_rows_equal_single_envs_over_steps() -> None:
 
 def test_set_observation_errors_name_the_argument() -> None:
     with pytest.raises(ConfigError, match="observation must be one of"):
-        gym.make("ActuatorNet-v0", observation="rows")
+        gym.make("ActuatorNet-v1", observation="rows")
     with pytest.raises(ConfigError, match="goal-conditioned environment supports observation='vector' only"):
-        gym.make("ActuatorNetGoal-v0", observation="set")
+        gym.make("ActuatorNetGoal-v1", observation="set")
 
 
 def test_any_actuator_and_obstacle_count_has_the_same_columns() -> None:

@@ -128,7 +128,7 @@ def run_episode(
 ) -> Episode:
     """Run ``factory(env)``'s policy on one case at one noise level, in a single env."""
     env = gym.make(
-        "ActuatorNet-v0",
+        "ActuatorNet-v1",
         scenario=case.scenario,
         noise=case.noise(noise),
         task=case.task,

@@ -3,7 +3,7 @@
 Usage::
 
     python -m training.train --algo ppo --timesteps 200000 --seed 0
-    python -m training.train --algo sac --her        # SAC + HER on ActuatorNetGoal-v0
+    python -m training.train --algo sac --her        # SAC + HER on ActuatorNetGoal-v1
     tensorboard --logdir runs                         # watch it
     python -m training.train --algo ppo --resume runs/<run>/checkpoints/<file>.zip
 
@@ -78,7 +78,7 @@ class Args:
     hyperparams: str = str(HYPERPARAMS_FILE)
     """hyperparameters YAML file"""
     her: bool = False
-    """use HER replay on ActuatorNetGoal-v0 (sac and td3)"""
+    """use HER replay on ActuatorNetGoal-v1 (sac and td3)"""
     observation: str = "vector"
     """observation kind: vector (MlpPolicy) or set (per-actuator rows, training.set_policy's SetPolicy)"""
     out: str = "runs"
@@ -99,7 +99,7 @@ class Args:
     """torch device"""
     threads: int = 0
     """torch CPU threads (0 = torch's default; 1 when running several trainings side by side)"""
-    env_id: str = field(init=False, default="ActuatorNet-v0")
+    env_id: str = field(init=False, default="ActuatorNet-v1")
 
     def __post_init__(self) -> None:
         if self.algo not in ALGOS:
@@ -112,7 +112,7 @@ class Args:
             raise SystemExit(f"--observation must be one of {list(OBSERVATION_KINDS)}, got {self.observation!r}")
         if self.observation == "set" and self.her:
             raise SystemExit("--her needs the goal env, whose observation is the vector: drop --observation set")
-        self.env_id = "ActuatorNetGoal-v0" if self.her else ENV_IDS[self.task]
+        self.env_id = "ActuatorNetGoal-v1" if self.her else ENV_IDS[self.task]
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
@@ -215,7 +215,7 @@ def stop_signals() -> Iterator[None]:
 
 def make_train_env(args: Args, n_envs: int, env_kwargs: dict[str, Any], seed: int) -> VecEnv:
     """The training environments: the batched ``ActuatorNetSB3VecEnv`` (one transition per step for
-    all of them), for ``ActuatorNet-v0`` and for the goal-conditioned env that HER needs."""
+    all of them), for ``ActuatorNet-v1`` and for the goal-conditioned env that HER needs."""
     env = VecMonitor(ActuatorNetSB3VecEnv(n_envs, env_id=args.env_id, **env_kwargs))
     env.seed(seed)
     return env

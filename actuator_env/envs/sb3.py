@@ -34,12 +34,12 @@ RENDER_FPS = int(ActuatorNetEnv.metadata["render_fps"])
 
 
 class ActuatorNetSB3VecEnv(VecEnv):
-    """``num_envs`` ActuatorNet-v0 sub-environments as one SB3 ``VecEnv``.
+    """``num_envs`` ActuatorNet-v1 sub-environments as one SB3 ``VecEnv``.
 
     Args:
         num_envs: Number of sub-environments.
-        max_episode_steps: Time limit per episode (default: that of the registered ``ActuatorNet-v0``).
-        env_id: ``"ActuatorNet-v0"``, ``"ActuatorNetHold-v0"`` or ``"ActuatorNetGoal-v0"`` (its registered
+        max_episode_steps: Time limit per episode (default: that of the registered ``ActuatorNet-v1``).
+        env_id: ``"ActuatorNet-v1"``, ``"ActuatorNetHold-v1"`` or ``"ActuatorNetGoal-v1"`` (its registered
             arguments are the defaults).
         **kwargs: Arguments of :class:`~actuator_env.envs.single.ActuatorNetEnv`, shared by all.
 
@@ -51,7 +51,7 @@ class ActuatorNetSB3VecEnv(VecEnv):
         self,
         num_envs: int,
         max_episode_steps: int | None = None,
-        env_id: str = "ActuatorNet-v0",
+        env_id: str = "ActuatorNet-v1",
         render_mode: str | None = None,
         **kwargs: Any,
     ) -> None:
@@ -62,7 +62,7 @@ class ActuatorNetSB3VecEnv(VecEnv):
         spec = gym.spec(env_id)
         if max_episode_steps is None:
             max_episode_steps = spec.max_episode_steps
-        vector_class = ActuatorNetGoalVectorEnv if env_id == "ActuatorNetGoal-v0" else ActuatorNetVectorEnv
+        vector_class = ActuatorNetGoalVectorEnv if env_id == "ActuatorNetGoal-v1" else ActuatorNetVectorEnv
         self.vector = vector_class(
             num_envs,
             max_episode_steps=max_episode_steps,

@@ -1,4 +1,4 @@
-"""``ActuatorNet-v0`` and ``ActuatorNetHold-v0``: one environment, a batch of one of the shared transition."""
+"""``ActuatorNet-v1`` and ``ActuatorNetHold-v1``: one environment, a batch of one of the shared transition."""
 
 from __future__ import annotations
 
@@ -65,7 +65,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     ``U(x) = k sum_i a_i / |x - x_i|^2`` (Schiff et al., "Actuator Networks", ICRA 2008). The moving
     element follows steepest descent, ``dx/dt = -grad U(x) + noise``, and must reach the goal (task
     ``"reach"``) or be brought to rest there (task ``"hold"``, the paper's positioning task,
-    ``ActuatorNetHold-v0``) without touching a polygonal obstacle or leaving the workspace. Each step
+    ``ActuatorNetHold-v1``) without touching a polygonal obstacle or leaving the workspace. Each step
     holds the chosen amplitudes for ``dt`` time units while an embedded Runge-Kutta pair with error
     control integrates the flow (see :mod:`actuator_env.physics.dynamics`). Every rule of a step lives
     in one compiled transition (:mod:`actuator_env.transition`), shared with the vector envs.
@@ -130,7 +130,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     count, ``info["held_time"]`` reports it) — or when the element hits an obstacle (obstacles are
     closed: touching an edge counts), enters an actuator or reaches the bounds (unless ``terminate_on_collision`` is
     False: then walls and bounds just stop the element). ``truncated`` only at the time limit
-    (``max_episode_steps=400`` for ``ActuatorNet-v0``, 500 for ``ActuatorNetHold-v0``: a reach plus
+    (``max_episode_steps=400`` for ``ActuatorNet-v1``, 500 for ``ActuatorNetHold-v1``: a reach plus
     the 40-step hold).
 
     ## Info
@@ -168,7 +168,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     for this and later episodes.
 
     ## Vectorized use
-    ``gymnasium.make_vec("ActuatorNet-v0", num_envs=N)`` gives
+    ``gymnasium.make_vec("ActuatorNet-v1", num_envs=N)`` gives
     :class:`~actuator_env.envs.vector.ActuatorNetVectorEnv` (all N elements in one call of the
     transition, threaded for N >= 16, each sub-environment equal to a single env seeded ``seed + i``);
     :class:`~actuator_env.envs.sb3.ActuatorNetSB3VecEnv` is the same as a Stable-Baselines3 VecEnv.
@@ -179,6 +179,12 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     method of the vector env gives it for all N rows.
 
     ## Version History
+    - v1 (0.6.0): the noise is drawn inside the transition from a counter-based stream per episode
+      (Philox4x32-10, keyed from ``np_random`` at every reset) instead of blocks of ``np_random``
+      normals: under the same seed every noisy trajectory differs from v0's (the noise's law, the
+      dynamics, rewards and observations do not), the vector env still equals N single envs, and one
+      reset seed gives the same standard normals at every noise level. The v0 ids are gone
+      (``gymnasium.make`` of one names the v1 id). See ``CHANGELOG.md``.
     - v0 (0.5.0): the hold task's ``dwell`` term is potential-based (``RewardParams.discount``): the
       constant +0.25 per step inside of 0.2.0-0.4.0 paid a schedule that leaves the tolerance and
       comes back more than completing the hold (~111 against ~19 over a 500-step episode). Returns
@@ -326,7 +332,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         source = scenario_option(options)
         if source is not None:
             self._generator = source
-        self._rows.start(ROW, [self._generator(self.np_random)])
+        self._rows.start(ROW, [self._generator(self.np_random)], [self.np_random])
         self._trail = [self.position] if self.render_mode is not None else []
         info = self._rows.row_info(0)
         if self.render_mode == "human":
@@ -336,7 +342,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     def step(self, action: NDArray[np.float32]) -> tuple[ObsType, float, bool, bool, dict[str, Any]]:
         """Hold the amplitudes given by ``action`` for ``dt`` and integrate the element's motion."""
         actions = validate_actions(action, (self.params.num_actuators,))[None]
-        out = self._rows.step(actions, (self.np_random,), name="action")
+        out = self._rows.step(actions, name="action")
         info = self._rows.row_info(0)
         if self.render_mode is not None:
             self._trail.append(self.position)

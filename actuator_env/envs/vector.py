@@ -1,9 +1,10 @@
-"""Native vector envs: N rows of one transition, for ``ActuatorNet-v0``, ``ActuatorNetHold-v0`` and the goal env.
+"""Native vector envs: N rows of one transition, for ``ActuatorNet-v1``, ``ActuatorNetHold-v1`` and the goal env.
 
 The N sub-environments live in arrays (:class:`~actuator_env.transition.Rows`): a step is one call of
 the compiled transition for all of them (threaded for large N), with no Python loop over the
-sub-environments. Python only runs per sub-environment at a reset (drawing its scenario) and once
-every :data:`~actuator_env.transition.NOISE_BLOCK` steps (drawing its noise block). Each
+sub-environments. Python only runs per sub-environment at a reset (drawing its scenario and its
+noise stream's key); every step's noise is drawn inside the transition from the row's counter-based
+stream. Each
 sub-environment has its own scenario and generator, so trajectories equal those of N single
 environments reset with seeds ``seed + i``.
 
@@ -68,7 +69,7 @@ def _autoreset_mode(value: AutoresetMode | str) -> AutoresetMode:
 
 
 class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
-    """``num_envs`` copies of ``ActuatorNet-v0`` stepped together by one call of the transition.
+    """``num_envs`` copies of ``ActuatorNet-v1`` stepped together by one call of the transition.
 
     Args:
         num_envs: Number of sub-environments.
@@ -185,7 +186,9 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         return self._observations(), self._masked(self._rows.info())
 
     def _start(self, rows: NDArray[np.int64]) -> None:
-        self._rows.start(rows, [self._sources[i](self._generators[i]) for i in rows])
+        self._rows.start(
+            rows, [self._sources[i](self._generators[i]) for i in rows], [self._generators[i] for i in rows]
+        )
 
     def step(self, actions: NDArray[np.float32]) -> tuple[Any, FloatArray, BoolArray, BoolArray, dict[str, Any]]:
         """Step all sub-environments: one transition for those not being reset."""
@@ -194,7 +197,7 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         if resetting.size:
             self._start(resetting)  # NEXT_STEP: these rows ignore the action and start a new episode
         moving = ~self._needs_reset
-        out = self._rows.step(checked, self._generators, moving if resetting.size else None)
+        out = self._rows.step(checked, moving if resetting.size else None)
         info = self._masked(self._rows.info())
         observations = self._observations()
         rewards = np.where(moving, self._rewards(out, observations, info), 0.0)
@@ -234,7 +237,7 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
 
 
 class ActuatorNetGoalVectorEnv(ActuatorNetVectorEnv):
-    """``num_envs`` copies of ``ActuatorNetGoal-v0``: Dict observations ``(N, ...)``, sparse goal reward.
+    """``num_envs`` copies of ``ActuatorNetGoal-v1``: Dict observations ``(N, ...)``, sparse goal reward.
 
     The same transition as :class:`ActuatorNetVectorEnv`; observations, reward and the default
     ``terminate_on_collision=False`` are those of :class:`~actuator_env.envs.goal.ActuatorNetGoalEnv`.

@@ -102,8 +102,8 @@ class NoiseParams:
     paper's model alone (the comparison's ``paper-cone`` family runs the paper preset under it).
 
     Both noises take one value per environment step, held for that step; the environments draw them
-    from their ``np_random`` in blocks (:class:`actuator_env.transition.NoiseBuffer`), a new block at
-    every reset.
+    inside the transition from a counter-based stream per episode (Philox4x32-10, keyed from the
+    env's ``np_random`` at every reset: :class:`actuator_env.transition.NoiseStreams`).
 
     Attributes:
         heading_std: Standard deviation of the angle [rad] by which the descent direction is rotated.

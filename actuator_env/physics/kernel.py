@@ -10,13 +10,15 @@ Every quantity of the model is computed here exactly once, per point, inside loo
 - :func:`first_hit` intersects a segment with obstacle edges;
 - :func:`path_row` and :func:`dense_dijkstra` give the obstacle-aware shortest-path distance;
 - :func:`encode_row` writes an observation vector;
+- :func:`philox4x32` and :func:`standard_normals` draw each row's noise from its own counter-based
+  stream (Philox4x32-10), inside the step;
 - :func:`transition_serial` / :func:`transition_parallel` are **the** step of ActuatorNet for ``B``
   rows: integration, path distance, the task's success rule, reward terms, termination, time limit
   and observation. The single env is a batch of one, the vector envs a batch of N; nothing outside
   this function decides a reward, a termination or a success.
 
 Arguments travel bundled in NamedTuples (:class:`Dynamics`, :class:`Rules`, :class:`Layouts`,
-:class:`State`, :class:`NoiseBlock`), which numba passes as typed tuples. Compilation
+:class:`State`, :class:`NoiseStream`), which numba passes as typed tuples. Compilation
 is cached on disk (``cache=True``), so only the first import on a machine pays for it.
 
 Arrays are float64 and C-ordered per row; batched inputs carry the batch axis first: points
@@ -135,12 +137,14 @@ class State(NamedTuple):
     evaluations: Any  # (B,) int64 field evaluations of the last step
 
 
-class NoiseBlock(NamedTuple):
-    """Pre-drawn noise, one value per step, consumed at each row's cursor (held over the step)."""
+class NoiseStream(NamedTuple):
+    """Each row's noise as a counter-based stream: step ``t`` of an episode draws its heading and drift
+    from ``philox4x32(counter=(t, j, 0, 0), key=key[b])``, so nothing is drawn ahead and a row's noise
+    depends on its key and step alone (not on the batch, the threads or the other rows)."""
 
-    heading: Any  # (B, K) rotation of the descent direction [rad]
-    drift: Any  # (B, K, 2) diffusion drift velocity [units/time]
-    cursor: Any  # (B,) int64 next unused column; the transition advances it for active rows
+    key: Any  # (B, 2) uint64, each < 2**32: the row's Philox key, drawn from its np_random at a reset
+    counter: Any  # (B,) int64 steps of the episode so far; the transition advances it for active rows
+    scale: Any  # (2,) float64: heading std [rad], drift std sqrt(diffusion / dt) [units/time]
 
 
 class Noise(NamedTuple):
@@ -148,6 +152,66 @@ class Noise(NamedTuple):
 
     heading: Any  # (B,) [rad]
     drift: Any  # (B, 2) [units/time]
+
+
+# Philox4x32-10 (Salmon, Moraes, Dror and Shaw 2011, "Parallel random numbers: as easy as 1, 2, 3"):
+# multipliers and Weyl key increments of the reference implementation, Random123.
+PHILOX_M0 = 0xD2511F53
+PHILOX_M1 = 0xCD9E8D57
+PHILOX_W0 = 0x9E3779B9
+PHILOX_W1 = 0xBB67AE85
+PHILOX_ROUNDS = 10
+WORD = 0xFFFFFFFF  # 32-bit mask
+TWO_PI = 2.0 * math.pi
+DOUBLE_53 = 1.0 / 9007199254740992.0  # 2**-53: two 32-bit words -> a double in [0, 1)
+
+
+@jit
+def philox4x32(c0: int, c1: int, c2: int, c3: int, k0: int, k1: int) -> Any:
+    """Philox4x32-10 of the counter ``(c0, c1, c2, c3)`` under the key ``(k0, k1)``: four 32-bit words.
+
+    All arguments are integers below 2**32; the words come back as uint64 (each below 2**32).
+    """
+    mask = np.uint64(WORD)
+    m0, m1 = np.uint64(PHILOX_M0), np.uint64(PHILOX_M1)
+    w0, w1 = np.uint64(PHILOX_W0), np.uint64(PHILOX_W1)
+    shift = np.uint64(32)
+    x0, x1, x2, x3 = np.uint64(c0), np.uint64(c1), np.uint64(c2), np.uint64(c3)
+    y0, y1 = np.uint64(k0), np.uint64(k1)
+    for _ in range(PHILOX_ROUNDS):
+        p0 = m0 * x0
+        p1 = m1 * x2
+        x0, x1, x2, x3 = (p1 >> shift) ^ x1 ^ y0, p1 & mask, (p0 >> shift) ^ x3 ^ y1, p0 & mask
+        y0 = (y0 + w0) & mask
+        y1 = (y1 + w1) & mask
+    return x0, x1, x2, x3
+
+
+@jit
+def _unit(high: Any, low: Any) -> float:
+    """A double in [0, 1) from two 32-bit words (their top 27 and 26 bits: 53 bits)."""
+    return float((high >> np.uint64(5)) * np.uint64(67108864) + (low >> np.uint64(6))) * DOUBLE_53
+
+
+@jit
+def standard_normals(k0: int, k1: int, step: int) -> Any:
+    """Three independent standard normal draws for ``step`` of the stream keyed ``(k0, k1)``.
+
+    Two Philox blocks (counters ``(step, 0, 0, 0)`` and ``(step, 1, 0, 0)``) give four 53-bit
+    uniforms; Box-Muller turns each pair into two normals (the fourth normal is not used). The
+    stream's period is 2**32 steps per key.
+    """
+    a0, a1, a2, a3 = philox4x32(step, 0, 0, 0, k0, k1)
+    b0, b1, b2, b3 = philox4x32(step, 1, 0, 0, k0, k1)
+    u1 = 1.0 - _unit(a0, a1)  # in (0, 1]: the logarithm stays finite
+    u2 = _unit(a2, a3)
+    u3 = 1.0 - _unit(b0, b1)
+    u4 = _unit(b2, b3)
+    r = math.sqrt(-2.0 * math.log(u1))
+    z0 = r * math.cos(TWO_PI * u2)
+    z1 = r * math.sin(TWO_PI * u2)
+    z2 = math.sqrt(-2.0 * math.log(u3)) * math.cos(TWO_PI * u4)
+    return z0, z1, z2
 
 
 @jit
@@ -729,7 +793,7 @@ def transition_row(
     layouts: Layouts,
     state: State,
     actions: Any,
-    noise: NoiseBlock,
+    noise: NoiseStream,
     out: State,
 ) -> None:
     """One step of row ``b``: action, motion, path distance, success rule, reward terms, termination,
@@ -737,7 +801,7 @@ def transition_row(
 
     The action is clipped to [-1, 1] (``CLIPPED`` says so) and mapped to amplitudes; a NaN or infinite
     component sets ``INVALID`` and nothing else happens (the caller raises and discards ``out``; the
-    row's noise cursor is not advanced). The task's rule:
+    row's noise counter is not advanced). The task's rule:
     a step end within ``rules.goal_tolerance`` of the goal extends the row's run of consecutive such
     step ends (``held``); any other step end resets it to 0. Success is a run of ``rules.hold_steps``
     (1 for the reach task: touching the goal at a step end). ``terminated`` on success, and on a
@@ -756,12 +820,12 @@ def transition_row(
             clipped = True
             a = min(max(a, -1.0), 1.0)
         amp[i] = (a + 1.0) / 2.0 if rules.repulsive else a
-    column = min(noise.cursor[b], noise.heading.shape[1] - 1)
-    noise.cursor[b] += 1
+    z0, z1, z2 = standard_normals(noise.key[b, 0], noise.key[b, 1], noise.counter[b])
+    noise.counter[b] += 1
     x, y, collided, hit, exited, integration_truncated, evaluations = integrate_row(
         state.positions[b, 0], state.positions[b, 1], layouts.actuators[b], amp, layouts.bounds[b],
-        layouts.edge_start[b], layouts.edge_end[b], layouts.edge_mask[b], noise.heading[b, column],
-        noise.drift[b, column, 0], noise.drift[b, column, 1], dyn,
+        layouts.edge_start[b], layouts.edge_end[b], layouts.edge_mask[b], noise.scale[0] * z0,
+        noise.scale[1] * z1, noise.scale[1] * z2, dyn,
     )  # fmt: skip
     out.positions[b, 0] = x
     out.positions[b, 1] = y
@@ -824,7 +888,7 @@ def transition_serial(
     layouts: Layouts,
     state: State,
     actions: Any,
-    noise: NoiseBlock,
+    noise: NoiseStream,
     active: Any,
     out: State,
 ) -> None:
@@ -847,13 +911,13 @@ def transition_parallel(
     layouts: Layouts,
     state: State,
     actions: Any,
-    noise: NoiseBlock,
+    noise: NoiseStream,
     active: Any,
     out: State,
 ) -> None:
     """:func:`transition_serial` with the rows spread over threads (``prange``).
 
-    Rows are independent and write only their own slices of ``out`` and ``noise.cursor``, so this
+    Rows are independent and write only their own slices of ``out`` and ``noise.counter``, so this
     gives exactly the serial build's results.
     """
     for b in numba.prange(active.shape[0]):

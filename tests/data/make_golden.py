@@ -1,10 +1,12 @@
-"""Record reference trajectories of ``ActuatorNet-v0`` (``python tests/data/make_golden.py``).
+"""Record reference trajectories of ``ActuatorNet-v1`` (``python tests/data/make_golden.py``).
 
 ``golden.npz`` is this script's output for the version in ``VERSION``; ``tests/test_transition.py``
 replays the recorded actions and asserts the same positions, rewards and flags to round-off. A change
 that moves trajectories (the integrator, the noise draws, a reward term) re-records the file in the
-same commit, says why, and bumps the version. Recorded for 0.5.0 (the hold task's potential-based
-dwell term; 0.2.0-0.4.0 had a tolerance test against 0.1.0's explicit-Euler trajectories instead).
+same commit, says why, and bumps the version. Recorded for 0.6.0: the noise is drawn in the transition
+from a Philox stream per episode, whose key is one more draw from ``np_random`` at every reset (of
+0.5.0's cases only ``paper/0.0/reach`` replayed unchanged: no noise and a fixed scenario; 0.5.0 was
+recorded for the hold task's potential-based dwell term).
 """
 
 from __future__ import annotations
@@ -22,13 +24,13 @@ CASES = (
 )  # fmt: skip
 STEPS = 150
 SEED = 7
-VERSION = "0.5.0"
+VERSION = "0.6.0"
 OUT = Path(__file__).with_name("golden.npz")
 
 
 def record(scenario: str, noise: float, task: str) -> dict[str, np.ndarray]:
     """Positions, rewards and flags of ``STEPS`` steps with seeded uniform actions (resets included)."""
-    env = gym.make("ActuatorNet-v0", scenario=scenario, noise=noise, task=task)
+    env = gym.make("ActuatorNet-v1", scenario=scenario, noise=noise, task=task)
     rng = np.random.default_rng(SEED)
     env.reset(seed=SEED)
     n = env.action_space.shape[0]  # type: ignore[index]
