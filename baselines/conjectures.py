@@ -29,9 +29,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
-from tqdm import tqdm
 
-from actuator_env.cli import HelpFormatter
+from actuator_env.cli import HelpFormatter, progress, run_cli
 from actuator_env.physics.dynamics import PAPER_STRENGTH
 from actuator_env.physics.geometry import cross2
 from baselines.amplitudes import cage_amplitudes, minimum_margin
@@ -93,7 +92,7 @@ def fan_starts(tri: FloatArray, vertex: int, radii: Sequence[float], directions:
 def check_reach(triangles: FloatArray, radii: Sequence[float], directions: int, report: Report) -> list[float]:
     """Property 2 with a fan of starts per vertex; returns each vertex's captured fraction."""
     fractions = []
-    for tri in tqdm(triangles, desc="property 2", leave=False):
+    for tri in progress(triangles, len(triangles), "property 2"):
         centre = incenters(tri[None])[0]
         amplitudes = cage_amplitudes(tri, centre)
         report.tried += 1
@@ -113,7 +112,7 @@ def check_reach(triangles: FloatArray, radii: Sequence[float], directions: int, 
 
 def check_incenter_captured(triangles: FloatArray, goals: int, rng: np.random.Generator, report: Report) -> None:
     """Property 3: the incenter descends to every sampled feasible goal."""
-    for tri in tqdm(triangles, desc="property 3", leave=False):
+    for tri in progress(triangles, len(triangles), "property 3"):
         centre = incenters(tri[None])[0]
         candidates = rng.dirichlet(np.ones(3), size=goals * GOAL_TRIES) @ tri
         feasible = candidates[minimum_margin(tri, candidates) > 0][:goals]
@@ -174,4 +173,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_cli(main))

@@ -22,11 +22,10 @@ from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
-from tqdm import tqdm
 
 import actuator_env  # noqa: F401  (registers the environments)
 from actuator_env import RandomScenarioGenerator, Scenario, paper_scenario
-from actuator_env.cli import HelpFormatter
+from actuator_env.cli import HelpFormatter, progress, run_cli
 from actuator_env.control.rollout import rollout
 from actuator_env.params import TASK_SPECS
 from baselines.pcs import PCSPolicy, Plan, execute, plan
@@ -99,7 +98,7 @@ def main(argv: list[str] | None = None) -> None:
         del results["open loop"]
     env_id, limit = TASK_SPECS[args.task].env_id, TASK_SPECS[args.task].max_episode_steps
     last_seed = 0
-    for seed, scenario, plan_ in tqdm(_cases(args, reasons), total=total, desc=f"PCS on {args.family}"):
+    for seed, scenario, plan_ in progress(_cases(args, reasons), total, f"PCS on {args.family}"):
         last_seed = seed
         for name, run in runners.items():
             env = gym.make(env_id, scenario=scenario, noise=args.noise, max_episode_steps=limit)
@@ -124,4 +123,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main)

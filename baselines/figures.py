@@ -28,7 +28,7 @@ from typing import Any
 
 import matplotlib
 
-from actuator_env.cli import HelpFormatter
+from actuator_env.cli import HelpFormatter, run_cli
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -233,4 +233,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main)

@@ -16,7 +16,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from actuator_env import paper_scenario
-from actuator_env.cli import HelpFormatter
+from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.physics.dynamics import DynamicsParams, integrate
 from actuator_env.physics.field import gradient, nearest_distance
 
@@ -92,4 +92,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main)

@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 
+from actuator_env.cli import run_cli
 from actuator_env.scenarios.generators import RandomScenarioGenerator
 from baselines.roadmap import build_roadmap
 
@@ -26,11 +27,11 @@ SIZES = (8, 10, 12, 16, 20)
 SPACING = {8: 18.0, 10: 15.0, 12: 15.0, 16: 12.0, 20: 10.0}  # [units] between actuators: what fits
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     """Print the table."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--layouts", type=int, default=5, help="layouts per size")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     warm = RandomScenarioGenerator(num_actuators=8, num_obstacles=0, min_goal_rate=0.02)
     build_roadmap(warm(np.random.default_rng(0)))
     rows = []
@@ -59,4 +60,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main)

@@ -31,7 +31,7 @@ import numpy as np
 
 import actuator_env
 from actuator_env import RandomScenarioGenerator
-from actuator_env.cli import HelpFormatter
+from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.physics.dynamics import PAPER_STRENGTH
 from baselines.amplitudes import cage_amplitudes
 from baselines.capture import descend
@@ -209,11 +209,11 @@ def cpu_model() -> str:
     return platform.machine()
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     """Run the benchmarks and print a table."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--quick", action="store_true")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     steps = 2_000 if args.quick else 10_000
     repeat = 2 if args.quick else 5
 
@@ -263,4 +263,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main)

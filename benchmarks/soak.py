@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from actuator_env import ActuatorNetEnv, RandomScenarioGenerator, ScenarioError
-from actuator_env.cli import HelpFormatter
+from actuator_env.cli import HelpFormatter, run_cli
 
 REPORT_EVERY = 100_000  # steps between progress lines
 PAGE = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096
@@ -84,4 +84,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_cli(main))

@@ -7,11 +7,13 @@ build forced, and prints env-steps/s and their ratio; ``PARALLEL_MIN_BATCH`` in
 
 from __future__ import annotations
 
+import argparse
 import time
 
 import numba
 import numpy as np
 
+from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.physics import kernel
 from actuator_env.transition import _FastCall
@@ -34,8 +36,9 @@ def rate(num_envs: int, build: object, steps: int) -> float:
     return steps * num_envs / (time.perf_counter() - started)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     """Print the table."""
+    argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter).parse_args(argv)
     rows = []
     for n in SIZES:
         steps = max(200_000 // n, 20)
@@ -47,4 +50,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main)

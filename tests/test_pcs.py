@@ -675,7 +675,9 @@ def test_the_replay_is_blind_and_holds_its_last_field() -> None:
     actions = []
     for seed in (1, 2):
         # Collisions do not end the episode, so both runs last the 80 steps whatever the noise does.
-        env = ActuatorNetEnv(scenario="paper", noise=2.0, task="hold", observation="blind", terminate_on_collision=False)
+        env = ActuatorNetEnv(
+            scenario="paper", noise=2.0, task="hold", observation="blind", terminate_on_collision=False
+        )
         record = rollout(env, PCSReplayPolicy(), seed=seed, max_steps=80)
         actions.append(np.array([info["amplitudes"] for info in record.infos]))
     steps = min(len(a) for a in actions)

@@ -30,11 +30,9 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from tqdm import tqdm
-
-from actuator_env.cli import HelpFormatter
+from actuator_env.cli import HelpFormatter, progress, run_cli
 from actuator_env.envs.vector import ActuatorNetVectorEnv
-from actuator_env.errors import ModelFileError
+from actuator_env.errors import ConfigError, ModelFileError
 from actuator_env.params import TASKS
 from training.atomic import atomic_write_text
 from training.evaluation import Episode, episode_record, paired_rows, run_cases, summarize, task_table
@@ -105,6 +103,8 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     parser.add_argument("--out", type=Path, default=Path("results"), help="output folder")
     parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), help="worker processes")
     args = parser.parse_args(argv)
+    if args.agents and not (args.agents / "manifest.json").exists():
+        raise ConfigError(f"--agents {args.agents}: no manifest.json there (training.ship writes one)")
     agents = load_manifest(args.agents) if args.agents else agents_all
     cases_per_family = QUICK_CASES if args.quick else args.cases
 
@@ -128,7 +128,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
 
     episodes: list[Episode] = []
     with get_context("spawn").Pool(args.jobs, initializer=_init_worker) as pool:
-        for batch in tqdm(pool.imap_unordered(_run, jobs), total=len(jobs), desc="batches"):
+        for batch in progress(pool.imap_unordered(_run, jobs), len(jobs), "batches"):
             episodes += batch
     elapsed = time.perf_counter() - started
 
@@ -191,4 +191,4 @@ def _write(out: Path, rows: list[dict[str, Any]], episodes: list[Episode], suite
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main)

@@ -16,12 +16,15 @@ from typing import Any
 
 import numpy as np
 
-from actuator_env.cli import HelpFormatter
+from actuator_env.cli import HelpFormatter, run_cli
+from actuator_env.errors import ConfigError
 from training.plots import training_curves
 
 
 def load_curve(run: Path) -> tuple[str, tuple[Any, Any]]:
     """The algorithm of ``run`` and its ``(timesteps, success_rate)`` evaluation curve."""
+    if not (run / "args.json").exists():
+        raise ConfigError(f"{str(run)!r} is not a run folder (no args.json)")
     args = json.loads((run / "args.json").read_text(encoding="utf-8"))
     if "teacher" in args:
         with (run / "progress.csv").open(encoding="utf-8") as f:
@@ -30,6 +33,11 @@ def load_curve(run: Path) -> tuple[str, tuple[Any, Any]]:
         steps = [int(r["samples"]) if r["phase"] == "dagger" else labelled[-1] + int(r["step"]) for r in rows]
         return f"dagger ({args['task']})", (np.array(steps), np.array([float(r["validation_success"]) for r in rows]))
     algo = str(args["algo"])
+    if not (run / "evaluations.npz").exists():
+        raise ConfigError(
+            f"run {str(run)!r} has no evaluation yet: evaluations.npz is written at the first one, "
+            f"after --eval-freq {args.get('eval_freq')} steps"
+        )
     evaluations = np.load(run / "evaluations.npz")
     return algo, (evaluations["timesteps"], np.mean(evaluations["successes"], axis=1))
 
@@ -49,4 +57,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main)

@@ -15,7 +15,8 @@ import functools
 
 import numpy as np
 
-from actuator_env.cli import HelpFormatter
+from actuator_env.cli import HelpFormatter, run_cli
+from actuator_env.errors import ConfigError
 from actuator_env.params import TASKS
 from actuator_env.physics.path_distance import PathDistance
 from training.evaluation import Episode, run_episode
@@ -46,7 +47,7 @@ def main(argv: list[str] | None = None) -> dict[tuple[str, bool], int]:
     counts: collections.Counter[tuple[str, bool]] = collections.Counter()
     agents = [a for a in load_manifest() if a.name == args.policy and a.runs_on(args.task)]
     if not agents:
-        raise SystemExit(f"no agent named {args.policy!r} for the {args.task} task in the manifest")
+        raise ConfigError(f"no agent named {args.policy!r} for the {args.task} task in the manifest")
     for agent in agents:
         for k in range(args.episodes):
             seed = FAILURE_SEED + k
@@ -69,4 +70,4 @@ def main(argv: list[str] | None = None) -> dict[tuple[str, bool], int]:
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main)

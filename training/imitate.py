@@ -9,10 +9,10 @@ Usage::
 Round 0 lets the teacher drive; in round ``r`` each row follows the teacher with probability
 ``beta ** r`` and the learner otherwise, and every visited observation is labelled with the teacher's
 action (DAgger: the learner is taught in the states it reaches itself). After each round the policy
-(:class:`training.set_policy.SetActorCriticPolicy`) is fitted to all labels gathered so far by
-maximum likelihood, and scored on held-out validation layouts (deterministic actions; seeds apart
-from training and from the benchmark suite). The best round's model is kept. PPO fine-tuning then
-continues from it with the environment's reward, validated the same way.
+(:class:`training.set_policy.SetActorCriticPolicy`) is fitted to all labels gathered so far (squared
+error of its deterministic actions, :func:`fit`), and scored on held-out validation layouts
+(deterministic actions; seeds apart from training and from the benchmark suite). The best round's
+model is kept. PPO fine-tuning then continues from it with the environment's reward, validated the same way.
 
 The run folder holds ``args.json``, ``progress.csv`` (one row per round and fine-tuning check) and
 ``model.zip`` (a PPO model file: ``PPO.load`` it, or ship it with :mod:`training.ship`).
@@ -20,7 +20,6 @@ The run folder holds ``args.json``, ``progress.csv`` (one row per round and fine
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import time
@@ -37,9 +36,10 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecMonitor
 
 import training.set_policy  # noqa: F401  (registers "SetPolicy")
-from actuator_env.cli import HelpFormatter
+from actuator_env.cli import dataclass_parser, run_cli
 from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
+from actuator_env.errors import ConfigError
 from actuator_env.params import TASK_SPECS, TASKS, TaskKind
 from actuator_env.scenarios.generators import RandomScenarioGenerator
 from baselines.heuristics import GreedyPusher
@@ -60,27 +60,51 @@ class Args:
     """Command-line arguments (``--help`` lists them with their defaults)."""
 
     task: str = "reach"
+    """task: reach or hold"""
     teacher: str = "greedy-levels"
+    """scripted policy whose actions label the visited states"""
     seed: int = 0
+    """seed of the run (layouts, DAgger's coin flips, the network's initial weights)"""
     num_actuators: int = 8
+    """actuators of the random training and validation layouts (one obstacle each)"""
     noise: float = 1.0
+    """noise level of the training and validation episodes"""
     num_envs: int = 32
+    """episodes collected side by side (rows of one vector env)"""
     rounds: int = 10
+    """DAgger rounds (round 0: the teacher drives)"""
     steps_per_round: int = 200
+    """steps of every row per round (labelled states per round: this times --num-envs)"""
     beta: float = 0.5
+    """in round r a row follows the teacher with probability beta ** r, else the learner"""
     epochs: int = 8
+    """passes over all labels gathered so far after each round"""
     batch_size: int = 1024
+    """labels per gradient step of the fit"""
     learning_rate: float = 1e-3
+    """Adam's step size for the fit"""
     hidden: int = 64
+    """width of every layer of the set network"""
     amplitude_decades: float = 3.0
+    """range of the exponential amplitude head, in decades below the full amplitude"""
     z_weight: float = 0.1
+    """weight of the squared error in the head's latent z beside the error in action space"""
     validation_cases: int = 64
+    """validation layouts (seeds 3,000,000 + i), one episode each"""
     init: str = ""
+    """model file to start from (e.g. a finished DAgger run, to fine-tune it only)"""
     finetune_timesteps: int = 0
+    """PPO steps after DAgger, with the environment's reward (0: none)"""
     finetune_learning_rate: float = 1e-4
+    """PPO's learning rate while fine-tuning"""
     finetune_check: int = 50_000
+    """PPO steps between validations while fine-tuning"""
     threads: int = 1
+    """torch CPU threads"""
     out: str = "runs/imitate"
+    """folder of run folders (each <task>_<teacher>_s<seed>)"""
+    force: bool = False
+    """replace a finished run of the same task, teacher and seed"""
 
 
 class PlanOrGreedy(ScriptedPolicy):
@@ -105,7 +129,7 @@ class PlanOrGreedy(ScriptedPolicy):
 def make_teacher(name: str) -> Any:
     """The scripted teacher ``name`` (one of :data:`TEACHERS`)."""
     if name not in TEACHERS:
-        raise ValueError(f"teacher must be one of {list(TEACHERS)}, got {name!r}")
+        raise ConfigError(f"teacher must be one of {list(TEACHERS)}, got {name!r}")
     return PlanOrGreedy() if name == "pcs+greedy" else scripted_policy(name)
 
 
@@ -196,18 +220,18 @@ def _copy_state(model: Any) -> dict[str, th.Tensor]:
 
 def main(argv: Sequence[str] | None = None) -> Path:
     """Run imitation (and fine-tuning); returns the run folder."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
-    for name, default in asdict(Args()).items():
-        kind = type(default)
-        choices = {"task": TASKS, "teacher": TEACHERS}.get(name)
-        parser.add_argument(
-            f"--{name.replace('_', '-')}", type=kind, default=default, choices=choices, help=name.replace("_", " ")
-        )
-    args = Args(**vars(parser.parse_args(argv)))
+    parser = dataclass_parser(Args, __doc__, {"task": TASKS, "teacher": TEACHERS})
+    args = Args(**vars(parser.parse_args(None if argv is None else list(argv))))
     th.set_num_threads(args.threads)
     th.manual_seed(args.seed)
     rng = np.random.default_rng(args.seed)
     run = Path(args.out) / f"{args.task}_{args.teacher}_s{args.seed}"
+    if args.init and Path(args.init).resolve().parent == run.resolve():
+        raise ConfigError(
+            f"--init {args.init} lies in this run's own folder {run}, which the run writes: copy it or pass --out"
+        )
+    if (run / "model.zip").exists() and not args.force:
+        raise ConfigError(f"{run} already holds a finished run; pass --force to replace it or --out for another folder")
     run.mkdir(parents=True, exist_ok=True)
     atomic_write_text(run / "args.json", json.dumps(asdict(args), indent=2) + "\n")
     started = time.perf_counter()
@@ -285,4 +309,4 @@ def main(argv: Sequence[str] | None = None) -> Path:
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main)

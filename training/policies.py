@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from actuator_env.control.interface import EnvView, ScriptedPolicy
+from actuator_env.errors import ConfigError
 from actuator_env.observation import ObservationKind
 from baselines.heuristics import FINE_LEVELS, AllOffPolicy, GreedyPusher, RandomPolicy
 from baselines.pcs import PCSPolicy, PCSReplayPolicy, PCSSettings
@@ -124,7 +125,7 @@ def make_policy(name: str, env: gym.Env, agent: AgentEntry | None = None) -> Any
         return ModelPolicy(load_agent(agent.algo, agent.file, env))
     if name not in SCRIPTED_POLICIES and name not in OPTIONAL:
         known = list(SCRIPTED_POLICIES) + list(OPTIONAL)
-        raise ValueError(f"unknown policy {name!r}; known: {known} and the agents in the manifest")
+        raise ConfigError(f"unknown policy {name!r}; known: {known} and the agents in the manifest")
     return scripted_policy(name)
 
 
@@ -132,5 +133,5 @@ def scripted_policy(name: str) -> ScriptedPolicy:
     """A fresh scripted policy ``name`` (of :data:`SCRIPTED_POLICIES` or :data:`ABLATIONS`)."""
     factory = SCRIPTED_POLICIES.get(name) or OPTIONAL.get(name)
     if factory is None:
-        raise ValueError(f"unknown scripted policy {name!r}; known: {list(SCRIPTED_POLICIES) + list(OPTIONAL)}")
+        raise ConfigError(f"unknown scripted policy {name!r}; known: {list(SCRIPTED_POLICIES) + list(OPTIONAL)}")
     return factory()

@@ -2,12 +2,14 @@
 
 Usage::
 
-    python -m training.ship runs/ppo_s0 runs/ppo_s1 runs/sac_s0 ...
-    python -m training.ship --append runs/imitate/reach_greedy-levels_s0 ...   # keep the other entries
+    python -m training.ship runs/ppo_s0 runs/ppo_s1 runs/sac_s0 ...   # added to the manifest
+    python -m training.ship --force runs/ppo_s0                         # replace a shipped ppo_s0
 
-For each run folder: ``model.zip`` becomes ``agents/<algo>_s<seed>.zip``; the manifest records the
-command that trained it, seed, timesteps, wall time and the last periodic evaluation (success rate
-and mean return over its episodes).
+For each run folder: ``model.zip`` becomes ``agents/<algo>_s<seed>.zip`` (set agents:
+``agents/<algo>-set_<task>_s<seed>.zip``); the manifest records the command that trained it, seed,
+timesteps, wall time and the last periodic evaluation (success rate and mean return over its
+episodes). The manifest's other entries are kept; a file that is already shipped is replaced only
+with ``--force``, and ``--only`` writes a manifest of the given runs alone.
 """
 
 from __future__ import annotations
@@ -21,26 +23,25 @@ from typing import Any
 
 import numpy as np
 
-from actuator_env.cli import HelpFormatter
+from actuator_env.cli import HelpFormatter, run_cli
+from actuator_env.errors import ConfigError
 from training.atomic import atomic_write_text
 from training.policies import AGENTS_DIR
 from training.train import Args
 
 IMITATION_NAME = "dagger"  # the comparison's name for the set agents trained by training.imitate
 REPRODUCED = ("algo", "scenario", "noise", "timesteps", "seed")  # always in a shipped command
-NOT_REPRODUCED = ("out", "run_name", "resume", "progress", "device", "hyperparams")  # where, not what
+NOT_REPRODUCED = ("out", "run_name", "resume", "progress", "device", "hyperparams", "force")  # where, not what
 
 
-def imitation_entry(run: Path, agents_dir: Path, args: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
-    """Copy one :mod:`training.imitate` run's model and describe it (it runs on its own task only)."""
+def imitation_entry(run: Path, args: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
+    """Describe one :mod:`training.imitate` run's model (it runs on its own task only)."""
     from training.imitate import Args
 
     name = f"{IMITATION_NAME}_{args['task']}_s{args['seed']}.zip"
-    shutil.copyfile(run / "model.zip", agents_dir / name)
     defaults = Args().__dict__
-    flags = [
-        f"--{key.replace('_', '-')} {value}" for key, value in args.items() if key != "out" and value != defaults[key]
-    ]
+    shown = {key: value for key, value in args.items() if key not in ("out", "force") and value != defaults.get(key)}
+    flags = [f"--{key.replace('_', '-')} {value}" for key, value in shown.items()]
     return {
         "algo": "ppo",
         "name": IMITATION_NAME,
@@ -62,12 +63,19 @@ def imitation_entry(run: Path, agents_dir: Path, args: dict[str, Any], summary: 
     }
 
 
-def entry(run: Path, agents_dir: Path) -> dict[str, Any]:
-    """Copy one run's model and describe it."""
+def entry(run: Path) -> dict[str, Any]:
+    """Describe one run's model as a manifest entry (its ``file`` the name it is shipped under).
+
+    Raises:
+        ConfigError: ``run`` is not a finished run folder.
+    """
+    missing = [name for name in ("args.json", "summary.json", "model.zip") if not (run / name).exists()]
+    if missing:
+        raise ConfigError(f"run {str(run)!r} is not a finished run folder: no {', '.join(missing)}")
     args = json.loads((run / "args.json").read_text(encoding="utf-8"))
     summary = json.loads((run / "summary.json").read_text(encoding="utf-8"))
     if "teacher" in args:
-        return imitation_entry(run, agents_dir, args, summary)
+        return imitation_entry(run, args, summary)
     observation = args.get("observation", "vector")
     policy_name = args["algo"] if observation == "vector" else f"{args['algo']}-{observation}"
     task = args.get("task", "reach")
@@ -76,14 +84,19 @@ def entry(run: Path, agents_dir: Path) -> dict[str, Any]:
         if observation == "vector"
         else f"{policy_name}_{task}_s{args['seed']}.zip"
     )
-    shutil.copyfile(run / "model.zip", agents_dir / name)
     evaluations = np.load(run / "evaluations.npz")
     flags = ["--algo", args["algo"], "--scenario", args["scenario"], "--noise", str(args["noise"]),
              "--timesteps", str(args["timesteps"]), "--seed", str(args["seed"])]  # fmt: skip
     # Every other argument that differs from its default, so the command reproduces the run.
     defaults = dataclasses.asdict(Args())
     for option, default in defaults.items():
-        if option in REPRODUCED or option in NOT_REPRODUCED or option not in args or args[option] == default:
+        if (
+            option == "force"
+            or option in REPRODUCED
+            or option in NOT_REPRODUCED
+            or option not in args
+            or args[option] == default
+        ):
             continue
         flag = "--" + option.replace("_", "-")
         if isinstance(default, bool):
@@ -114,21 +127,28 @@ def entry(run: Path, agents_dir: Path) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> None:
     """Ship the given runs."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
-    parser.add_argument("runs", nargs="+", type=Path)
-    parser.add_argument("--agents", type=Path, default=AGENTS_DIR)
-    parser.add_argument("--append", action="store_true", help="keep the manifest's other entries")
+    parser.add_argument("runs", nargs="+", type=Path, help="finished run folders (training.train, training.imitate)")
+    parser.add_argument("--agents", type=Path, default=AGENTS_DIR, help="folder of the shipped models and manifest")
+    parser.add_argument("--force", action="store_true", help="replace models that are already shipped")
+    parser.add_argument("--only", action="store_true", help="write a manifest of these runs alone (needs --force)")
     args = parser.parse_args(argv)
-    args.agents.mkdir(parents=True, exist_ok=True)
-    shipped = [entry(run, args.agents) for run in args.runs]
-    kept: list[dict[str, Any]] = []
+    shipped = [entry(run) for run in args.runs]
     path = args.agents / "manifest.json"
-    if args.append and path.exists():
-        files = {e["file"] for e in shipped}
-        kept = [e for e in json.loads(path.read_text(encoding="utf-8"))["agents"] if e["file"] not in files]
+    existing = json.loads(path.read_text(encoding="utf-8"))["agents"] if path.exists() else []
+    files = {e["file"] for e in shipped}
+    replaced = sorted(files & {e["file"] for e in existing} | {f for f in files if (args.agents / f).exists()})
+    if replaced and not args.force:
+        raise ConfigError(f"already shipped in {args.agents}: {replaced}; pass --force to replace them")
+    if args.only and existing and not args.force:
+        raise ConfigError(f"--only drops the {len(existing)} other entries of {path}; pass --force as well")
+    args.agents.mkdir(parents=True, exist_ok=True)
+    for run, item in zip(args.runs, shipped, strict=True):
+        shutil.copyfile(run / "model.zip", args.agents / item["file"])
+    kept = [] if args.only else [e for e in existing if e["file"] not in files]
     manifest = {"agents": kept + shipped}
-    atomic_write_text(args.agents / "manifest.json", json.dumps(manifest, indent=2) + "\n")
-    print(f"wrote {args.agents / 'manifest.json'} with {len(manifest['agents'])} agents")
+    atomic_write_text(path, json.dumps(manifest, indent=2) + "\n")
+    print(f"wrote {path} with {len(manifest['agents'])} agents ({len(shipped)} shipped, {len(replaced)} replaced)")
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main)

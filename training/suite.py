@@ -33,6 +33,7 @@ from typing import Literal
 
 import numpy as np
 
+from actuator_env.errors import ConfigError
 from actuator_env.params import TASK_SPECS, TASKS, TaskKind
 from actuator_env.physics.dynamics import PAPER_STRENGTH, NoiseParams
 from actuator_env.physics.holdability import holdability
@@ -95,7 +96,7 @@ def family_generator(family: str, task: TaskKind) -> ScenarioGenerator:
     if family == "paper-cone":  # the paper preset; its noise model is the family's difference
         return scenario_family("paper")
     if family not in FAMILIES:
-        raise ValueError(f"unknown family {family!r}; known: {list(FAMILIES)}")
+        raise ConfigError(f"unknown family {family!r}; known: {list(FAMILIES)}")
     return scenario_family(family, rate)
 
 
@@ -108,7 +109,7 @@ def build_suite(
     """``cases_per_family`` cases for every family and task of ``split``, reproducible from
     :data:`SPLIT_SEEDS` (``"dev"`` by default: tuning never looks at ``"test"``)."""
     if split not in SPLIT_SEEDS:
-        raise ValueError(f"split must be one of {list(SPLITS)}, got {split!r}")
+        raise ConfigError(f"split must be one of {list(SPLITS)}, got {split!r}")
     cases = []
     for family in families:
         for task in tasks:

@@ -26,7 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from actuator_env.cli import HelpFormatter
+from actuator_env.cli import HelpFormatter, run_cli
+from actuator_env.errors import ConfigError
 from actuator_env.params import TASKS
 from training.atomic import atomic_write_text
 from training.config import ALGOS
@@ -54,7 +55,7 @@ def search_space(assignments: Sequence[str]) -> dict[str, list[Any]]:
     for item in assignments:
         name, sep, values = item.partition("=")
         if not sep or not name or not values:
-            raise SystemExit(f"--set expects name=value[,value...], got {item!r}")
+            raise ConfigError(f"--set expects name=value[,value...], got {item!r}")
         space[name] = [parse_value(v) for v in values.split(",")]
     return space
 
@@ -137,8 +138,14 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     parser.add_argument("--out", type=Path, default=Path("runs/sweep"), help="output folder")
     args = parser.parse_args(argv)
 
-    import ray
-    from ray import tune
+    try:
+        import ray
+        from ray import tune
+    except ModuleNotFoundError as missing:
+        raise ConfigError(
+            f"the sweep needs Ray Tune ({missing.name} is not installed): pip install -e '.[ray]' "
+            "(or make test-ray, which sets up .venv-ray)"
+        ) from None
 
     grid = trial_grid(args.seeds, args.scenarios, args.tasks, search_space(args.set))
     out = args.out.resolve()
@@ -178,4 +185,4 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main)

@@ -18,10 +18,8 @@ SIGINT (Ctrl-C) or SIGTERM saves ``checkpoints/interrupted.zip``
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import dataclasses
-import itertools
 import json
 import signal
 import threading
@@ -44,8 +42,9 @@ from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
 import actuator_env  # noqa: F401  (registers the environments)
 import training.set_policy  # noqa: F401  (registers the "SetPolicy" name)
-from actuator_env.cli import HelpFormatter
+from actuator_env.cli import dataclass_parser, run_cli
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
+from actuator_env.errors import ConfigError
 from actuator_env.observation import OBSERVATION_KINDS, ObservationKind
 from actuator_env.params import TASK_SPECS, TASKS, TaskKind
 from training.atomic import atomic_write, atomic_write_text
@@ -99,54 +98,28 @@ class Args:
     """torch device"""
     threads: int = 0
     """torch CPU threads (0 = torch's default; 1 when running several trainings side by side)"""
+    force: bool = False
+    """replace a finished run of the same --run-name (without it, such a run is an error)"""
     env_id: str = field(init=False, default="ActuatorNet-v1")
 
     def __post_init__(self) -> None:
         if self.algo not in ALGOS:
-            raise SystemExit(f"--algo must be one of {list(ALGOS)}, got {self.algo!r}")
+            raise ConfigError(f"--algo must be one of {list(ALGOS)}, got {self.algo!r}")
         if self.her and self.algo == "ppo":
-            raise SystemExit("--her needs an off-policy algorithm (sac or td3), got ppo")
+            raise ConfigError("--her needs an off-policy algorithm (sac or td3), got ppo")
         if self.task not in TASKS:
-            raise SystemExit(f"--task must be one of {list(TASKS)}, got {self.task!r}")
+            raise ConfigError(f"--task must be one of {list(TASKS)}, got {self.task!r}")
         if self.observation not in OBSERVATION_KINDS:
-            raise SystemExit(f"--observation must be one of {list(OBSERVATION_KINDS)}, got {self.observation!r}")
+            raise ConfigError(f"--observation must be one of {list(OBSERVATION_KINDS)}, got {self.observation!r}")
         if self.observation == "set" and self.her:
-            raise SystemExit("--her needs the goal env, whose observation is the vector: drop --observation set")
+            raise ConfigError("--her needs the goal env, whose observation is the vector: drop --observation set")
         self.env_id = "ActuatorNetGoal-v1" if self.her else ENV_IDS[self.task]
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
     """Build the parser from :class:`Args`' fields, their types and docstrings."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
-    docs = _field_docs()
-    for f in dataclasses.fields(Args):
-        if not f.init:
-            continue
-        flag = "--" + f.name.replace("_", "-")
-        if f.type in ("bool", bool):
-            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=f.default, help=docs.get(f.name))
-        elif f.name == "algo":
-            parser.add_argument(flag, choices=list(get_args(Algo)), default=f.default, help=docs.get(f.name))
-        elif f.name == "task":
-            parser.add_argument(flag, choices=list(TASKS), default=f.default, help=docs.get(f.name))
-        else:
-            kind = {"int": int, "float": float}.get(str(f.type), str)
-            parser.add_argument(flag, type=kind, default=f.default, help=docs.get(f.name))
+    parser = dataclass_parser(Args, __doc__, {"algo": get_args(Algo), "task": TASKS})
     return Args(**vars(parser.parse_args(argv)))
-
-
-def _field_docs() -> dict[str, str]:
-    """The string literal under each field of :class:`Args` (CleanRL's convention)."""
-    import ast
-    import inspect
-
-    tree = ast.parse(inspect.getsource(Args))
-    body = tree.body[0].body  # type: ignore[attr-defined]
-    docs: dict[str, str] = {}
-    for node, nxt in itertools.pairwise(body):
-        if isinstance(node, ast.AnnAssign) and isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant):
-            docs[node.target.id] = str(nxt.value.value)  # type: ignore[union-attr]
-    return docs
 
 
 def replay_buffer_path(checkpoint: Path) -> Path:
@@ -299,6 +272,8 @@ def train(args: Args, overrides: Mapping[str, Any] | None = None) -> Path:
     """
     stamp = time.strftime("%Y%m%d-%H%M%S")
     run_dir = Path(args.out) / (args.run_name or f"{run_label(args)}__{args.algo}__s{args.seed}__{stamp}")
+    if (run_dir / "model.zip").exists() and not (args.force or args.resume):
+        raise ConfigError(f"{run_dir} holds a finished run; pass --force to replace it or another --run-name")
     (run_dir / "checkpoints").mkdir(parents=True, exist_ok=True)
     record = {**dataclasses.asdict(args), "overrides": dict(overrides or {})}
     atomic_write_text(run_dir / "args.json", json.dumps(record, indent=2) + "\n")
@@ -364,4 +339,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_cli(main)

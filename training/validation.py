@@ -19,6 +19,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from actuator_env.control.interface import Policy
 from actuator_env.control.rollout import rollout_batch
 from actuator_env.envs.vector import ActuatorNetVectorEnv
+from actuator_env.errors import ConfigError
 from actuator_env.observation import ObservationKind
 from actuator_env.params import TASK_SPECS, TaskKind
 from actuator_env.scenarios.generators import FAMILY_NAMES, ScenarioGenerator, resolve_scenario
@@ -41,7 +42,7 @@ def training_scenarios(scenario: str, task: TaskKind) -> str | ScenarioGenerator
 def validation_scenarios(scenario: str, task: TaskKind, cases: int) -> list[Scenario]:
     """``cases`` validation scenarios of ``scenario`` for ``task``: draws ``VALIDATION_SEED + i``."""
     if cases < 1:
-        raise ValueError(f"validation cases must be at least 1, got {cases}")
+        raise ConfigError(f"validation cases must be at least 1, got {cases}")
     source = resolve_scenario(training_scenarios(scenario, task))
     return [source(np.random.default_rng(VALIDATION_SEED + i)) for i in range(cases)]
 
@@ -105,7 +106,7 @@ class ValidationCallback(BaseCallback):
     ) -> None:
         super().__init__(verbose)
         if every < 1:
-            raise ValueError(f"evaluation frequency must be at least 1 step, got {every}")
+            raise ConfigError(f"evaluation frequency must be at least 1 step, got {every}")
         self.every = every
         self.folder = folder
         self.scenarios = list(scenarios)

@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from gymnasium.error import DependencyNotInstalled
 from matplotlib import colormaps
 from numpy.typing import NDArray
 
@@ -53,7 +54,13 @@ class FieldRenderer:
 
     def __init__(self, render_mode: str, fps: int) -> None:
         os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")  # no greeting on stdout from a library
-        import pygame
+        try:
+            import pygame
+        except ModuleNotFoundError:
+            # Gymnasium's own error for a missing optional dependency, as its classic-control envs raise.
+            raise DependencyNotInstalled(
+                'rendering needs pygame: pip install "actuatornet[render]" (or pip install pygame)'
+            ) from None
 
         self._pygame = pygame
         self.render_mode = render_mode
