@@ -10,6 +10,7 @@ import dataclasses
 import inspect
 import itertools
 import sys
+import textwrap
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from typing import Any, TypeVar
@@ -26,9 +27,25 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefau
     """``--help`` keeps the description's layout and lists each option's default."""
 
 
+def positive_int(text: str) -> int:
+    """An argparse type: an integer >= 1."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
+    return value
+
+
+def open_fraction(text: str) -> float:
+    """An argparse type: a number strictly between 0 and 1."""
+    value = float(text)
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f"must lie strictly between 0 and 1, got {text}")
+    return value
+
+
 def field_docs(cls: type) -> dict[str, str]:
     """The string literal under each field of the dataclass ``cls`` (CleanRL's convention)."""
-    tree = ast.parse(inspect.getsource(cls))
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
     body = tree.body[0].body  # type: ignore[attr-defined]
     docs: dict[str, str] = {}
     for node, nxt in itertools.pairwise(body):
@@ -63,11 +80,12 @@ def dataclass_parser(
 
 def run_cli(main: Callable[[list[str] | None], T], argv: list[str] | None = None) -> T:
     """Run a tool's ``main``; this project's own errors (:class:`~actuator_env.errors.ActuatorNetError`:
-    a bad option value, scenario, file or configuration) end as one line ``error: ...`` on stderr
-    and exit status 2, like argparse's. Any other exception is a bug and keeps its traceback."""
+    a bad option value, scenario, file or configuration) and the operating system's (``OSError``: a
+    missing file, a folder that cannot be written) end as one line ``error: ...`` on stderr and exit
+    status 2, like argparse's. Any other exception is a bug and keeps its traceback."""
     try:
         return main(argv)
-    except ActuatorNetError as error:
+    except (ActuatorNetError, OSError) as error:
         print(f"error: {error}", file=sys.stderr, flush=True)
         raise SystemExit(USAGE_ERROR) from None
 

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.cli import HelpFormatter, progress, run_cli
+from actuator_env.cli import HelpFormatter, open_fraction, positive_int, progress, run_cli
 from actuator_env.physics.dynamics import PAPER_STRENGTH
 from actuator_env.physics.geometry import cross2
 from baselines.amplitudes import cage_amplitudes, minimum_margin
@@ -133,13 +133,13 @@ def check_incenter_captured(triangles: FloatArray, goals: int, rng: np.random.Ge
 def main(argv: list[str] | None = None) -> int:
     """Run the three checks, print the report; 1 if a counterexample was found."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
-    parser.add_argument("--feasible", type=int, default=100_000, help="triangles for property 1")
-    parser.add_argument("--simulated", type=int, default=300, help="triangles for properties 2 and 3")
-    parser.add_argument("--goals", type=int, default=10, help="feasible goals per triangle for property 3")
-    parser.add_argument("--radii", type=float, nargs="+", default=[0.2, 0.1, 0.05, 0.02, 0.01],
+    parser.add_argument("--feasible", type=positive_int, default=100_000, help="triangles for property 1")
+    parser.add_argument("--simulated", type=positive_int, default=300, help="triangles for properties 2 and 3")
+    parser.add_argument("--goals", type=positive_int, default=10, help="feasible goals per triangle for property 3")
+    parser.add_argument("--radii", type=open_fraction, nargs="+", default=[0.2, 0.1, 0.05, 0.02, 0.01],
                         help="property 2: start radii, fractions of the vertex-incenter distance")  # fmt: skip
-    parser.add_argument("--directions", type=int, default=15, help="property 2: start directions per vertex")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--directions", type=positive_int, default=15, help="property 2: start directions per vertex")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the random triangles and goals")
     parser.add_argument("--max-print", type=int, default=1000, help="counterexamples printed per property")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)

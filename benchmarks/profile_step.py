@@ -14,6 +14,7 @@ env-steps per second and the mean field evaluations per env step. The profiler w
 
 from __future__ import annotations
 
+import argparse
 import time
 from collections.abc import Callable
 from typing import Any
@@ -22,6 +23,7 @@ import gymnasium as gym
 import numpy as np
 
 import actuator_env  # noqa: F401  (registers the environments)
+from actuator_env.cli import HelpFormatter, run_cli
 
 STEPS = 20_000  # single-env steps timed
 VECTOR_ENVS = 1024
@@ -87,6 +89,12 @@ def vector() -> None:
           f"field evaluations per env step {np.mean(evaluations):.2f}")  # fmt: skip
 
 
-if __name__ == "__main__":
+def main(argv: list[str] | None = None) -> None:
+    """Print both splits."""
+    argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter).parse_args(argv)
     single()
     vector()
+
+
+if __name__ == "__main__":
+    run_cli(main)

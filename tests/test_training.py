@@ -100,7 +100,7 @@ def test_hyperparameter_file_errors_name_the_entry(tmp_path: Path) -> None:
 
 
 def test_bad_arguments_are_refused() -> None:
-    with pytest.raises(SystemExit, match="--her needs an off-policy algorithm"):
+    with pytest.raises(ConfigError, match="--her needs an off-policy algorithm"):
         parse_args(["--algo", "ppo", "--her"])
 
 
