@@ -205,19 +205,22 @@ class Rows:
         """Check that ``scenario`` fits these parameters; its shortest-path structure (cached).
 
         Raises:
-            ScenarioError: it does not fit the observation layout, the start is inside an actuator's
-                radius, or the goal cannot be reached from the start.
+            ScenarioError: it does not fit the observation layout, the start or the goal lies within
+                an actuator's radius (its rim included), or the goal cannot be reached from the start.
         """
         cached = self._prepared.get(id(scenario))
         if cached is not None and cached[0] is scenario:
             return cached[1]
         self.params.layout.check(scenario)
         radius = self.params.dynamics.actuator_radius
-        if float(nearest_distance(scenario.start[None], scenario.actuators)[0]) < radius:
-            raise ScenarioError(
-                f"scenario {scenario.name!r}: start {scenario.start.tolist()} lies within "
-                f"dynamics.actuator_radius={radius} of an actuator"
-            )
+        for name in ("start", "goal"):
+            point = getattr(scenario, name)
+            # An actuator's disk is closed, as obstacles are: an element on its rim has hit it.
+            if float(nearest_distance(point[None], scenario.actuators)[0]) <= radius:
+                raise ScenarioError(
+                    f"scenario {scenario.name!r}: {name} {point.tolist()} lies within "
+                    f"dynamics.actuator_radius={radius} of an actuator (on the rim included)"
+                )
         path = PathDistance(scenario)
         if not math.isfinite(float(path(scenario.start)[0])):
             raise ScenarioError(f"scenario {scenario.name!r}: the goal cannot be reached from the start")

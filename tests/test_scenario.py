@@ -192,3 +192,40 @@ def test_every_suite_family_is_an_environment_preset() -> None:
     assert env.unwrapped.scenario.num_actuators == 20  # type: ignore[attr-defined]
     with pytest.raises(ScenarioError, match="unknown scenario family 'huge'"):
         family("huge")
+
+
+def test_an_actuator_inside_an_obstacle_is_refused() -> None:
+    square = np.array([[40.0, 40.0], [60.0, 40.0], [60.0, 60.0], [40.0, 60.0]])
+    start, goal = np.array([20.0, 80.0]), np.array([80.0, 80.0])
+    with pytest.raises(ScenarioError, match=r"actuators\[2\] \[50.0, 50.0\] lies inside obstacles\[0\]"):
+        Scenario(actuators=np.array([[10.0, 10], [90, 10], [50, 50]]), obstacles=(square,), start=start, goal=goal)
+    with pytest.raises(ScenarioError, match=r"actuators\[2\] \[40.0, 50.0\] lies inside obstacles\[0\]"):  # its edge
+        Scenario(actuators=np.array([[10.0, 10], [90, 10], [40, 50]]), obstacles=(square,), start=start, goal=goal)
+
+
+@pytest.mark.parametrize("name", ["start", "goal"])
+def test_a_start_or_goal_on_an_actuator_rim_is_refused(name: str) -> None:
+    import gymnasium as gym
+
+    scenario = paper_scenario()
+    rim = scenario.actuators[0] + np.array([1.0, 0.0])  # exactly the default actuator_radius away
+    with pytest.raises(ScenarioError, match=rf"{name} \[.*\] lies within dynamics.actuator_radius=1.0"):
+        gym.make("ActuatorNet-v1", scenario=scenario.replace(**{name: rim}), noise=0.0)
+    outside = scenario.actuators[0] + np.array([1.0 + 1e-6, 0.0])
+    env = gym.make("ActuatorNet-v1", scenario=scenario.replace(**{name: outside}), noise=0.0)
+    env.reset(seed=0)
+    if name == "start":  # the closed disk is the kernel's too: all off, the element stays outside it
+        _, _, terminated, _, info = env.step(np.full(8, -1.0, dtype=np.float32))
+        assert not info["hit_actuator"]
+        assert not terminated
+
+
+def test_json_round_trips_from_the_text_and_from_a_file(tmp_path: Path) -> None:
+    scenario = paper_scenario()
+    assert Scenario.from_json(scenario.to_json()) == scenario
+    path = tmp_path / "paper.json"
+    scenario.to_json(path)
+    assert Scenario.from_json(path) == scenario
+    assert Scenario.from_json(str(path)) == scenario
+    with pytest.raises(ScenarioError, match=r"^scenario JSON text is not valid JSON"):
+        Scenario.from_json('{"actuators": ')

@@ -363,3 +363,56 @@ def test_the_quick_comparison_writes_both_tasks_by_family_and_the_report(tmp_pat
     assert len(paired) == 2 * 2 * len(FAMILIES)  # two policies x two tasks x the families, at one noise level
     assert "## Paired differences to pcs" in report
     assert not list(tmp_path.glob(".*partial*"))
+
+
+def _finished_run(folder: Path, seed: int) -> Path:
+    folder.mkdir(parents=True)
+    args = dataclasses.asdict(Args(algo="ppo", timesteps=1000, seed=seed))
+    (folder / "args.json").write_text(json.dumps(args), encoding="utf-8")
+    (folder / "summary.json").write_text(json.dumps({"timesteps": 1024, "wall_time_s": 1.5}), encoding="utf-8")
+    (folder / "model.zip").write_bytes(f"model {seed}".encode())
+    np.savez(folder / "evaluations.npz", timesteps=np.array([1000]), results=np.zeros((1, 2)),
+             successes=np.array([[1, 0]]))  # fmt: skip
+    return folder
+
+
+def test_ship_appends_and_replaces_only_with_force(tmp_path: Path) -> None:
+    from training.ship import main as ship
+
+    agents = tmp_path / "agents"
+    first, second = _finished_run(tmp_path / "a", 0), _finished_run(tmp_path / "b", 1)
+    ship([str(first), "--agents", str(agents)])
+    ship([str(second), "--agents", str(agents)])  # appended: both entries kept
+    manifest = agents / "manifest.json"
+    assert [e["file"] for e in json.loads(manifest.read_text(encoding="utf-8"))["agents"]] == [
+        "ppo_s0.zip",
+        "ppo_s1.zip",
+    ]
+    with pytest.raises(ConfigError, match=r"already shipped in .*\['ppo_s0.zip'\]; pass --force"):
+        ship([str(first), "--agents", str(agents)])
+    assert (agents / "ppo_s0.zip").read_bytes() == b"model 0"
+    third = _finished_run(tmp_path / "c", 2)
+    with pytest.raises(ConfigError, match="--only drops the 2 other entries"):
+        ship([str(third), "--agents", str(agents), "--only"])
+    ship([str(third), "--agents", str(agents), "--only", "--force"])
+    assert [e["file"] for e in json.loads(manifest.read_text(encoding="utf-8"))["agents"]] == ["ppo_s2.zip"]
+    with pytest.raises(ConfigError, match=r"is not a finished run folder: no args\.json, summary\.json, model\.zip"):
+        ship([str(tmp_path / "missing"), "--agents", str(agents)])
+
+
+def test_training_refuses_to_replace_a_finished_run(tmp_path: Path) -> None:
+    run = _finished_run(tmp_path / "runs" / "mine", 0)
+    args = Args(algo="ppo", timesteps=64, out=str(tmp_path / "runs"), run_name="mine", progress=False)
+    with pytest.raises(ConfigError, match=r"holds a finished run; pass --force"):
+        train(args)
+    assert (run / "model.zip").read_bytes() == b"model 0"
+
+
+@pytest.mark.parametrize("family", ["large", "hull-10"])
+def test_every_family_trains_by_name(family: str, tmp_path: Path) -> None:
+    args = Args(algo="ppo", scenario=family, timesteps=128, n_envs=2, eval_freq=128, eval_episodes=2,
+                out=str(tmp_path), progress=False, observation="set", threads=1)  # fmt: skip
+    run = train(args, overrides={"n_steps": 64, "batch_size": 64})
+    assert run.name.startswith(f"reach-set-{family}__ppo__s0__")
+    evaluations = np.load(run / "evaluations.npz")
+    assert evaluations["successes"].shape == (1, 2)  # the final evaluation on 2 validation layouts

@@ -110,6 +110,12 @@ class Scenario:
             raise ScenarioError(f"obstacles hold {total} vertices, more than the limit {MAX_OBSTACLE_VERTICES}")
         for k, poly in enumerate(obstacles):
             self._check_polygon(k, poly)
+            inside = points_in_polygon(actuators, poly)
+            if inside.any():
+                i = int(np.argmax(inside))
+                raise ScenarioError(
+                    f"actuators[{i}] {actuators[i].tolist()} lies inside obstacles[{k}] (or on its boundary)"
+                )
         object.__setattr__(self, "obstacles", obstacles)
 
         for name in ("start", "goal"):
@@ -229,22 +235,27 @@ class Scenario:
         return text
 
     @classmethod
-    def from_json(cls, path: str | Path) -> Scenario:
-        """Load a scenario file (JSON, parsed as data only).
+    def from_json(cls, source: str | Path) -> Scenario:
+        """Load a scenario from JSON text (what :meth:`to_json` returns: a string starting with ``{``)
+        or from a scenario file (a path), parsed as data only.
 
         Raises:
-            ScenarioError: the file is missing, not valid JSON, or describes an invalid scenario; the
-                message names the file.
+            ScenarioError: the file is missing, the text is not valid JSON, or it describes an invalid
+                scenario; the message names the file (or says the text was given directly).
         """
-        file = Path(path)
-        try:
-            text = file.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise ScenarioError(f"scenario file {str(file)!r} cannot be read: {exc.strerror}") from None
+        if isinstance(source, str) and source.lstrip().startswith("{"):
+            text, where = source, "scenario JSON text"
+        else:
+            file = Path(source)
+            where = f"scenario file {str(file)!r}"
+            try:
+                text = file.read_text(encoding="utf-8")
+            except OSError as exc:
+                raise ScenarioError(f"{where} cannot be read: {exc.strerror}") from None
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
             raise ScenarioError(
-                f"scenario file {str(file)!r} is not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}"
+                f"{where} is not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}"
             ) from None
-        return cls.from_dict(data, source=f"scenario file {str(file)!r}")
+        return cls.from_dict(data, source=where)
