@@ -220,7 +220,9 @@ class ObservationLayout:
             actuators: ``(B, n, 2)`` actuator positions [units].
             bounds: ``(B, 4)`` workspace bounds.
             static: ``(B, 2 M V + M)`` from :meth:`static_block`.
-            goals, waypoints: ``(B, 2)`` [units]; required when ``include_goal``.
+            goals: ``(B, 2)`` [units]; required when ``include_goal``.
+            waypoints: ``(B, 2)`` [units], the next waypoints of the shortest paths; required when
+                ``include_goal``.
         """
         if self.kind != "vector":
             raise TypeError("encode computes the vector observation only; set and blind ones come from the transition")

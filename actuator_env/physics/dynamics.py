@@ -189,7 +189,8 @@ def integrate(
         amplitudes: ``(B, n)`` amplitudes held over the step.
         params: Dynamics constants.
         bounds: ``(B, 4)`` workspace ``(xmin, ymin, xmax, ymax)`` per element.
-        edge_start, edge_end: ``(B, E, 2)`` obstacle edges per element (padding masked out).
+        edge_start: ``(B, E, 2)`` first vertices of the obstacle edges per element (padding masked out).
+        edge_end: ``(B, E, 2)`` second vertices of the same edges.
         edge_mask: ``(B, E)`` False for padding edges, or ``None``.
         heading: ``(B,)`` heading-noise angles [rad]; zeros when ``None``.
         drift: ``(B, 2)`` diffusion drift velocities [units/time]; zeros when ``None``.
