@@ -44,6 +44,21 @@ ppo:
     log_std_init: -1.0
     rewards: {progress_weight: 1.0, proximity_weight: 10.0}
 sac:
+  # The set policy: every gradient step of its set networks (actor and twin critics over n + 1 rows)
+  # costs ~30 ms at 256 samples on one thread (2026-12-15), so updates bound the rate: 2 per 16 env
+  # steps run at ~250 env-steps/s, 4 per 16 at ~130.
+  set:
+    n_envs: 16
+    learning_rate: 3.0e-4
+    buffer_size: 300000
+    batch_size: 256
+    learning_starts: 5000
+    gamma: 0.99
+    tau: 0.005
+    train_freq: 1
+    gradient_steps: 2
+    net_arch: [64, 64]
+    rewards: {progress_weight: 1.0, proximity_weight: 10.0}
   default:
     n_envs: 16
     learning_rate: 3.0e-4
