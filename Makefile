@@ -1,14 +1,19 @@
 # The two commands of the README, each setting up what it needs on first use:
 #   make compare   the main job: the comparison on the built-in suite (results/)
 #   make test      the tests
-# Both create .venv with the CPU build of torch first (an open torch requirement pulls a multi-GB
-# CUDA build), then the project with its extras; the install is redone when pyproject.toml changes.
+# Both create .venv with torch 2.13.0 first (from TORCH_INDEX when set: an open torch requirement
+# would pull a multi-GB CUDA build), then the project with its extras; the install is redone when
+# pyproject.toml changes.
 
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 TORCH := torch==2.13.0
+# Where torch comes from: empty = pip's configured index. PyPI's Linux wheels of torch are CUDA builds
+# (several GB); TORCH_INDEX=https://download.pytorch.org/whl/cpu takes PyTorch's CPU build instead.
+TORCH_INDEX ?=
+TORCH_FROM := $(if $(TORCH_INDEX),--index-url $(TORCH_INDEX))
 EXTRAS := train,dev,video,zoo,docs
 
 RAY_VENV := .venv-ray
@@ -19,7 +24,7 @@ RAY_STAMP := $(RAY_VENV)/.installed
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet $(TORCH)
+	$(BIN)/python -m pip install --quiet $(TORCH_FROM) $(TORCH)
 	$(BIN)/python -m pip install --quiet -e ".[$(EXTRAS)]"
 	touch $(STAMP)
 
@@ -50,7 +55,7 @@ check: lint test
 $(RAY_STAMP): pyproject.toml
 	$(PYTHON) -m venv $(RAY_VENV)
 	$(RAY_VENV)/bin/python -m pip install --quiet --upgrade pip
-	$(RAY_VENV)/bin/python -m pip install --quiet $(TORCH)
+	$(RAY_VENV)/bin/python -m pip install --quiet $(TORCH_FROM) $(TORCH)
 	$(RAY_VENV)/bin/python -m pip install --quiet -e ".[train,dev,zoo,ray]"
 	touch $(RAY_STAMP)
 

@@ -11,6 +11,7 @@ a termination, a success or an info entry of its own.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -34,9 +35,15 @@ IntArray = NDArray[np.int64]
 
 # Keys of the rows' noise streams are drawn below this bound (Philox4x32's key words are 32 bits).
 KEY_BOUND = 2**32
-# From this many rows on, the threaded build of the transition runs (measured with
-# benchmarks/threads.py: below it, waking the threads costs more than they save).
+# From this many rows on, the threaded build of the transition may run (measured with
+# benchmarks/threads.py: below it, waking the threads costs more than they save even on idle cores).
 PARALLEL_MIN_BATCH = 16
+# Threaded batches keep timing the build they run and, every PROBE_EVERY calls, time the other one:
+# the faster by a running mean of the last calls runs next. On a core another process holds, the
+# threads' barrier waits for a time slice (a threaded step of 64 rows fell from ~0.06 ms to ~8 ms),
+# and the serial build is then the faster. Both builds give bit-identical results.
+PROBE_EVERY = 64
+TIMING_MEMORY = 0.25  # weight of the newest call in a build's running mean of call times
 # Scenarios whose checked, prepared form is kept (a fixed scenario is prepared once).
 PREPARED_CACHE = 64
 
@@ -126,6 +133,50 @@ class NoiseStreams:
         self.stream.counter[row] = 0
 
 
+class AdaptiveBuild:
+    """The transition's serial or threaded build, whichever is faster on this machine right now.
+
+    Every call is timed; every :data:`PROBE_EVERY` calls the other build runs once so that its
+    estimate stays current (a core another process takes, or gives back, changes which wins). The
+    choice changes no result: the builds are bit-identical (``tests/test_transition.py``).
+
+    Args:
+        serial: The serial build's fast call.
+        threaded: The threaded build's fast call.
+        clock: Seconds, monotonic (a test passes a fake one).
+    """
+
+    def __init__(
+        self,
+        serial: Callable[..., None],
+        threaded: Callable[..., None],
+        clock: Callable[[], float] = time.perf_counter,
+    ) -> None:
+        self.builds = (serial, threaded)
+        self.clock = clock
+        self.means = [0.0, 0.0]  # running mean call time [s] per build (0: not timed yet)
+        self.current = 1  # start threaded; the first probe times the serial build
+        self.calls = 0
+
+    @property
+    def threaded(self) -> bool:
+        """Whether the threaded build is the one running now."""
+        return self.current == 1
+
+    def __call__(self, *args: Any) -> None:
+        self.calls += 1
+        probing = self.calls % PROBE_EVERY == 0
+        build = 1 - self.current if probing else self.current
+        started = self.clock()
+        self.builds[build](*args)
+        spent = self.clock() - started
+        mean = self.means[build]
+        self.means[build] = spent if mean == 0.0 else (1.0 - TIMING_MEMORY) * mean + TIMING_MEMORY * spent
+        other = self.means[1 - self.current]
+        if other > 0.0 and other < self.means[self.current]:
+            self.current = 1 - self.current
+
+
 class _FastCall:
     """A compiled function called through the overload chosen at its first call.
 
@@ -170,8 +221,10 @@ class Rows:
         self.state = empty_state(batch, n, size)
         self._spare = empty_state(batch, n, size)
         self._all = np.ones(batch, dtype=bool)
-        build = kernel.transition_parallel if batch >= PARALLEL_MIN_BATCH else kernel.transition_serial
-        self._step = _FastCall(build)
+        serial = _FastCall(kernel.transition_serial)
+        self._step: Callable[..., None] = (
+            AdaptiveBuild(serial, _FastCall(kernel.transition_parallel)) if batch >= PARALLEL_MIN_BATCH else serial
+        )
         self._prepared: dict[int, tuple[Scenario, PathDistance]] = {}
 
     # --- the current state, by name ---------------------------------------------------------------

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import pickle
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -321,3 +322,34 @@ def test_read_only_and_float32_actions_step_like_writable_float64_ones() -> None
     frozen.setflags(write=False)
     for action in (frozen, np.full(8, 0.5, dtype=np.float32)):
         np.testing.assert_array_equal(first.step(action)[0], second.step(np.full(8, 0.5))[0])
+
+
+def test_the_adaptive_build_runs_whichever_build_is_faster_now() -> None:
+    from actuator_env.transition import PROBE_EVERY, AdaptiveBuild
+
+    now = [0.0]
+    cost = {"serial": 1.0, "threaded": 0.25}  # [s] per call, changed below as a busy core would
+    ran: list[str] = []
+
+    def build(name: str) -> Callable[..., None]:
+        def call(*args: object) -> None:
+            ran.append(name)
+            now[0] += cost[name]
+
+        return call
+
+    adaptive = AdaptiveBuild(build("serial"), build("threaded"), clock=lambda: now[0])
+    for _ in range(3 * PROBE_EVERY):
+        adaptive()
+    assert adaptive.current == 1  # idle cores: threaded stays, the serial build only runs as a probe
+    assert ran.count("serial") == 3
+    cost["threaded"] = 20.0  # another process takes a core: the threads' barrier waits
+    ran.clear()
+    for _ in range(3 * PROBE_EVERY):
+        adaptive()
+    assert adaptive.current == 0
+    assert ran.count("threaded") <= 4  # a few calls until the mean turns, then probes only
+    cost["threaded"] = 0.25  # the core is free again: the probes bring the threads back
+    for _ in range(16 * PROBE_EVERY):  # the running mean of the probes falls below serial's in ~11
+        adaptive()
+    assert adaptive.current == 1
