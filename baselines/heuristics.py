@@ -17,7 +17,6 @@ from numpy.typing import NDArray
 
 from actuator_env.actions import to_actions
 from actuator_env.control.interface import EnvView, ScriptedPolicy
-from actuator_env.physics.dynamics import integrate
 
 FloatArray = NDArray[np.float64]
 
@@ -74,26 +73,7 @@ class GreedyPusher(ScriptedPolicy):
         m = candidates.shape[0]
         amplitudes = np.zeros((view.batch, n))
         if rows.size:
-            edges = max(view.paths[r].edges[0].shape[0] for r in rows)
-            starts = np.zeros((rows.size * m, edges, 2))
-            ends = np.zeros((rows.size * m, edges, 2))
-            mask = np.zeros((rows.size * m, edges), dtype=bool)
-            for k, r in enumerate(rows):
-                e_start, e_end = view.paths[r].edges
-                block = slice(k * m, (k + 1) * m)
-                starts[block, : e_start.shape[0]] = e_start
-                ends[block, : e_end.shape[0]] = e_end
-                mask[block, : e_start.shape[0]] = True
-            result = integrate(
-                np.repeat(view.positions[rows], m, axis=0),
-                np.repeat(np.stack([view.scenarios[r].actuators for r in rows]), m, axis=0),
-                np.tile(candidates, (rows.size, 1)),
-                view.params.dynamics,
-                np.repeat(np.array([view.scenarios[r].bounds for r in rows], dtype=np.float64), m, axis=0),
-                starts,
-                ends,
-                mask,
-            )
+            result = view.simulate(np.repeat(rows, m), np.tile(candidates, (rows.size, 1)))
             failed = (result.collided | result.exited | result.hit_actuator).reshape(rows.size, m)
             ends_at = result.positions.reshape(rows.size, m, 2)
             for k, r in enumerate(rows):

@@ -150,3 +150,21 @@ def test_sb3_adapter_renders_for_vec_video_recorder(tmp_path: Path) -> None:
         recorder.step(np.zeros((2, 8), dtype=np.float32))
     recorder.close()
     assert list(tmp_path.glob("*.mp4"))
+
+
+def test_the_view_simulates_what_a_noise_free_step_does() -> None:
+    from actuator_env.actions import to_actions
+
+    vec = ActuatorNetVectorEnv(3, scenario="random", noise=0.0)
+    vec.reset(seed=11)
+    view = vec.policy_view()
+    rng = np.random.default_rng(0)
+    amplitudes = rng.uniform(0.0, 1.0, size=(3, 8))
+    predicted = view.simulate([0, 1, 2], amplitudes)
+    vec.step(to_actions(amplitudes, view.params.amplitude_mode))
+    np.testing.assert_allclose(vec.policy_view().positions, predicted.positions, rtol=0, atol=1e-5)
+    # Candidates of one row from other positions: the same integrator, row 1's layout.
+    starts = view.positions[[1, 1]] + np.array([[0.5, 0.0], [0.0, -0.5]])
+    twice = view.simulate([1, 1], amplitudes[[1, 1]], positions=starts)
+    assert twice.positions.shape == (2, 2)
+    assert not np.allclose(twice.positions[0], twice.positions[1])

@@ -9,6 +9,7 @@ observation; scripted ones (PCS, the greedy pusher) read the view.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
@@ -17,6 +18,8 @@ from numpy.typing import NDArray
 
 from actuator_env.actions import to_actions
 from actuator_env.params import EnvParams
+from actuator_env.physics.dynamics import DynamicsParams, StepResult, integrate
+from actuator_env.physics.geometry import polygon_edges
 from actuator_env.physics.path_distance import PathDistance
 from actuator_env.scenarios.scenario import Scenario
 
@@ -25,6 +28,47 @@ if TYPE_CHECKING:
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
+
+
+def simulate_layouts(
+    scenarios: Sequence[Scenario],
+    positions: FloatArray,
+    amplitudes: FloatArray,
+    dynamics: DynamicsParams,
+    active: BoolArray | None = None,
+) -> StepResult:
+    """One noise-free environment step (the environments' own integrator) of ``C`` candidates:
+    candidate ``c`` starts at ``positions[c]`` ``(C, 2)`` in ``scenarios[c]``'s layout and holds
+    ``amplitudes[c]`` ``(C, n)``; rows not ``active`` stay. The look-ahead every scripted policy
+    uses (PCS's searches, the greedy pushers, the roadmap's arrival tests).
+
+    Obstacle edges are padded to the longest layout's count and masked, so layouts with different
+    obstacles share one call; a single layout passes its edges unpadded.
+    """
+    count = len(scenarios)
+    if count == 0:
+        raise ValueError("simulate_layouts needs at least one candidate")
+    first = scenarios[0]
+    if all(s is first for s in scenarios):  # one layout: its arrays repeated, no mask needed
+        start, end = polygon_edges(first.obstacles)
+        return integrate(
+            positions, np.repeat(first.actuators[None], count, axis=0), amplitudes, dynamics,
+            np.repeat(np.asarray(first.bounds, dtype=np.float64)[None], count, axis=0),
+            np.repeat(start[None], count, axis=0), np.repeat(end[None], count, axis=0), active=active,
+        )  # fmt: skip
+    edges = [polygon_edges(s.obstacles) for s in scenarios]
+    width = max(e[0].shape[0] for e in edges)
+    starts = np.zeros((count, width, 2))
+    ends = np.zeros((count, width, 2))
+    mask = np.zeros((count, width), dtype=bool)
+    for c, (e_start, e_end) in enumerate(edges):
+        starts[c, : e_start.shape[0]] = e_start
+        ends[c, : e_end.shape[0]] = e_end
+        mask[c, : e_start.shape[0]] = True
+    return integrate(
+        positions, np.stack([s.actuators for s in scenarios]), amplitudes, dynamics,
+        np.array([s.bounds for s in scenarios], dtype=np.float64), starts, ends, mask, active=active,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -68,6 +112,16 @@ class EnvView:
     def batch(self) -> int:
         """``B``."""
         return len(self.scenarios)
+
+    def simulate(
+        self, rows: Sequence[int] | NDArray[np.int64], amplitudes: FloatArray, positions: FloatArray | None = None
+    ) -> StepResult:
+        """One noise-free step of candidate fields: candidate ``c`` holds ``amplitudes[c]`` ``(C, n)``
+        in row ``rows[c]``'s layout, from ``positions[c]`` ``(C, 2)`` (default: that row's element
+        position). The environment's own integrator, without its noise (:func:`simulate_layouts`)."""
+        index = np.asarray(rows, dtype=np.int64)
+        start = self.positions[index] if positions is None else positions
+        return simulate_layouts([self.scenarios[r] for r in index], start, amplitudes, self.params.dynamics)
 
 
 @runtime_checkable

@@ -13,8 +13,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.physics.dynamics import DynamicsParams, StepResult, integrate
-from actuator_env.physics.geometry import polygon_edges
+from actuator_env.control.interface import simulate_layouts
+from actuator_env.physics.dynamics import DynamicsParams, StepResult
 from actuator_env.scenarios.scenario import Scenario
 from baselines.pcs.fields import CHAIN_HANDOVER, Waypoint
 
@@ -28,20 +28,15 @@ class LookAhead:
     def __init__(self, scenario: Scenario, dynamics: DynamicsParams) -> None:
         self.scenario = scenario
         self.dynamics = dynamics
-        starts, ends = polygon_edges(scenario.obstacles)
-        self._edge_start, self._edge_end = starts[None], ends[None]  # (1, E, 2)
-        self._bounds = np.asarray(scenario.bounds)[None]
 
     def step(self, positions: FloatArray, amplitudes: FloatArray, active: Any = None) -> StepResult:
         """One noise-free environment step (the environment's own integrator) from ``positions``
         ``(2,)`` or ``(C, 2)`` with ``amplitudes`` ``(n,)`` or ``(C, n)``; rows not ``active`` stay."""
         pos = np.atleast_2d(positions)
-        count = pos.shape[0]
-        return integrate(
-            pos, np.repeat(self.scenario.actuators[None], count, axis=0), np.atleast_2d(amplitudes), self.dynamics,
-            np.repeat(self._bounds, count, axis=0), np.repeat(self._edge_start, count, axis=0),
-            np.repeat(self._edge_end, count, axis=0), active=active,
-        )  # fmt: skip
+        fields = np.atleast_2d(amplitudes)
+        if fields.shape[0] == 1 and pos.shape[0] > 1:
+            fields = np.repeat(fields, pos.shape[0], axis=0)
+        return simulate_layouts([self.scenario] * pos.shape[0], pos, fields, self.dynamics, active=active)
 
     def failed(self, result: StepResult, clearance: float = ACTUATOR_CLEARANCE) -> NDArray[np.bool_]:
         """Rows of a simulated step that collided, left the workspace, hit an actuator or came within
