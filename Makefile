@@ -14,7 +14,7 @@ TORCH := torch==2.13.0
 # (several GB); TORCH_INDEX=https://download.pytorch.org/whl/cpu takes PyTorch's CPU build instead.
 TORCH_INDEX ?=
 TORCH_FROM := $(if $(TORCH_INDEX),--index-url $(TORCH_INDEX))
-EXTRAS := train,dev,video,zoo,docs
+EXTRAS := train,dev,video,zoo,docs,datasets
 
 RAY_VENV := .venv-ray
 RAY_STAMP := $(RAY_VENV)/.installed

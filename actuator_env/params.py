@@ -237,7 +237,7 @@ def make_params(
         ConfigError: an invalid value, naming the argument.
         ScenarioError: an invalid scenario source.
     """
-    source = resolve_scenario(scenario)
+    source = resolve_scenario(scenario, TASK_SPECS[task].goal_rate)  # hold: holdable goals
     template = source(np.random.default_rng(TEMPLATE_SEED))
     params = EnvParams(
         layout=_layout(template, max_obstacles, max_obstacle_vertices, include_goal, observation),

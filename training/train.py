@@ -50,7 +50,7 @@ from actuator_env.params import TASK_SPECS, TASKS, TaskKind
 from training.atomic import atomic_write, atomic_write_text
 from training.config import ALGOS, HYPERPARAMS_FILE, Algo, Hyperparams, load_hyperparams, with_overrides
 from training.model_files import ALGORITHMS, load_agent
-from training.validation import ValidationCallback, training_scenarios, validation_scenarios
+from training.validation import ValidationCallback, validation_scenarios
 
 ENV_IDS = {task: spec.env_id for task, spec in TASK_SPECS.items()}
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes draw from seeds apart from the training ones
@@ -287,7 +287,7 @@ def train(args: Args, overrides: Mapping[str, Any] | None = None) -> Path:
     n_envs = args.n_envs or hp.n_envs
     task: TaskKind = args.task  # type: ignore[assignment]  # checked in Args.__post_init__
     env_kwargs: dict[str, Any] = {
-        "scenario": training_scenarios(args.scenario, task),
+        "scenario": args.scenario,  # a family name draws the task's goals (hold: holdable), as the suite does
         "noise": args.noise,
         "task": task,
     }

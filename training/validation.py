@@ -22,8 +22,7 @@ from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.errors import ConfigError
 from actuator_env.observation import ObservationKind
 from actuator_env.params import TASK_SPECS, TaskKind
-from actuator_env.scenarios.generators import FAMILY_NAMES, ScenarioGenerator, resolve_scenario
-from actuator_env.scenarios.generators import family as scenario_family
+from actuator_env.scenarios.generators import resolve_scenario
 from actuator_env.scenarios.scenario import Scenario
 from training.atomic import atomic_write
 from training.policies import ModelPolicy
@@ -31,19 +30,11 @@ from training.policies import ModelPolicy
 VALIDATION_SEED = 3_000_000  # validation layouts: apart from training draws and the suite's splits
 
 
-def training_scenarios(scenario: str, task: TaskKind) -> str | ScenarioGenerator:
-    """What the training envs draw from for ``scenario`` (a family name or a JSON file): a family's
-    generator with the task's goal rate (hold: holdable goals only, as in the suite), or the file."""
-    if scenario in FAMILY_NAMES:
-        return scenario_family(scenario, TASK_SPECS[task].goal_rate)
-    return scenario
-
-
 def validation_scenarios(scenario: str, task: TaskKind, cases: int) -> list[Scenario]:
     """``cases`` validation scenarios of ``scenario`` for ``task``: draws ``VALIDATION_SEED + i``."""
     if cases < 1:
         raise ConfigError(f"validation cases must be at least 1, got {cases}")
-    source = resolve_scenario(training_scenarios(scenario, task))
+    source = resolve_scenario(scenario, TASK_SPECS[task].goal_rate)  # as the env resolves it
     return [source(np.random.default_rng(VALIDATION_SEED + i)) for i in range(cases)]
 
 

@@ -39,6 +39,8 @@ class EpisodeRecord:
         ending: Why the episode ended: ``"success"``, ``"collision"``, ``"hit_actuator"``, ``"exit"``,
             ``"time_limit"`` (truncated), or ``"stopped"`` (``max_steps`` reached, or terminated
             without one of those events).
+        observations: The ``T + 1`` observations, the reset's first, when the rollout was asked to
+            keep them (``None`` otherwise).
     """
 
     seed: int | None
@@ -50,6 +52,7 @@ class EpisodeRecord:
     terminated: bool
     truncated: bool
     ending: Ending
+    observations: tuple[Any, ...] | None = None
 
     @property
     def steps(self) -> int:
@@ -88,13 +91,16 @@ def rollout(
     *,
     options: dict[str, Any] | None = None,
     max_steps: int | None = None,
+    keep_observations: bool = False,
 ) -> EpisodeRecord:
     """Run one episode of ``policy`` in ``env`` from ``env.reset(seed=seed, options=options)``.
 
     The policy gets the observation as a batch of one and ``env.unwrapped.policy_view()``. The
     episode ends when the environment terminates or truncates it, or after ``max_steps`` steps.
+    ``keep_observations`` keeps every observation in the record (datasets need them).
     """
     observation, _ = env.reset(seed=seed, options=options)
+    observations = [observation] if keep_observations else None
     unwrapped: Any = env.unwrapped
     positions = [unwrapped.position]
     actions: list[NDArray[np.float32]] = []
@@ -104,6 +110,8 @@ def rollout(
     while not (terminated or truncated) and (max_steps is None or len(rewards) < max_steps):
         action = np.asarray(policy.act(_batched(observation), unwrapped.policy_view()))[0]
         observation, reward, terminated, truncated, info = env.step(action)
+        if observations is not None:
+            observations.append(observation)
         positions.append(unwrapped.position)
         actions.append(action)
         rewards.append(float(reward))
@@ -119,6 +127,7 @@ def rollout(
         terminated=bool(terminated),
         truncated=bool(truncated),
         ending=ending_of(last, bool(truncated)) if infos else "stopped",
+        observations=None if observations is None else tuple(observations),
     )
 
 

@@ -15,7 +15,7 @@ from actuator_env.actions import AmplitudeMode, validate_actions
 from actuator_env.control.interface import EnvView
 from actuator_env.errors import ConfigError
 from actuator_env.observation import ObservationKind
-from actuator_env.params import DEFAULT_HOLD_TIME, EnvParams, TaskKind, make_params
+from actuator_env.params import DEFAULT_HOLD_TIME, TASK_SPECS, EnvParams, TaskKind, make_params
 from actuator_env.physics import kernel
 from actuator_env.physics.dynamics import DynamicsParams
 from actuator_env.physics.path_distance import PathDistance
@@ -32,9 +32,10 @@ ROW = np.zeros(1, dtype=np.int64)  # the single environment is row 0 of a batch 
 
 
 def scenario_option(
-    options: Mapping[str, Any] | None, valid: tuple[str, ...] = RESET_OPTION_KEYS
+    options: Mapping[str, Any] | None, valid: tuple[str, ...] = RESET_OPTION_KEYS, goal_rate: float = 0.0
 ) -> ScenarioGenerator | None:
-    """The scenario source that reset ``options`` ask for, or ``None`` to keep the current one.
+    """The scenario source that reset ``options`` ask for, or ``None`` to keep the current one (a
+    preset draws goals holdable with at least ``goal_rate``, the env's task's).
 
     Raises:
         ConfigError: an option key not in ``valid``.
@@ -44,7 +45,7 @@ def scenario_option(
     unknown = sorted(set(options) - set(valid))
     if unknown:
         raise ConfigError(f"reset options: unknown key(s) {unknown}; valid keys are {list(valid)}")
-    return resolve_scenario(options["scenario"]) if "scenario" in options else None
+    return resolve_scenario(options["scenario"], goal_rate) if "scenario" in options else None
 
 
 def reject_unknown(unknown: Mapping[str, Any]) -> None:
@@ -141,7 +142,10 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     ## Arguments
     - ``scenario``: a :class:`Scenario`, a preset name (the benchmark's families: ``"paper"``,
       ``"paper-random"``, ``"random"``, ``"large"``, ``"random-12"``, ``"hull-10"``), a path to a
-      scenario JSON file, or a generator ``rng -> Scenario``. Default ``"paper"``.
+      scenario JSON file, or a generator ``rng -> Scenario``. Default ``"paper"``. With
+      ``task="hold"`` a preset draws only goals where the actuators can hold a minimum with a rate
+      of at least 0.02 per time unit (``TaskSpec.goal_rate``, the benchmark suite's rule; the
+      ``"paper"`` preset keeps its own goal).
     - ``noise``: a level (multiple of the default ``NoiseParams()``: 0.15 rad heading noise and
       0.01 units^2/time diffusion; 0 is deterministic), ``"paper"``, a :class:`NoiseParams` or a
       mapping. Default 1. The heading noise is the paper's trajectory-error cone; the diffusion is
@@ -183,7 +187,9 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
       (Philox4x32-10, keyed from ``np_random`` at every reset) instead of blocks of ``np_random``
       normals: under the same seed every noisy trajectory differs from v0's (the noise's law, the
       dynamics, rewards and observations do not), the vector env still equals N single envs, and one
-      reset seed gives the same standard normals at every noise level. The v0 ids are gone
+      reset seed gives the same standard normals at every noise level. Hold task: presets draw
+      holdable goals only. Scenarios with an actuator inside an obstacle, or a start or goal on an
+      actuator's disk (its rim included), are refused. The v0 ids are gone
       (``gymnasium.make`` of one names the v1 id). See ``CHANGELOG.md``.
     - v0 (0.5.0): the hold task's ``dwell`` term is potential-based (``RewardParams.discount``): the
       constant +0.25 per step inside of 0.2.0-0.4.0 paid a schedule that leaves the tolerance and
@@ -329,7 +335,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         """Start an episode; ``options={"scenario": ...}`` replaces the scenario source."""
         super().reset(seed=seed)
         self._episode += 1
-        source = scenario_option(options)
+        source = scenario_option(options, goal_rate=TASK_SPECS[self.params.task.kind].goal_rate)
         if source is not None:
             self._generator = source
         self._rows.start(ROW, [self._generator(self.np_random)], [self.np_random])

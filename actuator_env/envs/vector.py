@@ -31,7 +31,7 @@ from actuator_env.control.interface import EnvView
 from actuator_env.envs.goal import goal_observations, goal_space, sparse_goal_reward
 from actuator_env.envs.single import reject_unknown, scenario_option
 from actuator_env.errors import ConfigError
-from actuator_env.params import EnvParams, make_params
+from actuator_env.params import TASK_SPECS, EnvParams, make_params
 from actuator_env.physics import kernel
 from actuator_env.scenarios.generators import ScenarioGenerator, resolve_scenario
 from actuator_env.scenarios.scenario import Scenario
@@ -167,7 +167,8 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise ConfigError(f"reset: seed must be an int or a list of {self.num_envs} seeds, got {len(seeds)}")
-        source = scenario_option(options, VECTOR_RESET_OPTIONS)
+        goal_rate = TASK_SPECS[self.params.task.kind].goal_rate
+        source = scenario_option(options, VECTOR_RESET_OPTIONS, goal_rate)
         per_row = (options or {}).get("scenarios")
         if source is not None:
             self._sources = [source] * self.num_envs
@@ -176,7 +177,7 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
                 raise ConfigError(
                     f"reset: options['scenarios'] must hold one scenario source per row ({self.num_envs})"
                 )
-            self._sources = [resolve_scenario(item) for item in per_row]
+            self._sources = [resolve_scenario(item, goal_rate) for item in per_row]
         for i, s in enumerate(seeds):
             if s is not None:
                 self._generators[i] = seeding.np_random(s)[0]

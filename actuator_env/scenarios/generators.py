@@ -344,12 +344,13 @@ def family(name: str, min_goal_rate: float = 0.0) -> ScenarioGenerator:
 
 
 FAMILY_NAMES = ("paper", "paper-random", "random", "large", "random-12", "hull-10")
-# Preset names the environments accept: every family, with any goal.
+# Preset names the environments accept: every family (with the task's goal rate, resolve_scenario).
 PRESETS: dict[str, Callable[[], ScenarioGenerator]] = {name: functools.partial(family, name) for name in FAMILY_NAMES}
 
 
-def resolve_scenario(source: object) -> ScenarioGenerator:
-    """A generator from a ``Scenario``, a preset name, a JSON path or a generator callable.
+def resolve_scenario(source: object, goal_rate: float = 0.0) -> ScenarioGenerator:
+    """A generator from a ``Scenario``, a preset name, a JSON path or a generator callable; a preset
+    draws its goals holdable with at least ``goal_rate`` [1/time] (the hold task's rule; 0: any).
 
     Raises:
         ScenarioError: an unknown preset name, or a path that does not hold a valid scenario.
@@ -357,7 +358,7 @@ def resolve_scenario(source: object) -> ScenarioGenerator:
     if isinstance(source, Scenario):
         return fixed_scenario(source)
     if isinstance(source, str) and source in PRESETS:
-        return PRESETS[source]()
+        return family(source, goal_rate)
     if isinstance(source, str | Path):
         path = Path(source)
         if path.suffix.lower() == ".json" or path.exists():
