@@ -40,6 +40,7 @@ from actuator_env import DynamicsParams, paper_scenario
 from actuator_env.control.rollout import rollout
 from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.physics.holdability import holdability_map
+from actuator_env.render.animation import animate_episode
 from actuator_env.render.matplotlib_view import draw_scenario
 from actuator_env.scenarios.generators import family
 from baselines.amplitudes import cage_amplitudes, minimum_margin
@@ -217,12 +218,29 @@ def roadmap_figure(path: Path) -> None:
     plt.close(fig)
 
 
+def pcs_animation(path: Path, dynamics: DynamicsParams) -> Path:
+    """PCS (with this project's extensions) on the paper preset at the default noise, episode seed 0,
+    as a GIF: the field of every step and the element's trail."""
+    scenario = paper_scenario()
+    env = ActuatorNetEnv(scenario=scenario, dynamics=dynamics)
+    policy = PCSPolicy()
+    record = rollout(env, policy, seed=0, max_steps=FIGURE_STEPS)
+    kinds = [str(kind).replace("_", " ") for kind, *_ in policy.traces[0]]
+    title = f"PCS on the paper preset, noise 1: {record.ending} after {record.steps} steps"
+    amplitudes = [info["amplitudes"] for info in record.infos]
+    return animate_episode(path, scenario, record.positions, amplitudes, dynamics.strength, title, 2, kinds)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Write the figures."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
-    parser.add_argument("--out", type=Path, default=Path("figures"))
+    parser.add_argument("--out", type=Path, default=Path("figures"), help="folder of the figures")
+    parser.add_argument("--animate", action="store_true", help="write the animation pcs_paper.gif only")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.animate:
+        print(f"wrote {pcs_animation(args.out / 'pcs_paper.gif', DynamicsParams())}")
+        return
     dynamics = DynamicsParams()
     regions_figure(args.out / "regions.png", dynamics.strength)
     paper_figure(args.out / "paper_pcs.png", dynamics)
