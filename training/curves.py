@@ -33,6 +33,9 @@ def load_curve(run: Path) -> tuple[str, tuple[Any, Any]]:
         steps = [int(r["samples"]) if r["phase"] == "dagger" else labelled[-1] + int(r["step"]) for r in rows]
         return f"dagger ({args['task']})", (np.array(steps), np.array([float(r["validation_success"]) for r in rows]))
     algo = str(args["algo"])
+    observation = args.get("observation", "vector")
+    if observation != "vector":
+        algo = f"{algo} ({args.get('task', 'reach')}, {observation}, {args['scenario']})"
     if not (run / "evaluations.npz").exists():
         raise ConfigError(
             f"run {str(run)!r} has no evaluation yet: evaluations.npz is written at the first one, "
