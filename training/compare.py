@@ -37,7 +37,15 @@ from actuator_env.params import TASKS
 from training.atomic import atomic_write_text
 from training.evaluation import Episode, episode_record, paired_rows, run_cases, summarize, task_table
 from training.plots import layouts_grid, success_grid, trajectory_grid
-from training.policies import OPTIONAL, SCRIPTED, SCRIPTED_OBSERVATIONS, AgentEntry, load_manifest, make_policy
+from training.policies import (
+    AGENTS_DIR,
+    OPTIONAL,
+    SCRIPTED,
+    SCRIPTED_OBSERVATIONS,
+    AgentEntry,
+    load_manifest,
+    make_policy,
+)
 from training.report import write_report
 from training.suite import FAMILIES, SPLITS, Case, build_suite
 
@@ -98,14 +106,14 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     parser.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS), help="tasks")
     parser.add_argument("--families", nargs="+", choices=FAMILIES, default=list(FAMILIES), help="scenario families")
     parser.add_argument("--policies", nargs="+", choices=known, default=default, metavar="POLICY",
-                        help=f"policies to compare (default: {default}; also: {list(OPTIONAL)})")  # fmt: skip
-    parser.add_argument("--agents", type=Path, default=None, help="folder with manifest.json (default: agents/)")
+                        help=f"policies to compare (known besides the default: {list(OPTIONAL)})")  # fmt: skip
+    parser.add_argument("--agents", type=Path, default=AGENTS_DIR, help="folder with the shipped agents' manifest.json")
     parser.add_argument("--out", type=Path, default=Path("results"), help="output folder")
     parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), help="worker processes")
     args = parser.parse_args(argv)
-    if args.agents and not (args.agents / "manifest.json").exists():
+    if args.agents != AGENTS_DIR and not (args.agents / "manifest.json").exists():
         raise ConfigError(f"--agents {args.agents}: no manifest.json there (training.ship writes one)")
-    agents = load_manifest(args.agents) if args.agents else agents_all
+    agents = load_manifest(args.agents) if args.agents != AGENTS_DIR else agents_all
     cases_per_family = QUICK_CASES if args.quick else args.cases
 
     started = time.perf_counter()

@@ -48,8 +48,8 @@ def load_curve(run: Path) -> tuple[str, tuple[Any, Any]]:
 def main(argv: list[str] | None = None) -> None:
     """Entry point."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
-    parser.add_argument("runs", nargs="+", type=Path)
-    parser.add_argument("--out", type=Path, default=Path("figures/training_curves.png"))
+    parser.add_argument("runs", nargs="+", type=Path, help="run folders of training.train or training.imitate")
+    parser.add_argument("--out", type=Path, default=Path("figures/training_curves.png"), help="the PNG to write")
     args = parser.parse_args(argv)
     curves: dict[str, list[tuple[Any, Any]]] = {}
     for run in args.runs:

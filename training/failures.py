@@ -15,7 +15,7 @@ import functools
 
 import numpy as np
 
-from actuator_env.cli import HelpFormatter, run_cli
+from actuator_env.cli import HelpFormatter, positive_int, run_cli
 from actuator_env.errors import ConfigError
 from actuator_env.params import TASKS
 from actuator_env.physics.path_distance import PathDistance
@@ -38,10 +38,10 @@ def main(argv: list[str] | None = None) -> dict[tuple[str, bool], int]:
     """Run the episodes, print the counts and return them by (ending, detour)."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--policy", default="ppo", help="a policy name of the manifest")
-    parser.add_argument("--family", choices=FAMILIES, default="paper-random")
-    parser.add_argument("--task", choices=TASKS, default="reach")
-    parser.add_argument("--episodes", type=int, default=30)
-    parser.add_argument("--noise", type=float, default=1.0)
+    parser.add_argument("--family", choices=FAMILIES, default="paper-random", help="scenario family of the layouts")
+    parser.add_argument("--task", choices=TASKS, default="reach", help="task (the agent must run on it)")
+    parser.add_argument("--episodes", type=positive_int, default=30, help="episodes per agent seed")
+    parser.add_argument("--noise", type=float, default=1.0, help="noise level")
     args = parser.parse_args(argv)
     layouts = family_generator(args.family, args.task)
     counts: collections.Counter[tuple[str, bool]] = collections.Counter()

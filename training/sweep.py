@@ -134,7 +134,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     parser.add_argument("--n-envs", type=int, default=0, help="environments per trial (0: the hyperparameters file)")
     parser.add_argument("--eval-freq", type=int, default=50_000, help="environment steps between evaluations")
     parser.add_argument("--eval-episodes", type=int, default=10, help="episodes per evaluation")
-    parser.add_argument("--address", default=None, help="Ray cluster address (default: a local Ray on this machine)")
+    parser.add_argument("--address", default=None, help="Ray cluster address (none: a local Ray on this machine)")
     parser.add_argument("--out", type=Path, default=Path("runs/sweep"), help="output folder")
     args = parser.parse_args(argv)
 
