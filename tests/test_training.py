@@ -416,3 +416,18 @@ def test_every_family_trains_by_name(family: str, tmp_path: Path) -> None:
     assert run.name.startswith(f"reach-set-{family}__ppo__s0__")
     evaluations = np.load(run / "evaluations.npz")
     assert evaluations["successes"].shape == (1, 2)  # the final evaluation on 2 validation layouts
+
+
+def test_the_headline_table_has_a_cell_per_family_and_task_at_the_default_noise() -> None:
+    from training.report import headline_table
+
+    def row(policy: str, task: str, family: str, noise: float, rate: float) -> dict[str, object]:
+        return {"policy": policy, "task": task, "family": family, "noise": noise, "success_rate": rate}
+
+    rows = [row("pcs", "reach", "random", 1.0, 0.88), row("pcs", "hold", "random", 1.0, 0.5),
+            row("pcs", "reach", "paper", 1.0, 1.0), row("pcs", "reach", "paper", 2.0, 0.1),
+            row("ppo-set", "reach", "random", 1.0, 0.815)]  # fmt: skip
+    lines = headline_table(rows).splitlines()
+    assert lines[0] == "| family | pcs, reach | ppo-set, reach | pcs, hold |"
+    assert lines[2] == "| paper | 100% | - | - |"  # the families in the suite's order; noise 2 left out
+    assert lines[3] == "| random | 88% | 82% | 50% |"

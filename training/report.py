@@ -32,6 +32,32 @@ def _suite_table(suite: Sequence[Case], episodes: Sequence[Episode]) -> str:
     return "\n".join(lines)
 
 
+HEADLINE_NOISE = 1.0  # the environment's default noise level
+
+
+def headline_table(rows: Sequence[dict[str, Any]], noise: float = HEADLINE_NOISE) -> str:
+    """One row per family, one column per policy and task: mean success at ``noise`` (learned agents:
+    the mean of their seeds). The README's table."""
+    at = [r for r in rows if r["noise"] == noise]
+    if not at:
+        return f"No results at noise {noise:g} in this run."
+    policies = list(dict.fromkeys(r["policy"] for r in at))
+    tasks = [t for t in TASKS if any(r["task"] == t for r in at)]
+    columns = [(p, t) for t in tasks for p in policies if any((r["policy"], r["task"]) == (p, t) for r in at)]
+    families = sorted({r["family"] for r in at}, key=lambda f: FAMILY_ORDER.get(f, 99))
+    cell = {(r["policy"], r["task"], r["family"]): r for r in at}
+    lines = [
+        "| family | " + " | ".join(f"{p}, {t}" for p, t in columns) + " |",
+        "|---|" + "---|" * len(columns),
+    ]
+    for family in families:
+        values = [cell.get((p, t, family)) for p, t in columns]
+        lines.append(
+            f"| {family} | " + " | ".join("-" if r is None else f"{r['success_rate']:.0%}" for r in values) + " |"
+        )
+    return "\n".join(lines)
+
+
 def _seed_table(rows: Sequence[dict[str, Any]]) -> str:
     """Per-seed success rates of the policies with several seeds."""
     learned = [r for r in rows if r["seeds"] > 1]
@@ -95,6 +121,7 @@ def write_report(
         _suite_table(suite, episodes),
         "",
     ]
+    parts += [f"## At the default noise (level {HEADLINE_NOISE:g})", "", headline_table(rows), ""]
     for task in tasks:
         parts += [f"## Success: {task}", "", task_table(rows, task), ""]
     if paired:
