@@ -39,3 +39,25 @@ def test_a_quick_dataset_loads_back_and_its_actions_replay_its_observations(
         assert terminated or truncated
     with pytest.raises(ConfigError, match=r"datasets exist: \['actuatornet/random/greedy-levels-hold-set-v0'\]"):
         main(["--quick", "--teachers", "greedy-levels", "--tasks", "hold", "--observations", "set"])
+
+
+def test_imitation_clones_a_dataset_and_refuses_one_of_another_observation(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import csv
+
+    from actuator_env.errors import ConfigError
+    from training.datasets import main as datasets
+    from training.imitate import main as imitate
+
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "datasets"))
+    datasets(["--quick", "--teachers", "greedy-levels", "--tasks", "reach"])  # a vector and a set dataset
+    common = ["--task", "reach", "--rounds", "0", "--validation-cases", "2", "--num-envs", "2", "--epochs", "1"]
+    run = imitate([*common, "--dataset", "actuatornet/random/greedy-levels-reach-set-v0", "--out", str(tmp_path)])
+    with (run / "progress.csv").open(encoding="utf-8") as f:
+        phases = [row["phase"] for row in csv.DictReader(f)]
+    assert phases == ["teacher", "dataset"]
+    assert (run / "model.zip").exists()
+    shapes = r"has observations of shape \(\d+,\), this run's set observation is \(9, 10\)"
+    with pytest.raises(ConfigError, match=shapes):
+        imitate([*common, "--dataset", "actuatornet/random/greedy-levels-reach-v0", "--out", str(tmp_path / "b")])

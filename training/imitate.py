@@ -93,6 +93,8 @@ class Args:
     """validation layouts (seeds 3,000,000 + i), one episode each"""
     init: str = ""
     """model file to start from (e.g. a finished DAgger run, to fine-tune it only)"""
+    dataset: str = ""
+    """Minari dataset id (python -m training.datasets, set observation) whose actions are labels before round 0"""
     finetune_timesteps: int = 0
     """PPO steps after DAgger, with the environment's reward (0: none)"""
     finetune_learning_rate: float = 1e-4
@@ -214,6 +216,34 @@ class Validation(BaseCallback):
         return True
 
 
+def dataset_labels(
+    dataset_id: str, shape: tuple[int, ...] | None
+) -> tuple[list[NDArray[np.float32]], list[NDArray[np.float32]]]:
+    """The (observation, action) pairs of a Minari dataset's episodes, one array pair per episode.
+
+    Raises:
+        ConfigError: Minari is missing, the dataset is unknown, or its observations are not the set
+            observation of this run's layouts (``shape``).
+    """
+    try:
+        import minari
+    except ModuleNotFoundError:
+        raise ConfigError("--dataset needs Minari: pip install -e '.[datasets]'") from None
+    if dataset_id not in minari.list_local_datasets():
+        raise ConfigError(f"--dataset {dataset_id!r} is not a local Minari dataset (python -m training.datasets)")
+    dataset = minari.load_dataset(dataset_id)
+    if dataset.observation_space.shape != shape:
+        raise ConfigError(
+            f"--dataset {dataset_id!r} has observations of shape {dataset.observation_space.shape}, "
+            f"this run's set observation is {shape} (record it with --observations set)"
+        )
+    observations, labels = [], []
+    for episode in dataset.iterate_episodes():
+        observations.append(np.asarray(episode.observations[:-1], dtype=np.float32))
+        labels.append(np.asarray(episode.actions, dtype=np.float32))
+    return observations, labels
+
+
 def _copy_state(model: Any) -> dict[str, th.Tensor]:
     return {k: v.detach().clone() for k, v in model.policy.state_dict().items()}
 
@@ -265,6 +295,15 @@ def main(argv: Sequence[str] | None = None) -> Path:
     observations: list[NDArray[np.float32]] = []
     labels: list[NDArray[np.float32]] = []
     optimizer = th.optim.Adam(model.policy.parameters(), lr=args.learning_rate)
+    if args.dataset:  # behaviour cloning from recorded teacher episodes first
+        observations, labels = dataset_labels(args.dataset, env.observation_space.shape)
+        loss = fit(model, optimizer, np.concatenate(observations), np.concatenate(labels), args, rng)
+        rate = validate(model, args)
+        samples = sum(len(o) for o in observations)
+        log.append({"phase": "dataset", "step": 0, "samples": samples, "loss": round(loss, 4),
+                    "validation_success": rate, "wall_s": round(time.perf_counter() - started, 1)})  # fmt: skip
+        print(f"dataset {args.dataset}: {samples} labels, validation success {rate:.3f}", flush=True)
+        best.update(rate=rate, state=_copy_state(model), phase="dataset")
     obs: Any = env.reset()
     for round_ in range(args.rounds):
         follow_teacher = args.beta**round_
