@@ -50,7 +50,7 @@ def test_the_wheel_installs_outside_the_checkout_with_its_data_files(tmp_path: P
     tracked = _run(["git", "ls-files"], cwd=ROOT).stdout.split()
     for name in tracked:
         (source / name).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(ROOT / name, source / name)
+        shutil.copy2(ROOT / name, source / name, follow_symlinks=False)  # docs/ links figures/ and the changelog
     _run([sys.executable, "-m", "build", "--wheel", "--outdir", str(tmp_path / "dist"), str(source)], cwd=tmp_path)
     wheel = next((tmp_path / "dist").glob("actuatornet-*.whl"))
     venv = tmp_path / "venv"
