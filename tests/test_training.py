@@ -431,3 +431,21 @@ def test_the_headline_table_has_a_cell_per_family_and_task_at_the_default_noise(
     assert lines[0] == "| family | pcs, reach | ppo-set, reach | pcs, hold |"
     assert lines[2] == "| paper | 100% | - | - |"  # the families in the suite's order; noise 2 left out
     assert lines[3] == "| random | 88% | 82% | 50% |"
+
+
+def test_a_set_agent_ships_under_its_own_name_for_its_task(tmp_path: Path) -> None:
+    from training.policies import load_manifest
+    from training.ship import main as ship
+
+    run = _finished_run(tmp_path / "r", 4)
+    args = json.loads((run / "args.json").read_text(encoding="utf-8"))
+    args.update(observation="set", task="hold", scenario="random")
+    (run / "args.json").write_text(json.dumps(args), encoding="utf-8")
+    ship([str(run), "--agents", str(tmp_path / "agents")])
+    (agent,) = load_manifest(tmp_path / "agents")
+    assert (agent.name, agent.task, agent.observation) == ("ppo-set", "hold", "set")
+    assert agent.file.endswith("ppo-set_hold_s4.zip")
+    assert agent.record["command"] == (
+        "python -m training.train --algo ppo --scenario random --noise 1.0 --timesteps 1000 --seed 4 "
+        "--task hold --observation set"
+    )

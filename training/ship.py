@@ -88,23 +88,21 @@ def entry(run: Path) -> dict[str, Any]:
     flags = ["--algo", args["algo"], "--scenario", args["scenario"], "--noise", str(args["noise"]),
              "--timesteps", str(args["timesteps"]), "--seed", str(args["seed"])]  # fmt: skip
     # Every other argument that differs from its default, so the command reproduces the run.
-    defaults = dataclasses.asdict(Args())
+    defaults = {f.name: getattr(Args(), f.name) for f in dataclasses.fields(Args) if f.init}  # options only
     for option, default in defaults.items():
-        if (
-            option == "force"
-            or option in REPRODUCED
-            or option in NOT_REPRODUCED
-            or option not in args
-            or args[option] == default
-        ):
+        if option in REPRODUCED or option in NOT_REPRODUCED or option not in args or args[option] == default:
             continue
         flag = "--" + option.replace("_", "-")
         if isinstance(default, bool):
             flags.append(flag if args[option] else "--no-" + flag[2:])
         else:
             flags += [flag, str(args[option])]
+    # Set agents run on their own task (the comparison reads "tasks"); vector ones on every task.
+    runs_on = {} if observation == "vector" else {"tasks": [task], "observation": observation}
     return {
         "algo": args["algo"],
+        "name": policy_name,
+        **runs_on,
         "seed": args["seed"],
         "file": name,
         "command": "python -m training.train " + " ".join(flags),
