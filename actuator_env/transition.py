@@ -40,8 +40,9 @@ KEY_BOUND = 2**32
 PARALLEL_MIN_BATCH = 16
 # Threaded batches keep timing the build they run and, every PROBE_EVERY calls, time the other one:
 # the faster by a running mean of the last calls runs next. On a core another process holds, the
-# threads' barrier waits for a time slice (a threaded step of 64 rows fell from ~0.06 ms to ~8 ms),
-# and the serial build is then the faster. Both builds give bit-identical results.
+# threads' barrier waits for a time slice (benchmarks/threads.py: the threaded build fell to a fifth
+# of its idle rate at 16-64 rows), and the serial build is then the faster. Both builds give
+# bit-identical results.
 PROBE_EVERY = 64
 TIMING_MEMORY = 0.25  # weight of the newest call in a build's running mean of call times
 # Scenarios whose checked, prepared form is kept (a fixed scenario is prepared once).

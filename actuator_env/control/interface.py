@@ -19,7 +19,6 @@ from numpy.typing import NDArray
 from actuator_env.actions import to_actions
 from actuator_env.params import EnvParams
 from actuator_env.physics.dynamics import DynamicsParams, StepResult, integrate
-from actuator_env.physics.geometry import polygon_edges
 from actuator_env.physics.path_distance import PathDistance
 from actuator_env.scenarios.scenario import Scenario
 
@@ -39,8 +38,8 @@ def simulate_layouts(
 ) -> StepResult:
     """One noise-free environment step (the environments' own integrator) of ``C`` candidates:
     candidate ``c`` starts at ``positions[c]`` ``(C, 2)`` in ``scenarios[c]``'s layout and holds
-    ``amplitudes[c]`` ``(C, n)``; rows not ``active`` stay. The look-ahead every scripted policy
-    uses (PCS's searches, the greedy pushers, the roadmap's arrival tests).
+    ``amplitudes[c]`` ``(C, n)``; rows not ``active`` stay. The look-ahead of PCS's searches and the
+    greedy pushers (the roadmap's noisy rollouts keep their own batched arrays).
 
     Obstacle edges are padded to the longest layout's count and masked, so layouts with different
     obstacles share one call; a single layout passes its edges unpadded.
@@ -50,13 +49,13 @@ def simulate_layouts(
         raise ValueError("simulate_layouts needs at least one candidate")
     first = scenarios[0]
     if all(s is first for s in scenarios):  # one layout: its arrays repeated, no mask needed
-        start, end = polygon_edges(first.obstacles)
+        start, end = first.edges
         return integrate(
             positions, np.repeat(first.actuators[None], count, axis=0), amplitudes, dynamics,
             np.repeat(np.asarray(first.bounds, dtype=np.float64)[None], count, axis=0),
             np.repeat(start[None], count, axis=0), np.repeat(end[None], count, axis=0), active=active,
         )  # fmt: skip
-    edges = [polygon_edges(s.obstacles) for s in scenarios]
+    edges = [s.edges for s in scenarios]
     width = max(e[0].shape[0] for e in edges)
     starts = np.zeros((count, width, 2))
     ends = np.zeros((count, width, 2))

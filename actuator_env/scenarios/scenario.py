@@ -11,6 +11,7 @@ import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from actuator_env.errors import ScenarioError
-from actuator_env.physics.geometry import points_in_polygon, self_intersection, signed_area
+from actuator_env.physics.geometry import points_in_polygon, polygon_edges, self_intersection, signed_area
 
 FloatArray = NDArray[np.float64]
 
@@ -171,6 +172,15 @@ class Scenario:
             raise ScenarioError(f"{name} is degenerate (zero area): {poly.tolist()}")
 
     # --- derived values -------------------------------------------------------------------------
+    @cached_property
+    def edges(self) -> tuple[FloatArray, FloatArray]:
+        """Every obstacle edge as ``(starts (E, 2), ends (E, 2))`` [units], read-only; computed once
+        (look-aheads step the same layout many times)."""
+        starts, ends = polygon_edges(self.obstacles)
+        starts.setflags(write=False)
+        ends.setflags(write=False)
+        return starts, ends
+
     @property
     def num_actuators(self) -> int:
         """Number of actuators ``n``."""
