@@ -45,8 +45,8 @@ ppo:
     rewards: {progress_weight: 1.0, proximity_weight: 10.0}
 sac:
   # The set policy: every gradient step of its set networks (actor and twin critics over n + 1 rows)
-  # costs ~30 ms at 256 samples on one thread (2026-12-15), so updates bound the rate: 2 per 16 env
-  # steps run at ~250 env-steps/s, 4 per 16 at ~130.
+  # costs 30-40 ms at 256 samples on one thread (2026-12-15), so updates bound the rate: 2 per 16 env
+  # steps ran at ~200 env-steps/s, 4 per 16 at ~130 (alone on an idle machine).
   set:
     n_envs: 16
     learning_rate: 3.0e-4
