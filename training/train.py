@@ -87,7 +87,7 @@ class Args:
     eval_freq: int = 10_000
     """environment steps between evaluations"""
     eval_episodes: int = 64
-    """validation layouts per evaluation (one episode each, all in one vector env)"""
+    """validation layouts per evaluation (one episode each, in one vector env; --her runs them one by one)"""
     checkpoint_freq: int = 50_000
     """environment steps between checkpoints"""
     resume: str = ""
