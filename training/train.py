@@ -33,7 +33,7 @@ from typing import Any, get_args
 import gymnasium as gym
 import numpy as np
 import torch
-from stable_baselines3 import HerReplayBuffer
+from stable_baselines3 import PPO, HerReplayBuffer
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
 from stable_baselines3.common.noise import NormalActionNoise
@@ -49,6 +49,7 @@ from actuator_env.observation import OBSERVATION_KINDS, ObservationKind
 from actuator_env.params import TASK_SPECS, TASKS, TaskKind
 from training.atomic import atomic_write, atomic_write_text
 from training.config import ALGOS, HYPERPARAMS_FILE, Algo, Hyperparams, load_hyperparams, with_overrides
+from training.finetune import CriticWarmup, ImitationAnchor, init_policy, init_policy_kwargs, start_from
 from training.model_files import ALGORITHMS, load_agent
 from training.validation import ValidationCallback, validation_scenarios
 
@@ -92,6 +93,14 @@ class Args:
     """environment steps between checkpoints"""
     resume: str = ""
     """checkpoint .zip to resume from (its step counter continues)"""
+    init: str = ""
+    """PPO model file whose policy this run starts from (e.g. agents/dagger_reach_s0.zip; its network's shape)"""
+    critic_warmup: int = 0
+    """environment steps at the start during which only the critic learns (the actor is frozen)"""
+    anchor_weight: float = 0.0
+    """weight of KL(start policy || policy), pulled down after every rollout (needs --init; 0 = off)"""
+    anchor_halflife: int = 250_000
+    """environment steps over which the anchor's weight halves"""
     progress: bool = True
     """show a progress bar"""
     device: str = "cpu"
@@ -113,6 +122,10 @@ class Args:
             raise ConfigError(f"--observation must be one of {list(OBSERVATION_KINDS)}, got {self.observation!r}")
         if self.observation == "set" and self.her:
             raise ConfigError("--her needs the goal env, whose observation is the vector: drop --observation set")
+        if (self.init or self.critic_warmup or self.anchor_weight) and self.algo != "ppo":
+            raise ConfigError(f"--init, --critic-warmup and --anchor-weight are for ppo, got --algo {self.algo}")
+        if self.anchor_weight and not self.init:
+            raise ConfigError("--anchor-weight pulls toward the --init policy: pass --init too")
         self.env_id = "ActuatorNetGoal-v1" if self.her else ENV_IDS[self.task]
 
 
@@ -226,7 +239,10 @@ def make_evaluation(args: Args, env_kwargs: dict[str, Any], run_dir: Path, n_env
     task: TaskKind = args.task  # type: ignore[assignment]
     if not args.her:
         scenarios = validation_scenarios(args.scenario, task, args.eval_episodes)
-        return ValidationCallback(args.eval_freq, run_dir, scenarios, task, args.noise, args.observation)  # type: ignore[arg-type]
+        return ValidationCallback(
+            args.eval_freq, run_dir, scenarios, task, args.noise, args.observation,  # type: ignore[arg-type]
+            at_start=bool(args.init),
+        )  # fmt: skip
     eval_env = make_train_env(args, 1, env_kwargs, args.seed + EVAL_SEED_OFFSET)
     return EvalCallback(
         eval_env,
@@ -237,6 +253,17 @@ def make_evaluation(args: Args, env_kwargs: dict[str, Any], run_dir: Path, n_env
         deterministic=True,
         verbose=0,
     )
+
+
+def finetune_callbacks(args: Args, env: Any, hp: Hyperparams) -> list[BaseCallback]:
+    """The critic warm-up and the KL anchor to the ``--init`` policy, as asked (:mod:`training.finetune`)."""
+    callbacks: list[BaseCallback] = []
+    if args.critic_warmup:
+        callbacks.append(CriticWarmup(args.critic_warmup))
+    if args.anchor_weight:
+        reference = init_policy(args.init, env, hp.log_std_init)
+        callbacks.append(ImitationAnchor(reference, args.anchor_weight, args.anchor_halflife, hp.learning_rate))
+    return callbacks
 
 
 def make_model(args: Args, env: Any, run_dir: Path, hp: Hyperparams) -> BaseAlgorithm:
@@ -258,10 +285,16 @@ def make_model(args: Args, env: Any, run_dir: Path, hp: Hyperparams) -> BaseAlgo
         kwargs["learning_starts"] = her_learning_starts(kwargs.get("learning_starts") or 0, env.num_envs, args.env_id)
         kwargs["replay_buffer_class"] = HerReplayBuffer
         kwargs["replay_buffer_kwargs"] = {"n_sampled_goal": 4, "goal_selection_strategy": "future"}
+    if args.init:  # the network the file holds (its width and head), whatever the file of hyperparameters says
+        kwargs["policy_kwargs"] = {**kwargs.get("policy_kwargs", {}), **init_policy_kwargs(args.init, env)}
     policy = "MultiInputPolicy" if args.her else ("SetPolicy" if args.observation == "set" else "MlpPolicy")
-    return algo_cls(
+    model = algo_cls(
         policy, env, seed=args.seed, device=args.device, tensorboard_log=str(run_dir / "tb"), verbose=0, **kwargs
     )
+    if args.init:
+        assert isinstance(model, PPO)
+        start_from(model, init_policy(args.init, env, hp.log_std_init), args.init)
+    return model
 
 
 def train(args: Args, overrides: Mapping[str, Any] | None = None) -> Path:
@@ -301,6 +334,7 @@ def train(args: Args, overrides: Mapping[str, Any] | None = None) -> Path:
         [
             make_evaluation(args, env_kwargs, run_dir, n_envs),
             AtomicCheckpoints(args.checkpoint_freq, run_dir / "checkpoints"),
+            *finetune_callbacks(args, env, hp),
         ]
     )
     started = time.perf_counter()

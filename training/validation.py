@@ -82,7 +82,8 @@ class ValidationCallback(BaseCallback):
     Writes ``evaluations.npz`` in ``folder`` after every evaluation (``timesteps (E,)``, ``successes
     (E, cases)``, ``results (E, cases)`` the returns: the layout of SB3's ``EvalCallback``, which
     :mod:`training.curves` and :mod:`training.ship` read) and logs ``eval/success_rate``. Evaluates
-    once more when training ends, so the curve ends at the final model.
+    once more when training ends, so the curve ends at the final model, and with ``at_start`` once
+    before a fresh run's first step (a fine-tuning curve starts at its starting policy).
     """
 
     def __init__(
@@ -94,6 +95,7 @@ class ValidationCallback(BaseCallback):
         noise: float,
         observation: ObservationKind,
         verbose: int = 0,
+        at_start: bool = False,
     ) -> None:
         super().__init__(verbose)
         if every < 1:
@@ -104,6 +106,7 @@ class ValidationCallback(BaseCallback):
         self.task = task
         self.noise = noise
         self.observation = observation
+        self.at_start = at_start
         self.timesteps: list[int] = []
         self.successes: list[NDArray[np.bool_]] = []
         self.returns: list[NDArray[np.float64]] = []
@@ -118,6 +121,8 @@ class ValidationCallback(BaseCallback):
                 self.timesteps = [int(t) for t in data["timesteps"][kept]]
                 self.successes = list(data["successes"][kept].astype(bool))
                 self.returns = list(data["results"][kept])
+        if self.at_start and self.num_timesteps == 0 and not self.timesteps:
+            self.evaluate()
 
     def _on_step(self) -> bool:
         if self.num_timesteps >= self._next:

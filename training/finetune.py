@@ -1,0 +1,177 @@
+"""RL that starts from an imitation policy: its weights, a critic warm-up and a KL anchor.
+
+Fine-tuning a behaviour-cloned actor with PPO usually first makes it worse: the critic starts from
+random weights, so the first advantages are noise and the first updates move the actor away from what
+imitation taught it. Two standard remedies, usable together (``python -m training.train --init
+agents/dagger_reach_s0.zip --critic-warmup 200000 --anchor-weight 1``):
+
+* :class:`CriticWarmup`: for the first steps only the value function learns; the actor (its set
+  network, its head and its log-std) is frozen, so the critic is fitted to the imitation policy's own
+  returns before the actor moves.
+* :class:`ImitationAnchor`: after every rollout, gradient steps on ``weight * KL(pi_0 || pi)`` over
+  the rollout's states, ``pi_0`` a frozen copy of the starting policy; the weight halves every
+  ``halflife`` steps, so the pull toward imitation fades as the return takes over. These are steps of
+  their own (alternating with PPO's), not a term inside PPO's loss.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import torch as th
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.policies import ActorCriticPolicy
+
+from actuator_env.errors import ConfigError
+from training.model_files import load_agent
+
+ANCHOR_EPOCHS = 1  # passes over a rollout's states per anchor update
+ANCHOR_BATCH = 512  # states per anchor gradient step
+
+
+def actor_parameters(policy: ActorCriticPolicy) -> list[th.nn.Parameter]:
+    """The parameters that set the action distribution: everything but the critic and value layer."""
+    critic = {id(p) for p in policy.value_net.parameters()}
+    extractor = policy.mlp_extractor
+    for name in ("critic", "value_net"):  # the set extractor's critic network; SB3's MLP value branch
+        module = getattr(extractor, name, None)
+        if isinstance(module, th.nn.Module):
+            critic |= {id(p) for p in module.parameters()}
+    if not policy.share_features_extractor:
+        critic |= {id(p) for p in policy.vf_features_extractor.parameters()}
+    return [p for p in policy.parameters() if id(p) not in critic]
+
+
+def init_policy(init: str | Path, env: object, log_std: float | None) -> ActorCriticPolicy:
+    """The policy of the PPO model file ``init``, loaded for ``env``.
+
+    ``log_std`` (when given) replaces the file's log-std: imitation fits the mean only, so the file's
+    exploration width is whatever its constructor left there.
+    """
+    policy = load_agent("ppo", init, env).policy
+    if log_std is not None:
+        with th.no_grad():
+            policy.log_std.fill_(log_std)
+    return policy  # type: ignore[no-any-return]
+
+
+def init_policy_kwargs(init: str | Path, env: object) -> dict[str, object]:
+    """The ``policy_kwargs`` the model file ``init`` was built with (its network's shape)."""
+    return dict(load_agent("ppo", init, env).policy_kwargs)
+
+
+def start_from(model: PPO, reference: ActorCriticPolicy, init: str | Path) -> None:
+    """Copy ``reference``'s weights (loaded from ``init``) into ``model``'s policy.
+
+    Raises:
+        ConfigError: the file's policy is not the same network as ``model``'s.
+    """
+    try:
+        model.policy.load_state_dict(reference.state_dict())
+    except RuntimeError as error:  # torch's message lists the mismatched tensors
+        raise ConfigError(f"--init {init}: its policy is not the network this run builds ({error})") from error
+
+
+def _normal(policy: ActorCriticPolicy, states: th.Tensor) -> th.distributions.Normal:
+    """The policy's Gaussian over actions at ``states`` (SB3's diagonal Gaussian)."""
+    distribution = policy.get_distribution(states).distribution
+    if not isinstance(distribution, th.distributions.Normal):
+        raise ConfigError(f"the KL anchor needs a Gaussian policy, got {type(distribution).__name__}")
+    return distribution
+
+
+class CriticWarmup(BaseCallback):
+    """Freeze the actor for the first ``steps`` environment steps, so only the critic learns."""
+
+    def __init__(self, steps: int) -> None:
+        super().__init__()
+        if steps < 0:
+            raise ConfigError(f"critic warm-up must be at least 0 steps, got {steps}")
+        self.steps = steps
+        self.frozen = False
+
+    def _set_frozen(self, frozen: bool) -> None:
+        policy = self.model.policy
+        assert isinstance(policy, ActorCriticPolicy)
+        for parameter in actor_parameters(policy):
+            parameter.requires_grad_(not frozen)
+        self.frozen = frozen
+
+    def _on_training_start(self) -> None:
+        self._set_frozen(self.num_timesteps < self.steps)
+
+    def _on_rollout_end(self) -> None:
+        # The update after this rollout is the first one past the warm-up: unfreeze before it.
+        if self.frozen and self.num_timesteps >= self.steps:
+            self._set_frozen(False)
+
+    def _on_step(self) -> bool:
+        return True
+
+
+class ImitationAnchor(BaseCallback):
+    """After every rollout, pull the policy toward the starting one: ``weight * KL(pi_0 || pi)``.
+
+    Args:
+        reference: The starting policy ``pi_0`` (kept frozen; a resumed run passes it again).
+        weight: The KL's weight at step 0.
+        halflife: Environment steps over which the weight halves.
+        learning_rate: Adam's step size for the anchor steps.
+    """
+
+    def __init__(self, reference: ActorCriticPolicy, weight: float, halflife: int, learning_rate: float) -> None:
+        super().__init__()
+        if not weight >= 0:
+            raise ConfigError(f"anchor weight must be at least 0, got {weight}")
+        if halflife < 1:
+            raise ConfigError(f"anchor half-life must be at least 1 step, got {halflife}")
+        self.weight = weight
+        self.halflife = halflife
+        self.learning_rate = learning_rate
+        self.reference = copy.deepcopy(reference).requires_grad_(False)
+        self.history: list[tuple[int, float, float]] = []  # (step, weight, mean KL before the steps)
+
+    def _on_training_start(self) -> None:
+        policy = self.model.policy
+        assert isinstance(policy, ActorCriticPolicy)
+        self.optimizer = th.optim.Adam(actor_parameters(policy), lr=self.learning_rate)
+
+    def current_weight(self) -> float:
+        """The KL's weight now: ``weight * 0.5 ** (steps / halflife)``."""
+        return float(self.weight * 0.5 ** (self.num_timesteps / self.halflife))
+
+    def _on_rollout_end(self) -> None:
+        weight = self.current_weight()
+        if weight <= 0:
+            return
+        policy = self.model.policy
+        assert isinstance(policy, ActorCriticPolicy)
+        buffer = self.model.rollout_buffer  # type: ignore[attr-defined]
+        states = th.as_tensor(buffer.observations.reshape(-1, *buffer.obs_shape), device=policy.device)
+        with th.no_grad():
+            reference = _normal(self.reference, states)
+        trainable = [p for p in actor_parameters(policy) if p.requires_grad]
+        if not trainable:  # the critic warm-up still holds the actor
+            return
+        with th.no_grad():
+            before = self._kl(reference, _normal(policy, states), slice(None))
+        for _ in range(ANCHOR_EPOCHS):
+            for index in th.split(th.randperm(len(states)), ANCHOR_BATCH):
+                kl = self._kl(reference, _normal(policy, states[index]), index)
+                self.optimizer.zero_grad()
+                (weight * kl).backward()  # type: ignore[no-untyped-call]
+                self.optimizer.step()
+        self.history.append((int(self.num_timesteps), weight, float(before)))
+        self.logger.record("anchor/weight", weight)
+        self.logger.record("anchor/kl", float(before))
+
+    @staticmethod
+    def _kl(reference: th.distributions.Normal, current: th.distributions.Normal, index: object) -> th.Tensor:
+        """Mean over states of ``KL(reference || current)``, summed over action dimensions."""
+        ref = th.distributions.Normal(reference.mean[index], reference.stddev[index])  # type: ignore[index]
+        return th.distributions.kl_divergence(ref, current).sum(dim=-1).mean()
+
+    def _on_step(self) -> bool:
+        return True
