@@ -27,9 +27,10 @@ for _task, _spec in TASK_SPECS.items():
     if _spec.env_id not in registry:
         register(
             id=_spec.env_id,
+            # No max_episode_steps: the env truncates at its task's limit however the task is chosen
+            # (its max_steps argument, as in Minigrid), not at one fixed per id.
             entry_point="actuator_env.envs.single:ActuatorNetEnv",
             vector_entry_point="actuator_env.envs.vector:ActuatorNetVectorEnv",
-            max_episode_steps=_spec.max_episode_steps,
             kwargs={} if _task == "reach" else {"task": _task},
         )
 if "ActuatorNetGoal-v1" not in registry:
@@ -37,7 +38,6 @@ if "ActuatorNetGoal-v1" not in registry:
         id="ActuatorNetGoal-v1",
         entry_point="actuator_env.envs.goal:ActuatorNetGoalEnv",
         vector_entry_point="actuator_env.envs.vector:ActuatorNetGoalVectorEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
     )
 
 __all__ = [

@@ -15,7 +15,7 @@ from typing import Any, Literal, NamedTuple
 import numpy as np
 
 from actuator_env.actions import AmplitudeMode, check_amplitude_mode
-from actuator_env.config import build_params, require_finite
+from actuator_env.config import build_params, require_finite, require_int
 from actuator_env.errors import ConfigError
 from actuator_env.observation import BLIND_ELAPSED_STEPS, ObservationKind, ObservationLayout
 from actuator_env.physics import kernel
@@ -104,6 +104,8 @@ class EnvParams:
         amplitude_mode: ``"repulsive"`` (amplitudes in [0, 1], the paper's) or ``"mixed"`` ([-1, 1]).
         terminate_on_collision: End the episode on a collision, an actuator hit or an exit (else walls
             and bounds only stop the element).
+        max_steps: Episode limit [steps] (``None``: the task's, :data:`TASK_SPECS`: 400 reach, 500
+            hold); the transition truncates there.
     """
 
     layout: ObservationLayout
@@ -114,6 +116,7 @@ class EnvParams:
     goal_tolerance: float = 1.0
     amplitude_mode: AmplitudeMode = "repulsive"
     terminate_on_collision: bool = True
+    max_steps: int | None = None
 
     def __post_init__(self) -> None:
         for name, cls in (
@@ -129,6 +132,8 @@ class EnvParams:
         check_amplitude_mode(self.amplitude_mode)
         if not isinstance(self.terminate_on_collision, bool):
             raise ConfigError(f"terminate_on_collision must be a bool, got {self.terminate_on_collision!r}")
+        if self.max_steps is not None:
+            require_int("max_steps", self.max_steps, minimum=1)
 
     @property
     def num_actuators(self) -> int:
@@ -140,14 +145,19 @@ class EnvParams:
         """Consecutive step ends within the tolerance that make a success."""
         return self.task.hold_steps(self.dynamics.dt)
 
-    def rules(self, max_episode_steps: int | None = None) -> kernel.Rules:
-        """The step rules for the compiled transition (``max_episode_steps=None``: no time limit there)."""
+    @property
+    def max_episode_steps(self) -> int:
+        """The episode limit [steps]: ``max_steps``, else the task's (400 reach, 500 hold)."""
+        return TASK_SPECS[self.task.kind].max_episode_steps if self.max_steps is None else self.max_steps
+
+    def rules(self) -> kernel.Rules:
+        """The step rules for the compiled transition."""
         r = self.rewards
         return kernel.Rules(
             goal_tolerance=self.goal_tolerance,
             hold_steps=self.hold_steps,
             terminate_on_collision=self.terminate_on_collision,
-            max_episode_steps=0 if max_episode_steps is None else max_episode_steps,
+            max_episode_steps=self.max_episode_steps,
             observe_goal=self.layout.include_goal,
             observe_set=self.layout.kind == "set",
             observe_blind=self.layout.kind == "blind",
@@ -227,6 +237,7 @@ def make_params(
     terminate_on_collision: bool = True,
     include_goal: bool = True,
     observation: ObservationKind = "vector",
+    max_steps: int | None = None,
 ) -> EnvSetup:
     """Parameters and scenario source from the environments' keyword arguments (see the env card).
 
@@ -248,5 +259,6 @@ def make_params(
         goal_tolerance=require_finite("goal_tolerance", goal_tolerance, positive=True),
         amplitude_mode=check_amplitude_mode(amplitude_mode),
         terminate_on_collision=terminate_on_collision,
+        max_steps=max_steps,
     )
     return EnvSetup(params, source, template)

@@ -206,14 +206,14 @@ class Rows:
     Args:
         params: Shared by all rows.
         batch: ``B``.
-        max_episode_steps: Truncation inside the transition (``None``: none; the single environment
-            leaves it to Gymnasium's ``TimeLimit``).
+
+    Episodes are truncated inside the transition at ``params.max_episode_steps``.
     """
 
-    def __init__(self, params: EnvParams, batch: int, max_episode_steps: int | None = None) -> None:
+    def __init__(self, params: EnvParams, batch: int) -> None:
         self.params = params
         self.batch = batch
-        self.rules = params.rules(max_episode_steps)
+        self.rules = params.rules()
         self.dynamics = params.dynamics.kernel()
         n, size = params.num_actuators, params.layout.size
         self.arrays = ScenarioBatch.empty(batch, params.layout)

@@ -96,12 +96,12 @@ def main(argv: list[str] | None = None) -> None:
         runners["open loop"] = open_loop
     else:
         del results["open loop"]
-    env_id, limit = TASK_SPECS[args.task].env_id, TASK_SPECS[args.task].max_episode_steps
+    env_id = TASK_SPECS[args.task].env_id
     last_seed = 0
     for seed, scenario, plan_ in progress(_cases(args, reasons), total, f"PCS on {args.family}"):
         last_seed = seed
         for name, run in runners.items():
-            env = gym.make(env_id, scenario=scenario, noise=args.noise, max_episode_steps=limit)
+            env = gym.make(env_id, scenario=scenario, noise=args.noise)
             results[name].append(run(env, seed, plan_))
     elapsed = time.perf_counter() - started
 

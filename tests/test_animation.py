@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import math
+import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from actuator_env import paper_scenario
 from actuator_env.render.animation import animate_episode
@@ -24,3 +27,17 @@ def test_the_gif_has_a_frame_per_drawn_step(tmp_path: Path) -> None:
         gif.seek(1)
         second = np.asarray(gif.convert("RGB"))
     assert not np.array_equal(first, second)  # another actuator's field, the trail grown
+
+
+def test_an_agent_gif_from_the_manifest_has_a_frame_per_drawn_step(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from PIL import Image
+
+    from training import animate
+
+    out = tmp_path / "agent.gif"
+    animate.main(["--scenario", "random", "--every", "5", "--out", str(out)])
+    steps = int(re.search(r"after (\d+) steps\)", capsys.readouterr().out).group(1))  # type: ignore[union-attr]
+    with Image.open(out) as gif:
+        assert gif.n_frames == math.ceil(steps / 5)

@@ -18,7 +18,8 @@ from actuator_env import cli
 ROOT = Path(__file__).resolve().parent.parent
 ENTRY_POINTS = (
     "training.train", "training.compare", "training.imitate", "training.sweep", "training.ship",
-    "training.curves", "training.failures", "baselines.evaluate", "baselines.figures", "baselines.conjectures",
+    "training.curves", "training.failures", "training.animate", "baselines.evaluate", "baselines.figures",
+    "baselines.conjectures",
     "benchmarks.run", "benchmarks.threads", "benchmarks.profile_step", "benchmarks.roadmap_build",
     "benchmarks.integrator_accuracy", "benchmarks.soak",
 )  # fmt: skip
@@ -35,6 +36,7 @@ def _user_errors(tmp: Path) -> dict[str, list[str]]:
         "training.ship": [str(tmp / "no-run")],
         "training.curves": [str(tmp / "no-run")],
         "training.failures": ["--policy", "nobody"],
+        "training.animate": ["--agent", "nobody"],
         "baselines.evaluate": ["paper", "--noise", "-1", "--episodes", "1"],
         "baselines.figures": ["--out", str(tmp / "file.txt" / "figures")],
     }

@@ -14,6 +14,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import actuator_env
 from actuator_env import ActionError, ActuatorNetEnv, ConfigError, Scenario, ScenarioError
+from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 
 ENV_IDS = ["ActuatorNet-v1", "ActuatorNetGoal-v1"]
 LINE = Scenario(
@@ -301,15 +302,49 @@ def test_info_reports_success_and_reward_terms_on_reset_and_step() -> None:
     assert reward == pytest.approx(sum(info["reward_terms"].values()))
 
 
-def test_time_limit_truncates() -> None:
-    env = gym.make("ActuatorNet-v1", noise=0.0)
+def _steps_until_truncated(env: Any) -> int:
+    """Steps of an all-off episode at noise 0 (the element never moves) until ``truncated``."""
     env.reset(seed=0)
     steps, truncated = 0, False
     while not truncated:
-        _, _, terminated, truncated, _ = env.step(-np.ones(8, dtype=np.float32))
+        _, _, terminated, truncated, _ = env.step(-np.ones(env.action_space.shape, dtype=np.float32))
         assert not terminated
         steps += 1
-    assert steps == actuator_env.MAX_EPISODE_STEPS
+    return steps
+
+
+@pytest.mark.parametrize(
+    ("make", "limit"),
+    [
+        (lambda: gym.make("ActuatorNet-v1", noise=0.0), actuator_env.MAX_EPISODE_STEPS),
+        (lambda: gym.make("ActuatorNet-v1", noise=0.0, task="hold"), actuator_env.HOLD_MAX_EPISODE_STEPS),
+        (lambda: gym.make("ActuatorNetHold-v1", noise=0.0), actuator_env.HOLD_MAX_EPISODE_STEPS),
+        (lambda: gym.make("ActuatorNetGoal-v1", noise=0.0, task="hold"), actuator_env.HOLD_MAX_EPISODE_STEPS),
+        (lambda: ActuatorNetEnv(noise=0.0, task="hold"), actuator_env.HOLD_MAX_EPISODE_STEPS),
+        (lambda: gym.make("ActuatorNet-v1", noise=0.0, max_steps=450), 450),  # longer than the task's
+        (lambda: gym.make("ActuatorNet-v1", noise=0.0, max_episode_steps=30), 30),  # Gymnasium's TimeLimit
+    ],
+    ids=["reach", "hold-by-argument", "hold-id", "goal-hold", "direct-hold", "max-steps", "time-limit"],
+)
+def test_the_time_limit_follows_the_task_however_it_is_chosen(make: Any, limit: int) -> None:
+    assert _steps_until_truncated(make()) == limit
+
+
+@pytest.mark.parametrize("task", ["reach", "hold"])
+def test_vector_envs_truncate_at_the_tasks_limit(task: str) -> None:
+    expected = actuator_env.MAX_EPISODE_STEPS if task == "reach" else actuator_env.HOLD_MAX_EPISODE_STEPS
+    vec = gym.make_vec("ActuatorNet-v1", num_envs=2, noise=0.0, task=task)
+    adapter = ActuatorNetSB3VecEnv(2, noise=0.0, task=task)
+    vec.reset(seed=0)
+    adapter.reset()
+    off = -np.ones((2, 8), dtype=np.float32)  # every amplitude 0 (repulsive mode)
+    for step in range(1, expected + 1):
+        _, _, terminated, truncated, _ = vec.step(off)
+        _, _, dones, infos = adapter.step(off)
+        assert not terminated.any()
+        assert truncated.all() == (step == expected)
+        assert dones.all() == (step == expected)
+    assert infos[0]["TimeLimit.truncated"]
 
 
 def test_goal_env_reward_is_batched_and_depends_only_on_goals() -> None:
@@ -446,3 +481,24 @@ def test_the_blind_vector_env_equals_single_envs_and_the_goal_env_refuses_blind(
     assert vec.single_observation_space.shape == (4 + 1 + 16 + 9,)  # 8 actuators, one 4-gon slot
     with pytest.raises(ConfigError, match="achieved_goal is the element's position"):
         gym.make("ActuatorNetGoal-v1", observation="blind")
+
+
+def test_a_spec_with_scenario_and_parameter_objects_round_trips_through_json() -> None:
+    from gymnasium.envs.registration import EnvSpec
+
+    from actuator_env import NoiseParams, RewardParams
+
+    scenario = gym.make("ActuatorNet-v1", scenario="random").unwrapped.scenario  # type: ignore[attr-defined]
+    env = gym.make("ActuatorNet-v1", scenario=scenario, rewards=RewardParams(progress_weight=1.0), noise=NoiseParams())
+    again = gym.make(EnvSpec.from_json(env.spec.to_json()))  # type: ignore[union-attr]
+    assert again.unwrapped.scenario == scenario  # type: ignore[attr-defined]
+    assert again.unwrapped.params == env.unwrapped.params  # type: ignore[attr-defined]
+    vec = gym.make_vec("ActuatorNet-v1", num_envs=2, scenario=scenario)
+    assert gym.make_vec(EnvSpec.from_json(vec.spec.to_json())).unwrapped.params == vec.unwrapped.params  # type: ignore[union-attr,attr-defined]
+
+
+def test_json_text_is_a_scenario_argument() -> None:
+    scenario = gym.make("ActuatorNet-v1").unwrapped.scenario  # type: ignore[attr-defined]
+    assert gym.make("ActuatorNet-v1", scenario=scenario.to_json()).unwrapped.scenario == scenario  # type: ignore[attr-defined]
+    with pytest.raises(ScenarioError, match="scenario JSON text is not valid JSON"):
+        gym.make("ActuatorNet-v1", scenario="{not json")

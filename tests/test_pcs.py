@@ -250,7 +250,7 @@ def test_paper_plan_reaches_the_goal_open_loop_at_noise_zero() -> None:
         assert step.amplitudes.min() >= 0
         assert step.amplitudes.max() <= 1
         assert step.duration == pytest.approx(step.steps * DynamicsParams().dt)
-    env = gym.make("ActuatorNet-v1", noise=0.0, max_episode_steps=1000)
+    env = gym.make("ActuatorNet-v1", noise=0.0, max_steps=1000)
     env.reset(seed=0)
     success, steps = execute(result, env)
     assert success
@@ -262,7 +262,7 @@ def test_random_plans_reach_the_goal_open_loop_at_noise_zero(seed: int) -> None:
     scenario = RandomScenarioGenerator()(np.random.default_rng(seed))
     result = plan(scenario)
     assert result, result.reason
-    env = gym.make("ActuatorNet-v1", scenario=scenario, noise=0.0, max_episode_steps=2000)
+    env = gym.make("ActuatorNet-v1", scenario=scenario, noise=0.0, max_steps=2000)
     env.reset(seed=0)
     assert execute(result, env)[0]
 

@@ -106,7 +106,7 @@ def test_short_steps_never_cross_an_obstacle_edge(scenario: Scenario, steps: lis
 @given(scenario=scenarios(), steps=actions, seed=st.integers(0, 1000), limit=st.integers(1, 8))
 def test_vector_env_equals_single_envs(scenario: Scenario, steps: list[list[float]], seed: int, limit: int) -> None:
     count = 3
-    vec = ActuatorNetVectorEnv(count, max_episode_steps=limit, scenario=scenario, max_obstacles=2)
+    vec = ActuatorNetVectorEnv(count, max_steps=limit, scenario=scenario, max_obstacles=2)
     singles = [ActuatorNetEnv(scenario=scenario, max_obstacles=2) for _ in range(count)]
     obs, _ = vec.reset(seed=seed)
     for i, env in enumerate(singles):

@@ -80,7 +80,7 @@ def test_an_edges_estimate_is_the_environments_frequency() -> None:
     rows = 600
     env = ActuatorNetVectorEnv(
         rows, scenario=scenario.replace(start=source.point), task="hold", hold_time=1e6, max_obstacles=0,
-        max_episode_steps=settings.burn_in + edge.steps,
+        max_steps=settings.burn_in + edge.steps,
     )  # fmt: skip
     records = rollout_batch(env, Switch(), seed=11)
     final = np.array([r.positions[-1] for r in records])

@@ -113,7 +113,7 @@ def test_harness_metrics_match_a_hand_run_episode() -> None:
     case = _case()
     episode = run_episode("pcs", lambda env: make_policy("pcs", env), case, noise=1.0)
     # The same episode by hand.
-    env = gym.make("ActuatorNet-v1", scenario=case.scenario, noise=1.0, max_episode_steps=400)
+    env = gym.make("ActuatorNet-v1", scenario=case.scenario, noise=1.0, max_steps=400)
     policy = PCSPolicy(env)
     obs, _ = env.reset(seed=5)
     positions = [env.unwrapped.position]  # type: ignore[attr-defined]

@@ -51,8 +51,8 @@ def _uniform_actions(rng: np.random.Generator, shape: tuple[int, ...]) -> np.nda
 @pytest.mark.parametrize("task", ["reach", "hold"])
 def test_vector_env_equals_single_envs_across_resets_with_infos(task: str) -> None:
     n_envs, steps, limit = 3, 150, 90  # time limits end episodes inside the run
-    vec = ActuatorNetVectorEnv(n_envs, max_episode_steps=limit, autoreset_mode="SameStep", scenario="paper", task=task)
-    singles = [gym.make("ActuatorNet-v1", scenario="paper", task=task, max_episode_steps=limit) for _ in range(n_envs)]
+    vec = ActuatorNetVectorEnv(n_envs, max_steps=limit, autoreset_mode="SameStep", scenario="paper", task=task)
+    singles = [gym.make("ActuatorNet-v1", scenario="paper", task=task, max_steps=limit) for _ in range(n_envs)]
     obs, _ = vec.reset(seed=3)
     for i, env in enumerate(singles):
         np.testing.assert_array_equal(obs[i], env.reset(seed=3 + i)[0])
@@ -196,7 +196,7 @@ def test_switching_off_next_to_the_goal_does_not_hold_at_the_default_noise_a_cag
 
     rates = {}
     for name, policy in (("off", AllOffPolicy()), ("squeeze", Squeeze())):
-        env = ActuatorNetVectorEnv(200, max_episode_steps=500, scenario=scenario, task="hold")
+        env = ActuatorNetVectorEnv(200, max_steps=500, scenario=scenario, task="hold")
         records = rollout_batch(env, policy, seed=0)
         rates[name] = float(np.mean([r.success for r in records]))
     assert rates["off"] < 0.15
@@ -303,10 +303,10 @@ def test_a_non_finite_action_raises_and_leaves_the_episode_untouched() -> None:
 
 def test_rollout_batch_gives_each_row_the_single_env_episode() -> None:
     layouts = [actuator_env.RandomScenarioGenerator()(np.random.default_rng(k)) for k in range(3)]
-    vec = ActuatorNetVectorEnv(3, max_episode_steps=60, scenario=layouts[0])
+    vec = ActuatorNetVectorEnv(3, max_steps=60, scenario=layouts[0])
     records = rollout_batch(vec, GreedyPusher(), seed=20, options={"scenarios": layouts})
     for row, record in enumerate(records):
-        env = gym.make("ActuatorNet-v1", scenario=layouts[row], max_episode_steps=60)
+        env = gym.make("ActuatorNet-v1", scenario=layouts[row], max_steps=60)
         single = rollout(env, GreedyPusher(), seed=20 + row)
         np.testing.assert_array_equal(record.positions, single.positions)
         np.testing.assert_array_equal(record.rewards, single.rewards)

@@ -18,9 +18,9 @@ LIMIT = 40  # short episodes, so time-limit truncation and autoreset happen in t
 
 @pytest.mark.parametrize("scenario", ["random", "paper"])
 def test_vector_env_equals_single_envs_with_autoreset(scenario: str) -> None:
-    vec = gym.make_vec("ActuatorNet-v1", num_envs=N, scenario=scenario, noise=1.0, max_episode_steps=LIMIT)
+    vec = gym.make_vec("ActuatorNet-v1", num_envs=N, scenario=scenario, noise=1.0, max_steps=LIMIT)
     assert isinstance(vec.unwrapped, ActuatorNetVectorEnv)
-    singles = [gym.make("ActuatorNet-v1", scenario=scenario, noise=1.0, max_episode_steps=LIMIT) for _ in range(N)]
+    singles = [gym.make("ActuatorNet-v1", scenario=scenario, noise=1.0, max_steps=LIMIT) for _ in range(N)]
     obs, _ = vec.reset(seed=10)
     expected = [env.reset(seed=10 + i)[0] for i, env in enumerate(singles)]
     np.testing.assert_array_equal(obs, np.stack(expected))
@@ -58,8 +58,8 @@ def test_vector_env_rejects_wrongly_shaped_actions() -> None:
 
 
 def test_same_step_autoreset_returns_the_new_episode_and_the_final_observation() -> None:
-    vec = ActuatorNetVectorEnv(N, max_episode_steps=LIMIT, autoreset_mode="SameStep", scenario="paper-random")
-    singles = [gym.make("ActuatorNet-v1", scenario="paper-random", max_episode_steps=LIMIT) for _ in range(N)]
+    vec = ActuatorNetVectorEnv(N, max_steps=LIMIT, autoreset_mode="SameStep", scenario="paper-random")
+    singles = [gym.make("ActuatorNet-v1", scenario="paper-random", max_steps=LIMIT) for _ in range(N)]
     vec.reset(seed=3)
     for i, env in enumerate(singles):
         env.reset(seed=3 + i)
@@ -86,8 +86,8 @@ def test_sb3_adapter_steps_like_the_vector_env_and_trains_ppo() -> None:
 
     from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 
-    adapter = ActuatorNetSB3VecEnv(N, max_episode_steps=LIMIT)
-    reference = ActuatorNetVectorEnv(N, max_episode_steps=LIMIT, autoreset_mode="SameStep")
+    adapter = ActuatorNetSB3VecEnv(N, max_steps=LIMIT)
+    reference = ActuatorNetVectorEnv(N, max_steps=LIMIT, autoreset_mode="SameStep")
     adapter.seed(5)
     obs = adapter.reset()
     np.testing.assert_array_equal(obs, reference.reset(seed=5)[0])
@@ -115,7 +115,7 @@ def test_sb3_adapter_steps_like_the_vector_env_and_trains_ppo() -> None:
     [
         ({"num_envs": 0}, "num_envs must be >= 1, got 0"),
         ({"num_envs": 2, "autoreset_mode": "sometimes"}, "autoreset_mode must be one of"),
-        ({"num_envs": 2, "max_episode_steps": 0}, "max_episode_steps must be >= 1, got 0"),
+        ({"num_envs": 2, "max_steps": 0}, "max_steps must be >= 1, got 0"),
         ({"num_envs": 2, "render_mode": "human"}, "does not render"),
     ],
 )

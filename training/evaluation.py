@@ -20,12 +20,10 @@ from actuator_env.control.interface import ScriptedPolicy
 from actuator_env.control.rollout import EpisodeRecord, rollout, rollout_batch
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.observation import ObservationKind
-from actuator_env.params import TASK_SPECS
 from training.statistics import case_interval, mcnemar_p, paired_difference, per_seed_rates, seed_interval
 from training.suite import FAMILY_ORDER, Case
 
 PolicyFactory = Callable[[Any], Any]
-EPISODE_LIMITS: dict[str, int] = {task: spec.max_episode_steps for task, spec in TASK_SPECS.items()}
 SIGNIFICANCE = 0.05  # McNemar's p below which (with a paired interval excluding 0) a cell is a win or a loss
 
 
@@ -132,7 +130,6 @@ def run_episode(
         scenario=case.scenario,
         noise=case.noise(noise),
         task=case.task,
-        max_episode_steps=EPISODE_LIMITS[case.task],
         observation=observation,
     )
     policy = factory(env)
@@ -156,7 +153,6 @@ def run_cases(
     try:
         env = ActuatorNetVectorEnv(
             len(cases),
-            max_episode_steps=EPISODE_LIMITS[task],
             scenario=cases[0].scenario,
             noise=cases[0].noise(noise),  # the family's noise model at this level
             task=task,

@@ -45,7 +45,6 @@ from actuator_env.scenarios.generators import RandomScenarioGenerator
 from baselines.heuristics import GreedyPusher
 from baselines.pcs import PCSPolicy
 from training.atomic import atomic_write_text
-from training.evaluation import EPISODE_LIMITS
 from training.policies import ModelPolicy, scripted_policy
 from training.validation import VALIDATION_SEED, validation_successes
 
@@ -269,7 +268,7 @@ def main(argv: Sequence[str] | None = None) -> Path:
     # --- environment, learner, teacher -------------------------------------------------------------
     env = ActuatorNetSB3VecEnv(
         num_envs=args.num_envs, scenario=generator(args.task, args.num_actuators), noise=args.noise,
-        task=args.task, observation="set", max_episode_steps=EPISODE_LIMITS[args.task],
+        task=args.task, observation="set",
     )  # fmt: skip
     env.seed(args.seed)
     model = PPO(

@@ -30,7 +30,6 @@ from pathlib import Path
 from types import FrameType
 from typing import Any, get_args
 
-import gymnasium as gym
 import numpy as np
 import torch
 from stable_baselines3 import PPO, HerReplayBuffer
@@ -207,14 +206,13 @@ def make_train_env(args: Args, n_envs: int, env_kwargs: dict[str, Any], seed: in
     return env
 
 
-def her_learning_starts(learning_starts: int, n_envs: int, env_id: str) -> int:
+def her_learning_starts(learning_starts: int, n_envs: int, limit: int) -> int:
     """``learning_starts`` raised, if needed, to one complete episode per environment.
 
     HER samples goals from finished episodes; SB3 counts ``learning_starts`` over all environments,
     so 5,000 steps over 16 environments are 312 per environment, less than one 400-step episode, and
     sampling fails. The raise is printed, never silent.
     """
-    limit = gym.spec(env_id).max_episode_steps or 0
     needed = n_envs * limit
     if learning_starts < needed:
         print(
@@ -282,7 +280,9 @@ def make_model(args: Args, env: Any, run_dir: Path, hp: Hyperparams) -> BaseAlgo
     if args.algo == "td3" and hp.action_noise_std:
         kwargs["action_noise"] = NormalActionNoise(np.zeros(n_actions), hp.action_noise_std * np.ones(n_actions))
     if args.her:
-        kwargs["learning_starts"] = her_learning_starts(kwargs.get("learning_starts") or 0, env.num_envs, args.env_id)
+        kwargs["learning_starts"] = her_learning_starts(
+            kwargs.get("learning_starts") or 0, env.num_envs, TASK_SPECS[args.task].max_episode_steps  # type: ignore[index]
+        )
         kwargs["replay_buffer_class"] = HerReplayBuffer
         kwargs["replay_buffer_kwargs"] = {"n_sampled_goal": 4, "goal_selection_strategy": "future"}
     if args.init:  # the network the file holds (its width and head), whatever the file of hyperparameters says

@@ -50,7 +50,6 @@ def validation_episodes(
     ``VALIDATION_SEED + i``), all in one vector env."""
     env = ActuatorNetVectorEnv(
         len(scenarios),
-        max_episode_steps=TASK_SPECS[task].max_episode_steps,
         scenario=scenarios[0],
         noise=noise,
         task=task,

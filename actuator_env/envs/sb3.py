@@ -38,7 +38,6 @@ class ActuatorNetSB3VecEnv(VecEnv):
 
     Args:
         num_envs: Number of sub-environments.
-        max_episode_steps: Time limit per episode (default: that of the registered ``ActuatorNet-v1``).
         env_id: ``"ActuatorNet-v1"``, ``"ActuatorNetHold-v1"`` or ``"ActuatorNetGoal-v1"`` (its registered
             arguments are the defaults).
         **kwargs: Arguments of :class:`~actuator_env.envs.single.ActuatorNetEnv`, shared by all.
@@ -50,7 +49,6 @@ class ActuatorNetSB3VecEnv(VecEnv):
     def __init__(
         self,
         num_envs: int,
-        max_episode_steps: int | None = None,
         env_id: str = "ActuatorNet-v1",
         render_mode: str | None = None,
         **kwargs: Any,
@@ -60,12 +58,9 @@ class ActuatorNetSB3VecEnv(VecEnv):
         self._render_mode = render_mode
         self._renderer: Any = None
         spec = gym.spec(env_id)
-        if max_episode_steps is None:
-            max_episode_steps = spec.max_episode_steps
         vector_class = ActuatorNetGoalVectorEnv if env_id == "ActuatorNetGoal-v1" else ActuatorNetVectorEnv
         self.vector = vector_class(
             num_envs,
-            max_episode_steps=max_episode_steps,
             autoreset_mode=AutoresetMode.SAME_STEP,
             **{**spec.kwargs, **kwargs},
         )

@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from actuator_env.actions import AmplitudeMode, validate_actions
 from actuator_env.control.interface import EnvView
+from actuator_env.envs.spec import PortableSpec
 from actuator_env.errors import ConfigError
 from actuator_env.observation import ObservationKind
 from actuator_env.params import DEFAULT_HOLD_TIME, TASK_SPECS, EnvParams, TaskKind, make_params
@@ -58,7 +59,7 @@ def reject_unknown(unknown: Mapping[str, Any]) -> None:
         raise ConfigError(f"unknown environment argument(s) {sorted(unknown)}; valid arguments are {valid}")
 
 
-class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
+class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     """Guide a moving element to a goal by setting the amplitudes of fixed inverse-square actuators.
 
     ## Description
@@ -130,9 +131,13 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     of the goal; hold: ``hold_time`` consecutive time units of step ends within it (leaving resets the
     count, ``info["held_time"]`` reports it) — or when the element hits an obstacle (obstacles are
     closed: touching an edge counts), enters an actuator or reaches the bounds (unless ``terminate_on_collision`` is
-    False: then walls and bounds just stop the element). ``truncated`` only at the time limit
-    (``max_episode_steps=400`` for ``ActuatorNet-v1``, 500 for ``ActuatorNetHold-v1``: a reach plus
-    the 40-step hold).
+    False: then walls and bounds just stop the element). ``truncated`` only at the time limit,
+    which follows the task however it is chosen: ``max_steps``, by default 400 steps for the reach task
+    and 500 for the hold task (a reach plus the 40-step hold), for ``ActuatorNetHold-v1`` and
+    ``gymnasium.make("ActuatorNet-v1", task="hold")`` alike. The env truncates by itself, as Minigrid's
+    do (the ids register no ``max_episode_steps``; ``env.unwrapped.params.max_episode_steps`` is the
+    limit); ``gymnasium.make(..., max_episode_steps=N)`` adds Gymnasium's ``TimeLimit`` outside, which
+    can shorten an episode but not lengthen it: pass ``max_steps=N`` for that.
 
     ## Info
     ``is_success``, ``distance`` (obstacle-aware shortest path to the goal [units]), ``held_time``
@@ -159,6 +164,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
     - ``max_obstacles``, ``max_obstacle_vertices``: observation slots; default from a template
       scenario drawn with seed 0.
     - ``terminate_on_collision``: default True.
+    - ``max_steps``: the episode limit [steps]; default ``None``, the task's (400 reach, 500 hold).
     - ``observation``: ``"vector"`` (default), ``"set"`` (per-actuator rows) or ``"blind"`` (above).
     - ``render_mode``: ``None``, ``"rgb_array"`` or ``"human"`` (needs the ``render`` extra: pygame).
 
@@ -223,6 +229,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
         max_obstacle_vertices: int | None = None,
         terminate_on_collision: bool = True,
         observation: ObservationKind = "vector",
+        max_steps: int | None = None,
         render_mode: str | None = None,
         **unknown: Any,
     ) -> None:
@@ -256,6 +263,7 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
             terminate_on_collision=terminate_on_collision,
             include_goal=self._include_goal,
             observation=observation,
+            max_steps=max_steps,
         )
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.params.num_actuators,), dtype=np.float32)
         self.observation_space = self._make_observation_space()
@@ -356,7 +364,8 @@ class ActuatorNetEnv(gym.Env[ObsType, NDArray[np.float32]]):
             self.render()
         obs = self._observation()
         reward = self._reward(float(out.rewards[0]), obs, info)
-        return obs, reward, bool(out.flags[0, kernel.TERMINATED]), False, info
+        flags = out.flags[0]
+        return obs, reward, bool(flags[kernel.TERMINATED]), bool(flags[kernel.TRUNCATED]), info
 
     def _reward(self, reward: float, obs: ObsType, info: dict[str, Any]) -> float:
         """The step's reward (the goal env replaces it with its goal-only reward)."""

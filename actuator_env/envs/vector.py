@@ -30,6 +30,7 @@ from actuator_env.config import require_int
 from actuator_env.control.interface import EnvView
 from actuator_env.envs.goal import goal_observations, goal_space, sparse_goal_reward
 from actuator_env.envs.single import reject_unknown, scenario_option
+from actuator_env.envs.spec import PortableSpec
 from actuator_env.errors import ConfigError
 from actuator_env.params import TASK_SPECS, EnvParams, make_params
 from actuator_env.physics import kernel
@@ -55,6 +56,7 @@ ENV_ARGUMENTS = (
     "max_obstacle_vertices",
     "terminate_on_collision",
     "observation",
+    "max_steps",
 )
 
 
@@ -68,12 +70,11 @@ def _autoreset_mode(value: AutoresetMode | str) -> AutoresetMode:
     return mode
 
 
-class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
+class ActuatorNetVectorEnv(PortableSpec, VectorEnv[Any, Any, Any]):
     """``num_envs`` copies of ``ActuatorNet-v1`` stepped together by one call of the transition.
 
     Args:
         num_envs: Number of sub-environments.
-        max_episode_steps: Steps after which a sub-environment's episode is truncated (``None``: never).
         autoreset_mode: ``AutoresetMode.NEXT_STEP`` (default) or ``AutoresetMode.SAME_STEP``, or their
             names.
         **kwargs: Arguments of :class:`~actuator_env.envs.single.ActuatorNetEnv` (``scenario``,
@@ -90,13 +91,10 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
     def __init__(
         self,
         num_envs: int,
-        max_episode_steps: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         **kwargs: Any,
     ) -> None:
         self.num_envs = require_int("num_envs", num_envs, minimum=1)
-        if max_episode_steps is not None:
-            require_int("max_episode_steps", max_episode_steps, minimum=1)
         if kwargs.pop("render_mode", None) is not None:
             raise ConfigError(f"{type(self).__name__} does not render; make single environments to render")
         reject_unknown({key: value for key, value in kwargs.items() if key not in ENV_ARGUMENTS})
@@ -105,7 +103,6 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         self._set_defaults(kwargs)
         self.params: EnvParams
         self.params, source, _ = make_params(**kwargs, include_goal=self._include_goal)
-        self.max_episode_steps = max_episode_steps
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(self.params.num_actuators,), dtype=np.float32)
         self.single_observation_space = self._single_observation_space()
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -114,7 +111,7 @@ class ActuatorNetVectorEnv(VectorEnv[Any, Any, Any]):
         count = self.num_envs
         self._sources: list[ScenarioGenerator] = [source] * count
         self._generators: list[np.random.Generator] = [seeding.np_random()[0] for _ in range(count)]
-        self._rows = Rows(self.params, count, max_episode_steps)
+        self._rows = Rows(self.params, count)
         self._needs_reset = np.zeros(count, dtype=bool)
         self._all = np.ones(count, dtype=bool)
         self._started = False

@@ -349,8 +349,9 @@ PRESETS: dict[str, Callable[[], ScenarioGenerator]] = {name: functools.partial(f
 
 
 def resolve_scenario(source: object, goal_rate: float = 0.0) -> ScenarioGenerator:
-    """A generator from a ``Scenario``, a preset name, a JSON path or a generator callable; a preset
-    draws its goals holdable with at least ``goal_rate`` [1/time] (the hold task's rule; 0: any).
+    """A generator from a ``Scenario``, a preset name, a JSON path, JSON text (what
+    :meth:`Scenario.to_json` returns) or a generator callable; a preset draws its goals holdable
+    with at least ``goal_rate`` [1/time] (the hold task's rule; 0: any).
 
     Raises:
         ScenarioError: an unknown preset name, or a path that does not hold a valid scenario.
@@ -359,6 +360,8 @@ def resolve_scenario(source: object, goal_rate: float = 0.0) -> ScenarioGenerato
         return fixed_scenario(source)
     if isinstance(source, str) and source in PRESETS:
         return family(source, goal_rate)
+    if isinstance(source, str) and source.lstrip().startswith("{"):
+        return fixed_scenario(Scenario.from_json(source))
     if isinstance(source, str | Path):
         path = Path(source)
         if path.suffix.lower() == ".json" or path.exists():
