@@ -281,7 +281,9 @@ def make_model(args: Args, env: Any, run_dir: Path, hp: Hyperparams) -> BaseAlgo
         kwargs["action_noise"] = NormalActionNoise(np.zeros(n_actions), hp.action_noise_std * np.ones(n_actions))
     if args.her:
         kwargs["learning_starts"] = her_learning_starts(
-            kwargs.get("learning_starts") or 0, env.num_envs, TASK_SPECS[args.task].max_episode_steps  # type: ignore[index]
+            kwargs.get("learning_starts") or 0,
+            env.num_envs,
+            TASK_SPECS[args.task].max_episode_steps,  # type: ignore[index]
         )
         kwargs["replay_buffer_class"] = HerReplayBuffer
         kwargs["replay_buffer_kwargs"] = {"n_sampled_goal": 4, "goal_selection_strategy": "future"}
