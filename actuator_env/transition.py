@@ -10,6 +10,7 @@ a termination, a success or an info entry of its own.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -178,6 +179,32 @@ class AdaptiveBuild:
             self.current = 1 - self.current
 
 
+LOG = logging.getLogger("actuator_env")
+COMPILE_NOTICE = (
+    "compiling ActuatorNet's transition for this machine (first use: about 20 s; numba caches it on "
+    "disk, and later processes load it in under a second)"
+)
+_compile_noticed = False
+
+
+def cached_on_disk(dispatcher: Any) -> bool:
+    """Whether numba's disk cache holds a compiled version of ``dispatcher`` for its current source
+    (``True`` when it cannot tell: the check reads numba's cache index, which is not public API)."""
+    try:
+        return bool(dispatcher._cache._cache_file._load_index())
+    except Exception:  # a numba without these internals: say nothing rather than guess
+        return True
+
+
+def notice_compile(dispatcher: Any) -> None:
+    """Log :data:`COMPILE_NOTICE` once per process when ``dispatcher`` is about to compile from
+    nothing, so a first step that takes seconds is not mistaken for a hang."""
+    global _compile_noticed
+    if not _compile_noticed and not dispatcher.overloads and not cached_on_disk(dispatcher):
+        _compile_noticed = True
+        LOG.warning(COMPILE_NOTICE)
+
+
 class _FastCall:
     """A compiled function called through the overload chosen at its first call.
 
@@ -195,6 +222,7 @@ class _FastCall:
         if self.entry is not None:
             self.entry(*args)
             return
+        notice_compile(self.dispatcher)
         self.dispatcher(*args)
         types = tuple(numba.typeof(a) for a in args)  # type: ignore[no-untyped-call]
         self.entry = self.dispatcher.overloads[types].entry_point

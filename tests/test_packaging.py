@@ -78,3 +78,13 @@ def test_the_wheel_installs_outside_the_checkout_with_its_data_files(tmp_path: P
     assert str(ROOT) not in done.stdout
     helped = _run([str(python), "-m", "training.train", "--help"], cwd=tmp_path, env=env)
     assert "--algo {ppo,sac,td3}" in helped.stdout
+
+
+@pytest.mark.integration
+def test_the_first_use_compile_is_announced_once_and_not_when_cached(tmp_path: Path) -> None:
+    script = "import gymnasium as gym, actuator_env; e = gym.make('ActuatorNet-v1'); e.reset(seed=0); e.step(e.action_space.sample())"  # noqa: E501
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}  # an empty cache: everything compiles
+    first = _run([sys.executable, "-c", script], cwd=ROOT, env=env)
+    assert first.stderr.count("compiling ActuatorNet's transition") == 1, first.stderr
+    second = _run([sys.executable, "-c", script], cwd=ROOT, env=env)
+    assert "compiling" not in second.stderr, second.stderr
