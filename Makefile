@@ -29,7 +29,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 compare: $(STAMP)
-	$(BIN)/python -m training.compare $(ARGS)
+	$(BIN)/python -m training.comparison $(ARGS)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest $(ARGS)

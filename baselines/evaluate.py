@@ -27,7 +27,7 @@ import actuator_env  # noqa: F401  (registers the environments)
 from actuator_env import RandomScenarioGenerator, Scenario, paper_scenario
 from actuator_env.cli import HelpFormatter, progress, run_cli
 from actuator_env.control.rollout import rollout
-from actuator_env.params import TASK_SPECS
+from actuator_env.step.params import TASK_SPECS
 from baselines.pcs import PCSPolicy, Plan, execute, plan
 from baselines.statistics import wilson_interval
 

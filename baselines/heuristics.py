@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.actions import to_actions
 from actuator_env.control.interface import EnvView, ScriptedPolicy
+from actuator_env.step.actions import to_actions
 
 FloatArray = NDArray[np.float64]
 

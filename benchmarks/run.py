@@ -2,8 +2,13 @@
 
 Usage::
 
-    python benchmarks/run.py            # full run
-    python benchmarks/run.py --quick    # fewer repetitions
+    python benchmarks/run.py                 # full run, every row the median of 3 repeats
+    python benchmarks/run.py --repeats 5     # more repeats
+    python benchmarks/run.py --quick         # shorter timed loops
+
+Every timed path is warmed up first; every row is the median of ``--repeats`` (at least 3) runs with
+their minimum and maximum, ActuatorNet and its reference interleaved in each repeat, and a ratio is
+the median of the per-repeat ratios.
 
 Measures: single-environment steps/s of ActuatorNet-v1 (paper preset, default noise, random
 actions, ``gymnasium.make`` with its default wrappers) against Pendulum-v1 and CartPole-v1;
@@ -17,12 +22,17 @@ actuators.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import math
 import os
 import platform
+import statistics
+import subprocess
+import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -31,7 +41,8 @@ import numpy as np
 
 import actuator_env
 from actuator_env import RandomScenarioGenerator
-from actuator_env.cli import HelpFormatter, run_cli
+from actuator_env.cli import HelpFormatter, positive_int, run_cli
+from actuator_env.errors import ConfigError
 from actuator_env.physics.dynamics import PAPER_STRENGTH
 from baselines.amplitudes import cage_amplitudes
 from baselines.capture import descend
@@ -42,6 +53,7 @@ PAPER_CAPTURE_SECONDS = 30.0  # the paper: 100 x 100 grid, Matlab, 2 GHz Core Du
 
 
 WARMUP_STEPS = 200  # untimed steps first: loading the compiled kernels is not stepping
+WARMUP_CALLS = 70  # untimed vector steps: past the adaptive build's first probe (every 64 calls)
 
 
 def steps_per_second(env_id: str, steps: int, **kwargs: Any) -> float:
@@ -61,6 +73,54 @@ def steps_per_second(env_id: str, steps: int, **kwargs: Any) -> float:
     return steps / (time.perf_counter() - started)
 
 
+MIN_REPEATS = 3
+
+
+@dataclass(frozen=True)
+class Spread:
+    """The median of repeated measurements with their minimum and maximum."""
+
+    median: float
+    low: float
+    high: float
+
+    @classmethod
+    def of(cls, values: Sequence[float]) -> Spread:
+        """The spread of ``values``."""
+        return cls(statistics.median(values), min(values), max(values))
+
+    def rate(self) -> str:
+        """``median (min-max)`` of a rate."""
+        return f"{self.median:,.0f} ({self.low:,.0f}-{self.high:,.0f})"
+
+    def ratio(self) -> str:
+        """``median (min-max)`` of a ratio."""
+        return f"{self.median:.3f} ({self.low:.3f}-{self.high:.3f})"
+
+
+def paired(ours: Callable[[], float], reference: Callable[[], float], repeats: int) -> tuple[Spread, Spread, Spread]:
+    """``ours`` and ``reference`` measured in turn ``repeats`` times: their spreads and the spread of
+    the per-repeat ratio ``ours / reference``."""
+    pairs = [(ours(), reference()) for _ in range(repeats)]
+    return (
+        Spread.of([a for a, _ in pairs]),
+        Spread.of([b for _, b in pairs]),
+        Spread.of([a / b for a, b in pairs]),
+    )
+
+
+@contextlib.contextmanager
+def busy_core() -> Iterator[None]:
+    """Another process busy-looping on one core while the block runs."""
+    spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        time.sleep(0.5)  # let it take its core
+        yield
+    finally:
+        spinner.kill()
+        spinner.wait()
+
+
 ACTION_POOL = 16  # random action batches drawn before the timed loop, used in turn (both envs alike)
 
 
@@ -74,7 +134,8 @@ def vector_steps_per_second(env_id: str, num_envs: int, steps: int) -> float:
     env.reset(seed=0)
     env.action_space.seed(0)
     pool = [env.action_space.sample() for _ in range(ACTION_POOL)]
-    env.step(pool[0])
+    for i in range(WARMUP_CALLS):  # compiled code loaded, the adaptive build's first probes done
+        env.step(pool[i % ACTION_POOL])
     started = time.perf_counter()
     for i in range(steps):
         env.step(pool[i % ACTION_POOL])
@@ -212,53 +273,80 @@ def cpu_model() -> str:
 def main(argv: list[str] | None = None) -> None:
     """Run the benchmarks and print a table."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
-    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--quick", action="store_true", help="shorter timed loops")
+    parser.add_argument("--repeats", type=positive_int, default=MIN_REPEATS, help="repeats per row (at least 3)")
     args = parser.parse_args(argv)
+    if args.repeats < MIN_REPEATS:
+        raise ConfigError(
+            f"--repeats must be at least {MIN_REPEATS} (a median with its min and max), got {args.repeats}"
+        )
     steps = 2_000 if args.quick else 10_000
-    repeat = 2 if args.quick else 5
+    repeats = args.repeats
 
     print(f"machine: {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
           f"numpy {np.__version__}, numba {numba.__version__}, gymnasium {gym.__version__}, "
-          f"{time.strftime('%Y-%m-%d %H:%M')}")  # fmt: skip
-    ours = steps_per_second("ActuatorNet-v1", steps)
-    pendulum = steps_per_second("Pendulum-v1", steps * 5)
-    cartpole = steps_per_second("CartPole-v1", steps * 5)
-    print("\n| single env (random actions) | steps/s | ActuatorNet / reference |")
-    print("|---|---|---|")
-    print(f"| ActuatorNet-v1 (paper, noise 1) | {ours:,.0f} | 1.00 |")
-    print(f"| Pendulum-v1 | {pendulum:,.0f} | {ours / pendulum:.3f} |")
-    print(f"| CartPole-v1 | {cartpole:,.0f} | {ours / cartpole:.3f} |")
-    print(f"\nfield evaluations per step (same random-action run): {evaluations_per_step(steps):.2f}")
+          f"{time.strftime('%Y-%m-%d %H:%M')}; every row: median (min-max) of {repeats} repeats")  # fmt: skip
+    print("\n| single env (random actions) | ActuatorNet-v1 steps/s | reference steps/s | ratio |")
+    print("|---|---|---|---|")
+    for reference in ("Pendulum-v1", "CartPole-v1"):
+        ours, theirs, ratio = paired(
+            lambda: steps_per_second("ActuatorNet-v1", steps),
+            lambda r=reference: steps_per_second(r, steps * 5),  # type: ignore[misc]
+            repeats,
+        )
+        print(f"| {reference} | {ours.rate()} | {theirs.rate()} | {ratio.ratio()} |")
+    print(f"\nfield evaluations per step (paper, noise 1, random actions): {evaluations_per_step(steps):.2f}")
 
     print("\n| vector env, N | ActuatorNet-v1 env-steps/s | CartPole-v1 env-steps/s | ratio |")
     print("|---|---|---|---|")
     for n in (1, 64, 1024, 8192):
         calls = max(steps // (5 * n), 5)
-        ours_vec = vector_steps_per_second("ActuatorNet-v1", n, calls)
-        cart_vec = vector_steps_per_second("CartPole-v1", n, calls * 10)
-        print(f"| {n} | {ours_vec:,.0f} | {cart_vec:,.0f} | {ours_vec / cart_vec:.4f} |")
-    goal_calls = max(steps // (5 * 1024), 5)
-    goal_vec = vector_steps_per_second("ActuatorNetGoal-v1", 1024, goal_calls)
-    box_vec = vector_steps_per_second("ActuatorNet-v1", 1024, goal_calls)
-    print(f"\ngoal env's vector env, N = 1024: {goal_vec:,.0f} env-steps/s = {goal_vec / box_vec:.2f}x the Box env's")
+        ours_vec, cart_vec, ratio = paired(
+            lambda n=n, c=calls: vector_steps_per_second("ActuatorNet-v1", n, c),
+            lambda n=n, c=calls: vector_steps_per_second("CartPole-v1", n, c * 10),
+            repeats,
+        )
+        print(f"| {n} | {ours_vec.rate()} | {cart_vec.rate()} | {ratio.ratio()} |")
+    busy_calls = max(steps // (5 * 1024), 5)
+    idle, busy = [], []
+    for _ in range(repeats):
+        idle.append(vector_steps_per_second("ActuatorNet-v1", 1024, busy_calls))
+        with busy_core():
+            busy.append(vector_steps_per_second("ActuatorNet-v1", 1024, busy_calls))
+    kept = Spread.of([b / i for b, i in zip(busy, idle, strict=True)])
+    print(
+        f"\none core busy (another process spinning), N = 1024: {Spread.of(busy).rate()} env-steps/s, "
+        f"{kept.ratio()} of the idle rate {Spread.of(idle).rate()}"
+    )
+    goal_vec, box_vec, goal_ratio = paired(
+        lambda: vector_steps_per_second("ActuatorNetGoal-v1", 1024, busy_calls),
+        lambda: vector_steps_per_second("ActuatorNet-v1", 1024, busy_calls),
+        repeats,
+    )
+    print(
+        f"goal env's vector env, N = 1024: {goal_vec.rate()} env-steps/s = {goal_ratio.ratio()} x the Box env's "
+        f"({box_vec.rate()})"
+    )
 
     timesteps = 8_192 if args.quick else 32_768
-    ours_fps, cart_fps = ppo_fps("ActuatorNet-v1", timesteps), ppo_fps("CartPole-v1", timesteps)
-    print("\n| PPO training (SB3 defaults, 8 envs) | steps/s | ratio |")
-    print("|---|---|---|")
-    print(f"| ActuatorNet-v1 (paper-random) | {ours_fps:,.0f} | {ours_fps / cart_fps:.2f} |")
-    print(f"| CartPole-v1 | {cart_fps:,.0f} | 1.00 |")
+    ours_fps, cart_fps, fps_ratio = paired(
+        lambda: ppo_fps("ActuatorNet-v1", timesteps), lambda: ppo_fps("CartPole-v1", timesteps), repeats
+    )
+    print("\n| PPO training (SB3 defaults, 8 envs) | ActuatorNet-v1 steps/s | CartPole-v1 steps/s | ratio |")
+    print("|---|---|---|---|")
+    print(f"| paper-random | {ours_fps.rate()} | {cart_fps.rate()} | {fps_ratio.ratio()} |")
 
     print("\n| capture region of one triangle | seconds | speed-up over the paper's 30 s |")
     print("|---|---|---|")
     for resolution in (100, 1000):
-        seconds = capture_seconds(resolution, repeat if resolution == 100 else 1)
-        print(f"| {resolution} x {resolution} grid | {seconds:.3f} | {PAPER_CAPTURE_SECONDS / seconds:,.0f}x |")
+        seconds = Spread.of([capture_seconds(resolution, 1) for _ in range(repeats)])
+        print(f"| {resolution} x {resolution} grid | {seconds.median:.3f} ({seconds.low:.3f}-{seconds.high:.3f}) | "
+              f"{PAPER_CAPTURE_SECONDS / seconds.median:,.0f}x |")  # fmt: skip
 
     print("\n| PCS, random layout at the paper's density, one obstacle, 50-unit trip | set-up s | plan s | outcome |")
     print("|---|---|---|---|")
     for n in (8, 100, 1000):
-        setup, full, outcome = plan_seconds(n, repeat)
+        setup, full, outcome = plan_seconds(n, repeats)
         print(f"| {n} actuators | {setup:.3f} | {full:.3f} | {outcome} |")
 
 

@@ -51,7 +51,43 @@ def test_the_pcs_modules_import_only_those_above_them() -> None:
     assert not wrong, wrong
 
 
+ACTUATOR_ENV_FLOORS = (
+    ("errors",), ("config", "cli"), ("physics",), ("scenarios",), ("step",), ("render", "control"), ("envs",),
+)  # fmt: skip
+
+
+def test_actuator_env_folders_import_only_floors_below_or_their_own() -> None:
+    floor = {room: rank for rank, rooms in enumerate(ACTUATOR_ENV_FLOORS) for room in rooms}
+    package = ROOT / "actuator_env"
+    assert {p.stem if p.is_file() else p.name for p in package.iterdir() if p.suffix == ".py" or p.is_dir()} - {
+        "__init__",
+        "__pycache__",
+    } == set(floor)  # every room has its floor
+    wrong = []
+    for path in sorted(package.rglob("*.py")):
+        parts = path.relative_to(package).with_suffix("").parts
+        if parts == ("__init__",):
+            continue
+        room = parts[0]
+        for name in _imports(path):
+            if name.startswith("actuator_env."):
+                target = name.split(".")[1]
+                if target != room and floor[target] >= floor[room]:
+                    wrong.append(f"{path.relative_to(ROOT)} imports {name}")
+    assert not wrong, wrong
+
+
+def test_the_learning_side_of_training_never_imports_the_comparison() -> None:
+    wrong = [
+        f"{path.relative_to(ROOT)} imports {name}"
+        for path in sorted((ROOT / "training").glob("*.py"))
+        for name in _imports(path)
+        if name.startswith("training.comparison")
+    ]
+    assert not wrong, wrong
+
+
 def test_the_rule_reader_sees_imports_inside_functions(tmp_path: Path) -> None:
     source = tmp_path / "m.py"
-    source.write_text("import os\n\ndef f():\n    from training.suite import Case\n", encoding="utf-8")
-    assert _imports(source) == {"os", "training.suite"}
+    source.write_text("import os\n\ndef f():\n    from training.comparison.suite import Case\n", encoding="utf-8")
+    assert _imports(source) == {"os", "training.comparison.suite"}

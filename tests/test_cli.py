@@ -17,8 +17,8 @@ from actuator_env import cli
 
 ROOT = Path(__file__).resolve().parent.parent
 ENTRY_POINTS = (
-    "training.train", "training.compare", "training.imitate", "training.sweep", "training.ship",
-    "training.curves", "training.failures", "training.animate", "baselines.evaluate", "baselines.figures",
+    "training.train", "training.comparison.compare", "training.imitate", "training.sweep", "training.ship",
+    "training.curves", "training.comparison.failures", "training.animate", "baselines.evaluate", "baselines.figures",
     "baselines.conjectures",
     "benchmarks.run", "benchmarks.threads", "benchmarks.profile_step", "benchmarks.roadmap_build",
     "benchmarks.integrator_accuracy", "benchmarks.soak",
@@ -30,12 +30,12 @@ def _user_errors(tmp: Path) -> dict[str, list[str]]:
     inner = tmp / "imitate" / "reach_greedy-levels_s0"
     return {
         "training.train": ["--algo", "ppo", "--her"],
-        "training.compare": ["--agents", str(tmp / "no-agents")],
+        "training.comparison.compare": ["--agents", str(tmp / "no-agents")],
         "training.imitate": ["--init", str(inner / "model.zip"), "--out", str(tmp / "imitate")],
         "training.sweep": ["--set", "learning_rate"],  # no '=' (or, without the ray extra: Ray missing)
         "training.ship": [str(tmp / "no-run")],
         "training.curves": [str(tmp / "no-run")],
-        "training.failures": ["--policy", "nobody"],
+        "training.comparison.failures": ["--policy", "nobody"],
         "training.animate": ["--agent", "nobody"],
         "baselines.evaluate": ["paper", "--noise", "-1", "--episodes", "1"],
         "baselines.figures": ["--out", str(tmp / "file.txt" / "figures")],
@@ -107,7 +107,7 @@ def test_compare_writes_no_carriage_return_to_a_log(tmp_path: Path) -> None:
     log = tmp_path / "compare.log"
     with log.open("w", encoding="utf-8") as err:
         result = subprocess.run(
-            [sys.executable, "-m", "training.compare", "--cases", "1", "--families", "paper", "--noise", "0",
+            [sys.executable, "-m", "training.comparison.compare", "--cases", "1", "--families", "paper", "--noise", "0",
              "--policies", "all-off", "--tasks", "reach", "--out", str(tmp_path / "results"), "--jobs", "1"],
             cwd=ROOT, stdout=subprocess.DEVNULL, stderr=err, timeout=600, check=False,
         )  # fmt: skip

@@ -448,7 +448,7 @@ def test_the_papers_noise_model_is_the_heading_cone_alone() -> None:
 def test_the_blind_observation_never_shows_where_the_element_is(task: str) -> None:
     """Same scenario, different noise: the positions part ways, the observations stay identical; they
     hold the start, the goal, the layout and the elapsed steps only."""
-    from actuator_env.observation import BLIND_ELAPSED_STEPS, normalize
+    from actuator_env.step.observation import BLIND_ELAPSED_STEPS, normalize
 
     runs = []
     for seed in (1, 2):
@@ -502,3 +502,18 @@ def test_json_text_is_a_scenario_argument() -> None:
     assert gym.make("ActuatorNet-v1", scenario=scenario.to_json()).unwrapped.scenario == scenario  # type: ignore[attr-defined]
     with pytest.raises(ScenarioError, match="scenario JSON text is not valid JSON"):
         gym.make("ActuatorNet-v1", scenario="{not json")
+
+
+def test_the_env_arguments_are_make_params_arguments_with_the_same_defaults() -> None:
+    import inspect
+
+    from actuator_env.envs.vector import ENV_ARGUMENTS
+    from actuator_env.step.params import make_params
+
+    env = inspect.signature(ActuatorNetEnv.__init__).parameters
+    params = inspect.signature(make_params).parameters
+    own = {"self", "render_mode", "unknown"}
+    assert [name for name in env if name not in own] == list(ENV_ARGUMENTS)
+    assert all(env[name].default == params[name].default for name in ENV_ARGUMENTS)
+    card = ActuatorNetEnv.__doc__ or ""
+    assert all(f"``{name}``" in card for name in ENV_ARGUMENTS)  # each documented on the card

@@ -10,8 +10,8 @@ import actuator_env  # noqa: F401
 from actuator_env.control.rollout import rollout
 from actuator_env.scenarios.scenario import Scenario
 from baselines.heuristics import FINE_LEVELS, GreedyPusher
-from training.evaluation import run_cases
-from training.suite import build_suite
+from training.comparison.evaluation import run_cases
+from training.comparison.suite import build_suite
 
 
 def test_levels_are_amplitudes() -> None:

@@ -67,7 +67,7 @@ def test_generators_draw_goals_only_where_a_minimum_with_the_rate_exists(generat
 
 
 def test_a_subset_of_the_suite_holds_the_same_cases_as_the_whole() -> None:
-    from training.suite import build_suite
+    from training.comparison.suite import build_suite
 
     whole = {(c.family, c.task, c.index): c for c in build_suite(2)}
     part = build_suite(2, tasks=("hold",), families=("random",))

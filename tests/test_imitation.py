@@ -41,7 +41,7 @@ def test_plan_or_greedy_uses_pcs_where_it_has_a_plan_and_greedy_elsewhere() -> N
     from actuator_env.envs.vector import ActuatorNetVectorEnv
     from baselines.heuristics import GreedyPusher
     from baselines.pcs import PCSPolicy
-    from training.suite import build_suite
+    from training.comparison.suite import build_suite
 
     cases = build_suite(20, tasks=["hold"], families=["random"])  # PCS plans 34 of the first 50
     env = ActuatorNetVectorEnv(len(cases), scenario=cases[0].scenario, task="hold")

@@ -343,8 +343,8 @@ def test_hold_feedback_keeps_the_paper_preset_where_the_static_squeeze_loses_it(
     """Paper preset, hold task, noise 1, the dev split's first 10 cases: the static final squeeze (the
     stiffest the actuators allow) holds fewer than the squeeze with the labelled feedback extension,
     which keeps every case the static one holds. Noise-free both hold."""
-    from training.evaluation import run_cases
-    from training.suite import build_suite
+    from training.comparison.evaluation import run_cases
+    from training.comparison.suite import build_suite
 
     cases = build_suite(10, tasks=["hold"], families=["paper"])
     static = run_cases("pcs", lambda env: PCSPolicy(settings=PCSSettings(hold_feedback=False)), cases, 1.0)
@@ -389,7 +389,7 @@ def test_hold_feedback_steps_change_one_actuator_of_the_squeeze() -> None:
 
 
 def test_a_start_in_a_blocked_triangle_leaves_it_by_a_searched_push() -> None:
-    from training.suite import build_suite
+    from training.comparison.suite import build_suite
 
     scenario = build_suite(6, tasks=["reach"], families=["paper-random"])[5].scenario
     tri = Triangulation.of(scenario)
@@ -419,7 +419,7 @@ def test_a_chain_of_squeezes_conveys_to_a_goal_no_incenter_reaches_directly() ->
     ends with a chain of squeezes, each a strict minimum at its waypoint, waypoints at most the chain
     spacing apart plus the diagonal of the lattice they are rounded to."""
     from baselines.pcs import CHAIN_SPACING, WAYPOINT_LATTICE
-    from training.suite import build_suite
+    from training.comparison.suite import build_suite
 
     case = build_suite(4, tasks=["hold"], families=["paper-random"])[3]
     scenario = case.scenario
@@ -475,7 +475,7 @@ def test_pcs_settings_reject_bad_values_by_name(field: str, value: object) -> No
 
 
 def _reach_case(index: int) -> Scenario:
-    from training.suite import build_suite
+    from training.comparison.suite import build_suite
 
     return build_suite(index + 1, tasks=["reach"], families=["random"])[index].scenario
 
@@ -532,17 +532,17 @@ def test_a_recovery_passes_nearer_an_actuator_only_when_nothing_else_leaves(monk
     from actuator_env.control.rollout import rollout
     from actuator_env.envs.single import ActuatorNetEnv
     from baselines.pcs.simulation import ACTUATOR_CLEARANCE
-    from training.suite import build_suite
+    from training.comparison.suite import build_suite
 
     case = build_suite(14, tasks=["hold"], families=["random"])[13]
 
     def run() -> str:
         env = ActuatorNetEnv(scenario=case.scenario, noise=0.0, task="hold")
-        return rollout(env, PCSPolicy(), case.seed, max_steps=500).ending
+        return rollout(env, PCSPolicy(), case.seed).ending
 
     assert run() == "success"
     monkeypatch.setattr(replanning, "TIGHT_CLEARANCE", ACTUATOR_CLEARANCE)
-    assert run() == "stopped"
+    assert run() == "time_limit"  # stalled until the hold episode's 500 steps ran out
 
 
 def _closed_form(corners: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -589,7 +589,7 @@ def test_every_step_is_labelled_by_the_rule_that_made_it() -> None:
     """With the extensions on: a "push" is one actuator at the opposite vertex, a "search_push" one
     actuator, a "pair_push" two; a "final" is the closed form of its triangle and an "lp_final" holds
     the goal with more than three actuators or other amplitudes (the paper preset's stiffest squeeze)."""
-    from training.suite import build_suite
+    from training.comparison.suite import build_suite
 
     cases = [paper_scenario()] + [c.scenario for c in build_suite(6, tasks=["reach"], families=["random"])]
     seen: set[str] = set()
@@ -651,7 +651,7 @@ def test_the_papers_method_refuses_a_goal_outside_its_triangles_feasible_region(
     """A hold goal the LP over all actuators holds but the goal's triangle's closed form does not
     (lambda_min(M) <= 1/4, DESIGN fact 2): pcs plans it, pcs-paper says why it cannot."""
     from baselines.amplitudes import feasible_region
-    from training.suite import build_suite
+    from training.comparison.suite import build_suite
 
     case = build_suite(1, tasks=["hold"], families=["random"])[0]
     tri = Triangulation.of(case.scenario)

@@ -20,10 +20,10 @@ from baselines.roadmap import (
     Roadmap,
     RoadmapPolicy,
     RoadmapSettings,
-    _best_path,
-    _estimate,
-    _Rollouts,
+    Rollouts,
+    best_path,
     build_roadmap,
+    estimate_edges,
     plan_roadmap,
 )
 
@@ -58,9 +58,9 @@ def test_an_edges_estimate_is_the_environments_frequency() -> None:
     roadmap = build_roadmap(scenario, settings=RoadmapSettings(screen_samples=4))
     edge = max(roadmap.edges.values(), key=lambda e: e.steps)  # the longest switch: the noise matters most
     settings = RoadmapSettings(screen_samples=600)
-    rollouts = _Rollouts(scenario, DynamicsParams(), NoiseParams())
+    rollouts = Rollouts(scenario, DynamicsParams(), NoiseParams())
     fresh = Roadmap(scenario, roadmap.nodes, roadmap.goal)
-    _estimate(fresh, rollouts, [(edge.source, edge.target)], settings, 600, np.random.default_rng(5))
+    estimate_edges(fresh, rollouts, [(edge.source, edge.target)], settings, 600, np.random.default_rng(5))
     ours = fresh.edges[(edge.source, edge.target)].successes / 600
     source, target = roadmap.nodes[edge.source], roadmap.nodes[edge.target]
 
@@ -101,11 +101,11 @@ def test_the_search_maximizes_the_probability_product() -> None:
         return Edge(source, target, 5, round(p * 1000) - 1, 998)  # Laplace-smoothed to exactly p
 
     roadmap.edges = {(1, 2): edge(1, 2, 0.9), (2, 0): edge(2, 0, 0.9), (1, 0): edge(1, 0, 0.7)}
-    path = _best_path(roadmap, {1: edge(-1, 1, 1.0 - 1e-3)})
+    path = best_path(roadmap, {1: edge(-1, 1, 1.0 - 1e-3)})
     assert path is not None
     assert [(e.source, e.target) for e in path] == [(-1, 1), (1, 2), (2, 0)]
     roadmap.edges[(1, 0)] = edge(1, 0, 0.85)
-    path = _best_path(roadmap, {1: edge(-1, 1, 1.0 - 1e-3)})
+    path = best_path(roadmap, {1: edge(-1, 1, 1.0 - 1e-3)})
     assert path is not None
     assert [(e.source, e.target) for e in path] == [(-1, 1), (1, 0)]
 
@@ -140,7 +140,7 @@ def test_a_reach_roadmap_ends_at_a_stand_in_where_no_minimum_holds_the_goal() ->
     """Dev random reach case 44 (the goal is unholdable; PCS's stand-in test uses it too): with the
     reach tolerance the goal node is the stiffest holdable point within it; without, no roadmap."""
     from actuator_env.physics.holdability import holdability
-    from training.suite import build_suite
+    from training.comparison.suite import build_suite
 
     scenario = build_suite(45, tasks=["reach"], families=["random"])[44].scenario
     strength = DynamicsParams().strength

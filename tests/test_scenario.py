@@ -12,8 +12,8 @@ import pytest
 from actuator_env import RandomScenarioGenerator, Scenario, ScenarioError, paper_scenario
 from actuator_env.errors import ConfigError
 from actuator_env.physics.geometry import points_in_any_polygon, points_in_polygon
-from actuator_env.physics.path_distance import PathDistance
 from actuator_env.scenarios.generators import PRESETS, resolve_scenario
+from actuator_env.scenarios.path_distance import PathDistance
 
 VALID: dict[str, Any] = {
     "actuators": [[10.0, 10.0], [90.0, 10.0], [50.0, 90.0]],
@@ -179,7 +179,7 @@ def test_every_suite_family_is_an_environment_preset() -> None:
     import gymnasium as gym
 
     from actuator_env.scenarios.generators import PRESETS, family
-    from training.suite import FAMILIES, family_generator
+    from training.comparison.suite import FAMILIES, family_generator
 
     assert set(FAMILIES) - {"paper-cone"} == set(PRESETS)  # paper-cone is the paper preset, another noise
     for name in PRESETS:

@@ -10,9 +10,9 @@ import pytest
 
 import actuator_env  # noqa: F401
 from actuator_env.errors import ConfigError
-from actuator_env.observation import ACTUATOR_COLUMNS, ELEMENT_COLUMNS, SET_FEATURES
 from actuator_env.physics.dynamics import PAPER_STRENGTH
 from actuator_env.scenarios.scenario import Scenario
+from actuator_env.step.observation import ACTUATOR_COLUMNS, ELEMENT_COLUMNS, SET_FEATURES
 
 # Element at (50, 50), goal at (80, 50) in sight; a square obstacle whose left edge is at x = 60,
 # left of the goal but below the line of sight (so the goal is the waypoint); actuator 0 straight

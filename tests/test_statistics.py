@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from training.statistics import case_interval, mcnemar_p, paired_difference, per_seed_rates, seed_interval
+from baselines.statistics import case_interval, mcnemar_p, paired_difference, per_seed_rates, seed_interval
 
 
 def test_identical_seeds_give_a_point_and_cases_give_the_binomial_spread() -> None:
@@ -85,8 +85,8 @@ def test_wilson_interval_against_published_values(successes: int, trials: int, l
 def test_paired_rows_call_a_cell_only_where_interval_and_mcnemar_agree() -> None:
     import dataclasses
 
-    from training.evaluation import Episode, paired_rows
-    from training.suite import build_suite
+    from training.comparison.evaluation import Episode, paired_rows
+    from training.comparison.suite import build_suite
 
     case = build_suite(1, tasks=["reach"], families=["paper"])[0]
     blank = Episode.crashed("pcs", "", case, 1.0, RuntimeError("template"))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from training.suite import FAMILIES, build_suite
+from training.comparison.suite import FAMILIES, build_suite
 from training.validation import VALIDATION_SEED
 
 

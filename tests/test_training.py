@@ -19,13 +19,13 @@ from stable_baselines3 import PPO
 import training.train
 from actuator_env import ConfigError, paper_scenario
 from actuator_env.control.interface import EnvView
-from actuator_env.observation import ObservationKind
+from actuator_env.step.observation import ObservationKind
 from baselines.pcs import PCSPolicy
+from training.comparison.evaluation import Episode, run_cases, run_episode, summarize, task_table
+from training.comparison.suite import FAMILIES, Case
 from training.config import Algo, Hyperparams, load_hyperparams
-from training.evaluation import Episode, run_cases, run_episode, summarize, task_table
 from training.model_files import ALGORITHMS
 from training.policies import make_policy
-from training.suite import FAMILIES, Case
 from training.train import Args, parse_args, train
 
 
@@ -282,8 +282,8 @@ def test_ship_copies_models_and_writes_a_reproducible_manifest(tmp_path: Path) -
 def test_figures_and_report_for_any_number_of_families_and_noise_levels(
     families: int, noises: int, tmp_path: Path
 ) -> None:
-    from training.plots import success_grid, trajectory_grid
-    from training.report import write_report
+    from training.comparison.plots import success_grid, trajectory_grid
+    from training.comparison.report import write_report
 
     names = ("paper", "random")[:families]
     suite = [_case(family=name, index=0, seed=k) for k, name in enumerate(names)]
@@ -329,7 +329,7 @@ def test_training_curves_group_runs_by_algorithm(tmp_path: Path) -> None:
 
 
 def test_failure_modes_classify_each_ending() -> None:
-    from training.failures import ending
+    from training.comparison.failures import ending
 
     base = dataclasses.asdict(Episode.crashed("x", "", _case(), 1.0, RuntimeError("e")))
     for flags, expected in [
@@ -343,7 +343,7 @@ def test_failure_modes_classify_each_ending() -> None:
 
 @pytest.mark.integration
 def test_the_quick_comparison_writes_both_tasks_by_family_and_the_report(tmp_path: Path) -> None:
-    from training.compare import main as compare
+    from training.comparison.compare import main as compare
 
     rows = compare(["--quick", "--noise", "1", "--policies", "pcs", "greedy", "all-off", "--out", str(tmp_path)])
     assert {(r["task"], r["family"]) for r in rows} == {
@@ -419,7 +419,7 @@ def test_every_family_trains_by_name(family: str, tmp_path: Path) -> None:
 
 
 def test_the_headline_table_has_a_cell_per_family_and_task_at_the_default_noise() -> None:
-    from training.report import headline_table
+    from training.comparison.report import headline_table
 
     def row(policy: str, task: str, family: str, noise: float, rate: float) -> dict[str, object]:
         return {"policy": policy, "task": task, "family": family, "noise": noise, "success_rate": rate}

@@ -17,8 +17,8 @@ from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.control.rollout import rollout, rollout_batch
 from actuator_env.envs.vector import ActuatorNetGoalVectorEnv, ActuatorNetVectorEnv
 from actuator_env.physics import kernel
-from actuator_env.rewards import TERM_NAMES
-from actuator_env.transition import Rows, empty_state, transition
+from actuator_env.step.rewards import TERM_NAMES
+from actuator_env.step.transition import Rows, empty_state, transition
 from baselines.heuristics import AllOffPolicy, GreedyPusher
 
 GOLDEN = Path(__file__).parent / "data" / "golden.npz"
@@ -325,7 +325,7 @@ def test_read_only_and_float32_actions_step_like_writable_float64_ones() -> None
 
 
 def test_the_adaptive_build_runs_whichever_build_is_faster_now() -> None:
-    from actuator_env.transition import PROBE_EVERY, AdaptiveBuild
+    from actuator_env.step.transition import PROBE_EVERY, AdaptiveBuild
 
     now = [0.0]
     cost = {"serial": 1.0, "threaded": 0.25}  # [s] per call, changed below as a busy core would

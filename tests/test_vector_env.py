@@ -153,7 +153,7 @@ def test_sb3_adapter_renders_for_vec_video_recorder(tmp_path: Path) -> None:
 
 
 def test_the_view_simulates_what_a_noise_free_step_does() -> None:
-    from actuator_env.actions import to_actions
+    from actuator_env.step.actions import to_actions
 
     vec = ActuatorNetVectorEnv(3, scenario="random", noise=0.0)
     vec.reset(seed=11)

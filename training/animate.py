@@ -18,10 +18,10 @@ from actuator_env.cli import HelpFormatter, positive_int, run_cli
 from actuator_env.control.rollout import rollout
 from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.errors import ConfigError
-from actuator_env.observation import ObservationKind
-from actuator_env.params import TASKS
 from actuator_env.render.animation import animate_episode
 from actuator_env.scenarios.generators import PRESETS, resolve_scenario
+from actuator_env.step.observation import ObservationKind
+from actuator_env.step.params import TASKS
 from training.model_files import load_agent
 from training.policies import AGENTS_DIR, ModelPolicy, load_manifest
 from training.validation import VALIDATION_SEED

@@ -12,8 +12,8 @@ import yaml
 
 from actuator_env.config import build_params
 from actuator_env.errors import ConfigError
-from actuator_env.observation import ObservationKind
-from actuator_env.rewards import RewardParams
+from actuator_env.step.observation import ObservationKind
+from actuator_env.step.rewards import RewardParams
 
 Algo = Literal["ppo", "sac", "td3"]
 ALGOS: tuple[Algo, ...] = ("ppo", "sac", "td3")
@@ -25,7 +25,7 @@ SUPPORTED_VERSION = 1
 class Hyperparams:
     """Hyperparameters of one algorithm; ``None`` means the algorithm does not use the field.
 
-    ``rewards`` holds :class:`~actuator_env.rewards.RewardParams` fields for the training
+    ``rewards`` holds :class:`~actuator_env.step.rewards.RewardParams` fields for the training
     environments (the success criterion, and so every evaluation, is unaffected by them);
     ``log_std_init`` is the initial log standard deviation of PPO's Gaussian policy.
     """

@@ -18,7 +18,7 @@ import numpy as np
 
 from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.errors import ConfigError
-from training.plots import training_curves
+from training.curve_plots import training_curves
 
 
 def load_curve(run: Path) -> tuple[str, tuple[Any, Any]]:

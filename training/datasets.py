@@ -28,9 +28,9 @@ import actuator_env  # noqa: F401  (registers the environments)
 from actuator_env.cli import HelpFormatter, positive_int, progress, run_cli
 from actuator_env.control.rollout import rollout
 from actuator_env.errors import ConfigError
-from actuator_env.observation import ObservationKind
-from actuator_env.params import TASK_SPECS, TASKS, TaskKind
 from actuator_env.scenarios.generators import FAMILY_NAMES
+from actuator_env.step.observation import ObservationKind
+from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 from training.policies import scripted_policy
 
 TEACHERS = ("pcs", "greedy-levels")

@@ -40,8 +40,8 @@ from actuator_env.cli import dataclass_parser, run_cli
 from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
-from actuator_env.params import TASK_SPECS, TASKS, TaskKind
 from actuator_env.scenarios.generators import RandomScenarioGenerator
+from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 from baselines.heuristics import GreedyPusher
 from baselines.pcs import PCSPolicy
 from training.atomic import atomic_write_text

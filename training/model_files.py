@@ -85,7 +85,7 @@ def _set_spaces(num_actuators: int) -> dict[str, Any]:
     import numpy as np
     from gymnasium import spaces
 
-    from actuator_env.observation import SET_FEATURES
+    from actuator_env.step.observation import SET_FEATURES
 
     return {
         "observation_space": spaces.Box(-1.0, 1.0, shape=(num_actuators + 1, SET_FEATURES), dtype=np.float32),

@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.errors import ConfigError
-from actuator_env.observation import ObservationKind
+from actuator_env.step.observation import ObservationKind
 from baselines.heuristics import FINE_LEVELS, AllOffPolicy, GreedyPusher, RandomPolicy
 from baselines.pcs import PCSPolicy, PCSReplayPolicy, PCSSettings
 from baselines.pcs.settings import EXTENSIONS
@@ -39,7 +39,7 @@ SCRIPTED_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {
 }
 
 
-# pcs with one extension switched off: the ablation table's rows (python -m training.compare --split dev ...).
+# pcs with one extension switched off: the ablation table's rows (python -m training.comparison --split dev ...).
 def _pcs_without(extension: str) -> ScriptedPolicy:
     return PCSPolicy(settings=PCSSettings().without(extension))
 
@@ -48,7 +48,7 @@ ABLATIONS: dict[str, Callable[[], ScriptedPolicy]] = {
     f"pcs-without-{name}": functools.partial(_pcs_without, name) for name in EXTENSIONS
 }
 # The roadmap planner of the unmonitored element (not run by default: a roadmap per layout costs
-# ~2 s; `python -m training.compare --policies pcs roadmap roadmap-blind pcs-replay all-off ...`).
+# ~2 s; `python -m training.comparison --policies pcs roadmap roadmap-blind pcs-replay all-off ...`).
 ROADMAP_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {
     "roadmap": lambda: RoadmapPolicy(closed_loop=True),
     "roadmap-blind": RoadmapPolicy,

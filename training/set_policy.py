@@ -1,7 +1,7 @@
 """Policies that treat the actuators as a set, for the ``observation="set"`` environments.
 
 The observation is ``(n + 1, F)`` rows: row 0 the element's, rows ``1..n`` one per actuator with the
-same ``F`` columns (:class:`actuator_env.observation.ObservationLayout`). :class:`ActuatorSetNetwork`
+same ``F`` columns (:class:`actuator_env.step.observation.ObservationLayout`). :class:`ActuatorSetNetwork`
 embeds every actuator row together with the element row by one shared network, pools the embeddings
 (mean and max) into a context, and mixes each embedding with the context. Each actuator's action
 comes from its own mixed embedding through one shared head, so permuting the actuators permutes the
@@ -31,7 +31,7 @@ from stable_baselines3.common.type_aliases import Schedule
 from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN, Actor, SACPolicy
 from torch import nn
 
-from actuator_env.observation import SET_FEATURES
+from actuator_env.step.observation import SET_FEATURES
 
 DEFAULT_HIDDEN = 64  # width of every layer: per-actuator cost is tiny, 64 trains in minutes on a CPU
 ACTION_GAIN = 0.01  # initial scale of the action heads (SB3's choice for its action layer)

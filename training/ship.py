@@ -1,4 +1,4 @@
-"""Copy trained runs into ``agents/`` and write ``agents/manifest.json`` for ``training.compare``.
+"""Copy trained runs into ``agents/`` and write ``agents/manifest.json`` for ``python -m training.comparison``.
 
 Usage::
 

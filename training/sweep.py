@@ -28,7 +28,7 @@ import numpy as np
 
 from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.errors import ConfigError
-from actuator_env.params import TASKS
+from actuator_env.step.params import TASKS
 from training.atomic import atomic_write_text
 from training.config import ALGOS
 

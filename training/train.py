@@ -44,8 +44,8 @@ import training.set_policy  # noqa: F401  (registers the "SetPolicy" name)
 from actuator_env.cli import dataclass_parser, run_cli
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
-from actuator_env.observation import OBSERVATION_KINDS, ObservationKind
-from actuator_env.params import TASK_SPECS, TASKS, TaskKind
+from actuator_env.step.observation import OBSERVATION_KINDS, ObservationKind
+from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 from training.atomic import atomic_write, atomic_write_text
 from training.config import ALGOS, HYPERPARAMS_FILE, Algo, Hyperparams, load_hyperparams, with_overrides
 from training.finetune import CriticWarmup, ImitationAnchor, init_policy, init_policy_kwargs, start_from

@@ -20,10 +20,10 @@ from actuator_env.control.interface import Policy
 from actuator_env.control.rollout import rollout_batch
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.errors import ConfigError
-from actuator_env.observation import ObservationKind
-from actuator_env.params import TASK_SPECS, TaskKind
 from actuator_env.scenarios.generators import resolve_scenario
 from actuator_env.scenarios.scenario import Scenario
+from actuator_env.step.observation import ObservationKind
+from actuator_env.step.params import TASK_SPECS, TaskKind
 from training.atomic import atomic_write
 from training.policies import ModelPolicy
 

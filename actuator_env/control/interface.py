@@ -16,17 +16,54 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.actions import to_actions
-from actuator_env.params import EnvParams
 from actuator_env.physics.dynamics import DynamicsParams, StepResult, integrate
-from actuator_env.physics.path_distance import PathDistance
+from actuator_env.scenarios.path_distance import PathDistance
 from actuator_env.scenarios.scenario import Scenario
+from actuator_env.step.actions import to_actions
+from actuator_env.step.params import EnvParams
 
 if TYPE_CHECKING:
-    from actuator_env.transition import Rows
+    from actuator_env.step.transition import Rows
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
+
+
+class RepeatedLayout:
+    """One scenario's arrays repeated for a batch of candidates, for the noise-free look-ahead and for
+    noisy rollouts in one layout (kept per batch size: a search steps one batch size many times)."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        self._repeated: dict[int, tuple[FloatArray, FloatArray, FloatArray, FloatArray]] = {}
+
+    def arrays(self, count: int) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Actuators ``(C, n, 2)``, bounds ``(C, 4)`` and obstacle edge starts and ends ``(C, E, 2)``."""
+        if count not in self._repeated:
+            start, end = self.scenario.edges
+            self._repeated[count] = (
+                np.repeat(self.scenario.actuators[None], count, axis=0),
+                np.repeat(np.asarray(self.scenario.bounds, dtype=np.float64)[None], count, axis=0),
+                np.repeat(start[None], count, axis=0), np.repeat(end[None], count, axis=0),
+            )  # fmt: skip
+        return self._repeated[count]
+
+    def step(
+        self,
+        positions: FloatArray,
+        amplitudes: FloatArray,
+        dynamics: DynamicsParams,
+        active: BoolArray | None = None,
+        heading: FloatArray | None = None,
+        drift: FloatArray | None = None,
+    ) -> StepResult:
+        """One environment step of ``C`` candidates from ``positions (C, 2)`` under ``amplitudes
+        (C, n)``: noise-free, or with the noise draws ``heading (C,)`` and ``drift (C, 2)``."""
+        actuators, bounds, starts, ends = self.arrays(positions.shape[0])
+        return integrate(
+            positions, actuators, amplitudes, dynamics, bounds, starts, ends, heading=heading, drift=drift,
+            active=active,
+        )  # fmt: skip
 
 
 def simulate_layouts(
@@ -39,7 +76,7 @@ def simulate_layouts(
     """One noise-free environment step (the environments' own integrator) of ``C`` candidates:
     candidate ``c`` starts at ``positions[c]`` ``(C, 2)`` in ``scenarios[c]``'s layout and holds
     ``amplitudes[c]`` ``(C, n)``; rows not ``active`` stay. The look-ahead of PCS's searches and the
-    greedy pushers (the roadmap's noisy rollouts keep their own batched arrays).
+    greedy pushers; the roadmap's noisy rollouts step a :class:`RepeatedLayout` the same way.
 
     Obstacle edges are padded to the longest layout's count and masked, so layouts with different
     obstacles share one call; a single layout passes its edges unpadded.
@@ -49,12 +86,7 @@ def simulate_layouts(
         raise ValueError("simulate_layouts needs at least one candidate")
     first = scenarios[0]
     if all(s is first for s in scenarios):  # one layout: its arrays repeated, no mask needed
-        start, end = first.edges
-        return integrate(
-            positions, np.repeat(first.actuators[None], count, axis=0), amplitudes, dynamics,
-            np.repeat(np.asarray(first.bounds, dtype=np.float64)[None], count, axis=0),
-            np.repeat(start[None], count, axis=0), np.repeat(end[None], count, axis=0), active=active,
-        )  # fmt: skip
+        return RepeatedLayout(first).step(positions, amplitudes, dynamics, active=active)
     edges = [s.edges for s in scenarios]
     width = max(e[0].shape[0] for e in edges)
     starts = np.zeros((count, width, 2))
@@ -95,7 +127,7 @@ class EnvView:
 
     @classmethod
     def of_rows(cls, rows: Rows) -> EnvView:
-        """The view of an environment's :class:`~actuator_env.transition.Rows`."""
+        """The view of an environment's :class:`~actuator_env.step.transition.Rows`."""
         scenarios = tuple(rows.scenario(i) for i in range(rows.batch))
         return cls(
             params=rows.params,

@@ -1,5 +1,5 @@
 """Environments: the single, vector and goal-conditioned envs, and the SB3 VecEnv adapter.
 
-All of them are thin shells over :func:`actuator_env.transition.transition`; none computes a reward,
+All of them are thin shells over :func:`actuator_env.step.transition.transition`; none computes a reward,
 a termination or an info entry of its own.
 """

@@ -9,9 +9,9 @@ from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
 from actuator_env.envs.single import ActuatorNetEnv
-from actuator_env.observation import denormalize, normalize
-from actuator_env.params import EnvParams
-from actuator_env.transition import Rows
+from actuator_env.step.observation import denormalize, normalize
+from actuator_env.step.params import EnvParams
+from actuator_env.step.transition import Rows
 
 SUCCESS_REWARD = 0.0
 FAILURE_REWARD = -1.0

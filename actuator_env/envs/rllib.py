@@ -38,7 +38,9 @@ class EnvCreator:
 
     def __call__(self, config: Mapping[str, Any] | None = None) -> gym.Env[Any, Any]:
         """The environment ``gymnasium.make(env_id, **config)``; the goal env flattened."""
-        import actuator_env  # noqa: F401  (registers the ids in this process, a worker included)
+        from actuator_env.envs.registration import register_envs
+
+        register_envs()  # the ids in this process, a worker included
 
         env = gym.make(self.env_id, **dict(config or {}))
         if isinstance(env.observation_space, gym.spaces.Dict):

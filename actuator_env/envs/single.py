@@ -11,19 +11,19 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from actuator_env.actions import AmplitudeMode, validate_actions
 from actuator_env.control.interface import EnvView
 from actuator_env.envs.spec import PortableSpec
 from actuator_env.errors import ConfigError
-from actuator_env.observation import ObservationKind
-from actuator_env.params import DEFAULT_HOLD_TIME, TASK_SPECS, EnvParams, TaskKind, make_params
 from actuator_env.physics import kernel
 from actuator_env.physics.dynamics import DynamicsParams
-from actuator_env.physics.path_distance import PathDistance
-from actuator_env.rewards import RewardParams
 from actuator_env.scenarios.generators import ScenarioGenerator, resolve_scenario
+from actuator_env.scenarios.path_distance import PathDistance
 from actuator_env.scenarios.scenario import Scenario
-from actuator_env.transition import Rows
+from actuator_env.step.actions import AmplitudeMode, validate_actions
+from actuator_env.step.observation import ObservationKind
+from actuator_env.step.params import DEFAULT_HOLD_TIME, TASK_SPECS, EnvParams, TaskKind, make_params
+from actuator_env.step.rewards import RewardParams
+from actuator_env.step.transition import Rows
 
 FloatArray = NDArray[np.float64]
 ObsType = Any
@@ -70,7 +70,7 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     ``ActuatorNetHold-v1``) without touching a polygonal obstacle or leaving the workspace. Each step
     holds the chosen amplitudes for ``dt`` time units while an embedded Runge-Kutta pair with error
     control integrates the flow (see :mod:`actuator_env.physics.dynamics`). Every rule of a step lives
-    in one compiled transition (:mod:`actuator_env.transition`), shared with the vector envs.
+    in one compiled transition (:mod:`actuator_env.step.transition`), shared with the vector envs.
 
     ## Action Space
     ``Box(-1, 1, (n,), float32)``. In ``amplitude_mode="repulsive"`` (the paper's model) amplitude
@@ -99,7 +99,7 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     ``observation="set"``: ``Box(-1, 1, (n + 1, 10), float32)``, one row for the element and one
     per actuator with the same ten columns whatever ``n`` (offsets, push direction, step length,
     alignment with the waypoint, offset from the goal, free run to an obstacle; the table is in
-    :class:`~actuator_env.observation.ObservationLayout`). A network that treats the rows as a set
+    :class:`~actuator_env.step.observation.ObservationLayout`). A network that treats the rows as a set
     (:mod:`training.set_policy`) then runs on any number of actuators and obstacles.
 
     ``observation="blind"``: ``Box(-1, 1, (2 + 2 + 1 + 2n + M(2V + 1),), float32)``, the unmonitored
@@ -168,7 +168,7 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     - ``observation``: ``"vector"`` (default), ``"set"`` (per-actuator rows) or ``"blind"`` (above).
     - ``render_mode``: ``None``, ``"rgb_array"`` or ``"human"`` (needs the ``render`` extra: pygame).
 
-    The arguments are turned into one frozen :class:`~actuator_env.params.EnvParams` (``env.params``),
+    The arguments are turned into one frozen :class:`~actuator_env.step.params.EnvParams` (``env.params``),
     the configuration the vector and goal envs are built from too.
 
     Any other argument raises :class:`~actuator_env.errors.ConfigError` listing the valid ones. All

@@ -1,6 +1,6 @@
 """Native vector envs: N rows of one transition, for ``ActuatorNet-v1``, ``ActuatorNetHold-v1`` and the goal env.
 
-The N sub-environments live in arrays (:class:`~actuator_env.transition.Rows`): a step is one call of
+The N sub-environments live in arrays (:class:`~actuator_env.step.transition.Rows`): a step is one call of
 the compiled transition for all of them (threaded for large N), with no Python loop over the
 sub-environments. Python only runs per sub-environment at a reset (drawing its scenario and its
 noise stream's key); every step's noise is drawn inside the transition from the row's counter-based
@@ -16,6 +16,7 @@ sub-environment and returns its first observation, with reward 0 and no terminat
 
 from __future__ import annotations
 
+import inspect
 from typing import Any, ClassVar
 
 import numpy as np
@@ -25,39 +26,26 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import ArrayLike, NDArray
 
-from actuator_env.actions import validate_actions
 from actuator_env.config import require_int
 from actuator_env.control.interface import EnvView
 from actuator_env.envs.goal import goal_observations, goal_space, sparse_goal_reward
 from actuator_env.envs.single import reject_unknown, scenario_option
 from actuator_env.envs.spec import PortableSpec
 from actuator_env.errors import ConfigError
-from actuator_env.params import TASK_SPECS, EnvParams, make_params
 from actuator_env.physics import kernel
 from actuator_env.scenarios.generators import ScenarioGenerator, resolve_scenario
 from actuator_env.scenarios.scenario import Scenario
-from actuator_env.transition import Rows
+from actuator_env.step.actions import validate_actions
+from actuator_env.step.params import TASK_SPECS, EnvParams, make_params
+from actuator_env.step.transition import Rows
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 VECTOR_RESET_OPTIONS = ("scenario", "scenarios")
 AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
-# make_params arguments a vector env accepts (render_mode is refused: render single envs).
-ENV_ARGUMENTS = (
-    "scenario",
-    "noise",
-    "amplitude_mode",
-    "dynamics",
-    "rewards",
-    "goal_tolerance",
-    "task",
-    "hold_time",
-    "max_obstacles",
-    "max_obstacle_vertices",
-    "terminate_on_collision",
-    "observation",
-    "max_steps",
-)
+# The environment arguments a vector env accepts: make_params' (the one list; render_mode is refused:
+# render single envs; include_goal is the env class's, not the user's).
+ENV_ARGUMENTS = tuple(name for name in inspect.signature(make_params).parameters if name != "include_goal")
 
 
 def _autoreset_mode(value: AutoresetMode | str) -> AutoresetMode:

@@ -53,7 +53,7 @@ FLAG_COUNT = 10
 # Columns of the integrator's event flags (a prefix-free subset, in this order).
 EVENT_COLLIDED, EVENT_HIT, EVENT_EXITED, EVENT_TRUNCATED = range(4)
 
-# Columns of State.terms: the reward terms, in the order of actuator_env.rewards.TERM_NAMES.
+# Columns of State.terms: the reward terms, in the order of actuator_env.step.rewards.TERM_NAMES.
 T_PROGRESS, T_PROXIMITY, T_DWELL, T_SUCCESS, T_COLLISION, T_EXIT, T_ENERGY = range(7)
 TERM_COUNT = 7
 
@@ -104,7 +104,7 @@ class Rules(NamedTuple):
 
 
 class Layouts(NamedTuple):
-    """B scenarios as padded arrays (see :class:`actuator_env.scenarios.batch.ScenarioBatch`)."""
+    """B scenarios as padded arrays (see :class:`actuator_env.step.batch.ScenarioBatch`)."""
 
     actuators: Any  # (B, n, 2) [units]
     bounds: Any  # (B, 4) xmin, ymin, xmax, ymax
@@ -593,7 +593,7 @@ def encode_row(
     """Observation row ``out[b]`` (float32): position, [goal, waypoint,] actuator offsets, static block.
 
     Goal and waypoint are written when ``with_goal``. Layout and normalization are those of
-    :class:`actuator_env.observation.ObservationLayout`.
+    :class:`actuator_env.step.observation.ObservationLayout`.
     """
     box = bounds[b]
     x = positions[b, 0]
@@ -635,7 +635,7 @@ def encode_batch(
         encode_row(b, positions, actuators, bounds, static, goals, waypoints, with_goal, out)
 
 
-# Columns of the set observation (actuator_env.observation.ELEMENT_COLUMNS and ACTUATOR_COLUMNS
+# Columns of the set observation (actuator_env.step.observation.ELEMENT_COLUMNS and ACTUATOR_COLUMNS
 # name them). Row 0 is the
 # element's, rows 1..n one per actuator, all SET_FEATURES wide.
 SET_FEATURES = 10
@@ -666,7 +666,7 @@ def encode_set_row(
     """Set observation row ``out[b]`` (float32, ``(n + 1) * SET_FEATURES`` long, row-major rows).
 
     Offsets and lengths are divided by ``L``, the larger side of the workspace; every entry is
-    clipped to [-1, 1]. See :class:`actuator_env.observation.ObservationLayout` for the table.
+    clipped to [-1, 1]. See :class:`actuator_env.step.observation.ObservationLayout` for the table.
     """
     box = layouts.bounds[b]
     x = positions[b, 0]
@@ -744,7 +744,7 @@ def observe_row(
 @jit
 def encode_blind_row(b: int, static: Any, elapsed: int, scale: float, out: Any) -> None:
     """Blind observation row ``out[b]``: the episode's static block (start, goal, actuators,
-    obstacles; :class:`actuator_env.observation.ObservationLayout`) and the elapsed steps, never the
+    obstacles; :class:`actuator_env.step.observation.ObservationLayout`) and the elapsed steps, never the
     element's position."""
     size = static.shape[1]
     for j in range(size):

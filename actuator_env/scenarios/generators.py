@@ -20,7 +20,7 @@ from actuator_env.errors import ConfigError, ScenarioError
 from actuator_env.physics.dynamics import PAPER_STRENGTH
 from actuator_env.physics.geometry import points_in_any_polygon
 from actuator_env.physics.holdability import holdability
-from actuator_env.physics.path_distance import PathDistance
+from actuator_env.scenarios.path_distance import PathDistance
 from actuator_env.scenarios.scenario import DEFAULT_BOUNDS, Scenario
 
 ScenarioGenerator = Callable[[np.random.Generator], Scenario]

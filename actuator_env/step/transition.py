@@ -21,14 +21,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from actuator_env.errors import ActionError, ScenarioError
-from actuator_env.params import EnvParams
 from actuator_env.physics import kernel
 from actuator_env.physics.dynamics import NoiseParams
 from actuator_env.physics.field import nearest_distance
-from actuator_env.physics.path_distance import PathDistance
-from actuator_env.rewards import TERM_NAMES
-from actuator_env.scenarios.batch import ScenarioBatch
+from actuator_env.scenarios.path_distance import PathDistance
 from actuator_env.scenarios.scenario import Scenario
+from actuator_env.step.batch import ScenarioBatch
+from actuator_env.step.params import EnvParams
+from actuator_env.step.rewards import TERM_NAMES
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -73,7 +73,7 @@ def transition(
     """One step of the ``active`` rows from ``state`` into ``out`` (the other rows copied, no events).
 
     Args:
-        rules: The step rules, :meth:`~actuator_env.params.EnvParams.rules`.
+        rules: The step rules, :meth:`~actuator_env.step.params.EnvParams.rules`.
         dynamics: The integrator's constants, :meth:`~actuator_env.physics.dynamics.DynamicsParams.kernel`.
         scenarios: The rows' layouts, obstacles and goals.
         state: The rows before the step.
@@ -358,7 +358,7 @@ class Rows:
         """Advance the ``active`` rows (all when ``None``) by one step with ``actions (B, n)``.
 
         ``actions`` must be C-contiguous float64 of shape ``(B, n)`` (see
-        :func:`actuator_env.actions.validate_actions`). Returns the new state, valid until the next
+        :func:`actuator_env.step.actions.validate_actions`). Returns the new state, valid until the next
         step (the two state buffers are swapped, never reallocated).
 
         ``name`` is what the error calls the array (a single env says ``"action"`` and indexes ``(n,)``).
@@ -384,7 +384,7 @@ class Rows:
 
         ``is_success``, ``distance`` [units] (shortest path to the goal), ``held_time`` [time] (time
         spent within the tolerance so far, at step ends), ``reward_terms`` (a dict of arrays, keys
-        :data:`~actuator_env.rewards.TERM_NAMES`), ``collision``, ``hit_actuator``, ``exited``,
+        :data:`~actuator_env.step.rewards.TERM_NAMES`), ``collision``, ``hit_actuator``, ``exited``,
         ``field_evaluations``, ``integration_truncated``, ``action_clipped``, ``amplitudes (B, n)``.
         """
         state = self.state

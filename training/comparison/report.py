@@ -8,10 +8,10 @@ from typing import Any
 
 import numpy as np
 
-from actuator_env.params import TASK_SPECS, TASKS
+from actuator_env.step.params import TASK_SPECS, TASKS
 from training.atomic import atomic_write_text
-from training.evaluation import Episode, paired_table, task_table
-from training.suite import FAMILY_ORDER, Case
+from training.comparison.evaluation import Episode, paired_table, task_table
+from training.comparison.suite import FAMILY_ORDER, Case
 
 
 def _suite_table(suite: Sequence[Case], episodes: Sequence[Episode]) -> str:
@@ -104,7 +104,7 @@ def write_report(
     parts = [
         "# ActuatorNet comparison",
         "",
-        f"Written by `python -m training.compare`: {header}.",
+        f"Written by `python -m training.comparison`: {header}.",
         "",
         "**Tasks.** *reach*: the element's position at the end of a step is within 1 unit of the goal "
         "(a fly-by counts). *hold*: it stays within 1 unit for 200 consecutive time units (40 steps), "

@@ -2,10 +2,10 @@
 
 Usage::
 
-    python -m training.compare                  # the test split (50 cases per family and task)
-    python -m training.compare --split dev      # the development split: tune and ablate here
-    python -m training.compare --quick          # a small suite (smoke test)
-    python -m training.compare --cases 20 --noise 0 1 --tasks hold --policies pcs greedy
+    python -m training.comparison                  # the test split (50 cases per family and task)
+    python -m training.comparison --split dev      # the development split: tune and ablate here
+    python -m training.comparison --quick          # a small suite (smoke test)
+    python -m training.comparison --cases 20 --noise 0 1 --tasks hold --policies pcs greedy
 
 Both tasks (reach: touch the goal; hold: stay within the tolerance for 200 time units) on four
 families (the paper preset, the paper layout with random start/goal, random 8-actuator layouts,
@@ -33,10 +33,12 @@ from typing import Any
 from actuator_env.cli import HelpFormatter, progress, run_cli
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.errors import ConfigError, ModelFileError
-from actuator_env.params import TASKS
+from actuator_env.step.params import TASKS
 from training.atomic import atomic_write_text
-from training.evaluation import Episode, episode_record, paired_rows, run_cases, summarize, task_table
-from training.plots import layouts_grid, success_grid, trajectory_grid
+from training.comparison.evaluation import Episode, episode_record, paired_rows, run_cases, summarize, task_table
+from training.comparison.plots import layouts_grid, success_grid, trajectory_grid
+from training.comparison.report import write_report
+from training.comparison.suite import FAMILIES, SPLITS, Case, build_suite
 from training.policies import (
     AGENTS_DIR,
     OPTIONAL,
@@ -46,8 +48,6 @@ from training.policies import (
     load_manifest,
     make_policy,
 )
-from training.report import write_report
-from training.suite import FAMILIES, SPLITS, Case, build_suite
 
 DEFAULT_CASES = 50
 QUICK_CASES = 3

@@ -14,15 +14,15 @@ from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
-from actuator_env.actions import AmplitudeMode, check_amplitude_mode
 from actuator_env.config import build_params, require_finite, require_int
 from actuator_env.errors import ConfigError
-from actuator_env.observation import BLIND_ELAPSED_STEPS, ObservationKind, ObservationLayout
 from actuator_env.physics import kernel
 from actuator_env.physics.dynamics import DynamicsParams, NoiseParams
-from actuator_env.rewards import RewardParams
 from actuator_env.scenarios.generators import ScenarioGenerator, resolve_scenario
 from actuator_env.scenarios.scenario import Scenario
+from actuator_env.step.actions import AmplitudeMode, check_amplitude_mode
+from actuator_env.step.observation import BLIND_ELAPSED_STEPS, ObservationKind, ObservationLayout
+from actuator_env.step.rewards import RewardParams
 
 TaskKind = Literal["reach", "hold"]
 TASKS: tuple[TaskKind, ...] = ("reach", "hold")

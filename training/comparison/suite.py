@@ -34,12 +34,12 @@ from typing import Literal
 import numpy as np
 
 from actuator_env.errors import ConfigError
-from actuator_env.params import TASK_SPECS, TASKS, TaskKind
 from actuator_env.physics.dynamics import PAPER_STRENGTH, NoiseParams
 from actuator_env.physics.holdability import holdability
 from actuator_env.scenarios.generators import ScenarioGenerator
 from actuator_env.scenarios.generators import family as scenario_family
 from actuator_env.scenarios.scenario import Scenario
+from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 
 NoiseModel = Literal["project", "paper"]
 FAMILIES = ("paper", "paper-random", "random", "large", "random-12", "paper-cone", "hull-10")

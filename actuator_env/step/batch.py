@@ -11,10 +11,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.observation import ObservationLayout
 from actuator_env.physics import kernel
-from actuator_env.physics.path_distance import PathDistance
+from actuator_env.scenarios.path_distance import PathDistance
 from actuator_env.scenarios.scenario import Scenario
+from actuator_env.step.observation import ObservationLayout
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]

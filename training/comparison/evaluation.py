@@ -19,9 +19,9 @@ import numpy as np
 from actuator_env.control.interface import ScriptedPolicy
 from actuator_env.control.rollout import EpisodeRecord, rollout, rollout_batch
 from actuator_env.envs.vector import ActuatorNetVectorEnv
-from actuator_env.observation import ObservationKind
-from training.statistics import case_interval, mcnemar_p, paired_difference, per_seed_rates, seed_interval
-from training.suite import FAMILY_ORDER, Case
+from actuator_env.step.observation import ObservationKind
+from baselines.statistics import case_interval, mcnemar_p, paired_difference, per_seed_rates, seed_interval
+from training.comparison.suite import FAMILY_ORDER, Case
 
 PolicyFactory = Callable[[Any], Any]
 SIGNIFICANCE = 0.05  # McNemar's p below which (with a paired interval excluding 0) a cell is a win or a loss

@@ -1,8 +1,8 @@
-"""Figures of the comparison (success against noise, trajectory grids) and of training curves."""
+"""Figures of the comparison: success against noise, trajectory grids, layout grids."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -13,9 +13,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
-from actuator_env.params import TASKS
 from actuator_env.render.matplotlib_view import draw_scenario
-from training.suite import FAMILY_ORDER
+from actuator_env.step.params import TASKS
+from training.comparison.suite import FAMILY_ORDER
 
 MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
 OUTCOME_STYLE = {True: "-", False: ":"}  # success solid, failure dotted
@@ -136,39 +136,4 @@ def layouts_grid(
     fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 7), fontsize=8, frameon=False)
     fig.suptitle(f"{family} layouts never trained on, noise {noise:g}", fontsize=10)
     fig.savefig(path, dpi=100)
-    plt.close(fig)
-
-
-def training_curves(curves: Mapping[str, Sequence[tuple[Any, Any]]], path: Path) -> None:
-    """Periodic-evaluation success rate against training steps, one panel per group of runs: each
-    seed's curve, and where there are several, their mean with the band between the lowest and the
-    highest seed (on the steps every seed was evaluated at).
-
-    Args:
-        curves: For each group (an algorithm, a task), one ``(timesteps (E,), success_rate (E,))``
-            pair per seed.
-        path: The PNG to write.
-    """
-    fig, axes = plt.subplots(1, len(curves), figsize=(5 * len(curves), 3.6), squeeze=False)
-    for ax, (algo, runs) in zip(axes[0], curves.items(), strict=True):
-        for seed, (steps, success) in enumerate(runs):
-            ax.plot(np.asarray(steps), np.asarray(success), lw=0.8, alpha=0.6, label=f"seed {seed}")
-        if len(runs) > 1:
-            common = np.asarray(runs[0][0])
-            for steps, _ in runs[1:]:
-                common = np.intersect1d(common, np.asarray(steps))
-            if common.size:
-                rates = np.stack([np.interp(common, np.asarray(s), np.asarray(r)) for s, r in runs])
-                ax.fill_between(
-                    common, rates.min(axis=0), rates.max(axis=0), color="0.5", alpha=0.25, label="seed range"
-                )
-                ax.plot(common, rates.mean(axis=0), color="k", lw=2, label=f"mean of {len(runs)} seeds")
-        ax.set_title(algo)
-        ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))  # 1e5-scale steps stay readable
-        ax.set_xlabel("training steps")
-        ax.set_ylabel("evaluation success rate")
-        ax.set_ylim(-0.02, 1.02)
-        ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
     plt.close(fig)

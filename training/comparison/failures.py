@@ -1,4 +1,4 @@
-"""How the shipped agents' episodes end: ``python -m training.failures [--episodes 30] [--policy ppo]``.
+"""How the shipped agents' episodes end: ``python -m training.comparison.failures [--episodes 30] [--policy ppo]``.
 
 Runs every agent of ``agents/manifest.json`` named ``--policy`` (that runs on ``--task``) on
 ``--episodes`` cases of ``--family`` (a suite family; generator seeds 500000, 500001, ...: apart
@@ -17,11 +17,11 @@ import numpy as np
 
 from actuator_env.cli import HelpFormatter, positive_int, run_cli
 from actuator_env.errors import ConfigError
-from actuator_env.params import TASKS
-from actuator_env.physics.path_distance import PathDistance
-from training.evaluation import Episode, run_episode
+from actuator_env.scenarios.path_distance import PathDistance
+from actuator_env.step.params import TASKS
+from training.comparison.evaluation import Episode, run_episode
+from training.comparison.suite import FAMILIES, Case, family_generator
 from training.policies import load_manifest, make_policy
-from training.suite import FAMILIES, Case, family_generator
 
 FAILURE_SEED = 500_000
 DETOUR = 0.5  # [units] a shortest path longer than the straight line by more than this goes around the obstacle
