@@ -326,6 +326,13 @@ def test_training_curves_group_runs_by_algorithm(tmp_path: Path) -> None:
     out = tmp_path / "curves.png"
     curves([*runs, "--out", str(out)])
     assert out.stat().st_size > 0
+    tuned = tmp_path / "tuned"
+    tuned.mkdir()
+    record = {"algo": "ppo", "observation": "set", "task": "reach", "scenario": "random",
+              "init": "agents/dagger_reach_s0.zip", "critic_warmup": 200000, "anchor_weight": 0.0}  # fmt: skip
+    (tuned / "args.json").write_text(json.dumps(record), encoding="utf-8")
+    np.savez(tuned / "evaluations.npz", timesteps=np.array([0]), successes=np.array([[1, 0]]))
+    assert load_curve(tuned)[0] == "ppo (reach, set, random) from dagger, critic warm-up 200,000"
 
 
 def test_failure_modes_classify_each_ending() -> None:

@@ -36,6 +36,11 @@ def load_curve(run: Path) -> tuple[str, tuple[Any, Any]]:
     observation = args.get("observation", "vector")
     if observation != "vector":
         algo = f"{algo} ({args.get('task', 'reach')}, {observation}, {args['scenario']})"
+    if args.get("init"):  # a fine-tuning run: its start and its remedies name the group
+        start = Path(args["init"]).stem.split("_")[0]
+        remedies = [f"critic warm-up {args['critic_warmup']:,}"] if args.get("critic_warmup") else []
+        remedies += [f"KL anchor {args['anchor_weight']:g}"] if args.get("anchor_weight") else []
+        algo = f"{algo} from {start}" + (f", {', '.join(remedies)}" if remedies else "")
     if not (run / "evaluations.npz").exists():
         raise ConfigError(
             f"run {str(run)!r} has no evaluation yet: evaluations.npz is written at the first one, "

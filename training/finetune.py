@@ -103,8 +103,8 @@ class CriticWarmup(BaseCallback):
         self._set_frozen(self.num_timesteps < self.steps)
 
     def _on_rollout_end(self) -> None:
-        # The update after this rollout is the first one past the warm-up: unfreeze before it.
-        if self.frozen and self.num_timesteps >= self.steps:
+        # Updates of rollouts within the first `steps` steps are the critic's; the first past them moves both.
+        if self.frozen and self.num_timesteps > self.steps:
             self._set_frozen(False)
 
     def _on_step(self) -> bool:

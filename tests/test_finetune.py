@@ -1,0 +1,103 @@
+"""Starting RL from an imitation policy: the critic warm-up freezes exactly the actor, the KL anchor pulls
+the policy back toward its start, and the options refuse what they cannot do."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3 import PPO
+
+import training.set_policy  # noqa: F401  (registers "SetPolicy")
+from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
+from actuator_env.errors import ConfigError
+from training.finetune import CriticWarmup, ImitationAnchor, actor_parameters
+from training.train import Args
+
+N_STEPS = 16  # per env and update: 64 samples with 4 envs
+
+
+def _model(learning_rate: float = 3e-4) -> PPO:
+    env = ActuatorNetSB3VecEnv(4, scenario="random", observation="set")
+    env.seed(0)
+    return PPO("SetPolicy", env, n_steps=N_STEPS, batch_size=32, n_epochs=1, learning_rate=learning_rate, seed=0)
+
+
+def _snapshot(parameters: Any) -> list[th.Tensor]:
+    return [p.detach().clone() for p in parameters]
+
+
+def _changed(before: list[th.Tensor], parameters: Any) -> list[bool]:
+    return [not th.equal(b, p) for b, p in zip(before, parameters, strict=True)]
+
+
+def test_the_actor_parameters_are_all_but_the_critics() -> None:
+    policy = _model().policy
+    actor = {id(p) for p in actor_parameters(policy)}
+    critic = {id(p) for p in policy.mlp_extractor.critic.parameters()} | {id(p) for p in policy.value_net.parameters()}  # type: ignore[union-attr]
+    assert actor
+    assert critic
+    assert actor.isdisjoint(critic)
+    assert actor | critic == {id(p) for p in policy.parameters()}
+    assert id(policy.log_std) in actor
+
+
+def test_the_critic_warmup_moves_only_the_critic_then_releases_the_actor() -> None:
+    model = _model()
+    policy = model.policy
+    actor = actor_parameters(policy)
+    critic = [p for p in policy.parameters() if all(p is not a for a in actor)]
+    actor_before, critic_before = _snapshot(actor), _snapshot(critic)
+    warmup = CriticWarmup(steps=2 * N_STEPS * 4)  # two rollouts
+    model.learn(2 * N_STEPS * 4, callback=warmup)
+    assert not any(_changed(actor_before, actor))
+    assert all(_changed(critic_before, critic))
+    model.learn(N_STEPS * 4, callback=warmup, reset_num_timesteps=False)  # past the warm-up
+    assert any(_changed(actor_before, actor))
+
+
+def test_the_anchor_alone_pulls_a_perturbed_policy_back_toward_its_start() -> None:
+    model = _model(learning_rate=0.0)  # PPO's own steps move nothing: only the anchor acts
+    reference = PPO("SetPolicy", model.env, seed=0).policy  # type: ignore[arg-type]
+    reference.load_state_dict(model.policy.state_dict())
+    with th.no_grad():
+        for p in model.policy.action_net.parameters():
+            p.add_(0.5)
+    env = ActuatorNetSB3VecEnv(4, scenario="random", observation="set")
+    env.seed(1)
+    states = th.as_tensor(np.concatenate([env.reset(), env.step(np.zeros((4, 8), np.float32))[0]]))
+
+    def kl() -> float:
+        with th.no_grad():
+            ref, cur = (
+                reference.get_distribution(states).distribution,
+                model.policy.get_distribution(states).distribution,
+            )
+            return float(th.distributions.kl_divergence(ref, cur).sum(dim=-1).mean())  # type: ignore[arg-type]  # both Normal
+
+    before = kl()
+    anchor = ImitationAnchor(reference, weight=1.0, halflife=10**9, learning_rate=3e-4)
+    model.learn(8 * N_STEPS * 4, callback=anchor)
+    assert len(anchor.history) == 8
+    assert before > 1.0
+    assert kl() < 0.5 * before  # on states the anchor never trained on
+
+
+def test_the_anchor_weight_halves_every_halflife() -> None:
+    anchor = ImitationAnchor(_model().policy, weight=2.0, halflife=100, learning_rate=1e-3)
+    anchor.num_timesteps = 300
+    assert anchor.current_weight() == pytest.approx(0.25)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"algo": "sac", "init": "agents/dagger_reach_s0.zip"}, "are for ppo"),
+        ({"anchor_weight": 1.0}, "pass --init too"),
+    ],
+)
+def test_fine_tuning_options_refuse_what_they_cannot_do(kwargs: dict[str, Any], message: str) -> None:
+    with pytest.raises(ConfigError, match=message):
+        Args(**kwargs)
