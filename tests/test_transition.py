@@ -353,3 +353,16 @@ def test_the_adaptive_build_runs_whichever_build_is_faster_now() -> None:
     for _ in range(16 * PROBE_EVERY):  # the running mean of the probes falls below serial's in ~11
         adaptive()
     assert adaptive.current == 1
+
+
+def test_reward_weights_are_one_array_in_the_kernels_term_columns() -> None:
+    from actuator_env.physics import kernel
+    from actuator_env.step.rewards import TERM_WEIGHTS, RewardParams
+
+    columns = [kernel.T_PROGRESS, kernel.T_PROXIMITY, kernel.T_DWELL, kernel.T_SUCCESS, kernel.T_COLLISION,
+               kernel.T_EXIT, kernel.T_ENERGY]  # fmt: skip
+    assert columns == list(range(len(TERM_NAMES))) == list(range(kernel.TERM_COUNT))
+    rewards = RewardParams(progress_weight=1.0, proximity_weight=2.0, dwell_weight=3.0, success_bonus=4.0,
+                           collision_penalty=5.0, exit_penalty=6.0, energy_weight=7.0)  # fmt: skip
+    np.testing.assert_array_equal(rewards.weights, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0])
+    assert list(TERM_WEIGHTS) == list(TERM_NAMES)

@@ -86,21 +86,15 @@ class Rules(NamedTuple):
     goal_tolerance: float  # [units]
     hold_steps: int  # consecutive step ends within the tolerance that make a success (1: reach)
     terminate_on_collision: bool
-    max_episode_steps: int  # truncation after this many steps (0: none; the TimeLimit wrapper's job)
+    max_episode_steps: int  # truncation after this many steps (0: none)
     observe_goal: bool  # the observation holds the goal and the waypoint
     observe_set: bool  # the per-actuator rows of ObservationLayout(kind="set") instead of the vector
     observe_blind: bool  # ObservationLayout(kind="blind"): the static block and the elapsed steps only
     blind_elapsed_steps: float  # elapsed steps at which the blind observation's clock entry reaches 1
     repulsive: bool  # amplitude (action + 1) / 2 in [0, 1]; else amplitude = action in [-1, 1]
     dt: float  # [time], for the energy term
-    progress_weight: float
-    proximity_weight: float
-    dwell_weight: float
+    weights: Any  # (TERM_COUNT,) float64: each term's weight, by its column T_PROGRESS ... T_ENERGY
     discount: float  # the learner's gamma, for which the dwell shaping is potential-based
-    success_bonus: float
-    collision_penalty: float
-    exit_penalty: float
-    energy_weight: float
 
 
 class Layouts(NamedTuple):
@@ -865,15 +859,16 @@ def transition_row(
     for i in range(amp.shape[0]):
         energy += abs(amp[i])
     terms = out.terms[b]
-    terms[T_PROGRESS] = rules.progress_weight * (previous - distance)
-    terms[T_PROXIMITY] = rules.proximity_weight * (math.log1p(previous) - math.log1p(distance))
-    # Potential-based (Phi = dwell_weight * held): leaving gives back what staying earned.
+    w = rules.weights
+    terms[T_PROGRESS] = w[T_PROGRESS] * (previous - distance)
+    terms[T_PROXIMITY] = w[T_PROXIMITY] * (math.log1p(previous) - math.log1p(distance))
+    # Potential-based (Phi = dwell weight * held): leaving gives back what staying earned.
     hold_task = rules.hold_steps > 1
-    terms[T_DWELL] = rules.dwell_weight * (rules.discount * held - state.held[b]) if hold_task else 0.0
-    terms[T_SUCCESS] = rules.success_bonus if success else 0.0
-    terms[T_COLLISION] = -rules.collision_penalty if crashed else 0.0
-    terms[T_EXIT] = -rules.exit_penalty if exited else 0.0
-    terms[T_ENERGY] = -rules.energy_weight * energy * rules.dt
+    terms[T_DWELL] = w[T_DWELL] * (rules.discount * held - state.held[b]) if hold_task else 0.0
+    terms[T_SUCCESS] = w[T_SUCCESS] if success else 0.0
+    terms[T_COLLISION] = -w[T_COLLISION] if crashed else 0.0
+    terms[T_EXIT] = -w[T_EXIT] if exited else 0.0
+    terms[T_ENERGY] = -w[T_ENERGY] * energy * rules.dt
     total = 0.0
     for j in range(TERM_COUNT):
         total += terms[j]

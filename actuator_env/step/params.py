@@ -152,7 +152,6 @@ class EnvParams:
 
     def rules(self) -> kernel.Rules:
         """The step rules for the compiled transition."""
-        r = self.rewards
         return kernel.Rules(
             goal_tolerance=self.goal_tolerance,
             hold_steps=self.hold_steps,
@@ -164,14 +163,8 @@ class EnvParams:
             blind_elapsed_steps=float(BLIND_ELAPSED_STEPS),
             repulsive=self.amplitude_mode == "repulsive",
             dt=self.dynamics.dt,
-            progress_weight=r.progress_weight,
-            proximity_weight=r.proximity_weight,
-            dwell_weight=r.dwell_weight,
-            discount=r.discount,
-            success_bonus=r.success_bonus,
-            collision_penalty=r.collision_penalty,
-            exit_penalty=r.exit_penalty,
-            energy_weight=r.energy_weight,
+            weights=self.rewards.weights,
+            discount=self.rewards.discount,
         )
 
 

@@ -8,11 +8,25 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+from numpy.typing import NDArray
+
 from actuator_env.config import check_fields
 from actuator_env.errors import ConfigError
 
-# Keys of info["reward_terms"], in the order of the kernel's term columns (T_PROGRESS ... T_ENERGY).
-TERM_NAMES = ("progress", "proximity", "dwell", "success", "collision", "exit", "energy")
+# Each term and the RewardParams field that weighs it, in the order of the kernel's term columns
+# (T_PROGRESS ... T_ENERGY): a new term is an entry here, a field below and its arithmetic in the kernel.
+TERM_WEIGHTS = {
+    "progress": "progress_weight",
+    "proximity": "proximity_weight",
+    "dwell": "dwell_weight",
+    "success": "success_bonus",
+    "collision": "collision_penalty",
+    "exit": "exit_penalty",
+    "energy": "energy_weight",
+}
+# Keys of info["reward_terms"].
+TERM_NAMES = tuple(TERM_WEIGHTS)
 
 
 @dataclass(frozen=True)
@@ -67,3 +81,9 @@ class RewardParams:
         )
         if self.discount > 1.0:
             raise ConfigError(f"rewards.discount must be in [0, 1], got {self.discount!r}")
+
+    @property
+    def weights(self) -> NDArray[np.float64]:
+        """``(len(TERM_NAMES),)`` each term's weight in the order of :data:`TERM_NAMES` (the array the
+        compiled transition indexes by term column)."""
+        return np.array([getattr(self, field) for field in TERM_WEIGHTS.values()], dtype=np.float64)
