@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -11,6 +12,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+
+TITLE_WIDTH = 48  # characters per line of a panel title
 
 
 def training_curves(curves: Mapping[str, Sequence[tuple[Any, Any]]], path: Path) -> None:
@@ -37,7 +40,7 @@ def training_curves(curves: Mapping[str, Sequence[tuple[Any, Any]]], path: Path)
                     common, rates.min(axis=0), rates.max(axis=0), color="0.5", alpha=0.25, label="seed range"
                 )
                 ax.plot(common, rates.mean(axis=0), color="k", lw=2, label=f"mean of {len(runs)} seeds")
-        ax.set_title(algo)
+        ax.set_title(textwrap.fill(algo, TITLE_WIDTH), fontsize=9)  # long group names wrap
         ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))  # 1e5-scale steps stay readable
         ax.set_xlabel("training steps")
         ax.set_ylabel("evaluation success rate")
