@@ -189,6 +189,10 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     method of the vector env gives it for all N rows.
 
     ## Version History
+    - v1 (unreleased): the time limit follows the task however it is chosen (``max_steps``, the
+      task's by default): ``gymnasium.make("ActuatorNet-v1", task="hold")`` now truncates at 500 steps
+      (was 400); the registered ids' own tasks are unchanged. ``env.spec.max_episode_steps`` is ``None``
+      (the env truncates by itself).
     - v1 (0.6.0): the noise is drawn inside the transition from a counter-based stream per episode
       (Philox4x32-10, keyed from ``np_random`` at every reset) instead of blocks of ``np_random``
       normals: under the same seed every noisy trajectory differs from v0's (the noise's law, the
