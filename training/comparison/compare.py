@@ -7,9 +7,10 @@ Usage::
     python -m training.comparison --quick          # a small suite (smoke test)
     python -m training.comparison --cases 20 --noise 0 1 --tasks hold --policies pcs greedy
 
-Both tasks (reach: touch the goal; hold: stay within the tolerance for 200 time units) on four
-families (the paper preset, the paper layout with random start/goal, random 8-actuator layouts,
-random 20-actuator layouts with three obstacles) at noise 0, 1 and 2. The training seed is the unit:
+Both tasks (reach: touch the goal; hold: stay within the tolerance for 200 time units) on the
+suite's seven families (:mod:`training.comparison.suite`: the paper preset, the paper layout with
+random start/goal, random 8-, 12- and 20-actuator layouts, 10-actuator layouts without obstacles,
+and the paper preset under the paper's own noise model) at noise 0, 1 and 2. The training seed is the unit:
 each learned algorithm's seeds are its runs (a scripted policy is one), and every cell reports the
 mean success with its case-level 95% interval [in brackets] and, for several seeds, the seed-level
 stratified-bootstrap interval (in parentheses). Writes ``results/report.md`` (tables and figures),
@@ -92,12 +93,15 @@ def _fits(agent: AgentEntry, cases: tuple[Case, ...]) -> bool:
     return True
 
 
+PROG = "python -m training.comparison"
+
+
 def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     """Run the comparison; returns the summary rows."""
     agents_all = load_manifest()
     default = list(SCRIPTED) + list(dict.fromkeys(a.name for a in agents_all))
     known = default + list(OPTIONAL)
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
+    parser = argparse.ArgumentParser(prog=PROG, description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--split", choices=SPLITS, default="test",
                         help="suite split: test (reporting, the default) or dev (tuning)")  # fmt: skip
     parser.add_argument("--cases", type=int, default=DEFAULT_CASES, help="cases per family and task")
