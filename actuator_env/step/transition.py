@@ -181,7 +181,7 @@ class AdaptiveBuild:
 
 LOG = logging.getLogger("actuator_env")
 COMPILE_NOTICE = (
-    "compiling ActuatorNet's transition for this machine (first use: about 20 s; numba caches it on "
+    "compiling ActuatorNet's transition for this machine (first use only, tens of seconds; numba caches it on "
     "disk, and later processes load it in under a second)"
 )
 _compile_noticed = False
