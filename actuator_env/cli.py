@@ -6,13 +6,17 @@ from __future__ import annotations
 
 import argparse
 import ast
+import contextlib
 import dataclasses
 import inspect
 import itertools
+import signal
 import sys
 import textwrap
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from types import FrameType
 from typing import Any, TypeVar
 
 from actuator_env.errors import ActuatorNetError
@@ -78,16 +82,23 @@ def dataclass_parser(
     return parser
 
 
+SIGNAL_STATUS_BASE = 128  # exit status of a process ended by signal k: 128 + k, as the shells report it
+
+
 def run_cli(main: Callable[[list[str] | None], T], argv: list[str] | None = None) -> T:
     """Run a tool's ``main``; this project's own errors (:class:`~actuator_env.errors.ActuatorNetError`:
     a bad option value, scenario, file or configuration) and the operating system's (``OSError``: a
     missing file, a folder that cannot be written) end as one line ``error: ...`` on stderr and exit
-    status 2, like argparse's. Any other exception is a bug and keeps its traceback."""
+    status 2, like argparse's; a stop signal caught by :func:`stop_signals` ends with status 128 + its
+    number after the tool's clean-up. Any other exception is a bug and keeps its traceback."""
     try:
         return main(argv)
     except (ActuatorNetError, OSError) as error:
         print(f"error: {error}", file=sys.stderr, flush=True)
         raise SystemExit(USAGE_ERROR) from None
+    except Stopped as stop:  # a stop signal, after the tool's own clean-up: the shell's 128 + signal
+        print(f"stopped by {stop}", file=sys.stderr, flush=True)
+        raise SystemExit(SIGNAL_STATUS_BASE + signal.Signals[str(stop)].value) from None
 
 
 def progress(items: Iterable[T], total: int, desc: str) -> Iterator[T]:
@@ -108,3 +119,31 @@ def progress(items: Iterable[T], total: int, desc: str) -> Iterator[T]:
             last = now
             share = f" ({done / total:.0%})" if total else ""
             print(f"{desc}: {done}/{total}{share}, {now - started:.0f} s", file=sys.stderr, flush=True)
+
+
+class Stopped(KeyboardInterrupt):
+    """SIGINT or SIGTERM arrived inside :func:`stop_signals` (a KeyboardInterrupt, so it is not swallowed)."""
+
+
+@contextlib.contextmanager
+def stop_signals() -> Iterator[None]:
+    """Turn SIGINT and SIGTERM into :class:`Stopped` inside the block, whatever disposition the process
+    inherited: a process started with SIGINT ignored (``nohup``, ``cmd &`` in a script) gets no
+    KeyboardInterrupt from Python, and SIGTERM (SLURM, Kubernetes, Ray) would kill it outright,
+    skipping the ``finally`` blocks and context exits that save a checkpoint or stop worker processes.
+    The previous handlers are restored afterwards."""
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        raise Stopped(signal.Signals(signum).name)
+
+    if threading.current_thread() is not threading.main_thread():
+        # Signal handlers belong to the main thread; a host that runs this in a thread (a Ray Tune
+        # trial) stops it its own way.
+        yield
+        return
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)

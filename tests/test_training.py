@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -164,6 +165,49 @@ def test_summary_counts_seeds_as_the_unit_and_the_table_shows_both_intervals() -
 def _ignore_sigint() -> None:
     """Child set-up: SIGINT ignored, as a job started with ``nohup`` or ``cmd &`` in a script inherits."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _children(pid: int) -> list[int]:
+    listed = subprocess.run(["ps", "--ppid", str(pid), "-o", "pid="], capture_output=True, text=True, check=False)
+    return [int(p) for p in listed.stdout.split()]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return (
+        subprocess.run(["ps", "-p", str(pid), "-o", "stat="], capture_output=True, text=True).stdout.strip()[:1] != "Z"
+    )
+
+
+@pytest.mark.integration
+def test_a_stopped_comparison_ends_its_workers_and_says_so(tmp_path: Path) -> None:
+    command = [sys.executable, "-m", "training.comparison", "--quick", "--jobs", "2", "--out", str(tmp_path)]
+    process = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_ignore_sigint
+    )
+    try:
+        deadline = time.monotonic() + 180
+        while len(_children(process.pid)) < 2:  # the pool's workers are up
+            assert process.poll() is None, process.communicate()[1][-2000:]
+            assert time.monotonic() < deadline, "no worker processes within 180 s"
+            time.sleep(0.2)
+        workers = _children(process.pid)
+        time.sleep(2.0)
+        process.send_signal(signal.SIGTERM)
+        _, err = process.communicate(timeout=120)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    assert process.returncode == 128 + signal.SIGTERM, err[-2000:]
+    assert err.strip().splitlines()[-1] == "stopped by SIGTERM"
+    deadline = time.monotonic() + 30
+    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not [pid for pid in workers if _alive(pid)], "worker processes outlived the comparison"
 
 
 @pytest.mark.integration

@@ -18,16 +18,12 @@ SIGINT (Ctrl-C) or SIGTERM saves ``checkpoints/interrupted.zip``
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import json
-import signal
-import threading
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import FrameType
 from typing import Any, get_args
 
 import numpy as np
@@ -41,7 +37,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
 import actuator_env  # noqa: F401  (registers the environments)
 import training.set_policy  # noqa: F401  (registers the "SetPolicy" name)
-from actuator_env.cli import dataclass_parser, run_cli
+from actuator_env.cli import Stopped, dataclass_parser, run_cli, stop_signals
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
 from actuator_env.step.observation import OBSERVATION_KINDS, ObservationKind
@@ -169,33 +165,6 @@ class AtomicCheckpoints(BaseCallback):
             self._next = (self.num_timesteps // self.every + 1) * self.every
             save_checkpoint(self.model, self.folder / f"model_{self.num_timesteps}_steps")
         return True
-
-
-class Stopped(KeyboardInterrupt):
-    """SIGINT or SIGTERM arrived during training (a KeyboardInterrupt, so it is not swallowed)."""
-
-
-@contextlib.contextmanager
-def stop_signals() -> Iterator[None]:
-    """Turn SIGINT and SIGTERM into :class:`Stopped` inside the block, whatever disposition the process
-    inherited: a process started with SIGINT ignored (``nohup``, ``cmd &`` in a script) gets no
-    KeyboardInterrupt from Python, and SIGTERM (SLURM, Kubernetes, Ray) would kill it outright.
-    The previous handlers are restored afterwards."""
-
-    def handler(signum: int, frame: FrameType | None) -> None:
-        raise Stopped(signal.Signals(signum).name)
-
-    if threading.current_thread() is not threading.main_thread():
-        # Signal handlers belong to the main thread; a host that runs training in a thread (a Ray
-        # Tune trial) stops it its own way.
-        yield
-        return
-    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for sig, old in previous.items():
-            signal.signal(sig, old)
 
 
 def make_train_env(args: Args, n_envs: int, env_kwargs: dict[str, Any], seed: int) -> VecEnv:

@@ -31,7 +31,7 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from actuator_env.cli import HelpFormatter, progress, run_cli
+from actuator_env.cli import HelpFormatter, progress, run_cli, stop_signals
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.errors import ConfigError, ModelFileError
 from actuator_env.step.params import TASKS
@@ -139,7 +139,9 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
                 jobs += [(name, agent, cases, noise) for noise in args.noise]
 
     episodes: list[Episode] = []
-    with get_context("spawn").Pool(args.jobs, initializer=_init_worker) as pool:
+    # SIGTERM or SIGINT (whatever disposition was inherited) leaves the block as Stopped, so the
+    # pool's exit terminates its workers instead of leaving them to die on a broken pipe.
+    with stop_signals(), get_context("spawn").Pool(args.jobs, initializer=_init_worker) as pool:
         for batch in progress(pool.imap_unordered(_run, jobs), len(jobs), "batches"):
             episodes += batch
     elapsed = time.perf_counter() - started
