@@ -22,22 +22,20 @@ actuators.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import functools
 import math
 import os
 import platform
 import statistics
-import subprocess
-import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
 import numba
 import numpy as np
+from threads import busy_core  # the sibling script's (benchmarks/ is the script's own sys.path entry)
 
 import actuator_env
 from actuator_env import RandomScenarioGenerator
@@ -107,18 +105,6 @@ def paired(ours: Callable[[], float], reference: Callable[[], float], repeats: i
         Spread.of([b for _, b in pairs]),
         Spread.of([a / b for a, b in pairs]),
     )
-
-
-@contextlib.contextmanager
-def busy_core() -> Iterator[None]:
-    """Another process busy-looping on one core while the block runs."""
-    spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
-    try:
-        time.sleep(0.5)  # let it take its core
-        yield
-    finally:
-        spinner.kill()
-        spinner.wait()
 
 
 ACTION_POOL = 16  # random action batches drawn before the timed loop, used in turn (both envs alike)
