@@ -355,14 +355,20 @@ def test_the_adaptive_build_runs_whichever_build_is_faster_now() -> None:
     assert adaptive.current == 1
 
 
-def test_reward_weights_are_one_array_in_the_kernels_term_columns() -> None:
-    from actuator_env.physics import kernel
-    from actuator_env.step.rewards import TERM_WEIGHTS, RewardParams
+def test_each_reward_weight_scales_the_term_of_its_name() -> None:
+    from actuator_env import ActuatorNetEnv
+    from actuator_env.step.rewards import TERM_WEIGHTS
 
-    columns = [kernel.T_PROGRESS, kernel.T_PROXIMITY, kernel.T_DWELL, kernel.T_SUCCESS, kernel.T_COLLISION,
-               kernel.T_EXIT, kernel.T_ENERGY]  # fmt: skip
-    assert columns == list(range(len(TERM_NAMES))) == list(range(kernel.TERM_COUNT))
-    rewards = RewardParams(progress_weight=1.0, proximity_weight=2.0, dwell_weight=3.0, success_bonus=4.0,
-                           collision_penalty=5.0, exit_penalty=6.0, energy_weight=7.0)  # fmt: skip
-    np.testing.assert_array_equal(rewards.weights, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0])
-    assert list(TERM_WEIGHTS) == list(TERM_NAMES)
+    ones = dict.fromkeys(TERM_WEIGHTS.values(), 1.0)
+    primes = dict(zip(TERM_WEIGHTS.values(), (2.0, 3.0, 5.0, 7.0, 11.0, 13.0, 17.0), strict=True))
+    terms = []
+    for weights in (ones, primes):
+        env = ActuatorNetEnv(scenario="paper", noise=0.0, rewards=weights)
+        env.reset(seed=0)
+        _, _, _, _, info = env.step(np.full(8, 0.5, dtype=np.float32))
+        terms.append(info["reward_terms"])
+    moved = 0
+    for name, field in TERM_WEIGHTS.items():
+        assert terms[1][name] == pytest.approx(primes[field] * terms[0][name], rel=1e-12), name
+        moved += terms[0][name] != 0.0
+    assert moved >= 3  # progress, proximity and energy are paid on this step: their columns are checked
