@@ -12,7 +12,7 @@ import actuator_env  # noqa: F401
 from actuator_env.errors import ConfigError
 from actuator_env.physics.dynamics import PAPER_STRENGTH
 from actuator_env.scenarios.scenario import Scenario
-from actuator_env.step.observation import ACTUATOR_COLUMNS, ELEMENT_COLUMNS, SET_FEATURES
+from actuator_env.step.observation import SET_FEATURES
 
 # Element at (50, 50), goal at (80, 50) in sight; a square obstacle whose left edge is at x = 60,
 # left of the goal but below the line of sight (so the goal is the waypoint); actuator 0 straight
@@ -31,10 +31,6 @@ def first_observation(scenario: Scenario = SCENARIO) -> np.ndarray:
     assert env.observation_space.shape == (scenario.num_actuators + 1, SET_FEATURES)
     assert env.observation_space.contains(obs)
     return np.asarray(obs, dtype=np.float64)
-
-
-def test_columns_are_named() -> None:
-    assert len(ELEMENT_COLUMNS) == len(ACTUATOR_COLUMNS) == SET_FEATURES
 
 
 def test_element_row_matches_the_geometry() -> None:

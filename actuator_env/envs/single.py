@@ -79,36 +79,65 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     wrongly shaped, non-numeric or non-finite action raises :class:`~actuator_env.errors.ActionError`.
 
     ## Observation Space
-    ``Box(-1, 1, (4 + 2 + 2n + M(2V + 1),), float32)``, every entry normalized:
+    ``observation="vector"`` (default): ``Box(-1, 1, (6 + 2n + M(2V + 1),), float32)`` for ``n``
+    actuators and ``M`` obstacle slots of ``V`` vertices, every entry normalized, these blocks in
+    order (``env.unwrapped.params.layout.slices`` gives where each sits):
 
-    ===  =========================================  ============================================
-    idx  observation                                normalization
-    ===  =========================================  ============================================
-    0-1  element position x, y                      bounds mapped to [-1, 1]
-    2-3  goal position                              bounds mapped to [-1, 1]
-    4-5  next waypoint of the obstacle-avoiding     bounds mapped to [-1, 1]
-         shortest path (the goal when in sight)
-    ...  actuator offsets ``x_i - x`` (2 per        divided by the workspace extent
-         actuator, in scenario order)
-    ...  obstacle vertices, M slots of V vertices   bounds mapped to [-1, 1]; 0 in empty slots
-    ...  obstacle slot mask (M)                     1 occupied, 0 empty
-    ===  =========================================  ============================================
+    <!-- generated: vector blocks -->
+    | block | size | content | normalization |
+    |---|---|---|---|
+    | `position` | 2 | element position x, y | bounds to [-1, 1] |
+    | `goal` | 2 | goal position | bounds to [-1, 1] |
+    | `waypoint` | 2 | next corner of the shortest path to the goal (the goal if in sight) | bounds to [-1, 1] |
+    | `actuators` | 2 n | offsets x_i - x, y_i - y, in scenario order | / width, / height of the workspace |
+    | `obstacles` | 2 M V | vertices, M slots of V (a short polygon repeats its last) | bounds to [-1, 1]; 0 if empty |
+    | `obstacle_mask` | M | obstacle slot mask | 1 occupied, 0 empty |
+
+    The goal-conditioned env passes the goal apart: its observation omits `goal`, `waypoint`.
+    <!-- end generated -->
 
     With the obstacles in it, the observation is Markov for every scenario family.
 
     ``observation="set"``: ``Box(-1, 1, (n + 1, 10), float32)``, one row for the element and one
-    per actuator with the same ten columns whatever ``n`` (offsets, push direction, step length,
-    alignment with the waypoint, offset from the goal, free run to an obstacle; the table is in
-    :class:`~actuator_env.step.observation.ObservationLayout`). A network that treats the rows as a set
-    (:mod:`training.set_policy`) then runs on any number of actuators and obstacles.
+    per actuator with the same ten columns whatever ``n`` and the obstacles, so that a network that
+    treats the rows as a set (:mod:`training.set_policy`) runs on any number of actuators and
+    obstacles. ``L`` is the larger side of the workspace, ``u_i`` the unit vector from actuator ``i``
+    to the element (the direction it pushes), ``w`` the waypoint, ``s_i = 2 k dt / r_i^3`` the step
+    length [units] at amplitude 1; every entry is clipped to [-1, 1]:
 
-    ``observation="blind"``: ``Box(-1, 1, (2 + 2 + 1 + 2n + M(2V + 1),), float32)``, the unmonitored
-    element of Schiff et al. (CASE 2008): the start, the goal, the elapsed steps
-    (``2 min(t / 1000, 1) - 1``), the actuator positions (normalized) and the obstacle block — never
-    the element's current position (the start is known: the element is placed there). Reward, success
-    and termination are unchanged; ``env.unwrapped.position`` and ``info["distance"]`` still report
-    where the element is, for evaluation, not for a blind policy. The goal-conditioned env refuses it
-    (its ``achieved_goal`` is the position).
+    <!-- generated: set columns -->
+    | col | row 0: the element | rows 1..n: actuator i |
+    |---|---|---|
+    | 0 | position x, normalized | offset (x_i - x) / L |
+    | 1 | position y, normalized | offset (y_i - y) / L |
+    | 2 | goal offset (g_x - x) / L | u_i x |
+    | 3 | goal offset (g_y - y) / L | u_i y |
+    | 4 | waypoint offset (w_x - x) / L | log10(s_i) / 3 |
+    | 5 | waypoint offset (w_y - y) / L | u_i . (unit vector toward w) |
+    | 6 | log10 abs(w - x) / 2 | (x_i - g_x) / L |
+    | 7 | obstacle-aware path distance / L | (y_i - g_y) / L |
+    | 8 | 1 within the goal tolerance, else 0 | free run along u_i to an obstacle or the bounds / L |
+    | 9 | 0 | 1 (tells actuator rows from the element's) |
+    <!-- end generated -->
+
+    ``observation="blind"``: ``Box(-1, 1, (5 + 2n + M(2V + 1),), float32)``, the unmonitored
+    element of Schiff et al. (CASE 2008), never the element's current position (the start is known:
+    the element is placed there):
+
+    <!-- generated: blind blocks -->
+    | block | size | content | normalization |
+    |---|---|---|---|
+    | `start` | 2 | the episode's start | bounds to [-1, 1] |
+    | `goal` | 2 | goal position | bounds to [-1, 1] |
+    | `actuators` | 2 n | actuator positions x_i, y_i, in scenario order | bounds to [-1, 1] |
+    | `obstacles` | 2 M V | vertices, M slots of V (a short polygon repeats its last) | bounds to [-1, 1]; 0 if empty |
+    | `obstacle_mask` | M | obstacle slot mask | 1 occupied, 0 empty |
+    | `elapsed` | 1 | steps t since the reset | 2 min(t / 1000, 1) - 1 |
+    <!-- end generated -->
+
+    Reward, success and termination are unchanged; ``env.unwrapped.position`` and
+    ``info["distance"]`` still report where the element is, for evaluation, not for a blind policy.
+    The goal-conditioned env refuses it (its ``achieved_goal`` is the position).
 
     ## Rewards
     The sum of the terms in ``info["reward_terms"]`` (weights in :class:`RewardParams`):

@@ -629,9 +629,8 @@ def encode_batch(
         encode_row(b, positions, actuators, bounds, static, goals, waypoints, with_goal, out)
 
 
-# Columns of the set observation (actuator_env.step.observation.ELEMENT_COLUMNS and ACTUATOR_COLUMNS
-# name them). Row 0 is the
-# element's, rows 1..n one per actuator, all SET_FEATURES wide.
+# Columns of the set observation, declared in actuator_env.step.observation.SET_COLUMNS (which
+# checks its length against this width). Row 0 is the element's, rows 1..n one per actuator.
 SET_FEATURES = 10
 # Logarithmic columns, so that a tenth of a unit near the goal is as visible as ten units far away:
 # log10 of the waypoint distance [units] / 2 (0.01 to 100 units span [-1, 1]) and log10 of an

@@ -31,16 +31,98 @@ OBSERVATION_KINDS: tuple[ObservationKind, ...] = ("vector", "set", "blind")
 # hold task's episode, so the entry still changes at every step of every registered task.
 BLIND_ELAPSED_STEPS = 1000
 SET_FEATURES = kernel.SET_FEATURES
-# Column names of the set observation: row 0 (the element), rows 1..n (the actuators). L is the
-# larger side of the workspace; u_i the unit push direction of actuator i at the element.
-ELEMENT_COLUMNS = (
-    "x (normalized)", "y (normalized)", "goal dx / L", "goal dy / L", "waypoint dx / L", "waypoint dy / L",
-    "log10 |waypoint - x| / 2", "path distance / L", "within tolerance (0/1)", "is actuator (0)",
+GENERATOR = "python -m actuator_env.step.observation_tables"  # writes the tables of this declaration
+
+Repeat = Literal["once", "actuator", "slot", "vertex"]
+
+
+@dataclass(frozen=True)
+class Block:
+    """A block of a flat observation (the vector and blind kinds): ``width`` entries per ``repeat``.
+
+    ``repeat`` is ``"once"``, ``"actuator"`` (``n`` times), ``"slot"`` (``M`` obstacle slots) or
+    ``"vertex"`` (``M V`` slot vertices). The blocks of a kind, in order, are the observation.
+    """
+
+    name: str
+    width: int
+    repeat: Repeat
+    content: str
+    scale: str  # how the block is mapped into [-1, 1]
+    needs_goal: bool = False  # omitted when the goal is passed apart (the goal-conditioned env)
+    static: bool = False  # fixed for an episode (written once per reset, see ObservationLayout.static_block)
+
+    def size(self, num_actuators: int, max_obstacles: int, max_vertices: int) -> int:
+        """Number of entries for ``n`` actuators, ``M`` slots of ``V`` vertices."""
+        repeats = {"once": 1, "actuator": num_actuators, "slot": max_obstacles, "vertex": max_obstacles * max_vertices}
+        return self.width * repeats[self.repeat]
+
+    @property
+    def size_formula(self) -> str:
+        """The size in ``n``, ``M``, ``V`` (``"2 n"``), as the tables print it."""
+        symbol = {"once": "", "actuator": "n", "slot": "M", "vertex": "M V"}[self.repeat]
+        if not symbol:
+            return str(self.width)
+        return symbol if self.width == 1 else f"{self.width} {symbol}"
+
+
+@dataclass(frozen=True)
+class SetColumn:
+    """A column of the set observation: what it holds in the element's row and in an actuator's."""
+
+    element: str
+    actuator: str
+
+
+BOUNDS_SCALE = "bounds to [-1, 1]"
+OBSTACLE_BLOCKS = (
+    Block(
+        "obstacles", 2, "vertex", "vertices, M slots of V (a short polygon repeats its last)",
+        f"{BOUNDS_SCALE}; 0 if empty", static=True,
+    ),
+    Block("obstacle_mask", 1, "slot", "obstacle slot mask", "1 occupied, 0 empty", static=True),
 )  # fmt: skip
-ACTUATOR_COLUMNS = (
-    "(x_i - x) / L", "(y_i - y) / L", "u_i x", "u_i y", "log10 s_i / 3", "u_i . waypoint direction",
-    "(x_i - goal x) / L", "(y_i - goal y) / L", "free run along u_i / L", "is actuator (1)",
+# The declaration of every observation: the kernel (physics/kernel.py: encode_row, encode_set_row,
+# encode_blind_row) writes these entries in this order; the tables of the env card, of
+# ObservationLayout and of docs/environment.md are generated from it (GENERATOR; a test checks them).
+VECTOR_BLOCKS = (
+    Block("position", 2, "once", "element position x, y", BOUNDS_SCALE),
+    Block("goal", 2, "once", "goal position", BOUNDS_SCALE, needs_goal=True),
+    Block(
+        "waypoint", 2, "once", "next corner of the shortest path to the goal (the goal if in sight)",
+        BOUNDS_SCALE, needs_goal=True,
+    ),
+    Block(
+        "actuators", 2, "actuator", "offsets x_i - x, y_i - y, in scenario order",
+        "/ width, / height of the workspace",
+    ),
+    *OBSTACLE_BLOCKS,
 )  # fmt: skip
+BLIND_BLOCKS = (
+    Block("start", 2, "once", "the episode's start", BOUNDS_SCALE, static=True),
+    Block("goal", 2, "once", "goal position", BOUNDS_SCALE, static=True),
+    Block("actuators", 2, "actuator", "actuator positions x_i, y_i, in scenario order", BOUNDS_SCALE, static=True),
+    *OBSTACLE_BLOCKS,
+    Block("elapsed", 1, "once", "steps t since the reset", f"2 min(t / {BLIND_ELAPSED_STEPS}, 1) - 1"),
+)  # fmt: skip
+# L is the larger side of the workspace; u_i the unit vector from actuator i to the element (the
+# direction it pushes); w the waypoint; s_i = 2 k dt / r_i^3 the step length [units] at amplitude 1.
+SET_COLUMNS = (
+    SetColumn("position x, normalized", "offset (x_i - x) / L"),
+    SetColumn("position y, normalized", "offset (y_i - y) / L"),
+    SetColumn("goal offset (g_x - x) / L", "u_i x"),
+    SetColumn("goal offset (g_y - y) / L", "u_i y"),
+    SetColumn("waypoint offset (w_x - x) / L", f"log10(s_i) / {kernel.LOG_STEP_DECADES:g}"),
+    SetColumn("waypoint offset (w_y - y) / L", "u_i . (unit vector toward w)"),
+    SetColumn(f"log10 abs(w - x) / {kernel.LOG_DISTANCE_DECADES:g}", "(x_i - g_x) / L"),
+    SetColumn("obstacle-aware path distance / L", "(y_i - g_y) / L"),
+    SetColumn("1 within the goal tolerance, else 0", "free run along u_i to an obstacle or the bounds / L"),
+    SetColumn("0", "1 (tells actuator rows from the element's)"),
+)
+if len(SET_COLUMNS) != SET_FEATURES:  # the kernel's width and this declaration must agree
+    raise ImportError(f"SET_COLUMNS declares {len(SET_COLUMNS)} columns, the kernel writes {SET_FEATURES}")
+ELEMENT_COLUMNS = tuple(column.element for column in SET_COLUMNS)  # row 0, the element
+ACTUATOR_COLUMNS = tuple(column.actuator for column in SET_COLUMNS)  # rows 1..n, one per actuator
 
 
 def normalize(points: FloatArray, bounds: FloatArray) -> FloatArray:
@@ -57,46 +139,57 @@ def denormalize(points: FloatArray, bounds: FloatArray) -> FloatArray:
 
 @dataclass(frozen=True)
 class ObservationLayout:
-    """Where each quantity sits in the observation vector.
+    """Where each quantity sits in the observation, declared once (``VECTOR_BLOCKS``, ``SET_COLUMNS``,
+    ``BLIND_BLOCKS``); the tables below are generated from those declarations.
 
-    ======================  ===========  ===============================================================
-    slice                   size         content
-    ======================  ===========  ===============================================================
-    ``position``            2            element position, normalized to [-1, 1]
-    ``goal``                2            goal position, normalized (omitted with ``include_goal=False``)
-    ``waypoint``            2            first corner of the shortest path to the goal, normalized
-                                         (the goal itself when in sight; omitted with the goal)
-    ``actuators``           2 n          actuator offsets ``(x_i - x) / extent``
-    ``obstacles``           2 M V        obstacle vertices, normalized; a polygon with fewer than V
-                                         vertices repeats its last one; empty slots are 0
-    ``obstacle_mask``       M            1 for an occupied obstacle slot, 0 for an empty one
-    ======================  ===========  ===============================================================
+    The vector observation (``kind="vector"``), its blocks in order (``layout.slices[name]``):
 
-    The set observation (``kind="set"``), ``(n + 1, 10)``; ``L`` is the larger side of the workspace,
-    ``u_i`` the unit vector from actuator ``i`` to the element (the direction it pushes):
+    <!-- generated: vector blocks -->
+    | block | size | content | normalization |
+    |---|---|---|---|
+    | `position` | 2 | element position x, y | bounds to [-1, 1] |
+    | `goal` | 2 | goal position | bounds to [-1, 1] |
+    | `waypoint` | 2 | next corner of the shortest path to the goal (the goal if in sight) | bounds to [-1, 1] |
+    | `actuators` | 2 n | offsets x_i - x, y_i - y, in scenario order | / width, / height of the workspace |
+    | `obstacles` | 2 M V | vertices, M slots of V (a short polygon repeats its last) | bounds to [-1, 1]; 0 if empty |
+    | `obstacle_mask` | M | obstacle slot mask | 1 occupied, 0 empty |
 
-    ===  ==========================================  ==================================================
-    col  row 0: the element                          rows 1..n: actuator i
-    ===  ==========================================  ==================================================
-    0-1  position, normalized                        offset ``(x_i - x) / L``
-    2-3  goal offset ``(g - x) / L``                 ``u_i``
-    4    waypoint offset x ``/ L``                   ``log10(s_i) / 3``, ``s_i = 2 k dt / r_i^3``: the
-                                                     step length [units] at amplitude 1
-    5    waypoint offset y ``/ L``                   ``u_i`` . (unit vector toward the waypoint)
-    6    ``log10 |w - x| / 2`` (``w`` the waypoint)  ``(x_i - g_x) / L``
-    7    path distance ``/ L``                       ``(y_i - g_y) / L``
-    8    1 within the goal tolerance, else 0         free run along ``u_i`` to an obstacle or the
-                                                     bounds ``/ L`` (clipped to 1)
-    9    0                                           1 (tells actuator rows from the element's)
-    ===  ==========================================  ==================================================
+    The goal-conditioned env passes the goal apart: its observation omits `goal`, `waypoint`.
+    <!-- end generated -->
 
-    The blind observation (``kind="blind"``), ``(2 + 2 + 1 + 2 n + M (2 V + 1),)``: the start
-    position, the goal, the elapsed steps ``2 min(t / BLIND_ELAPSED_STEPS, 1) - 1``, the actuator
-    positions (all normalized like the position) and the obstacle block of the vector kind. Nothing
-    in it depends on where the element is.
+    The set observation (``kind="set"``), ``(n + 1, SET_FEATURES)``:
 
-    The obstacles enter through the waypoint (the shortest path around them) and the free runs; no
-    column depends on ``n`` or the obstacle count. Distances that matter at every scale (the
+    <!-- generated: set columns -->
+    | col | row 0: the element | rows 1..n: actuator i |
+    |---|---|---|
+    | 0 | position x, normalized | offset (x_i - x) / L |
+    | 1 | position y, normalized | offset (y_i - y) / L |
+    | 2 | goal offset (g_x - x) / L | u_i x |
+    | 3 | goal offset (g_y - y) / L | u_i y |
+    | 4 | waypoint offset (w_x - x) / L | log10(s_i) / 3 |
+    | 5 | waypoint offset (w_y - y) / L | u_i . (unit vector toward w) |
+    | 6 | log10 abs(w - x) / 2 | (x_i - g_x) / L |
+    | 7 | obstacle-aware path distance / L | (y_i - g_y) / L |
+    | 8 | 1 within the goal tolerance, else 0 | free run along u_i to an obstacle or the bounds / L |
+    | 9 | 0 | 1 (tells actuator rows from the element's) |
+    <!-- end generated -->
+
+    The blind observation (``kind="blind"``), its blocks in order; nothing in it depends on where
+    the element is:
+
+    <!-- generated: blind blocks -->
+    | block | size | content | normalization |
+    |---|---|---|---|
+    | `start` | 2 | the episode's start | bounds to [-1, 1] |
+    | `goal` | 2 | goal position | bounds to [-1, 1] |
+    | `actuators` | 2 n | actuator positions x_i, y_i, in scenario order | bounds to [-1, 1] |
+    | `obstacles` | 2 M V | vertices, M slots of V (a short polygon repeats its last) | bounds to [-1, 1]; 0 if empty |
+    | `obstacle_mask` | M | obstacle slot mask | 1 occupied, 0 empty |
+    | `elapsed` | 1 | steps t since the reset | 2 min(t / 1000, 1) - 1 |
+    <!-- end generated -->
+
+    In the set kind the obstacles enter through the waypoint (the shortest path around them) and the
+    free runs; no column depends on ``n`` or the obstacle count. Distances that matter at every scale (the
     waypoint's, the step length) are logarithmic: a tenth of a unit near the goal is as visible as
     ten units far away. All entries are clipped to [-1, 1].
 
@@ -134,14 +227,35 @@ class ObservationLayout:
             )
 
     @property
+    def blocks(self) -> tuple[Block, ...]:
+        """The blocks of a flat observation in order (empty for the set kind)."""
+        if self.kind == "set":
+            return ()
+        if self.kind == "blind":
+            return BLIND_BLOCKS
+        return tuple(block for block in VECTOR_BLOCKS if self.include_goal or not block.needs_goal)
+
+    def _block_size(self, block: Block) -> int:
+        return block.size(self.num_actuators, self.max_obstacles, self.max_vertices)
+
+    @property
+    def slices(self) -> dict[str, slice]:
+        """Where each block of a flat observation sits: ``{name: slice}`` into the vector."""
+        if self.kind == "set":
+            raise TypeError("the set observation has rows and columns (SET_COLUMNS), not blocks")
+        out: dict[str, slice] = {}
+        start = 0
+        for block in self.blocks:
+            out[block.name] = slice(start, start + self._block_size(block))
+            start = out[block.name].stop
+        return out
+
+    @property
     def size(self) -> int:
         """Number of entries of one observation (the vector's length, or rows x columns)."""
         if self.kind == "set":
             return (self.num_actuators + 1) * SET_FEATURES
-        if self.kind == "blind":
-            return self.static_size + 1
-        goal = 4 if self.include_goal else 0
-        return 2 + goal + 2 * self.num_actuators + self.obstacle_size
+        return sum(self._block_size(block) for block in self.blocks)
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -153,15 +267,13 @@ class ObservationLayout:
     @property
     def obstacle_size(self) -> int:
         """Length of the obstacle block ``M (2 V + 1)`` (0 for the set kind)."""
-        return 0 if self.kind == "set" else self.max_obstacles * (2 * self.max_vertices + 1)
+        return sum(self._block_size(block) for block in self.blocks if block in OBSTACLE_BLOCKS)
 
     @property
     def static_size(self) -> int:
         """Length of the part of the observation fixed for an episode: the obstacle block (vector),
         everything but the elapsed steps (blind), nothing (set)."""
-        if self.kind == "blind":
-            return 4 + 2 * self.num_actuators + self.obstacle_size
-        return self.obstacle_size
+        return sum(self._block_size(block) for block in self.blocks if block.static)
 
     def check(self, scenario: Scenario) -> None:
         """Raise :class:`ScenarioError` if ``scenario`` does not fit this layout."""
