@@ -3,6 +3,7 @@ the policy back toward its start, and the options refuse what they cannot do."""
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -13,8 +14,9 @@ from stable_baselines3 import PPO
 import training.set_policy  # noqa: F401  (registers "SetPolicy")
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
+from training.config import HYPERPARAMS_FILE, load_hyperparams, with_overrides
 from training.finetune import CriticWarmup, ImitationAnchor, actor_parameters
-from training.train import Args
+from training.train import Args, make_model, parse_overrides
 
 N_STEPS = 16  # per env and update: 64 samples with 4 envs
 
@@ -101,3 +103,31 @@ def test_the_anchor_weight_halves_every_halflife() -> None:
 def test_fine_tuning_options_refuse_what_they_cannot_do(kwargs: dict[str, Any], message: str) -> None:
     with pytest.raises(ConfigError, match=message):
         Args(**kwargs)
+
+
+def test_an_override_sets_the_exploration_a_fine_tuning_starts_from(tmp_path: Path) -> None:
+    overrides = parse_overrides("log_std_init=-4.6, learning_rate=1e-4")
+    assert overrides == {"log_std_init": -4.6, "learning_rate": 1e-4}
+    args = Args(algo="ppo", observation="set", scenario="random", init="agents/dagger_hold_s0.zip", n_envs=2)
+    hp = with_overrides(load_hyperparams("ppo", "random", Path(args.hyperparams), "set"), overrides)
+    env = ActuatorNetSB3VecEnv(2, scenario="random", observation="set")
+    model = make_model(args, env, tmp_path, hp)
+    assert th.allclose(model.policy.log_std, th.tensor(-4.6))  # type: ignore[arg-type]
+    assert model.learning_rate == pytest.approx(1e-4)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [("log_std_init", "is not NAME=VALUE"), ("=3", "is not NAME=VALUE"), ("gamma=0.9,gamma=0.8", "given twice")],
+)
+def test_a_malformed_override_is_named(text: str, message: str) -> None:
+    with pytest.raises(ConfigError, match=message):
+        parse_overrides(text)
+
+
+def test_an_override_of_an_unknown_or_mistyped_hyperparameter_is_named() -> None:
+    hp = load_hyperparams("ppo", "random", HYPERPARAMS_FILE, "set")
+    with pytest.raises(ConfigError, match=r"unknown hyperparameter\(s\) \['log_std'\]"):
+        with_overrides(hp, parse_overrides("log_std=-2"))
+    with pytest.raises(ConfigError, match="n_epochs"):
+        with_overrides(hp, parse_overrides("n_epochs=many"))

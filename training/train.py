@@ -28,6 +28,7 @@ from typing import Any, get_args
 
 import numpy as np
 import torch
+import yaml
 from stable_baselines3 import PPO, HerReplayBuffer
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
@@ -72,6 +73,8 @@ class Args:
     """parallel environments (0 = from the hyperparameters file)"""
     hyperparams: str = str(HYPERPARAMS_FILE)
     """hyperparameters YAML file"""
+    override: str = ""
+    """hyperparameters replacing the file's: NAME=VALUE,... each value read as YAML (log_std_init=-4.6)"""
     her: bool = False
     """use HER replay on ActuatorNetGoal-v1 (sac and td3)"""
     observation: str = "vector"
@@ -338,9 +341,38 @@ def train(args: Args, overrides: Mapping[str, Any] | None = None) -> Path:
     return run_dir
 
 
+def parse_overrides(text: str) -> dict[str, Any]:
+    """``--override``'s ``NAME=VALUE,...`` as a mapping, each value a number or YAML (checked by
+    :func:`~training.config.with_overrides` against the hyperparameters' types).
+
+    Raises:
+        ConfigError: a pair without ``=`` or a repeated name.
+    """
+    overrides: dict[str, Any] = {}
+    for pair in filter(None, (part.strip() for part in text.split(","))):
+        name, equals, value = pair.partition("=")
+        if not equals or not name.strip():
+            raise ConfigError(f"--override: {pair!r} is not NAME=VALUE")
+        if name.strip() in overrides:
+            raise ConfigError(f"--override: {name.strip()!r} is given twice")
+        overrides[name.strip()] = _override_value(value.strip())
+    return overrides
+
+
+def _override_value(text: str) -> Any:
+    """A number as Python reads it (YAML 1.1 reads ``1e-4`` as text), anything else as YAML."""
+    for number in (int, float):
+        try:
+            return number(text)
+        except ValueError:
+            pass
+    return yaml.safe_load(text)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point of ``python -m training.train``."""
-    train(parse_args(argv))
+    args = parse_args(argv)
+    train(args, parse_overrides(args.override))
 
 
 if __name__ == "__main__":
