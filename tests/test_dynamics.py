@@ -303,3 +303,21 @@ def test_one_noise_stream_scales_with_the_noise_level() -> None:
     np.testing.assert_allclose(displacements[1], 2.0 * displacements[0], rtol=1e-9)
     dt, diffusion = 5.0, NoiseParams().diffusion
     assert np.abs(displacements[0]).max() < 6 * np.sqrt(diffusion * dt)  # within six standard deviations
+
+
+@pytest.mark.parametrize("bit_generator", [np.random.PCG64, np.random.PCG64DXSM, np.random.MT19937, np.random.Philox])
+@pytest.mark.parametrize("before", ["nothing", "a 32-bit draw", "float32 draws"])
+def test_a_reset_key_is_numpys_two_32_bit_integers_and_leaves_the_same_state(bit_generator: type, before: str) -> None:
+    from actuator_env.step.transition import KEY_BOUND, draw_key
+
+    for seed in range(20):
+        reference, fast = np.random.Generator(bit_generator(seed)), np.random.Generator(bit_generator(seed))
+        for rng in (reference, fast):  # an odd 32-bit draw leaves half a 64-bit word buffered
+            if before == "a 32-bit draw":
+                rng.integers(0, 10, dtype=np.uint32)
+            elif before == "float32 draws":
+                rng.random(3, dtype=np.float32)
+        expected = reference.integers(0, KEY_BOUND, size=2, dtype=np.uint64)
+        assert draw_key(fast) == tuple(int(word) for word in expected)
+        assert fast.integers(0, 7, dtype=np.uint32) == reference.integers(0, 7, dtype=np.uint32)
+        assert fast.random() == reference.random()

@@ -128,11 +128,25 @@ class NoiseStreams:
         """Start ``row``'s stream for a new episode: a key from ``rng`` (zeros for ``None``: a state
         set up before any reset), counter 0. One draw of two words, whatever the noise level, so a
         reset seed gives the same scenario and the same standard normals at every level."""
+        key = self.stream.key[row]
         if rng is not None:
-            self.stream.key[row] = rng.integers(0, KEY_BOUND, size=2, dtype=np.uint64)
+            key[0], key[1] = draw_key(rng)
         else:
-            self.stream.key[row] = 0
+            key[:] = 0
         self.stream.counter[row] = 0
+
+
+def draw_key(rng: np.random.Generator) -> tuple[int, int]:
+    """Two words in ``[0, KEY_BOUND)`` from ``rng``: the values, and the generator's state after
+    them, of ``rng.integers(0, KEY_BOUND, size=2, dtype=np.uint64)``, in a tenth of its time.
+
+    NumPy draws a full 32-bit range with one ``next_uint32`` of the bit generator per value (its
+    bounded-integer path for a range of exactly 2**32, any bit generator); calling that function
+    directly skips ``integers``' argument handling, which cost ~30 us of a reset's ~35 (2026-12-17).
+    Tested equal to ``integers`` for NumPy's bit generators, also with a half-used 32-bit buffer.
+    """
+    bits = rng.bit_generator.ctypes
+    return bits.next_uint32(bits.state), bits.next_uint32(bits.state)
 
 
 class AdaptiveBuild:
