@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from actuator_env.control.interface import EnvView, ScriptedPolicy
-from actuator_env.step.actions import to_actions
+from actuator_env.step.actions import amplitude_floor, to_actions
 
 FloatArray = NDArray[np.float64]
 
@@ -29,8 +29,8 @@ class RandomPolicy(ScriptedPolicy):
         self._rng = np.random.default_rng(seed)
 
     def amplitudes(self, view: EnvView, row: int) -> FloatArray:
-        """Uniform in [0, 1] (repulsive) or [-1, 1] (mixed)."""
-        low = 0.0 if view.params.amplitude_mode == "repulsive" else -1.0
+        """Uniform amplitudes in [0, 1] (repulsive, log) or [-1, 1] (mixed)."""
+        low = amplitude_floor(view.params.amplitude_mode)
         return self._rng.uniform(low, 1.0, size=view.params.num_actuators)
 
 

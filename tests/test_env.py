@@ -517,3 +517,22 @@ def test_the_env_arguments_are_make_params_arguments_with_the_same_defaults() ->
     assert all(env[name].default == params[name].default for name in ENV_ARGUMENTS)
     card = ActuatorNetEnv.__doc__ or ""
     assert all(f"``{name}``" in card for name in ENV_ARGUMENTS)  # each documented on the card
+
+
+def test_the_log_amplitude_mode_maps_actions_exponentially_and_inverts() -> None:
+    from actuator_env.step.actions import LOG_DECADES, to_actions
+
+    env = ActuatorNetEnv(scenario=LINE, amplitude_mode="log", noise=0.0)
+    env.reset(seed=0)
+    actions = np.array([-1.0, 0.0, 1.0], dtype=np.float32)
+    _, _, _, _, info = env.step(actions)
+    expected = [0.0, (10 ** (LOG_DECADES / 2) - 1) / (10**LOG_DECADES - 1), 1.0]  # off exactly, ~3%, full
+    np.testing.assert_allclose(info["amplitudes"], expected, rtol=1e-12, atol=0.0)
+    np.testing.assert_allclose(to_actions(np.asarray(expected), "log"), actions, atol=1e-6)
+    amplitudes = np.array([0.0, 1e-3, 0.02, 0.5, 1.0])
+    back = ActuatorNetEnv(scenario=LINE, amplitude_mode="log", noise=0.0)
+    back.reset(seed=0)
+    for a in amplitudes:  # a scripted policy's amplitude comes back through the log map
+        _, _, _, _, info = back.step(np.full(3, to_actions(np.array([a]), "log")[0]))
+        assert info["amplitudes"][0] == pytest.approx(a, rel=1e-6, abs=1e-9)
+        back.reset(seed=0)

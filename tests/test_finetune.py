@@ -14,8 +14,17 @@ from stable_baselines3 import PPO
 import training.set_policy  # noqa: F401  (registers "SetPolicy")
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
+from actuator_env.step.actions import LOG_DECADES
 from training.config import HYPERPARAMS_FILE, load_hyperparams, with_overrides
-from training.finetune import CriticWarmup, ImitationAnchor, actor_parameters
+from training.finetune import (
+    CriticWarmup,
+    ImitationAnchor,
+    actor_parameters,
+    init_policy,
+    init_policy_kwargs,
+    log_mode_kwargs,
+    start_from,
+)
 from training.train import Args, make_model, parse_overrides
 
 N_STEPS = 16  # per env and update: 64 samples with 4 envs
@@ -131,3 +140,26 @@ def test_an_override_of_an_unknown_or_mistyped_hyperparameter_is_named() -> None
         with_overrides(hp, parse_overrides("log_std=-2"))
     with pytest.raises(ConfigError, match="n_epochs"):
         with_overrides(hp, parse_overrides("n_epochs=many"))
+
+
+def test_an_imitation_policy_in_the_log_mode_sets_the_same_amplitudes() -> None:
+    file = "agents/dagger_hold_s0.zip"  # a set policy with an exponential head over 3 decades
+    repulsive = ActuatorNetSB3VecEnv(4, scenario="random", observation="set", task="hold")
+    log = ActuatorNetSB3VecEnv(4, scenario="random", observation="set", task="hold", amplitude_mode="log")
+    repulsive.seed(3)
+    observations = repulsive.reset()
+    reference = init_policy(file, repulsive, None)
+    model = PPO("SetPolicy", log, policy_kwargs=log_mode_kwargs(init_policy_kwargs(file, log), file), seed=0)
+    start_from(model, reference, file, log_mode=True)
+    action = np.clip(reference.predict(observations, deterministic=True)[0], -1.0, 1.0)
+    z = np.clip(model.predict(observations, deterministic=True)[0], -1.0, 1.0)
+    amplitude_log = (10.0 ** (LOG_DECADES * (z + 1.0) / 2.0) - 1.0) / (10.0**LOG_DECADES - 1.0)  # the env's map
+    np.testing.assert_allclose(amplitude_log, (action + 1.0) / 2.0, atol=1e-6)
+    assert np.ptp(amplitude_log) > 0.1  # not all off: a real comparison
+
+
+def test_the_log_mode_refuses_a_policy_whose_head_is_not_its_map() -> None:
+    with pytest.raises(ConfigError, match="exponential over 3 decades"):
+        log_mode_kwargs({"hidden": 64, "amplitude_decades": None}, "agents/ppo-set_reach_s0.zip")
+    with pytest.raises(ConfigError, match="--amplitude-mode must be one of"):
+        Args(amplitude_mode="exp")

@@ -25,6 +25,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import ActorCriticPolicy
 
 from actuator_env.errors import ConfigError
+from actuator_env.step.actions import LOG_DECADES
 from training.model_files import load_agent
 
 ANCHOR_EPOCHS = 1  # passes over a rollout's states per anchor update
@@ -62,14 +63,47 @@ def init_policy_kwargs(init: str | Path, env: object) -> dict[str, object]:
     return dict(load_agent("ppo", init, env).policy_kwargs)
 
 
-def start_from(model: PPO, reference: ActorCriticPolicy, init: str | Path) -> None:
-    """Copy ``reference``'s weights (loaded from ``init``) into ``model``'s policy.
+def log_mode_kwargs(policy_kwargs: dict[str, object], init: str | Path) -> dict[str, object]:
+    """``policy_kwargs`` of an imitation policy, rebuilt for ``amplitude_mode="log"``: the same network
+    with a linear head, which outputs the exponential head's ``z``.
+
+    The set policy's exponential head maps ``z`` to the repulsive action of the amplitude
+    ``(10^(D (z + 1) / 2) - 1) / (10^D - 1)``, the environment's log map when ``D`` is
+    :data:`~actuator_env.step.actions.LOG_DECADES`: in the log mode the same weights act the same,
+    with the policy's Gaussian over ``z``, where a noise changes an amplitude by a factor.
+
+    Raises:
+        ConfigError: the file's head is not exponential over ``LOG_DECADES`` decades.
+    """
+    decades = policy_kwargs.get("amplitude_decades")
+    if decades != LOG_DECADES:
+        raise ConfigError(
+            f"--init {init} with --amplitude-mode log needs a set policy whose head is exponential over "
+            f"{LOG_DECADES:g} decades (the log map's), got amplitude_decades={decades!r}"
+        )
+    return {**policy_kwargs, "amplitude_decades": None}
+
+
+def log_mode_state(reference: ActorCriticPolicy) -> dict[str, th.Tensor]:
+    """``reference``'s weights with its exponential head's inner layer as the linear head
+    (:func:`log_mode_kwargs`)."""
+    prefix = "action_net.head."
+    return {
+        (f"action_net.{name[len(prefix) :]}" if name.startswith(prefix) else name): value
+        for name, value in reference.state_dict().items()
+    }
+
+
+def start_from(model: PPO, reference: ActorCriticPolicy, init: str | Path, log_mode: bool = False) -> None:
+    """Copy ``reference``'s weights (loaded from ``init``) into ``model``'s policy (with ``log_mode``
+    through :func:`log_mode_state`).
 
     Raises:
         ConfigError: the file's policy is not the same network as ``model``'s.
     """
+    state = log_mode_state(reference) if log_mode else reference.state_dict()
     try:
-        model.policy.load_state_dict(reference.state_dict())
+        model.policy.load_state_dict(state)
     except RuntimeError as error:  # torch's message lists the mismatched tensors
         raise ConfigError(f"--init {init}: its policy is not the network this run builds ({error})") from error
 

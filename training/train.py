@@ -41,11 +41,19 @@ import training.set_policy  # noqa: F401  (registers the "SetPolicy" name)
 from actuator_env.cli import Stopped, dataclass_parser, run_cli, stop_signals
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
+from actuator_env.step.actions import AMPLITUDE_MODES
 from actuator_env.step.observation import OBSERVATION_KINDS, ObservationKind
 from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 from training.atomic import atomic_write, atomic_write_text
 from training.config import ALGOS, HYPERPARAMS_FILE, Algo, Hyperparams, load_hyperparams, with_overrides
-from training.finetune import CriticWarmup, ImitationAnchor, init_policy, init_policy_kwargs, start_from
+from training.finetune import (
+    CriticWarmup,
+    ImitationAnchor,
+    init_policy,
+    init_policy_kwargs,
+    log_mode_kwargs,
+    start_from,
+)
 from training.model_files import ALGORITHMS, load_agent
 from training.validation import ValidationCallback, validation_scenarios
 
@@ -93,6 +101,8 @@ class Args:
     """checkpoint .zip to resume from (its step counter continues)"""
     init: str = ""
     """PPO model file whose policy this run starts from (e.g. agents/dagger_reach_s0.zip; its network's shape)"""
+    amplitude_mode: str = "repulsive"
+    """how actions become amplitudes: repulsive (linear), mixed or log (exploration changes an amplitude by a factor)"""
     critic_warmup: int = 0
     """environment steps at the start during which only the critic learns (the actor is frozen)"""
     anchor_weight: float = 0.0
@@ -116,6 +126,8 @@ class Args:
             raise ConfigError("--her needs an off-policy algorithm (sac or td3), got ppo")
         if self.task not in TASKS:
             raise ConfigError(f"--task must be one of {list(TASKS)}, got {self.task!r}")
+        if self.amplitude_mode not in AMPLITUDE_MODES:
+            raise ConfigError(f"--amplitude-mode must be one of {list(AMPLITUDE_MODES)}, got {self.amplitude_mode!r}")
         if self.observation not in OBSERVATION_KINDS:
             raise ConfigError(f"--observation must be one of {list(OBSERVATION_KINDS)}, got {self.observation!r}")
         if self.observation == "set" and self.her:
@@ -129,7 +141,7 @@ class Args:
 
 def parse_args(argv: list[str] | None = None) -> Args:
     """Build the parser from :class:`Args`' fields, their types and docstrings."""
-    parser = dataclass_parser(Args, __doc__, {"algo": get_args(Algo), "task": TASKS})
+    parser = dataclass_parser(Args, __doc__, {"algo": get_args(Algo), "task": TASKS, "amplitude_mode": AMPLITUDE_MODES})
     return Args(**vars(parser.parse_args(argv)))
 
 
@@ -211,7 +223,7 @@ def make_evaluation(args: Args, env_kwargs: dict[str, Any], run_dir: Path, n_env
         scenarios = validation_scenarios(args.scenario, task, args.eval_episodes)
         return ValidationCallback(
             args.eval_freq, run_dir, scenarios, task, args.noise, args.observation,  # type: ignore[arg-type]
-            at_start=bool(args.init),
+            at_start=bool(args.init), env_kwargs={"amplitude_mode": args.amplitude_mode},
         )  # fmt: skip
     eval_env = make_train_env(args, 1, env_kwargs, args.seed + EVAL_SEED_OFFSET)
     return EvalCallback(
@@ -260,14 +272,17 @@ def make_model(args: Args, env: Any, run_dir: Path, hp: Hyperparams) -> BaseAlgo
         kwargs["replay_buffer_class"] = HerReplayBuffer
         kwargs["replay_buffer_kwargs"] = {"n_sampled_goal": 4, "goal_selection_strategy": "future"}
     if args.init:  # the network the file holds (its width and head), whatever the file of hyperparameters says
-        kwargs["policy_kwargs"] = {**kwargs.get("policy_kwargs", {}), **init_policy_kwargs(args.init, env)}
+        from_file = init_policy_kwargs(args.init, env)
+        if args.amplitude_mode == "log":
+            from_file = log_mode_kwargs(from_file, args.init)
+        kwargs["policy_kwargs"] = {**kwargs.get("policy_kwargs", {}), **from_file}
     policy = "MultiInputPolicy" if args.her else ("SetPolicy" if args.observation == "set" else "MlpPolicy")
     model = algo_cls(
         policy, env, seed=args.seed, device=args.device, tensorboard_log=str(run_dir / "tb"), verbose=0, **kwargs
     )
     if args.init:
         assert isinstance(model, PPO)
-        start_from(model, init_policy(args.init, env, hp.log_std_init), args.init)
+        start_from(model, init_policy(args.init, env, hp.log_std_init), args.init, args.amplitude_mode == "log")
     return model
 
 
@@ -300,6 +315,8 @@ def train(args: Args, overrides: Mapping[str, Any] | None = None) -> Path:
     }
     if args.observation != "vector":
         env_kwargs["observation"] = args.observation
+    if args.amplitude_mode != "repulsive":
+        env_kwargs["amplitude_mode"] = args.amplitude_mode
     if hp.rewards:
         env_kwargs["rewards"] = hp.rewards
     env = make_train_env(args, n_envs, env_kwargs, args.seed)

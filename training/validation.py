@@ -82,7 +82,8 @@ class ValidationCallback(BaseCallback):
     (E, cases)``, ``results (E, cases)`` the returns: the layout of SB3's ``EvalCallback``, which
     :mod:`training.curves` and :mod:`training.ship` read) and logs ``eval/success_rate``. Evaluates
     once more when training ends, so the curve ends at the final model, and with ``at_start`` once
-    before a fresh run's first step (a fine-tuning curve starts at its starting policy).
+    before a fresh run's first step (a fine-tuning curve starts at its starting policy). ``env_kwargs``
+    go to the validation env (the training env's ``amplitude_mode``, say).
     """
 
     def __init__(
@@ -95,6 +96,7 @@ class ValidationCallback(BaseCallback):
         observation: ObservationKind,
         verbose: int = 0,
         at_start: bool = False,
+        env_kwargs: dict[str, Any] | None = None,
     ) -> None:
         super().__init__(verbose)
         if every < 1:
@@ -106,6 +108,7 @@ class ValidationCallback(BaseCallback):
         self.noise = noise
         self.observation = observation
         self.at_start = at_start
+        self.env_kwargs = dict(env_kwargs or {})
         self.timesteps: list[int] = []
         self.successes: list[NDArray[np.bool_]] = []
         self.returns: list[NDArray[np.float64]] = []
@@ -136,7 +139,9 @@ class ValidationCallback(BaseCallback):
     def evaluate(self) -> float:
         """Run the validation episodes now; record, log and return the success rate."""
         policy = ModelPolicy(self.model)
-        success, returns = validation_episodes(policy, self.scenarios, self.task, self.noise, self.observation)
+        success, returns = validation_episodes(
+            policy, self.scenarios, self.task, self.noise, self.observation, self.env_kwargs
+        )
         self.timesteps.append(int(self.num_timesteps))
         self.successes.append(success)
         self.returns.append(returns)

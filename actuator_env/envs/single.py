@@ -75,8 +75,10 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     ## Action Space
     ``Box(-1, 1, (n,), float32)``. In ``amplitude_mode="repulsive"`` (the paper's model) amplitude
     ``a_i = (action_i + 1) / 2`` in [0, 1]; in ``"mixed"`` ``a_i = action_i`` in [-1, 1] (negative is
-    attractive). Components outside [-1, 1] are clipped and ``info["action_clipped"]`` is True; a
-    wrongly shaped, non-numeric or non-finite action raises :class:`~actuator_env.errors.ActionError`.
+    attractive); in ``"log"`` ``a_i = (10^(3 (action_i + 1) / 2) - 1) / 999`` in [0, 1], so that
+    Gaussian exploration changes an amplitude by a factor (:mod:`actuator_env.step.actions`).
+    Components outside [-1, 1] are clipped and ``info["action_clipped"]`` is True; a wrongly shaped,
+    non-numeric or non-finite action raises :class:`~actuator_env.errors.ActionError`.
 
     ## Observation Space
     ``observation="vector"`` (default): ``Box(-1, 1, (6 + 2n + M(2V + 1),), float32)`` for ``n``
@@ -185,7 +187,7 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
       mapping. Default 1. The heading noise is the paper's trajectory-error cone; the diffusion is
       this project's addition (it moves an element even at a balanced point, which makes holding
       hard); ``"paper"`` (``NoiseParams.paper()``) is the paper's model alone.
-    - ``amplitude_mode``: ``"repulsive"`` (default) or ``"mixed"``.
+    - ``amplitude_mode``: ``"repulsive"`` (default), ``"mixed"`` or ``"log"``.
     - ``dynamics``: :class:`DynamicsParams` or a mapping of its fields (``strength``, ``dt``, ...).
     - ``rewards``: :class:`RewardParams` or a mapping of its fields.
     - ``goal_tolerance``: success radius [units], default 1.
@@ -218,9 +220,10 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     method of the vector env gives it for all N rows.
 
     ## Version History
-    - v1 (unreleased): the time limit follows the task however it is chosen (``max_steps``, the
-      task's by default): ``gymnasium.make("ActuatorNet-v1", task="hold")`` now truncates at 500 steps
-      (was 400); the registered ids' own tasks are unchanged. ``env.spec.max_episode_steps`` is ``None``
+    - v1 (unreleased): ``amplitude_mode="log"`` (new; the other modes unchanged). The time limit
+      follows the task however it is chosen (``max_steps``, the task's by default):
+      ``gymnasium.make("ActuatorNet-v1", task="hold")`` now truncates at 500 steps (was 400); the
+      registered ids' own tasks are unchanged. ``env.spec.max_episode_steps`` is ``None``
       (the env truncates by itself).
     - v1 (0.6.0): the noise is drawn inside the transition from a counter-based stream per episode
       (Philox4x32-10, keyed from ``np_random`` at every reset) instead of blocks of ``np_random``
@@ -327,7 +330,7 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
 
     @property
     def amplitude_mode(self) -> AmplitudeMode:
-        """``"repulsive"`` or ``"mixed"`` (see ``params``)."""
+        """``"repulsive"``, ``"mixed"`` or ``"log"`` (see ``params``)."""
         return self.params.amplitude_mode
 
     @property

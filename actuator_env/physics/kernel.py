@@ -80,6 +80,23 @@ class Dynamics(NamedTuple):
     backoff: float  # a collided element stops this far before the wall [units]
 
 
+# How an action in [-1, 1] becomes an amplitude (actuator_env.step.actions.AMPLITUDE_MODES, in order).
+REPULSIVE_MAP = 0  # (action + 1) / 2 in [0, 1], the paper's
+MIXED_MAP = 1  # the action itself, in [-1, 1] (negative: attractive)
+LOG_MAP = 2  # (10^(D (action + 1) / 2) - 1) / (10^D - 1) in [0, 1]: exactly 0 at -1, 1 at 1
+
+
+@jit
+def amplitude_of(action: float, amplitude_map: int, log_decades: float) -> float:
+    """The amplitude of a clipped ``action`` under ``amplitude_map``."""
+    if amplitude_map == REPULSIVE_MAP:
+        return (action + 1.0) / 2.0
+    if amplitude_map == MIXED_MAP:
+        return action
+    amplitude: float = (10.0 ** (log_decades * (action + 1.0) / 2.0) - 1.0) / (10.0**log_decades - 1.0)
+    return amplitude
+
+
 class Rules(NamedTuple):
     """The step rules: task, termination, time limit, reward weights and observation switches."""
 
@@ -91,7 +108,8 @@ class Rules(NamedTuple):
     observe_set: bool  # the per-actuator rows of ObservationLayout(kind="set") instead of the vector
     observe_blind: bool  # ObservationLayout(kind="blind"): the static block and the elapsed steps only
     blind_elapsed_steps: float  # elapsed steps at which the blind observation's clock entry reaches 1
-    repulsive: bool  # amplitude (action + 1) / 2 in [0, 1]; else amplitude = action in [-1, 1]
+    amplitude_map: int  # REPULSIVE_MAP, MIXED_MAP or LOG_MAP (actuator_env.step.actions' modes)
+    log_decades: float  # D of LOG_MAP
     dt: float  # [time], for the energy term
     weights: Any  # (TERM_COUNT,) float64: each term's weight, by its column T_PROGRESS ... T_ENERGY
     discount: float  # the learner's gamma, for which the dwell shaping is potential-based
@@ -812,7 +830,7 @@ def transition_row(
         if a < -1.0 or a > 1.0:
             clipped = True
             a = min(max(a, -1.0), 1.0)
-        amp[i] = (a + 1.0) / 2.0 if rules.repulsive else a
+        amp[i] = amplitude_of(a, rules.amplitude_map, rules.log_decades)
     z0, z1, z2 = standard_normals(noise.key[b, 0], noise.key[b, 1], noise.counter[b])
     noise.counter[b] += 1
     x, y, collided, hit, exited, integration_truncated, evaluations = integrate_row(

@@ -1,4 +1,14 @@
-"""Validation of actions and their conversion to actuator amplitudes."""
+"""Validation of actions and their conversion to actuator amplitudes.
+
+Three maps from an action ``x`` in [-1, 1] to an amplitude (``amplitude_mode``): ``"repulsive"``,
+``a = (x + 1) / 2`` in [0, 1] (the paper's model); ``"mixed"``, ``a = x`` in [-1, 1] (negative is
+attractive); ``"log"``, ``a = (10^(D (x + 1) / 2) - 1) / (10^D - 1)`` in [0, 1] with ``D =``
+:data:`LOG_DECADES` (``x = -1`` is exactly off, ``x = 1`` full). Under ``"log"`` a Gaussian
+exploration noise on ``x`` changes an amplitude by a factor, not by an amount: a small amplitude stays
+small and an actuator that is off stays nearly off, where in ``"repulsive"`` the same noise turns
+every off actuator on half the time (a DAgger hold policy keeps 70% success under 0.2 decades of
+relative noise and drops from 72% to 14% under an additive 0.05; docs/training.md).
+"""
 
 from __future__ import annotations
 
@@ -9,8 +19,13 @@ from numpy.typing import NDArray
 
 from actuator_env.errors import ActionError, ConfigError
 
-AmplitudeMode = Literal["repulsive", "mixed"]
-AMPLITUDE_MODES: tuple[AmplitudeMode, ...] = ("repulsive", "mixed")
+AmplitudeMode = Literal["repulsive", "mixed", "log"]
+# In the order of the kernel's maps (REPULSIVE_MAP, MIXED_MAP, LOG_MAP).
+AMPLITUDE_MODES: tuple[AmplitudeMode, ...] = ("repulsive", "mixed", "log")
+# Decades D of the "log" map a = (10^(D (x + 1) / 2) - 1) / (10^D - 1): x = 0 gives ~10^(-D/2). Three
+# span what a step needs (an actuator's push falls with the cube of its distance; holding takes about
+# a hundredth of a push), the range of training.set_policy's exponential head, whose z is this x.
+LOG_DECADES = 3.0
 
 
 def check_amplitude_mode(mode: object) -> AmplitudeMode:
@@ -63,6 +78,17 @@ def _writable(values: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def to_actions(amplitudes: NDArray[np.float64], mode: AmplitudeMode) -> NDArray[np.float32]:
     """Actions for amplitudes, for scripted policies that think in amplitudes: the inverse of the
-    transition's map (``a = (action + 1) / 2`` when repulsive, ``a = action`` when mixed)."""
-    action = 2.0 * amplitudes - 1.0 if mode == "repulsive" else amplitudes
+    transition's map for ``mode`` (module docstring); ``"log"`` takes amplitudes in [0, 1]."""
+    if mode == "repulsive":
+        action = 2.0 * amplitudes - 1.0
+    elif mode == "log":
+        scale = 10.0**LOG_DECADES - 1.0
+        action = 2.0 * np.log10(1.0 + np.clip(amplitudes, 0.0, 1.0) * scale) / LOG_DECADES - 1.0
+    else:
+        action = amplitudes
     return np.asarray(action, dtype=np.float32)
+
+
+def amplitude_floor(mode: AmplitudeMode) -> float:
+    """The smallest amplitude of ``mode``: 0 (repulsive, log) or -1 (mixed)."""
+    return -1.0 if mode == "mixed" else 0.0

@@ -20,7 +20,7 @@ from actuator_env.physics import kernel
 from actuator_env.physics.dynamics import DynamicsParams, NoiseParams
 from actuator_env.scenarios.generators import ScenarioGenerator, resolve_scenario
 from actuator_env.scenarios.scenario import Scenario
-from actuator_env.step.actions import AmplitudeMode, check_amplitude_mode
+from actuator_env.step.actions import AMPLITUDE_MODES, LOG_DECADES, AmplitudeMode, check_amplitude_mode
 from actuator_env.step.observation import BLIND_ELAPSED_STEPS, ObservationKind, ObservationLayout
 from actuator_env.step.rewards import RewardParams
 
@@ -101,7 +101,8 @@ class EnvParams:
         rewards: Weights of the reward terms.
         task: Reach or hold, and the hold time.
         goal_tolerance: Success radius [units].
-        amplitude_mode: ``"repulsive"`` (amplitudes in [0, 1], the paper's) or ``"mixed"`` ([-1, 1]).
+        amplitude_mode: ``"repulsive"`` (amplitudes in [0, 1], linear, the paper's), ``"mixed"``
+            ([-1, 1]) or ``"log"`` ([0, 1], exponential in the action: :mod:`actuator_env.step.actions`).
         terminate_on_collision: End the episode on a collision, an actuator hit or an exit (else walls
             and bounds only stop the element).
         max_steps: Episode limit [steps] (``None``: the task's, :data:`TASK_SPECS`: 400 reach, 500
@@ -161,7 +162,8 @@ class EnvParams:
             observe_set=self.layout.kind == "set",
             observe_blind=self.layout.kind == "blind",
             blind_elapsed_steps=float(BLIND_ELAPSED_STEPS),
-            repulsive=self.amplitude_mode == "repulsive",
+            amplitude_map=AMPLITUDE_MODES.index(self.amplitude_mode),
+            log_decades=LOG_DECADES,
             dt=self.dynamics.dt,
             weights=self.rewards.weights,
             discount=self.rewards.discount,
