@@ -18,8 +18,8 @@ from actuator_env import cli
 ROOT = Path(__file__).resolve().parent.parent
 ENTRY_POINTS = (
     "training.train", "training.comparison.compare", "training.imitate", "training.sweep", "training.ship",
-    "training.curves", "training.comparison.failures", "training.animate", "baselines.evaluate", "baselines.figures",
-    "baselines.conjectures",
+    "training.curves", "training.comparison.failures", "training.animate", "training.exploration_noise",
+    "baselines.evaluate", "baselines.figures", "baselines.conjectures",
     "benchmarks.run", "benchmarks.threads", "benchmarks.profile_step", "benchmarks.roadmap_build",
     "benchmarks.integrator_accuracy", "benchmarks.soak",
 )  # fmt: skip
@@ -37,6 +37,7 @@ def _user_errors(tmp: Path) -> dict[str, list[str]]:
         "training.curves": [str(tmp / "no-run")],
         "training.comparison.failures": ["--policy", "nobody"],
         "training.animate": ["--agent", "nobody"],
+        "training.exploration_noise": ["--agent", str(tmp / "no-model.zip")],
         "baselines.evaluate": ["paper", "--noise", "-1", "--episodes", "1"],
         "baselines.figures": ["--out", str(tmp / "file.txt" / "figures")],
     }

@@ -89,6 +89,18 @@ def to_actions(amplitudes: NDArray[np.float64], mode: AmplitudeMode) -> NDArray[
     return np.asarray(action, dtype=np.float32)
 
 
+def amplitudes_of(actions: NDArray[np.floating], mode: AmplitudeMode) -> NDArray[np.float64]:
+    """The amplitudes the transition applies for ``actions`` (clipped to [-1, 1]) under ``mode``, for
+    analysis code (the transition computes its own, :func:`actuator_env.physics.kernel.amplitude_of`)."""
+    x = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
+    if mode == "repulsive":
+        return (x + 1.0) / 2.0
+    if mode == "log":
+        amplitudes: NDArray[np.float64] = (10.0 ** (LOG_DECADES * (x + 1.0) / 2.0) - 1.0) / (10.0**LOG_DECADES - 1.0)
+        return amplitudes
+    return x
+
+
 def amplitude_floor(mode: AmplitudeMode) -> float:
     """The smallest amplitude of ``mode``: 0 (repulsive, log) or -1 (mixed)."""
     return -1.0 if mode == "mixed" else 0.0
