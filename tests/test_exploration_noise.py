@@ -49,7 +49,7 @@ def _view(batch: int) -> Any:
 def test_without_noise_the_policy_is_the_models_in_both_spaces() -> None:
     model = _Constant(np.array([-1.0, -0.2, 0.5, 1.0], dtype=np.float32))
     for space in ("repulsive", "log"):
-        actions = NoisyPolicy(model, 0.0, space).act(np.zeros((3, 5, 10), np.float32), _view(3))  # type: ignore[arg-type]
+        actions = NoisyPolicy(model, 0.0, space).act(np.zeros((3, 5, 10), np.float32), _view(3))
         np.testing.assert_allclose(actions, np.tile(model.action, (3, 1)), atol=1e-5)
 
 
