@@ -163,3 +163,29 @@ def test_the_log_mode_refuses_a_policy_whose_head_is_not_its_map() -> None:
         log_mode_kwargs({"hidden": 64, "amplitude_decades": None}, "agents/ppo-set_reach_s0.zip")
     with pytest.raises(ConfigError, match="--amplitude-mode must be one of"):
         Args(amplitude_mode="exp")
+
+
+def test_a_log_mode_agent_sets_the_same_amplitudes_in_a_repulsive_env() -> None:
+    from actuator_env.envs.vector import ActuatorNetVectorEnv
+    from actuator_env.step.actions import amplitudes_of
+    from training.policies import ModelPolicy
+
+    file = "agents/dagger_reach_s0.zip"
+    envs = {
+        mode: ActuatorNetVectorEnv(4, scenario="random", observation="set", amplitude_mode=mode)
+        for mode in ("log", "repulsive")
+    }
+    learner = ActuatorNetSB3VecEnv(4, scenario="random", observation="set", amplitude_mode="log")
+    model = PPO("SetPolicy", learner, policy_kwargs=log_mode_kwargs(init_policy_kwargs(file, learner), file))
+    start_from(model, init_policy(file, envs["log"], None), file, log_mode=True)
+    policy = ModelPolicy(model, amplitude_mode="log")
+    applied = {}
+    for mode, env in envs.items():
+        observation, _ = env.reset(seed=5)
+        actions = policy.act(observation, env.policy_view())
+        applied[mode] = env.step(actions)[4]["amplitudes"]
+        if mode == "log":
+            np.testing.assert_array_equal(actions, model.predict(observation, deterministic=True)[0])  # untouched
+    np.testing.assert_allclose(applied["repulsive"], applied["log"], atol=1e-6)
+    assert np.ptp(applied["log"]) > 0.1
+    assert np.allclose(amplitudes_of(np.array([-1.0]), "log"), 0.0)

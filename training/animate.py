@@ -20,21 +20,20 @@ from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.errors import ConfigError
 from actuator_env.render.animation import animate_episode
 from actuator_env.scenarios.generators import PRESETS, resolve_scenario
-from actuator_env.step.observation import ObservationKind
 from actuator_env.step.params import TASKS
 from training.model_files import load_agent
-from training.policies import AGENTS_DIR, ModelPolicy, load_manifest
+from training.policies import AGENTS_DIR, AgentEntry, ModelPolicy, load_manifest
 from training.validation import VALIDATION_SEED
 
 DEFAULT_AGENT = "ppo-set"
 DRAW_EVERY = 2  # steps per frame
 
 
-def agent_file(name: str, task: str, seed: int) -> tuple[str, str, ObservationKind]:
-    """``(algo, file, observation)`` of the manifest's agent ``name`` for ``task`` and ``seed``."""
+def agent_entry(name: str, task: str, seed: int) -> AgentEntry:
+    """The manifest's agent ``name`` for ``task`` and ``seed``."""
     for entry in load_manifest(AGENTS_DIR):
         if entry.name == name and entry.runs_on(task) and entry.seed == seed:
-            return entry.algo, entry.file, entry.observation
+            return entry
     raise ConfigError(f"no agent {name!r} for task {task!r} with seed {seed} in {AGENTS_DIR / 'manifest.json'}")
 
 
@@ -50,11 +49,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--every", type=positive_int, default=DRAW_EVERY, help="steps per frame")
     parser.add_argument("--out", type=Path, default=None, help="the GIF (default figures/<agent>_<scenario>.gif)")
     args = parser.parse_args(argv)
-    algo, file, observation = agent_file(args.agent, args.task, args.seed)
+    agent = agent_entry(args.agent, args.task, args.seed)
     seed = VALIDATION_SEED + args.layout
     scenario = resolve_scenario(args.scenario)(np.random.default_rng(seed))
-    env = ActuatorNetEnv(scenario=scenario, noise=args.noise, task=args.task, observation=observation)
-    record = rollout(env, ModelPolicy(load_agent(algo, file, env)), seed=seed)
+    env = ActuatorNetEnv(scenario=scenario, noise=args.noise, task=args.task, observation=agent.observation)
+    record = rollout(env, ModelPolicy(load_agent(agent.algo, agent.file, env), agent.amplitude_mode), seed=seed)
     title = (
         f"{args.agent} ({args.task}, trained on 8 actuators) on {args.scenario}: "
         f"{scenario.num_actuators} actuators, noise {args.noise:g}; {record.ending} after {record.steps} steps"

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.errors import ConfigError
+from actuator_env.step.actions import AmplitudeMode, amplitudes_of, to_actions
 from actuator_env.step.observation import ObservationKind
 from baselines.heuristics import FINE_LEVELS, AllOffPolicy, GreedyPusher, RandomPolicy
 from baselines.pcs import PCSPolicy, PCSReplayPolicy, PCSSettings
@@ -75,6 +76,8 @@ class AgentEntry:
         task: The only task the comparison runs it on (manifest ``"tasks": [task]``), or ``None``
             for every task.
         observation: The observation kind it reads (``"vector"`` or ``"set"``).
+        amplitude_mode: The amplitude mode it was trained in: its actions are that mode's, and
+            :class:`ModelPolicy` converts them for an env in another mode.
     """
 
     algo: str
@@ -84,6 +87,7 @@ class AgentEntry:
     name: str = ""
     task: str | None = None
     observation: ObservationKind = "vector"
+    amplitude_mode: AmplitudeMode = "repulsive"
 
     def runs_on(self, task: str) -> bool:
         """Whether the comparison runs this agent on ``task``'s cases."""
@@ -100,21 +104,32 @@ def load_manifest(agents_dir: Path = AGENTS_DIR) -> list[AgentEntry]:
         AgentEntry(
             e["algo"], int(e["seed"]), str(agents_dir / e["file"]), e, name=e.get("name", e["algo"]),
             task=(e.get("tasks") or [None])[0], observation=e.get("observation", "vector"),
+            amplitude_mode=e.get("amplitude_mode", "repulsive"),
         )
         for e in data["agents"]
     ]  # fmt: skip
 
 
 class ModelPolicy:
-    """An SB3 model, deterministic, on the policy boundary: it reads the observation only."""
+    """An SB3 model, deterministic, on the policy boundary: it reads the observation only.
 
-    def __init__(self, model: Any) -> None:
+    ``amplitude_mode``: the mode the model's actions are in (``None``: the env's); in an env of
+    another mode they are converted to the same amplitudes (``"log"`` agents in the comparison's
+    repulsive envs).
+    """
+
+    def __init__(self, model: Any, amplitude_mode: AmplitudeMode | None = None) -> None:
         self.model = model
+        self.amplitude_mode = amplitude_mode
 
     def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
         """The model's deterministic actions ``(B, n)`` for the observation batch."""
         action, _ = self.model.predict(observation, deterministic=True)
-        return np.asarray(action, dtype=np.float32).reshape(view.batch, -1)
+        actions = np.asarray(action, dtype=np.float32).reshape(view.batch, -1)
+        target = view.params.amplitude_mode
+        if self.amplitude_mode is None or self.amplitude_mode == target:
+            return actions
+        return to_actions(amplitudes_of(actions, self.amplitude_mode), target)
 
 
 def make_policy(name: str, env: gym.Env, agent: AgentEntry | None = None) -> Any:
@@ -122,7 +137,7 @@ def make_policy(name: str, env: gym.Env, agent: AgentEntry | None = None) -> Any
     if agent is not None:
         from training.model_files import load_agent  # SB3 and torch are only imported for learned agents
 
-        return ModelPolicy(load_agent(agent.algo, agent.file, env))
+        return ModelPolicy(load_agent(agent.algo, agent.file, env), agent.amplitude_mode)
     if name not in SCRIPTED_POLICIES and name not in OPTIONAL:
         known = list(SCRIPTED_POLICIES) + list(OPTIONAL)
         raise ConfigError(f"unknown policy {name!r}; known: {known} and the agents in the manifest")

@@ -77,7 +77,10 @@ def entry(run: Path) -> dict[str, Any]:
     if "teacher" in args:
         return imitation_entry(run, args, summary)
     observation = args.get("observation", "vector")
+    mode = args.get("amplitude_mode", "repulsive")
     policy_name = args["algo"] if observation == "vector" else f"{args['algo']}-{observation}"
+    # A fine-tuning (--init) and a log-mode agent are policies of their own: ppo-set-ft-log, say.
+    policy_name += ("-ft" if args.get("init") else "") + ("-log" if mode == "log" else "")
     task = args.get("task", "reach")
     name = (
         f"{args['algo']}_s{args['seed']}.zip"
@@ -99,6 +102,8 @@ def entry(run: Path) -> dict[str, Any]:
             flags += [flag, str(args[option])]
     # Set agents run on their own task (the comparison reads "tasks"); vector ones on every task.
     runs_on = {} if observation == "vector" else {"tasks": [task], "observation": observation}
+    if mode != "repulsive":
+        runs_on["amplitude_mode"] = mode  # the comparison converts its actions to its envs' mode
     return {
         "algo": args["algo"],
         "name": policy_name,
