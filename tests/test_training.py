@@ -377,6 +377,9 @@ def test_training_curves_group_runs_by_algorithm(tmp_path: Path) -> None:
     (tuned / "args.json").write_text(json.dumps(record), encoding="utf-8")
     np.savez(tuned / "evaluations.npz", timesteps=np.array([0]), successes=np.array([[1, 0]]))
     assert load_curve(tuned)[0] == "ppo (reach, set, random) from dagger, critic warm-up 200,000"
+    record.update(critic_warmup=0, amplitude_mode="log", overrides={"log_std_init": -1.6})
+    (tuned / "args.json").write_text(json.dumps(record), encoding="utf-8")
+    assert load_curve(tuned)[0] == "ppo (reach, set, random) from dagger, log amplitude, log-std -1.6"
 
 
 def test_failure_modes_classify_each_ending() -> None:

@@ -40,6 +40,9 @@ def load_curve(run: Path) -> tuple[str, tuple[Any, Any]]:
         start = Path(args["init"]).stem.split("_")[0]
         remedies = [f"critic warm-up {args['critic_warmup']:,}"] if args.get("critic_warmup") else []
         remedies += [f"KL anchor {args['anchor_weight']:g}"] if args.get("anchor_weight") else []
+        remedies += ["log amplitude"] if args.get("amplitude_mode", "repulsive") == "log" else []
+        if "log_std_init" in args.get("overrides", {}):
+            remedies += [f"log-std {args['overrides']['log_std_init']:g}"]
         algo = f"{algo} from {start}" + (f", {', '.join(remedies)}" if remedies else "")
     if not (run / "evaluations.npz").exists():
         raise ConfigError(
