@@ -14,6 +14,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 TITLE_WIDTH = 48  # characters per line of a panel title
+PANELS_PER_ROW = 3  # more groups wrap onto further rows
 
 
 def training_curves(curves: Mapping[str, Sequence[tuple[Any, Any]]], path: Path) -> None:
@@ -26,8 +27,12 @@ def training_curves(curves: Mapping[str, Sequence[tuple[Any, Any]]], path: Path)
             pair per seed.
         path: The PNG to write.
     """
-    fig, axes = plt.subplots(1, len(curves), figsize=(5 * len(curves), 3.6), squeeze=False)
-    for ax, (algo, runs) in zip(axes[0], curves.items(), strict=True):
+    columns = min(len(curves), PANELS_PER_ROW)
+    rows = -(-len(curves) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(5 * columns, 3.6 * rows), squeeze=False)
+    for ax in axes.flat[len(curves) :]:
+        ax.set_visible(False)
+    for ax, (algo, runs) in zip(axes.flat, curves.items(), strict=False):
         for seed, (steps, success) in enumerate(runs):
             ax.plot(np.asarray(steps), np.asarray(success), lw=0.8, alpha=0.6, label=f"seed {seed}")
         if len(runs) > 1:
