@@ -33,9 +33,14 @@ def test_rl_zoo_trains_and_enjoys_a_few_hundred_steps(tmp_path: Path) -> None:
 
 
 def test_rl_zoo_optimize_runs_its_trials_and_finishes(tmp_path: Path) -> None:
-    # Optuna trials, then the report RL Zoo writes with pandas (the step that used to fail).
+    # Optuna trials, then the report RL Zoo writes with pandas (the step that used to fail). The
+    # shipped file with 2 envs instead of 16: a sampled trial collects n_steps from every env (up to
+    # 2048) and trains on them for up to 20 epochs, minutes with 16 envs on a busy 2-core machine.
+    conf = tmp_path / "ppo.yml"
+    conf.write_text(CONF.read_text(encoding="utf-8").replace("n_envs: 16", "n_envs: 2"), encoding="utf-8")
+    assert "n_envs: 2" in conf.read_text(encoding="utf-8")
     command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "ActuatorNet-v1",
-               "--gym-packages", "actuator_env", "--conf-file", str(CONF), "-n", "256", "--optimize",
+               "--gym-packages", "actuator_env", "--conf-file", str(conf), "-n", "256", "--optimize",
                "--n-trials", "2", "--n-jobs", "1", "--n-startup-trials", "1", "--n-evaluations", "1",
                "--eval-episodes", "1", "--log-folder", str(tmp_path / "logs"), "--seed", "0",
                "--sampler", "random", "--pruner", "none"]  # fmt: skip
