@@ -146,3 +146,14 @@ def with_overrides(hyperparams: Hyperparams, overrides: Mapping[str, Any], where
         raise ConfigError(f"{where}: unknown hyperparameter(s) {unknown}; valid ones are {sorted(names)}")
     values = {name: _checked(f"{where}.{name}", value, FIELD_KINDS[name]) for name, value in overrides.items()}
     return dataclasses.replace(hyperparams, **values)
+
+
+def parse_number(text: str) -> int | float | None:
+    """``text`` as an int, else as a float (as Python reads them: YAML 1.1 reads ``1e-4`` as text),
+    else ``None``; for hyperparameter values given on a command line."""
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            continue
+    return None

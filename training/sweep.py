@@ -30,19 +30,15 @@ from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.errors import ConfigError
 from actuator_env.step.params import TASKS
 from training.atomic import atomic_write_text
-from training.config import ALGOS
+from training.config import ALGOS, parse_number
 
 TRIAL_CPUS = 1
 
 
 def parse_value(text: str) -> Any:
     """A search-space value from the command line: an int, a float, else the string."""
-    for kind in (int, float):
-        try:
-            return kind(text)
-        except ValueError:
-            continue
-    return text
+    number = parse_number(text)
+    return text if number is None else number
 
 
 def search_space(assignments: Sequence[str]) -> dict[str, list[Any]]:

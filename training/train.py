@@ -45,7 +45,15 @@ from actuator_env.step.actions import AMPLITUDE_MODES
 from actuator_env.step.observation import OBSERVATION_KINDS, ObservationKind
 from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 from training.atomic import atomic_write, atomic_write_text
-from training.config import ALGOS, HYPERPARAMS_FILE, Algo, Hyperparams, load_hyperparams, with_overrides
+from training.config import (
+    ALGOS,
+    HYPERPARAMS_FILE,
+    Algo,
+    Hyperparams,
+    load_hyperparams,
+    parse_number,
+    with_overrides,
+)
 from training.finetune import (
     CriticWarmup,
     ImitationAnchor,
@@ -377,13 +385,9 @@ def parse_overrides(text: str) -> dict[str, Any]:
 
 
 def _override_value(text: str) -> Any:
-    """A number as Python reads it (YAML 1.1 reads ``1e-4`` as text), anything else as YAML."""
-    for number in (int, float):
-        try:
-            return number(text)
-        except ValueError:
-            pass
-    return yaml.safe_load(text)
+    """A number as Python reads it (:func:`~training.config.parse_number`), anything else as YAML."""
+    number = parse_number(text)
+    return yaml.safe_load(text) if number is None else number
 
 
 def main(argv: list[str] | None = None) -> None:
