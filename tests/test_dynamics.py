@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from typing import Any
+
+import gymnasium as gym
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -281,24 +284,61 @@ def test_noise_stream_draws_independent_standard_normals() -> None:
     assert abs(np.corrcoef(z[:1000, 0], other[:, 0])[0, 1]) < 0.15
 
 
+def _drift_moves(steps: int = 3, seed: int = 7, **kwargs: Any) -> tuple[np.ndarray, gym.Env]:
+    """Displacements ``(steps, 2)`` of an element with every actuator off (the drift alone)."""
+    env = gym.make("ActuatorNet-v1", scenario="paper", amplitude_mode="mixed", **kwargs)
+    env.reset(seed=seed)
+    start = env.unwrapped.position  # type: ignore[attr-defined]
+    moves = []
+    for _ in range(steps):
+        env.step(np.zeros(8, dtype=np.float32))
+        position = env.unwrapped.position  # type: ignore[attr-defined]
+        moves.append(position - start)
+        start = position
+    return np.array(moves), env
+
+
+def test_a_noise_range_of_one_level_runs_that_level_bit_for_bit() -> None:
+    fixed, _ = _drift_moves(noise=2.0)
+    ranged, _ = _drift_moves(noise=1.0, noise_range=(2.0, 2.0))
+    np.testing.assert_array_equal(ranged, fixed)
+
+
+def test_a_noise_range_draws_each_episodes_level_after_its_key() -> None:
+    # Each reset draws the scenario, the noise key, then the level: a level-1 env reset with the same
+    # seed sits at the same generator state, so its next uniform draw is the ranged episode's level,
+    # and the drift (its standard normals shared by every level) scales by it.
+    levels = []
+    for seed in range(6):
+        base, env = _drift_moves(seed=seed, noise=1.0)
+        level = float(env.unwrapped.np_random.uniform(0.5, 3.0))
+        ranged, _ = _drift_moves(seed=seed, noise=1.0, noise_range=(0.5, 3.0))
+        np.testing.assert_allclose(ranged, level * base, rtol=1e-9)
+        levels.append(level)
+    assert 0.5 <= min(levels) < max(levels) <= 3.0
+
+
+@pytest.mark.parametrize(
+    ("noise_range", "message"),
+    [
+        ((2.0, 1.0), "low <= high"),
+        ((1.0,), "pair"),
+        ("12", "pair"),
+        ((1.0, float("nan")), "noise_range\\[1\\] must be finite"),
+        ((-1.0, 1.0), "noise_range\\[0\\] must be >= 0"),
+        (("a", 1.0), "noise_range\\[0\\] must be a real number"),
+    ],
+)
+def test_a_bad_noise_range_is_refused_by_name(noise_range: object, message: str) -> None:
+    with pytest.raises(ConfigError, match=message):
+        gym.make("ActuatorNet-v1", noise_range=noise_range)
+
+
 def test_one_noise_stream_scales_with_the_noise_level() -> None:
     # All actuators off, the field vanishes: a step moves the element by the drift alone, drift * dt.
     # A reset seed gives one stream at every level, and the drift's standard deviation scales with the
     # level, so the displacement at level 2 is twice that at level 1, at every step.
-    import gymnasium as gym
-
-    displacements = []
-    for level in (1.0, 2.0):
-        env = gym.make("ActuatorNet-v1", scenario="paper", noise=level, amplitude_mode="mixed")
-        env.reset(seed=7)
-        start = env.unwrapped.position  # type: ignore[attr-defined]
-        moves = []
-        for _ in range(3):
-            env.step(np.zeros(8, dtype=np.float32))
-            position = env.unwrapped.position  # type: ignore[attr-defined]
-            moves.append(position - start)
-            start = position
-        displacements.append(np.array(moves))
+    displacements = [_drift_moves(noise=level)[0] for level in (1.0, 2.0)]
     assert np.abs(displacements[0]).min() > 0.0
     np.testing.assert_allclose(displacements[1], 2.0 * displacements[0], rtol=1e-9)
     dt, diffusion = 5.0, NoiseParams().diffusion

@@ -26,8 +26,9 @@ from training.comparison.evaluation import Episode, run_cases, run_episode, summ
 from training.comparison.suite import FAMILIES, Case
 from training.config import Algo, Hyperparams, load_hyperparams
 from training.model_files import ALGORITHMS
-from training.policies import make_policy
+from training.policies import ModelPolicy, make_policy
 from training.train import Args, parse_args, train
+from training.validation import validation_episodes, validation_scenarios
 
 
 @pytest.mark.integration
@@ -470,6 +471,41 @@ def test_every_family_trains_by_name(family: str, tmp_path: Path) -> None:
     assert run.name.startswith(f"reach-set-{family}__ppo__s0__")
     evaluations = np.load(run / "evaluations.npz")
     assert evaluations["successes"].shape == (1, 2)  # the final evaluation on 2 validation layouts
+
+
+def test_a_noise_range_trains_across_levels_and_validates_at_each(tmp_path: Path) -> None:
+    args = parse_args(["--algo", "ppo", "--scenario", "random", "--timesteps", "128", "--n-envs", "2",
+                       "--eval-freq", "128", "--eval-episodes", "3", "--out", str(tmp_path), "--run-name", "r",
+                       "--no-progress", "--observation", "set", "--threads", "1",
+                       "--noise-range", "1,2", "--eval-noise", "1,2"])  # fmt: skip
+    assert args.noise_levels == (1.0, 2.0)
+    run = train(args, overrides={"n_steps": 64, "batch_size": 64})
+    assert json.loads((run / "args.json").read_text())["noise_range"] == "1,2"
+    evaluations = np.load(run / "evaluations.npz")
+    np.testing.assert_array_equal(evaluations["noise_levels"], [1.0, 1.0, 1.0, 2.0, 2.0, 2.0])
+    # The last evaluation is the final model's: each level's columns are its validation episodes.
+    model = PPO.load(run / "model.zip", device="cpu")
+    scenarios = validation_scenarios("random", "hold" if args.task == "hold" else "reach", 3)
+    for level, columns in ((1.0, slice(0, 3)), (2.0, slice(3, 6))):
+        _, returns = validation_episodes(ModelPolicy(model), scenarios, "reach", level, "set")
+        np.testing.assert_array_equal(evaluations["results"][-1, columns], returns)
+    assert not np.array_equal(evaluations["results"][-1, :3], evaluations["results"][-1, 3:])
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--noise-range", "2,1"], r"--noise-range must have low <= high"),
+        (["--noise-range", "1"], r"--noise-range must be a pair"),
+        (["--noise-range", "1,x"], r"--noise-range must be comma-separated numbers, got 'x'"),
+        (["--noise-range=-1,2"], r"--noise-range\[0\] must be >= 0"),
+        (["--eval-noise", "1,nan"], r"--eval-noise must be finite"),
+        (["--algo", "sac", "--her", "--eval-noise", "2"], r"--eval-noise is for the batched validation"),
+    ],
+)
+def test_bad_noise_levels_are_refused_by_name(argv: list[str], message: str) -> None:
+    with pytest.raises(ConfigError, match=message):
+        parse_args(argv)
 
 
 def test_the_headline_table_has_a_cell_per_family_and_task_at_the_default_noise() -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -16,11 +17,13 @@ N = 4
 LIMIT = 40  # short episodes, so time-limit truncation and autoreset happen in the test
 
 
-@pytest.mark.parametrize("scenario", ["random", "paper"])
-def test_vector_env_equals_single_envs_with_autoreset(scenario: str) -> None:
-    vec = gym.make_vec("ActuatorNet-v1", num_envs=N, scenario=scenario, noise=1.0, max_steps=LIMIT)
+@pytest.mark.parametrize(
+    ("scenario", "extra"), [("random", {}), ("paper", {}), ("random", {"noise_range": (0.5, 2.5)})]
+)
+def test_vector_env_equals_single_envs_with_autoreset(scenario: str, extra: dict[str, Any]) -> None:
+    vec = gym.make_vec("ActuatorNet-v1", num_envs=N, scenario=scenario, noise=1.0, max_steps=LIMIT, **extra)
     assert isinstance(vec.unwrapped, ActuatorNetVectorEnv)
-    singles = [gym.make("ActuatorNet-v1", scenario=scenario, noise=1.0, max_steps=LIMIT) for _ in range(N)]
+    singles = [gym.make("ActuatorNet-v1", scenario=scenario, noise=1.0, max_steps=LIMIT, **extra) for _ in range(N)]
     obs, _ = vec.reset(seed=10)
     expected = [env.reset(seed=10 + i)[0] for i, env in enumerate(singles)]
     np.testing.assert_array_equal(obs, np.stack(expected))

@@ -39,11 +39,12 @@ from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 import actuator_env  # noqa: F401  (registers the environments)
 import training.set_policy  # noqa: F401  (registers the "SetPolicy" name)
 from actuator_env.cli import Stopped, dataclass_parser, run_cli, stop_signals
+from actuator_env.config import require_finite
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AMPLITUDE_MODES
 from actuator_env.step.observation import OBSERVATION_KINDS, ObservationKind
-from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
+from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind, check_noise_range
 from training.atomic import atomic_write, atomic_write_text
 from training.config import (
     ALGOS,
@@ -79,6 +80,10 @@ class Args:
     """scenario family: a preset name or a scenario JSON file"""
     noise: float = 1.0
     """noise level (1 = the environment's default)"""
+    noise_range: str = ""
+    """LOW,HIGH: each training episode at --noise times a level drawn from [LOW, HIGH] (empty: all at --noise)"""
+    eval_noise: str = ""
+    """validation noise levels, comma-separated factors on --noise like the range's (empty: 1)"""
     task: str = "reach"
     """task: reach (touch the goal) or hold (stay within the tolerance for the hold time)"""
     timesteps: int = 200_000
@@ -145,6 +150,41 @@ class Args:
         if self.anchor_weight and not self.init:
             raise ConfigError("--anchor-weight pulls toward the --init policy: pass --init too")
         self.env_id = "ActuatorNetGoal-v1" if self.her else ENV_IDS[self.task]
+        if self.noise_range:
+            check_noise_range(parse_levels("--noise-range", self.noise_range), "--noise-range")
+        if self.eval_noise:
+            if self.her:
+                raise ConfigError("--eval-noise is for the batched validation, not --her's EvalCallback")
+            for level in parse_levels("--eval-noise", self.eval_noise):
+                require_finite("--eval-noise", level, nonneg=True)
+
+    @property
+    def noise_levels(self) -> tuple[float, float] | None:
+        """``--noise-range`` as ``(low, high)``, or ``None``."""
+        if not self.noise_range:
+            return None
+        return check_noise_range(parse_levels("--noise-range", self.noise_range), "--noise-range")
+
+    @property
+    def validation_noise(self) -> list[float]:
+        """The validation's noise levels (absolute: ``--eval-noise`` times ``--noise``)."""
+        levels = parse_levels("--eval-noise", self.eval_noise) if self.eval_noise else [1.0]
+        return [self.noise * level for level in levels]
+
+
+def parse_levels(name: str, text: str) -> list[float]:
+    """Comma-separated numbers (``"1,2"``).
+
+    Raises:
+        ConfigError: naming ``name`` and the entry that is not a number.
+    """
+    levels = []
+    for entry in text.split(","):
+        value = parse_number(entry.strip())
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"{name} must be comma-separated numbers, got {entry.strip()!r} in {text!r}")
+        levels.append(float(value))
+    return levels
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
@@ -230,7 +270,7 @@ def make_evaluation(args: Args, env_kwargs: dict[str, Any], run_dir: Path, n_env
     if not args.her:
         scenarios = validation_scenarios(args.scenario, task, args.eval_episodes)
         return ValidationCallback(
-            args.eval_freq, run_dir, scenarios, task, args.noise, args.observation,  # type: ignore[arg-type]
+            args.eval_freq, run_dir, scenarios, task, args.validation_noise, args.observation,  # type: ignore[arg-type]
             at_start=bool(args.init), env_kwargs={"amplitude_mode": args.amplitude_mode},
         )  # fmt: skip
     eval_env = make_train_env(args, 1, env_kwargs, args.seed + EVAL_SEED_OFFSET)
@@ -321,6 +361,8 @@ def train(args: Args, overrides: Mapping[str, Any] | None = None) -> Path:
         "noise": args.noise,
         "task": task,
     }
+    if args.noise_levels is not None:
+        env_kwargs["noise_range"] = args.noise_levels
     if args.observation != "vector":
         env_kwargs["observation"] = args.observation
     if args.amplitude_mode != "repulsive":

@@ -80,7 +80,9 @@ class ValidationCallback(BaseCallback):
 
     Writes ``evaluations.npz`` in ``folder`` after every evaluation (``timesteps (E,)``, ``successes
     (E, cases)``, ``results (E, cases)`` the returns: the layout of SB3's ``EvalCallback``, which
-    :mod:`training.curves` and :mod:`training.ship` read) and logs ``eval/success_rate``. Evaluates
+    :mod:`training.curves` and :mod:`training.ship` read) and logs ``eval/success_rate``. With several
+    ``noise`` levels every evaluation runs the layouts at each, level after level (``cases`` is then
+    layouts x levels, and ``noise_levels (cases,)`` in the file says each column's level). Evaluates
     once more when training ends, so the curve ends at the final model, and with ``at_start`` once
     before a fresh run's first step (a fine-tuning curve starts at its starting policy). ``env_kwargs``
     go to the validation env (the training env's ``amplitude_mode``, say).
@@ -92,7 +94,7 @@ class ValidationCallback(BaseCallback):
         folder: Path,
         scenarios: Sequence[Scenario],
         task: TaskKind,
-        noise: float,
+        noise: float | Sequence[float],
         observation: ObservationKind,
         verbose: int = 0,
         at_start: bool = False,
@@ -105,7 +107,9 @@ class ValidationCallback(BaseCallback):
         self.folder = folder
         self.scenarios = list(scenarios)
         self.task = task
-        self.noise = noise
+        self.noise_levels = [float(noise)] if isinstance(noise, int | float) else [float(x) for x in noise]
+        if not self.noise_levels:
+            raise ConfigError("validation needs at least one noise level, got none")
         self.observation = observation
         self.at_start = at_start
         self.env_kwargs = dict(env_kwargs or {})
@@ -133,26 +137,36 @@ class ValidationCallback(BaseCallback):
         return True
 
     def _on_training_end(self) -> None:
-        if not self.timesteps or self.timesteps[-1] != self.num_timesteps:
-            self.evaluate()
+        if self.timesteps and self.timesteps[-1] == self.num_timesteps:
+            # An evaluation at the last step ran before the last update (SB3 trains after a rollout's
+            # final step): replace it with the final model's.
+            for recorded in (self.timesteps, self.successes, self.returns):
+                recorded.pop()
+        self.evaluate()
 
     def evaluate(self) -> float:
         """Run the validation episodes now; record, log and return the success rate."""
         policy = ModelPolicy(self.model)
-        success, returns = validation_episodes(
-            policy, self.scenarios, self.task, self.noise, self.observation, self.env_kwargs
-        )
+        runs = [
+            validation_episodes(policy, self.scenarios, self.task, level, self.observation, self.env_kwargs)
+            for level in self.noise_levels
+        ]
+        success, returns = np.concatenate([r[0] for r in runs]), np.concatenate([r[1] for r in runs])
         self.timesteps.append(int(self.num_timesteps))
         self.successes.append(success)
         self.returns.append(returns)
         rate = float(success.mean())
         self.logger.record("eval/success_rate", rate)
+        if len(self.noise_levels) > 1:
+            for level, (level_success, _) in zip(self.noise_levels, runs, strict=True):
+                self.logger.record(f"eval/success_rate_noise_{level:g}", float(level_success.mean()))
         if self.verbose:
-            print(f"step {self.num_timesteps}: validation success {rate:.3f} ({len(success)} layouts)", flush=True)
+            print(f"step {self.num_timesteps}: validation success {rate:.3f} ({len(success)} episodes)", flush=True)
         timesteps, successes, results = np.array(self.timesteps), np.stack(self.successes), np.stack(self.returns)
+        levels = np.repeat(self.noise_levels, len(self.scenarios))
         atomic_write(
             self.folder / "evaluations.npz",
-            lambda tmp: np.savez(tmp, timesteps=timesteps, successes=successes, results=results),
+            lambda tmp: np.savez(tmp, timesteps=timesteps, successes=successes, results=results, noise_levels=levels),
             suffix=".partial.npz",
         )
         return rate

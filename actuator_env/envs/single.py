@@ -187,6 +187,9 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
       mapping. Default 1. The heading noise is the paper's trajectory-error cone; the diffusion is
       this project's addition (it moves an element even at a balanced point, which makes holding
       hard); ``"paper"`` (``NoiseParams.paper()``) is the paper's model alone.
+    - ``noise_range``: ``(low, high)`` to randomize the noise per episode: each reset draws a level
+      uniformly from ``[low, high]`` (after the noise key) and the episode runs at ``noise`` scaled
+      by it; the level is not observed. Default ``None``: every episode at ``noise``, no extra draw.
     - ``amplitude_mode``: ``"repulsive"`` (default), ``"mixed"`` or ``"log"``.
     - ``dynamics``: :class:`DynamicsParams` or a mapping of its fields (``strength``, ``dt``, ...).
     - ``rewards``: :class:`RewardParams` or a mapping of its fields.
@@ -220,7 +223,8 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     method of the vector env gives it for all N rows.
 
     ## Version History
-    - v1 (unreleased): ``amplitude_mode="log"`` (new; the other modes unchanged). The time limit
+    - v1 (unreleased): ``amplitude_mode="log"`` and ``noise_range`` (new; without them nothing
+      changes). The time limit
       follows the task however it is chosen (``max_steps``, the task's by default):
       ``gymnasium.make("ActuatorNet-v1", task="hold")`` now truncates at 500 steps (was 400); the
       registered ids' own tasks are unchanged. ``env.spec.max_episode_steps`` is ``None``
@@ -266,6 +270,7 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
         terminate_on_collision: bool = True,
         observation: ObservationKind = "vector",
         max_steps: int | None = None,
+        noise_range: tuple[float, float] | None = None,
         render_mode: str | None = None,
         **unknown: Any,
     ) -> None:
@@ -300,6 +305,7 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
             include_goal=self._include_goal,
             observation=observation,
             max_steps=max_steps,
+            noise_range=noise_range,
         )
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.params.num_actuators,), dtype=np.float32)
         self.observation_space = self._make_observation_space()

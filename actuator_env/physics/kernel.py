@@ -156,7 +156,7 @@ class NoiseStream(NamedTuple):
 
     key: Any  # (B, 2) uint64, each < 2**32: the row's Philox key, drawn from its np_random at a reset
     counter: Any  # (B,) int64 steps of the episode so far; the transition advances it for active rows
-    scale: Any  # (2,) float64: heading std [rad], drift std sqrt(diffusion / dt) [units/time]
+    scale: Any  # (B, 2) float64: each row's heading std [rad] and drift std sqrt(diffusion / dt) [units/time]
 
 
 class Noise(NamedTuple):
@@ -835,8 +835,8 @@ def transition_row(
     noise.counter[b] += 1
     x, y, collided, hit, exited, integration_truncated, evaluations = integrate_row(
         state.positions[b, 0], state.positions[b, 1], layouts.actuators[b], amp, layouts.bounds[b],
-        layouts.edge_start[b], layouts.edge_end[b], layouts.edge_mask[b], noise.scale[0] * z0,
-        noise.scale[1] * z1, noise.scale[1] * z2, dyn,
+        layouts.edge_start[b], layouts.edge_end[b], layouts.edge_mask[b], noise.scale[b, 0] * z0,
+        noise.scale[b, 1] * z1, noise.scale[b, 1] * z2, dyn,
     )  # fmt: skip
     out.positions[b, 0] = x
     out.positions[b, 1] = y

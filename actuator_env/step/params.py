@@ -8,7 +8,7 @@ arguments that ``gymnasium.make`` passes into one, with errors that name the arg
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal, NamedTuple
 
@@ -97,7 +97,7 @@ class EnvParams:
     Attributes:
         layout: Observation layout: actuator count, obstacle slots, whether the goal is in the vector.
         dynamics: Field constant, step length and integrator settings.
-        noise: Heading noise and diffusion.
+        noise: Heading noise and diffusion (at level 1 when ``noise_range`` is given).
         rewards: Weights of the reward terms.
         task: Reach or hold, and the hold time.
         goal_tolerance: Success radius [units].
@@ -107,6 +107,9 @@ class EnvParams:
             and bounds only stop the element).
         max_steps: Episode limit [steps] (``None``: the task's, :data:`TASK_SPECS`: 400 reach, 500
             hold); the transition truncates there.
+        noise_range: ``(low, high)``: each episode's noise is ``noise`` scaled by a level drawn
+            uniformly from ``[low, high]`` at its reset (domain randomization; the level is not
+            observed). ``None`` (default): every episode at ``noise``.
     """
 
     layout: ObservationLayout
@@ -118,6 +121,7 @@ class EnvParams:
     amplitude_mode: AmplitudeMode = "repulsive"
     terminate_on_collision: bool = True
     max_steps: int | None = None
+    noise_range: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         for name, cls in (
@@ -135,6 +139,8 @@ class EnvParams:
             raise ConfigError(f"terminate_on_collision must be a bool, got {self.terminate_on_collision!r}")
         if self.max_steps is not None:
             require_int("max_steps", self.max_steps, minimum=1)
+        if self.noise_range is not None:
+            object.__setattr__(self, "noise_range", check_noise_range(self.noise_range))
 
     @property
     def num_actuators(self) -> int:
@@ -191,6 +197,21 @@ def resolve_noise(noise: object) -> NoiseParams:
     return NoiseParams().scaled(float(noise))
 
 
+def check_noise_range(noise_range: object, name: str = "noise_range") -> tuple[float, float]:
+    """``noise_range`` as ``(low, high)`` floats (``name``: what errors call it).
+
+    Raises:
+        ConfigError: not a pair of finite levels with ``0 <= low <= high``.
+    """
+    if isinstance(noise_range, str | bytes) or not isinstance(noise_range, Sequence) or len(noise_range) != 2:
+        raise ConfigError(f"{name} must be a pair (low, high) of noise levels, got {noise_range!r}")
+    low = require_finite(f"{name}[0]", noise_range[0], nonneg=True)
+    high = require_finite(f"{name}[1]", noise_range[1], nonneg=True)
+    if low > high:
+        raise ConfigError(f"{name} must have low <= high, got {tuple(noise_range)!r}")
+    return low, high
+
+
 def _layout(
     template: Scenario,
     max_obstacles: int | None,
@@ -233,6 +254,7 @@ def make_params(
     include_goal: bool = True,
     observation: ObservationKind = "vector",
     max_steps: int | None = None,
+    noise_range: tuple[float, float] | None = None,
 ) -> EnvSetup:
     """Parameters and scenario source from the environments' keyword arguments (see the env card).
 
@@ -255,5 +277,6 @@ def make_params(
         amplitude_mode=check_amplitude_mode(amplitude_mode),
         terminate_on_collision=terminate_on_collision,
         max_steps=max_steps,
+        noise_range=noise_range,
     )
     return EnvSetup(params, source, template)

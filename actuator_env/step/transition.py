@@ -106,34 +106,55 @@ def empty_state(batch: int, num_actuators: int, observation_size: int) -> kernel
 
 class NoiseStreams:
     """Each row's noise stream (:class:`~actuator_env.physics.kernel.NoiseStream`): a Philox key drawn
-    from the row's generator at a reset, and the episode's step counter the transition advances.
+    from the row's generator at a reset, the episode's step counter the transition advances, and the
+    row's noise scale.
 
     The transition draws a step's heading and drift from the key and the counter inside the compiled
     row, so no noise is drawn ahead in Python and a row's noise does not depend on the batch it is in.
+    With a ``noise_range`` every episode also draws its level (a factor on ``noise``) uniformly from
+    the range, after its key.
 
     Args:
-        noise: The noise levels.
+        noise: The noise at level 1 when ``noise_range`` is given, else every episode's noise.
         dt: Step length [time] (the drift's standard deviation depends on it).
         batch: Number of rows ``B``.
+        noise_range: ``(low, high)`` levels, or ``None`` (every episode at ``noise``).
     """
 
-    def __init__(self, noise: NoiseParams, dt: float, batch: int) -> None:
+    def __init__(
+        self, noise: NoiseParams, dt: float, batch: int, noise_range: tuple[float, float] | None = None
+    ) -> None:
         self.noise = noise
+        self.dt = dt
+        self.noise_range = noise_range
+        self.levels = np.ones(batch)  # (B,) each row's level, a factor on ``noise``
         scale = np.array([noise.heading_std, math.sqrt(noise.diffusion / dt)], dtype=np.float64)
         self.stream = kernel.NoiseStream(
-            key=np.zeros((batch, 2), dtype=np.uint64), counter=np.zeros(batch, dtype=np.int64), scale=scale
+            key=np.zeros((batch, 2), dtype=np.uint64),
+            counter=np.zeros(batch, dtype=np.int64),
+            scale=np.tile(scale, (batch, 1)),
         )
 
     def seed(self, row: int, rng: np.random.Generator | None) -> None:
         """Start ``row``'s stream for a new episode: a key from ``rng`` (zeros for ``None``: a state
         set up before any reset), counter 0. One draw of two words, whatever the noise level, so a
-        reset seed gives the same scenario and the same standard normals at every level."""
+        reset seed gives the same scenario and the same standard normals at every level; with a
+        ``noise_range``, then one uniform draw for the episode's level (the range's low end for
+        ``None``)."""
         key = self.stream.key[row]
         if rng is not None:
             key[0], key[1] = draw_key(rng)
         else:
             key[:] = 0
         self.stream.counter[row] = 0
+        if self.noise_range is not None:
+            low, high = self.noise_range
+            level = low if rng is None else float(rng.uniform(low, high))
+            self.levels[row] = level
+            # The arithmetic of NoiseParams.scaled, so a range (L, L) keys the same scale as noise=L.
+            scale = self.stream.scale[row]
+            scale[0] = self.noise.heading_std * level
+            scale[1] = math.sqrt(self.noise.diffusion * level**2 / self.dt)
 
 
 def draw_key(rng: np.random.Generator) -> tuple[int, int]:
@@ -260,7 +281,7 @@ class Rows:
         n, size = params.num_actuators, params.layout.size
         self.arrays = ScenarioBatch.empty(batch, params.layout)
         self.scenarios: list[Scenario | None] = [None] * batch
-        self.noise = NoiseStreams(params.noise, params.dynamics.dt, batch)
+        self.noise = NoiseStreams(params.noise, params.dynamics.dt, batch, params.noise_range)
         self.state = empty_state(batch, n, size)
         self._spare = empty_state(batch, n, size)
         self._all = np.ones(batch, dtype=bool)
