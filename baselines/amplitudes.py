@@ -24,6 +24,11 @@ FloatArray = NDArray[np.float64]
 
 MINIMUM_THRESHOLD = 0.25  # lambda_min(M) above this <=> positive-definite Hessian
 STATIONARY_TOLERANCE = 1e-6  # |grad U(g)| relative to the largest single-actuator term
+# Feedback against the drift while a squeeze holds the goal (PCS's hold-feedback extension and
+# GreedySqueeze): corrections start beyond this fraction of the goal tolerance, with one actuator's
+# amplitude raised or lowered by one of these levels (geometric: fractions of a unit near the goal).
+CORRECTION_FRACTION = 0.5
+CORRECTION_LEVELS = (0.3, 0.1, 0.03, 0.01)
 
 
 def cage_amplitudes(corners: FloatArray, goal: ArrayLike) -> FloatArray:
@@ -137,3 +142,12 @@ def _verified(actuators: FloatArray, goal: FloatArray, amplitudes: FloatArray, s
     if eig <= 0:
         return None
     return Squeeze(amplitudes=amplitudes, min_eigenvalue=eig)
+
+
+def corrections(squeeze: FloatArray, levels: tuple[float, ...] = CORRECTION_LEVELS) -> FloatArray:
+    """``(1 + 2 n L, n)`` candidate amplitudes: ``squeeze (n,)`` itself, then with one actuator raised
+    by each of the ``L`` levels, then lowered (lowering corrects too: the stiffest squeeze has
+    actuators at 1 already), clipped to [0, 1]."""
+    n = squeeze.shape[0]
+    extra = (np.asarray(levels)[:, None, None] * np.eye(n)[None]).reshape(-1, n)
+    return np.clip(np.vstack([squeeze[None], squeeze[None] + extra, squeeze[None] - extra]), 0.0, 1.0)

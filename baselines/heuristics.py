@@ -6,17 +6,25 @@
   reduces the obstacle-aware shortest-path distance to the goal (all off if none does); with
   ``levels``, the best of each actuator at each of several amplitudes (``"greedy-levels"`` in the
   comparison: fine steps near the goal, so it can also hold).
+- :class:`GreedySqueeze`: the fine-level greedy pusher until the element is within a capture radius
+  of the goal, then the goal's stiffest squeeze (:func:`~actuator_env.physics.holdability.holdability`)
+  held (``"greedy-squeeze"``). Its action is a function of the position, the layout and the goal: a
+  teacher a memoryless student can imitate, which holds where diffusion defeats fine pushes.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from actuator_env.control.interface import EnvView, ScriptedPolicy
+from actuator_env.physics.holdability import holdability
+from actuator_env.scenarios.scenario import Scenario
 from actuator_env.step.actions import amplitude_floor, to_actions
+from baselines.amplitudes import CORRECTION_FRACTION, corrections
 
 FloatArray = NDArray[np.float64]
 
@@ -83,3 +91,84 @@ class GreedyPusher(ScriptedPolicy):
                 if distance[best] < path(view.positions[r][None])[0]:
                     amplitudes[r] = candidates[best]
         return to_actions(amplitudes, view.params.amplitude_mode)
+
+
+# Distance from the goal [units] within which GreedySqueeze holds the goal's squeeze instead of
+# pushing: in goal tolerances (the default tolerance is 1 unit). Chosen on the dev split.
+CAPTURE_TOLERANCES = 2.0
+
+
+class GreedySqueeze(ScriptedPolicy):
+    """The greedy pusher over ``levels`` far from the goal; within ``capture`` goal tolerances of it,
+    the goal's stiffest squeeze (the amplitudes that maximize the smallest Hessian eigenvalue of a
+    minimum at the goal), where the goal has one (else the pusher everywhere), with PCS's hold
+    feedback: beyond ``CORRECTION_FRACTION`` of the tolerance, the one-actuator correction whose
+    noise-free step ends nearest the goal.
+
+    PCS reaches its squeeze through cages along a plan; this policy has no plan and no memory, so a
+    student network can imitate it from the state alone (``training.imitate --teacher greedy-squeeze``).
+
+    Args:
+        env: Optional environment for ``predict``.
+        levels: The pusher's amplitudes (default: ``FINE_LEVELS``, as ``"greedy-levels"``).
+        capture: Capture radius in goal tolerances.
+    """
+
+    def __init__(
+        self, env: Any = None, levels: tuple[float, ...] = FINE_LEVELS, capture: float = CAPTURE_TOLERANCES
+    ) -> None:
+        super().__init__(env)
+        if not capture > 0.0:
+            raise ValueError(f"capture must be > 0 goal tolerances, got {capture!r}")
+        self.pusher = GreedyPusher(levels=levels)
+        self.capture = capture
+        self._squeezes: dict[int, tuple[Scenario, FloatArray | None]] = {}
+
+    def squeeze(self, scenario: Scenario, strength: float) -> FloatArray | None:
+        """``(n,)`` the stiffest squeeze holding ``scenario``'s goal, or ``None`` (cached per scenario)."""
+        cached = self._squeezes.get(id(scenario))
+        if cached is not None and cached[0] is scenario:
+            return cached[1]
+        held = holdability(scenario.goal, scenario.actuators, strength)
+        amplitudes = held.amplitudes if held.holdable else None
+        if len(self._squeezes) >= SQUEEZE_CACHE:
+            self._squeezes.clear()
+        self._squeezes[id(scenario)] = (scenario, amplitudes)
+        return amplitudes
+
+    def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
+        """Actions ``(B, n)``: in active rows within the capture radius the squeeze, corrected beyond
+        ``CORRECTION_FRACTION`` of the tolerance; elsewhere the pusher's."""
+        tolerance = view.params.goal_tolerance
+        strength = view.params.dynamics.strength
+        squeezes: dict[int, FloatArray] = {}
+        for r in np.flatnonzero(view.active):
+            scenario = view.scenarios[r]
+            if float(np.linalg.norm(view.positions[r] - scenario.goal)) <= self.capture * tolerance:
+                amplitudes = self.squeeze(scenario, strength)
+                if amplitudes is not None:
+                    squeezes[int(r)] = amplitudes
+        pushing = view.active.copy()
+        pushing[list(squeezes)] = False
+        actions = self.pusher.act(observation, replace(view, active=pushing))
+        if squeezes:
+            rows = list(squeezes)
+            held = np.stack([self.corrected(view, r, squeezes[r]) for r in rows])
+            actions[rows] = to_actions(held, view.params.amplitude_mode)
+        return actions
+
+    def corrected(self, view: EnvView, row: int, squeeze: FloatArray) -> FloatArray:
+        """``squeeze``, or beyond ``CORRECTION_FRACTION`` of the tolerance from the goal its
+        one-actuator correction (:func:`~baselines.amplitudes.corrections`) whose noise-free step ends
+        nearest the goal."""
+        goal = view.scenarios[row].goal
+        if float(np.linalg.norm(view.positions[row] - goal)) <= CORRECTION_FRACTION * view.params.goal_tolerance:
+            return squeeze
+        candidates = corrections(squeeze)
+        result = view.simulate(np.full(candidates.shape[0], row), candidates)
+        failed = result.collided | result.exited | result.hit_actuator
+        distance = np.where(failed, np.inf, np.linalg.norm(result.positions - goal, axis=1))
+        return np.asarray(candidates[int(np.argmin(distance))])
+
+
+SQUEEZE_CACHE = 4096  # scenarios whose squeeze GreedySqueeze keeps (a comparison worker sees ~700)

@@ -10,9 +10,10 @@ from typing import Any, Literal
 
 import yaml
 
-from actuator_env.config import build_params
+from actuator_env.config import build_params, require_finite
 from actuator_env.errors import ConfigError
 from actuator_env.step.observation import ObservationKind
+from actuator_env.step.params import check_noise_range
 from actuator_env.step.rewards import RewardParams
 
 Algo = Literal["ppo", "sac", "td3"]
@@ -157,3 +158,37 @@ def parse_number(text: str) -> int | float | None:
         except ValueError:
             continue
     return None
+
+
+def parse_levels(name: str, text: str) -> list[float]:
+    """Comma-separated numbers (``"1,2"``).
+
+    Raises:
+        ConfigError: naming ``name`` and the entry that is not a number.
+    """
+    levels = []
+    for entry in text.split(","):
+        value = parse_number(entry.strip())
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"{name} must be comma-separated numbers, got {entry.strip()!r} in {text!r}")
+        levels.append(float(value))
+    return levels
+
+
+def noise_range_option(text: str, name: str = "--noise-range") -> tuple[float, float] | None:
+    """A ``LOW,HIGH`` command-line option as an env's ``noise_range`` (``None`` when empty).
+
+    Raises:
+        ConfigError: naming ``name``: not two numbers with ``0 <= LOW <= HIGH``.
+    """
+    return check_noise_range(parse_levels(name, text), name) if text else None
+
+
+def validation_levels(noise: float, text: str, name: str = "--eval-noise") -> list[float]:
+    """The absolute validation noise levels: ``text``'s comma-separated factors (default 1) times ``noise``.
+
+    Raises:
+        ConfigError: naming ``name``: an entry that is not a finite level >= 0.
+    """
+    levels = parse_levels(name, text) if text else [1.0]
+    return [noise * require_finite(name, level, nonneg=True) for level in levels]

@@ -45,10 +45,11 @@ from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 from baselines.heuristics import GreedyPusher
 from baselines.pcs import PCSPolicy
 from training.atomic import atomic_write_text
+from training.config import noise_range_option, validation_levels
 from training.policies import ModelPolicy, scripted_policy
 from training.validation import VALIDATION_SEED, validation_successes
 
-TEACHERS = ("greedy-levels", "greedy", "pcs", "pcs+greedy")
+TEACHERS = ("greedy-levels", "greedy", "pcs", "pcs+greedy", "greedy-squeeze")
 FINETUNE_LOG_STD = -1.0
 FINETUNE_N_STEPS = 128  # per env and PPO update: 4,096 steps with 32 envs
 FINETUNE_BATCH = 1024  # exploration restored before PPO (maximum likelihood shrinks the std)
@@ -68,6 +69,10 @@ class Args:
     """actuators of the random training and validation layouts (one obstacle each)"""
     noise: float = 1.0
     """noise level of the training and validation episodes"""
+    noise_range: str = ""
+    """LOW,HIGH: each training episode at --noise times a level drawn from [LOW, HIGH] (empty: all at --noise)"""
+    eval_noise: str = ""
+    """validation noise levels, comma-separated factors on --noise (empty: 1); a round scores their mean"""
     num_envs: int = 32
     """episodes collected side by side (rows of one vector env)"""
     rounds: int = 10
@@ -107,6 +112,10 @@ class Args:
     force: bool = False
     """replace a finished run of the same task, teacher and seed"""
 
+    def __post_init__(self) -> None:
+        noise_range_option(self.noise_range)  # errors name the option
+        validation_levels(self.noise, self.eval_noise)
+
 
 class PlanOrGreedy(ScriptedPolicy):
     """PCS where it has a plan for the row's episode, the greedy pusher where it has none."""
@@ -142,11 +151,14 @@ def generator(task: str, num_actuators: int) -> RandomScenarioGenerator:
 
 def validate(model: PPO | None, args: Args, policy: Any = None) -> float:
     """Success rate on the validation layouts (:data:`~training.validation.VALIDATION_SEED` + i) of
-    ``model`` (deterministic) or of a scripted ``policy``, all rows in one vector env."""
+    ``model`` (deterministic) or of a scripted ``policy``, all rows in one vector env; with several
+    ``--eval-noise`` levels, the mean of their rates."""
     source = generator(args.task, args.num_actuators)
     scenarios = [source(np.random.default_rng(VALIDATION_SEED + i)) for i in range(args.validation_cases)]
     task: TaskKind = args.task  # type: ignore[assignment]
-    return float(validation_successes(policy or ModelPolicy(model), scenarios, task, args.noise, "set").mean())
+    chosen = policy or ModelPolicy(model)
+    levels = validation_levels(args.noise, args.eval_noise)
+    return float(np.mean([validation_successes(chosen, scenarios, task, level, "set").mean() for level in levels]))
 
 
 def head_outputs(model: PPO, observations: th.Tensor) -> th.Tensor:
@@ -268,7 +280,7 @@ def main(argv: Sequence[str] | None = None) -> Path:
     # --- environment, learner, teacher -------------------------------------------------------------
     env = ActuatorNetSB3VecEnv(
         num_envs=args.num_envs, scenario=generator(args.task, args.num_actuators), noise=args.noise,
-        task=args.task, observation="set",
+        task=args.task, observation="set", noise_range=noise_range_option(args.noise_range),
     )  # fmt: skip
     env.seed(args.seed)
     model = PPO(

@@ -25,7 +25,7 @@ from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AmplitudeMode, amplitudes_of, to_actions
 from actuator_env.step.observation import ObservationKind
-from baselines.heuristics import FINE_LEVELS, AllOffPolicy, GreedyPusher, RandomPolicy
+from baselines.heuristics import FINE_LEVELS, AllOffPolicy, GreedyPusher, GreedySqueeze, RandomPolicy
 from baselines.pcs import PCSPolicy, PCSReplayPolicy, PCSSettings
 from baselines.pcs.settings import EXTENSIONS
 from baselines.roadmap import RoadmapPolicy
@@ -55,11 +55,13 @@ ROADMAP_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {
     "roadmap-blind": RoadmapPolicy,
     "pcs-replay": PCSReplayPolicy,
 }
+# The memoryless hold teacher of the imitation runs (python -m training.imitate --teacher greedy-squeeze).
+TEACHER_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {"greedy-squeeze": GreedySqueeze}
 # The observation a scripted policy is evaluated with ("vector" unless named): the blind ones run
 # on observation="blind", so nothing but the layout, start, goal and clock reaches them.
 SCRIPTED_OBSERVATIONS: dict[str, ObservationKind] = {"roadmap-blind": "blind", "pcs-replay": "blind"}
 SCRIPTED = tuple(SCRIPTED_POLICIES)  # run by default
-OPTIONAL = {**ABLATIONS, **ROADMAP_POLICIES}  # known by name, run when asked for
+OPTIONAL = {**ABLATIONS, **ROADMAP_POLICIES, **TEACHER_POLICIES}  # known by name, run when asked for
 AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
 
 

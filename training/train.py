@@ -39,12 +39,11 @@ from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 import actuator_env  # noqa: F401  (registers the environments)
 import training.set_policy  # noqa: F401  (registers the "SetPolicy" name)
 from actuator_env.cli import Stopped, dataclass_parser, run_cli, stop_signals
-from actuator_env.config import require_finite
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AMPLITUDE_MODES
 from actuator_env.step.observation import OBSERVATION_KINDS, ObservationKind
-from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind, check_noise_range
+from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 from training.atomic import atomic_write, atomic_write_text
 from training.config import (
     ALGOS,
@@ -52,7 +51,9 @@ from training.config import (
     Algo,
     Hyperparams,
     load_hyperparams,
+    noise_range_option,
     parse_number,
+    validation_levels,
     with_overrides,
 )
 from training.finetune import (
@@ -150,41 +151,20 @@ class Args:
         if self.anchor_weight and not self.init:
             raise ConfigError("--anchor-weight pulls toward the --init policy: pass --init too")
         self.env_id = "ActuatorNetGoal-v1" if self.her else ENV_IDS[self.task]
-        if self.noise_range:
-            check_noise_range(parse_levels("--noise-range", self.noise_range), "--noise-range")
-        if self.eval_noise:
-            if self.her:
-                raise ConfigError("--eval-noise is for the batched validation, not --her's EvalCallback")
-            for level in parse_levels("--eval-noise", self.eval_noise):
-                require_finite("--eval-noise", level, nonneg=True)
+        if self.eval_noise and self.her:
+            raise ConfigError("--eval-noise is for the batched validation, not --her's EvalCallback")
+        noise_range_option(self.noise_range)  # both options checked here, their errors naming them
+        validation_levels(self.noise, self.eval_noise)
 
     @property
     def noise_levels(self) -> tuple[float, float] | None:
         """``--noise-range`` as ``(low, high)``, or ``None``."""
-        if not self.noise_range:
-            return None
-        return check_noise_range(parse_levels("--noise-range", self.noise_range), "--noise-range")
+        return noise_range_option(self.noise_range)
 
     @property
     def validation_noise(self) -> list[float]:
         """The validation's noise levels (absolute: ``--eval-noise`` times ``--noise``)."""
-        levels = parse_levels("--eval-noise", self.eval_noise) if self.eval_noise else [1.0]
-        return [self.noise * level for level in levels]
-
-
-def parse_levels(name: str, text: str) -> list[float]:
-    """Comma-separated numbers (``"1,2"``).
-
-    Raises:
-        ConfigError: naming ``name`` and the entry that is not a number.
-    """
-    levels = []
-    for entry in text.split(","):
-        value = parse_number(entry.strip())
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"{name} must be comma-separated numbers, got {entry.strip()!r} in {text!r}")
-        levels.append(float(value))
-    return levels
+        return validation_levels(self.noise, self.eval_noise)
 
 
 def parse_args(argv: list[str] | None = None) -> Args:

@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 from actuator_env.physics.dynamics import DynamicsParams, StepResult
 from actuator_env.scenarios.scenario import Scenario
+from baselines.amplitudes import CORRECTION_FRACTION, CORRECTION_LEVELS, corrections
 from baselines.capture import CaptureMap
 from baselines.pcs.endgame import Approach, Endgame
 from baselines.pcs.fields import Waypoint
@@ -30,10 +31,9 @@ SQUEEZE_FRACTION = 0.5  # a cage is labelled "squeeze" once within this fraction
 FLYBY_SLACK = 2  # steps a flyby may run past its noise-free passage before the controller re-plans
 FLYBY_REAIM = 5  # steps between the closed loop's checks that a flyby still passes the goal
 HOLD_RETRY = 10  # steps a controller that found no move holds still before it searches again
-# Hold feedback (extension): corrections start beyond this fraction of the goal tolerance, with one
-# actuator's extra amplitude from these levels (geometric: fractions of a unit near the goal).
-FEEDBACK_FRACTION = 0.5
-FEEDBACK_LEVELS = (0.3, 0.1, 0.03, 0.01)
+# Hold feedback (extension): baselines.amplitudes' corrections.
+FEEDBACK_FRACTION = CORRECTION_FRACTION
+FEEDBACK_LEVELS = CORRECTION_LEVELS
 
 
 class PCSController:
@@ -260,12 +260,10 @@ class PCSController:
         return Phase("flyby", phase.path, phase.index, ending.flyby, limit=ending.flyby_steps + FLYBY_SLACK)
 
     def _correction(self, x: FloatArray, squeeze: FloatArray) -> FloatArray:
-        """The squeeze plus at most one actuator's extra push (``FEEDBACK_LEVELS``) whose noise-free step
-        ends nearest the goal (extension: feedback against the drift during the hold)."""
-        n = self.scenario.num_actuators
-        extra = (np.asarray(FEEDBACK_LEVELS)[:, None, None] * np.eye(n)[None]).reshape(-1, n)
-        # Lowering an actuator is a correction too: the stiffest squeeze has actuators at 1 already.
-        candidates = np.clip(np.vstack([squeeze[None], squeeze[None] + extra, squeeze[None] - extra]), 0.0, 1.0)
+        """The squeeze plus at most one actuator's correction (:func:`~baselines.amplitudes.corrections`)
+        whose noise-free step ends nearest the goal (extension: feedback against the drift during the
+        hold)."""
+        candidates = corrections(squeeze)
         result = self.look.step(np.repeat(x[None], candidates.shape[0], axis=0), candidates)
         failed = result.collided | result.exited | result.hit_actuator
         distance = np.where(failed, np.inf, np.linalg.norm(result.positions - self.scenario.goal, axis=1))
