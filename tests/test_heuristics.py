@@ -8,8 +8,10 @@ import pytest
 
 import actuator_env  # noqa: F401
 from actuator_env.control.rollout import rollout
+from actuator_env.physics.holdability import holdability
 from actuator_env.scenarios.scenario import Scenario
-from baselines.heuristics import FINE_LEVELS, GreedyPusher
+from baselines.amplitudes import corrections
+from baselines.heuristics import FINE_LEVELS, GreedyPusher, GreedySqueeze
 from training.comparison.evaluation import run_cases
 from training.comparison.suite import build_suite
 
@@ -68,3 +70,61 @@ def test_levels_on_a_single_env_equal_its_vector_row() -> None:
     record = rollout(env, GreedyPusher(env, levels=FINE_LEVELS), case.seed)
     episode = run_cases("greedy-levels", lambda e: GreedyPusher(levels=FINE_LEVELS), [case], 1.0)[0]
     np.testing.assert_allclose(np.asarray(episode.trajectory), record.positions.round(3), atol=1e-9)
+
+
+def _triangle(offset: tuple[float, float], goal: tuple[float, float] = (50.0, 45.0)) -> gym.Env:
+    """Noise-free hold env, reset: three actuators around the goal, the element at ``goal + offset``."""
+    scenario = Scenario(
+        actuators=np.array([[30.0, 30.0], [70.0, 30.0], [50.0, 75.0]]),
+        start=np.array(goal) + np.array(offset),
+        goal=np.array(goal),
+    )
+    env = gym.make("ActuatorNetHold-v1", scenario=scenario, noise=0.0)
+    env.reset(seed=0)
+    return env
+
+
+def test_greedy_squeeze_holds_the_goals_stiffest_squeeze_near_the_goal() -> None:
+    env = _triangle((0.3, 0.0))  # within CORRECTION_FRACTION of the 1-unit tolerance
+    view = env.unwrapped.policy_view()  # type: ignore[attr-defined]
+    held = holdability(view.scenarios[0].goal, view.scenarios[0].actuators, view.params.dynamics.strength)
+    assert held.holdable
+    action = GreedySqueeze().act(None, view)
+    np.testing.assert_allclose(action[0], (2.0 * held.amplitudes - 1.0).astype(np.float32))
+
+
+def test_greedy_squeeze_corrects_a_drift_beyond_half_the_tolerance() -> None:
+    env = _triangle((1.5, 0.0))  # within the capture radius (2 tolerances), beyond half of one
+    view = env.unwrapped.policy_view()  # type: ignore[attr-defined]
+    goal = view.scenarios[0].goal
+    squeeze = GreedySqueeze().squeeze(view.scenarios[0], view.params.dynamics.strength)
+    assert squeeze is not None
+    amplitudes = (GreedySqueeze().act(None, view)[0].astype(np.float64) + 1.0) / 2.0
+    assert any(np.allclose(amplitudes, c, atol=1e-6) for c in corrections(squeeze))
+    assert not np.allclose(amplitudes, squeeze, atol=1e-6)  # a correction, not the plain squeeze
+    ends = view.simulate([0, 0], np.stack([amplitudes, squeeze])).positions
+    assert np.linalg.norm(ends[0] - goal) < np.linalg.norm(ends[1] - goal)
+    record = rollout(env, GreedySqueeze(), seed=0)
+    assert record.success  # noise-free, it brings the element in and holds it for the 40 steps
+
+
+def test_greedy_squeeze_pushes_like_greedy_levels_far_from_the_goal_or_where_nothing_holds() -> None:
+    for env in (_triangle((10.0, 5.0)), _triangle((0.3, 0.0), goal=(50.0, 20.0))):  # the second: below the hull
+        view = env.unwrapped.policy_view()  # type: ignore[attr-defined]
+        expected = GreedyPusher(levels=FINE_LEVELS).act(None, view)
+        np.testing.assert_array_equal(GreedySqueeze().act(None, view), expected)
+    assert GreedySqueeze().squeeze(view.scenarios[0], view.params.dynamics.strength) is None
+
+
+def test_corrections_raise_then_lower_one_actuator_by_each_level() -> None:
+    squeeze = np.array([1.0, 0.5, 0.0])
+    candidates = corrections(squeeze, levels=(0.3, 0.1))
+    assert candidates.shape == (1 + 2 * 3 * 2, 3)
+    np.testing.assert_array_equal(candidates[0], squeeze)
+    np.testing.assert_allclose(candidates[1], [1.0, 0.5, 0.0])  # +0.3 on actuator 0, clipped at 1
+    np.testing.assert_allclose(candidates[2], [1.0, 0.8, 0.0])
+    np.testing.assert_allclose(candidates[6], [1.0, 0.5, 0.1])  # +0.1 on actuator 2
+    np.testing.assert_allclose(candidates[7], [0.7, 0.5, 0.0])  # -0.3 on actuator 0
+    np.testing.assert_allclose(candidates[12], [1.0, 0.5, 0.0])  # -0.1 on actuator 2, clipped at 0
+    with pytest.raises(ValueError, match="capture must be > 0"):
+        GreedySqueeze(capture=0.0)

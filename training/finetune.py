@@ -17,6 +17,7 @@ agents/dagger_reach_s0.zip --critic-warmup 200000 --anchor-weight 1``):
 from __future__ import annotations
 
 import copy
+import json
 from pathlib import Path
 
 import torch as th
@@ -82,6 +83,54 @@ def log_mode_kwargs(policy_kwargs: dict[str, object], init: str | Path) -> dict[
             f"{LOG_DECADES:g} decades (the log map's), got amplitude_decades={decades!r}"
         )
     return {**policy_kwargs, "amplitude_decades": None}
+
+
+def recorded_amplitude_mode(init: str | Path) -> str | None:
+    """The amplitude mode the model file ``init`` acts in, as its folder records it: the entry of a
+    ``manifest.json`` beside it (shipped agents), else the ``args.json`` of its run folder (the file's
+    or, for a checkpoint, its parent's); ``None`` when neither names the file."""
+    path = Path(init).resolve()
+    manifest = path.parent / "manifest.json"
+    if manifest.exists():
+        for entry in json.loads(manifest.read_text(encoding="utf-8")).get("agents", []):
+            if entry.get("file") == path.name:
+                return str(entry.get("amplitude_mode", "repulsive"))
+    for folder in (path.parent, path.parent.parent):
+        args = folder / "args.json"
+        if args.exists():
+            return str(json.loads(args.read_text(encoding="utf-8")).get("amplitude_mode", "repulsive"))
+    return None
+
+
+def init_kwargs(
+    policy_kwargs: dict[str, object], init: str | Path, amplitude_mode: str
+) -> tuple[dict[str, object], bool]:
+    """``policy_kwargs`` for a run in ``amplitude_mode`` that starts from ``init``, and whether its
+    weights need :func:`log_mode_state`.
+
+    An exponential head (imitation) runs in the log mode through :func:`log_mode_kwargs`. A linear
+    head's actions are in the mode it was trained in, which must be this run's: a log-mode agent
+    continued in log mode keeps its weights as they are.
+
+    Raises:
+        ConfigError: a linear head recorded in another mode than ``amplitude_mode``, or in no record
+            while ``amplitude_mode`` is not the default.
+    """
+    decades = policy_kwargs.get("amplitude_decades")
+    if amplitude_mode == "log" and decades is not None:
+        return log_mode_kwargs(policy_kwargs, init), True
+    if decades is None:
+        recorded = recorded_amplitude_mode(init)
+        if recorded is None and amplitude_mode != "repulsive":
+            raise ConfigError(
+                f"--init {init}: no manifest.json or args.json beside it says which amplitude mode its actions "
+                f"are in; --amplitude-mode {amplitude_mode} needs to know"
+            )
+        if recorded is not None and recorded != amplitude_mode:
+            raise ConfigError(
+                f"--init {init} acts in amplitude mode {recorded!r} (its record), this run in {amplitude_mode!r}"
+            )
+    return policy_kwargs, False
 
 
 def log_mode_state(reference: ActorCriticPolicy) -> dict[str, th.Tensor]:

@@ -59,9 +59,9 @@ from training.config import (
 from training.finetune import (
     CriticWarmup,
     ImitationAnchor,
+    init_kwargs,
     init_policy,
     init_policy_kwargs,
-    log_mode_kwargs,
     start_from,
 )
 from training.model_files import ALGORITHMS, load_agent
@@ -299,10 +299,9 @@ def make_model(args: Args, env: Any, run_dir: Path, hp: Hyperparams) -> BaseAlgo
         )
         kwargs["replay_buffer_class"] = HerReplayBuffer
         kwargs["replay_buffer_kwargs"] = {"n_sampled_goal": 4, "goal_selection_strategy": "future"}
+    convert = False
     if args.init:  # the network the file holds (its width and head), whatever the file of hyperparameters says
-        from_file = init_policy_kwargs(args.init, env)
-        if args.amplitude_mode == "log":
-            from_file = log_mode_kwargs(from_file, args.init)
+        from_file, convert = init_kwargs(init_policy_kwargs(args.init, env), args.init, args.amplitude_mode)
         kwargs["policy_kwargs"] = {**kwargs.get("policy_kwargs", {}), **from_file}
     policy = "MultiInputPolicy" if args.her else ("SetPolicy" if args.observation == "set" else "MlpPolicy")
     model = algo_cls(
@@ -310,7 +309,7 @@ def make_model(args: Args, env: Any, run_dir: Path, hp: Hyperparams) -> BaseAlgo
     )
     if args.init:
         assert isinstance(model, PPO)
-        start_from(model, init_policy(args.init, env, hp.log_std_init), args.init, args.amplitude_mode == "log")
+        start_from(model, init_policy(args.init, env, hp.log_std_init), args.init, convert)
     return model
 
 
