@@ -20,9 +20,11 @@ from training.finetune import (
     CriticWarmup,
     ImitationAnchor,
     actor_parameters,
+    init_kwargs,
     init_policy,
     init_policy_kwargs,
     log_mode_kwargs,
+    recorded_amplitude_mode,
     start_from,
 )
 from training.train import Args, make_model, parse_overrides
@@ -189,3 +191,28 @@ def test_a_log_mode_agent_sets_the_same_amplitudes_in_a_repulsive_env() -> None:
     np.testing.assert_allclose(applied["repulsive"], applied["log"], atol=1e-6)
     assert np.ptp(applied["log"]) > 0.1
     assert np.allclose(amplitudes_of(np.array([-1.0]), "log"), 0.0)
+
+
+def test_a_linear_head_continues_only_in_the_mode_its_record_names(tmp_path: Path) -> None:
+    shipped = "agents/ppo-set-ft-log_hold_s0.zip"  # linear head, log mode in agents/manifest.json
+    assert recorded_amplitude_mode(shipped) == "log"
+    assert recorded_amplitude_mode("agents/ppo-set_hold_s0.zip") == "repulsive"
+    linear: dict[str, object] = {"hidden": 64, "amplitude_decades": None}
+    assert init_kwargs(linear, shipped, "log") == (linear, False)  # the weights as they are
+    with pytest.raises(ConfigError, match=r"acts in amplitude mode 'log' \(its record\), this run in 'repulsive'"):
+        init_kwargs(linear, shipped, "repulsive")
+    exponential: dict[str, object] = {"hidden": 64, "amplitude_decades": LOG_DECADES}
+    assert init_kwargs(exponential, "agents/dagger_hold_s0.zip", "log") == (
+        {**exponential, "amplitude_decades": None},
+        True,
+    )
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "args.json").write_text('{"amplitude_mode": "mixed"}', encoding="utf-8")
+    assert recorded_amplitude_mode(run / "checkpoints" / "model_100_steps.zip") == "mixed"
+    assert recorded_amplitude_mode(run / "model.zip") == "mixed"
+    stray = tmp_path / "stray" / "model.zip"
+    assert recorded_amplitude_mode(stray) is None
+    with pytest.raises(ConfigError, match=r"no manifest\.json or args\.json beside it"):
+        init_kwargs(linear, stray, "log")
+    assert init_kwargs(linear, stray, "repulsive") == (linear, False)
