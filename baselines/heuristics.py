@@ -10,6 +10,7 @@
   of the goal, then the goal's stiffest squeeze (:func:`~actuator_env.physics.holdability.holdability`)
   held (``"greedy-squeeze"``). Its action is a function of the position, the layout and the goal: a
   teacher a memoryless student can imitate, which holds where diffusion defeats fine pushes.
+- :class:`SqueezeEndgame`: any policy, with :class:`GreedySqueeze`'s squeeze within its capture radius.
 """
 
 from __future__ import annotations
@@ -169,6 +170,38 @@ class GreedySqueeze(ScriptedPolicy):
         failed = result.collided | result.exited | result.hit_actuator
         distance = np.where(failed, np.inf, np.linalg.norm(result.positions - goal, axis=1))
         return np.asarray(candidates[int(np.argmin(distance))])
+
+
+class SqueezeEndgame:
+    """``policy``'s actions, replaced within ``endgame``'s capture radius of a holdable goal by
+    ``endgame``'s (the squeeze and its corrections): a learned approach with a scripted hold, to tell
+    where a learned hold fails (``python -m training.endgame_probe``) and to label states for imitation.
+
+    Args:
+        policy: Any policy on the policy boundary (``act(observation, view)``).
+        endgame: The squeeze and its capture radius (default ``GreedySqueeze()``).
+    """
+
+    def __init__(self, policy: Any, endgame: GreedySqueeze | None = None) -> None:
+        self.policy = policy
+        self.endgame = endgame or GreedySqueeze()
+
+    def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
+        """Actions ``(B, n)``."""
+        actions = np.asarray(self.policy.act(observation, view), dtype=np.float32)
+        radius = self.endgame.capture * view.params.goal_tolerance
+        strength = view.params.dynamics.strength
+        near = np.array(
+            [
+                bool(view.active[r])
+                and float(np.linalg.norm(view.positions[r] - view.scenarios[r].goal)) <= radius
+                and self.endgame.squeeze(view.scenarios[r], strength) is not None
+                for r in range(view.batch)
+            ]
+        )
+        if near.any():
+            actions[near] = self.endgame.act(observation, view)[near]
+        return actions
 
 
 SQUEEZE_CACHE = 4096  # scenarios whose squeeze GreedySqueeze keeps (a comparison worker sees ~700)

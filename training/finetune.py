@@ -26,7 +26,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import ActorCriticPolicy
 
 from actuator_env.errors import ConfigError
-from actuator_env.step.actions import LOG_DECADES
+from actuator_env.step.actions import LOG_DECADES, AmplitudeMode, check_amplitude_mode
 from training.model_files import load_agent
 
 ANCHOR_EPOCHS = 1  # passes over a rollout's states per anchor update
@@ -85,21 +85,27 @@ def log_mode_kwargs(policy_kwargs: dict[str, object], init: str | Path) -> dict[
     return {**policy_kwargs, "amplitude_decades": None}
 
 
-def recorded_amplitude_mode(init: str | Path) -> str | None:
-    """The amplitude mode the model file ``init`` acts in, as its folder records it: the entry of a
-    ``manifest.json`` beside it (shipped agents), else the ``args.json`` of its run folder (the file's
-    or, for a checkpoint, its parent's); ``None`` when neither names the file."""
+def recorded(init: str | Path, name: str, default: str) -> str | None:
+    """The field ``name`` of the model file ``init``'s record: the entry of a ``manifest.json`` beside it
+    (shipped agents), else the ``args.json`` of its run folder (the file's or, for a checkpoint, its
+    parent's), ``default`` where the record omits it; ``None`` when no record names the file."""
     path = Path(init).resolve()
     manifest = path.parent / "manifest.json"
     if manifest.exists():
         for entry in json.loads(manifest.read_text(encoding="utf-8")).get("agents", []):
             if entry.get("file") == path.name:
-                return str(entry.get("amplitude_mode", "repulsive"))
+                return str(entry.get(name, default))
     for folder in (path.parent, path.parent.parent):
         args = folder / "args.json"
         if args.exists():
-            return str(json.loads(args.read_text(encoding="utf-8")).get("amplitude_mode", "repulsive"))
+            return str(json.loads(args.read_text(encoding="utf-8")).get(name, default))
     return None
+
+
+def recorded_amplitude_mode(init: str | Path) -> AmplitudeMode | None:
+    """The amplitude mode the model file ``init`` acts in, as its record says (:func:`recorded`)."""
+    mode = recorded(init, "amplitude_mode", "repulsive")
+    return None if mode is None else check_amplitude_mode(mode)
 
 
 def init_kwargs(
@@ -141,6 +147,34 @@ def log_mode_state(reference: ActorCriticPolicy) -> dict[str, th.Tensor]:
         (f"action_net.{name[len(prefix) :]}" if name.startswith(prefix) else name): value
         for name, value in reference.state_dict().items()
     }
+
+
+def exponential_head_state(state: dict[str, th.Tensor]) -> dict[str, th.Tensor]:
+    """The inverse of :func:`log_mode_state`: a log-mode set policy's weights with its linear head as
+    the exponential head's inner layer (the same amplitudes in the repulsive mode, for imitation)."""
+    prefix = "action_net."
+    return {
+        (f"{prefix}head.{name[len(prefix) :]}" if name.startswith(prefix) else name): value
+        for name, value in state.items()
+    }
+
+
+# The set rows' column that "set-squeeze" fills with the squeeze amplitude ("set": a constant 1),
+# and where an actuator row enters the set networks: the first layer of each `embed`.
+SQUEEZE_COLUMN = 9
+EMBED_LAYERS = ("mlp_extractor.actor.embed.0", "mlp_extractor.critic.embed.0")
+
+
+def squeeze_column_state(state: dict[str, th.Tensor]) -> dict[str, th.Tensor]:
+    """A ``"set"`` policy's weights for the ``"set-squeeze"`` observation, acting the same: the constant
+    column's weights folded into the bias and zeroed, so the new column starts unread."""
+    out = dict(state)
+    for layer in EMBED_LAYERS:
+        weight, bias = state[f"{layer}.weight"].clone(), state[f"{layer}.bias"].clone()
+        bias += weight[:, SQUEEZE_COLUMN]
+        weight[:, SQUEEZE_COLUMN] = 0.0
+        out[f"{layer}.weight"], out[f"{layer}.bias"] = weight, bias
+    return out
 
 
 def start_from(model: PPO, reference: ActorCriticPolicy, init: str | Path, log_mode: bool = False) -> None:

@@ -41,15 +41,25 @@ from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
 from actuator_env.scenarios.generators import RandomScenarioGenerator
+from actuator_env.step.actions import LOG_DECADES
+from actuator_env.step.observation import SET_KINDS, ObservationKind
 from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
-from baselines.heuristics import GreedyPusher
+from baselines.heuristics import GreedyPusher, SqueezeEndgame
 from baselines.pcs import PCSPolicy
 from training.atomic import atomic_write_text
 from training.config import noise_range_option, validation_levels
+from training.finetune import (
+    SQUEEZE_COLUMN,
+    exponential_head_state,
+    recorded,
+    recorded_amplitude_mode,
+    squeeze_column_state,
+)
+from training.model_files import load_agent
 from training.policies import ModelPolicy, scripted_policy
 from training.validation import VALIDATION_SEED, validation_successes
 
-TEACHERS = ("greedy-levels", "greedy", "pcs", "pcs+greedy", "greedy-squeeze")
+TEACHERS = ("greedy-levels", "greedy", "pcs", "pcs+greedy", "greedy-squeeze", "agent+squeeze")
 FINETUNE_LOG_STD = -1.0
 FINETUNE_N_STEPS = 128  # per env and PPO update: 4,096 steps with 32 envs
 FINETUNE_BATCH = 1024  # exploration restored before PPO (maximum likelihood shrinks the std)
@@ -62,7 +72,11 @@ class Args:
     task: str = "reach"
     """task: reach or hold"""
     teacher: str = "greedy-levels"
-    """scripted policy whose actions label the visited states"""
+    """policy whose actions label the visited states (agent+squeeze: --teacher-agent, squeezed near the goal)"""
+    teacher_agent: str = ""
+    """for --teacher agent+squeeze: a set-policy model file (its actions, the squeeze near a holdable goal)"""
+    observation: str = "set"
+    """the set observation: set, or set-squeeze (each actuator row's last column its goal-squeeze amplitude)"""
     seed: int = 0
     """seed of the run (layouts, DAgger's coin flips, the network's initial weights)"""
     num_actuators: int = 8
@@ -115,6 +129,10 @@ class Args:
     def __post_init__(self) -> None:
         noise_range_option(self.noise_range)  # errors name the option
         validation_levels(self.noise, self.eval_noise)
+        if (self.teacher == "agent+squeeze") != bool(self.teacher_agent):
+            raise ConfigError("--teacher agent+squeeze and --teacher-agent FILE go together")
+        if self.observation not in SET_KINDS:
+            raise ConfigError(f"--observation must be one of {list(SET_KINDS)}, got {self.observation!r}")
 
 
 class PlanOrGreedy(ScriptedPolicy):
@@ -136,11 +154,55 @@ class PlanOrGreedy(ScriptedPolicy):
         return actions
 
 
-def make_teacher(name: str) -> Any:
-    """The scripted teacher ``name`` (one of :data:`TEACHERS`)."""
+class SetAgent:
+    """A set-policy model file on the policy boundary, in the amplitude mode and set observation its
+    record names; a ``"set"`` agent in a ``"set-squeeze"`` env reads the constant column it was trained
+    with."""
+
+    def __init__(self, file: str) -> None:
+        probe = ActuatorNetSB3VecEnv(num_envs=1, scenario="random", observation="set")
+        self.policy = ModelPolicy(load_agent("ppo", file, probe), recorded_amplitude_mode(file) or "repulsive")
+        probe.close()
+        self.observation = recorded(file, "observation", "set") or "set"
+
+    def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
+        """The agent's actions ``(B, n)``."""
+        if self.observation == "set" and view.params.layout.kind == "set-squeeze":
+            observation = observation.copy()
+            observation[:, 1:, SQUEEZE_COLUMN] = 1.0
+        return self.policy.act(observation, view)
+
+
+def make_teacher(name: str, agent: str = "") -> Any:
+    """The teacher ``name`` (one of :data:`TEACHERS`; ``agent``: the model file of ``"agent+squeeze"``)."""
     if name not in TEACHERS:
         raise ConfigError(f"teacher must be one of {list(TEACHERS)}, got {name!r}")
+    if name == "agent+squeeze":
+        return SqueezeEndgame(SetAgent(agent))
     return PlanOrGreedy() if name == "pcs+greedy" else scripted_policy(name)
+
+
+def start_state(args: Args) -> dict[str, th.Tensor]:
+    """The weights of ``--init`` for this run's network (an exponential head, ``--observation``): a
+    log-mode agent's linear head becomes the exponential head (the same amplitudes), and a ``"set"``
+    agent's constant column is folded away for ``"set-squeeze"`` (the same actions).
+
+    Raises:
+        ConfigError: a linear head not recorded as log mode, or over other decades than the run's.
+    """
+    reference = PPO.load(args.init, device="cpu")
+    state = reference.policy.state_dict()
+    if reference.policy_kwargs.get("amplitude_decades") is None:
+        mode = recorded_amplitude_mode(args.init)
+        if mode != "log" or args.amplitude_decades != LOG_DECADES:
+            raise ConfigError(
+                f"--init {args.init} has a linear head: it must be a log-mode agent (its record says {mode!r}) "
+                f"and --amplitude-decades {LOG_DECADES:g} (got {args.amplitude_decades:g})"
+            )
+        state = exponential_head_state(state)
+    if args.observation == "set-squeeze" and (recorded(args.init, "observation", "set") or "set") == "set":
+        state = squeeze_column_state(state)
+    return state
 
 
 def generator(task: str, num_actuators: int) -> RandomScenarioGenerator:
@@ -158,7 +220,10 @@ def validate(model: PPO | None, args: Args, policy: Any = None) -> float:
     task: TaskKind = args.task  # type: ignore[assignment]
     chosen = policy or ModelPolicy(model)
     levels = validation_levels(args.noise, args.eval_noise)
-    return float(np.mean([validation_successes(chosen, scenarios, task, level, "set").mean() for level in levels]))
+    observation: ObservationKind = args.observation  # type: ignore[assignment]  # checked in Args
+    return float(
+        np.mean([validation_successes(chosen, scenarios, task, level, observation).mean() for level in levels])
+    )
 
 
 def head_outputs(model: PPO, observations: th.Tensor) -> th.Tensor:
@@ -261,7 +326,7 @@ def _copy_state(model: Any) -> dict[str, th.Tensor]:
 
 def main(argv: Sequence[str] | None = None) -> Path:
     """Run imitation (and fine-tuning); returns the run folder."""
-    parser = dataclass_parser(Args, __doc__, {"task": TASKS, "teacher": TEACHERS})
+    parser = dataclass_parser(Args, __doc__, {"task": TASKS, "teacher": TEACHERS, "observation": SET_KINDS})
     args = Args(**vars(parser.parse_args(None if argv is None else list(argv))))
     th.set_num_threads(args.threads)
     th.manual_seed(args.seed)
@@ -280,7 +345,7 @@ def main(argv: Sequence[str] | None = None) -> Path:
     # --- environment, learner, teacher -------------------------------------------------------------
     env = ActuatorNetSB3VecEnv(
         num_envs=args.num_envs, scenario=generator(args.task, args.num_actuators), noise=args.noise,
-        task=args.task, observation="set", noise_range=noise_range_option(args.noise_range),
+        task=args.task, observation=args.observation, noise_range=noise_range_option(args.noise_range),
     )  # fmt: skip
     env.seed(args.seed)
     model = PPO(
@@ -289,14 +354,14 @@ def main(argv: Sequence[str] | None = None) -> Path:
         ent_coef=0.0,
         policy_kwargs={"hidden": args.hidden, "amplitude_decades": args.amplitude_decades},
     )  # fmt: skip
-    teacher = make_teacher(args.teacher)
-    teacher_rate = validate(None, args, make_teacher(args.teacher))
+    teacher = make_teacher(args.teacher, args.teacher_agent)
+    teacher_rate = validate(None, args, make_teacher(args.teacher, args.teacher_agent))
     log: list[dict[str, Any]] = [{"phase": "teacher", "validation_success": teacher_rate}]
     print(f"teacher {args.teacher}: validation success {teacher_rate:.3f}", flush=True)
     best: dict[str, Any] = {"rate": -1.0, "state": None, "phase": ""}
 
     if args.init:  # continue from a model file (e.g. a finished DAgger run, for fine-tuning only)
-        model.policy.load_state_dict(PPO.load(args.init, device="cpu").policy.state_dict())
+        model.policy.load_state_dict(start_state(args))
         rate = validate(model, args)
         log.append({"phase": "init", "step": 0, "validation_success": rate})
         best.update(rate=rate, state=_copy_state(model), phase="init")

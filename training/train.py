@@ -42,7 +42,7 @@ from actuator_env.cli import Stopped, dataclass_parser, run_cli, stop_signals
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AMPLITUDE_MODES
-from actuator_env.step.observation import OBSERVATION_KINDS, ObservationKind
+from actuator_env.step.observation import OBSERVATION_KINDS, SET_KINDS, ObservationKind
 from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 from training.atomic import atomic_write, atomic_write_text
 from training.config import (
@@ -144,7 +144,7 @@ class Args:
             raise ConfigError(f"--amplitude-mode must be one of {list(AMPLITUDE_MODES)}, got {self.amplitude_mode!r}")
         if self.observation not in OBSERVATION_KINDS:
             raise ConfigError(f"--observation must be one of {list(OBSERVATION_KINDS)}, got {self.observation!r}")
-        if self.observation == "set" and self.her:
+        if self.observation in SET_KINDS and self.her:
             raise ConfigError("--her needs the goal env, whose observation is the vector: drop --observation set")
         if (self.init or self.critic_warmup or self.anchor_weight) and self.algo != "ppo":
             raise ConfigError(f"--init, --critic-warmup and --anchor-weight are for ppo, got --algo {self.algo}")
@@ -303,7 +303,7 @@ def make_model(args: Args, env: Any, run_dir: Path, hp: Hyperparams) -> BaseAlgo
     if args.init:  # the network the file holds (its width and head), whatever the file of hyperparameters says
         from_file, convert = init_kwargs(init_policy_kwargs(args.init, env), args.init, args.amplitude_mode)
         kwargs["policy_kwargs"] = {**kwargs.get("policy_kwargs", {}), **from_file}
-    policy = "MultiInputPolicy" if args.her else ("SetPolicy" if args.observation == "set" else "MlpPolicy")
+    policy = "MultiInputPolicy" if args.her else ("SetPolicy" if args.observation in SET_KINDS else "MlpPolicy")
     model = algo_cls(
         policy, env, seed=args.seed, device=args.device, tensorboard_log=str(run_dir / "tb"), verbose=0, **kwargs
     )

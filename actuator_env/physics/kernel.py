@@ -106,6 +106,7 @@ class Rules(NamedTuple):
     max_episode_steps: int  # truncation after this many steps (0: none)
     observe_goal: bool  # the observation holds the goal and the waypoint
     observe_set: bool  # the per-actuator rows of ObservationLayout(kind="set") instead of the vector
+    observe_squeeze: bool  # kind "set-squeeze": an actuator row's last column is its squeeze amplitude
     observe_blind: bool  # ObservationLayout(kind="blind"): the static block and the elapsed steps only
     blind_elapsed_steps: float  # elapsed steps at which the blind observation's clock entry reaches 1
     amplitude_map: int  # REPULSIVE_MAP, MIXED_MAP or LOG_MAP (actuator_env.step.actions' modes)
@@ -127,6 +128,7 @@ class Layouts(NamedTuple):
     nodes: Any  # (B, V, 2) visibility-graph nodes
     node_to_goal: Any  # (B, V) [units], inf for padding
     static: Any  # (B, S) the obstacle block of the observation
+    squeeze: Any  # (B, n) each actuator's amplitude in the goal's stiffest squeeze (observation "set-squeeze")
 
 
 class State(NamedTuple):
@@ -672,6 +674,7 @@ def encode_set_row(
     goal_tolerance: float,
     strength: float,
     dt: float,
+    squeeze: bool,
     out: Any,
 ) -> None:
     """Set observation row ``out[b]`` (float32, ``(n + 1) * SET_FEATURES`` long, row-major rows).
@@ -723,7 +726,7 @@ def encode_set_row(
         row[k + 6] = _clip_unit((actuators[i, 0] - layouts.goals[b, 0]) / scale)
         row[k + 7] = _clip_unit((actuators[i, 1] - layouts.goals[b, 1]) / scale)
         row[k + 8] = _clip_unit(min(hit, leave, 1.0) * diagonal / scale)
-        row[k + 9] = 1.0
+        row[k + 9] = layouts.squeeze[b, i] if squeeze else 1.0
 
 
 @jit
@@ -743,7 +746,8 @@ def observe_row(
         encode_blind_row(b, layouts.static, elapsed[b], rules.blind_elapsed_steps, out)
     elif rules.observe_set:
         encode_set_row(
-            b, positions, distance, waypoints, layouts, rules.goal_tolerance, dyn.strength, rules.dt, out
+            b, positions, distance, waypoints, layouts, rules.goal_tolerance, dyn.strength, rules.dt,
+            rules.observe_squeeze, out,
         )  # fmt: skip
     else:
         encode_row(

@@ -42,6 +42,9 @@ class ScenarioBatch:
         nodes: ``(B, V, 2)`` visibility-graph nodes; ``node_to_goal (B, V)`` their distance to the goal
             [units], ``inf`` for padding.
         static: ``(B, S)`` the obstacle block of the observation.
+        squeeze: ``(B, n)`` each actuator's amplitude in the goal's stiffest squeeze
+            (:func:`~actuator_env.physics.holdability.holdability`; zeros where the goal cannot be held),
+            written only for the ``"set-squeeze"`` observation (zeros otherwise).
     """
 
     actuators: FloatArray
@@ -53,6 +56,7 @@ class ScenarioBatch:
     nodes: FloatArray
     node_to_goal: FloatArray
     static: FloatArray
+    squeeze: FloatArray
     _bundle: tuple[FloatArray, FloatArray, kernel.Layouts] | None = field(default=None, repr=False, compare=False)
 
     @classmethod
@@ -70,10 +74,19 @@ class ScenarioBatch:
             nodes=np.zeros((batch, 0, 2)),
             node_to_goal=np.zeros((batch, 0)),
             static=np.zeros((batch, static_size)),
+            squeeze=np.zeros((batch, n)),
         )
 
-    def set_row(self, row: int, scenario: Scenario, path: PathDistance, layout: ObservationLayout) -> None:
-        """Write ``scenario`` (already checked against ``layout``) into ``row``; padding grows as needed."""
+    def set_row(
+        self,
+        row: int,
+        scenario: Scenario,
+        path: PathDistance,
+        layout: ObservationLayout,
+        squeeze: FloatArray | None = None,
+    ) -> None:
+        """Write ``scenario`` (already checked against ``layout``) into ``row``; padding grows as needed.
+        ``squeeze (n,)``: its goal's squeeze amplitudes (``None``: zeros)."""
         starts, ends = path.edges
         edges, nodes = starts.shape[0], path.nodes.shape[0]
         self.edge_start = np.asarray(_grown(self.edge_start, 1, edges, 0.0))
@@ -92,6 +105,7 @@ class ScenarioBatch:
         self.node_to_goal[row] = np.inf
         self.nodes[row, :nodes], self.node_to_goal[row, :nodes] = path.nodes, path.node_to_goal
         self.static[row] = layout.static_block(scenario)
+        self.squeeze[row] = 0.0 if squeeze is None else squeeze
 
     def layouts(self) -> kernel.Layouts:
         """The arrays bundled for the compiled kernel (rebuilt only after :meth:`set_row` grew padding)."""
@@ -109,6 +123,7 @@ class ScenarioBatch:
             self.nodes,
             self.node_to_goal,
             self.static,
+            self.squeeze,
         )
         self._bundle = (self.edge_start, self.nodes, layouts)
         return layouts

@@ -5,7 +5,9 @@ actuators and ``max_obstacles`` obstacle slots of ``max_vertices`` vertices each
 mapped from the workspace bounds to [-1, 1], actuator offsets divided by the full workspace extent.
 ``"set"``: ``(n + 1, SET_FEATURES)`` rows, one for the element and one per actuator, with the same
 columns whatever ``n`` and the obstacles are, so that a network that treats the rows as a set runs
-on layouts of any size. ``"blind"``: the setting of the unmonitored element (Schiff et al., CASE
+on layouts of any size; ``"set-squeeze"``: the same rows, with each actuator's amplitude in the
+goal's stiffest squeeze (:func:`~actuator_env.physics.holdability.holdability`, 0 for every actuator
+where the goal cannot be held) as its last column instead of the constant 1. ``"blind"``: the setting of the unmonitored element (Schiff et al., CASE
 2008), where the element's position is never observed: the start, the goal, the elapsed steps and
 the layout, the same at every step of an episode but for the elapsed steps. Every entry lies in
 [-1, 1].
@@ -25,8 +27,10 @@ from actuator_env.physics import kernel
 from actuator_env.scenarios.scenario import Scenario
 
 FloatArray = NDArray[np.float64]
-ObservationKind = Literal["vector", "set", "blind"]
-OBSERVATION_KINDS: tuple[ObservationKind, ...] = ("vector", "set", "blind")
+ObservationKind = Literal["vector", "set", "set-squeeze", "blind"]
+OBSERVATION_KINDS: tuple[ObservationKind, ...] = ("vector", "set", "set-squeeze", "blind")
+# The kinds with per-actuator rows; "set-squeeze" differs from "set" in the actuator rows' last column.
+SET_KINDS: tuple[ObservationKind, ...] = ("set", "set-squeeze")
 # The blind observation's elapsed-steps entry is 2 min(t / BLIND_ELAPSED_STEPS, 1) - 1: twice the
 # hold task's episode, so the entry still changes at every step of every registered task.
 BLIND_ELAPSED_STEPS = 1000
@@ -117,7 +121,7 @@ SET_COLUMNS = (
     SetColumn(f"log10 abs(w - x) / {kernel.LOG_DISTANCE_DECADES:g}", "(x_i - g_x) / L"),
     SetColumn("obstacle-aware path distance / L", "(y_i - g_y) / L"),
     SetColumn("1 within the goal tolerance, else 0", "free run along u_i to an obstacle or the bounds / L"),
-    SetColumn("0", "1 (tells actuator rows from the element's)"),
+    SetColumn("0", "1 (tells actuator rows from the element's); `set-squeeze`: a_i of the goal's stiffest squeeze"),
 )
 if len(SET_COLUMNS) != SET_FEATURES:  # the kernel's width and this declaration must agree
     raise ImportError(f"SET_COLUMNS declares {len(SET_COLUMNS)} columns, the kernel writes {SET_FEATURES}")
@@ -199,7 +203,7 @@ class ObservationLayout:
         max_vertices: ``V``, vertices per slot (vector kind only).
         include_goal: Whether ``goal`` and ``waypoint`` are part of the vector (the goal-conditioned
             environment passes the goal separately; the set kind always includes them).
-        kind: ``"vector"``, ``"set"`` or ``"blind"``.
+        kind: ``"vector"``, ``"set"``, ``"set-squeeze"`` or ``"blind"``.
     """
 
     num_actuators: int
@@ -214,9 +218,9 @@ class ObservationLayout:
         require_int("max_obstacle_vertices", self.max_vertices, minimum=3)
         if self.kind not in OBSERVATION_KINDS:
             raise ConfigError(f"observation must be one of {list(OBSERVATION_KINDS)}, got {self.kind!r}")
-        if self.kind == "set" and not self.include_goal:
+        if self.is_set and not self.include_goal:
             raise ConfigError(
-                "observation='set' needs the goal in the observation (its columns are relative to it); "
+                f"observation={self.kind!r} needs the goal in the observation (its columns are relative to it); "
                 "the goal-conditioned environment supports observation='vector' only"
             )
         if self.kind == "blind" and not self.include_goal:
@@ -227,9 +231,14 @@ class ObservationLayout:
             )
 
     @property
+    def is_set(self) -> bool:
+        """Whether the observation is per-actuator rows (the ``"set"`` and ``"set-squeeze"`` kinds)."""
+        return self.kind in SET_KINDS
+
+    @property
     def blocks(self) -> tuple[Block, ...]:
         """The blocks of a flat observation in order (empty for the set kind)."""
-        if self.kind == "set":
+        if self.is_set:
             return ()
         if self.kind == "blind":
             return BLIND_BLOCKS
@@ -241,7 +250,7 @@ class ObservationLayout:
     @property
     def slices(self) -> dict[str, slice]:
         """Where each block of a flat observation sits: ``{name: slice}`` into the vector."""
-        if self.kind == "set":
+        if self.is_set:
             raise TypeError("the set observation has rows and columns (SET_COLUMNS), not blocks")
         out: dict[str, slice] = {}
         start = 0
@@ -253,14 +262,14 @@ class ObservationLayout:
     @property
     def size(self) -> int:
         """Number of entries of one observation (the vector's length, or rows x columns)."""
-        if self.kind == "set":
+        if self.is_set:
             return (self.num_actuators + 1) * SET_FEATURES
         return sum(self._block_size(block) for block in self.blocks)
 
     @property
     def shape(self) -> tuple[int, ...]:
         """Shape of one observation: ``(size,)``, or ``(n + 1, SET_FEATURES)`` for the set kind."""
-        if self.kind == "set":
+        if self.is_set:
             return (self.num_actuators + 1, SET_FEATURES)
         return (self.size,)
 
@@ -282,7 +291,7 @@ class ObservationLayout:
                 f"scenario {scenario.name!r} has {scenario.num_actuators} actuators but this environment "
                 f"was built for {self.num_actuators} (its action space has that size)"
             )
-        if self.kind == "set":
+        if self.is_set:
             return  # no obstacle slots
         if len(scenario.obstacles) > self.max_obstacles:
             raise ScenarioError(
@@ -299,7 +308,7 @@ class ObservationLayout:
     def static_block(self, scenario: Scenario) -> FloatArray:
         """The part of the observation fixed for an episode ``(static_size,)``: the obstacle block
         ``(2 M V + M,)``; for the blind kind the start, the goal and the actuators before it."""
-        if self.kind == "set":
+        if self.is_set:
             return np.zeros(0)
         bounds = np.asarray(scenario.bounds)
         if self.kind == "blind":

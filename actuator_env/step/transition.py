@@ -24,6 +24,7 @@ from actuator_env.errors import ActionError, ScenarioError
 from actuator_env.physics import kernel
 from actuator_env.physics.dynamics import NoiseParams
 from actuator_env.physics.field import nearest_distance
+from actuator_env.physics.holdability import holdability
 from actuator_env.scenarios.path_distance import PathDistance
 from actuator_env.scenarios.scenario import Scenario
 from actuator_env.step.batch import ScenarioBatch
@@ -289,7 +290,7 @@ class Rows:
         self._step: Callable[..., None] = (
             AdaptiveBuild(serial, _FastCall(kernel.transition_parallel)) if batch >= PARALLEL_MIN_BATCH else serial
         )
-        self._prepared: dict[int, tuple[Scenario, PathDistance]] = {}
+        self._prepared: dict[int, tuple[Scenario, PathDistance, FloatArray | None]] = {}
 
     # --- the current state, by name ---------------------------------------------------------------
     @property
@@ -325,9 +326,14 @@ class Rows:
             ScenarioError: it does not fit the observation layout, the start or the goal lies within
                 an actuator's radius (its rim included), or the goal cannot be reached from the start.
         """
+        return self._prepare(scenario)[0]
+
+    def _prepare(self, scenario: Scenario) -> tuple[PathDistance, FloatArray | None]:
+        """:meth:`prepare`'s path structure and, for the ``"set-squeeze"`` observation, the goal's
+        squeeze amplitudes ``(n,)`` (zeros where it cannot be held); cached per scenario."""
         cached = self._prepared.get(id(scenario))
         if cached is not None and cached[0] is scenario:
-            return cached[1]
+            return cached[1], cached[2]
         self.params.layout.check(scenario)
         radius = self.params.dynamics.actuator_radius
         for name in ("start", "goal"):
@@ -341,10 +347,13 @@ class Rows:
         path = PathDistance(scenario)
         if not math.isfinite(float(path(scenario.start)[0])):
             raise ScenarioError(f"scenario {scenario.name!r}: the goal cannot be reached from the start")
+        squeeze = None
+        if self.params.layout.kind == "set-squeeze":
+            squeeze = holdability(scenario.goal, scenario.actuators, self.params.dynamics.strength).amplitudes
         if len(self._prepared) >= PREPARED_CACHE:
             self._prepared.clear()
-        self._prepared[id(scenario)] = (scenario, path)
-        return path
+        self._prepared[id(scenario)] = (scenario, path, squeeze)
+        return path, squeeze
 
     def start(
         self,
@@ -360,7 +369,8 @@ class Rows:
         sources = generators if generators is not None else [None] * len(index)
         for row, scenario, rng in zip(index, scenarios, sources, strict=True):
             if scenario is not self.scenarios[row]:
-                self.arrays.set_row(int(row), scenario, self.prepare(scenario), self.params.layout)
+                path, squeeze = self._prepare(scenario)
+                self.arrays.set_row(int(row), scenario, path, self.params.layout, squeeze)
                 self.scenarios[row] = scenario
             self.noise.seed(int(row), rng)
             state.positions[row] = scenario.start
