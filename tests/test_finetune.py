@@ -20,10 +20,12 @@ from training.finetune import (
     CriticWarmup,
     ImitationAnchor,
     actor_parameters,
+    exponential_head_state,
     init_kwargs,
     init_policy,
     init_policy_kwargs,
     log_mode_kwargs,
+    log_mode_state,
     recorded_amplitude_mode,
     start_from,
 )
@@ -216,3 +218,55 @@ def test_a_linear_head_continues_only_in_the_mode_its_record_names(tmp_path: Pat
     with pytest.raises(ConfigError, match=r"no manifest\.json or args\.json beside it"):
         init_kwargs(linear, stray, "log")
     assert init_kwargs(linear, stray, "repulsive") == (linear, False)
+
+
+def test_a_log_mode_set_agent_starts_an_imitation_on_set_squeeze_acting_the_same() -> None:
+    from training.imitate import Args as ImitateArgs
+    from training.imitate import start_state
+
+    file = "agents/ppo-set-ft-log_hold_s0.zip"  # log mode, linear head, trained on observation="set"
+    env = ActuatorNetSB3VecEnv(4, scenario="random", task="hold", observation="set-squeeze")
+    env.seed(1)
+    observations = env.reset()
+    student = PPO("SetPolicy", env, policy_kwargs={"hidden": 64, "amplitude_decades": LOG_DECADES}, device="cpu")
+    student.policy.load_state_dict(start_state(ImitateArgs(task="hold", init=file, observation="set-squeeze")))
+    amplitude = (np.clip(student.predict(observations, deterministic=True)[0], -1.0, 1.0) + 1.0) / 2.0
+    as_trained = observations.copy()
+    as_trained[:, 1:, 9] = 1.0  # what the agent read in "set": the constant column
+    z = np.clip(PPO.load(file, device="cpu").predict(as_trained, deterministic=True)[0], -1.0, 1.0)
+    np.testing.assert_allclose(amplitude, (10.0 ** (LOG_DECADES * (z + 1.0) / 2.0) - 1.0) / 999.0, atol=1e-6)
+    assert np.ptp(observations[:, 1:, 9]) > 0.1  # the squeeze column really differs from the constant
+    with pytest.raises(ConfigError, match="has a linear head: it must be a log-mode agent"):
+        start_state(ImitateArgs(task="hold", init="agents/ppo-set_hold_s0.zip"))
+
+
+def test_the_exponential_head_state_inverts_the_log_mode_state() -> None:
+    reference = PPO.load("agents/dagger_hold_s0.zip", device="cpu").policy
+    state = reference.state_dict()
+    back = exponential_head_state(log_mode_state(reference))
+    assert list(back) == list(state)
+    assert all(th.equal(back[name], state[name]) for name in state)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"teacher": "agent+squeeze"}, "--teacher agent\\+squeeze and --teacher-agent FILE go together"),
+        ({"teacher_agent": "agents/dagger_hold_s0.zip"}, "go together"),
+        ({"observation": "vector"}, "--observation must be one of \\['set', 'set-squeeze'\\]"),
+    ],
+)
+def test_imitation_options_that_do_not_fit_are_refused(kwargs: dict[str, Any], message: str) -> None:
+    from training.imitate import Args as ImitateArgs
+
+    with pytest.raises(ConfigError, match=message):
+        ImitateArgs(**kwargs)
+
+
+def test_the_clipped_z_error_ignores_what_the_env_clips_anyway() -> None:
+    from training.imitate import z_error
+
+    z = th.tensor([-3.0, -3.0, -0.5, 1.5, 0.5, 1.2])
+    target = th.tensor([-1.0, -0.2, -1.0, 1.0, 1.0, -1.0])
+    np.testing.assert_allclose(z_error(z, target, clip=False).numpy(), (z - target).numpy())
+    np.testing.assert_allclose(z_error(z, target, clip=True).numpy(), [0.0, -2.8, 0.5, 0.0, -0.5, 2.2])

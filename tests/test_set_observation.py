@@ -124,3 +124,32 @@ def test_any_actuator_and_obstacle_count_has_the_same_columns() -> None:
     )
     obs = first_observation(scenario)
     assert obs.shape == (21, SET_FEATURES)
+
+
+def test_the_set_squeeze_rows_carry_the_goals_squeeze_in_their_last_column() -> None:
+    from actuator_env.physics.holdability import holdability
+
+    for seed in range(4):
+        plain = gym.make("ActuatorNetHold-v1", scenario="random", observation="set")
+        squeeze = gym.make("ActuatorNetHold-v1", scenario="random", observation="set-squeeze")
+        first, _ = plain.reset(seed=seed)
+        second, _ = squeeze.reset(seed=seed)
+        scenario = squeeze.unwrapped.scenario  # type: ignore[attr-defined]
+        held = holdability(scenario.goal, scenario.actuators, squeeze.unwrapped.params.dynamics.strength)  # type: ignore[attr-defined]
+        assert held.holdable  # the hold task draws holdable goals
+        np.testing.assert_array_equal(second[:, :9], first[:, :9])
+        np.testing.assert_array_equal(first[1:, 9], 1.0)
+        assert second[0, 9] == first[0, 9] == 0.0
+        np.testing.assert_allclose(second[1:, 9], held.amplitudes, atol=1e-7)  # float32
+        action = squeeze.action_space.sample()
+        np.testing.assert_array_equal(squeeze.step(action)[0][1:, 9], second[1:, 9])  # static in the episode
+
+
+def test_an_unholdable_goal_has_an_all_zero_squeeze_column() -> None:
+    scenario = Scenario(
+        actuators=np.array([[30.0, 30.0], [70.0, 30.0], [50.0, 75.0]]),
+        start=np.array([50.0, 45.0]),
+        goal=np.array([50.0, 10.0]),  # below the actuators' hull: no amplitudes hold it
+    )
+    obs, _ = gym.make("ActuatorNet-v1", scenario=scenario, observation="set-squeeze").reset(seed=0)
+    np.testing.assert_array_equal(obs[1:, 9], 0.0)

@@ -18,7 +18,13 @@ LIMIT = 40  # short episodes, so time-limit truncation and autoreset happen in t
 
 
 @pytest.mark.parametrize(
-    ("scenario", "extra"), [("random", {}), ("paper", {}), ("random", {"noise_range": (0.5, 2.5)})]
+    ("scenario", "extra"),
+    [
+        ("random", {}),
+        ("paper", {}),
+        ("random", {"noise_range": (0.5, 2.5)}),
+        ("random", {"observation": "set-squeeze"}),
+    ],
 )
 def test_vector_env_equals_single_envs_with_autoreset(scenario: str, extra: dict[str, Any]) -> None:
     vec = gym.make_vec("ActuatorNet-v1", num_envs=N, scenario=scenario, noise=1.0, max_steps=LIMIT, **extra)

@@ -107,6 +107,8 @@ class Args:
     """range of the exponential amplitude head, in decades below the full amplitude"""
     z_weight: float = 0.1
     """weight of the squared error in the head's latent z beside the error in action space"""
+    z_clip: bool = False
+    """no z error beyond +-1 on a label's side at that bound (the env clips there): for a start from an RL agent"""
     validation_cases: int = 64
     """validation layouts (seeds 3,000,000 + i), one episode each"""
     init: str = ""
@@ -249,7 +251,7 @@ def fit(
     them (both half on), which still pushes. ``z``: an amplitude of 0.01 is as far from 0.03 as 0.1
     from 0.3, so the small corrections that hold the element are learnt too (in action space alone
     they vanish next to the pushes, and the fit learns "all off" near the goal). The mean, not the
-    likelihood: the deterministic action is what is evaluated.
+    likelihood: the deterministic action is what is evaluated. ``--z-clip``: :func:`z_error`.
     """
     head: Any = model.policy.action_net
     obs_t = th.as_tensor(observations)
@@ -263,13 +265,24 @@ def fit(
             index = th.as_tensor(order[start : start + args.batch_size])
             z = head_outputs(model, obs_t[index])
             loss = th.nn.functional.mse_loss(head.to_action(z), target[index])
-            loss = loss + args.z_weight * th.nn.functional.mse_loss(z, target_z[index])
+            loss = loss + args.z_weight * th.mean(z_error(z, target_z[index], args.z_clip) ** 2)
             optimizer.zero_grad()
             loss.backward()  # type: ignore[no-untyped-call]
             optimizer.step()
             loss_sum, batches = loss_sum + float(loss.detach()), batches + 1
         loss_sum /= max(batches, 1)
     return loss_sum
+
+
+def z_error(z: th.Tensor, target: th.Tensor, clip: bool) -> th.Tensor:
+    """``z - target``; with ``clip``, 0 where both lie at or beyond the same bound of [-1, 1]: the env
+    clips the action there, so a policy whose off actuators sit at z = -3 (PPO leaves them wherever
+    they are off) already acts as its label -1 says."""
+    error = z - target
+    if not clip:
+        return error
+    same_side = ((target <= -1.0) & (z <= -1.0)) | ((target >= 1.0) & (z >= 1.0))
+    return th.where(same_side, th.zeros_like(error), error)
 
 
 class Validation(BaseCallback):

@@ -119,7 +119,7 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     | 6 | log10 abs(w - x) / 2 | (x_i - g_x) / L |
     | 7 | obstacle-aware path distance / L | (y_i - g_y) / L |
     | 8 | 1 within the goal tolerance, else 0 | free run along u_i to an obstacle or the bounds / L |
-    | 9 | 0 | 1 (tells actuator rows from the element's) |
+    | 9 | 0 | 1 (tells actuator rows from the element's); `set-squeeze`: a_i of the goal's stiffest squeeze |
     <!-- end generated -->
 
     ``observation="blind"``: ``Box(-1, 1, (5 + 2n + M(2V + 1),), float32)``, the unmonitored
