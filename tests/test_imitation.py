@@ -6,6 +6,7 @@ import csv
 import json
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
@@ -91,3 +92,33 @@ def test_a_short_dagger_run_writes_a_model_that_loads(tmp_path: Path) -> None:
     assert name == "dagger (reach)"
     np.testing.assert_array_equal(steps, [1024, 2048])
     assert success.shape == (2,)
+
+
+def test_a_squeeze_imitation_from_a_shipped_agent_starts_as_it_and_ships_under_its_own_name(tmp_path: Path) -> None:
+    from training.ship import entry
+
+    agent = "agents/ppo-set-ft-log_hold_s0.zip"
+    run = main(
+        ["--task", "hold", "--teacher", "agent+squeeze", "--teacher-agent", agent, "--init", agent,
+         "--observation", "set-squeeze", "--z-clip", "--noise-range", "1,2", "--eval-noise", "1,2",
+         "--rounds", "1", "--steps-per-round", "10", "--num-envs", "4", "--epochs", "1",
+         "--validation-cases", "4", "--out", str(tmp_path)]
+    )  # fmt: skip
+    with (run / "progress.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [row["phase"] for row in rows] == ["teacher", "init", "dagger"]
+    # The start is the agent itself (the same amplitudes), validated on the same layouts and levels.
+    from training.imitate import Args, validate
+    from training.policies import ModelPolicy
+
+    probe = gym.make("ActuatorNetHold-v1", scenario="random", observation="set")
+    alone = ModelPolicy(load_agent("ppo", agent, probe), "log")
+    args = Args(task="hold", observation="set", eval_noise="1,2", validation_cases=4)
+    assert float(rows[1]["validation_success"]) == pytest.approx(validate(None, args, alone))
+    shipped = entry(run)
+    assert (shipped["name"], shipped["file"], shipped["observation"]) == (
+        "dagger-agent-squeeze",
+        "dagger-agent-squeeze_hold_s0.zip",
+        "set-squeeze",
+    )
+    assert "--teacher-agent agents/ppo-set-ft-log_hold_s0.zip" in shipped["command"]

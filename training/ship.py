@@ -38,19 +38,23 @@ def imitation_entry(run: Path, args: dict[str, Any], summary: dict[str, Any]) ->
     """Describe one :mod:`training.imitate` run's model (it runs on its own task only)."""
     from training.imitate import Args
 
-    name = f"{IMITATION_NAME}_{args['task']}_s{args['seed']}.zip"
+    observation = args.get("observation", "set")
+    # The greedy-levels students on "set" are "dagger"; other teachers' are policies of their own.
+    default = args["teacher"] == "greedy-levels" and observation == "set"
+    policy_name = IMITATION_NAME if default else f"{IMITATION_NAME}-{args['teacher'].replace('+', '-')}"
+    name = f"{policy_name}_{args['task']}_s{args['seed']}.zip"
     defaults = Args().__dict__
     shown = {key: value for key, value in args.items() if key not in ("out", "force") and value != defaults.get(key)}
     flags = [f"--{key.replace('_', '-')} {value}" for key, value in shown.items()]
     return {
         "algo": "ppo",
-        "name": IMITATION_NAME,
+        "name": policy_name,
         "seed": args["seed"],
         "file": name,
         "command": " ".join(["python -m training.imitate", *flags]),
         "task": args["task"],
         "tasks": [args["task"]],
-        "observation": "set",
+        "observation": observation,
         "teacher": args["teacher"],
         "scenario": f"random ({args['num_actuators']} actuators, 1 obstacle)",
         "noise": args["noise"],
