@@ -21,6 +21,7 @@ The run folder holds ``args.json``, ``progress.csv`` (one row per round and fine
 from __future__ import annotations
 
 import csv
+import io
 import json
 import time
 from collections.abc import Sequence
@@ -46,7 +47,7 @@ from actuator_env.step.observation import SET_KINDS, ObservationKind
 from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 from baselines.heuristics import GreedyPusher, SqueezeEndgame
 from baselines.pcs import PCSPolicy
-from training.atomic import atomic_write_text
+from training.atomic import atomic_write, atomic_write_text
 from training.config import noise_range_option, validation_levels
 from training.finetune import (
     SQUEEZE_COLUMN,
@@ -412,6 +413,7 @@ def main(argv: Sequence[str] | None = None) -> Path:
         print(f"round {round_}: {samples} labels, loss {loss:.4f}, validation success {rate:.3f}", flush=True)
         if rate > best["rate"]:
             best.update(rate=rate, state=_copy_state(model), phase=f"dagger {round_}")
+        write_run(run, model, best, log, started)
 
     # --- PPO fine-tuning ---------------------------------------------------------------------------
     if args.finetune_timesteps > 0:
@@ -421,19 +423,30 @@ def main(argv: Sequence[str] | None = None) -> Path:
         model.learn(args.finetune_timesteps, callback=Validation(args, log, best, started))
 
     model.policy.load_state_dict(best["state"])
-    model.save(run / "model.zip")
-    with (run / "progress.csv").open("w", newline="", encoding="utf-8") as f:
-        writer = csv.DictWriter(f, fieldnames=sorted({k for row in log for k in row}))
-        writer.writeheader()
-        writer.writerows(log)
+    write_run(run, model, best, log, started)
+    print(f"kept {best['phase']} (validation success {best['rate']:.3f}); wrote {run}/model.zip")
+    return run
+
+
+def write_run(run: Path, model: PPO, best: dict[str, Any], log: list[dict[str, Any]], started: float) -> None:
+    """The run folder as it stands: the best phase's model (``model``'s weights are left as they
+    are), ``progress.csv`` and ``summary.json``, each written atomically. Called after every DAgger
+    round too, so a run stopped between rounds is a finished run of the rounds it did."""
+    current = _copy_state(model)
+    model.policy.load_state_dict(best["state"])
+    atomic_write(run / "model.zip", lambda tmp: model.save(tmp), suffix=".partial.zip")
+    model.policy.load_state_dict(current)
+    table = io.StringIO()
+    writer = csv.DictWriter(table, fieldnames=sorted({k for row in log for k in row}), lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(log)
+    atomic_write_text(run / "progress.csv", table.getvalue())
     summary = {
         "best_phase": best["phase"],
         "validation_success": best["rate"],
         "wall_time_s": round(time.perf_counter() - started, 1),
     }
     atomic_write_text(run / "summary.json", json.dumps(summary, indent=2) + "\n")
-    print(f"kept {best['phase']} (validation success {best['rate']:.3f}); wrote {run}/model.zip")
-    return run
 
 
 if __name__ == "__main__":

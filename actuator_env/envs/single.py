@@ -199,7 +199,9 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
       scenario drawn with seed 0.
     - ``terminate_on_collision``: default True.
     - ``max_steps``: the episode limit [steps]; default ``None``, the task's (400 reach, 500 hold).
-    - ``observation``: ``"vector"`` (default), ``"set"`` (per-actuator rows) or ``"blind"`` (above).
+    - ``observation``: ``"vector"`` (default), ``"set"`` (per-actuator rows), ``"set-squeeze"`` (the
+      same rows, each actuator's last column its amplitude in the goal's stiffest squeeze) or
+      ``"blind"`` (above).
     - ``render_mode``: ``None``, ``"rgb_array"`` or ``"human"`` (needs the ``render`` extra: pygame).
 
     The arguments are turned into one frozen :class:`~actuator_env.step.params.EnvParams` (``env.params``),
@@ -223,8 +225,8 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     method of the vector env gives it for all N rows.
 
     ## Version History
-    - v1 (unreleased): ``amplitude_mode="log"`` and ``noise_range`` (new; without them nothing
-      changes). The time limit
+    - v1 (unreleased): ``amplitude_mode="log"``, ``noise_range`` and ``observation="set-squeeze"``
+      (new; without them nothing changes). The time limit
       follows the task however it is chosen (``max_steps``, the task's by default):
       ``gymnasium.make("ActuatorNet-v1", task="hold")`` now truncates at 500 steps (was 400); the
       registered ids' own tasks are unchanged. ``env.spec.max_episode_steps`` is ``None``
