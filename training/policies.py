@@ -35,6 +35,7 @@ SCRIPTED_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {
     "pcs-paper": lambda: PCSPolicy(settings=PCSSettings.paper()),
     "greedy": GreedyPusher,
     "greedy-levels": lambda: GreedyPusher(levels=FINE_LEVELS),
+    "greedy-squeeze": GreedySqueeze,
     "random": lambda: RandomPolicy(seed=0),
     "all-off": AllOffPolicy,
 }
@@ -55,13 +56,11 @@ ROADMAP_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {
     "roadmap-blind": RoadmapPolicy,
     "pcs-replay": PCSReplayPolicy,
 }
-# The memoryless hold teacher of the imitation runs (python -m training.imitate --teacher greedy-squeeze).
-TEACHER_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {"greedy-squeeze": GreedySqueeze}
 # The observation a scripted policy is evaluated with ("vector" unless named): the blind ones run
 # on observation="blind", so nothing but the layout, start, goal and clock reaches them.
 SCRIPTED_OBSERVATIONS: dict[str, ObservationKind] = {"roadmap-blind": "blind", "pcs-replay": "blind"}
 SCRIPTED = tuple(SCRIPTED_POLICIES)  # run by default
-OPTIONAL = {**ABLATIONS, **ROADMAP_POLICIES, **TEACHER_POLICIES}  # known by name, run when asked for
+OPTIONAL = {**ABLATIONS, **ROADMAP_POLICIES}  # known by name, run when asked for
 AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
 
 
