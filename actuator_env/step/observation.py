@@ -16,6 +16,7 @@ the layout, the same at every step of an episode but for the elapsed steps. Ever
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -235,7 +236,7 @@ class ObservationLayout:
         """Whether the observation is per-actuator rows (the ``"set"`` and ``"set-squeeze"`` kinds)."""
         return self.kind in SET_KINDS
 
-    @property
+    @cached_property
     def blocks(self) -> tuple[Block, ...]:
         """The blocks of a flat observation in order (empty for the set kind)."""
         if self.is_set:
@@ -259,26 +260,26 @@ class ObservationLayout:
             start = out[block.name].stop
         return out
 
-    @property
+    @cached_property  # read at every step: computed once per (frozen) layout
     def size(self) -> int:
         """Number of entries of one observation (the vector's length, or rows x columns)."""
         if self.is_set:
             return (self.num_actuators + 1) * SET_FEATURES
         return sum(self._block_size(block) for block in self.blocks)
 
-    @property
+    @cached_property
     def shape(self) -> tuple[int, ...]:
         """Shape of one observation: ``(size,)``, or ``(n + 1, SET_FEATURES)`` for the set kind."""
         if self.is_set:
             return (self.num_actuators + 1, SET_FEATURES)
         return (self.size,)
 
-    @property
+    @cached_property
     def obstacle_size(self) -> int:
         """Length of the obstacle block ``M (2 V + 1)`` (0 for the set kind)."""
         return sum(self._block_size(block) for block in self.blocks if block in OBSTACLE_BLOCKS)
 
-    @property
+    @cached_property
     def static_size(self) -> int:
         """Length of the part of the observation fixed for an episode: the obstacle block (vector),
         everything but the elapsed steps (blind), nothing (set)."""
