@@ -128,3 +128,34 @@ def test_corrections_raise_then_lower_one_actuator_by_each_level() -> None:
     np.testing.assert_allclose(candidates[12], [1.0, 0.5, 0.0])  # -0.1 on actuator 2, clipped at 0
     with pytest.raises(ValueError, match="capture must be > 0"):
         GreedySqueeze(capture=0.0)
+
+
+def test_the_squeeze_endgame_replaces_a_policy_only_near_a_holdable_goal() -> None:
+    from baselines.heuristics import AllOffPolicy, SqueezeEndgame
+
+    for offset, near in (((1.5, 0.0), True), ((10.0, 5.0), False)):
+        env = _triangle(offset)
+        view = env.unwrapped.policy_view()  # type: ignore[attr-defined]
+        actions = SqueezeEndgame(AllOffPolicy()).act(None, view)
+        expected = GreedySqueeze().act(None, view) if near else AllOffPolicy().act(None, view)
+        np.testing.assert_array_equal(actions, expected)
+    env = _triangle((0.3, 0.0), goal=(50.0, 20.0))  # no squeeze holds this goal: the policy's own action
+    view = env.unwrapped.policy_view()  # type: ignore[attr-defined]
+    np.testing.assert_array_equal(SqueezeEndgame(AllOffPolicy()).act(None, view), AllOffPolicy().act(None, view))
+
+
+def test_the_endgame_probe_runs_a_log_mode_agent_in_its_own_mode_alone_and_with_the_endgame() -> None:
+    from actuator_env.envs.vector import ActuatorNetVectorEnv
+    from baselines.heuristics import SqueezeEndgame
+    from training.endgame_probe import probe
+    from training.model_files import load_agent
+    from training.policies import ModelPolicy
+    from training.validation import validation_episodes, validation_scenarios
+
+    file = "agents/ppo-set-ft-log_hold_s0.zip"  # log mode, by its manifest entry
+    [(noise, alone, helped)] = probe(file, "hold", [1.0], cases=4)
+    scenarios = validation_scenarios("random", "hold", 4)
+    agent = ModelPolicy(load_agent("ppo", file, ActuatorNetVectorEnv(1, scenario="random", observation="set")), "log")
+    assert noise == 1.0
+    assert alone == validation_episodes(agent, scenarios, "hold", 1.0, "set")[0].mean()
+    assert helped == validation_episodes(SqueezeEndgame(agent), scenarios, "hold", 1.0, "set")[0].mean()
