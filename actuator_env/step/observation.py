@@ -1,16 +1,16 @@
 """The observation: layout, normalization and batched encoding.
 
-Two kinds. ``"vector"`` (the default): one flat vector whose layout is fixed per environment (``n``
+Four kinds. ``"vector"`` (the default): one flat vector whose layout is fixed per environment (``n``
 actuators and ``max_obstacles`` obstacle slots of ``max_vertices`` vertices each); positions are
 mapped from the workspace bounds to [-1, 1], actuator offsets divided by the full workspace extent.
 ``"set"``: ``(n + 1, SET_FEATURES)`` rows, one for the element and one per actuator, with the same
 columns whatever ``n`` and the obstacles are, so that a network that treats the rows as a set runs
 on layouts of any size; ``"set-squeeze"``: the same rows, with each actuator's amplitude in the
 goal's stiffest squeeze (:func:`~actuator_env.physics.holdability.holdability`, 0 for every actuator
-where the goal cannot be held) as its last column instead of the constant 1. ``"blind"``: the setting of the unmonitored element (Schiff et al., CASE
-2008), where the element's position is never observed: the start, the goal, the elapsed steps and
-the layout, the same at every step of an episode but for the elapsed steps. Every entry lies in
-[-1, 1].
+where the goal cannot be held) as its last column instead of the constant 1. ``"blind"``: the
+setting of the unmonitored element (Schiff et al., CASE 2008), where the element's position is never
+observed: the start, the goal, the elapsed steps and the layout, the same at every step of an
+episode but for the elapsed steps. Every entry lies in [-1, 1].
 """
 
 from __future__ import annotations
