@@ -19,7 +19,7 @@ EXTRAS := train,dev,video,zoo,docs,datasets
 RAY_VENV := .venv-ray
 RAY_STAMP := $(RAY_VENV)/.installed
 
-.PHONY: compare test lint check test-ray docs docs-serve
+.PHONY: compare test test-integration lint check test-ray docs docs-serve
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -33,6 +33,10 @@ compare: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest $(ARGS)
+
+# The long tests (subprocesses, trainings, the wheel, RL Zoo): apart from the default run, which stays short.
+test-integration: $(STAMP)
+	$(BIN)/python -m pytest -m integration $(ARGS)
 
 # Lint, format check and types.
 lint: $(STAMP)
