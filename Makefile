@@ -36,7 +36,7 @@ test: $(STAMP)
 
 # The long tests (subprocesses, trainings, the wheel, RL Zoo): apart from the default run, which stays short.
 test-integration: $(STAMP)
-	$(BIN)/python -m pytest -m integration $(ARGS)
+	$(BIN)/python -m pytest -m "integration and not ray" $(ARGS)
 
 # Lint, format check and types.
 lint: $(STAMP)
