@@ -137,25 +137,34 @@ class GreedySqueeze(ScriptedPolicy):
         self._squeezes[id(scenario)] = (scenario, amplitudes)
         return amplitudes
 
-    def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
-        """Actions ``(B, n)``: in active rows within the capture radius the squeeze, corrected beyond
-        ``CORRECTION_FRACTION`` of the tolerance; elsewhere the pusher's."""
-        tolerance = view.params.goal_tolerance
+    def captured(self, view: EnvView) -> dict[int, FloatArray]:
+        """``{row: squeeze (n,)}`` of the active rows within the capture radius of a holdable goal."""
+        radius = self.capture * view.params.goal_tolerance
         strength = view.params.dynamics.strength
         squeezes: dict[int, FloatArray] = {}
         for r in np.flatnonzero(view.active):
             scenario = view.scenarios[r]
-            if float(np.linalg.norm(view.positions[r] - scenario.goal)) <= self.capture * tolerance:
+            if float(np.linalg.norm(view.positions[r] - scenario.goal)) <= radius:
                 amplitudes = self.squeeze(scenario, strength)
                 if amplitudes is not None:
                     squeezes[int(r)] = amplitudes
-        pushing = view.active.copy()
-        pushing[list(squeezes)] = False
-        actions = self.pusher.act(observation, replace(view, active=pushing))
+        return squeezes
+
+    def hold(self, view: EnvView, squeezes: dict[int, FloatArray], actions: NDArray[np.float32]) -> None:
+        """Write the rows of ``squeezes`` (:meth:`captured`) into ``actions``: each squeeze, corrected."""
         if squeezes:
             rows = list(squeezes)
             held = np.stack([self.corrected(view, r, squeezes[r]) for r in rows])
             actions[rows] = to_actions(held, view.params.amplitude_mode)
+
+    def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
+        """Actions ``(B, n)``: in active rows within the capture radius the squeeze, corrected beyond
+        ``CORRECTION_FRACTION`` of the tolerance; elsewhere the pusher's."""
+        squeezes = self.captured(view)
+        pushing = view.active.copy()
+        pushing[list(squeezes)] = False
+        actions = self.pusher.act(observation, replace(view, active=pushing))
+        self.hold(view, squeezes, actions)
         return actions
 
     def corrected(self, view: EnvView, row: int, squeeze: FloatArray) -> FloatArray:
@@ -189,18 +198,7 @@ class SqueezeEndgame:
     def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
         """Actions ``(B, n)``."""
         actions = np.asarray(self.policy.act(observation, view), dtype=np.float32)
-        radius = self.endgame.capture * view.params.goal_tolerance
-        strength = view.params.dynamics.strength
-        near = np.array(
-            [
-                bool(view.active[r])
-                and float(np.linalg.norm(view.positions[r] - view.scenarios[r].goal)) <= radius
-                and self.endgame.squeeze(view.scenarios[r], strength) is not None
-                for r in range(view.batch)
-            ]
-        )
-        if near.any():
-            actions[near] = self.endgame.act(observation, view)[near]
+        self.endgame.hold(view, self.endgame.captured(view), actions)
         return actions
 
 
