@@ -27,6 +27,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import LOG_DECADES, AmplitudeMode, check_amplitude_mode
+from actuator_env.step.observation import SQUEEZE_COLUMN
 from training.model_files import load_agent
 
 ANCHOR_EPOCHS = 1  # passes over a rollout's states per anchor update
@@ -159,9 +160,7 @@ def exponential_head_state(state: dict[str, th.Tensor]) -> dict[str, th.Tensor]:
     }
 
 
-# The set rows' column that "set-squeeze" fills with the squeeze amplitude ("set": a constant 1),
-# and where an actuator row enters the set networks: the first layer of each `embed`.
-SQUEEZE_COLUMN = 9
+# Where an actuator row enters the set networks: the first layer of each `embed`.
 EMBED_LAYERS = ("mlp_extractor.actor.embed.0", "mlp_extractor.critic.embed.0")
 
 

@@ -43,14 +43,13 @@ from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
 from actuator_env.scenarios.generators import RandomScenarioGenerator
 from actuator_env.step.actions import LOG_DECADES
-from actuator_env.step.observation import SET_KINDS, ObservationKind
+from actuator_env.step.observation import SET_KINDS, SQUEEZE_COLUMN, ObservationKind
 from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 from baselines.heuristics import GreedyPusher, SqueezeEndgame
 from baselines.pcs import PCSPolicy
 from training.atomic import atomic_write, atomic_write_text
 from training.config import noise_range_option, validation_levels
 from training.finetune import (
-    SQUEEZE_COLUMN,
     exponential_head_state,
     recorded,
     recorded_amplitude_mode,
@@ -62,6 +61,7 @@ from training.validation import VALIDATION_SEED, validation_successes
 
 TEACHERS = ("greedy-levels", "greedy", "pcs", "pcs+greedy", "greedy-squeeze", "agent+squeeze")
 FINETUNE_LOG_STD = -1.0
+GATE_PREFIX = "action_net.gate."  # GatedSqueezeHead's gate in a policy's state dict
 FINETUNE_N_STEPS = 128  # per env and PPO update: 4,096 steps with 32 envs
 FINETUNE_BATCH = 1024  # exploration restored before PPO (maximum likelihood shrinks the std)
 
@@ -108,6 +108,10 @@ class Args:
     """range of the exponential amplitude head, in decades below the full amplitude"""
     z_weight: float = 0.1
     """weight of the squared error in the head's latent z beside the error in action space"""
+    squeeze_gate: bool = False
+    """mix each actuator's output with its squeeze amplitude through a learned gate (--observation set-squeeze)"""
+    trunk_learning_rate: float = -1.0
+    """with --squeeze-gate: the fit's step size for everything but the gate (negative: --learning-rate; 0 freezes)"""
     z_clip: bool = False
     """no z error beyond +-1 on a label's side at that bound (the env clips there): for a start from an RL agent"""
     validation_cases: int = 64
@@ -136,6 +140,14 @@ class Args:
             raise ConfigError("--teacher agent+squeeze and --teacher-agent FILE go together")
         if self.observation not in SET_KINDS:
             raise ConfigError(f"--observation must be one of {list(SET_KINDS)}, got {self.observation!r}")
+        if self.squeeze_gate and self.observation != "set-squeeze":
+            raise ConfigError(
+                f"--squeeze-gate reads the squeeze column: it needs --observation set-squeeze, got {self.observation!r}"
+            )
+        if self.trunk_learning_rate >= 0.0 and not self.squeeze_gate:
+            raise ConfigError(
+                f"--trunk-learning-rate {self.trunk_learning_rate:g} needs --squeeze-gate (the rest beside the gate)"
+            )
 
 
 class PlanOrGreedy(ScriptedPolicy):
@@ -185,10 +197,11 @@ def make_teacher(name: str, agent: str = "") -> Any:
     return PlanOrGreedy() if name == "pcs+greedy" else scripted_policy(name)
 
 
-def start_state(args: Args) -> dict[str, th.Tensor]:
+def start_state(args: Args, fresh: dict[str, th.Tensor]) -> dict[str, th.Tensor]:
     """The weights of ``--init`` for this run's network (an exponential head, ``--observation``): a
-    log-mode agent's linear head becomes the exponential head (the same amplitudes), and a ``"set"``
-    agent's constant column is folded away for ``"set-squeeze"`` (the same actions).
+    log-mode agent's linear head becomes the exponential head (the same amplitudes), a ``"set"``
+    agent's constant column is folded away for ``"set-squeeze"`` (the same actions), and an agent
+    without a squeeze gate gets ``fresh``'s (this run's new network's), which starts shut.
 
     Raises:
         ConfigError: a linear head not recorded as log mode, or over other decades than the run's.
@@ -205,6 +218,11 @@ def start_state(args: Args) -> dict[str, th.Tensor]:
         state = exponential_head_state(state)
     if args.observation == "set-squeeze" and (recorded(args.init, "observation", "set") or "set") == "set":
         state = squeeze_column_state(state)
+    gate = {name: value for name, value in fresh.items() if name.startswith(GATE_PREFIX)}
+    if args.squeeze_gate and not any(name.startswith(GATE_PREFIX) for name in state):
+        state = {**state, **gate}
+    elif not args.squeeze_gate and any(name.startswith(GATE_PREFIX) for name in state):
+        raise ConfigError(f"--init {args.init} has a squeeze gate: pass --squeeze-gate (and --observation set-squeeze)")
     return state
 
 
@@ -227,6 +245,20 @@ def validate(model: PPO | None, args: Args, policy: Any = None) -> float:
     return float(
         np.mean([validation_successes(chosen, scenarios, task, level, observation).mean() for level in levels])
     )
+
+
+def parameter_groups(model: PPO, args: Args) -> list[dict[str, Any]]:
+    """The fit's Adam groups: everything at ``--learning-rate``, or with ``--trunk-learning-rate``
+    the gate at ``--learning-rate`` and the rest at the trunk's (left out when that is 0: frozen)."""
+    named = list(model.policy.named_parameters())
+    if args.trunk_learning_rate < 0.0:
+        return [{"params": [p for _, p in named], "lr": args.learning_rate}]
+    gate = [p for name, p in named if name.startswith(GATE_PREFIX)]
+    rest = [p for name, p in named if not name.startswith(GATE_PREFIX)]
+    groups = [{"params": gate, "lr": args.learning_rate}]
+    if args.trunk_learning_rate > 0.0:
+        groups.append({"params": rest, "lr": args.trunk_learning_rate})
+    return groups
 
 
 def head_outputs(model: PPO, observations: th.Tensor) -> th.Tensor:
@@ -366,7 +398,8 @@ def main(argv: Sequence[str] | None = None) -> Path:
         "SetPolicy", VecMonitor(env), seed=args.seed, verbose=0, device="cpu", n_steps=FINETUNE_N_STEPS,
         batch_size=min(FINETUNE_BATCH, FINETUNE_N_STEPS * args.num_envs), learning_rate=args.finetune_learning_rate,
         ent_coef=0.0,
-        policy_kwargs={"hidden": args.hidden, "amplitude_decades": args.amplitude_decades},
+        policy_kwargs={"hidden": args.hidden, "amplitude_decades": args.amplitude_decades,
+                       "squeeze_gate": args.squeeze_gate},
     )  # fmt: skip
     teacher = make_teacher(args.teacher, args.teacher_agent)
     teacher_rate = validate(None, args, make_teacher(args.teacher, args.teacher_agent))
@@ -375,7 +408,7 @@ def main(argv: Sequence[str] | None = None) -> Path:
     best: dict[str, Any] = {"rate": -1.0, "state": None, "phase": ""}
 
     if args.init:  # continue from a model file (e.g. a finished DAgger run, for fine-tuning only)
-        model.policy.load_state_dict(start_state(args))
+        model.policy.load_state_dict(start_state(args, model.policy.state_dict()))
         rate = validate(model, args)
         log.append({"phase": "init", "step": 0, "validation_success": rate})
         best.update(rate=rate, state=_copy_state(model), phase="init")
@@ -384,7 +417,7 @@ def main(argv: Sequence[str] | None = None) -> Path:
     # --- DAgger ----------------------------------------------------------------------------------
     observations: list[NDArray[np.float32]] = []
     labels: list[NDArray[np.float32]] = []
-    optimizer = th.optim.Adam(model.policy.parameters(), lr=args.learning_rate)
+    optimizer = th.optim.Adam(parameter_groups(model, args))
     if args.dataset:  # behaviour cloning from recorded teacher episodes first
         observations, labels = dataset_labels(args.dataset, env.observation_space.shape)
         loss = fit(model, optimizer, np.concatenate(observations), np.concatenate(labels), args, rng)

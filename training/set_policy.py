@@ -31,10 +31,14 @@ from stable_baselines3.common.type_aliases import Schedule
 from stable_baselines3.sac.policies import LOG_STD_MAX, LOG_STD_MIN, Actor, SACPolicy
 from torch import nn
 
-from actuator_env.step.observation import SET_FEATURES
+from actuator_env.step.actions import LOG_DECADES
+from actuator_env.step.observation import SET_FEATURES, SQUEEZE_COLUMN
 
 DEFAULT_HIDDEN = 64  # width of every layer: per-actuator cost is tiny, 64 trains in minutes on a CPU
 ACTION_GAIN = 0.01  # initial scale of the action heads (SB3's choice for its action layer)
+# Initial bias of GatedSqueezeHead's gate: sigmoid(-6) = 0.0025, so a policy given the gate starts
+# within 0.0025 |z_squeeze - z| of the head it had (0.005 in z for an off actuator at z = -3).
+GATE_INIT_BIAS = -6.0
 POLICY_ALIAS = "SetPolicy"
 
 
@@ -137,28 +141,78 @@ class ExponentialHead(nn.Module):
         return 2.0 * th.log10(1.0 + amplitude * (10.0**self.decades - 1.0)) / self.decades - 1.0
 
 
+class GatedSqueezeHead(ExponentialHead):
+    """:class:`ExponentialHead` whose ``z`` is mixed, actuator by actuator, with the ``z`` of the
+    goal's stiffest squeeze that the ``"set-squeeze"`` observation carries in each actuator's row:
+    ``z = z_net + g (z_squeeze - z_net)``, ``g = sigmoid(w . embedding + b)`` per actuator.
+
+    Holding needs the squeeze, the solution of a linear program over the whole layout; a network
+    that has to compute it from the rows does not learn it (docs/training.md, "Holding at noise 2"),
+    while with the gate copying it is one learned scalar per actuator, and the gate can stay shut far
+    from the goal. The gate starts shut (:data:`GATE_INIT_BIAS`), so a start from an agent without it
+    acts as that agent to within ``sigmoid(GATE_INIT_BIAS)``.
+
+    Its input is the policy latent of a :class:`SetExtractor` built with ``squeeze_column=True``:
+    ``(B, n, hidden + 1)``, each actuator's embedding and its squeeze amplitude in [0, 1].
+
+    Args:
+        hidden: Embedding width.
+        decades: ``D`` of the amplitude map.
+        latent_actions: Output ``z`` itself (the action of ``amplitude_mode="log"`` with ``D`` =
+            ``LOG_DECADES``) instead of the repulsive-mode action.
+    """
+
+    def __init__(self, hidden: int, decades: float, latent_actions: bool = False) -> None:
+        super().__init__(hidden, decades)
+        self.gate = nn.Linear(hidden, 1)
+        nn.init.zeros_(self.gate.weight)
+        nn.init.constant_(self.gate.bias, GATE_INIT_BIAS)
+        self.latent_actions = latent_actions
+
+    def opening(self, latent: th.Tensor) -> th.Tensor:
+        """The gate ``g (B, n)`` in (0, 1): 1 copies the squeeze."""
+        return th.sigmoid(self.gate(latent[..., :-1]).squeeze(-1))
+
+    def latent(self, embedding: th.Tensor) -> th.Tensor:
+        """``z (B, n)``, the network's mixed with the squeeze's."""
+        z_net: th.Tensor = self.head(embedding[..., :-1])
+        squeeze = 2.0 * embedding[..., -1] - 1.0  # the squeeze amplitude as a repulsive-mode action
+        return z_net + self.opening(embedding) * (self.to_latent(squeeze) - z_net)
+
+    def forward(self, embedding: th.Tensor) -> th.Tensor:
+        """Actions ``(B, n)``: ``z`` or the repulsive-mode action (``latent_actions``)."""
+        z = self.latent(embedding)
+        return z if self.latent_actions else self.to_action(z)
+
+
 class SetExtractor(nn.Module):
     """The actor's and the critic's set networks in SB3's ``mlp_extractor`` slot.
 
     ``latent_dim_pi`` is the per-actuator width (the policy latent is ``(B, n, hidden)``, read by a
-    :class:`PerActuatorHead`); ``latent_dim_vf`` the context width (read by SB3's value layer).
+    :class:`PerActuatorHead`; with ``squeeze_column`` ``(B, n, hidden + 1)``, each actuator's
+    squeeze amplitude appended for a :class:`GatedSqueezeHead`); ``latent_dim_vf`` the context width
+    (read by SB3's value layer).
     """
 
-    def __init__(self, hidden: int) -> None:
+    def __init__(self, hidden: int, squeeze_column: bool = False) -> None:
         super().__init__()
         self.actor = ActuatorSetNetwork(hidden=hidden)
         self.critic = ActuatorSetNetwork(hidden=hidden)
         self.latent_dim_pi = hidden
         self.latent_dim_vf = hidden
+        self.squeeze_column = squeeze_column
 
     def forward(self, features: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """``(policy latent (B, n, hidden), value latent (B, hidden))``."""
         return self.forward_actor(features), self.forward_critic(features)
 
     def forward_actor(self, features: th.Tensor) -> th.Tensor:
-        """Per-actuator policy latent ``(B, n, hidden)``."""
+        """Per-actuator policy latent ``(B, n, hidden)`` (``(B, n, hidden + 1)`` with ``squeeze_column``)."""
         mixed: th.Tensor = self.actor(features)[0]
-        return mixed
+        if not self.squeeze_column:
+            return mixed
+        squeeze = features.reshape(features.shape[0], -1, SET_FEATURES)[:, 1:, SQUEEZE_COLUMN]
+        return th.cat([mixed, squeeze[..., None]], dim=-1)
 
     def forward_critic(self, features: th.Tensor) -> th.Tensor:
         """Value latent ``(B, hidden)``: the critic network's pooled per-actuator embeddings."""
@@ -172,7 +226,10 @@ class SetActorCriticPolicy(ActorCriticPolicy):
 
     Extra keywords: ``hidden`` (default 64) sets the width; ``amplitude_decades`` (default ``None``:
     a linear head) makes the mean an :class:`ExponentialHead` over that many decades, for the
-    repulsive amplitude mode. ``net_arch`` is not used.
+    repulsive amplitude mode; ``squeeze_gate=True`` (for the ``"set-squeeze"`` observation) mixes the
+    head with each actuator's squeeze amplitude (:class:`GatedSqueezeHead`: with ``amplitude_decades``
+    the repulsive action, without it ``z`` over ``LOG_DECADES``, the log mode's action). ``net_arch``
+    is not used.
     """
 
     def __init__(
@@ -183,6 +240,7 @@ class SetActorCriticPolicy(ActorCriticPolicy):
         *args: Any,
         hidden: int = DEFAULT_HIDDEN,
         amplitude_decades: float | None = None,
+        squeeze_gate: bool = False,
         **kwargs: Any,
     ) -> None:
         check_set_space(observation_space)
@@ -190,16 +248,23 @@ class SetActorCriticPolicy(ActorCriticPolicy):
             raise ValueError(f"amplitude_decades must be positive or None, got {amplitude_decades!r}")
         self.hidden = hidden
         self.amplitude_decades = amplitude_decades
+        self.squeeze_gate = squeeze_gate
         super().__init__(observation_space, action_space, lr_schedule, *args, **kwargs)
 
     def _build_mlp_extractor(self) -> None:
-        self.mlp_extractor = SetExtractor(self.hidden)  # type: ignore[assignment]
+        self.mlp_extractor = SetExtractor(self.hidden, squeeze_column=self.squeeze_gate)  # type: ignore[assignment]
 
     def _build(self, lr_schedule: Schedule) -> None:
         super()._build(lr_schedule)
         # Replace SB3's (latent, n) action layer and (n,) log-std by n-free, order-free ones.
         decades = self.amplitude_decades
-        self.action_net = PerActuatorHead(self.hidden) if decades is None else ExponentialHead(self.hidden, decades)
+        self.action_net: nn.Module
+        if self.squeeze_gate:
+            self.action_net = GatedSqueezeHead(self.hidden, decades or LOG_DECADES, latent_actions=decades is None)
+        elif decades is None:
+            self.action_net = PerActuatorHead(self.hidden)
+        else:
+            self.action_net = ExponentialHead(self.hidden, decades)
         self.log_std = nn.Parameter(th.full((1,), float(self.log_std_init)))
         self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)  # type: ignore[call-arg]
 
@@ -207,6 +272,7 @@ class SetActorCriticPolicy(ActorCriticPolicy):
         data = super()._get_constructor_parameters()
         data["hidden"] = self.hidden
         data["amplitude_decades"] = self.amplitude_decades
+        data["squeeze_gate"] = self.squeeze_gate
         return data
 
 
