@@ -1,0 +1,183 @@
+"""The squeeze gate (:class:`training.set_policy.GatedSqueezeHead`): open it sets the squeeze column's
+amplitudes, shut the head's; it follows a permutation of the actuators; an imitation started from an
+agent without it acts as that agent; its fit can leave everything but the gate where it is."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3 import PPO
+
+import training.set_policy  # noqa: F401  (registers "SetPolicy")
+from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
+from actuator_env.errors import ConfigError
+from actuator_env.step.actions import LOG_DECADES
+from actuator_env.step.observation import SQUEEZE_COLUMN
+from training.model_files import load_agent
+from training.set_policy import GATE_INIT_BIAS, GatedSqueezeHead
+
+PERMUTATION = np.array([3, 7, 0, 5, 1, 6, 2, 4])
+AGENT = "agents/ppo-set-ft-log_hold_s0.zip"  # log mode, linear head, trained on observation="set"
+
+
+def log_amplitude(z: np.ndarray) -> np.ndarray:
+    """The log mode's amplitude of action ``z`` (its documented map, clipped as the env clips)."""
+    z = np.clip(z, -1.0, 1.0)
+    return np.asarray((10.0 ** (LOG_DECADES * (z + 1.0) / 2.0) - 1.0) / (10.0**LOG_DECADES - 1.0))
+
+
+def head(model: PPO) -> GatedSqueezeHead:
+    """The model's gated head (typed)."""
+    action_net = model.policy.action_net
+    assert isinstance(action_net, GatedSqueezeHead)
+    return action_net
+
+
+@pytest.fixture(scope="module")
+def env() -> ActuatorNetSB3VecEnv:
+    env = ActuatorNetSB3VecEnv(4, scenario="random", task="hold", observation="set-squeeze")
+    env.seed(1)
+    return env
+
+
+def gated(env: ActuatorNetSB3VecEnv, decades: float | None = LOG_DECADES) -> PPO:
+    kwargs = {"hidden": 64, "amplitude_decades": decades, "squeeze_gate": True}
+    model = PPO("SetPolicy", env, policy_kwargs=kwargs, seed=0, device="cpu")
+    with th.no_grad():  # a head that is not near zero, so "shut" and "open" differ
+        for p in head(model).head.parameters():
+            p.normal_(0.0, 0.5)
+    return model
+
+
+def set_gate(model: PPO, bias: float) -> None:
+    with th.no_grad():
+        head(model).gate.bias.fill_(bias)
+
+
+def test_an_open_gate_sets_the_squeeze_and_a_shut_one_the_head(env: ActuatorNetSB3VecEnv) -> None:
+    observations = env.reset()
+    squeeze = observations[:, 1:, SQUEEZE_COLUMN]
+    assert np.ptp(squeeze) > 0.1  # a real squeeze column, not a constant
+    model = gated(env)
+    set_gate(model, 40.0)
+    actions = model.predict(observations, deterministic=True)[0]
+    np.testing.assert_allclose((actions + 1.0) / 2.0, squeeze, atol=1e-5)  # repulsive: a = (x + 1) / 2
+    # Shut, it is the exponential head over the same network.
+    set_gate(model, -40.0)
+    plain = PPO("SetPolicy", env, policy_kwargs={"hidden": 64, "amplitude_decades": LOG_DECADES}, device="cpu")
+    plain.policy.load_state_dict(
+        {k: v for k, v in model.policy.state_dict().items() if not k.startswith("action_net.gate.")}
+    )
+    shut = plain.predict(observations, deterministic=True)[0]
+    np.testing.assert_allclose(model.predict(observations, deterministic=True)[0], shut, atol=1e-6)
+    assert np.abs(actions - shut).max() > 0.1
+
+
+def test_without_decades_the_gate_outputs_the_log_modes_action(env: ActuatorNetSB3VecEnv) -> None:
+    observations = env.reset()
+    model = gated(env, decades=None)
+    set_gate(model, 40.0)
+    z = model.predict(observations, deterministic=True)[0]
+    np.testing.assert_allclose(log_amplitude(z), observations[:, 1:, SQUEEZE_COLUMN], atol=1e-5)
+    assert z.min() >= -1.0 - 1e-6  # an actuator off in the squeeze is exactly off: z = -1
+
+
+def test_the_gate_follows_a_permutation_of_the_actuators(env: ActuatorNetSB3VecEnv) -> None:
+    observations = env.reset()
+    model = gated(env)
+    with th.no_grad():
+        head(model).gate.weight.normal_(0.0, 1.0)
+        head(model).gate.bias.fill_(0.0)
+    opening = head(model).opening
+    latent = model.policy.mlp_extractor.forward_actor(th.as_tensor(observations).flatten(1))
+    assert float(opening(latent).detach().std()) > 0.05  # the gate differs from actuator to actuator
+    moved = observations.copy()
+    moved[:, 1:] = observations[:, 1:][:, PERMUTATION]
+    actions = model.predict(observations, deterministic=True)[0]
+    np.testing.assert_allclose(model.predict(moved, deterministic=True)[0], actions[:, PERMUTATION], atol=1e-5)
+
+
+def test_a_gated_model_saves_and_loads_with_its_gate(env: ActuatorNetSB3VecEnv, tmp_path: Path) -> None:
+    observations = env.reset()
+    model = gated(env)
+    set_gate(model, 0.3)
+    model.save(tmp_path / "gated.zip")
+    loaded = load_agent("ppo", tmp_path / "gated.zip", env)
+    head(loaded)
+    np.testing.assert_array_equal(
+        loaded.predict(observations, deterministic=True)[0], model.predict(observations, deterministic=True)[0]
+    )
+
+
+def _imitation_args(**kwargs: Any) -> Any:
+    from training.imitate import Args
+
+    return Args(task="hold", init=AGENT, observation="set-squeeze", squeeze_gate=True, **kwargs)
+
+
+def test_an_imitation_with_the_gate_starts_as_the_agent_it_starts_from(env: ActuatorNetSB3VecEnv) -> None:
+    from training.imitate import start_state
+
+    observations = env.reset()
+    student = gated(env)
+    fresh = student.policy.state_dict()
+    student.policy.load_state_dict(start_state(_imitation_args(), fresh))
+    assert float(head(student).gate.bias.detach()[0]) == GATE_INIT_BIAS
+    amplitude = (np.clip(student.predict(observations, deterministic=True)[0], -1.0, 1.0) + 1.0) / 2.0
+    as_trained = observations.copy()
+    as_trained[:, 1:, SQUEEZE_COLUMN] = 1.0  # what the agent read in "set": the constant column
+    with th.no_grad():  # the agent's z before predict clips it to the action space
+        agent = PPO.load(AGENT, device="cpu").policy
+        z = agent.get_distribution(th.as_tensor(as_trained)).get_actions(deterministic=True).numpy()
+    # Shut, the gate mixes in sigmoid(GATE_INIT_BIAS) of the squeeze's z: exactly that, and no more.
+    off = 1.0 / (1.0 + np.exp(-GATE_INIT_BIAS))
+    squeeze = observations[:, 1:, SQUEEZE_COLUMN]
+    z_squeeze = 2.0 * np.log10(1.0 + squeeze * (10.0**LOG_DECADES - 1.0)) / LOG_DECADES - 1.0
+    np.testing.assert_allclose(amplitude, log_amplitude(z + off * (z_squeeze - z)), atol=1e-5)
+    assert np.abs(amplitude - log_amplitude(z)).max() < 0.05  # close to the agent it starts from
+
+
+def test_a_gated_start_without_the_gate_is_refused(env: ActuatorNetSB3VecEnv, tmp_path: Path) -> None:
+    from training.imitate import Args, start_state
+
+    model = gated(env)
+    model.save(tmp_path / "gated.zip")
+    args = Args(task="hold", init=str(tmp_path / "gated.zip"), observation="set-squeeze")
+    with pytest.raises(ConfigError, match="has a squeeze gate: pass --squeeze-gate"):
+        start_state(args, model.policy.state_dict())
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"squeeze_gate": True}, "--squeeze-gate reads the squeeze column: it needs --observation set-squeeze"),
+        ({"trunk_learning_rate": 0.0}, "--trunk-learning-rate 0 needs --squeeze-gate"),
+    ],
+)
+def test_gate_options_that_do_not_fit_are_refused(kwargs: dict[str, Any], message: str) -> None:
+    from training.imitate import Args
+
+    with pytest.raises(ConfigError, match=message):
+        Args(**kwargs)
+
+
+def test_a_frozen_trunk_fits_the_gate_alone(env: ActuatorNetSB3VecEnv) -> None:
+    from training.imitate import GATE_PREFIX, fit, parameter_groups
+
+    observations = np.concatenate([env.reset(), env.step(np.zeros((4, 8), np.float32))[0]])
+    labels = 2.0 * observations[:, 1:, SQUEEZE_COLUMN] - 1.0  # the squeeze: the gate should open
+    model = gated(env)
+    args = _imitation_args(trunk_learning_rate=0.0, epochs=20, batch_size=8)
+    before = {k: v.clone() for k, v in model.policy.state_dict().items()}
+    optimizer = th.optim.Adam(parameter_groups(model, args))
+    targets = labels.astype(np.float32)
+    first = fit(model, optimizer, observations, targets, _imitation_args(epochs=1), np.random.default_rng(0))
+    last = fit(model, optimizer, observations, targets, args, np.random.default_rng(0))
+    after = model.policy.state_dict()
+    moved = sorted(k for k in after if not th.equal(after[k], before[k]))
+    assert moved == [f"{GATE_PREFIX}bias", f"{GATE_PREFIX}weight"]
+    assert last < first
