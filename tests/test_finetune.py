@@ -229,7 +229,8 @@ def test_a_log_mode_set_agent_starts_an_imitation_on_set_squeeze_acting_the_same
     env.seed(1)
     observations = env.reset()
     student = PPO("SetPolicy", env, policy_kwargs={"hidden": 64, "amplitude_decades": LOG_DECADES}, device="cpu")
-    student.policy.load_state_dict(start_state(ImitateArgs(task="hold", init=file, observation="set-squeeze")))
+    fresh = student.policy.state_dict()
+    student.policy.load_state_dict(start_state(ImitateArgs(task="hold", init=file, observation="set-squeeze"), fresh))
     amplitude = (np.clip(student.predict(observations, deterministic=True)[0], -1.0, 1.0) + 1.0) / 2.0
     as_trained = observations.copy()
     as_trained[:, 1:, 9] = 1.0  # what the agent read in "set": the constant column
@@ -237,7 +238,7 @@ def test_a_log_mode_set_agent_starts_an_imitation_on_set_squeeze_acting_the_same
     np.testing.assert_allclose(amplitude, (10.0 ** (LOG_DECADES * (z + 1.0) / 2.0) - 1.0) / 999.0, atol=1e-6)
     assert np.ptp(observations[:, 1:, 9]) > 0.1  # the squeeze column really differs from the constant
     with pytest.raises(ConfigError, match="has a linear head: it must be a log-mode agent"):
-        start_state(ImitateArgs(task="hold", init="agents/ppo-set_hold_s0.zip"))
+        start_state(ImitateArgs(task="hold", init="agents/ppo-set_hold_s0.zip"), fresh)
 
 
 def test_the_exponential_head_state_inverts_the_log_mode_state() -> None:

@@ -284,7 +284,9 @@ def fit(
     them (both half on), which still pushes. ``z``: an amplitude of 0.01 is as far from 0.03 as 0.1
     from 0.3, so the small corrections that hold the element are learnt too (in action space alone
     they vanish next to the pushes, and the fit learns "all off" near the goal). The mean, not the
-    likelihood: the deterministic action is what is evaluated. ``--z-clip``: :func:`z_error`.
+    likelihood: the deterministic action is what is evaluated. ``--z-clip``: :func:`z_error`, and
+    the action error of the action as the env clips it (an RL agent's ``z`` can lie well above 1,
+    where the head's action is tens and the unclipped error would swamp every other label).
     """
     head: Any = model.policy.action_net
     obs_t = th.as_tensor(observations)
@@ -297,7 +299,10 @@ def fit(
         for start in range(0, len(order), args.batch_size):
             index = th.as_tensor(order[start : start + args.batch_size])
             z = head_outputs(model, obs_t[index])
-            loss = th.nn.functional.mse_loss(head.to_action(z), target[index])
+            action = head.to_action(z)
+            if args.z_clip:  # the env clips the action to [-1, 1], so beyond it nothing is wrong
+                action = action.clamp(-1.0, 1.0)
+            loss = th.nn.functional.mse_loss(action, target[index])
             loss = loss + args.z_weight * th.mean(z_error(z, target_z[index], args.z_clip) ** 2)
             optimizer.zero_grad()
             loss.backward()  # type: ignore[no-untyped-call]
