@@ -29,6 +29,7 @@ from training.finetune import (
     recorded_amplitude_mode,
     start_from,
 )
+from training.set_policy import ExponentialHead
 from training.train import Args, make_model, parse_overrides
 
 N_STEPS = 16  # per env and update: 64 samples with 4 envs
@@ -271,3 +272,25 @@ def test_the_clipped_z_error_ignores_what_the_env_clips_anyway() -> None:
     target = th.tensor([-1.0, -0.2, -1.0, 1.0, 1.0, -1.0])
     np.testing.assert_allclose(z_error(z, target, clip=False).numpy(), (z - target).numpy())
     np.testing.assert_allclose(z_error(z, target, clip=True).numpy(), [0.0, -2.8, 0.5, 0.0, -0.5, 2.2])
+
+
+def test_the_clipped_fit_sees_no_error_where_the_env_clips_to_the_label() -> None:
+    from training.imitate import Args as ImitateArgs
+    from training.imitate import fit
+
+    env = ActuatorNetSB3VecEnv(4, scenario="random", observation="set")
+    model = PPO("SetPolicy", env, policy_kwargs={"amplitude_decades": LOG_DECADES}, device="cpu")
+    head = model.policy.action_net
+    assert isinstance(head, ExponentialHead)
+    with th.no_grad():  # z = 2 for every actuator: an action of 2 (10^4.5 - 1) / 999 - 1 = 62.3 unclipped
+        head.head.linear.weight.zero_()
+        head.head.linear.bias.fill_(2.0)
+    observations = env.reset()
+    labels = np.ones((4, 8), dtype=np.float32)  # full: where the env clips z = 2 to
+    frozen = th.optim.Adam(model.policy.parameters(), lr=0.0)
+    rng = np.random.default_rng(0)
+    clipped = fit(model, frozen, observations, labels, ImitateArgs(epochs=1, z_clip=True), rng)
+    unclipped = fit(model, frozen, observations, labels, ImitateArgs(epochs=1, z_weight=0.0), rng)
+    action = 2.0 * (10.0 ** (LOG_DECADES * 1.5) - 1.0) / (10.0**LOG_DECADES - 1.0) - 1.0
+    assert clipped == 0.0
+    assert unclipped == pytest.approx((action - 1.0) ** 2, rel=1e-5)
