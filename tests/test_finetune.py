@@ -29,7 +29,7 @@ from training.finetune import (
     recorded_amplitude_mode,
     start_from,
 )
-from training.set_policy import ExponentialHead
+from training.set_policy import ExponentialHead, GatedSqueezeHead
 from training.train import Args, make_model, parse_overrides
 
 N_STEPS = 16  # per env and update: 64 samples with 4 envs
@@ -294,3 +294,34 @@ def test_the_clipped_fit_sees_no_error_where_the_env_clips_to_the_label() -> Non
     action = 2.0 * (10.0 ** (LOG_DECADES * 1.5) - 1.0) / (10.0**LOG_DECADES - 1.0) - 1.0
     assert clipped == 0.0
     assert unclipped == pytest.approx((action - 1.0) ** 2, rel=1e-5)
+
+
+def test_a_gated_imitation_policy_in_the_log_mode_sets_the_same_amplitudes(tmp_path: Path) -> None:
+    repulsive = ActuatorNetSB3VecEnv(4, scenario="random", observation="set-squeeze", task="hold")
+    log = ActuatorNetSB3VecEnv(4, scenario="random", observation="set-squeeze", task="hold", amplitude_mode="log")
+    repulsive.seed(3)
+    observations = repulsive.reset()
+    kwargs = {"hidden": 64, "amplitude_decades": LOG_DECADES, "squeeze_gate": True}
+    gated = PPO("SetPolicy", repulsive, policy_kwargs=kwargs, seed=0, device="cpu")
+    head = gated.policy.action_net
+    assert isinstance(head, GatedSqueezeHead)
+    with th.no_grad():  # a gate half open and a head that is not near zero: both parts count
+        head.gate.bias.fill_(0.0)
+        head.head.linear.weight.normal_(0.0, 0.5)
+    gated.save(tmp_path / "gated.zip")
+    file = tmp_path / "gated.zip"
+    reference = init_policy(file, repulsive, None)
+    model = PPO("SetPolicy", log, policy_kwargs=log_mode_kwargs(init_policy_kwargs(file, log), file), seed=0)
+    start_from(model, reference, file, log_mode=True)
+    action = np.clip(reference.predict(observations, deterministic=True)[0], -1.0, 1.0)
+    z = np.clip(model.predict(observations, deterministic=True)[0], -1.0, 1.0)
+    amplitude_log = (10.0 ** (LOG_DECADES * (z + 1.0) / 2.0) - 1.0) / (10.0**LOG_DECADES - 1.0)
+    np.testing.assert_allclose(amplitude_log, (action + 1.0) / 2.0, atol=1e-6)
+    assert np.ptp(amplitude_log) > 0.1
+
+
+def test_set_squeeze_runs_take_the_set_hyperparameters() -> None:
+    assert load_hyperparams("ppo", "random", observation="set-squeeze") == load_hyperparams(
+        "ppo", "random", observation="set"
+    )
+    assert load_hyperparams("ppo", "random", observation="set") != load_hyperparams("ppo", "random")

@@ -75,8 +75,8 @@ def load_hyperparams(
     algo: Algo, family: str, path: Path = HYPERPARAMS_FILE, observation: ObservationKind = "vector"
 ) -> Hyperparams:
     """Hyperparameters for ``algo`` on scenario ``family`` with ``observation``: the first entry of
-    ``<observation>/<family>``, ``<observation>`` (for an observation other than the vector), then
-    ``<family>`` and ``default``.
+    ``<observation>/<family>``, ``<observation>`` (for an observation other than the vector; for
+    ``"set-squeeze"`` then ``set/<family>`` and ``set``), then ``<family>`` and ``default``.
 
     Raises:
         ConfigError: the file's version is unsupported or an entry has an unknown key.
@@ -87,7 +87,9 @@ def load_hyperparams(
     table = data.get(algo)
     if not isinstance(table, dict):
         raise ConfigError(f"{path}: no section for algorithm {algo!r}")
-    keys = ([f"{observation}/{family}", observation] if observation != "vector" else []) + [family, "default"]
+    # "set-squeeze" is the set observation with one column changed: the set entries are its fallback.
+    kinds = {"vector": [], "set-squeeze": ["set-squeeze", "set"]}.get(observation, [observation])
+    keys = [key for kind in kinds for key in (f"{kind}/{family}", kind)] + [family, "default"]
     key = next((k for k in keys if k in table), "default")
     entry = table.get(key)
     if not isinstance(entry, dict):

@@ -29,6 +29,7 @@ from actuator_env.errors import ConfigError
 from actuator_env.step.actions import LOG_DECADES, AmplitudeMode, check_amplitude_mode
 from actuator_env.step.observation import SQUEEZE_COLUMN
 from training.model_files import load_agent
+from training.set_policy import GatedSqueezeHead
 
 ANCHOR_EPOCHS = 1  # passes over a rollout's states per anchor update
 ANCHOR_BATCH = 512  # states per anchor gradient step
@@ -142,7 +143,10 @@ def init_kwargs(
 
 def log_mode_state(reference: ActorCriticPolicy) -> dict[str, th.Tensor]:
     """``reference``'s weights with its exponential head's inner layer as the linear head
-    (:func:`log_mode_kwargs`)."""
+    (:func:`log_mode_kwargs`); a :class:`~training.set_policy.GatedSqueezeHead`'s as they are (the
+    same head outputs ``z`` in the log mode)."""
+    if isinstance(reference.action_net, GatedSqueezeHead):
+        return dict(reference.state_dict())
     prefix = "action_net.head."
     return {
         (f"action_net.{name[len(prefix) :]}" if name.startswith(prefix) else name): value
