@@ -55,7 +55,7 @@ def gated(env: ActuatorNetSB3VecEnv, decades: float | None = LOG_DECADES) -> PPO
 
 def set_gate(model: PPO, bias: float) -> None:
     with th.no_grad():
-        head(model).gate.bias.fill_(bias)
+        head(model).gate_output.bias.fill_(bias)
 
 
 def test_an_open_gate_sets_the_squeeze_and_a_shut_one_the_head(env: ActuatorNetSB3VecEnv) -> None:
@@ -90,8 +90,8 @@ def test_the_gate_follows_a_permutation_of_the_actuators(env: ActuatorNetSB3VecE
     observations = env.reset()
     model = gated(env)
     with th.no_grad():
-        head(model).gate.weight.normal_(0.0, 1.0)
-        head(model).gate.bias.fill_(0.0)
+        head(model).gate_output.weight.normal_(0.0, 1.0)
+        head(model).gate_output.bias.fill_(0.0)
     opening = head(model).opening
     latent = model.policy.mlp_extractor.forward_actor(th.as_tensor(observations).flatten(1))
     assert float(opening(latent).detach().std()) > 0.05  # the gate differs from actuator to actuator
@@ -126,7 +126,7 @@ def test_an_imitation_with_the_gate_starts_as_the_agent_it_starts_from(env: Actu
     student = gated(env)
     fresh = student.policy.state_dict()
     student.policy.load_state_dict(start_state(_imitation_args(), fresh))
-    assert float(head(student).gate.bias.detach()[0]) == GATE_INIT_BIAS
+    assert float(head(student).gate_output.bias.detach()[0]) == GATE_INIT_BIAS
     amplitude = (np.clip(student.predict(observations, deterministic=True)[0], -1.0, 1.0) + 1.0) / 2.0
     as_trained = observations.copy()
     as_trained[:, 1:, SQUEEZE_COLUMN] = 1.0  # what the agent read in "set": the constant column
@@ -179,5 +179,5 @@ def test_a_frozen_trunk_fits_the_gate_alone(env: ActuatorNetSB3VecEnv) -> None:
     last = fit(model, optimizer, observations, targets, args, np.random.default_rng(0))
     after = model.policy.state_dict()
     moved = sorted(k for k in after if not th.equal(after[k], before[k]))
-    assert moved == [f"{GATE_PREFIX}bias", f"{GATE_PREFIX}weight"]
+    assert moved == sorted(f"{GATE_PREFIX}{k}" for k in ("0.bias", "0.weight", "2.bias", "2.weight"))
     assert last < first

@@ -110,6 +110,8 @@ class Args:
     """weight of the squared error in the head's latent z beside the error in action space"""
     squeeze_gate: bool = False
     """mix each actuator's output with its squeeze amplitude through a learned gate (--observation set-squeeze)"""
+    gate_learning_rate: float = 3e-2
+    """with --squeeze-gate: the fit's step size for the gate (it starts shut and must open within a round)"""
     trunk_learning_rate: float = -1.0
     """with --squeeze-gate: the fit's step size for everything but the gate (negative: --learning-rate; 0 freezes)"""
     z_clip: bool = False
@@ -248,16 +250,21 @@ def validate(model: PPO | None, args: Args, policy: Any = None) -> float:
 
 
 def parameter_groups(model: PPO, args: Args) -> list[dict[str, Any]]:
-    """The fit's Adam groups: everything at ``--learning-rate``, or with ``--trunk-learning-rate``
-    the gate at ``--learning-rate`` and the rest at the trunk's (left out when that is 0: frozen)."""
+    """The fit's Adam groups: everything at ``--learning-rate``; with ``--squeeze-gate`` the gate at
+    ``--gate-learning-rate`` and the rest at ``--trunk-learning-rate`` (``--learning-rate`` when
+    negative; left out when 0: frozen).
+
+    The gate starts shut (its logit at ``GATE_INIT_BIAS``) and Adam moves a parameter by about its
+    step size per step: at the network's 1e-3 the gate would take hundreds of steps to open, while
+    the rest of the network, fitting the squeeze labels instead, forgets the approach.
+    """
     named = list(model.policy.named_parameters())
-    if args.trunk_learning_rate < 0.0:
+    if not args.squeeze_gate:
         return [{"params": [p for _, p in named], "lr": args.learning_rate}]
-    gate = [p for name, p in named if name.startswith(GATE_PREFIX)]
-    rest = [p for name, p in named if not name.startswith(GATE_PREFIX)]
-    groups = [{"params": gate, "lr": args.learning_rate}]
-    if args.trunk_learning_rate > 0.0:
-        groups.append({"params": rest, "lr": args.trunk_learning_rate})
+    trunk = args.learning_rate if args.trunk_learning_rate < 0.0 else args.trunk_learning_rate
+    groups = [{"params": [p for name, p in named if name.startswith(GATE_PREFIX)], "lr": args.gate_learning_rate}]
+    if trunk > 0.0:
+        groups.append({"params": [p for name, p in named if not name.startswith(GATE_PREFIX)], "lr": trunk})
     return groups
 
 

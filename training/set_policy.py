@@ -39,6 +39,7 @@ ACTION_GAIN = 0.01  # initial scale of the action heads (SB3's choice for its ac
 # Initial bias of GatedSqueezeHead's gate: sigmoid(-6) = 0.0025, so a policy given the gate starts
 # within 0.0025 |z_squeeze - z| of the head it had (0.005 in z for an off actuator at z = -3).
 GATE_INIT_BIAS = -6.0
+GATE_HIDDEN = 32  # width of the gate's one hidden layer
 POLICY_ALIAS = "SetPolicy"
 
 
@@ -144,16 +145,19 @@ class ExponentialHead(nn.Module):
 class GatedSqueezeHead(ExponentialHead):
     """:class:`ExponentialHead` whose ``z`` is mixed, actuator by actuator, with the ``z`` of the
     goal's stiffest squeeze that the ``"set-squeeze"`` observation carries in each actuator's row:
-    ``z = z_net + g (z_squeeze - z_net)``, ``g = sigmoid(w . embedding + b)`` per actuator.
+    ``z = z_net + g (z_squeeze - z_net)``, the gate ``g`` in (0, 1) a small network of the
+    actuator's row and the element's.
 
     Holding needs the squeeze, the solution of a linear program over the whole layout; a network
     that has to compute it from the rows does not learn it (docs/training.md, "Holding at noise 2"),
-    while with the gate copying it is one learned scalar per actuator, and the gate can stay shut far
-    from the goal. The gate starts shut (:data:`GATE_INIT_BIAS`), so a start from an agent without it
-    acts as that agent to within ``sigmoid(GATE_INIT_BIAS)``.
+    while with the gate copying it is one output per actuator that can stay shut far from the goal.
+    The gate reads the rows themselves (the element's distance to the goal is in them), not the
+    embedding trained for the approach, and starts shut (its last layer zero, its bias
+    :data:`GATE_INIT_BIAS`): a start from an agent without it acts as that agent to within
+    ``sigmoid(GATE_INIT_BIAS)``.
 
-    Its input is the policy latent of a :class:`SetExtractor` built with ``squeeze_column=True``:
-    ``(B, n, hidden + 1)``, each actuator's embedding and its squeeze amplitude in [0, 1].
+    Its input is the policy latent of a :class:`SetExtractor` built with ``rows=True``:
+    ``(B, n, hidden + 2 F)``, each actuator's embedding, then its row and the element's.
 
     Args:
         hidden: Embedding width.
@@ -164,19 +168,27 @@ class GatedSqueezeHead(ExponentialHead):
 
     def __init__(self, hidden: int, decades: float, latent_actions: bool = False) -> None:
         super().__init__(hidden, decades)
-        self.gate = nn.Linear(hidden, 1)
-        nn.init.zeros_(self.gate.weight)
-        nn.init.constant_(self.gate.bias, GATE_INIT_BIAS)
+        self.hidden = hidden
+        self.gate = nn.Sequential(nn.Linear(2 * SET_FEATURES, GATE_HIDDEN), nn.Tanh(), nn.Linear(GATE_HIDDEN, 1))
+        nn.init.zeros_(self.gate_output.weight)
+        nn.init.constant_(self.gate_output.bias, GATE_INIT_BIAS)
         self.latent_actions = latent_actions
+
+    @property
+    def gate_output(self) -> nn.Linear:
+        """The gate's last layer (its logit)."""
+        layer = self.gate[-1]
+        assert isinstance(layer, nn.Linear)
+        return layer
 
     def opening(self, latent: th.Tensor) -> th.Tensor:
         """The gate ``g (B, n)`` in (0, 1): 1 copies the squeeze."""
-        return th.sigmoid(self.gate(latent[..., :-1]).squeeze(-1))
+        return th.sigmoid(self.gate(latent[..., self.hidden :]).squeeze(-1))
 
     def latent(self, embedding: th.Tensor) -> th.Tensor:
         """``z (B, n)``, the network's mixed with the squeeze's."""
-        z_net: th.Tensor = self.head(embedding[..., :-1])
-        squeeze = 2.0 * embedding[..., -1] - 1.0  # the squeeze amplitude as a repulsive-mode action
+        z_net: th.Tensor = self.head(embedding[..., : self.hidden])
+        squeeze = 2.0 * embedding[..., self.hidden + SQUEEZE_COLUMN] - 1.0  # the amplitude as a repulsive action
         return z_net + self.opening(embedding) * (self.to_latent(squeeze) - z_net)
 
     def forward(self, embedding: th.Tensor) -> th.Tensor:
@@ -189,30 +201,31 @@ class SetExtractor(nn.Module):
     """The actor's and the critic's set networks in SB3's ``mlp_extractor`` slot.
 
     ``latent_dim_pi`` is the per-actuator width (the policy latent is ``(B, n, hidden)``, read by a
-    :class:`PerActuatorHead`; with ``squeeze_column`` ``(B, n, hidden + 1)``, each actuator's
-    squeeze amplitude appended for a :class:`GatedSqueezeHead`); ``latent_dim_vf`` the context width
-    (read by SB3's value layer).
+    :class:`PerActuatorHead`; with ``rows`` ``(B, n, hidden + 2 F)``, each actuator's row and the
+    element's appended for a :class:`GatedSqueezeHead`); ``latent_dim_vf`` the context width (read
+    by SB3's value layer).
     """
 
-    def __init__(self, hidden: int, squeeze_column: bool = False) -> None:
+    def __init__(self, hidden: int, rows: bool = False) -> None:
         super().__init__()
         self.actor = ActuatorSetNetwork(hidden=hidden)
         self.critic = ActuatorSetNetwork(hidden=hidden)
         self.latent_dim_pi = hidden
         self.latent_dim_vf = hidden
-        self.squeeze_column = squeeze_column
+        self.rows = rows
 
     def forward(self, features: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """``(policy latent (B, n, hidden), value latent (B, hidden))``."""
         return self.forward_actor(features), self.forward_critic(features)
 
     def forward_actor(self, features: th.Tensor) -> th.Tensor:
-        """Per-actuator policy latent ``(B, n, hidden)`` (``(B, n, hidden + 1)`` with ``squeeze_column``)."""
+        """Per-actuator policy latent ``(B, n, hidden)`` (``(B, n, hidden + 2 F)`` with ``rows``)."""
         mixed: th.Tensor = self.actor(features)[0]
-        if not self.squeeze_column:
+        if not self.rows:
             return mixed
-        squeeze = features.reshape(features.shape[0], -1, SET_FEATURES)[:, 1:, SQUEEZE_COLUMN]
-        return th.cat([mixed, squeeze[..., None]], dim=-1)
+        rows = features.reshape(features.shape[0], -1, SET_FEATURES)
+        actuators = rows[:, 1:]
+        return th.cat([mixed, actuators, rows[:, :1].expand_as(actuators)], dim=-1)
 
     def forward_critic(self, features: th.Tensor) -> th.Tensor:
         """Value latent ``(B, hidden)``: the critic network's pooled per-actuator embeddings."""
@@ -252,7 +265,7 @@ class SetActorCriticPolicy(ActorCriticPolicy):
         super().__init__(observation_space, action_space, lr_schedule, *args, **kwargs)
 
     def _build_mlp_extractor(self) -> None:
-        self.mlp_extractor = SetExtractor(self.hidden, squeeze_column=self.squeeze_gate)  # type: ignore[assignment]
+        self.mlp_extractor = SetExtractor(self.hidden, rows=self.squeeze_gate)  # type: ignore[assignment]
 
     def _build(self, lr_schedule: Schedule) -> None:
         super()._build(lr_schedule)
