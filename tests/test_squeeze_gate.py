@@ -181,3 +181,23 @@ def test_a_frozen_trunk_fits_the_gate_alone(env: ActuatorNetSB3VecEnv) -> None:
     moved = sorted(k for k in after if not th.equal(after[k], before[k]))
     assert moved == sorted(f"{GATE_PREFIX}{k}" for k in ("0.bias", "0.weight", "2.bias", "2.weight"))
     assert last < first
+
+
+def test_a_gated_student_ships_under_a_name_of_its_own_and_a_command_that_runs(tmp_path: Path) -> None:
+    import shlex
+    from dataclasses import asdict
+
+    from actuator_env.cli import dataclass_parser
+    from training.imitate import Args
+    from training.ship import imitation_entry
+
+    summary = {"wall_time_s": 1.0, "best_phase": "dagger 3", "validation_success": 0.5}
+    for gate, name in ((False, "dagger-agent-squeeze"), (True, "dagger-agent-squeeze-gate")):
+        args = Args(task="hold", teacher="agent+squeeze", teacher_agent=AGENT, observation="set-squeeze",
+                    squeeze_gate=gate, z_clip=True, trunk_learning_rate=1e-4 if gate else -1.0)  # fmt: skip
+        shipped = imitation_entry(tmp_path, asdict(args), summary)
+        assert (shipped["name"], shipped["file"]) == (name, f"{name}_hold_s0.zip")
+        words = shlex.split(shipped["command"])
+        assert words[:3] == ["python", "-m", "training.imitate"]
+        parsed = dataclass_parser(Args, None).parse_args(words[3:])
+        assert Args(**vars(parsed)) == args  # the shipped command reproduces the run's arguments

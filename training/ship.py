@@ -42,10 +42,16 @@ def imitation_entry(run: Path, args: dict[str, Any], summary: dict[str, Any]) ->
     # The greedy-levels students on "set" are "dagger"; other teachers' are policies of their own.
     default = args["teacher"] == "greedy-levels" and observation == "set"
     policy_name = IMITATION_NAME if default else f"{IMITATION_NAME}-{args['teacher'].replace('+', '-')}"
+    policy_name += "-gate" if args.get("squeeze_gate") else ""  # a network of its own (GatedSqueezeHead)
     name = f"{policy_name}_{args['task']}_s{args['seed']}.zip"
     defaults = Args().__dict__
     shown = {key: value for key, value in args.items() if key not in ("out", "force") and value != defaults.get(key)}
-    flags = [f"--{key.replace('_', '-')} {value}" for key, value in shown.items()]
+    flags = [
+        (f"--{key.replace('_', '-')}" if value else f"--no-{key.replace('_', '-')}")
+        if isinstance(value, bool)
+        else f"--{key.replace('_', '-')} {value}"
+        for key, value in shown.items()
+    ]  # a boolean as its --flag / --no-flag, so the command runs as it reads
     return {
         "algo": "ppo",
         "name": policy_name,
