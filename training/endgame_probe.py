@@ -18,7 +18,7 @@ from actuator_env.cli import HelpFormatter, positive_int, run_cli
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.step.params import TASKS, TaskKind
 from baselines.heuristics import SqueezeEndgame
-from training.finetune import recorded_amplitude_mode
+from training.finetune import recorded_amplitude_mode, recorded_set_observation
 from training.model_files import load_agent
 from training.policies import ModelPolicy
 from training.validation import validation_episodes, validation_scenarios
@@ -26,15 +26,17 @@ from training.validation import validation_episodes, validation_scenarios
 
 def probe(file: str, task: TaskKind, noise_levels: list[float], cases: int) -> list[tuple[float, float, float]]:
     """``[(noise, success alone, success with the endgame)]`` of the PPO set-policy model ``file``
-    (its actions in the amplitude mode its record names: :func:`~training.finetune.recorded_amplitude_mode`)."""
+    (its actions in the amplitude mode its record names: :func:`~training.finetune.recorded_amplitude_mode`;
+    its observation the set kind the record names: :func:`~training.finetune.recorded_set_observation`)."""
     scenarios = validation_scenarios("random", task, cases)
-    env = ActuatorNetVectorEnv(1, scenario=scenarios[0], task=task, observation="set")
+    observation = recorded_set_observation(file)
+    env = ActuatorNetVectorEnv(1, scenario=scenarios[0], task=task, observation=observation)
     agent = ModelPolicy(load_agent("ppo", file, env), recorded_amplitude_mode(file) or "repulsive")
     env.close()
     rows = []
     for noise in noise_levels:
-        alone, _ = validation_episodes(agent, scenarios, task, noise, "set")
-        helped, _ = validation_episodes(SqueezeEndgame(agent), scenarios, task, noise, "set")
+        alone, _ = validation_episodes(agent, scenarios, task, noise, observation)
+        helped, _ = validation_episodes(SqueezeEndgame(agent), scenarios, task, noise, observation)
         rows.append((noise, float(alone.mean()), float(helped.mean())))
     return rows
 

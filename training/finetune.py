@@ -27,7 +27,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import LOG_DECADES, AmplitudeMode, check_amplitude_mode
-from actuator_env.step.observation import SQUEEZE_COLUMN
+from actuator_env.step.observation import SET_KINDS, SQUEEZE_COLUMN, ObservationKind
 from training.model_files import load_agent
 from training.set_policy import GatedSqueezeHead
 
@@ -108,6 +108,20 @@ def recorded_amplitude_mode(init: str | Path) -> AmplitudeMode | None:
     """The amplitude mode the model file ``init`` acts in, as its record says (:func:`recorded`)."""
     mode = recorded(init, "amplitude_mode", "repulsive")
     return None if mode is None else check_amplitude_mode(mode)
+
+
+def recorded_set_observation(init: str | Path) -> ObservationKind:
+    """The set observation kind (``"set"`` or ``"set-squeeze"``) the model file ``init`` reads, as its
+    record says (:func:`recorded`; ``"set"`` without one).
+
+    Raises:
+        ConfigError: the record names an observation that is not a set kind.
+    """
+    kind = recorded(init, "observation", "set") or "set"
+    for known in SET_KINDS:
+        if kind == known:
+            return known
+    raise ConfigError(f"{init}: its record says observation {kind!r}, not one of the set kinds {list(SET_KINDS)}")
 
 
 def init_kwargs(

@@ -51,8 +51,8 @@ from training.atomic import atomic_write, atomic_write_text
 from training.config import noise_range_option, validation_levels
 from training.finetune import (
     exponential_head_state,
-    recorded,
     recorded_amplitude_mode,
+    recorded_set_observation,
     squeeze_column_state,
 )
 from training.model_files import load_agent
@@ -180,7 +180,7 @@ class SetAgent:
         probe = ActuatorNetSB3VecEnv(num_envs=1, scenario="random", observation="set")
         self.policy = ModelPolicy(load_agent("ppo", file, probe), recorded_amplitude_mode(file) or "repulsive")
         probe.close()
-        self.observation = recorded(file, "observation", "set") or "set"
+        self.observation = recorded_set_observation(file)
 
     def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
         """The agent's actions ``(B, n)``."""
@@ -218,7 +218,7 @@ def start_state(args: Args, fresh: dict[str, th.Tensor]) -> dict[str, th.Tensor]
                 f"and --amplitude-decades {LOG_DECADES:g} (got {args.amplitude_decades:g})"
             )
         state = exponential_head_state(state)
-    if args.observation == "set-squeeze" and (recorded(args.init, "observation", "set") or "set") == "set":
+    if args.observation == "set-squeeze" and recorded_set_observation(args.init) == "set":
         state = squeeze_column_state(state)
     gate = {name: value for name, value in fresh.items() if name.startswith(GATE_PREFIX)}
     if args.squeeze_gate and not any(name.startswith(GATE_PREFIX) for name in state):
