@@ -308,6 +308,7 @@ def test_a_gated_imitation_policy_in_the_log_mode_sets_the_same_amplitudes(tmp_p
     with th.no_grad():  # a gate half open and a head that is not near zero: both parts count
         head.gate_output.bias.fill_(0.0)
         head.gate_output.weight.normal_(0.0, 1.0)
+        head.correction_output.weight.normal_(0.0, 0.3)
         head.head.linear.weight.normal_(0.0, 0.5)
     gated.save(tmp_path / "gated.zip")
     file = tmp_path / "gated.zip"

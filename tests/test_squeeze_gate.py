@@ -17,6 +17,7 @@ from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import LOG_DECADES
 from actuator_env.step.observation import SQUEEZE_COLUMN
+from training.imitate import SQUEEZE_HEAD_PREFIXES
 from training.model_files import load_agent
 from training.set_policy import GATE_INIT_BIAS, GatedSqueezeHead
 
@@ -70,11 +71,23 @@ def test_an_open_gate_sets_the_squeeze_and_a_shut_one_the_head(env: ActuatorNetS
     set_gate(model, -40.0)
     plain = PPO("SetPolicy", env, policy_kwargs={"hidden": 64, "amplitude_decades": LOG_DECADES}, device="cpu")
     plain.policy.load_state_dict(
-        {k: v for k, v in model.policy.state_dict().items() if not k.startswith("action_net.gate.")}
+        {k: v for k, v in model.policy.state_dict().items() if not k.startswith(SQUEEZE_HEAD_PREFIXES)}
     )
     shut = plain.predict(observations, deterministic=True)[0]
     np.testing.assert_allclose(model.predict(observations, deterministic=True)[0], shut, atol=1e-6)
     assert np.abs(actions - shut).max() > 0.1
+
+
+def test_an_open_gate_adds_its_correction_to_the_squeeze(env: ActuatorNetSB3VecEnv) -> None:
+    observations = env.reset()
+    model = gated(env, decades=None)  # z itself: the correction is a shift in z
+    set_gate(model, 40.0)
+    with th.no_grad():
+        head(model).correction_output.bias.fill_(0.25)
+    z = model.predict(observations, deterministic=True)[0]
+    squeeze = observations[:, 1:, SQUEEZE_COLUMN]
+    z_squeeze = 2.0 * np.log10(1.0 + squeeze * (10.0**LOG_DECADES - 1.0)) / LOG_DECADES - 1.0
+    np.testing.assert_allclose(z, np.clip(z_squeeze + 0.25, -1.0, 1.0), atol=1e-5)
 
 
 def test_without_decades_the_gate_outputs_the_log_modes_action(env: ActuatorNetSB3VecEnv) -> None:
@@ -92,6 +105,7 @@ def test_the_gate_follows_a_permutation_of_the_actuators(env: ActuatorNetSB3VecE
     with th.no_grad():
         head(model).gate_output.weight.normal_(0.0, 1.0)
         head(model).gate_output.bias.fill_(0.0)
+        head(model).correction_output.weight.normal_(0.0, 0.3)
     opening = head(model).opening
     latent = model.policy.mlp_extractor.forward_actor(th.as_tensor(observations).flatten(1))
     assert float(opening(latent).detach().std()) > 0.05  # the gate differs from actuator to actuator

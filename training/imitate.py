@@ -62,6 +62,7 @@ from training.validation import VALIDATION_SEED, validation_successes
 TEACHERS = ("greedy-levels", "greedy", "pcs", "pcs+greedy", "greedy-squeeze", "agent+squeeze")
 FINETUNE_LOG_STD = -1.0
 GATE_PREFIX = "action_net.gate."  # GatedSqueezeHead's gate in a policy's state dict
+SQUEEZE_HEAD_PREFIXES = (GATE_PREFIX, "action_net.correction.")  # what GatedSqueezeHead adds to a head
 FINETUNE_N_STEPS = 128  # per env and PPO update: 4,096 steps with 32 envs
 FINETUNE_BATCH = 1024  # exploration restored before PPO (maximum likelihood shrinks the std)
 
@@ -203,7 +204,8 @@ def start_state(args: Args, fresh: dict[str, th.Tensor]) -> dict[str, th.Tensor]
     """The weights of ``--init`` for this run's network (an exponential head, ``--observation``): a
     log-mode agent's linear head becomes the exponential head (the same amplitudes), a ``"set"``
     agent's constant column is folded away for ``"set-squeeze"`` (the same actions), and an agent
-    without a squeeze gate gets ``fresh``'s (this run's new network's), which starts shut.
+    without a squeeze gate gets ``fresh``'s gate and correction (this run's new network's), which
+    start shut and at 0.
 
     Raises:
         ConfigError: a linear head not recorded as log mode, or over other decades than the run's.
@@ -220,9 +222,9 @@ def start_state(args: Args, fresh: dict[str, th.Tensor]) -> dict[str, th.Tensor]
         state = exponential_head_state(state)
     if args.observation == "set-squeeze" and recorded_set_observation(args.init) == "set":
         state = squeeze_column_state(state)
-    gate = {name: value for name, value in fresh.items() if name.startswith(GATE_PREFIX)}
+    added = {name: value for name, value in fresh.items() if name.startswith(SQUEEZE_HEAD_PREFIXES)}
     if args.squeeze_gate and not any(name.startswith(GATE_PREFIX) for name in state):
-        state = {**state, **gate}
+        state = {**state, **added}
     elif not args.squeeze_gate and any(name.startswith(GATE_PREFIX) for name in state):
         raise ConfigError(f"--init {args.init} has a squeeze gate: pass --squeeze-gate (and --observation set-squeeze)")
     return state

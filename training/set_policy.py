@@ -39,7 +39,7 @@ ACTION_GAIN = 0.01  # initial scale of the action heads (SB3's choice for its ac
 # Initial bias of GatedSqueezeHead's gate: sigmoid(-6) = 0.0025, so a policy given the gate starts
 # within 0.0025 |z_squeeze - z| of the head it had (0.005 in z for an off actuator at z = -3).
 GATE_INIT_BIAS = -6.0
-GATE_HIDDEN = 32  # width of the gate's one hidden layer
+GATE_HIDDEN = 32  # width of the gate's and the correction's one hidden layer
 POLICY_ALIAS = "SetPolicy"
 
 
@@ -145,16 +145,18 @@ class ExponentialHead(nn.Module):
 class GatedSqueezeHead(ExponentialHead):
     """:class:`ExponentialHead` whose ``z`` is mixed, actuator by actuator, with the ``z`` of the
     goal's stiffest squeeze that the ``"set-squeeze"`` observation carries in each actuator's row:
-    ``z = z_net + g (z_squeeze - z_net)``, the gate ``g`` in (0, 1) a small network of the
-    actuator's row and the element's.
+    ``z = z_net + g (z_squeeze + c - z_net)``. The gate ``g`` in (0, 1) and the correction ``c`` are
+    small networks of the actuator's row and the element's; ``c`` is room for the hold feedback (the
+    squeeze alone leaves an element that the noise pushed off the goal where it is): a residual on
+    the squeeze, for RL to learn.
 
     Holding needs the squeeze, the solution of a linear program over the whole layout; a network
     that has to compute it from the rows does not learn it (docs/training.md, "Holding at noise 2"),
     while with the gate copying it is one output per actuator that can stay shut far from the goal.
     The gate reads the rows themselves (the element's distance to the goal is in them), not the
-    embedding trained for the approach, and starts shut (its last layer zero, its bias
-    :data:`GATE_INIT_BIAS`): a start from an agent without it acts as that agent to within
-    ``sigmoid(GATE_INIT_BIAS)``.
+    embedding trained for the approach. Both start at nothing (their last layers' weights zero, the
+    gate's bias :data:`GATE_INIT_BIAS`, the correction's 0): a start from an agent without them acts
+    as that agent to within ``sigmoid(GATE_INIT_BIAS)``.
 
     Its input is the policy latent of a :class:`SetExtractor` built with ``rows=True``:
     ``(B, n, hidden + 2 F)``, each actuator's embedding, then its row and the element's.
@@ -169,32 +171,52 @@ class GatedSqueezeHead(ExponentialHead):
     def __init__(self, hidden: int, decades: float, latent_actions: bool = False) -> None:
         super().__init__(hidden, decades)
         self.hidden = hidden
-        self.gate = nn.Sequential(nn.Linear(2 * SET_FEATURES, GATE_HIDDEN), nn.Tanh(), nn.Linear(GATE_HIDDEN, 1))
-        nn.init.zeros_(self.gate_output.weight)
-        nn.init.constant_(self.gate_output.bias, GATE_INIT_BIAS)
+        self.gate = _row_network(GATE_INIT_BIAS)
+        self.correction = _row_network(0.0)
         self.latent_actions = latent_actions
 
     @property
     def gate_output(self) -> nn.Linear:
-        """The gate's last layer (its logit)."""
-        layer = self.gate[-1]
-        assert isinstance(layer, nn.Linear)
-        return layer
+        """The gate network's last layer (its logit)."""
+        return _last_linear(self.gate)
+
+    @property
+    def correction_output(self) -> nn.Linear:
+        """The correction network's last layer."""
+        return _last_linear(self.correction)
 
     def opening(self, latent: th.Tensor) -> th.Tensor:
-        """The gate ``g (B, n)`` in (0, 1): 1 copies the squeeze."""
-        return th.sigmoid(self.gate(latent[..., self.hidden :]).squeeze(-1))
+        """The gate ``g (B, n)`` in (0, 1): 1 copies the squeeze (corrected)."""
+        logit: th.Tensor = self.gate(latent[..., self.hidden :])
+        return th.sigmoid(logit.squeeze(-1))
 
     def latent(self, embedding: th.Tensor) -> th.Tensor:
-        """``z (B, n)``, the network's mixed with the squeeze's."""
+        """``z (B, n)``, the network's mixed with the corrected squeeze's."""
         z_net: th.Tensor = self.head(embedding[..., : self.hidden])
-        squeeze = 2.0 * embedding[..., self.hidden + SQUEEZE_COLUMN] - 1.0  # the amplitude as a repulsive action
-        return z_net + self.opening(embedding) * (self.to_latent(squeeze) - z_net)
+        rows = embedding[..., self.hidden :]
+        squeeze = 2.0 * rows[..., SQUEEZE_COLUMN] - 1.0  # the amplitude as a repulsive-mode action
+        correction: th.Tensor = self.correction(rows)
+        target = self.to_latent(squeeze) + correction.squeeze(-1)
+        return z_net + self.opening(embedding) * (target - z_net)
 
     def forward(self, embedding: th.Tensor) -> th.Tensor:
         """Actions ``(B, n)``: ``z`` or the repulsive-mode action (``latent_actions``)."""
         z = self.latent(embedding)
         return z if self.latent_actions else self.to_action(z)
+
+
+def _last_linear(network: nn.Sequential) -> nn.Linear:
+    layer = network[-1]
+    assert isinstance(layer, nn.Linear)
+    return layer
+
+
+def _row_network(bias: float) -> nn.Sequential:
+    """``(B, n, 2 F) -> (B, n, 1)``: one hidden layer; the output starts at ``bias`` everywhere."""
+    output = nn.Linear(GATE_HIDDEN, 1)
+    nn.init.zeros_(output.weight)
+    nn.init.constant_(output.bias, bias)
+    return nn.Sequential(nn.Linear(2 * SET_FEATURES, GATE_HIDDEN), nn.Tanh(), output)
 
 
 class SetExtractor(nn.Module):
