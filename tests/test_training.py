@@ -539,3 +539,21 @@ def test_a_set_agent_ships_under_its_own_name_for_its_task(tmp_path: Path) -> No
         "python -m training.train --algo ppo --scenario random --noise 1.0 --timesteps 1000 --seed 4 "
         "--task hold --observation set"
     )
+
+
+def test_ship_name_gives_runs_a_policy_name_of_their_own(tmp_path: Path) -> None:
+    from training.policies import load_manifest
+    from training.ship import main as ship
+
+    run = _finished_run(tmp_path / "r", 4)
+    args = json.loads((run / "args.json").read_text(encoding="utf-8"))
+    args.update(observation="set", task="hold", scenario="random")
+    (run / "args.json").write_text(json.dumps(args), encoding="utf-8")
+    ship([str(run), "--agents", str(tmp_path / "agents"), "--name", "ppo-set-stage-2"])
+    (agent,) = load_manifest(tmp_path / "agents")
+    assert (agent.name, agent.task) == ("ppo-set-stage-2", "hold")
+    assert agent.file.endswith("ppo-set-stage-2_hold_s4.zip")
+    assert Path(agent.file).exists()
+    assert agent.record["command"].startswith("python -m training.train --algo ppo")  # what trained it
+    with pytest.raises(ConfigError, match="--name must be letters, digits and '-', got 'a/b'"):
+        ship([str(run), "--agents", str(tmp_path / "other"), "--name", "a/b"])

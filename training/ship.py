@@ -4,6 +4,7 @@ Usage::
 
     python -m training.ship runs/ppo_s0 runs/ppo_s1 runs/sac_s0 ...   # added to the manifest
     python -m training.ship --force runs/ppo_s0                         # replace a shipped ppo_s0
+    python -m training.ship --name dagger-agent-squeeze-gate-2 runs/imitate/...  # a name of your own
 
 For each run folder: ``model.zip`` becomes ``agents/<algo>_s<seed>.zip`` (set agents:
 ``agents/<algo>-set_<task>_s<seed>.zip``); the manifest records the command that trained it, seed,
@@ -137,6 +138,17 @@ def entry(run: Path) -> dict[str, Any]:
     }
 
 
+def renamed(item: dict[str, Any], name: str) -> dict[str, Any]:
+    """``item`` shipped as policy ``name``: file ``<name>_<task>_s<seed>.zip``.
+
+    Raises:
+        ConfigError: ``name`` is not a plain name (letters, digits, ``-``; it becomes a file name).
+    """
+    if not name or not all(c.isalnum() or c == "-" for c in name):
+        raise ConfigError(f"--name must be letters, digits and '-', got {name!r}")
+    return {**item, "name": name, "file": f"{name}_{item['task']}_s{item['seed']}.zip"}
+
+
 def main(argv: list[str] | None = None) -> None:
     """Ship the given runs."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
@@ -144,8 +156,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--agents", type=Path, default=AGENTS_DIR, help="folder of the shipped models and manifest")
     parser.add_argument("--force", action="store_true", help="replace models that are already shipped")
     parser.add_argument("--only", action="store_true", help="write a manifest of these runs alone (needs --force)")
+    parser.add_argument(
+        "--name", default="", help="the comparison's name for these runs (default: from their arguments)"
+    )
     args = parser.parse_args(argv)
-    shipped = [entry(run) for run in args.runs]
+    shipped = [renamed(entry(run), args.name) if args.name else entry(run) for run in args.runs]
     path = args.agents / "manifest.json"
     existing = json.loads(path.read_text(encoding="utf-8"))["agents"] if path.exists() else []
     files = {e["file"] for e in shipped}
