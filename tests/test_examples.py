@@ -23,3 +23,38 @@ def test_every_python_example_of_the_page_runs(page: str, capsys: pytest.Capture
     for block in blocks:  # one namespace per page: later blocks may use the names of earlier ones
         exec(compile(block, page, "exec"), namespace)  # the project's own examples
     capsys.readouterr()  # their prints are not the test's output
+
+
+COMMAND_PAGES = ("README.md", "docs/training.md")
+PARSERS = ("training.train", "training.imitate")
+
+
+def _commands(page: str, module: str) -> list[list[str]]:
+    """The ``python -m <module> ...`` command lines of the page's bash blocks, continuations joined and
+    comments cut; lines written as patterns (``[...]``, ``{0,1,2}``, ``<seed>``, ``...``) left out."""
+    import shlex
+
+    commands = []
+    for block in re.findall(r"```bash\n(.*?)```", (ROOT / page).read_text(encoding="utf-8"), re.S):
+        for line in block.replace("\\\n", " ").splitlines():
+            line = line.split(" # ")[0].strip()
+            if line.startswith(f"python -m {module} ") and not any(c in line for c in "[{<") and "..." not in line:
+                commands.append(shlex.split(line)[3:])
+    return commands
+
+
+@pytest.mark.parametrize("page", COMMAND_PAGES)
+@pytest.mark.parametrize("module", PARSERS)
+def test_every_training_command_of_the_page_parses(page: str, module: str) -> None:
+    import importlib
+
+    parse_args = importlib.import_module(module).parse_args
+    commands = _commands(page, module)
+    for words in commands:
+        if "--help" in words:
+            continue
+        try:
+            parse_args(words)  # the options exist and fit together (Args' checks)
+        except SystemExit:
+            pytest.fail(f"{page}: python -m {module} {' '.join(words)} does not parse")
+    assert commands, f"{page} has no python -m {module} command to check"

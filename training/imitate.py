@@ -384,10 +384,15 @@ def _copy_state(model: Any) -> dict[str, th.Tensor]:
     return {k: v.detach().clone() for k, v in model.policy.state_dict().items()}
 
 
+def parse_args(argv: list[str] | None = None) -> Args:
+    """The command line's :class:`Args` (the parser built from its fields and their docstrings)."""
+    parser = dataclass_parser(Args, __doc__, {"task": TASKS, "teacher": TEACHERS, "observation": SET_KINDS})
+    return Args(**vars(parser.parse_args(argv)))
+
+
 def main(argv: Sequence[str] | None = None) -> Path:
     """Run imitation (and fine-tuning); returns the run folder."""
-    parser = dataclass_parser(Args, __doc__, {"task": TASKS, "teacher": TEACHERS, "observation": SET_KINDS})
-    args = Args(**vars(parser.parse_args(None if argv is None else list(argv))))
+    args = parse_args(None if argv is None else list(argv))
     th.set_num_threads(args.threads)
     th.manual_seed(args.seed)
     rng = np.random.default_rng(args.seed)
