@@ -327,3 +327,16 @@ def test_set_squeeze_runs_take_the_set_hyperparameters() -> None:
         "ppo", "random", observation="set"
     )
     assert load_hyperparams("ppo", "random", observation="set") != load_hyperparams("ppo", "random")
+
+
+def test_the_set_observation_an_agent_reads_is_the_one_its_record_names(tmp_path: Path) -> None:
+    from training.finetune import recorded_set_observation
+
+    assert recorded_set_observation("agents/ppo-set-ft-log_hold_s0.zip") == "set"
+    assert recorded_set_observation("agents/dagger-agent-squeeze-gate-2_hold_s0.zip") == "set-squeeze"
+    assert recorded_set_observation(tmp_path / "unrecorded.zip") == "set"  # no record: the set kind
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "args.json").write_text('{"observation": "vector"}', encoding="utf-8")
+    with pytest.raises(ConfigError, match="its record says observation 'vector', not one of the set kinds"):
+        recorded_set_observation(run / "model.zip")

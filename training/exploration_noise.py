@@ -2,7 +2,8 @@
 
 PPO explores with a Gaussian on its actions. An agent's deterministic policy is run on the
 validation layouts (:func:`training.validation.validation_scenarios`, one episode each, noise level
-1) with a Gaussian of standard deviation ``sigma`` added to its action in two spaces:
+``--noise``, default 1; in the set observation the agent's record names) with a Gaussian of
+standard deviation ``sigma`` added to its action in two spaces:
 
 * ``repulsive``: the action of the default amplitude mode, ``a = (x + 1) / 2``: the noise changes an
   amplitude by an amount, and every actuator that is off (``x = -1``) is on half the time;
@@ -27,6 +28,7 @@ from actuator_env.control.interface import EnvView
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.step.actions import AmplitudeMode, amplitudes_of, to_actions
 from actuator_env.step.params import TASKS, TaskKind
+from training.finetune import recorded_set_observation
 from training.model_files import load_agent
 from training.validation import validation_episodes, validation_scenarios
 
@@ -60,18 +62,20 @@ class NoisyPolicy:
 
 
 def success_table(
-    file: str, task: TaskKind, sigmas: Sequence[float], cases: int, scenario: str = "random"
+    file: str, task: TaskKind, sigmas: Sequence[float], cases: int, scenario: str = "random", noise: float = 1.0
 ) -> list[tuple[float, dict[str, float]]]:
-    """``[(sigma, {space: success rate})]`` of the PPO model ``file`` on ``cases`` validation layouts."""
+    """``[(sigma, {space: success rate})]`` of the PPO model ``file`` on ``cases`` validation layouts at
+    noise level ``noise``, in the set observation its record names."""
     scenarios = validation_scenarios(scenario, task, cases)
-    probe = ActuatorNetVectorEnv(1, scenario=scenarios[0], task=task, observation="set")
+    observation = recorded_set_observation(file)
+    probe = ActuatorNetVectorEnv(1, scenario=scenarios[0], task=task, observation=observation)
     model = load_agent("ppo", file, probe)
     probe.close()
     rows = []
     for sigma in sigmas:
         rates: dict[str, float] = {}
         for space in SPACES:
-            success, _ = validation_episodes(NoisyPolicy(model, sigma, space), scenarios, task, 1.0, "set")
+            success, _ = validation_episodes(NoisyPolicy(model, sigma, space), scenarios, task, noise, observation)
             rates[space] = float(success.mean())
         rows.append((sigma, rates))
     return rows
@@ -84,12 +88,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--task", default="hold", choices=TASKS, help="task of the agent and the episodes")
     parser.add_argument("--sigmas", type=float, nargs="+", default=list(DEFAULT_SIGMAS), help="noise std")
     parser.add_argument("--cases", type=positive_int, default=64, help="validation layouts")
+    parser.add_argument("--noise", type=float, default=1.0, help="the episodes' noise level")
     args = parser.parse_args(argv)
     th.set_num_threads(1)
-    print(f"{args.agent}, {args.task}, {args.cases} validation layouts, noise 1: success with exploration noise")
+    where = f"{args.cases} validation layouts, noise {args.noise:g}"
+    print(f"{args.agent}, {args.task}, {where}: success with exploration noise")
     print("| sigma | noise on the repulsive action | noise on the log action |")
     print("|---|---|---|")
-    for sigma, rates in success_table(args.agent, args.task, args.sigmas, args.cases):
+    for sigma, rates in success_table(args.agent, args.task, args.sigmas, args.cases, noise=args.noise):
         print(f"| {sigma:g} | {rates['repulsive']:.0%} | {rates['log']:.0%} |", flush=True)
 
 
