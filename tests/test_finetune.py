@@ -120,14 +120,15 @@ def test_fine_tuning_options_refuse_what_they_cannot_do(kwargs: dict[str, Any], 
 
 
 def test_an_override_sets_the_exploration_a_fine_tuning_starts_from(tmp_path: Path) -> None:
-    overrides = parse_overrides("log_std_init=-4.6, learning_rate=1e-4")
-    assert overrides == {"log_std_init": -4.6, "learning_rate": 1e-4}
+    overrides = parse_overrides("log_std_init=-4.6, learning_rate=1e-4, target_kl=0.01")
+    assert overrides == {"log_std_init": -4.6, "learning_rate": 1e-4, "target_kl": 0.01}
     args = Args(algo="ppo", observation="set", scenario="random", init="agents/dagger_hold_s0.zip", n_envs=2)
     hp = with_overrides(load_hyperparams("ppo", "random", Path(args.hyperparams), "set"), overrides)
     env = ActuatorNetSB3VecEnv(2, scenario="random", observation="set")
     model = make_model(args, env, tmp_path, hp)
     assert th.allclose(model.policy.log_std, th.tensor(-4.6))  # type: ignore[arg-type]
     assert model.learning_rate == pytest.approx(1e-4)
+    assert model.target_kl == pytest.approx(0.01)  # type: ignore[attr-defined]
 
 
 @pytest.mark.parametrize(

@@ -44,6 +44,7 @@ class Hyperparams:
     gae_lambda: float | None = None
     clip_range: float | None = None
     ent_coef: float | None = None
+    target_kl: float | None = None  # stop an update's epochs once the approximate KL exceeds 1.5x this
     # off-policy (SAC, TD3)
     buffer_size: int | None = None
     learning_starts: int | None = None
