@@ -17,9 +17,8 @@ from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import LOG_DECADES
 from actuator_env.step.observation import SQUEEZE_COLUMN
-from training.imitate import SQUEEZE_HEAD_PREFIXES
 from training.model_files import load_agent
-from training.set_policy import GATE_INIT_BIAS, GatedSqueezeHead
+from training.set_policy import GATE_INIT_BIAS, SQUEEZE_HEAD_PREFIXES, GatedSqueezeHead
 
 PERMUTATION = np.array([3, 7, 0, 5, 1, 6, 2, 4])
 AGENT = "agents/ppo-set-ft-log_hold_s0.zip"  # log mode, linear head, trained on observation="set"
@@ -180,7 +179,8 @@ def test_gate_options_that_do_not_fit_are_refused(kwargs: dict[str, Any], messag
 
 
 def test_a_frozen_trunk_fits_the_gate_alone(env: ActuatorNetSB3VecEnv) -> None:
-    from training.imitate import GATE_PREFIX, fit, parameter_groups
+    from training.imitate import fit, parameter_groups
+    from training.set_policy import GATE_PREFIX
 
     observations = np.concatenate([env.reset(), env.step(np.zeros((4, 8), np.float32))[0]])
     labels = 2.0 * observations[:, 1:, SQUEEZE_COLUMN] - 1.0  # the squeeze: the gate should open

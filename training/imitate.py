@@ -57,12 +57,11 @@ from training.finetune import (
 )
 from training.model_files import load_agent
 from training.policies import ModelPolicy, scripted_policy
+from training.set_policy import GATE_PREFIX, SQUEEZE_HEAD_PREFIXES, GatedSqueezeHead
 from training.validation import VALIDATION_SEED, validation_successes
 
 TEACHERS = ("greedy-levels", "greedy", "pcs", "pcs+greedy", "greedy-squeeze", "agent+squeeze")
 FINETUNE_LOG_STD = -1.0
-GATE_PREFIX = "action_net.gate."  # GatedSqueezeHead's gate in a policy's state dict
-SQUEEZE_HEAD_PREFIXES = (GATE_PREFIX, "action_net.correction.")  # what GatedSqueezeHead adds to a head
 FINETUNE_N_STEPS = 128  # per env and PPO update: 4,096 steps with 32 envs
 FINETUNE_BATCH = 1024  # exploration restored before PPO (maximum likelihood shrinks the std)
 
@@ -222,10 +221,10 @@ def start_state(args: Args, fresh: dict[str, th.Tensor]) -> dict[str, th.Tensor]
         state = exponential_head_state(state)
     if args.observation == "set-squeeze" and recorded_set_observation(args.init) == "set":
         state = squeeze_column_state(state)
-    added = {name: value for name, value in fresh.items() if name.startswith(SQUEEZE_HEAD_PREFIXES)}
-    if args.squeeze_gate and not any(name.startswith(GATE_PREFIX) for name in state):
-        state = {**state, **added}
-    elif not args.squeeze_gate and any(name.startswith(GATE_PREFIX) for name in state):
+    gated = any(name.startswith(GATE_PREFIX) for name in state)
+    if args.squeeze_gate and not gated:
+        state = {**state, **{name: value for name, value in fresh.items() if name.startswith(SQUEEZE_HEAD_PREFIXES)}}
+    elif gated and not args.squeeze_gate:
         raise ConfigError(f"--init {args.init} has a squeeze gate: pass --squeeze-gate (and --observation set-squeeze)")
     return state
 
@@ -257,16 +256,21 @@ def parameter_groups(model: PPO, args: Args) -> list[dict[str, Any]]:
     negative; left out when 0: frozen).
 
     The gate starts shut (its logit at ``GATE_INIT_BIAS``) and Adam moves a parameter by about its
-    step size per step: at the network's 1e-3 the gate would take hundreds of steps to open, while
-    the rest of the network, fitting the squeeze labels instead, forgets the approach.
+    step size per step: with everything at 1e-3, one round's fit (28 steps) left the gate at a mean
+    opening of 0.008 near the goal while the rest of the network, fitting the squeeze labels
+    instead, forgot the approach (docs/training.md, "A gate for the squeeze").
     """
-    named = list(model.policy.named_parameters())
+    parameters = list(model.policy.parameters())
     if not args.squeeze_gate:
-        return [{"params": [p for _, p in named], "lr": args.learning_rate}]
+        return [{"params": parameters, "lr": args.learning_rate}]
+    head = model.policy.action_net
+    assert isinstance(head, GatedSqueezeHead)  # squeeze_gate builds one
+    gate = list(head.gate.parameters())
     trunk = args.learning_rate if args.trunk_learning_rate < 0.0 else args.trunk_learning_rate
-    groups = [{"params": [p for name, p in named if name.startswith(GATE_PREFIX)], "lr": args.gate_learning_rate}]
+    groups = [{"params": gate, "lr": args.gate_learning_rate}]
     if trunk > 0.0:
-        groups.append({"params": [p for name, p in named if not name.startswith(GATE_PREFIX)], "lr": trunk})
+        rest = [p for p in parameters if all(p is not q for q in gate)]
+        groups.append({"params": rest, "lr": trunk})
     return groups
 
 

@@ -40,6 +40,9 @@ ACTION_GAIN = 0.01  # initial scale of the action heads (SB3's choice for its ac
 # within 0.0025 |z_squeeze - z| of the head it had (0.005 in z for an off actuator at z = -3).
 GATE_INIT_BIAS = -6.0
 GATE_HIDDEN = 32  # width of the gate's and the correction's one hidden layer
+# Where GatedSqueezeHead's additions sit in a SetActorCriticPolicy's state dict (its action_net).
+GATE_PREFIX = "action_net.gate."
+SQUEEZE_HEAD_PREFIXES = (GATE_PREFIX, "action_net.correction.")
 POLICY_ALIAS = "SetPolicy"
 
 
