@@ -35,6 +35,15 @@ REPRODUCED = ("algo", "scenario", "noise", "timesteps", "seed")  # always in a s
 NOT_REPRODUCED = ("out", "run_name", "resume", "progress", "device", "hyperparams", "force")  # where, not what
 
 
+def option_words(option: str, value: Any) -> list[str]:
+    """``option`` set to ``value`` on a command line of ``actuator_env.cli.dataclass_parser``: a
+    boolean as ``--flag`` / ``--no-flag``, anything else as ``--flag value``."""
+    flag = "--" + option.replace("_", "-")
+    if isinstance(value, bool):
+        return [flag if value else "--no-" + flag[2:]]
+    return [flag, str(value)]
+
+
 def imitation_entry(run: Path, args: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
     """Describe one :mod:`training.imitate` run's model (it runs on its own task only)."""
     from training.imitate import Args
@@ -47,12 +56,7 @@ def imitation_entry(run: Path, args: dict[str, Any], summary: dict[str, Any]) ->
     name = f"{policy_name}_{args['task']}_s{args['seed']}.zip"
     defaults = Args().__dict__
     shown = {key: value for key, value in args.items() if key not in ("out", "force") and value != defaults.get(key)}
-    flags = [
-        (f"--{key.replace('_', '-')}" if value else f"--no-{key.replace('_', '-')}")
-        if isinstance(value, bool)
-        else f"--{key.replace('_', '-')} {value}"
-        for key, value in shown.items()
-    ]  # a boolean as its --flag / --no-flag, so the command runs as it reads
+    flags = [word for key, value in shown.items() for word in option_words(key, value)]
     return {
         "algo": "ppo",
         "name": policy_name,
@@ -106,11 +110,7 @@ def entry(run: Path) -> dict[str, Any]:
     for option, default in defaults.items():
         if option in REPRODUCED or option in NOT_REPRODUCED or option not in args or args[option] == default:
             continue
-        flag = "--" + option.replace("_", "-")
-        if isinstance(default, bool):
-            flags.append(flag if args[option] else "--no-" + flag[2:])
-        else:
-            flags += [flag, str(args[option])]
+        flags += option_words(option, args[option])
     # Set agents run on their own task (the comparison reads "tasks"); vector ones on every task.
     runs_on = {} if observation == "vector" else {"tasks": [task], "observation": observation}
     if mode != "repulsive":
