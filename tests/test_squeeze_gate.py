@@ -215,3 +215,69 @@ def test_a_gated_student_ships_under_a_name_of_its_own_and_a_command_that_runs(t
         assert words[:3] == ["python", "-m", "training.imitate"]
         parsed = dataclass_parser(Args, None).parse_args(words[3:])
         assert Args(**vars(parsed)) == args  # the shipped command reproduces the run's arguments
+
+
+def exploring(env: ActuatorNetSB3VecEnv, fraction: float) -> PPO:
+    """A gated log-mode policy at log-std -2 whose gate keeps ``fraction`` of it where it is open."""
+    kwargs = {"hidden": 64, "amplitude_decades": None, "squeeze_gate": True, "open_gate_exploration": fraction}
+    return PPO("SetPolicy", env, policy_kwargs={**kwargs, "log_std_init": -2.0}, seed=0, device="cpu")
+
+
+def test_exploration_shrinks_where_the_gate_is_open(env: ActuatorNetSB3VecEnv) -> None:
+    observations = th.as_tensor(env.reset())
+    model = exploring(env, 0.1)
+    sigma = float(np.exp(-2.0))
+    for bias, expected in ((40.0, 0.1 * sigma), (-40.0, sigma)):
+        set_gate(model, bias)
+        with th.no_grad():
+            distribution = model.policy.get_distribution(observations).distribution
+        np.testing.assert_allclose(distribution.stddev.numpy(), expected, rtol=1e-5)
+    # Half open: sigma (1 - 0.9 / 2); the log-probability is the Gaussian's with that deviation.
+    set_gate(model, 0.0)
+    with th.no_grad():
+        distribution = model.policy.get_distribution(observations).distribution
+        actions = distribution.mean + 0.01
+        log_prob = model.policy.get_distribution(observations).log_prob(actions).numpy()
+    std = sigma * (1.0 - 0.9 * 0.5)
+    np.testing.assert_allclose(distribution.stddev.numpy(), std, rtol=1e-5)
+    n = actions.shape[1]
+    expected = -n * (0.5 * (0.01 / std) ** 2 + np.log(std) + 0.5 * np.log(2.0 * np.pi))
+    np.testing.assert_allclose(log_prob, expected, rtol=1e-5)
+
+
+def test_exploration_at_one_is_the_shared_deviation_and_the_mean_is_unchanged(env: ActuatorNetSB3VecEnv) -> None:
+    observations = env.reset()
+    spared, plain = exploring(env, 0.1), exploring(env, 1.0)
+    plain.policy.load_state_dict(spared.policy.state_dict())
+    set_gate(spared, 40.0)
+    set_gate(plain, 40.0)
+    np.testing.assert_array_equal(
+        spared.predict(observations, deterministic=True)[0], plain.predict(observations, deterministic=True)[0]
+    )
+    with th.no_grad():
+        std = plain.policy.get_distribution(th.as_tensor(observations)).distribution.stddev.numpy()
+    np.testing.assert_allclose(std, np.exp(-2.0), rtol=1e-6)
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"squeeze_gate": True, "open_gate_exploration": 0.0}, "open_gate_exploration must be in"),
+    ({"squeeze_gate": True, "open_gate_exploration": 1.5}, "open_gate_exploration must be in"),
+    ({"open_gate_exploration": 0.5}, "needs squeeze_gate=True"),
+])  # fmt: skip
+def test_bad_exploration_fractions_are_refused(env: ActuatorNetSB3VecEnv, kwargs: dict[str, Any], message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        PPO("SetPolicy", env, policy_kwargs={"hidden": 16, **kwargs}, device="cpu")
+
+
+def test_a_run_from_a_file_takes_the_runs_exploration(tmp_path: Path) -> None:
+    from training.train import parse_args, train
+
+    args = parse_args([
+        "--algo", "ppo", "--observation", "set-squeeze", "--scenario", "random", "--task", "hold",
+        "--timesteps", "64", "--init", "agents/dagger-agent-squeeze-gate-2_hold_s0.zip", "--amplitude-mode", "log",
+        "--eval-freq", "100000", "--threads", "1", "--out", str(tmp_path),
+    ])  # fmt: skip
+    run = train(args, {"open_gate_exploration": 0.25, "n_steps": 16, "batch_size": 16})
+    model = PPO.load(run / "model.zip", device="cpu")
+    assert model.policy.open_gate_exploration == 0.25
+    assert model.policy.squeeze_gate  # the file's network

@@ -38,6 +38,9 @@ class Hyperparams:
     net_arch: tuple[int, ...] = (64, 64)
     rewards: dict[str, float] | None = None
     log_std_init: float | None = None
+    # the fraction of that deviation a gated set policy keeps where its squeeze gate is open
+    # (SetActorCriticPolicy's open_gate_exploration)
+    open_gate_exploration: float | None = None
     # on-policy (PPO)
     n_steps: int | None = None
     n_epochs: int | None = None
@@ -55,12 +58,14 @@ class Hyperparams:
 
     def algorithm_kwargs(self) -> dict[str, Any]:
         """Keyword arguments for the SB3 algorithm's constructor (without env and policy)."""
-        skip = {"n_envs", "net_arch", "action_noise_std", "rewards", "log_std_init"}
+        skip = {"n_envs", "net_arch", "action_noise_std", "rewards", "log_std_init", "open_gate_exploration"}
         kwargs = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in skip}
         kwargs = {k: v for k, v in kwargs.items() if v is not None}
         policy: dict[str, Any] = {"net_arch": list(self.net_arch)}
         if self.log_std_init is not None:
             policy["log_std_init"] = self.log_std_init
+        if self.open_gate_exploration is not None:
+            policy["open_gate_exploration"] = self.open_gate_exploration
         kwargs["policy_kwargs"] = policy
         return kwargs
 

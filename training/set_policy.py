@@ -25,6 +25,7 @@ from typing import Any
 import torch as th
 from gymnasium import spaces
 from stable_baselines3 import A2C, PPO, SAC
+from stable_baselines3.common.distributions import DiagGaussianDistribution, Distribution
 from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import Schedule
@@ -266,8 +267,13 @@ class SetActorCriticPolicy(ActorCriticPolicy):
     a linear head) makes the mean an :class:`ExponentialHead` over that many decades, for the
     repulsive amplitude mode; ``squeeze_gate=True`` (for the ``"set-squeeze"`` observation) mixes the
     head with each actuator's squeeze amplitude (:class:`GatedSqueezeHead`: with ``amplitude_decades``
-    the repulsive action, without it ``z`` over ``LOG_DECADES``, the log mode's action). ``net_arch``
-    is not used.
+    the repulsive action, without it ``z`` over ``LOG_DECADES``, the log mode's action);
+    ``open_gate_exploration`` (with the gate; default 1: the shared log-std alone) is the fraction of
+    the Gaussian's standard deviation an actuator keeps where its gate is fully open:
+    ``sigma_i = sigma (1 - (1 - f) g_i)``. The squeeze does not survive exploration that the approach
+    needs (docs/training.md, "Holding at noise 2"), so this spares the actuators that copy it. The
+    gate enters the deviation detached: exploration follows the gate, it does not steer it (else the
+    policy gradient could open a gate to explore less). ``net_arch`` is not used.
     """
 
     def __init__(
@@ -279,14 +285,22 @@ class SetActorCriticPolicy(ActorCriticPolicy):
         hidden: int = DEFAULT_HIDDEN,
         amplitude_decades: float | None = None,
         squeeze_gate: bool = False,
+        open_gate_exploration: float = 1.0,
         **kwargs: Any,
     ) -> None:
         check_set_space(observation_space)
         if amplitude_decades is not None and not amplitude_decades > 0:
             raise ValueError(f"amplitude_decades must be positive or None, got {amplitude_decades!r}")
+        if not 0.0 < open_gate_exploration <= 1.0:
+            raise ValueError(f"open_gate_exploration must be in (0, 1], got {open_gate_exploration!r}")
+        if open_gate_exploration != 1.0 and not squeeze_gate:
+            raise ValueError(
+                f"open_gate_exploration={open_gate_exploration!r} needs squeeze_gate=True (it scales by the gate)"
+            )
         self.hidden = hidden
         self.amplitude_decades = amplitude_decades
         self.squeeze_gate = squeeze_gate
+        self.open_gate_exploration = open_gate_exploration
         super().__init__(observation_space, action_space, lr_schedule, *args, **kwargs)
 
     def _build_mlp_extractor(self) -> None:
@@ -311,7 +325,18 @@ class SetActorCriticPolicy(ActorCriticPolicy):
         data["hidden"] = self.hidden
         data["amplitude_decades"] = self.amplitude_decades
         data["squeeze_gate"] = self.squeeze_gate
+        data["open_gate_exploration"] = self.open_gate_exploration
         return data
+
+    def _get_action_dist_from_latent(self, latent_pi: th.Tensor) -> Distribution:
+        if self.open_gate_exploration == 1.0:
+            return super()._get_action_dist_from_latent(latent_pi)
+        head = self.action_net
+        assert isinstance(head, GatedSqueezeHead)  # open_gate_exploration != 1 needs the gate
+        assert isinstance(self.action_dist, DiagGaussianDistribution)  # a Box action space
+        opening = head.opening(latent_pi).detach()
+        log_std = self.log_std + th.log1p(-(1.0 - self.open_gate_exploration) * opening)  # (B, n)
+        return self.action_dist.proba_distribution(head(latent_pi), log_std)
 
 
 class SetActor(Actor):

@@ -302,7 +302,9 @@ def make_model(args: Args, env: Any, run_dir: Path, hp: Hyperparams) -> BaseAlgo
     convert = False
     if args.init:  # the network the file holds (its width and head), whatever the file of hyperparameters says
         from_file, convert = init_kwargs(init_policy_kwargs(args.init, env), args.init, args.amplitude_mode)
-        kwargs["policy_kwargs"] = {**kwargs.get("policy_kwargs", {}), **from_file}
+        # The file's network, with this run's exploration (which a policy's shape does not fix).
+        exploration = {k: v for k, v in kwargs.get("policy_kwargs", {}).items() if k == "open_gate_exploration"}
+        kwargs["policy_kwargs"] = {**kwargs.get("policy_kwargs", {}), **from_file, **exploration}
     policy = "MultiInputPolicy" if args.her else ("SetPolicy" if args.observation in SET_KINDS else "MlpPolicy")
     model = algo_cls(
         policy, env, seed=args.seed, device=args.device, tensorboard_log=str(run_dir / "tb"), verbose=0, **kwargs
