@@ -27,7 +27,7 @@ LINE = Scenario(
 
 
 def amplitude_action(amplitudes: list[float]) -> np.ndarray:
-    return (2.0 * np.asarray(amplitudes) - 1.0).astype(np.float32)
+    return np.asarray(2.0 * np.asarray(amplitudes) - 1.0, dtype=np.float32)
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import torch as th
 from stable_baselines3 import PPO
+from stable_baselines3.common.distributions import DiagGaussianDistribution
 
 import training.set_policy  # noqa: F401  (registers "SetPolicy")
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
@@ -217,6 +218,14 @@ def test_a_gated_student_ships_under_a_name_of_its_own_and_a_command_that_runs(t
         assert Args(**vars(parsed)) == args  # the shipped command reproduces the run's arguments
 
 
+def gaussian(model: PPO, observations: th.Tensor) -> DiagGaussianDistribution:
+    """The policy's action distribution at ``observations``."""
+    with th.no_grad():
+        distribution = model.policy.get_distribution(observations)
+    assert isinstance(distribution, DiagGaussianDistribution)
+    return distribution
+
+
 def exploring(env: ActuatorNetSB3VecEnv, fraction: float) -> PPO:
     """A gated log-mode policy at log-std -2 whose gate keeps ``fraction`` of it where it is open."""
     kwargs = {"hidden": 64, "amplitude_decades": None, "squeeze_gate": True, "open_gate_exploration": fraction}
@@ -229,17 +238,15 @@ def test_exploration_shrinks_where_the_gate_is_open(env: ActuatorNetSB3VecEnv) -
     sigma = float(np.exp(-2.0))
     for bias, expected in ((40.0, 0.1 * sigma), (-40.0, sigma)):
         set_gate(model, bias)
-        with th.no_grad():
-            distribution = model.policy.get_distribution(observations).distribution
-        np.testing.assert_allclose(distribution.stddev.numpy(), expected, rtol=1e-5)
+        np.testing.assert_allclose(gaussian(model, observations).distribution.stddev.numpy(), expected, rtol=1e-5)
     # Half open: sigma (1 - 0.9 / 2); the log-probability is the Gaussian's with that deviation.
     set_gate(model, 0.0)
+    distribution = gaussian(model, observations)
+    actions = distribution.distribution.mean + 0.01
     with th.no_grad():
-        distribution = model.policy.get_distribution(observations).distribution
-        actions = distribution.mean + 0.01
-        log_prob = model.policy.get_distribution(observations).log_prob(actions).numpy()
+        log_prob = distribution.log_prob(actions).numpy()
     std = sigma * (1.0 - 0.9 * 0.5)
-    np.testing.assert_allclose(distribution.stddev.numpy(), std, rtol=1e-5)
+    np.testing.assert_allclose(distribution.distribution.stddev.numpy(), std, rtol=1e-5)
     n = actions.shape[1]
     expected = -n * (0.5 * (0.01 / std) ** 2 + np.log(std) + 0.5 * np.log(2.0 * np.pi))
     np.testing.assert_allclose(log_prob, expected, rtol=1e-5)
@@ -254,8 +261,7 @@ def test_exploration_at_one_is_the_shared_deviation_and_the_mean_is_unchanged(en
     np.testing.assert_array_equal(
         spared.predict(observations, deterministic=True)[0], plain.predict(observations, deterministic=True)[0]
     )
-    with th.no_grad():
-        std = plain.policy.get_distribution(th.as_tensor(observations)).distribution.stddev.numpy()
+    std = gaussian(plain, th.as_tensor(observations)).distribution.stddev.numpy()
     np.testing.assert_allclose(std, np.exp(-2.0), rtol=1e-6)
 
 
