@@ -120,3 +120,20 @@ def test_stiffness_bound_bounds_the_hessian_norm() -> None:
     np.testing.assert_allclose(
         np.linalg.norm(hessian(points, actuators[:1], amplitudes[:1], K), ord=2, axis=(1, 2)), single
     )
+
+
+def test_the_integrators_gradient_is_the_fields_bit_for_bit() -> None:
+    """``kernel.gradient_at`` (the integrator's stages) against ``kernel.field_at`` (the full field):
+    the same bits, off actuators and points next to an actuator included."""
+    from actuator_env.physics import kernel
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        actuators = rng.uniform(0.0, 100.0, (8, 2))
+        amplitudes = rng.uniform(-1.0, 1.0, 8) * (rng.random(8) < 0.7)
+        point = actuators[rng.integers(8)] + rng.normal(0.0, 10.0 ** rng.uniform(-6, 1), 2)
+        full = kernel.field_at(point[0], point[1], actuators, amplitudes, 100.0)
+        assert kernel.gradient_at(point[0], point[1], actuators, amplitudes, 100.0) == (
+            full[kernel.GRAD_X],
+            full[kernel.GRAD_Y],
+        )

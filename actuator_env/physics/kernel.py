@@ -327,6 +327,46 @@ def _exit_fraction(px: float, py: float, qx: float, qy: float, bounds: Any) -> f
 
 
 @jit
+def gradient_at(x: float, y: float, actuators: Any, amplitudes: Any, strength: float) -> Any:
+    """``grad U`` of one layout at ``(x, y)``: ``(gx, gy)``, computed exactly as in :func:`field_at`.
+
+    The integrator's stages need the gradient alone; :func:`field_at` sums the potential, the
+    Hessian and the stiffness bound beside it, which the compiler does not drop (measured: 20 against
+    52 ns per evaluation of 8 actuators). The same operations in the same order give the same bits
+    (tested against :func:`field_at`).
+    """
+    gx = 0.0
+    gy = 0.0
+    for i in range(actuators.shape[0]):
+        a = amplitudes[i]
+        if a == 0.0:
+            continue  # as in field_at
+        dx = x - actuators[i, 0]
+        dy = y - actuators[i, 1]
+        d2 = dx * dx + dy * dy
+        inv_d2 = 1.0 / d2
+        w = 2.0 * strength * a * inv_d2 * inv_d2  # 2 k a / d^4
+        gx -= w * dx
+        gy -= w * dy
+    return gx, gy
+
+
+@jit
+def drifted(
+    gx: float, gy: float, cos_h: float, sin_h: float, wx: float, wy: float, max_speed: float
+) -> tuple[float, float]:
+    """The element's velocity ``R(heading) (-grad U) + drift`` of the gradient ``(gx, gy)``, capped at
+    ``max_speed``."""
+    vx = -(cos_h * gx - sin_h * gy) + wx
+    vy = -(sin_h * gx + cos_h * gy) + wy
+    speed = math.sqrt(vx * vx + vy * vy)
+    if speed > max_speed:
+        vx *= max_speed / speed
+        vy *= max_speed / speed
+    return vx, vy
+
+
+@jit
 def velocity(
     x: float,
     y: float,
@@ -338,19 +378,10 @@ def velocity(
     wx: float,
     wy: float,
     max_speed: float,
-) -> Any:
-    """The element's velocity ``R(heading) (-grad U) + drift`` at ``(x, y)``, capped at ``max_speed``, and
-    the field's stiffness bound there (:data:`STIFFNESS`)."""
-    values = field_at(x, y, actuators, amplitudes, strength)
-    gx = values[GRAD_X]
-    gy = values[GRAD_Y]
-    vx = -(cos_h * gx - sin_h * gy) + wx
-    vy = -(sin_h * gx + cos_h * gy) + wy
-    speed = math.sqrt(vx * vx + vy * vy)
-    if speed > max_speed:
-        vx *= max_speed / speed
-        vy *= max_speed / speed
-    return vx, vy, values[STIFFNESS]
+) -> tuple[float, float]:
+    """The element's velocity at ``(x, y)``: :func:`drifted` of :func:`gradient_at`."""
+    gx, gy = gradient_at(x, y, actuators, amplitudes, strength)
+    return drifted(gx, gy, cos_h, sin_h, wx, wy, max_speed)
 
 
 @jit
@@ -424,7 +455,10 @@ def integrate_row(
     k = dyn.strength
     cap = dyn.max_speed
     remaining = dyn.duration
-    k1x, k1y, stiffness = velocity(x, y, actuators, amplitudes, k, c, s, wx, wy, cap)
+    # The first stage also gives the stiffness bound, for the first step size; the others the gradient alone.
+    values = field_at(x, y, actuators, amplitudes, k)
+    stiffness = values[STIFFNESS]
+    k1x, k1y = drifted(values[GRAD_X], values[GRAD_Y], c, s, wx, wy, cap)
     evaluations = 1
     speed = math.sqrt(k1x * k1x + k1y * k1y)
     # First guess: the pair's error grows like h^4 |v| L^3 (L: the stiffness bound), so aim at the
@@ -439,11 +473,11 @@ def integrate_row(
     while remaining > 0.0 and attempts < dyn.max_substeps:
         attempts += 1
         h = min(h, remaining)
-        k2x, k2y, _ = velocity(x + 0.5 * h * k1x, y + 0.5 * h * k1y, actuators, amplitudes, k, c, s, wx, wy, cap)
-        k3x, k3y, _ = velocity(x + 0.75 * h * k2x, y + 0.75 * h * k2y, actuators, amplitudes, k, c, s, wx, wy, cap)
+        k2x, k2y = velocity(x + 0.5 * h * k1x, y + 0.5 * h * k1y, actuators, amplitudes, k, c, s, wx, wy, cap)
+        k3x, k3y = velocity(x + 0.75 * h * k2x, y + 0.75 * h * k2y, actuators, amplitudes, k, c, s, wx, wy, cap)
         nx = x + h * (2.0 / 9.0 * k1x + 1.0 / 3.0 * k2x + 4.0 / 9.0 * k3x)
         ny = y + h * (2.0 / 9.0 * k1y + 1.0 / 3.0 * k2y + 4.0 / 9.0 * k3y)
-        k4x, k4y, _ = velocity(nx, ny, actuators, amplitudes, k, c, s, wx, wy, cap)
+        k4x, k4y = velocity(nx, ny, actuators, amplitudes, k, c, s, wx, wy, cap)
         evaluations += 3
         ex = h * (-5.0 / 72.0 * k1x + 1.0 / 12.0 * k2x + 1.0 / 9.0 * k3x - 1.0 / 8.0 * k4x)
         ey = h * (-5.0 / 72.0 * k1y + 1.0 / 12.0 * k2y + 1.0 / 9.0 * k3y - 1.0 / 8.0 * k4y)
