@@ -214,11 +214,15 @@ class ActuatorNetVectorEnv(PortableSpec, VectorEnv[Any, Any, Any]):
         return observations[row]
 
     def _masked(self, info: dict[str, Any]) -> dict[str, Any]:
-        """``info`` with Gymnasium's ``_key`` masks (every key is set for every row)."""
+        """``info`` with Gymnasium's ``_key`` masks (every key is set for every row).
+
+        The masks of one step are one all-True array (writing True into it, as Gymnasium's
+        ``_add_info`` does, changes nothing); each step has its own.
+        """
+        mask = np.ones(self.num_envs, dtype=bool)
         terms = info["reward_terms"]
-        info["reward_terms"] = {**terms, **{f"_{name}": self._all.copy() for name in list(terms)}}
-        for key in list(info):
-            info[f"_{key}"] = self._all.copy()
+        info["reward_terms"] = {**terms, **dict.fromkeys([f"_{name}" for name in terms], mask)}
+        info.update(dict.fromkeys([f"_{key}" for key in info], mask))
         return info
 
 

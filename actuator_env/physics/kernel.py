@@ -802,23 +802,6 @@ def encode_blind_row(b: int, static: Any, elapsed: int, scale: float, out: Any) 
 
 
 @jit
-def observe_batch(
-    dyn: Dynamics,
-    rules: Rules,
-    layouts: Layouts,
-    positions: Any,
-    distance: Any,
-    waypoints: Any,
-    elapsed: Any,
-    rows: Any,
-    out: Any,
-) -> None:
-    """:func:`observe_row` for every index in ``rows``, into ``out (B, D)``."""
-    for b in rows:
-        observe_row(b, dyn, rules, layouts, positions, distance, waypoints, elapsed, out)
-
-
-@jit
 def _copy_row(b: int, source: State, target: State) -> None:
     """Row ``b`` of ``source`` into ``target``, with no events (a row that does not step)."""
     target.positions[b] = source.positions[b]
@@ -832,6 +815,47 @@ def _copy_row(b: int, source: State, target: State) -> None:
     target.rewards[b] = 0.0
     target.flags[b] = False
     target.evaluations[b] = 0
+
+
+@jit
+def locate_row(b: int, x: float, y: float, layouts: Layouts, out: State) -> float:
+    """Row ``b``'s shortest-path distance from ``(x, y)`` and its first waypoint (the goal when no node
+    is in sight) into ``out``; returns the distance."""
+    distance, node = path_row(
+        x, y, layouts.nodes[b], layouts.node_to_goal[b], layouts.edge_start[b], layouts.edge_end[b],
+        layouts.edge_mask[b],
+    )  # fmt: skip
+    out.distance[b] = distance
+    if node >= 0:
+        out.waypoints[b, 0] = layouts.nodes[b, node, 0]
+        out.waypoints[b, 1] = layouts.nodes[b, node, 1]
+    else:
+        out.waypoints[b, 0] = layouts.goals[b, 0]
+        out.waypoints[b, 1] = layouts.goals[b, 1]
+    return float(distance)
+
+
+@jit
+def begin_rows(dyn: Dynamics, rules: Rules, layouts: Layouts, state: State, rows: Any, starts: Any) -> None:
+    """Row ``rows[j]`` of ``state`` begins an episode at ``starts[j]`` (``(k,)`` and ``(k, 2)``): no steps
+    taken, no events, zero amplitudes; its path distance, waypoint and observation computed here."""
+    for j in range(rows.shape[0]):
+        b = rows[j]
+        x = starts[j, 0]
+        y = starts[j, 1]
+        state.positions[b, 0] = x
+        state.positions[b, 1] = y
+        state.amplitudes[b] = 0.0
+        state.held[b] = 0
+        state.elapsed[b] = 0
+        state.terms[b] = 0.0
+        state.rewards[b] = 0.0
+        state.flags[b] = False
+        state.evaluations[b] = 0
+        locate_row(b, x, y, layouts, state)
+        observe_row(
+            b, dyn, rules, layouts, state.positions, state.distance, state.waypoints, state.elapsed, state.observations
+        )
 
 
 @jit
@@ -879,17 +903,7 @@ def transition_row(
     out.positions[b, 0] = x
     out.positions[b, 1] = y
     out.evaluations[b] = evaluations
-    distance, node = path_row(
-        x, y, layouts.nodes[b], layouts.node_to_goal[b], layouts.edge_start[b], layouts.edge_end[b],
-        layouts.edge_mask[b],
-    )  # fmt: skip
-    out.distance[b] = distance
-    if node >= 0:
-        out.waypoints[b, 0] = layouts.nodes[b, node, 0]
-        out.waypoints[b, 1] = layouts.nodes[b, node, 1]
-    else:
-        out.waypoints[b, 0] = layouts.goals[b, 0]
-        out.waypoints[b, 1] = layouts.goals[b, 1]
+    distance = locate_row(b, x, y, layouts, out)
 
     inside = math.hypot(x - layouts.goals[b, 0], y - layouts.goals[b, 1]) <= rules.goal_tolerance
     held = state.held[b] + 1 if inside else 0

@@ -127,26 +127,3 @@ class ScenarioBatch:
         )
         self._bundle = (self.edge_start, self.nodes, layouts)
         return layouts
-
-    def observe_rows(
-        self,
-        dynamics: kernel.Dynamics,
-        rules: kernel.Rules,
-        positions: FloatArray,
-        distance: FloatArray,
-        waypoints: FloatArray,
-        elapsed: NDArray[np.int64],
-        rows: NDArray[np.int64],
-        out: NDArray[np.float32],
-    ) -> None:
-        """Write the observations of ``rows`` into ``out (B, D)`` in place (other rows kept)."""
-        kernel.observe_batch(dynamics, rules, self.layouts(), positions, distance, waypoints, elapsed, rows, out)
-
-    def path_to_goal(self, positions: FloatArray, active: BoolArray) -> tuple[FloatArray, FloatArray]:
-        """Shortest-path distance ``(B,)`` to each row's goal and the first waypoint ``(B, 2)``.
-
-        Rows that are not ``active`` get ``inf`` and their goal.
-        """
-        return kernel.path_query_batch(  # type: ignore[no-any-return]
-            positions, self.nodes, self.node_to_goal, self.edge_start, self.edge_end, self.edge_mask, self.goals, active
-        )

@@ -263,6 +263,10 @@ class _FastCall:
         types = tuple(numba.typeof(a) for a in args)  # type: ignore[no-untyped-call]
         self.entry = self.dispatcher.overloads[types].entry_point
 
+    def __getstate__(self) -> dict[str, Any]:
+        # The compiled entry point does not pickle: an unpickled call types its arguments again.
+        return {"dispatcher": self.dispatcher, "entry": None}
+
 
 class Rows:
     """B episodes as arrays: their scenarios, element state, last observations and noise.
@@ -290,6 +294,7 @@ class Rows:
         self._step: Callable[..., None] = (
             AdaptiveBuild(serial, _FastCall(kernel.transition_parallel)) if batch >= PARALLEL_MIN_BATCH else serial
         )
+        self._begin = _FastCall(kernel.begin_rows)
         self._prepared: dict[int, tuple[Scenario, PathDistance, FloatArray | None]] = {}
 
     # --- the current state, by name ---------------------------------------------------------------
@@ -364,27 +369,17 @@ class Rows:
         """Begin a new episode in each of ``rows`` with the matching scenario (its start position) and
         a noise stream keyed from the matching generator (drawn after the scenario; ``None``: a zero
         key, for a state set up before any reset)."""
-        index = np.asarray(rows, dtype=np.int64)
-        state = self.state
+        index = np.ascontiguousarray(rows, dtype=np.int64)  # the one array type _FastCall was typed for
+        starts = np.empty((len(index), 2))
         sources = generators if generators is not None else [None] * len(index)
-        for row, scenario, rng in zip(index, scenarios, sources, strict=True):
+        for j, (row, scenario, rng) in enumerate(zip(index.tolist(), scenarios, sources, strict=True)):
             if scenario is not self.scenarios[row]:
                 path, squeeze = self._prepare(scenario)
-                self.arrays.set_row(int(row), scenario, path, self.params.layout, squeeze)
+                self.arrays.set_row(row, scenario, path, self.params.layout, squeeze)
                 self.scenarios[row] = scenario
-            self.noise.seed(int(row), rng)
-            state.positions[row] = scenario.start
-        for array in (state.amplitudes, state.held, state.elapsed, state.terms, state.rewards, state.flags):
-            array[index] = 0
-        state.evaluations[index] = 0
-        fresh = np.zeros(self.batch, dtype=bool)
-        fresh[index] = True
-        distance, waypoint = self.arrays.path_to_goal(state.positions, fresh)
-        state.distance[index], state.waypoints[index] = distance[index], waypoint[index]
-        self.arrays.observe_rows(
-            self.dynamics, self.rules, state.positions, state.distance, state.waypoints, state.elapsed, index,
-            state.observations,
-        )  # fmt: skip
+            self.noise.seed(row, rng)
+            starts[j] = scenario.start
+        self._begin(self.dynamics, self.rules, self.arrays.layouts(), self.state, index, starts)
 
     def scenario(self, row: int) -> Scenario:
         """The current scenario of ``row``."""
@@ -433,16 +428,20 @@ class Rows:
         ``field_evaluations``, ``integration_truncated``, ``action_clipped``, ``amplitudes (B, n)``.
         """
         state = self.state
+        # One copy of the flags and one of the terms, their columns handed out as views: the state
+        # buffers are reused by the next step, the copies are not.
+        flags = state.flags.copy()
+        terms = state.terms.copy()
         info: dict[str, Any] = {
-            "is_success": state.flags[:, kernel.SUCCESS].copy(),
+            "is_success": flags[:, kernel.SUCCESS],
             "distance": state.distance.copy(),
-            "held_time": state.held.astype(np.float64) * self.params.dynamics.dt,
-            "reward_terms": {name: state.terms[:, j].copy() for j, name in enumerate(TERM_NAMES)},
+            "held_time": state.held * self.params.dynamics.dt,
+            "reward_terms": {name: terms[:, j] for j, name in enumerate(TERM_NAMES)},
         }
         for key, column in FLAG_INFO:
-            info[key] = state.flags[:, column].copy()
+            info[key] = flags[:, column]
         info["field_evaluations"] = state.evaluations.copy()
-        info["action_clipped"] = state.flags[:, kernel.CLIPPED].copy()
+        info["action_clipped"] = flags[:, kernel.CLIPPED]
         info["amplitudes"] = state.amplitudes.copy()
         return info
 
