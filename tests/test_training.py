@@ -381,6 +381,11 @@ def test_training_curves_group_runs_by_algorithm(tmp_path: Path) -> None:
     record.update(critic_warmup=0, amplitude_mode="log", overrides={"log_std_init": -1.6})
     (tuned / "args.json").write_text(json.dumps(record), encoding="utf-8")
     assert load_curve(tuned)[0] == "ppo (reach, set, random) from dagger, log amplitude, log-std -1.6"
+    record.update(overrides={"log_std_init": -2.3, "target_kl": 0.01, "open_gate_exploration": 0.1})
+    (tuned / "args.json").write_text(json.dumps(record), encoding="utf-8")
+    assert load_curve(tuned)[0] == (
+        "ppo (reach, set, random) from dagger, log amplitude, log-std -2.3, open gate exploration 0.1, target kl 0.01"
+    )
 
 
 def test_failure_modes_classify_each_ending() -> None:

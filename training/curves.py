@@ -41,8 +41,9 @@ def load_curve(run: Path) -> tuple[str, tuple[Any, Any]]:
         remedies = [f"critic warm-up {args['critic_warmup']:,}"] if args.get("critic_warmup") else []
         remedies += [f"KL anchor {args['anchor_weight']:g}"] if args.get("anchor_weight") else []
         remedies += ["log amplitude"] if args.get("amplitude_mode", "repulsive") == "log" else []
-        if "log_std_init" in args.get("overrides", {}):
-            remedies += [f"log-std {args['overrides']['log_std_init']:g}"]
+        for name, value in sorted(args.get("overrides", {}).items()):  # runs that differ by one are told apart
+            label = "log-std" if name == "log_std_init" else name.replace("_", " ")
+            remedies += [f"{label} {value:g}" if isinstance(value, int | float) else f"{label} {value}"]
         algo = f"{algo} from {start}" + (f", {', '.join(remedies)}" if remedies else "")
     if not (run / "evaluations.npz").exists():
         raise ConfigError(
