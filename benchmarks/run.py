@@ -11,7 +11,8 @@ their minimum and maximum, ActuatorNet and its reference interleaved in each rep
 the median of the per-repeat ratios.
 
 Measures: single-environment steps/s of ActuatorNet-v1 (paper preset, default noise, random
-actions, ``gymnasium.make`` with its default wrappers) against Pendulum-v1 and CartPole-v1;
+actions sampled at each step or drawn before the loop, ``gymnasium.make`` with its default wrappers)
+against Pendulum-v1 and CartPole-v1;
 vector-environment env-steps/s (each project's own ``vector_entry_point``) at N = 1, 64, 1024,
 8192; SB3 PPO training steps/s on ActuatorNet-v1 and CartPole-v1 with the same settings; the capture
 region of one triangle on 100 x 100 and 1000 x 1000 grids against the paper's 30 s; and
@@ -30,7 +31,6 @@ import statistics
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import gymnasium as gym
 import numba
@@ -51,21 +51,28 @@ PAPER_CAPTURE_SECONDS = 30.0  # the paper: 100 x 100 grid, Matlab, 2 GHz Core Du
 
 
 WARMUP_STEPS = 200  # untimed steps first: loading the compiled kernels is not stepping
+ACTION_POOL = 16  # random action batches drawn before the timed loop, used in turn (both envs alike)
 WARMUP_CALLS = 70  # untimed vector steps: past the adaptive build's first probe (every 64 calls)
 
 
-def steps_per_second(env_id: str, steps: int, **kwargs: Any) -> float:
-    """Random-action steps per second of ``gymnasium.make(env_id)``, resets included."""
-    env = gym.make(env_id, **kwargs)
+def steps_per_second(env_id: str, steps: int, pool: bool = False) -> float:
+    """Random-action steps per second of ``gymnasium.make(env_id)``, resets included.
+
+    Each step samples its action from the action space (Gymnasium's ``Box.sample`` costs about as
+    much as a step of either env), or with ``pool`` takes it from :data:`ACTION_POOL` actions drawn
+    before the timed loop: the env's own rate.
+    """
+    env = gym.make(env_id)
     env.reset(seed=0)
     env.action_space.seed(0)
-    for _ in range(WARMUP_STEPS):
-        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+    drawn = [env.action_space.sample() for _ in range(ACTION_POOL)]
+    for i in range(WARMUP_STEPS):
+        _, _, terminated, truncated, _ = env.step(drawn[i % ACTION_POOL] if pool else env.action_space.sample())
         if terminated or truncated:
             env.reset()
     started = time.perf_counter()
-    for _ in range(steps):
-        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+    for i in range(steps):
+        _, _, terminated, truncated, _ = env.step(drawn[i % ACTION_POOL] if pool else env.action_space.sample())
         if terminated or truncated:
             env.reset()
     return steps / (time.perf_counter() - started)
@@ -105,9 +112,6 @@ def paired(ours: Callable[[], float], reference: Callable[[], float], repeats: i
         Spread.of([b for _, b in pairs]),
         Spread.of([a / b for a, b in pairs]),
     )
-
-
-ACTION_POOL = 16  # random action batches drawn before the timed loop, used in turn (both envs alike)
 
 
 def vector_steps_per_second(env_id: str, num_envs: int, steps: int) -> float:
@@ -274,13 +278,14 @@ def main(argv: list[str] | None = None) -> None:
           f"{time.strftime('%Y-%m-%d %H:%M')}; every row: median (min-max) of {repeats} repeats")  # fmt: skip
     print("\n| single env (random actions) | ActuatorNet-v1 steps/s | reference steps/s | ratio |")
     print("|---|---|---|---|")
-    for reference in ("Pendulum-v1", "CartPole-v1"):
+    for reference, pool in (("Pendulum-v1", False), ("Pendulum-v1", True), ("CartPole-v1", False)):
         ours, theirs, ratio = paired(
-            lambda: steps_per_second("ActuatorNet-v1", steps),
-            lambda r=reference: steps_per_second(r, steps * 5),  # type: ignore[misc]
+            lambda p=pool: steps_per_second("ActuatorNet-v1", steps, p),  # type: ignore[misc]
+            lambda r=reference, p=pool: steps_per_second(r, steps * 5, p),  # type: ignore[misc]
             repeats,
         )
-        print(f"| {reference} | {ours.rate()} | {theirs.rate()} | {ratio.ratio()} |")
+        how = "pre-drawn actions" if pool else "sampled each step"
+        print(f"| {reference}, {how} | {ours.rate()} | {theirs.rate()} | {ratio.ratio()} |")
     print(f"\nfield evaluations per step (paper, noise 1, random actions): {evaluations_per_step(steps):.2f}")
 
     print("\n| vector env, N | ActuatorNet-v1 env-steps/s | CartPole-v1 env-steps/s | ratio |")
