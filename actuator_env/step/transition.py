@@ -136,26 +136,26 @@ class NoiseStreams:
             scale=np.tile(scale, (batch, 1)),
         )
 
-    def seed(self, row: int, rng: np.random.Generator | None) -> None:
-        """Start ``row``'s stream for a new episode: a key from ``rng`` (zeros for ``None``: a state
-        set up before any reset), counter 0. One draw of two words, whatever the noise level, so a
-        reset seed gives the same scenario and the same standard normals at every level; with a
-        ``noise_range``, then one uniform draw for the episode's level (the range's low end for
-        ``None``)."""
-        key = self.stream.key[row]
-        if rng is not None:
-            key[0], key[1] = draw_key(rng)
-        else:
-            key[:] = 0
-        self.stream.counter[row] = 0
-        if self.noise_range is not None:
-            low, high = self.noise_range
-            level = low if rng is None else float(rng.uniform(low, high))
-            self.levels[row] = level
-            # The arithmetic of NoiseParams.scaled, so a range (L, L) keys the same scale as noise=L.
-            scale = self.stream.scale[row]
-            scale[0] = self.noise.heading_std * level
-            scale[1] = math.sqrt(self.noise.diffusion * level**2 / self.dt)
+    def seed(self, rows: list[int], generators: Sequence[np.random.Generator | None]) -> None:
+        """Start each of ``rows``' streams for a new episode: a key from its generator (zeros for
+        ``None``: a state set up before any reset), counter 0. One draw of two words, whatever the
+        noise level, so a reset seed gives the same scenario and the same standard normals at every
+        level; with a ``noise_range``, then one uniform draw for the episode's level (the range's low
+        end for ``None``). The arrays are written once for all rows."""
+        stream = self.stream
+        keys = []
+        for row, rng in zip(rows, generators, strict=True):  # each generator's draws in their order
+            keys.append((0, 0) if rng is None else draw_key(rng))
+            if self.noise_range is not None:
+                low, high = self.noise_range
+                level = low if rng is None else float(rng.uniform(low, high))
+                self.levels[row] = level
+                # The arithmetic of NoiseParams.scaled, so a range (L, L) keys the same scale as noise=L.
+                scale = stream.scale[row]
+                scale[0] = self.noise.heading_std * level
+                scale[1] = math.sqrt(self.noise.diffusion * level**2 / self.dt)
+        stream.key[rows] = keys
+        stream.counter[rows] = 0
 
 
 def draw_key(rng: np.random.Generator) -> tuple[int, int]:
@@ -370,15 +370,14 @@ class Rows:
         a noise stream keyed from the matching generator (drawn after the scenario; ``None``: a zero
         key, for a state set up before any reset)."""
         index = np.ascontiguousarray(rows, dtype=np.int64)  # the one array type _FastCall was typed for
-        starts = np.empty((len(index), 2))
-        sources = generators if generators is not None else [None] * len(index)
-        for j, (row, scenario, rng) in enumerate(zip(index.tolist(), scenarios, sources, strict=True)):
+        listed = index.tolist()
+        for row, scenario in zip(listed, scenarios, strict=True):
             if scenario is not self.scenarios[row]:
                 path, squeeze = self._prepare(scenario)
                 self.arrays.set_row(row, scenario, path, self.params.layout, squeeze)
                 self.scenarios[row] = scenario
-            self.noise.seed(row, rng)
-            starts[j] = scenario.start
+        self.noise.seed(listed, generators if generators is not None else [None] * len(listed))
+        starts = np.array([scenario.start for scenario in scenarios], dtype=np.float64).reshape(len(listed), 2)
         self._begin(self.dynamics, self.rules, self.arrays.layouts(), self.state, index, starts)
 
     def scenario(self, row: int) -> Scenario:
