@@ -21,7 +21,7 @@ ENTRY_POINTS = (
     "training.curves", "training.comparison.failures", "training.animate", "training.exploration_noise",
     "baselines.evaluate", "baselines.figures", "baselines.conjectures",
     "benchmarks.run", "benchmarks.threads", "benchmarks.profile_step", "benchmarks.roadmap_build",
-    "benchmarks.integrator_accuracy", "benchmarks.soak",
+    "benchmarks.integrator_accuracy", "benchmarks.soak", "benchmarks.env_rates",
 )  # fmt: skip
 
 
