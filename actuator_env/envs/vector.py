@@ -101,7 +101,6 @@ class ActuatorNetVectorEnv(PortableSpec, VectorEnv[Any, Any, Any]):
         self._generators: list[np.random.Generator] = [seeding.np_random()[0] for _ in range(count)]
         self._rows = Rows(self.params, count)
         self._needs_reset = np.zeros(count, dtype=bool)
-        self._all = np.ones(count, dtype=bool)
         self._started = False
 
     def _set_defaults(self, kwargs: dict[str, Any]) -> None:
