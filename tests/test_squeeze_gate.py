@@ -275,12 +275,15 @@ def test_bad_exploration_fractions_are_refused(env: ActuatorNetSB3VecEnv, kwargs
         PPO("SetPolicy", env, policy_kwargs={"hidden": 16, **kwargs}, device="cpu")
 
 
-def test_a_run_from_a_file_takes_the_runs_exploration(tmp_path: Path) -> None:
+def test_a_run_from_a_file_takes_the_runs_exploration(tmp_path: Path, env: ActuatorNetSB3VecEnv) -> None:
+    """The file's network, the run's exploration: a file saved with one fraction, a run with another."""
     from training.train import parse_args, train
 
+    kwargs = {"hidden": 64, "amplitude_decades": LOG_DECADES, "squeeze_gate": True, "open_gate_exploration": 0.5}
+    PPO("SetPolicy", env, policy_kwargs=kwargs, seed=0, device="cpu").save(tmp_path / "gated.zip")
     args = parse_args([
         "--algo", "ppo", "--observation", "set-squeeze", "--scenario", "random", "--task", "hold",
-        "--timesteps", "64", "--init", "agents/dagger-agent-squeeze-gate-2_hold_s0.zip", "--amplitude-mode", "log",
+        "--timesteps", "64", "--init", str(tmp_path / "gated.zip"), "--amplitude-mode", "log",
         "--eval-freq", "100000", "--threads", "1", "--out", str(tmp_path),
     ])  # fmt: skip
     run = train(args, {"open_gate_exploration": 0.25, "n_steps": 16, "batch_size": 16})

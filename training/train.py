@@ -276,6 +276,10 @@ def finetune_callbacks(args: Args, env: Any, hp: Hyperparams) -> list[BaseCallba
     return callbacks
 
 
+# policy_kwargs a run's hyperparameters set even when --init gives the network: how it explores.
+RUN_POLICY_KWARGS = ("open_gate_exploration",)
+
+
 def make_model(args: Args, env: Any, run_dir: Path, hp: Hyperparams) -> BaseAlgorithm:
     """The SB3 algorithm with the project's hyperparameters (or loaded from ``args.resume``)."""
     algo_cls = ALGORITHMS[args.algo]
@@ -303,8 +307,9 @@ def make_model(args: Args, env: Any, run_dir: Path, hp: Hyperparams) -> BaseAlgo
     if args.init:  # the network the file holds (its width and head), whatever the file of hyperparameters says
         from_file, convert = init_kwargs(init_policy_kwargs(args.init, env), args.init, args.amplitude_mode)
         # The file's network, with this run's exploration (which a policy's shape does not fix).
-        exploration = {k: v for k, v in kwargs.get("policy_kwargs", {}).items() if k == "open_gate_exploration"}
-        kwargs["policy_kwargs"] = {**kwargs.get("policy_kwargs", {}), **from_file, **exploration}
+        run_policy = kwargs.get("policy_kwargs", {})
+        exploration = {k: run_policy[k] for k in RUN_POLICY_KWARGS if k in run_policy}
+        kwargs["policy_kwargs"] = {**run_policy, **from_file, **exploration}
     policy = "MultiInputPolicy" if args.her else ("SetPolicy" if args.observation in SET_KINDS else "MlpPolicy")
     model = algo_cls(
         policy, env, seed=args.seed, device=args.device, tensorboard_log=str(run_dir / "tb"), verbose=0, **kwargs
