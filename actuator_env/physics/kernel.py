@@ -590,6 +590,15 @@ def path_row(
 
 
 @jit
+def first_waypoint(nodes: Any, node: int, goal: Any) -> tuple[float, float]:
+    """The first waypoint of a :func:`path_row` answer: node ``node`` of ``nodes (V, 2)``, or ``goal (2,)``
+    when no node is in sight (``node`` -1)."""
+    if node >= 0:
+        return nodes[node, 0], nodes[node, 1]
+    return goal[0], goal[1]
+
+
+@jit
 def path_query_batch(
     points: Any,
     nodes: Any,
@@ -614,9 +623,7 @@ def path_query_batch(
                 points[b, 0], points[b, 1], nodes[b], node_to_goal[b], edge_start[b], edge_end[b], edge_mask[b]
             )
             dist[b] = d
-            if best >= 0:
-                waypoint[b, 0] = nodes[b, best, 0]
-                waypoint[b, 1] = nodes[b, best, 1]
+            waypoint[b, 0], waypoint[b, 1] = first_waypoint(nodes[b], best, goals[b])
     return dist, waypoint
 
 
@@ -826,12 +833,7 @@ def locate_row(b: int, x: float, y: float, layouts: Layouts, out: State) -> floa
         layouts.edge_mask[b],
     )  # fmt: skip
     out.distance[b] = distance
-    if node >= 0:
-        out.waypoints[b, 0] = layouts.nodes[b, node, 0]
-        out.waypoints[b, 1] = layouts.nodes[b, node, 1]
-    else:
-        out.waypoints[b, 0] = layouts.goals[b, 0]
-        out.waypoints[b, 1] = layouts.goals[b, 1]
+    out.waypoints[b, 0], out.waypoints[b, 1] = first_waypoint(layouts.nodes[b], node, layouts.goals[b])
     return float(distance)
 
 
