@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import itertools
 import math
 import os
 import platform
@@ -65,14 +66,18 @@ def steps_per_second(env_id: str, steps: int, pool: bool = False) -> float:
     env = gym.make(env_id)
     env.reset(seed=0)
     env.action_space.seed(0)
-    drawn = [env.action_space.sample() for _ in range(ACTION_POOL)]
-    for i in range(WARMUP_STEPS):
-        _, _, terminated, truncated, _ = env.step(drawn[i % ACTION_POOL] if pool else env.action_space.sample())
+    if pool:
+        drawn = [env.action_space.sample() for _ in range(ACTION_POOL)]
+        actions = itertools.cycle(drawn)
+    else:
+        actions = iter(env.action_space.sample, None)  # a fresh sample at every step
+    for _ in range(WARMUP_STEPS):
+        _, _, terminated, truncated, _ = env.step(next(actions))
         if terminated or truncated:
             env.reset()
     started = time.perf_counter()
-    for i in range(steps):
-        _, _, terminated, truncated, _ = env.step(drawn[i % ACTION_POOL] if pool else env.action_space.sample())
+    for _ in range(steps):
+        _, _, terminated, truncated, _ = env.step(next(actions))
         if terminated or truncated:
             env.reset()
     return steps / (time.perf_counter() - started)
