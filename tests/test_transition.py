@@ -372,3 +372,26 @@ def test_each_reward_weight_scales_the_term_of_its_name() -> None:
         assert terms[1][name] == pytest.approx(primes[field] * terms[0][name], rel=1e-12), name
         moved += terms[0][name] != 0.0
     assert moved >= 3  # progress, proximity and energy are paid on this step: their columns are checked
+
+
+def test_info_masks_are_all_true_and_survive_gymnasiums_add_info_and_the_next_step() -> None:
+    """Every ``_key`` mask of a step is all True (one array per step, shared by the keys); Gymnasium's
+    ``_add_info`` writes True into it, which leaves every mask all True; the next steps leave
+    this step's arrays as they were (they are copies, the state buffers are reused)."""
+    env = gym.make_vec("ActuatorNet-v1", num_envs=4, vectorization_mode="vector_entry_point")
+    env.reset(seed=0)
+    actions = np.zeros((4, env.single_action_space.shape[0]), dtype=np.float32)
+    info = env.step(actions)[4]
+    masks = [value for key, value in info.items() if key.startswith("_")]
+    masks += [value for key, value in info["reward_terms"].items() if key.startswith("_")]
+    assert len(masks) == len([k for k in info if not k.startswith("_")]) + len(info["reward_terms"]) // 2
+    env.unwrapped._add_info(info, {"distance": 1.0}, 2)
+    assert all(mask.dtype == np.bool_ and mask.all() for mask in masks)
+    kept = {key: np.array(value) for key, value in info.items() if not key.startswith("_") and key != "reward_terms"}
+    kept.update({f"reward_terms/{key}": np.array(value) for key, value in info["reward_terms"].items()})
+    for _ in range(2):  # both state buffers rewritten
+        env.step(np.ones_like(actions))
+    for key, value in kept.items():
+        group, _, name = key.rpartition("/")
+        np.testing.assert_array_equal((info[group] if group else info)[name], value)
+    env.close()
