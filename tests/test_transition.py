@@ -380,7 +380,7 @@ def test_info_masks_are_all_true_and_survive_gymnasiums_add_info_and_the_next_st
     this step's arrays as they were (they are copies, the state buffers are reused)."""
     env = gym.make_vec("ActuatorNet-v1", num_envs=4, vectorization_mode="vector_entry_point")
     env.reset(seed=0)
-    actions = np.zeros((4, env.single_action_space.shape[0]), dtype=np.float32)
+    actions = np.zeros(env.action_space.shape or (), dtype=np.float32)
     info = env.step(actions)[4]
     masks = [value for key, value in info.items() if key.startswith("_")]
     masks += [value for key, value in info["reward_terms"].items() if key.startswith("_")]
