@@ -15,15 +15,16 @@ ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3
 
 
 @cache
-def _load_model(algo: str, file: str, set_size: int | None = None) -> Any:
-    """The model in ``file``; ``set_size``: a set policy rebuilt for that many actuators."""
+def _load_model(algo: str, file: str, set_size: int | None = None, extra_columns: int = 0) -> Any:
+    """The model in ``file``; ``set_size``: a set policy rebuilt for that many actuators (its rows
+    ``extra_columns`` wider than the set observation's)."""
     path = Path(file)
     if algo not in ALGORITHMS:
         raise ModelFileError(f"model {file}: algo must be one of {sorted(ALGORITHMS)}, got {algo!r}")
     if not path.is_file():
         raise ModelFileError(f"model file {file} does not exist")
     try:
-        custom = None if set_size is None else _set_spaces(set_size)
+        custom = None if set_size is None else _set_spaces(set_size, extra_columns)
         return ALGORITHMS[algo].load(path, device="cpu", custom_objects=custom)
     except Exception as error:  # SB3 raises whatever zipfile, pickle or torch raise on a bad file
         raise ModelFileError(
@@ -37,7 +38,9 @@ def load_agent(algo: str, file: str | Path, env: Any) -> Any:
 
     A set policy (:mod:`training.set_policy`, trained with ``observation="set"``) has no weight that
     depends on the actuator count: it is loaded for any ``env`` with the set observation, with that
-    env's spaces (an 8-actuator model runs 12 actuators).
+    env's spaces (an 8-actuator model runs 12 actuators). A residual agent's
+    rows carry its base's action (:mod:`training.residual`): pass an ``env`` with the residual spaces
+    (:func:`training.residual.residual_space`).
 
     Model files are pickles: load only files from trusted sources.
 
@@ -48,12 +51,13 @@ def load_agent(algo: str, file: str | Path, env: Any) -> Any:
     model = _load_model(algo, str(file))
     observation_space = getattr(env, "single_observation_space", None) or env.observation_space
     action_space = getattr(env, "single_action_space", None) or env.action_space
+    extra = int(getattr(model.policy, "extra_columns", 0))
     if (
         _is_set_policy(model)
-        and _is_set_space(observation_space)
+        and _is_set_space(observation_space, extra)
         and (observation_space != model.observation_space or action_space != model.action_space)
     ):
-        model = _load_model(algo, str(file), int(action_space.shape[0]))
+        model = _load_model(algo, str(file), int(action_space.shape[0]), extra)
     for name in ("observation_space", "action_space"):
         # A vector env is checked by its sub-environments' spaces.
         expected = getattr(env, f"single_{name}", None) or getattr(env, name)
@@ -71,23 +75,25 @@ def _is_set_policy(model: Any) -> bool:
     return isinstance(model.policy, SetActorCriticPolicy | SetSACPolicy)
 
 
-def _is_set_space(space: Any) -> bool:
+def _is_set_space(space: Any, extra_columns: int = 0) -> bool:
     from training.set_policy import check_set_space
 
     try:
-        check_set_space(space)
+        check_set_space(space, extra_columns)
     except ValueError:
         return False
     return True
 
 
-def _set_spaces(num_actuators: int) -> dict[str, Any]:
+def _set_spaces(num_actuators: int, extra_columns: int = 0) -> dict[str, Any]:
     import numpy as np
     from gymnasium import spaces
 
     from actuator_env.step.observation import SET_FEATURES
 
     return {
-        "observation_space": spaces.Box(-1.0, 1.0, shape=(num_actuators + 1, SET_FEATURES), dtype=np.float32),
+        "observation_space": spaces.Box(
+            -1.0, 1.0, shape=(num_actuators + 1, SET_FEATURES + extra_columns), dtype=np.float32
+        ),
         "action_space": spaces.Box(-1.0, 1.0, shape=(num_actuators,), dtype=np.float32),
     }

@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
@@ -79,6 +78,9 @@ class AgentEntry:
         observation: The observation kind it reads (``"vector"`` or ``"set"``).
         amplitude_mode: The amplitude mode it was trained in: its actions are that mode's, and
             :class:`ModelPolicy` converts them for an env in another mode.
+        base: A residual agent's scripted base (manifest ``"residual": {"base": ..., "scale": ...}``,
+            :mod:`training.residual`), or ``None``.
+        residual_scale: A residual agent's correction bound (action units).
     """
 
     algo: str
@@ -89,6 +91,8 @@ class AgentEntry:
     task: str | None = None
     observation: ObservationKind = "vector"
     amplitude_mode: AmplitudeMode = "repulsive"
+    base: str | None = None
+    residual_scale: float = 0.0
 
     def runs_on(self, task: str) -> bool:
         """Whether the comparison runs this agent on ``task``'s cases."""
@@ -106,6 +110,7 @@ def load_manifest(agents_dir: Path = AGENTS_DIR) -> list[AgentEntry]:
             e["algo"], int(e["seed"]), str(agents_dir / e["file"]), e, name=e.get("name", e["algo"]),
             task=(e.get("tasks") or [None])[0], observation=e.get("observation", "vector"),
             amplitude_mode=e.get("amplitude_mode", "repulsive"),
+            base=e.get("residual", {}).get("base"), residual_scale=float(e.get("residual", {}).get("scale", 0.0)),
         )
         for e in data["agents"]
     ]  # fmt: skip
@@ -133,11 +138,15 @@ class ModelPolicy:
         return to_actions(amplitudes_of(actions, self.amplitude_mode), target)
 
 
-def make_policy(name: str, env: gym.Env, agent: AgentEntry | None = None) -> Any:
-    """The policy ``name`` for ``env`` (``agent`` for learned ones)."""
+def make_policy(name: str, env: Any, agent: AgentEntry | None = None) -> Any:
+    """The policy ``name`` for ``env``, a single or a vector env (``agent`` for learned ones)."""
     if agent is not None:
         from training.model_files import load_agent  # SB3 and torch are only imported for learned agents
 
+        if agent.base is not None:
+            from training.residual import load_residual
+
+            return load_residual(agent.algo, agent.file, env, agent.base, agent.residual_scale, agent.amplitude_mode)
         return ModelPolicy(load_agent(agent.algo, agent.file, env), agent.amplitude_mode)
     if name not in SCRIPTED_POLICIES and name not in OPTIONAL:
         known = list(SCRIPTED_POLICIES) + list(OPTIONAL)

@@ -55,11 +55,12 @@ def _mlp(inputs: int, hidden: int, layers: int = 2) -> nn.Sequential:
 
 
 def check_set_space(space: spaces.Space[Any], extra_columns: int = 0) -> None:
-    """Raise ``ValueError`` unless ``space`` is the set observation's ``Box (n + 1, F)``."""
-    if not isinstance(space, spaces.Box) or len(space.shape) != 2 or space.shape[1] != SET_FEATURES + extra_columns:
+    """Raise ``ValueError`` unless ``space`` is the set observation's ``Box (n + 1, F)`` (``F +
+    extra_columns`` columns: a residual agent's rows carry its base's action, :mod:`training.residual`)."""
+    width = SET_FEATURES + extra_columns
+    if not isinstance(space, spaces.Box) or len(space.shape) != 2 or space.shape[1] != width:
         raise ValueError(
-            f"set policies need the environment's observation='set' (a Box of shape (n + 1, {SET_FEATURES})), "
-            f"got {space}"
+            f"set policies need the environment's observation='set' (a Box of shape (n + 1, {width})), got {space}"
         )
 
 
@@ -232,10 +233,10 @@ class SetExtractor(nn.Module):
     by SB3's value layer).
     """
 
-    def __init__(self, hidden: int, rows: bool = False) -> None:
+    def __init__(self, hidden: int, rows: bool = False, features: int = SET_FEATURES) -> None:
         super().__init__()
-        self.actor = ActuatorSetNetwork(hidden=hidden)
-        self.critic = ActuatorSetNetwork(hidden=hidden)
+        self.actor = ActuatorSetNetwork(features, hidden)
+        self.critic = ActuatorSetNetwork(features, hidden)
         self.latent_dim_pi = hidden
         self.latent_dim_vf = hidden
         self.rows = rows
@@ -265,7 +266,9 @@ class SetActorCriticPolicy(ActorCriticPolicy):
 
     Extra keywords: ``hidden`` (default 64) sets the width; ``amplitude_decades`` (default ``None``:
     a linear head) makes the mean an :class:`ExponentialHead` over that many decades, for the
-    repulsive amplitude mode; ``squeeze_gate=True`` (for the ``"set-squeeze"`` observation) mixes the
+    repulsive amplitude mode; ``extra_columns`` (default 0) widens the rows beyond the set
+    observation's ``F`` (a residual agent's rows carry its base's action, :mod:`training.residual`);
+    ``squeeze_gate=True`` (for the ``"set-squeeze"`` observation) mixes the
     head with each actuator's squeeze amplitude (:class:`GatedSqueezeHead`: with ``amplitude_decades``
     the repulsive action, without it ``z`` over ``LOG_DECADES``, the log mode's action);
     ``open_gate_exploration`` (with the gate; default 1: the shared log-std alone) is the fraction of
@@ -286,9 +289,14 @@ class SetActorCriticPolicy(ActorCriticPolicy):
         amplitude_decades: float | None = None,
         squeeze_gate: bool = False,
         open_gate_exploration: float = 1.0,
+        extra_columns: int = 0,
         **kwargs: Any,
     ) -> None:
-        check_set_space(observation_space)
+        if not isinstance(extra_columns, int) or extra_columns < 0:
+            raise ValueError(f"extra_columns must be a non-negative integer, got {extra_columns!r}")
+        if extra_columns and squeeze_gate:
+            raise ValueError(f"squeeze_gate reads the set rows' own columns; it takes no extra_columns={extra_columns}")
+        check_set_space(observation_space, extra_columns)
         if amplitude_decades is not None and not amplitude_decades > 0:
             raise ValueError(f"amplitude_decades must be positive or None, got {amplitude_decades!r}")
         if not 0.0 < open_gate_exploration <= 1.0:
@@ -301,10 +309,13 @@ class SetActorCriticPolicy(ActorCriticPolicy):
         self.amplitude_decades = amplitude_decades
         self.squeeze_gate = squeeze_gate
         self.open_gate_exploration = open_gate_exploration
+        self.extra_columns = extra_columns
         super().__init__(observation_space, action_space, lr_schedule, *args, **kwargs)
 
     def _build_mlp_extractor(self) -> None:
-        self.mlp_extractor = SetExtractor(self.hidden, rows=self.squeeze_gate)  # type: ignore[assignment]
+        self.mlp_extractor = SetExtractor(  # type: ignore[assignment]
+            self.hidden, rows=self.squeeze_gate, features=SET_FEATURES + self.extra_columns
+        )
 
     def _build(self, lr_schedule: Schedule) -> None:
         super()._build(lr_schedule)
@@ -326,6 +337,7 @@ class SetActorCriticPolicy(ActorCriticPolicy):
         data["amplitude_decades"] = self.amplitude_decades
         data["squeeze_gate"] = self.squeeze_gate
         data["open_gate_exploration"] = self.open_gate_exploration
+        data["extra_columns"] = self.extra_columns
         return data
 
     def _get_action_dist_from_latent(self, latent_pi: th.Tensor) -> Distribution:

@@ -94,8 +94,11 @@ def entry(run: Path) -> dict[str, Any]:
     observation = args.get("observation", "vector")
     mode = args.get("amplitude_mode", "repulsive")
     policy_name = args["algo"] if observation == "vector" else f"{args['algo']}-{observation}"
-    # A fine-tuning (--init) and a log-mode agent are policies of their own: ppo-set-ft-log, say.
-    policy_name += ("-ft" if args.get("init") else "") + ("-log" if mode == "log" else "")
+    # A fine-tuning (--init), a residual (--residual-base) and a log-mode agent are policies of their
+    # own: ppo-set-ft-log, ppo-set-residual-pcs-log, say.
+    base = args.get("residual_base", "")
+    policy_name += ("-ft" if args.get("init") else "") + (f"-residual-{base}" if base else "")
+    policy_name += "-log" if mode == "log" else ""
     task = args.get("task", "reach")
     name = (
         f"{args['algo']}_s{args['seed']}.zip"
@@ -115,6 +118,8 @@ def entry(run: Path) -> dict[str, Any]:
     runs_on = {} if observation == "vector" else {"tasks": [task], "observation": observation}
     if mode != "repulsive":
         runs_on["amplitude_mode"] = mode  # the comparison converts its actions to its envs' mode
+    if base:  # the comparison runs the base inside the agent (training.residual.load_residual)
+        runs_on["residual"] = {"base": base, "scale": args["residual_scale"]}
     return {
         "algo": args["algo"],
         "name": policy_name,

@@ -6,6 +6,7 @@ Usage::
     python -m training.train --algo sac --her        # SAC + HER on ActuatorNetGoal-v1
     tensorboard --logdir runs                         # watch it
     python -m training.train --algo ppo --resume runs/<run>/checkpoints/<file>.zip
+    python -m training.train --task hold --observation set --residual-base pcs --amplitude-mode log  # corrects PCS
 
 A run folder ``runs/<task>-<observation>-<scenario>__<algo>__s<seed>__<time>`` holds ``args.json``,
 TensorBoard logs, periodic checkpoints (with the replay buffer for off-policy algorithms),
@@ -65,6 +66,15 @@ from training.finetune import (
     start_from,
 )
 from training.model_files import ALGORITHMS, load_agent
+from training.residual import (
+    BASE_COLUMNS,
+    DEFAULT_SCALE,
+    ResidualVecEnv,
+    check_base,
+    check_scale,
+    residual_policy_maker,
+    zero_correction,
+)
 from training.validation import ValidationCallback, validation_scenarios
 
 ENV_IDS = {task: spec.env_id for task, spec in TASK_SPECS.items()}
@@ -123,6 +133,10 @@ class Args:
     """weight of KL(start policy || policy), pulled down after every rollout (needs --init; 0 = off)"""
     anchor_halflife: int = 250_000
     """environment steps over which the anchor's weight halves"""
+    residual_base: str = ""
+    """scripted policy whose actions the agent corrects (pcs, greedy-squeeze, ...; empty: none; training.residual)"""
+    residual_scale: float = DEFAULT_SCALE
+    """largest correction of a residual agent, in action units"""
     progress: bool = True
     """show a progress bar"""
     device: str = "cpu"
@@ -148,6 +162,15 @@ class Args:
             raise ConfigError("--her needs the goal env, whose observation is the vector: drop --observation set")
         if (self.init or self.critic_warmup or self.anchor_weight) and self.algo != "ppo":
             raise ConfigError(f"--init, --critic-warmup and --anchor-weight are for ppo, got --algo {self.algo}")
+        if self.residual_base:
+            check_base(self.residual_base)
+            check_scale(self.residual_scale)
+            if self.algo != "ppo" or self.observation not in SET_KINDS or self.init:
+                raise ConfigError(
+                    "--residual-base trains a fresh PPO set policy: it needs --algo ppo and --observation set "
+                    f"or set-squeeze, without --init (got --algo {self.algo}, --observation {self.observation}, "
+                    f"--init {self.init!r})"
+                )
         if self.anchor_weight and not self.init:
             raise ConfigError("--anchor-weight pulls toward the --init policy: pass --init too")
         self.env_id = "ActuatorNetGoal-v1" if self.her else ENV_IDS[self.task]
@@ -213,7 +236,10 @@ class AtomicCheckpoints(BaseCallback):
 def make_train_env(args: Args, n_envs: int, env_kwargs: dict[str, Any], seed: int) -> VecEnv:
     """The training environments: the batched ``ActuatorNetSB3VecEnv`` (one transition per step for
     all of them), for ``ActuatorNet-v1`` and for the goal-conditioned env that HER needs."""
-    env = VecMonitor(ActuatorNetSB3VecEnv(n_envs, env_id=args.env_id, **env_kwargs))
+    batched: VecEnv = ActuatorNetSB3VecEnv(n_envs, env_id=args.env_id, **env_kwargs)
+    if args.residual_base:
+        batched = ResidualVecEnv(batched, args.residual_base, args.residual_scale)
+    env = VecMonitor(batched)
     env.seed(seed)
     return env
 
@@ -251,7 +277,8 @@ def make_evaluation(args: Args, env_kwargs: dict[str, Any], run_dir: Path, n_env
         scenarios = validation_scenarios(args.scenario, task, args.eval_episodes)
         return ValidationCallback(
             args.eval_freq, run_dir, scenarios, task, args.validation_noise, args.observation,  # type: ignore[arg-type]
-            at_start=bool(args.init), env_kwargs={"amplitude_mode": args.amplitude_mode},
+            at_start=bool(args.init or args.residual_base), env_kwargs={"amplitude_mode": args.amplitude_mode},
+            policy=residual_policy_maker(args.residual_base, args.residual_scale) if args.residual_base else None,
         )  # fmt: skip
     eval_env = make_train_env(args, 1, env_kwargs, args.seed + EVAL_SEED_OFFSET)
     return EvalCallback(
@@ -310,10 +337,15 @@ def make_model(args: Args, env: Any, run_dir: Path, hp: Hyperparams) -> BaseAlgo
         run_policy = kwargs.get("policy_kwargs", {})
         exploration = {k: run_policy[k] for k in RUN_POLICY_KWARGS if k in run_policy}
         kwargs["policy_kwargs"] = {**run_policy, **from_file, **exploration}
+    if args.residual_base:  # the base's action as each row's extra column
+        kwargs["policy_kwargs"] = {**kwargs.get("policy_kwargs", {}), "extra_columns": BASE_COLUMNS}
     policy = "MultiInputPolicy" if args.her else ("SetPolicy" if args.observation in SET_KINDS else "MlpPolicy")
     model = algo_cls(
         policy, env, seed=args.seed, device=args.device, tensorboard_log=str(run_dir / "tb"), verbose=0, **kwargs
     )
+    if args.residual_base:  # the run starts as its base, exactly
+        assert isinstance(model, PPO)  # checked in Args.__post_init__
+        zero_correction(model.policy)
     if args.init:
         assert isinstance(model, PPO)
         start_from(model, init_policy(args.init, env, hp.log_std_init), args.init, convert)

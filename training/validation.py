@@ -8,7 +8,7 @@ vector env, so an evaluation costs one batched forward pass per step rather than
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -85,7 +85,9 @@ class ValidationCallback(BaseCallback):
     layouts x levels, and ``noise_levels (cases,)`` in the file says each column's level). Evaluates
     once more when training ends, so the curve ends at the final model, and with ``at_start`` once
     before a fresh run's first step (a fine-tuning curve starts at its starting policy). ``env_kwargs``
-    go to the validation env (the training env's ``amplitude_mode``, say).
+    go to the validation env (the training env's ``amplitude_mode``, say); ``policy`` makes what is
+    evaluated from the model (default :class:`~training.policies.ModelPolicy`; a residual agent's
+    :class:`~training.residual.ResidualPolicy` runs its base too).
     """
 
     def __init__(
@@ -99,8 +101,10 @@ class ValidationCallback(BaseCallback):
         verbose: int = 0,
         at_start: bool = False,
         env_kwargs: dict[str, Any] | None = None,
+        policy: Callable[[Any], Policy] | None = None,
     ) -> None:
         super().__init__(verbose)
+        self.make_policy: Callable[[Any], Policy] = policy or ModelPolicy
         if every < 1:
             raise ConfigError(f"evaluation frequency must be at least 1 step, got {every}")
         self.every = every
@@ -146,7 +150,7 @@ class ValidationCallback(BaseCallback):
 
     def evaluate(self) -> float:
         """Run the validation episodes now; record, log and return the success rate."""
-        policy = ModelPolicy(self.model)
+        policy = self.make_policy(self.model)
         runs = [
             validation_episodes(policy, self.scenarios, self.task, level, self.observation, self.env_kwargs)
             for level in self.noise_levels
