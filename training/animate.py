@@ -21,8 +21,7 @@ from actuator_env.errors import ConfigError
 from actuator_env.render.animation import animate_episode
 from actuator_env.scenarios.generators import PRESETS, resolve_scenario
 from actuator_env.step.params import TASKS
-from training.model_files import load_agent
-from training.policies import AGENTS_DIR, AgentEntry, ModelPolicy, load_manifest
+from training.policies import AGENTS_DIR, AgentEntry, load_manifest, make_policy
 from training.validation import VALIDATION_SEED
 
 DEFAULT_AGENT = "ppo-set"
@@ -53,7 +52,7 @@ def main(argv: list[str] | None = None) -> None:
     seed = VALIDATION_SEED + args.layout
     scenario = resolve_scenario(args.scenario)(np.random.default_rng(seed))
     env = ActuatorNetEnv(scenario=scenario, noise=args.noise, task=args.task, observation=agent.observation)
-    record = rollout(env, ModelPolicy(load_agent(agent.algo, agent.file, env), agent.amplitude_mode), seed=seed)
+    record = rollout(env, make_policy(agent.name, env, agent), seed=seed)  # a residual agent runs its base too
     title = (
         f"{args.agent} ({args.task}, trained on 8 actuators) on {args.scenario}: "
         f"{scenario.num_actuators} actuators, noise {args.noise:g}; {record.ending} after {record.steps} steps"
