@@ -562,3 +562,22 @@ def test_ship_name_gives_runs_a_policy_name_of_their_own(tmp_path: Path) -> None
     assert agent.record["command"].startswith("python -m training.train --algo ppo")  # what trained it
     with pytest.raises(ConfigError, match="--name must be letters, digits and '-', got 'a/b'"):
         ship([str(run), "--agents", str(tmp_path / "other"), "--name", "a/b"])
+
+
+def test_training_curves_split_a_run_by_validation_noise_and_name_a_residuals_base(tmp_path: Path) -> None:
+    from training.curves import load_curves
+
+    run = tmp_path / "residual"
+    run.mkdir()
+    record = {"algo": "ppo", "observation": "set", "task": "hold", "scenario": "random", "residual_base": "pcs",
+              "residual_scale": 0.25, "overrides": {"log_std_init": -3.0}}  # fmt: skip
+    (run / "args.json").write_text(json.dumps(record), encoding="utf-8")
+    successes = np.array([[1, 1, 0, 0, 0, 1], [1, 1, 1, 0, 1, 1]])  # layouts x levels: 3 at noise 1, 3 at 2
+    levels = np.array([1.0, 1.0, 1.0, 2.0, 2.0, 2.0])
+    np.savez(run / "evaluations.npz", timesteps=np.array([0, 10]), successes=successes, noise_levels=levels)
+    (at_1, (steps_1, rate_1)), (at_2, (_, rate_2)) = load_curves(run)
+    group = "ppo (hold, set, random), residual on pcs (scale 0.25), log-std -3.0"
+    assert (at_1, at_2) == (f"{group} at noise 1", f"{group} at noise 2")
+    np.testing.assert_array_equal(steps_1, [0, 10])
+    np.testing.assert_allclose(rate_1, [2 / 3, 1.0])
+    np.testing.assert_allclose(rate_2, [1 / 3, 2 / 3])

@@ -45,6 +45,12 @@ def load_curve(run: Path) -> tuple[str, tuple[Any, Any]]:
             label = "log-std" if name == "log_std_init" else name.replace("_", " ")
             remedies += [f"{label} {value:g}" if isinstance(value, int | float) else f"{label} {value}"]
         algo = f"{algo} from {start}" + (f", {', '.join(remedies)}" if remedies else "")
+    if args.get("residual_base"):  # a residual run: its base and its exploration name the group
+        algo += f", residual on {args['residual_base']} (scale {args['residual_scale']:g})"
+        algo += "".join(
+            f", {'log-std' if k == 'log_std_init' else k.replace('_', ' ')} {v}"
+            for k, v in sorted(args.get("overrides", {}).items())
+        )
     if not (run / "evaluations.npz").exists():
         raise ConfigError(
             f"run {str(run)!r} has no evaluation yet: evaluations.npz is written at the first one, "
@@ -52,6 +58,23 @@ def load_curve(run: Path) -> tuple[str, tuple[Any, Any]]:
         )
     evaluations = np.load(run / "evaluations.npz")
     return algo, (evaluations["timesteps"], np.mean(evaluations["successes"], axis=1))
+
+
+def load_curves(run: Path) -> list[tuple[str, tuple[Any, Any]]]:
+    """:func:`load_curve`, split by validation noise level where a run was validated at several
+    (``--eval-noise``): one ``(group at noise L, curve)`` per level, so levels are not averaged."""
+    algo, curve = load_curve(run)
+    path = run / "evaluations.npz"
+    if not path.exists():
+        return [(algo, curve)]
+    with np.load(path) as evaluations:
+        if "noise_levels" not in evaluations or len(np.unique(evaluations["noise_levels"])) < 2:
+            return [(algo, curve)]
+        levels, successes, steps = evaluations["noise_levels"], evaluations["successes"], evaluations["timesteps"]
+        return [
+            (f"{algo} at noise {level:g}", (steps, successes[:, levels == level].mean(axis=1)))
+            for level in np.unique(levels)
+        ]
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -62,8 +85,8 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     curves: dict[str, list[tuple[Any, Any]]] = {}
     for run in args.runs:
-        algo, curve = load_curve(run)
-        curves.setdefault(algo, []).append(curve)
+        for algo, curve in load_curves(run):
+            curves.setdefault(algo, []).append(curve)
     training_curves(curves, args.out)
     print(f"wrote {args.out}")
 
