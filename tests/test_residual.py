@@ -172,6 +172,22 @@ def test_a_shipped_residual_agent_loads_from_the_manifest_for_twelve_actuators(t
     np.testing.assert_allclose(actions, base, atol=1e-5)  # through the log mode and back
 
 
+def test_the_comparison_runs_a_shipped_residual_agent(tmp_path: Path) -> None:
+    from training.comparison.compare import _fits
+    from training.comparison.suite import build_suite
+
+    train_env = ResidualVecEnv(ActuatorNetSB3VecEnv(2, **ENV_KWARGS), "greedy-squeeze", SCALE)
+    residual_model(train_env).save(tmp_path / "r.zip")
+    entry = {
+        "algo": "ppo", "name": "ppo-residual", "seed": 0, "file": "r.zip", "tasks": ["hold"], "observation": "set",
+        "amplitude_mode": "log", "residual": {"base": "greedy-squeeze", "scale": SCALE},
+    }  # fmt: skip
+    (tmp_path / "manifest.json").write_text(json.dumps({"agents": [entry]}))
+    (agent,) = load_manifest(tmp_path)
+    cases = tuple(build_suite(1, ["hold"], ["random-12"]))
+    assert _fits(agent, cases)  # checked against its residual spaces, not refused as "other spaces"
+
+
 @pytest.mark.parametrize("value", ["nope", "PCS", ""])
 def test_an_unknown_base_is_refused_by_name(value: str) -> None:
     with pytest.raises(ConfigError, match=repr(value)):

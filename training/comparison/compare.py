@@ -76,8 +76,6 @@ def _init_worker() -> None:
 
 def _fits(agent: AgentEntry, cases: tuple[Case, ...]) -> bool:
     """Whether ``agent`` was trained for these cases' spaces (actuator count, obstacle slots)."""
-    from training.model_files import load_agent  # torch only for learned agents
-
     if not agent.runs_on(cases[0].task):
         return False
     probe = ActuatorNetVectorEnv(
@@ -85,7 +83,7 @@ def _fits(agent: AgentEntry, cases: tuple[Case, ...]) -> bool:
         observation=agent.observation,
     )  # fmt: skip
     try:
-        load_agent(agent.algo, agent.file, probe)
+        make_policy(agent.name, probe, agent)  # checks a residual agent against its residual spaces
     except ModelFileError as error:
         if "was trained with" in str(error):
             return False
