@@ -23,7 +23,7 @@ from actuator_env.step.observation import SET_FEATURES
 from baselines.heuristics import GreedySqueeze
 from baselines.pcs import PCSPolicy
 from training import ship
-from training.policies import load_manifest, make_policy
+from training.policies import AgentEntry, load_manifest, make_policy
 from training.residual import (
     BASE_COLUMNS,
     ResidualPolicy,
@@ -152,15 +152,21 @@ def test_a_run_starts_at_its_bases_validation_and_ships_with_its_base(tmp_path: 
     assert isinstance(make_policy(agent.name, ActuatorNetVectorEnv(1, observation="set"), agent), ResidualPolicy)
 
 
-def test_a_shipped_residual_agent_loads_from_the_manifest_for_twelve_actuators(tmp_path: Path) -> None:
+def shipped_residual(folder: Path) -> AgentEntry:
+    """A fresh greedy-squeeze residual agent written to ``folder`` with its manifest, as loaded."""
     train_env = ResidualVecEnv(ActuatorNetSB3VecEnv(2, **ENV_KWARGS), "greedy-squeeze", SCALE)
-    residual_model(train_env).save(tmp_path / "r.zip")
+    residual_model(train_env).save(folder / "r.zip")
     entry = {
         "algo": "ppo", "name": "ppo-residual", "seed": 0, "file": "r.zip", "tasks": ["hold"], "observation": "set",
         "amplitude_mode": "log", "residual": {"base": "greedy-squeeze", "scale": SCALE},
     }  # fmt: skip
-    (tmp_path / "manifest.json").write_text(json.dumps({"agents": [entry]}))
-    (agent,) = load_manifest(tmp_path)
+    (folder / "manifest.json").write_text(json.dumps({"agents": [entry]}))
+    (agent,) = load_manifest(folder)
+    return agent
+
+
+def test_a_shipped_residual_agent_loads_from_the_manifest_for_twelve_actuators(tmp_path: Path) -> None:
+    agent = shipped_residual(tmp_path)
     assert (agent.base, agent.residual_scale) == ("greedy-squeeze", SCALE)
     env = ActuatorNetVectorEnv(3, scenario="random-12", task="hold", observation="set")  # repulsive, 12 actuators
     policy = make_policy(agent.name, env, agent)
@@ -176,14 +182,7 @@ def test_the_comparison_runs_a_shipped_residual_agent(tmp_path: Path) -> None:
     from training.comparison.compare import _fits
     from training.comparison.suite import build_suite
 
-    train_env = ResidualVecEnv(ActuatorNetSB3VecEnv(2, **ENV_KWARGS), "greedy-squeeze", SCALE)
-    residual_model(train_env).save(tmp_path / "r.zip")
-    entry = {
-        "algo": "ppo", "name": "ppo-residual", "seed": 0, "file": "r.zip", "tasks": ["hold"], "observation": "set",
-        "amplitude_mode": "log", "residual": {"base": "greedy-squeeze", "scale": SCALE},
-    }  # fmt: skip
-    (tmp_path / "manifest.json").write_text(json.dumps({"agents": [entry]}))
-    (agent,) = load_manifest(tmp_path)
+    agent = shipped_residual(tmp_path)
     cases = tuple(build_suite(1, ["hold"], ["random-12"]))
     assert _fits(agent, cases)  # checked against its residual spaces, not refused as "other spaces"
 

@@ -1,18 +1,14 @@
 """Every policy the harness compares, by name, on the policy boundary (``act(observation, view)``).
 
-Scripted (:data:`SCRIPTED_POLICIES`, name -> factory): ``pcs`` (the paper's method with this
-project's extensions), ``pcs-paper`` (the paper's method alone), ``greedy``, ``greedy-levels``,
-``random``, ``all-off``; for ablations, ``pcs-without-<extension>`` (:data:`ABLATIONS`), and the
-unmonitored element's ``roadmap``, ``roadmap-blind`` and ``pcs-replay`` (:data:`ROADMAP_POLICIES`),
-not run by default. Learned: the agents listed in ``agents/manifest.json``, named ``<algo>`` with one variant
-per training seed.
+Scripted: the tables of :mod:`training.scripted` (``pcs``, ``pcs-paper``, the greedy pushers, the
+ablations and the roadmap policies; re-exported here). Learned: the agents listed in
+``agents/manifest.json``, named ``<algo>`` with one variant per training seed; a residual agent
+(:mod:`training.residual`) runs its scripted base inside it.
 """
 
 from __future__ import annotations
 
-import functools
 import json
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,46 +16,25 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.control.interface import EnvView, ScriptedPolicy
+from actuator_env.control.interface import EnvView
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AmplitudeMode, amplitudes_of, to_actions
 from actuator_env.step.observation import ObservationKind
-from baselines.heuristics import FINE_LEVELS, AllOffPolicy, GreedyPusher, GreedySqueeze, RandomPolicy
-from baselines.pcs import PCSPolicy, PCSReplayPolicy, PCSSettings
-from baselines.pcs.settings import EXTENSIONS
-from baselines.roadmap import RoadmapPolicy
+from training.scripted import (
+    ABLATIONS,
+    OPTIONAL,
+    ROADMAP_POLICIES,
+    SCRIPTED,
+    SCRIPTED_OBSERVATIONS,
+    SCRIPTED_POLICIES,
+    scripted_policy,
+)
 
-SCRIPTED_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {
-    "pcs": PCSPolicy,
-    "pcs-paper": lambda: PCSPolicy(settings=PCSSettings.paper()),
-    "greedy": GreedyPusher,
-    "greedy-levels": lambda: GreedyPusher(levels=FINE_LEVELS),
-    "greedy-squeeze": GreedySqueeze,
-    "random": lambda: RandomPolicy(seed=0),
-    "all-off": AllOffPolicy,
-}
+__all__ = [  # the scripted tables, re-exported: callers name policies through this module
+    "ABLATIONS", "AGENTS_DIR", "OPTIONAL", "ROADMAP_POLICIES", "SCRIPTED", "SCRIPTED_OBSERVATIONS",
+    "SCRIPTED_POLICIES", "AgentEntry", "ModelPolicy", "load_manifest", "make_policy", "scripted_policy",
+]  # fmt: skip
 
-
-# pcs with one extension switched off: the ablation table's rows (python -m training.comparison --split dev ...).
-def _pcs_without(extension: str) -> ScriptedPolicy:
-    return PCSPolicy(settings=PCSSettings().without(extension))
-
-
-ABLATIONS: dict[str, Callable[[], ScriptedPolicy]] = {
-    f"pcs-without-{name}": functools.partial(_pcs_without, name) for name in EXTENSIONS
-}
-# The roadmap planner of the unmonitored element (not run by default: a roadmap per layout costs
-# ~2 s; `python -m training.comparison --policies pcs roadmap roadmap-blind pcs-replay all-off ...`).
-ROADMAP_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {
-    "roadmap": lambda: RoadmapPolicy(closed_loop=True),
-    "roadmap-blind": RoadmapPolicy,
-    "pcs-replay": PCSReplayPolicy,
-}
-# The observation a scripted policy is evaluated with ("vector" unless named): the blind ones run
-# on observation="blind", so nothing but the layout, start, goal and clock reaches them.
-SCRIPTED_OBSERVATIONS: dict[str, ObservationKind] = {"roadmap-blind": "blind", "pcs-replay": "blind"}
-SCRIPTED = tuple(SCRIPTED_POLICIES)  # run by default
-OPTIONAL = {**ABLATIONS, **ROADMAP_POLICIES}  # known by name, run when asked for
 AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
 
 
@@ -152,11 +127,3 @@ def make_policy(name: str, env: Any, agent: AgentEntry | None = None) -> Any:
         known = list(SCRIPTED_POLICIES) + list(OPTIONAL)
         raise ConfigError(f"unknown policy {name!r}; known: {known} and the agents in the manifest")
     return scripted_policy(name)
-
-
-def scripted_policy(name: str) -> ScriptedPolicy:
-    """A fresh scripted policy ``name`` (of :data:`SCRIPTED_POLICIES` or :data:`ABLATIONS`)."""
-    factory = SCRIPTED_POLICIES.get(name) or OPTIONAL.get(name)
-    if factory is None:
-        raise ConfigError(f"unknown scripted policy {name!r}; known: {list(SCRIPTED_POLICIES) + list(OPTIONAL)}")
-    return factory()

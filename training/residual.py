@@ -2,7 +2,7 @@
 
 A residual agent is a set policy (:class:`~training.set_policy.SetActorCriticPolicy` with one extra
 column) whose output ``c`` in [-1, 1]^n corrects the action of a scripted base (``pcs``,
-``greedy-squeeze``, ... of :data:`training.policies.SCRIPTED_POLICIES`), actuator by actuator::
+``greedy-squeeze``, ... of :data:`training.scripted.SCRIPTED_POLICIES`), actuator by actuator::
 
     action = base_action + scale * c        (then clipped to [-1, 1] by the transition, as always)
 
@@ -45,7 +45,7 @@ from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AmplitudeMode, amplitudes_of, to_actions
 from actuator_env.step.observation import SET_FEATURES
 from training.model_files import load_agent
-from training.policies import SCRIPTED_POLICIES, scripted_policy
+from training.scripted import SCRIPTED_POLICIES, scripted_policy
 from training.set_policy import PerActuatorHead
 
 FloatArray = NDArray[np.float32]
