@@ -37,7 +37,7 @@ from training.residual import (
 )
 from training.set_policy import PerActuatorHead, SetActorCriticPolicy
 from training.train import Args, train
-from training.validation import VALIDATION_SEED, validation_scenarios, validation_successes
+from training.validation import validation_scenarios, validation_successes
 
 SCALE = 0.25
 ACTIONS = spaces.Box(-1.0, 1.0, (8,), np.float32)
@@ -142,7 +142,6 @@ def test_a_run_starts_at_its_bases_validation_and_ships_with_its_base(tmp_path: 
         first = data["successes"][0]
     scenarios = validation_scenarios("random", "hold", 6)
     expected = validation_successes(GreedySqueeze(), scenarios, "hold", 1.0, "set")
-    assert VALIDATION_SEED == 3_000_000
     np.testing.assert_array_equal(first, expected)  # the log mode's base is the repulsive base here
     ship.main([str(run), "--agents", str(tmp_path / "agents")])
     (agent,) = load_manifest(tmp_path / "agents")

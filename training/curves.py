@@ -21,6 +21,15 @@ from actuator_env.errors import ConfigError
 from training.curve_plots import training_curves
 
 
+def override_words(overrides: dict[str, Any]) -> list[str]:
+    """A run's ``--override`` values as group-label words (``log-std -1.6``), by name: runs that
+    differ by one override are told apart."""
+    return [
+        f"{'log-std' if name == 'log_std_init' else name.replace('_', ' ')} {value}"
+        for name, value in sorted(overrides.items())
+    ]
+
+
 def load_curve(run: Path) -> tuple[str, tuple[Any, Any]]:
     """The algorithm of ``run`` and its ``(timesteps, success_rate)`` evaluation curve."""
     if not (run / "args.json").exists():
@@ -41,16 +50,11 @@ def load_curve(run: Path) -> tuple[str, tuple[Any, Any]]:
         remedies = [f"critic warm-up {args['critic_warmup']:,}"] if args.get("critic_warmup") else []
         remedies += [f"KL anchor {args['anchor_weight']:g}"] if args.get("anchor_weight") else []
         remedies += ["log amplitude"] if args.get("amplitude_mode", "repulsive") == "log" else []
-        for name, value in sorted(args.get("overrides", {}).items()):  # runs that differ by one are told apart
-            label = "log-std" if name == "log_std_init" else name.replace("_", " ")
-            remedies += [f"{label} {value:g}" if isinstance(value, int | float) else f"{label} {value}"]
+        remedies += override_words(args.get("overrides", {}))
         algo = f"{algo} from {start}" + (f", {', '.join(remedies)}" if remedies else "")
     if args.get("residual_base"):  # a residual run: its base and its exploration name the group
         algo += f", residual on {args['residual_base']} (scale {args['residual_scale']:g})"
-        algo += "".join(
-            f", {'log-std' if k == 'log_std_init' else k.replace('_', ' ')} {v}"
-            for k, v in sorted(args.get("overrides", {}).items())
-        )
+        algo += "".join(f", {word}" for word in override_words(args.get("overrides", {})))
     if not (run / "evaluations.npz").exists():
         raise ConfigError(
             f"run {str(run)!r} has no evaluation yet: evaluations.npz is written at the first one, "
