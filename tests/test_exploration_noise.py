@@ -62,3 +62,13 @@ def test_only_the_log_action_keeps_an_off_actuator_nearly_off() -> None:
     assert np.mean(additive > 0.0) == pytest.approx(0.5, abs=0.02)  # half the draws switch it on
     assert np.median(additive[additive > 0]) == pytest.approx(0.5 * 0.1 * 0.674, rel=0.1)  # half-normal's median
     assert relative.max() < 0.1 * additive.max()  # the log map: an amplitude near 0 stays near 0
+
+
+def test_actions_in_another_mode_give_the_same_amplitudes() -> None:
+    from actuator_env.step.actions import in_mode
+
+    actions = np.array([[-1.0, -0.5, 0.0, 0.7, 1.0]], dtype=np.float32)
+    np.testing.assert_array_equal(in_mode(actions, "log", "log"), actions)  # unchanged in its own mode
+    repulsive = in_mode(actions, "log", "repulsive")
+    np.testing.assert_allclose(amplitudes_of(repulsive, "repulsive"), amplitudes_of(actions, "log"), atol=1e-7)
+    assert repulsive[0, 0] == -1.0  # off stays exactly off

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from actuator_env.control.interface import EnvView
 from actuator_env.errors import ConfigError
-from actuator_env.step.actions import AmplitudeMode, amplitudes_of, to_actions
+from actuator_env.step.actions import AmplitudeMode, in_mode
 from actuator_env.step.observation import ObservationKind
 from training.scripted import (
     ABLATIONS,
@@ -107,10 +107,7 @@ class ModelPolicy:
         """The model's deterministic actions ``(B, n)`` for the observation batch."""
         action, _ = self.model.predict(observation, deterministic=True)
         actions = np.asarray(action, dtype=np.float32).reshape(view.batch, -1)
-        target = view.params.amplitude_mode
-        if self.amplitude_mode is None or self.amplitude_mode == target:
-            return actions
-        return to_actions(amplitudes_of(actions, self.amplitude_mode), target)
+        return in_mode(actions, self.amplitude_mode or view.params.amplitude_mode, view.params.amplitude_mode)
 
 
 def make_policy(name: str, env: Any, agent: AgentEntry | None = None) -> Any:

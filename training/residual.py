@@ -42,7 +42,7 @@ from torch import nn
 
 from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.errors import ConfigError
-from actuator_env.step.actions import AmplitudeMode, amplitudes_of, to_actions
+from actuator_env.step.actions import AmplitudeMode, in_mode
 from actuator_env.step.observation import SET_FEATURES
 from training.model_files import load_agent
 from training.scripted import SCRIPTED_POLICIES, scripted_policy
@@ -140,13 +140,11 @@ class ResidualPolicy:
         """Actions ``(B, n)`` in the env's amplitude mode."""
         target = view.params.amplitude_mode
         mode = self.amplitude_mode or target
-        base = self.base.act(observation, view)
-        if mode != target:
-            base = to_actions(amplitudes_of(base, target), mode)
+        base = in_mode(self.base.act(observation, view), target, mode)
         rows = residual_observation(np.asarray(observation).reshape(view.batch, -1, SET_FEATURES), base)
         correction, _ = self.model.predict(rows, deterministic=self.deterministic)
         actions = residual_actions(base, np.asarray(correction).reshape(view.batch, -1), self.scale)
-        return actions if mode == target else to_actions(amplitudes_of(actions, mode), target)
+        return in_mode(actions, mode, target)
 
 
 @dataclass(frozen=True)

@@ -104,3 +104,11 @@ def amplitudes_of(actions: NDArray[np.floating], mode: AmplitudeMode) -> NDArray
 def amplitude_floor(mode: AmplitudeMode) -> float:
     """The smallest amplitude of ``mode``: 0 (repulsive, log) or -1 (mixed)."""
     return -1.0 if mode == "mixed" else 0.0
+
+
+def in_mode(actions: NDArray[np.floating], source: AmplitudeMode, target: AmplitudeMode) -> NDArray[np.float32]:
+    """Actions of amplitude mode ``source`` as ``target``'s actions for the same amplitudes (unchanged
+    when the modes agree), for a policy trained in one mode acting in an env of another."""
+    if source == target:
+        return np.asarray(actions, dtype=np.float32)
+    return to_actions(amplitudes_of(actions, source), target)
