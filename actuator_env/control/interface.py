@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
+from actuator_env.physics import kernel
 from actuator_env.physics.dynamics import DynamicsParams, StepResult, integrate
 from actuator_env.scenarios.path_distance import PathDistance
 from actuator_env.scenarios.scenario import Scenario
@@ -64,6 +65,59 @@ class RepeatedLayout:
             positions, actuators, amplitudes, dynamics, bounds, starts, ends, heading=heading, drift=drift,
             active=active,
         )  # fmt: skip
+
+
+# follow_layout's modes: every chain, until the first arrives, or only as long as one could arrive soonest.
+FOLLOW_MODES = ("all", "first", "soonest")
+
+
+def follow_layout(
+    scenario: Scenario,
+    starts: FloatArray,
+    fields: FloatArray,
+    points: FloatArray,
+    lengths: NDArray[np.int64],
+    dynamics: DynamicsParams,
+    steps: int,
+    radius: float,
+    handover: float,
+    clearance: float,
+    until: str = "all",
+) -> NDArray[np.int64]:
+    """Noise-free chains of held fields in ``scenario``'s layout, stepped by the environments' own
+    integrator (compiled: :func:`actuator_env.physics.kernel.follow_batch`).
+
+    Chain ``c`` starts at ``starts[c]`` ``(C, 2)`` and holds the amplitudes ``fields[c, i]``
+    ``(C, L, n)`` of its waypoint ``i`` until a step ends within ``handover`` [units] of
+    ``points[c, i]`` ``(C, L, 2)``, then its next, up to its ``lengths[c]`` ``(C,)``-th. Returns the
+    steps ``(C,)`` after which a chain first ends a step within ``radius`` [units] of its last
+    waypoint, 0 if it does not within ``steps`` or first collides, exits, hits an actuator or ends a
+    step within ``clearance`` [units] of an actuator's center.
+
+    ``until`` saves the work a search does not need: ``"first"`` runs the chains in order until one
+    arrives (the later ones return 0); ``"soonest"`` runs a chain only as long as it could still
+    arrive strictly sooner than every earlier one (the soonest chain, the first among equals, and its
+    steps are exact; a later chain that cannot beat it returns 0). The chosen chain and its steps are
+    those of ``"all"``.
+    """
+    if until not in FOLLOW_MODES:
+        raise ValueError(f"follow_layout: until must be one of {FOLLOW_MODES}, got {until!r}")
+    count = starts.shape[0]
+    if fields.shape[:2] != points.shape[:2] or fields.shape[0] != count or lengths.shape != (count,):
+        raise ValueError(
+            f"follow_layout: starts {starts.shape}, fields {fields.shape}, points {points.shape} and "
+            f"lengths {lengths.shape} must agree on the chains (C) and waypoints (L)"
+        )
+    if count and (lengths.min() < 1 or lengths.max() > fields.shape[1]):
+        raise ValueError(f"follow_layout: lengths must be in [1, {fields.shape[1]}], got {lengths.tolist()}")
+    edge_start, edge_end = scenario.edges
+    return kernel.follow_batch(  # type: ignore[no-any-return]
+        np.ascontiguousarray(starts, dtype=np.float64), np.ascontiguousarray(fields, dtype=np.float64),
+        np.ascontiguousarray(points, dtype=np.float64), np.ascontiguousarray(lengths, dtype=np.int64),
+        int(steps), float(radius), float(handover), float(clearance), scenario.actuators,
+        np.asarray(scenario.bounds, dtype=np.float64), edge_start, edge_end,
+        np.ones(edge_start.shape[0], dtype=bool), dynamics.kernel(), FOLLOW_MODES.index(until),
+    )  # fmt: skip
 
 
 def simulate_layouts(

@@ -561,6 +561,82 @@ def integrate_batch(
     return out, events, evaluations
 
 
+# How far follow_batch runs its chains (actuator_env.control.interface.FOLLOW_MODES, in order).
+FOLLOW_ALL = 0  # every chain to its end
+FOLLOW_FIRST = 1  # chains in order until one arrives; the later ones are not run (0)
+FOLLOW_SOONEST = 2  # a chain only as long as it could still arrive sooner than every earlier one
+
+
+@jit
+def follow_batch(
+    starts: Any,
+    fields: Any,
+    points: Any,
+    lengths: Any,
+    steps: int,
+    radius: float,
+    handover: float,
+    clearance: float,
+    actuators: Any,
+    bounds: Any,
+    edge_start: Any,
+    edge_end: Any,
+    edge_mask: Any,
+    dyn: Dynamics,
+    until: int,
+) -> Any:
+    """Noise-free chains of held fields in one layout: the steps ``(C,)`` after which each chain arrives.
+
+    Chain ``c`` starts at ``starts[c]`` ``(C, 2)`` and holds ``fields[c, i]`` ``(C, L, n)`` until a
+    step ends within ``handover`` of ``points[c, i]`` ``(C, L, 2)``, then the next of its
+    ``lengths[c]`` waypoints; it arrives at the first step (of ``steps``) ending within ``radius`` of
+    its last waypoint. 0 where it does not, or first collides, exits, hits an actuator or ends a step
+    closer than ``clearance`` [units] to an actuator's center. Chains are independent, so each runs
+    to its end before the next (one :func:`integrate_row` per step, as an environment step).
+    ``until`` (:data:`FOLLOW_ALL`, :data:`FOLLOW_FIRST`, :data:`FOLLOW_SOONEST`) skips the work a
+    search does not need: the first arriving chain, or the soonest (the first among equals), and its
+    steps are those of :data:`FOLLOW_ALL` either way.
+    """
+    count = starts.shape[0]
+    arrival = np.zeros(count, dtype=np.int64)
+    budget = steps
+    for c in range(count):
+        if budget < 1:
+            break
+        x = starts[c, 0]
+        y = starts[c, 1]
+        index = 0
+        for step in range(1, budget + 1):
+            x, y, collided, hit, exited, _, _ = integrate_row(
+                x, y, actuators, fields[c, index], bounds, edge_start, edge_end, edge_mask, 0.0, 0.0, 0.0, dyn
+            )
+            if collided or hit or exited:
+                break
+            close = False
+            for a in range(actuators.shape[0]):
+                ax = x - actuators[a, 0]
+                ay = y - actuators[a, 1]
+                if math.sqrt(ax * ax + ay * ay) < clearance:
+                    close = True
+            if close:
+                break
+            px = x - points[c, index, 0]
+            py = y - points[c, index, 1]
+            distance = math.sqrt(px * px + py * py)
+            if index == lengths[c] - 1:
+                if distance <= radius:
+                    arrival[c] = step
+                    break
+            elif distance <= handover:
+                index += 1
+        if arrival[c] > 0:
+            if until == FOLLOW_FIRST:
+                break
+            if until == FOLLOW_SOONEST:
+                budget = arrival[c] - 1  # a later chain is chosen only if it arrives strictly sooner
+    return arrival
+
+
 @jit
 def path_row(
     px: float, py: float, nodes: Any, node_to_goal: Any, edge_start: Any, edge_end: Any, edge_mask: Any

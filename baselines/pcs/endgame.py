@@ -192,7 +192,7 @@ class Endgame:
         """The first of ``chains`` (start index, waypoints), simulated together, whose noise-free run
         from its start ends a step within ``radius`` of its last waypoint within ``steps``:
         (start index, chain, steps)."""
-        arrival = self.look.follow(starts[[t for t, _ in chains]], [c for _, c in chains], steps, radius)
+        arrival = self.look.follow(starts[[t for t, _ in chains]], [c for _, c in chains], steps, radius, "first")
         for (t, waypoints), took in zip(chains, arrival, strict=True):
             if took > 0:
                 return t, waypoints, int(took)
@@ -209,7 +209,7 @@ class Endgame:
         passing = 0.5 * self.flyby_tolerance
         rows = [(t, f) for t in triangles for f in self.flyby_fields(space.incenters[t])]
         starts = np.stack([space.incenters[t] for t, _ in rows])
-        arrival = self.look.arrival(starts, np.stack([f for _, f in rows]), passing, horizon)
+        arrival = self.look.arrival(starts, np.stack([f for _, f in rows]), passing, horizon, "soonest")
         if (arrival > 0).any():
             best = int(np.argmin(np.where(arrival > 0, arrival, np.iinfo(np.int64).max)))
             return Approach(rows[best][0], (), rows[best][1], int(arrival[best]), int(arrival[best]))
@@ -255,7 +255,7 @@ class Endgame:
         if self.look.arrival(x[None], amplitudes[None], passing, horizon)[0]:
             return None
         fields = self.flyby_fields(x)
-        arrival = self.look.arrival(np.repeat(x[None], fields.shape[0], axis=0), fields, passing, horizon)
+        arrival = self.look.arrival(np.repeat(x[None], fields.shape[0], axis=0), fields, passing, horizon, "soonest")
         if not (arrival > 0).any():
             return None
         best = int(np.argmin(np.where(arrival > 0, arrival, np.iinfo(np.int64).max)))

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.control.interface import simulate_layouts
+from actuator_env.control.interface import RepeatedLayout, follow_layout
 from actuator_env.physics.dynamics import DynamicsParams, StepResult
 from actuator_env.scenarios.scenario import Scenario
 from baselines.pcs.fields import CHAIN_HANDOVER, Waypoint
@@ -28,6 +28,7 @@ class LookAhead:
     def __init__(self, scenario: Scenario, dynamics: DynamicsParams) -> None:
         self.scenario = scenario
         self.dynamics = dynamics
+        self.layout = RepeatedLayout(scenario)  # its repeated arrays kept across the searches' steps
 
     def step(self, positions: FloatArray, amplitudes: FloatArray, active: Any = None) -> StepResult:
         """One noise-free environment step (the environment's own integrator) from ``positions``
@@ -36,7 +37,7 @@ class LookAhead:
         fields = np.atleast_2d(amplitudes)
         if fields.shape[0] == 1 and pos.shape[0] > 1:
             fields = np.repeat(fields, pos.shape[0], axis=0)
-        return simulate_layouts([self.scenario] * pos.shape[0], pos, fields, self.dynamics, active=active)
+        return self.layout.step(pos, fields, self.dynamics, active=active)
 
     def failed(self, result: StepResult, clearance: float = ACTUATOR_CLEARANCE) -> NDArray[np.bool_]:
         """Rows of a simulated step that collided, left the workspace, hit an actuator or came within
@@ -46,40 +47,35 @@ class LookAhead:
         return np.asarray(result.collided | result.exited | result.hit_actuator | close)
 
     def follow(
-        self, starts: FloatArray, chains: Sequence[tuple[Waypoint, ...]], steps: int, radius: float
+        self,
+        starts: FloatArray,
+        chains: Sequence[tuple[Waypoint, ...]],
+        steps: int,
+        radius: float,
+        until: str = "all",
     ) -> NDArray[np.int64]:
         """Run each chain of fields noise-free from its start ``(C, 2)``: hold a waypoint's amplitudes
         until within ``CHAIN_HANDOVER`` of it, then the next; the steps ``(C,)`` after which a row first
         ends a step within ``radius`` of its last waypoint, 0 if it does not within ``steps`` or fails
-        first (:meth:`failed`: a collision, an exit, or within ``ACTUATOR_CLEARANCE`` of an actuator)."""
+        first (:meth:`failed`: a collision, an exit, or within ``ACTUATOR_CLEARANCE`` of an actuator).
+        ``until`` ("all", "first", "soonest") skips chains a search cannot choose
+        (:func:`~actuator_env.control.interface.follow_layout`)."""
         count = len(chains)
-        lengths = np.array([len(c) for c in chains])
+        lengths = np.array([len(c) for c in chains], dtype=np.int64)
         fields = np.zeros((count, int(lengths.max()), self.scenario.num_actuators))
         points = np.zeros((count, int(lengths.max()), 2))
         for r, waypoints in enumerate(chains):
             fields[r, : len(waypoints)] = [w.amplitudes for w in waypoints]
             points[r, : len(waypoints)] = [w.point for w in waypoints]
-        rows = np.arange(count)
-        pos = np.array(starts, dtype=np.float64)
-        index = np.zeros(count, dtype=np.int64)
-        arrival = np.zeros(count, dtype=np.int64)
-        running = np.ones(count, dtype=bool)
-        for step in range(1, steps + 1):
-            result = self.step(pos, fields[rows, index], running)
-            pos = result.positions
-            running &= ~self.failed(result)
-            distance = np.linalg.norm(pos - points[rows, index], axis=1)
-            last = index == lengths - 1
-            near = running & last & (distance <= radius)
-            arrival[near] = step
-            running &= ~near
-            index = np.where(running & ~last & (distance <= CHAIN_HANDOVER), index + 1, index)
-            if not running.any():
-                break
-        return arrival
+        return follow_layout(
+            self.scenario, np.asarray(starts, dtype=np.float64), fields, points, lengths, self.dynamics,
+            steps, radius, CHAIN_HANDOVER, ACTUATOR_CLEARANCE * self.dynamics.actuator_radius, until,
+        )  # fmt: skip
 
-    def arrival(self, starts: FloatArray, fields: FloatArray, radius: float, steps: int) -> NDArray[np.int64]:
+    def arrival(
+        self, starts: FloatArray, fields: FloatArray, radius: float, steps: int, until: str = "all"
+    ) -> NDArray[np.int64]:
         """Noise-free steps ``(C,)`` of each push (start ``(C, 2)``, amplitudes ``(C, n)``) until it first
-        ends a step within ``radius`` of the goal, within ``steps``; 0 if never."""
+        ends a step within ``radius`` of the goal, within ``steps``; 0 if never (``until``: :meth:`follow`)."""
         chains = [(Waypoint(self.scenario.goal, f, 0.0),) for f in fields]
-        return self.follow(starts, chains, steps, radius)
+        return self.follow(starts, chains, steps, radius, until)
