@@ -8,7 +8,11 @@ Single env (``gymnasium.make("ActuatorNet-v1")``, paper preset, default noise): 
 sample a random action, for a whole step (resets included) with pre-drawn actions, inside the
 compiled transition (which draws the noise) and in starting episodes (drawing a scenario and a noise
 key, preparing the layout). Vector env at N = 1024: the same split per step, with
-env-steps per second and the mean field evaluations per env step. The profiler wraps the env's own
+env-steps per second and the mean field evaluations per env step. Then the compiled row itself, one
+thread: nanoseconds per row of the whole transition and of its parts run alone over the same rows
+(the integrator with the step's own amplitudes and noise draw, the shortest-path query, the
+observation, and the noise draw alone; the rest is the action map, the rules and the reward terms),
+medians of ``REPEATS``. The profiler wraps the env's own
 ``Rows`` (a look inside, not an interface).
 """
 
@@ -20,15 +24,19 @@ from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
+import numba
 import numpy as np
 
 import actuator_env  # noqa: F401  (registers the environments)
 from actuator_env.cli import HelpFormatter, run_cli
+from actuator_env.physics import kernel
 
 STEPS = 20_000  # single-env steps timed
 VECTOR_ENVS = 1024
 VECTOR_STEPS = 100
 WARMUP = 200
+REPEATS = 7  # timed passes over the rows per part
+PASSES = 20  # transitions of all rows per timed pass
 
 
 def _timed(function: Callable[..., Any], spent: list[float]) -> Callable[..., Any]:
@@ -89,11 +97,102 @@ def vector() -> None:
           f"field evaluations per env step {np.mean(evaluations):.2f}")  # fmt: skip
 
 
+@numba.njit(cache=False)
+def _noise_only(noise: Any, passes: int) -> float:
+    total = 0.0
+    for _ in range(passes):
+        for b in range(noise.key.shape[0]):
+            z0, z1, z2 = kernel.standard_normals(noise.key[b, 0], noise.key[b, 1], noise.counter[b])
+            total += z0 + z1 + z2
+    return total
+
+
+@numba.njit(cache=False)
+def _integrate_only(dyn: Any, layouts: Any, state: Any, amplitudes: Any, noise: Any, passes: int) -> float:
+    total = 0.0
+    for _ in range(passes):
+        for b in range(state.positions.shape[0]):
+            z0, z1, z2 = kernel.standard_normals(noise.key[b, 0], noise.key[b, 1], noise.counter[b])
+            x, y, _, _, _, _, _ = kernel.integrate_row(
+                state.positions[b, 0], state.positions[b, 1], layouts.actuators[b], amplitudes[b],
+                layouts.bounds[b], layouts.edge_start[b], layouts.edge_end[b], layouts.edge_mask[b],
+                noise.scale[b, 0] * z0, noise.scale[b, 1] * z1, noise.scale[b, 1] * z2, dyn,
+            )  # fmt: skip
+            total += x + y
+    return total
+
+
+@numba.njit(cache=False)
+def _path_only(layouts: Any, state: Any, out: Any, passes: int) -> float:
+    total = 0.0
+    for _ in range(passes):
+        for b in range(state.positions.shape[0]):
+            total += kernel.locate_row(b, state.positions[b, 0], state.positions[b, 1], layouts, out)
+    return total
+
+
+@numba.njit(cache=False)
+def _observe_only(dyn: Any, rules: Any, layouts: Any, out: Any, passes: int) -> None:
+    for _ in range(passes):
+        for b in range(out.positions.shape[0]):
+            kernel.observe_row(
+                b, dyn, rules, layouts, out.positions, out.distance, out.waypoints, out.elapsed, out.observations
+            )
+
+
+@numba.njit(cache=False)
+def _transition(
+    dyn: Any, rules: Any, layouts: Any, state: Any, actions: Any, noise: Any, out: Any, passes: int
+) -> None:
+    for _ in range(passes):
+        for b in range(state.positions.shape[0]):
+            kernel.transition_row(b, dyn, rules, layouts, state, actions, noise, out)
+
+
+def row_parts() -> None:
+    """Print the compiled row's split (one thread, the vector env's rows after some random steps)."""
+    env = gym.make_vec("ActuatorNet-v1", num_envs=VECTOR_ENVS, vectorization_mode="vector_entry_point")
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    for _ in range(10):
+        env.step(env.action_space.sample())
+    rows = env.unwrapped._rows  # type: ignore[attr-defined]
+    dyn, rules, layouts, state, stream = rows.dynamics, rows.rules, rows.arrays.layouts(), rows.state, rows.noise.stream
+    out = rows._spare
+    actions = np.ascontiguousarray(env.action_space.sample(), dtype=np.float64)
+    counter = stream.counter.copy()
+    parts: dict[str, Callable[[], Any]] = {
+        "transition": lambda: _transition(dyn, rules, layouts, state, actions, stream, out, PASSES),
+        "integrator": lambda: _integrate_only(dyn, layouts, state, out.amplitudes, stream, PASSES),
+        "path query": lambda: _path_only(layouts, out, rows._spare, PASSES),
+        "observation": lambda: _observe_only(dyn, rules, layouts, out, PASSES),
+        "noise draw": lambda: _noise_only(stream, PASSES),  # a part of the integrator's figure
+    }
+    nanoseconds = {}
+    for name, part in parts.items():
+        part()  # compile
+        times = []
+        for _ in range(REPEATS):
+            stream.counter[:] = counter
+            started = time.perf_counter()
+            part()
+            times.append((time.perf_counter() - started) / (PASSES * VECTOR_ENVS) * 1e9)
+        nanoseconds[name] = (float(np.median(times)), min(times), max(times))
+    whole = nanoseconds["transition"][0]
+    rest = whole - sum(nanoseconds[name][0] for name in ("integrator", "path query", "observation"))
+    print(f"compiled row, one thread, N = {VECTOR_ENVS}: ns per row, median of {REPEATS} (min-max), share")
+    for name, (median, low, high) in nanoseconds.items():
+        print(f"  {name:12s} {median:7.0f} ({low:.0f}-{high:.0f})  {median / whole:4.0%}")
+    print(f"  {'the rest':12s} {rest:7.0f}  {rest / whole:4.0%}  (action map, rules, reward terms)")
+    print("  (the integrator's figure includes the noise draw)")
+
+
 def main(argv: list[str] | None = None) -> None:
-    """Print both splits."""
+    """Print the splits."""
     argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter).parse_args(argv)
     single()
     vector()
+    row_parts()
 
 
 if __name__ == "__main__":
