@@ -12,6 +12,7 @@ import pytest
 from actuator_env import RandomScenarioGenerator, Scenario, ScenarioError, paper_scenario
 from actuator_env.errors import ConfigError
 from actuator_env.physics.geometry import points_in_any_polygon, points_in_polygon
+from actuator_env.physics.kernel import first_hits_batch
 from actuator_env.scenarios.generators import PRESETS, resolve_scenario
 from actuator_env.scenarios.path_distance import PathDistance
 
@@ -229,3 +230,31 @@ def test_json_round_trips_from_the_text_and_from_a_file(tmp_path: Path) -> None:
     assert Scenario.from_json(str(path)) == scenario
     with pytest.raises(ScenarioError, match=r"^scenario JSON text is not valid JSON"):
         Scenario.from_json('{"actuators": ')
+
+
+def test_the_path_query_answers_as_the_nodes_visited_in_index_order() -> None:
+    """The compiled query against the plain loop: over the nodes in index order, the first with the
+    least total (straight length plus the node's graph distance) whose segment meets no obstacle edge."""
+    generator = RandomScenarioGenerator(num_actuators=8, num_obstacles=3)
+    rng = np.random.default_rng(7)
+    hidden = 0
+    for seed in range(6):
+        scenario = generator(np.random.default_rng(seed))
+        paths = PathDistance(scenario)
+        points = rng.uniform(0.0, 100.0, size=(400, 2))
+        distances, waypoints = paths.distance_and_waypoint(points)
+        starts, ends = paths.edges
+        for point, distance, waypoint in zip(points, distances, waypoints, strict=True):
+            expected, node = np.inf, -1
+            for v, (corner, rest) in enumerate(zip(paths.nodes, paths.node_to_goal, strict=True)):
+                total = float(np.sqrt((corner[0] - point[0]) ** 2 + (corner[1] - point[1]) ** 2)) + rest
+                if not rest < np.inf or total >= expected:
+                    continue
+                if np.isfinite(first_hits_batch(point[None], corner[None], starts[None], ends[None],
+                                                np.ones((1, starts.shape[0]), dtype=bool))[0]):  # fmt: skip
+                    continue
+                expected, node = total, v
+            assert distance == expected
+            np.testing.assert_array_equal(waypoint, paths.nodes[node] if node >= 0 else scenario.goal)
+            hidden += node != paths.nodes.shape[0] - 1
+    assert hidden > 100  # not vacuous: many points see a corner first, not the goal
