@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import Delaunay, QhullError
 
+from actuator_env.blas_threads import one_blas_thread
 from actuator_env.errors import ScenarioError
 from actuator_env.physics.geometry import triangle_intersects_polygon
 from actuator_env.scenarios.scenario import Scenario
@@ -64,7 +65,9 @@ class Triangulation:
             ScenarioError: Qhull cannot triangulate the layout (it names Qhull's reason).
         """
         try:
-            delaunay = Delaunay(scenario.actuators)
+            with one_blas_thread():  # its transforms now, for find (actuator_env.blas_threads)
+                delaunay = Delaunay(scenario.actuators)
+                delaunay.transform  # noqa: B018
         except QhullError as exc:  # validated scenarios avoid this; keep the message readable
             reason = str(exc).strip().splitlines()[0]
             raise ScenarioError(f"actuators cannot be triangulated: {reason}") from None

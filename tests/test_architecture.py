@@ -52,7 +52,8 @@ def test_the_pcs_modules_import_only_those_above_them() -> None:
 
 
 ACTUATOR_ENV_FLOORS = (
-    ("errors",), ("config", "cli"), ("physics",), ("scenarios",), ("step",), ("render", "control"), ("envs",),
+    ("errors", "blas_threads"), ("config", "cli"), ("physics",), ("scenarios",), ("step",), ("render", "control"),
+    ("envs",),
 )  # fmt: skip
 
 

@@ -258,3 +258,27 @@ def test_the_path_query_answers_as_the_nodes_visited_in_index_order() -> None:
             np.testing.assert_array_equal(waypoint, paths.nodes[node] if node >= 0 else scenario.goal)
             hidden += node != paths.nodes.shape[0] - 1
     assert hidden > 100  # not vacuous: many points see a corner first, not the goal
+
+
+def test_the_hull_of_a_sampled_layout_is_searched_with_one_blas_thread(monkeypatch: pytest.MonkeyPatch) -> None:
+    """scipy's first find_simplex factorizes per triangle; OpenBLAS threads waiting on each other made
+    that 20-600x slower on busy cores, so sampling holds BLAS to one thread there, and only there."""
+    from scipy.spatial import Delaunay
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    def blas_threads() -> set[int]:
+        return {int(lib["num_threads"]) for lib in threadpool_info() if lib["user_api"] == "blas"}
+
+    seen: list[set[int]] = []
+    find = Delaunay.find_simplex
+
+    def recording(self: Any, *args: Any, **kwargs: Any) -> Any:
+        seen.append(blas_threads())
+        return find(self, *args, **kwargs)
+
+    monkeypatch.setattr(Delaunay, "find_simplex", recording)
+    with threadpool_limits(2, user_api="blas"):  # two outside, whatever the machine's default
+        RandomScenarioGenerator(num_actuators=8, num_obstacles=1, min_goal_rate=0.02)(np.random.default_rng(0))
+        assert blas_threads() == {2}  # restored after the block
+    assert seen
+    assert all(threads == {1} for threads in seen)

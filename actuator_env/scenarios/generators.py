@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import Delaunay
 
+from actuator_env.blas_threads import one_blas_thread
 from actuator_env.config import check_fields, require_finite
 from actuator_env.errors import ConfigError, ScenarioError
 from actuator_env.physics.dynamics import PAPER_STRENGTH
@@ -204,10 +205,11 @@ def sample_endpoints(
     :data:`GOAL_CHECKS` candidates are checked). ``hull`` is the actuators' Delaunay triangulation,
     when the caller has it already.
     """
-    hull = Delaunay(actuators) if hull is None else hull
     lo, hi = actuators.min(axis=0), actuators.max(axis=0)
     samples = rng.uniform(lo, hi, size=(ENDPOINT_CANDIDATES, 2))
-    ok = hull.find_simplex(samples) >= 0
+    with one_blas_thread():  # the hull's first find computes its transforms (actuator_env.blas_threads)
+        hull = Delaunay(actuators) if hull is None else hull
+        ok = hull.find_simplex(samples) >= 0
     ok &= ~points_in_any_polygon(samples, obstacles)
     ok &= np.min(np.linalg.norm(samples[:, None] - actuators[None], axis=2), axis=1) >= clearance
     for poly in obstacles:

@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import Delaunay
 
+from actuator_env.blas_threads import one_blas_thread
 from actuator_env.control.interface import RepeatedLayout
 from actuator_env.physics.dynamics import DynamicsParams, NoiseParams
 from actuator_env.physics.geometry import points_in_any_polygon
@@ -74,7 +75,8 @@ def _candidate_points(scenario: Scenario, settings: RoadmapSettings) -> FloatArr
     xs = np.arange(xmin + settings.spacing / 2, xmax, settings.spacing)
     ys = np.arange(ymin + settings.spacing / 2, ymax, settings.spacing)
     grid = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
-    inside = Delaunay(scenario.actuators).find_simplex(grid) >= 0
+    with one_blas_thread():  # the first find computes the transforms (actuator_env.blas_threads)
+        inside = Delaunay(scenario.actuators).find_simplex(grid) >= 0
     clear = np.linalg.norm(grid[:, None] - scenario.actuators[None], axis=2).min(axis=1) >= settings.clearance
     free = ~points_in_any_polygon(grid, scenario.obstacles) if scenario.obstacles else np.ones(len(grid), bool)
     return np.asarray(grid[inside & clear & free], dtype=np.float64)

@@ -67,11 +67,13 @@ def _run(job: Job) -> list[Episode]:
 def _init_worker() -> None:
     import numba
     import torch
+    from threadpoolctl import threadpool_limits
 
-    # One process per core: torch's and the threaded transition's own threads would oversubscribe
-    # the cores (OpenMP threads spin while they wait), costing more than they bring.
+    # One process per core: torch's, BLAS's and the threaded transition's own threads would
+    # oversubscribe the cores (their threads spin while they wait), costing more than they bring.
     torch.set_num_threads(1)
     numba.set_num_threads(1)
+    threadpool_limits(1, user_api="blas")
 
 
 def _fits(agent: AgentEntry, cases: tuple[Case, ...]) -> bool:
