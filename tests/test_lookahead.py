@@ -95,7 +95,7 @@ def test_first_and_soonest_choose_the_chain_and_steps_that_all_chooses(seed: int
 def test_follow_layout_refuses_bad_modes_and_shapes_naming_them() -> None:
     scenario, (starts, fields, points, lengths) = chains(0, count=4)
     with pytest.raises(ValueError, match=r"until must be one of .*'sooner'"):
-        follow_layout(scenario, starts, fields, points, lengths, DYNAMICS, STEPS, RADIUS, HANDOVER, CLEARANCE, "sooner")
+        follow_layout(scenario, starts, fields, points, lengths, DYNAMICS, STEPS, RADIUS, HANDOVER, CLEARANCE, "sooner")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match=r"points \(4, 2, 2\)"):
         follow_layout(scenario, starts, fields, points[:, :2], lengths, DYNAMICS, STEPS, RADIUS, HANDOVER, CLEARANCE)
     with pytest.raises(ValueError, match=r"lengths must be in \[1, 3\], got \[0"):

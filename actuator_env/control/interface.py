@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Literal, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -68,7 +68,8 @@ class RepeatedLayout:
 
 
 # follow_layout's modes: every chain, until the first arrives, or only as long as one could arrive soonest.
-FOLLOW_MODES = ("all", "first", "soonest")
+FollowMode = Literal["all", "first", "soonest"]
+FOLLOW_MODES: tuple[FollowMode, ...] = ("all", "first", "soonest")
 
 
 def follow_layout(
@@ -82,7 +83,7 @@ def follow_layout(
     radius: float,
     handover: float,
     clearance: float,
-    until: str = "all",
+    until: FollowMode = "all",
 ) -> NDArray[np.int64]:
     """Noise-free chains of held fields in ``scenario``'s layout, stepped by the environments' own
     integrator (compiled: :func:`actuator_env.physics.kernel.follow_batch`).

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.control.interface import RepeatedLayout, follow_layout
+from actuator_env.control.interface import FollowMode, RepeatedLayout, follow_layout
 from actuator_env.physics.dynamics import DynamicsParams, StepResult
 from actuator_env.scenarios.scenario import Scenario
 from baselines.pcs.fields import CHAIN_HANDOVER, Waypoint
@@ -52,7 +52,7 @@ class LookAhead:
         chains: Sequence[tuple[Waypoint, ...]],
         steps: int,
         radius: float,
-        until: str = "all",
+        until: FollowMode = "all",
     ) -> NDArray[np.int64]:
         """Run each chain of fields noise-free from its start ``(C, 2)``: hold a waypoint's amplitudes
         until within ``CHAIN_HANDOVER`` of it, then the next; the steps ``(C,)`` after which a row first
@@ -73,7 +73,7 @@ class LookAhead:
         )  # fmt: skip
 
     def arrival(
-        self, starts: FloatArray, fields: FloatArray, radius: float, steps: int, until: str = "all"
+        self, starts: FloatArray, fields: FloatArray, radius: float, steps: int, until: FollowMode = "all"
     ) -> NDArray[np.int64]:
         """Noise-free steps ``(C,)`` of each push (start ``(C, 2)``, amplitudes ``(C, n)``) until it first
         ends a step within ``radius`` of the goal, within ``steps``; 0 if never (``until``: :meth:`follow`)."""
