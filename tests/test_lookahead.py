@@ -9,6 +9,7 @@ from numpy.typing import NDArray
 
 from actuator_env import DynamicsParams, RandomScenarioGenerator, Scenario
 from actuator_env.control.interface import RepeatedLayout, follow_layout
+from actuator_env.physics.kernel import near_actuators_batch
 
 DYNAMICS = DynamicsParams()
 HANDOVER = 1.0  # [units]
@@ -100,3 +101,14 @@ def test_follow_layout_refuses_bad_modes_and_shapes_naming_them() -> None:
         follow_layout(scenario, starts, fields, points[:, :2], lengths, DYNAMICS, STEPS, RADIUS, HANDOVER, CLEARANCE)
     with pytest.raises(ValueError, match=r"lengths must be in \[1, 3\], got \[0"):
         follow_layout(scenario, starts, fields, points, lengths * 0, DYNAMICS, STEPS, RADIUS, HANDOVER, CLEARANCE)
+
+
+def test_near_actuator_is_strictly_closer_than_the_clearance() -> None:
+    scenario, (starts, _, _, _) = chains(3, count=400)
+    actuators = scenario.actuators
+    on_the_circle = actuators[:5] + np.array([CLEARANCE, 0.0])  # exactly the clearance away: not near
+    points = np.concatenate([starts, on_the_circle, actuators[:3] + 0.5 * CLEARANCE])
+    expected = np.linalg.norm(points[:, None] - actuators[None], axis=2).min(axis=1) < CLEARANCE
+    np.testing.assert_array_equal(near_actuators_batch(points, actuators, CLEARANCE), expected)
+    assert expected[-3:].all()
+    assert not expected[-8:-3].any()

@@ -561,6 +561,27 @@ def integrate_batch(
     return out, events, evaluations
 
 
+@jit
+def near_actuator(x: float, y: float, actuators: Any, clearance: float) -> bool:
+    """Whether ``(x, y)`` is closer than ``clearance`` [units] to an actuator's center (the look-ahead's
+    rejection of a path that noise would carry into an actuator)."""
+    for a in range(actuators.shape[0]):
+        ax = x - actuators[a, 0]
+        ay = y - actuators[a, 1]
+        if math.sqrt(ax * ax + ay * ay) < clearance:
+            return True
+    return False
+
+
+@jit
+def near_actuators_batch(positions: Any, actuators: Any, clearance: float) -> Any:
+    """:func:`near_actuator` for every row of ``positions (C, 2)`` in one layout ``actuators (n, 2)``: ``(C,)``."""
+    out = np.zeros(positions.shape[0], dtype=np.bool_)
+    for c in range(positions.shape[0]):
+        out[c] = near_actuator(positions[c, 0], positions[c, 1], actuators, clearance)
+    return out
+
+
 # How far follow_batch runs its chains (actuator_env.control.interface.FOLLOW_MODES, in order).
 FOLLOW_ALL = 0  # every chain to its end
 FOLLOW_FIRST = 1  # chains in order until one arrives; the later ones are not run (0)
@@ -612,13 +633,7 @@ def follow_batch(
             )
             if collided or hit or exited:
                 break
-            close = False
-            for a in range(actuators.shape[0]):
-                ax = x - actuators[a, 0]
-                ay = y - actuators[a, 1]
-                if math.sqrt(ax * ax + ay * ay) < clearance:
-                    close = True
-            if close:
+            if near_actuator(x, y, actuators, clearance):
                 break
             px = x - points[c, index, 0]
             py = y - points[c, index, 1]

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from actuator_env.control.interface import FollowMode, RepeatedLayout, follow_layout
+from actuator_env.physics import kernel
 from actuator_env.physics.dynamics import DynamicsParams, StepResult
 from actuator_env.scenarios.scenario import Scenario
 from baselines.pcs.fields import CHAIN_HANDOVER, Waypoint
@@ -42,8 +43,9 @@ class LookAhead:
     def failed(self, result: StepResult, clearance: float = ACTUATOR_CLEARANCE) -> NDArray[np.bool_]:
         """Rows of a simulated step that collided, left the workspace, hit an actuator or came within
         ``clearance`` actuator radii of one (noise would carry the element into it)."""
-        gaps = np.linalg.norm(result.positions[:, None] - self.scenario.actuators[None], axis=2).min(axis=1)
-        close = gaps < clearance * self.dynamics.actuator_radius
+        close = kernel.near_actuators_batch(
+            np.ascontiguousarray(result.positions), self.scenario.actuators, clearance * self.dynamics.actuator_radius
+        )  # the rule follow_layout's chains use, compiled once
         return np.asarray(result.collided | result.exited | result.hit_actuator | close)
 
     def follow(
