@@ -4,7 +4,7 @@ scipy's ``Delaunay.find_simplex`` computes its barycentric transforms on first u
 factorization per triangle; OpenBLAS's threads synchronise on each of these tiny calls, and when
 the cores are busy (two processes side by side, a learner beside the env) they wait on each other:
 for 8 actuators 3.8-7.5 ms instead of 0.1-0.2 ms with two processes on the 2-core machine, and
-~130 ms with trainings beside (2026-12-20). The limit here is scoped, so the user's own BLAS calls
+113-141 ms with three trainings beside (2026-12-20). The limit here is scoped, so the user's own BLAS calls
 keep their threads outside it; while it is held, BLAS calls of other Python threads of the process
 run single-threaded too (OpenBLAS's thread count is process-wide).
 """
