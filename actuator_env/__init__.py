@@ -1,7 +1,7 @@
 """ActuatorNet: guide a moving element with a network of inverse-square actuators (Gymnasium envs).
 
-Importing this package registers ``ActuatorNet-v1`` (reach the goal), ``ActuatorNetHold-v1`` (bring the
-element to rest at the goal) and ``ActuatorNetGoal-v1`` (goal-conditioned, for HER), and does nothing
+Importing this package registers ``ActuatorNet-v0`` (reach the goal), ``ActuatorNetHold-v0`` (bring the
+element to rest at the goal) and ``ActuatorNetGoal-v0`` (goal-conditioned, for HER), and does nothing
 else.
 """
 

@@ -8,7 +8,7 @@ Usage::
         PYTHONPATH=old python benchmarks/env_rates.py; PYTHONPATH=. python benchmarks/env_rates.py
     done
 
-Prints, on one line, env-steps/s of ``gymnasium.make_vec("ActuatorNet-v1", num_envs=N)`` at N = 1,
+Prints, on one line, env-steps/s of ``gymnasium.make_vec("ActuatorNet-v0", num_envs=N)`` at N = 1,
 64 and 1024 and steps/s of the single env (``gymnasium.make``), each with pre-drawn random actions
 after a warm-up (:func:`run.vector_steps_per_second`, :func:`run.steps_per_second`). No reference
 is timed: a ratio between builds is only as good as the alternation, so run both many times.
@@ -29,8 +29,8 @@ SINGLE_STEPS = 10_000
 def main(argv: list[str] | None = None) -> None:
     """Print the rates."""
     argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter).parse_args(argv)
-    rates = [f"N={n}: {vector_steps_per_second('ActuatorNet-v1', n, calls):,.0f}" for n, calls in VECTOR_CALLS.items()]
-    rates.append(f"single: {steps_per_second('ActuatorNet-v1', SINGLE_STEPS, pool=True):,.0f}")
+    rates = [f"N={n}: {vector_steps_per_second('ActuatorNet-v0', n, calls):,.0f}" for n, calls in VECTOR_CALLS.items()]
+    rates.append(f"single: {steps_per_second('ActuatorNet-v0', SINGLE_STEPS, pool=True):,.0f}")
     print(" | ".join(rates))
 
 

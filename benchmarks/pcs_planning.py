@@ -23,7 +23,7 @@ import actuator_env  # noqa: F401  (registers the environments)
 from actuator_env.cli import run_cli
 from baselines.pcs import PCSPolicy
 
-ENV_ID = "ActuatorNet-v1"
+ENV_ID = "ActuatorNet-v0"
 SEED = 100
 
 

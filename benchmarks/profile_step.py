@@ -4,7 +4,7 @@ Usage::
 
     python benchmarks/profile_step.py
 
-Single env (``gymnasium.make("ActuatorNet-v1")``, paper preset, default noise): microseconds to
+Single env (``gymnasium.make("ActuatorNet-v0")``, paper preset, default noise): microseconds to
 sample a random action, for a whole step (resets included) with pre-drawn actions, inside the
 compiled transition (which draws the noise) and in starting episodes (drawing a scenario and a noise
 key, preparing the layout). Vector env at N = 1024: the same split per step, with
@@ -60,7 +60,7 @@ def _instrument(rows: Any) -> tuple[list[float], list[float]]:
 
 def single() -> None:
     """Print the single-env split."""
-    env = gym.make("ActuatorNet-v1")
+    env = gym.make("ActuatorNet-v0")
     env.reset(seed=0)
     env.action_space.seed(0)
     started = time.perf_counter()
@@ -81,7 +81,7 @@ def single() -> None:
 
 def vector() -> None:
     """Print the vector-env split."""
-    env = gym.make_vec("ActuatorNet-v1", num_envs=VECTOR_ENVS, vectorization_mode="vector_entry_point")
+    env = gym.make_vec("ActuatorNet-v0", num_envs=VECTOR_ENVS, vectorization_mode="vector_entry_point")
     env.reset(seed=0)
     env.action_space.seed(0)
     actions = [env.action_space.sample() for _ in range(VECTOR_STEPS + 1)]
@@ -151,7 +151,7 @@ def _transition(
 
 def row_parts() -> None:
     """Print the compiled row's split (one thread, the vector env's rows after some random steps)."""
-    env = gym.make_vec("ActuatorNet-v1", num_envs=VECTOR_ENVS, vectorization_mode="vector_entry_point")
+    env = gym.make_vec("ActuatorNet-v0", num_envs=VECTOR_ENVS, vectorization_mode="vector_entry_point")
     env.reset(seed=0)
     env.action_space.seed(0)
     for _ in range(10):

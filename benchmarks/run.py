@@ -10,11 +10,11 @@ Every timed path is warmed up first; every row is the median of ``--repeats`` (a
 their minimum and maximum, ActuatorNet and its reference interleaved in each repeat, and a ratio is
 the median of the per-repeat ratios.
 
-Measures: single-environment steps/s of ActuatorNet-v1 (paper preset, default noise, random
+Measures: single-environment steps/s of ActuatorNet-v0 (paper preset, default noise, random
 actions sampled at each step or drawn before the loop, ``gymnasium.make`` with its default wrappers)
 against Pendulum-v1 and CartPole-v1;
 vector-environment env-steps/s (each project's own ``vector_entry_point``) at N = 1, 64, 1024,
-8192; SB3 PPO training steps/s on ActuatorNet-v1 and CartPole-v1 with the same settings; the capture
+8192; SB3 PPO training steps/s on ActuatorNet-v0 and CartPole-v1 with the same settings; the capture
 region of one triangle on 100 x 100 and 1000 x 1000 grids against the paper's 30 s; and
 ``baselines.pcs.plan`` (set-up and the full noise-free plan) on random layouts of 8, 100 and 1,000
 actuators.
@@ -138,8 +138,8 @@ def vector_steps_per_second(env_id: str, num_envs: int, steps: int) -> float:
 
 
 def evaluations_per_step(steps: int) -> float:
-    """Mean field evaluations per step of ``ActuatorNet-v1`` (paper, noise 1) under random actions."""
-    env = gym.make("ActuatorNet-v1")
+    """Mean field evaluations per step of ``ActuatorNet-v0`` (paper, noise 1) under random actions."""
+    env = gym.make("ActuatorNet-v0")
     env.reset(seed=0)
     env.action_space.seed(0)
     total = 0
@@ -154,7 +154,7 @@ def evaluations_per_step(steps: int) -> float:
 def ppo_fps(env_id: str, timesteps: int) -> float:
     """Training steps per second of SB3's PPO with its default settings and 8 environments.
 
-    ActuatorNet-v1 trains on :class:`ActuatorNetSB3VecEnv` (what ``training.train`` uses), CartPole-v1
+    ActuatorNet-v0 trains on :class:`ActuatorNetSB3VecEnv` (what ``training.train`` uses), CartPole-v1
     on SB3's ``DummyVecEnv``.
     """
     from stable_baselines3 import PPO
@@ -166,7 +166,7 @@ def ppo_fps(env_id: str, timesteps: int) -> float:
     envs = 8
     env: VecEnv = (
         VecMonitor(ActuatorNetSB3VecEnv(envs, scenario="paper-random"))
-        if env_id == "ActuatorNet-v1"
+        if env_id == "ActuatorNet-v0"
         else make_vec_env(env_id, n_envs=envs, seed=0)
     )
     model = PPO("MlpPolicy", env, n_steps=256, seed=0, device="cpu")
@@ -281,11 +281,11 @@ def main(argv: list[str] | None = None) -> None:
     print(f"machine: {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}, "
           f"numpy {np.__version__}, numba {numba.__version__}, gymnasium {gym.__version__}, "
           f"{time.strftime('%Y-%m-%d %H:%M')}; every row: median (min-max) of {repeats} repeats")  # fmt: skip
-    print("\n| single env (random actions) | ActuatorNet-v1 steps/s | reference steps/s | ratio |")
+    print("\n| single env (random actions) | ActuatorNet-v0 steps/s | reference steps/s | ratio |")
     print("|---|---|---|---|")
     for reference, pool in (("Pendulum-v1", False), ("Pendulum-v1", True), ("CartPole-v1", False)):
         ours, theirs, ratio = paired(
-            lambda p=pool: steps_per_second("ActuatorNet-v1", steps, p),  # type: ignore[misc]
+            lambda p=pool: steps_per_second("ActuatorNet-v0", steps, p),  # type: ignore[misc]
             lambda r=reference, p=pool: steps_per_second(r, steps * 5, p),  # type: ignore[misc]
             repeats,
         )
@@ -293,12 +293,12 @@ def main(argv: list[str] | None = None) -> None:
         print(f"| {reference}, {how} | {ours.rate()} | {theirs.rate()} | {ratio.ratio()} |")
     print(f"\nfield evaluations per step (paper, noise 1, random actions): {evaluations_per_step(steps):.2f}")
 
-    print("\n| vector env, N | ActuatorNet-v1 env-steps/s | CartPole-v1 env-steps/s | ratio |")
+    print("\n| vector env, N | ActuatorNet-v0 env-steps/s | CartPole-v1 env-steps/s | ratio |")
     print("|---|---|---|---|")
     for n in (1, 64, 1024, 8192):
         calls = max(steps // (5 * n), 5)
         ours_vec, cart_vec, ratio = paired(
-            lambda n=n, c=calls: vector_steps_per_second("ActuatorNet-v1", n, c),
+            lambda n=n, c=calls: vector_steps_per_second("ActuatorNet-v0", n, c),
             lambda n=n, c=calls: vector_steps_per_second("CartPole-v1", n, c * 10),
             repeats,
         )
@@ -306,17 +306,17 @@ def main(argv: list[str] | None = None) -> None:
     busy_calls = max(steps // (5 * 1024), 5)
     idle, busy = [], []
     for _ in range(repeats):
-        idle.append(vector_steps_per_second("ActuatorNet-v1", 1024, busy_calls))
+        idle.append(vector_steps_per_second("ActuatorNet-v0", 1024, busy_calls))
         with busy_core():
-            busy.append(vector_steps_per_second("ActuatorNet-v1", 1024, busy_calls))
+            busy.append(vector_steps_per_second("ActuatorNet-v0", 1024, busy_calls))
     kept = Spread.of([b / i for b, i in zip(busy, idle, strict=True)])
     print(
         f"\none core busy (another process spinning), N = 1024: {Spread.of(busy).rate()} env-steps/s, "
         f"{kept.ratio()} of the idle rate {Spread.of(idle).rate()}"
     )
     goal_vec, box_vec, goal_ratio = paired(
-        lambda: vector_steps_per_second("ActuatorNetGoal-v1", 1024, busy_calls),
-        lambda: vector_steps_per_second("ActuatorNet-v1", 1024, busy_calls),
+        lambda: vector_steps_per_second("ActuatorNetGoal-v0", 1024, busy_calls),
+        lambda: vector_steps_per_second("ActuatorNet-v0", 1024, busy_calls),
         repeats,
     )
     print(
@@ -326,9 +326,9 @@ def main(argv: list[str] | None = None) -> None:
 
     timesteps = 8_192 if args.quick else 32_768
     ours_fps, cart_fps, fps_ratio = paired(
-        lambda: ppo_fps("ActuatorNet-v1", timesteps), lambda: ppo_fps("CartPole-v1", timesteps), repeats
+        lambda: ppo_fps("ActuatorNet-v0", timesteps), lambda: ppo_fps("CartPole-v1", timesteps), repeats
     )
-    print("\n| PPO training (SB3 defaults, 8 envs) | ActuatorNet-v1 steps/s | CartPole-v1 steps/s | ratio |")
+    print("\n| PPO training (SB3 defaults, 8 envs) | ActuatorNet-v0 steps/s | CartPole-v1 steps/s | ratio |")
     print("|---|---|---|---|")
     print(f"| paper-random | {ours_fps.rate()} | {cart_fps.rate()} | {fps_ratio.ratio()} |")
 

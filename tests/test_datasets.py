@@ -23,7 +23,7 @@ def test_a_quick_dataset_loads_back_and_its_actions_replay_its_observations(
     assert dataset.total_episodes == QUICK_EPISODES
     env = dataset.recover_environment()
     assert env.spec is not None
-    assert env.spec.id == "ActuatorNetHold-v1"
+    assert env.spec.id == "ActuatorNetHold-v0"
     assert dataset.observation_space == env.observation_space
     assert dataset.action_space == env.action_space
     assert dataset.observation_space.shape == (9, 10)  # the set observation of 8 actuators

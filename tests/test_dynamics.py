@@ -236,7 +236,7 @@ def test_at_noise_2_a_field_keeps_the_element_within_the_tolerance_more_often_th
     rows = 20_000
     stayed = {}
     for name, amplitudes in (("off", np.zeros(8)), ("squeeze", squeeze.amplitudes)):
-        env = gym.make_vec("ActuatorNetHold-v1", num_envs=rows, scenario=scenario, noise=2.0)
+        env = gym.make_vec("ActuatorNetHold-v0", num_envs=rows, scenario=scenario, noise=2.0)
         env.reset(seed=0)
         action = np.repeat((2.0 * amplitudes - 1.0)[None].astype(np.float32), rows, axis=0)
         _, _, _, _, info = env.step(action)
@@ -286,7 +286,7 @@ def test_noise_stream_draws_independent_standard_normals() -> None:
 
 def _drift_moves(steps: int = 3, seed: int = 7, **kwargs: Any) -> tuple[np.ndarray, gym.Env]:
     """Displacements ``(steps, 2)`` of an element with every actuator off (the drift alone)."""
-    env = gym.make("ActuatorNet-v1", scenario="paper", amplitude_mode="mixed", **kwargs)
+    env = gym.make("ActuatorNet-v0", scenario="paper", amplitude_mode="mixed", **kwargs)
     env.reset(seed=seed)
     start = env.unwrapped.position  # type: ignore[attr-defined]
     moves = []
@@ -331,7 +331,7 @@ def test_a_noise_range_draws_each_episodes_level_after_its_key() -> None:
 )
 def test_a_bad_noise_range_is_refused_by_name(noise_range: object, message: str) -> None:
     with pytest.raises(ConfigError, match=message):
-        gym.make("ActuatorNet-v1", noise_range=noise_range)
+        gym.make("ActuatorNet-v0", noise_range=noise_range)
 
 
 def test_one_noise_stream_scales_with_the_noise_level() -> None:

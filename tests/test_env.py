@@ -16,7 +16,7 @@ import actuator_env
 from actuator_env import ActionError, ActuatorNetEnv, ConfigError, Scenario, ScenarioError
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 
-ENV_IDS = ["ActuatorNet-v1", "ActuatorNetGoal-v1"]
+ENV_IDS = ["ActuatorNet-v0", "ActuatorNetGoal-v0"]
 LINE = Scenario(
     name="line",
     actuators=np.array([[10.0, 50.0], [90.0, 10.0], [90.0, 90.0]]),
@@ -63,15 +63,15 @@ def rollout(env: gym.Env, seed: int, steps: int, action_seed: int = 0) -> np.nda
 
 
 def test_same_seed_gives_bit_identical_rollouts() -> None:
-    first = rollout(gym.make("ActuatorNet-v1", scenario="random", noise=1.0), seed=3, steps=500)
-    second = rollout(gym.make("ActuatorNet-v1", scenario="random", noise=1.0), seed=3, steps=500)
+    first = rollout(gym.make("ActuatorNet-v0", scenario="random", noise=1.0), seed=3, steps=500)
+    second = rollout(gym.make("ActuatorNet-v0", scenario="random", noise=1.0), seed=3, steps=500)
     np.testing.assert_array_equal(first, second)
 
 
 def test_different_seeds_differ_under_noise_but_not_without() -> None:
-    noisy = [rollout(gym.make("ActuatorNet-v1", noise=1.0), seed=s, steps=30) for s in (1, 2)]
+    noisy = [rollout(gym.make("ActuatorNet-v0", noise=1.0), seed=s, steps=30) for s in (1, 2)]
     assert noisy[0].shape != noisy[1].shape or not np.array_equal(noisy[0], noisy[1])
-    clean = [rollout(gym.make("ActuatorNet-v1", noise=0.0), seed=s, steps=30) for s in (1, 2)]
+    clean = [rollout(gym.make("ActuatorNet-v0", noise=0.0), seed=s, steps=30) for s in (1, 2)]
     np.testing.assert_array_equal(clean[0], clean[1])
 
 
@@ -221,7 +221,7 @@ def test_mixed_mode_maps_actions_to_signed_amplitudes() -> None:
 def test_reset_option_swaps_the_scenario(tmp_path: Path) -> None:
     path = tmp_path / "mine.json"
     LINE.to_json(path)
-    env = gym.make("ActuatorNet-v1", scenario=LINE)
+    env = gym.make("ActuatorNet-v0", scenario=LINE)
     env.reset(seed=0, options={"scenario": str(path)})
     assert env.unwrapped.scenario == LINE  # type: ignore[attr-defined]
     moved = LINE.replace(start=np.array([20.0, 45.0]))
@@ -234,7 +234,7 @@ def test_reset_option_swaps_the_scenario(tmp_path: Path) -> None:
 def test_make_accepts_a_scenario_file(tmp_path: Path) -> None:
     path = tmp_path / "mine.json"
     LINE.to_json(path)
-    env = gym.make("ActuatorNet-v1", scenario=str(path))
+    env = gym.make("ActuatorNet-v0", scenario=str(path))
     assert env.action_space.shape == (3,)
     assert env.unwrapped.scenario == LINE  # type: ignore[attr-defined]
 
@@ -290,14 +290,14 @@ def test_bad_environment_arguments_are_named(kwargs: dict[str, Any], message: st
         ActuatorNetEnv(**kwargs)  # directly: gym.make checks render_mode itself before the env sees it
     if "render_mode" not in kwargs:
         with pytest.raises(expected, match=message):
-            gym.make("ActuatorNet-v1", **kwargs)
+            gym.make("ActuatorNet-v0", **kwargs)
     if "colour" in kwargs:
         with pytest.raises(expected, match=message):
-            gym.make_vec("ActuatorNet-v1", num_envs=2, **kwargs)
+            gym.make_vec("ActuatorNet-v0", num_envs=2, **kwargs)
 
 
 def test_info_reports_success_and_reward_terms_on_reset_and_step() -> None:
-    env = gym.make("ActuatorNet-v1")
+    env = gym.make("ActuatorNet-v0")
     _, info = env.reset(seed=0)
     assert info["is_success"] is False
     assert set(info["reward_terms"]) == {"progress", "proximity", "dwell", "success", "collision", "exit", "energy"}
@@ -319,13 +319,13 @@ def _steps_until_truncated(env: Any) -> int:
 @pytest.mark.parametrize(
     ("make", "limit"),
     [
-        (lambda: gym.make("ActuatorNet-v1", noise=0.0), actuator_env.MAX_EPISODE_STEPS),
-        (lambda: gym.make("ActuatorNet-v1", noise=0.0, task="hold"), actuator_env.HOLD_MAX_EPISODE_STEPS),
-        (lambda: gym.make("ActuatorNetHold-v1", noise=0.0), actuator_env.HOLD_MAX_EPISODE_STEPS),
-        (lambda: gym.make("ActuatorNetGoal-v1", noise=0.0, task="hold"), actuator_env.HOLD_MAX_EPISODE_STEPS),
+        (lambda: gym.make("ActuatorNet-v0", noise=0.0), actuator_env.MAX_EPISODE_STEPS),
+        (lambda: gym.make("ActuatorNet-v0", noise=0.0, task="hold"), actuator_env.HOLD_MAX_EPISODE_STEPS),
+        (lambda: gym.make("ActuatorNetHold-v0", noise=0.0), actuator_env.HOLD_MAX_EPISODE_STEPS),
+        (lambda: gym.make("ActuatorNetGoal-v0", noise=0.0, task="hold"), actuator_env.HOLD_MAX_EPISODE_STEPS),
         (lambda: ActuatorNetEnv(noise=0.0, task="hold"), actuator_env.HOLD_MAX_EPISODE_STEPS),
-        (lambda: gym.make("ActuatorNet-v1", noise=0.0, max_steps=450), 450),  # longer than the task's
-        (lambda: gym.make("ActuatorNet-v1", noise=0.0, max_episode_steps=30), 30),  # Gymnasium's TimeLimit
+        (lambda: gym.make("ActuatorNet-v0", noise=0.0, max_steps=450), 450),  # longer than the task's
+        (lambda: gym.make("ActuatorNet-v0", noise=0.0, max_episode_steps=30), 30),  # Gymnasium's TimeLimit
     ],
     ids=["reach", "hold-by-argument", "hold-id", "goal-hold", "direct-hold", "max-steps", "time-limit"],
 )
@@ -336,7 +336,7 @@ def test_the_time_limit_follows_the_task_however_it_is_chosen(make: Any, limit: 
 @pytest.mark.parametrize("task", ["reach", "hold"])
 def test_vector_envs_truncate_at_the_tasks_limit(task: str) -> None:
     expected = actuator_env.MAX_EPISODE_STEPS if task == "reach" else actuator_env.HOLD_MAX_EPISODE_STEPS
-    vec = gym.make_vec("ActuatorNet-v1", num_envs=2, noise=0.0, task=task)
+    vec = gym.make_vec("ActuatorNet-v0", num_envs=2, noise=0.0, task=task)
     adapter = ActuatorNetSB3VecEnv(2, noise=0.0, task=task)
     vec.reset(seed=0)
     adapter.reset()
@@ -351,7 +351,7 @@ def test_vector_envs_truncate_at_the_tasks_limit(task: str) -> None:
 
 
 def test_goal_env_reward_is_batched_and_depends_only_on_goals() -> None:
-    env = gym.make("ActuatorNetGoal-v1", scenario=LINE, noise=0.0)
+    env = gym.make("ActuatorNetGoal-v0", scenario=LINE, noise=0.0)
     obs, _ = env.reset(seed=0)
     assert set(obs) == {"observation", "achieved_goal", "desired_goal"}
     unwrapped = env.unwrapped
@@ -383,7 +383,7 @@ def test_rgb_frame_shows_the_field() -> None:
 def test_record_video_writes_a_file(tmp_path: Path) -> None:
     pytest.importorskip("moviepy", reason="video recording needs the 'video' extra")
     env = gym.wrappers.RecordVideo(
-        gym.make("ActuatorNet-v1", render_mode="rgb_array"), str(tmp_path / "videos"), episode_trigger=lambda _: True
+        gym.make("ActuatorNet-v0", render_mode="rgb_array"), str(tmp_path / "videos"), episode_trigger=lambda _: True
     )
     env.reset(seed=0)
     for _ in range(5):
@@ -411,7 +411,7 @@ def test_human_rendering_starts_only_the_display_and_prints_nothing(tmp_path: Pa
 
     script = (
         "import gymnasium as gym, actuator_env\n"
-        "env = gym.make('ActuatorNet-v1', render_mode='human')\n"
+        "env = gym.make('ActuatorNet-v0', render_mode='human')\n"
         "env.reset(seed=0)\n"
         "env.step(env.action_space.sample())\n"
         "env.close()\n"
@@ -434,7 +434,7 @@ def test_the_papers_noise_model_is_the_heading_cone_alone() -> None:
     assert NoiseParams.paper(2.0) == NoiseParams(heading_std=0.3, diffusion=0.0)
     moved = {}
     for noise in ("paper", 1.0):
-        env = gym.make("ActuatorNet-v1", noise=noise)
+        env = gym.make("ActuatorNet-v0", noise=noise)
         env.reset(seed=3)
         start = env.unwrapped.position.copy()  # type: ignore[attr-defined]
         off = -np.ones(env.unwrapped.scenario.num_actuators, dtype=np.float32)  # type: ignore[attr-defined]
@@ -444,7 +444,7 @@ def test_the_papers_noise_model_is_the_heading_cone_alone() -> None:
     assert moved["paper"] == 0.0
     assert moved[1.0] > 0.1  # 5 steps of per-axis variance 0.05: ~0.5 units
     with pytest.raises(ConfigError, match="noise must be a level"):
-        gym.make("ActuatorNet-v1", noise="cone")
+        gym.make("ActuatorNet-v0", noise="cone")
 
 
 @pytest.mark.parametrize("task", ["reach", "hold"])
@@ -455,7 +455,7 @@ def test_the_blind_observation_never_shows_where_the_element_is(task: str) -> No
 
     runs = []
     for seed in (1, 2):
-        env = gym.make("ActuatorNet-v1", scenario="paper", task=task, observation="blind", noise=2.0)
+        env = gym.make("ActuatorNet-v0", scenario="paper", task=task, observation="blind", noise=2.0)
         obs, _ = env.reset(seed=seed)
         trace, positions = [obs], []
         action = np.full(8, -0.2, dtype=np.float32)
@@ -476,14 +476,14 @@ def test_the_blind_observation_never_shows_where_the_element_is(task: str) -> No
 
 
 def test_the_blind_vector_env_equals_single_envs_and_the_goal_env_refuses_blind() -> None:
-    vec = gym.make_vec("ActuatorNetHold-v1", num_envs=2, scenario="random", observation="blind")
+    vec = gym.make_vec("ActuatorNetHold-v0", num_envs=2, scenario="random", observation="blind")
     obs, _ = vec.reset(seed=4)
     for i in range(2):
-        single = gym.make("ActuatorNetHold-v1", scenario="random", observation="blind")
+        single = gym.make("ActuatorNetHold-v0", scenario="random", observation="blind")
         np.testing.assert_array_equal(obs[i], single.reset(seed=4 + i)[0])
     assert vec.single_observation_space.shape == (4 + 1 + 16 + 9,)  # 8 actuators, one 4-gon slot
     with pytest.raises(ConfigError, match="achieved_goal is the element's position"):
-        gym.make("ActuatorNetGoal-v1", observation="blind")
+        gym.make("ActuatorNetGoal-v0", observation="blind")
 
 
 def test_a_spec_with_scenario_and_parameter_objects_round_trips_through_json() -> None:
@@ -491,20 +491,20 @@ def test_a_spec_with_scenario_and_parameter_objects_round_trips_through_json() -
 
     from actuator_env import NoiseParams, RewardParams
 
-    scenario = gym.make("ActuatorNet-v1", scenario="random").unwrapped.scenario  # type: ignore[attr-defined]
-    env = gym.make("ActuatorNet-v1", scenario=scenario, rewards=RewardParams(progress_weight=1.0), noise=NoiseParams())
+    scenario = gym.make("ActuatorNet-v0", scenario="random").unwrapped.scenario  # type: ignore[attr-defined]
+    env = gym.make("ActuatorNet-v0", scenario=scenario, rewards=RewardParams(progress_weight=1.0), noise=NoiseParams())
     again = gym.make(EnvSpec.from_json(env.spec.to_json()))  # type: ignore[union-attr]
     assert again.unwrapped.scenario == scenario  # type: ignore[attr-defined]
     assert again.unwrapped.params == env.unwrapped.params  # type: ignore[attr-defined]
-    vec = gym.make_vec("ActuatorNet-v1", num_envs=2, scenario=scenario)
+    vec = gym.make_vec("ActuatorNet-v0", num_envs=2, scenario=scenario)
     assert gym.make_vec(EnvSpec.from_json(vec.spec.to_json())).unwrapped.params == vec.unwrapped.params  # type: ignore[union-attr,attr-defined]
 
 
 def test_json_text_is_a_scenario_argument() -> None:
-    scenario = gym.make("ActuatorNet-v1").unwrapped.scenario  # type: ignore[attr-defined]
-    assert gym.make("ActuatorNet-v1", scenario=scenario.to_json()).unwrapped.scenario == scenario  # type: ignore[attr-defined]
+    scenario = gym.make("ActuatorNet-v0").unwrapped.scenario  # type: ignore[attr-defined]
+    assert gym.make("ActuatorNet-v0", scenario=scenario.to_json()).unwrapped.scenario == scenario  # type: ignore[attr-defined]
     with pytest.raises(ScenarioError, match="scenario JSON text is not valid JSON"):
-        gym.make("ActuatorNet-v1", scenario="{not json")
+        gym.make("ActuatorNet-v0", scenario="{not json")
 
 
 def test_the_env_arguments_are_make_params_arguments_with_the_same_defaults() -> None:

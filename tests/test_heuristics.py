@@ -29,7 +29,7 @@ def _three_actuators(goal_x: float) -> gym.Env:
         start=np.array([40.0, 50.0]),
         goal=np.array([goal_x, 50.0]),
     )
-    env = gym.make("ActuatorNet-v1", scenario=scenario, noise=0.0)
+    env = gym.make("ActuatorNet-v0", scenario=scenario, noise=0.0)
     env.reset(seed=0)
     return env
 
@@ -66,7 +66,7 @@ def test_levels_hold_where_the_full_push_cannot() -> None:
 
 def test_levels_on_a_single_env_equal_its_vector_row() -> None:
     case = next(c for c in build_suite(2, tasks=["hold"], families=["random"]) if c.index == 1)
-    env = gym.make("ActuatorNetHold-v1", scenario=case.scenario, noise=1.0)
+    env = gym.make("ActuatorNetHold-v0", scenario=case.scenario, noise=1.0)
     record = rollout(env, GreedyPusher(env, levels=FINE_LEVELS), case.seed)
     episode = run_cases("greedy-levels", lambda e: GreedyPusher(levels=FINE_LEVELS), [case], 1.0)[0]
     np.testing.assert_allclose(np.asarray(episode.trajectory), record.positions.round(3), atol=1e-9)
@@ -79,7 +79,7 @@ def _triangle(offset: tuple[float, float], goal: tuple[float, float] = (50.0, 45
         start=np.array(goal) + np.array(offset),
         goal=np.array(goal),
     )
-    env = gym.make("ActuatorNetHold-v1", scenario=scenario, noise=0.0)
+    env = gym.make("ActuatorNetHold-v0", scenario=scenario, noise=0.0)
     env.reset(seed=0)
     return env
 

@@ -38,7 +38,7 @@ def _returns(stay: int | None) -> tuple[float, float, bool, int]:
     """(undiscounted return, return at GAMMA, success, steps) of the schedule that stays ``stay``
     consecutive step ends inside, leaves for one step and comes back, until the episode ends;
     ``stay=None``: stay until the hold completes."""
-    env = gym.make("ActuatorNetHold-v1", scenario=_scenario(), noise=0.0)
+    env = gym.make("ActuatorNetHold-v0", scenario=_scenario(), noise=0.0)
     env.reset(seed=0)
     core: ActuatorNetEnv = env.unwrapped  # type: ignore[assignment]
     off = -np.ones(3, dtype=np.float32)
@@ -85,7 +85,7 @@ def test_no_leave_and_return_schedule_earns_more_than_completing(stay: int) -> N
 
 def test_dwell_shaping_sums_to_the_final_potential() -> None:
     """Potential-based: the discounted dwell terms of an episode telescope to gamma^T * w * held_T."""
-    env = gym.make("ActuatorNetHold-v1", scenario=_scenario(), noise=0.0)
+    env = gym.make("ActuatorNetHold-v0", scenario=_scenario(), noise=0.0)
     env.reset(seed=0)
     dwell, t = 0.0, 0
     while True:
@@ -100,7 +100,7 @@ def test_dwell_shaping_sums_to_the_final_potential() -> None:
 
 
 def test_the_reach_task_pays_no_dwell() -> None:
-    env = gym.make("ActuatorNet-v1", scenario=_scenario(), noise=0.0)
+    env = gym.make("ActuatorNet-v0", scenario=_scenario(), noise=0.0)
     env.reset(seed=0)
     _, _, terminated, _, info = env.step(-np.ones(3, dtype=np.float32))
     assert terminated
@@ -111,4 +111,4 @@ def test_a_discount_above_one_is_refused() -> None:
     from actuator_env.errors import ConfigError
 
     with pytest.raises(ConfigError, match=r"rewards\.discount"):
-        gym.make("ActuatorNetHold-v1", rewards={"discount": 1.5})
+        gym.make("ActuatorNetHold-v0", rewards={"discount": 1.5})

@@ -69,7 +69,7 @@ def test_a_short_dagger_run_writes_a_model_that_loads(tmp_path: Path) -> None:
     assert len(rows) == 1 + 1 + 2  # header, the teacher's validation, two rounds
     import gymnasium as gym
 
-    env = gym.make("ActuatorNet-v1", scenario="random", observation="set")
+    env = gym.make("ActuatorNet-v0", scenario="random", observation="set")
     model = load_agent("ppo", run / "model.zip", env)
     obs, _ = env.reset(seed=0)
     action, _ = model.predict(obs, deterministic=True)
@@ -111,7 +111,7 @@ def test_a_squeeze_imitation_from_a_shipped_agent_starts_as_it_and_ships_under_i
     from training.imitate import Args, validate
     from training.policies import ModelPolicy
 
-    probe = gym.make("ActuatorNetHold-v1", scenario="random", observation="set")
+    probe = gym.make("ActuatorNetHold-v0", scenario="random", observation="set")
     alone = ModelPolicy(load_agent("ppo", agent, probe), "log")
     args = Args(task="hold", observation="set", eval_noise="1,2", validation_cases=4)
     assert float(rows[1]["validation_success"]) == pytest.approx(validate(None, args, alone))

@@ -25,10 +25,10 @@ THRESHOLD = 0.8  # success rate over 20 evaluation episodes at noise level 0.5
 @pytest.mark.slow
 def test_ppo_learns_an_easy_cage_within_budget() -> None:
     kwargs: dict[str, Any] = {"scenario": EASY, "noise": 0.5, "max_steps": 50}
-    env = make_vec_env("ActuatorNet-v1", n_envs=8, seed=0, env_kwargs=kwargs)
+    env = make_vec_env("ActuatorNet-v0", n_envs=8, seed=0, env_kwargs=kwargs)
     model = PPO("MlpPolicy", env, n_steps=128, batch_size=256, seed=0, device="cpu", verbose=0)
     model.learn(BUDGET)
-    evaluation = gym.make("ActuatorNet-v1", **kwargs)
+    evaluation = gym.make("ActuatorNet-v0", **kwargs)
     successes = 0
     for seed in range(20):
         obs, _ = evaluation.reset(seed=1000 + seed)

@@ -45,7 +45,7 @@ def test_the_vector_blocks_hold_what_they_are_declared_to_hold() -> None:
 
 
 def test_the_goal_env_observation_is_the_vector_without_goal_and_waypoint() -> None:
-    env = gym.make("ActuatorNetGoal-v1", scenario=SCENARIO, noise=0.0)
+    env = gym.make("ActuatorNetGoal-v0", scenario=SCENARIO, noise=0.0)
     obs, _ = env.reset(seed=0)
     goal_env = env.unwrapped
     assert isinstance(goal_env, ActuatorNetGoalEnv)

@@ -30,10 +30,10 @@ def test_envs_import_and_step_without_pygame_and_matplotlib(tmp_path: Path) -> N
         sys.modules["matplotlib"] = None
         import gymnasium as gym
         import actuator_env
-        env = gym.make("ActuatorNetHold-v1", scenario="random")
+        env = gym.make("ActuatorNetHold-v0", scenario="random")
         env.reset(seed=0)
         env.step(env.action_space.sample())
-        vec = gym.make_vec("ActuatorNetGoal-v1", num_envs=3)
+        vec = gym.make_vec("ActuatorNetGoal-v0", num_envs=3)
         vec.reset(seed=0)
         vec.step(vec.action_space.sample())
         print("ok")
@@ -70,7 +70,7 @@ def test_the_wheel_installs_outside_the_checkout_with_its_data_files(tmp_path: P
         assert "site-packages" in actuator_env.__file__, actuator_env.__file__
         here = pathlib.Path(training.__file__).parent
         assert (here / "hyperparams.yml").is_file() and (here / "rlzoo" / "ppo.yml").is_file()
-        env = gym.make("ActuatorNet-v1"); env.reset(seed=0); env.step(env.action_space.sample())
+        env = gym.make("ActuatorNet-v0"); env.reset(seed=0); env.step(env.action_space.sample())
         print(actuator_env.__file__)
         """
     )
@@ -82,7 +82,7 @@ def test_the_wheel_installs_outside_the_checkout_with_its_data_files(tmp_path: P
 
 @pytest.mark.integration
 def test_the_first_use_compile_is_announced_once_and_not_when_cached(tmp_path: Path) -> None:
-    script = "import gymnasium as gym, actuator_env; e = gym.make('ActuatorNet-v1'); e.reset(seed=0); e.step(e.action_space.sample())"  # noqa: E501
+    script = "import gymnasium as gym, actuator_env; e = gym.make('ActuatorNet-v0'); e.reset(seed=0); e.step(e.action_space.sample())"  # noqa: E501
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}  # an empty cache: everything compiles
     first = _run([sys.executable, "-c", script], cwd=ROOT, env=env)
     assert first.stderr.count("compiling ActuatorNet's transition") == 1, first.stderr

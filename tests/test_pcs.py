@@ -250,7 +250,7 @@ def test_paper_plan_reaches_the_goal_open_loop_at_noise_zero() -> None:
         assert step.amplitudes.min() >= 0
         assert step.amplitudes.max() <= 1
         assert step.duration == pytest.approx(step.steps * DynamicsParams().dt)
-    env = gym.make("ActuatorNet-v1", noise=0.0, max_steps=1000)
+    env = gym.make("ActuatorNet-v0", noise=0.0, max_steps=1000)
     env.reset(seed=0)
     success, steps = execute(result, env)
     assert success
@@ -262,13 +262,13 @@ def test_random_plans_reach_the_goal_open_loop_at_noise_zero(seed: int) -> None:
     scenario = RandomScenarioGenerator()(np.random.default_rng(seed))
     result = plan(scenario)
     assert result, result.reason
-    env = gym.make("ActuatorNet-v1", scenario=scenario, noise=0.0, max_steps=2000)
+    env = gym.make("ActuatorNet-v0", scenario=scenario, noise=0.0, max_steps=2000)
     env.reset(seed=0)
     assert execute(result, env)[0]
 
 
 def test_policy_follows_the_sb3_predict_interface_and_reaches_the_goal() -> None:
-    env = gym.make("ActuatorNet-v1", noise=0.0)
+    env = gym.make("ActuatorNet-v0", noise=0.0)
     policy = PCSPolicy(env)
     obs, _ = env.reset(seed=0)
     action, state = policy.predict(obs, state=None, episode_start=np.array([True]), deterministic=True)
@@ -287,7 +287,7 @@ def test_policy_follows_the_sb3_predict_interface_and_reaches_the_goal() -> None
 
 
 def test_policy_works_on_the_goal_env_and_notices_new_episodes() -> None:
-    env = gym.make("ActuatorNetGoal-v1", noise=0.0, scenario="random")
+    env = gym.make("ActuatorNetGoal-v0", noise=0.0, scenario="random")
     policy = PCSPolicy(env)
     layouts = []
     for seed in (0, 3):
@@ -335,7 +335,7 @@ def test_reach_plans_end_with_a_labelled_flyby_where_no_squeeze_holds_the_goal()
     assert result.reached
     assert result.steps[-1].kind == "flyby"
     assert np.count_nonzero(result.steps[-1].amplitudes) == 1  # a single-actuator push
-    env = gym.make("ActuatorNet-v1", scenario=scenario, noise=0.0)
+    env = gym.make("ActuatorNet-v0", scenario=scenario, noise=0.0)
     assert execute(result, env, seed=0)[0]  # the noise-free replay touches the goal
 
 
@@ -361,7 +361,7 @@ def test_hold_feedback_keeps_the_paper_preset_where_the_static_squeeze_loses_it(
 
 
 def test_hold_feedback_steps_change_one_actuator_of_the_squeeze() -> None:
-    env = gym.make("ActuatorNetHold-v1", scenario="paper", noise=1.0)
+    env = gym.make("ActuatorNetHold-v0", scenario="paper", noise=1.0)
     policy = PCSPolicy(env)
     obs, _ = env.reset(seed=2_000_000 + 10_000)  # hold case 0 of the paper family
     for _ in range(500):
@@ -423,7 +423,7 @@ def test_a_chain_of_squeezes_conveys_to_a_goal_no_incenter_reaches_directly() ->
 
     case = build_suite(4, tasks=["hold"], families=["paper-random"])[3]
     scenario = case.scenario
-    env = gym.make("ActuatorNetHold-v1", scenario=scenario, noise=0.0)
+    env = gym.make("ActuatorNetHold-v0", scenario=scenario, noise=0.0)
     policy = PCSPolicy(env)
     obs, _ = env.reset(seed=case.seed)
     for _ in range(500):
@@ -488,7 +488,7 @@ def test_a_flyby_mixing_two_actuators_passes_a_goal_no_single_ray_meets() -> Non
     assert result.reached
     assert result.steps[-1].kind == "flyby"
     assert np.count_nonzero(result.steps[-1].amplitudes) == 2
-    env = gym.make("ActuatorNet-v1", scenario=scenario, noise=0.0)
+    env = gym.make("ActuatorNet-v0", scenario=scenario, noise=0.0)
     assert execute(result, env, seed=0)[0]  # the noise-free replay touches the goal
 
 

@@ -1,4 +1,4 @@
-"""Ray: an RLlib training iteration on ActuatorNet-v1 by its id, and a Tune sweep of real trials.
+"""Ray: an RLlib training iteration on ActuatorNet-v0 by its id, and a Tune sweep of real trials.
 
 Marked ``ray``: they need the ``ray`` extra and run in its own environment (``make test-ray``).
 """
@@ -21,7 +21,7 @@ def local_ray() -> object:
     ray.shutdown()
 
 
-@pytest.mark.parametrize("env_id", ["ActuatorNet-v1", "ActuatorNetGoal-v1"])
+@pytest.mark.parametrize("env_id", ["ActuatorNet-v0", "ActuatorNetGoal-v0"])
 def test_rllib_trains_an_iteration_on_the_registered_id(local_ray: object, env_id: str) -> None:
     from ray.rllib.algorithms.ppo import PPOConfig
 

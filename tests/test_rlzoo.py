@@ -1,4 +1,4 @@
-"""RL Zoo trains and replays ActuatorNet-v1 with the shipped hyperparameter file."""
+"""RL Zoo trains and replays ActuatorNet-v0 with the shipped hyperparameter file."""
 
 from __future__ import annotations
 
@@ -19,13 +19,13 @@ pytestmark = pytest.mark.integration
 
 
 def test_rl_zoo_trains_and_enjoys_a_few_hundred_steps(tmp_path: Path) -> None:
-    common = ["--algo", "ppo", "--env", "ActuatorNet-v1", "--gym-packages", "actuator_env"]
+    common = ["--algo", "ppo", "--env", "ActuatorNet-v0", "--gym-packages", "actuator_env"]
     logs = tmp_path / "logs"
     train = [sys.executable, "-m", "rl_zoo3.train", *common, "--conf-file", str(CONF), "-n", "512",
              "--eval-freq", "-1", "--log-folder", str(logs), "--seed", "0"]  # fmt: skip
     done = subprocess.run(train, cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert list(logs.glob("ppo/ActuatorNet-v1_1/ActuatorNet-v1.zip"))
+    assert list(logs.glob("ppo/ActuatorNet-v0_1/ActuatorNet-v0.zip"))
     enjoy = [sys.executable, "-m", "rl_zoo3.enjoy", *common, "-f", str(logs), "-n", "30", "--no-render"]
     done = subprocess.run(enjoy, cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr[-2000:]
@@ -39,7 +39,7 @@ def test_rl_zoo_optimize_runs_its_trials_and_finishes(tmp_path: Path) -> None:
     conf = tmp_path / "ppo.yml"
     conf.write_text(CONF.read_text(encoding="utf-8").replace("n_envs: 16", "n_envs: 2"), encoding="utf-8")
     assert "n_envs: 2" in conf.read_text(encoding="utf-8")
-    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "ActuatorNet-v1",
+    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "ActuatorNet-v0",
                "--gym-packages", "actuator_env", "--conf-file", str(conf), "-n", "256", "--optimize",
                "--n-trials", "2", "--n-jobs", "1", "--n-startup-trials", "1", "--n-evaluations", "1",
                "--eval-episodes", "1", "--log-folder", str(tmp_path / "logs"), "--seed", "0",
@@ -51,13 +51,13 @@ def test_rl_zoo_optimize_runs_its_trials_and_finishes(tmp_path: Path) -> None:
 
 def test_rl_zoo_trains_the_set_policy_by_name(tmp_path: Path) -> None:
     conf = CONF.parent / "ppo_set.yml"
-    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "ActuatorNet-v1", "--gym-packages",
+    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "ActuatorNet-v0", "--gym-packages",
                "actuator_env", "training.set_policy", "--conf-file", str(conf), "-n", "512", "--eval-freq", "-1",
                "--log-folder", str(tmp_path / "logs"), "--seed", "0",
                "--env-kwargs", "scenario:'random'", "observation:'set'"]  # fmt: skip
     done = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr[-2000:]
-    (saved,) = (tmp_path / "logs").glob("ppo/ActuatorNet-v1_1/ActuatorNet-v1.zip")
+    (saved,) = (tmp_path / "logs").glob("ppo/ActuatorNet-v0_1/ActuatorNet-v0.zip")
     from stable_baselines3 import PPO
 
     from training.set_policy import SetActorCriticPolicy

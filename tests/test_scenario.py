@@ -188,7 +188,7 @@ def test_every_suite_family_is_an_environment_preset() -> None:
         preset = PRESETS[name]()(np.random.default_rng(3))
         np.testing.assert_array_equal(suite.actuators, preset.actuators)
         np.testing.assert_array_equal(suite.goal, family(name)(np.random.default_rng(3)).goal)
-    env = gym.make("ActuatorNet-v1", scenario="large")
+    env = gym.make("ActuatorNet-v0", scenario="large")
     env.reset(seed=0)
     assert env.unwrapped.scenario.num_actuators == 20  # type: ignore[attr-defined]
     with pytest.raises(ScenarioError, match="unknown scenario family 'huge'"):
@@ -211,9 +211,9 @@ def test_a_start_or_goal_on_an_actuator_rim_is_refused(name: str) -> None:
     scenario = paper_scenario()
     rim = scenario.actuators[0] + np.array([1.0, 0.0])  # exactly the default actuator_radius away
     with pytest.raises(ScenarioError, match=rf"{name} \[.*\] lies within dynamics.actuator_radius=1.0"):
-        gym.make("ActuatorNet-v1", scenario=scenario.replace(**{name: rim}), noise=0.0)
+        gym.make("ActuatorNet-v0", scenario=scenario.replace(**{name: rim}), noise=0.0)
     outside = scenario.actuators[0] + np.array([1.0 + 1e-6, 0.0])
-    env = gym.make("ActuatorNet-v1", scenario=scenario.replace(**{name: outside}), noise=0.0)
+    env = gym.make("ActuatorNet-v0", scenario=scenario.replace(**{name: outside}), noise=0.0)
     env.reset(seed=0)
     if name == "start":  # the closed disk is the kernel's too: all off, the element stays outside it
         _, _, terminated, _, info = env.step(np.full(8, -1.0, dtype=np.float32))

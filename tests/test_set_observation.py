@@ -26,7 +26,7 @@ SCENARIO = Scenario(
 
 
 def first_observation(scenario: Scenario = SCENARIO) -> np.ndarray:
-    env = gym.make("ActuatorNet-v1", scenario=scenario, observation="set", noise=0.0)
+    env = gym.make("ActuatorNet-v0", scenario=scenario, observation="set", noise=0.0)
     obs, _ = env.reset(seed=0)
     assert env.observation_space.shape == (scenario.num_actuators + 1, SET_FEATURES)
     assert env.observation_space.contains(obs)
@@ -91,8 +91,8 @@ def test_permuting_the_actuators_permutes_the_rows() -> None:
 
 
 def test_vector_env_rows_equal_single_envs_over_steps() -> None:
-    vector = gym.make_vec("ActuatorNet-v1", num_envs=3, scenario="random", observation="set")
-    single = [gym.make("ActuatorNet-v1", scenario="random", observation="set") for _ in range(3)]
+    vector = gym.make_vec("ActuatorNet-v0", num_envs=3, scenario="random", observation="set")
+    single = [gym.make("ActuatorNet-v0", scenario="random", observation="set") for _ in range(3)]
     obs, _ = vector.reset(seed=10)
     singles = [env.reset(seed=10 + i)[0] for i, env in enumerate(single)]
     rng = np.random.default_rng(0)
@@ -111,9 +111,9 @@ def test_vector_env_rows_equal_single_envs_over_steps() -> None:
 
 def test_set_observation_errors_name_the_argument() -> None:
     with pytest.raises(ConfigError, match="observation must be one of"):
-        gym.make("ActuatorNet-v1", observation="rows")
+        gym.make("ActuatorNet-v0", observation="rows")
     with pytest.raises(ConfigError, match="goal-conditioned environment supports observation='vector' only"):
-        gym.make("ActuatorNetGoal-v1", observation="set")
+        gym.make("ActuatorNetGoal-v0", observation="set")
 
 
 def test_any_actuator_and_obstacle_count_has_the_same_columns() -> None:
@@ -130,8 +130,8 @@ def test_the_set_squeeze_rows_carry_the_goals_squeeze_in_their_last_column() -> 
     from actuator_env.physics.holdability import holdability
 
     for seed in range(4):
-        plain = gym.make("ActuatorNetHold-v1", scenario="random", observation="set")
-        squeeze = gym.make("ActuatorNetHold-v1", scenario="random", observation="set-squeeze")
+        plain = gym.make("ActuatorNetHold-v0", scenario="random", observation="set")
+        squeeze = gym.make("ActuatorNetHold-v0", scenario="random", observation="set-squeeze")
         first, _ = plain.reset(seed=seed)
         second, _ = squeeze.reset(seed=seed)
         scenario = squeeze.unwrapped.scenario  # type: ignore[attr-defined]
@@ -151,5 +151,5 @@ def test_an_unholdable_goal_has_an_all_zero_squeeze_column() -> None:
         start=np.array([50.0, 45.0]),
         goal=np.array([50.0, 10.0]),  # below the actuators' hull: no amplitudes hold it
     )
-    obs, _ = gym.make("ActuatorNet-v1", scenario=scenario, observation="set-squeeze").reset(seed=0)
+    obs, _ = gym.make("ActuatorNet-v0", scenario=scenario, observation="set-squeeze").reset(seed=0)
     np.testing.assert_array_equal(obs[1:, 9], 0.0)

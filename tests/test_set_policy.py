@@ -66,7 +66,7 @@ def test_an_8_actuator_model_runs_12_actuators(env: ActuatorNetSB3VecEnv, tmp_pa
     from actuator_env.scenarios.generators import RandomScenarioGenerator
 
     twelve = gym.make(
-        "ActuatorNet-v1", scenario=RandomScenarioGenerator(num_actuators=12, min_spacing=15.0), observation="set"
+        "ActuatorNet-v0", scenario=RandomScenarioGenerator(num_actuators=12, min_spacing=15.0), observation="set"
     )
     loaded = load_agent("ppo", path, twelve)
     obs, _ = twelve.reset(seed=0)

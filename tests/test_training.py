@@ -64,7 +64,7 @@ def test_smoke_training_then_save_load_gives_identical_actions(
     evaluations = np.load(run_dir / "evaluations.npz")
     assert "successes" in evaluations  # the periodic evaluation logged success rates
 
-    env = gym.make("ActuatorNetGoal-v1") if her else gym.make("ActuatorNet-v1", observation=observation)
+    env = gym.make("ActuatorNetGoal-v0") if her else gym.make("ActuatorNet-v0", observation=observation)
     obs, _ = env.reset(seed=1)
     model = ALGORITHMS[algo].load(model_file, env=env, device="cpu")
     if observation == "set":
@@ -115,7 +115,7 @@ def test_harness_metrics_match_a_hand_run_episode() -> None:
     case = _case()
     episode = run_episode("pcs", lambda env: make_policy("pcs", env), case, noise=1.0)
     # The same episode by hand.
-    env = gym.make("ActuatorNet-v1", scenario=case.scenario, noise=1.0, max_steps=400)
+    env = gym.make("ActuatorNet-v0", scenario=case.scenario, noise=1.0, max_steps=400)
     policy = PCSPolicy(env)
     obs, _ = env.reset(seed=5)
     positions = [env.unwrapped.position]  # type: ignore[attr-defined]

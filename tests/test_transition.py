@@ -52,7 +52,7 @@ def _uniform_actions(rng: np.random.Generator, shape: tuple[int, ...]) -> np.nda
 def test_vector_env_equals_single_envs_across_resets_with_infos(task: str) -> None:
     n_envs, steps, limit = 3, 150, 90  # time limits end episodes inside the run
     vec = ActuatorNetVectorEnv(n_envs, max_steps=limit, autoreset_mode="SameStep", scenario="paper", task=task)
-    singles = [gym.make("ActuatorNet-v1", scenario="paper", task=task, max_steps=limit) for _ in range(n_envs)]
+    singles = [gym.make("ActuatorNet-v0", scenario="paper", task=task, max_steps=limit) for _ in range(n_envs)]
     obs, _ = vec.reset(seed=3)
     for i, env in enumerate(singles):
         np.testing.assert_array_equal(obs[i], env.reset(seed=3 + i)[0])
@@ -116,7 +116,7 @@ def test_threaded_transition_is_bit_identical_to_the_serial_one() -> None:
 
 
 def test_transition_function_steps_like_the_environment() -> None:
-    env = gym.make("ActuatorNet-v1", scenario="paper", noise=0.0)
+    env = gym.make("ActuatorNet-v0", scenario="paper", noise=0.0)
     env.reset(seed=0)
     rows: Rows = env.unwrapped._rows  # type: ignore[attr-defined]
     before = rows.state
@@ -164,8 +164,8 @@ def test_a_push_through_the_goal_reaches_but_does_not_hold() -> None:
             a[3] = 0.03
             return a
 
-    reach = rollout(gym.make("ActuatorNet-v1", scenario=scenario, noise=0.0), Push(), seed=0)
-    hold = rollout(gym.make("ActuatorNetHold-v1", scenario=scenario, noise=0.0), Push(), seed=0)
+    reach = rollout(gym.make("ActuatorNet-v0", scenario=scenario, noise=0.0), Push(), seed=0)
+    hold = rollout(gym.make("ActuatorNetHold-v0", scenario=scenario, noise=0.0), Push(), seed=0)
     assert reach.success
     assert reach.steps == 2
     assert not hold.success
@@ -219,7 +219,7 @@ def test_a_cage_at_the_goal_holds_and_held_time_counts_up_and_resets() -> None:
         def amplitudes(self, view: EnvView, row: int) -> np.ndarray:
             return amplitudes
 
-    env = gym.make("ActuatorNetHold-v1", scenario=caged)
+    env = gym.make("ActuatorNetHold-v0", scenario=caged)
     record = rollout(env, Cage(), seed=0)
     assert record.success
     assert record.steps == 40
@@ -227,15 +227,15 @@ def test_a_cage_at_the_goal_holds_and_held_time_counts_up_and_resets() -> None:
     assert record.infos[-1]["reward_terms"]["success"] == 10.0
     # Potential-based dwell: the first step end inside raises the potential from 0 to 0.25.
     assert record.infos[0]["reward_terms"]["dwell"] == pytest.approx(0.99 * 0.25, rel=1e-12)
-    reach = rollout(gym.make("ActuatorNet-v1", scenario=caged), Cage(), seed=0)
+    reach = rollout(gym.make("ActuatorNet-v0", scenario=caged), Cage(), seed=0)
     assert reach.success
     assert reach.steps == 1
 
 
 def test_goal_vector_env_equals_goal_envs_and_its_reward_is_compute_reward() -> None:
-    vec = gym.make_vec("ActuatorNetGoal-v1", num_envs=2, scenario="paper-random")
+    vec = gym.make_vec("ActuatorNetGoal-v0", num_envs=2, scenario="paper-random")
     assert isinstance(vec.unwrapped, ActuatorNetGoalVectorEnv)
-    singles = [gym.make("ActuatorNetGoal-v1", scenario="paper-random") for _ in range(2)]
+    singles = [gym.make("ActuatorNetGoal-v0", scenario="paper-random") for _ in range(2)]
     obs, _ = vec.reset(seed=11)
     rng = np.random.default_rng(2)
     for i, env in enumerate(singles):
@@ -259,7 +259,7 @@ def test_scripted_policies_run_on_the_vector_env_as_on_single_envs() -> None:
     vec = ActuatorNetVectorEnv(2, scenario="random", noise=0.0)
     obs, _ = vec.reset(seed=4)
     policy = GreedyPusher()
-    singles = [gym.make("ActuatorNet-v1", scenario="random", noise=0.0) for _ in range(2)]
+    singles = [gym.make("ActuatorNet-v0", scenario="random", noise=0.0) for _ in range(2)]
     single_obs = [env.reset(seed=4 + i)[0] for i, env in enumerate(singles)]
     for _ in range(5):
         actions = policy.act(obs, vec.policy_view())
@@ -270,7 +270,7 @@ def test_scripted_policies_run_on_the_vector_env_as_on_single_envs() -> None:
             single_obs[i] = env.step(expected)[0]
 
 
-@pytest.mark.parametrize("env_id", ["ActuatorNet-v1", "ActuatorNetHold-v1", "ActuatorNetGoal-v1"])
+@pytest.mark.parametrize("env_id", ["ActuatorNet-v0", "ActuatorNetHold-v0", "ActuatorNetGoal-v0"])
 @pytest.mark.parametrize("scenario", ["paper", "paper-random", "random"])
 def test_every_preset_pickles_and_steps_alike_after_unpickling(env_id: str, scenario: str) -> None:
     env = gym.make(env_id, scenario=scenario)
@@ -284,8 +284,8 @@ def test_every_preset_pickles_and_steps_alike_after_unpickling(env_id: str, scen
 
 
 def test_a_non_finite_action_raises_and_leaves_the_episode_untouched() -> None:
-    env = gym.make("ActuatorNet-v1", scenario="paper")
-    twin = gym.make("ActuatorNet-v1", scenario="paper")
+    env = gym.make("ActuatorNet-v0", scenario="paper")
+    twin = gym.make("ActuatorNet-v0", scenario="paper")
     env.reset(seed=2)
     twin.reset(seed=2)
     bad = np.full(8, 0.5, dtype=np.float32)
@@ -306,7 +306,7 @@ def test_rollout_batch_gives_each_row_the_single_env_episode() -> None:
     vec = ActuatorNetVectorEnv(3, max_steps=60, scenario=layouts[0])
     records = rollout_batch(vec, GreedyPusher(), seed=20, options={"scenarios": layouts})
     for row, record in enumerate(records):
-        env = gym.make("ActuatorNet-v1", scenario=layouts[row], max_steps=60)
+        env = gym.make("ActuatorNet-v0", scenario=layouts[row], max_steps=60)
         single = rollout(env, GreedyPusher(), seed=20 + row)
         np.testing.assert_array_equal(record.positions, single.positions)
         np.testing.assert_array_equal(record.rewards, single.rewards)
@@ -315,7 +315,7 @@ def test_rollout_batch_gives_each_row_the_single_env_episode() -> None:
 
 
 def test_read_only_and_float32_actions_step_like_writable_float64_ones() -> None:
-    first, second = (gym.make("ActuatorNet-v1", scenario="paper", noise=0.0) for _ in range(2))
+    first, second = (gym.make("ActuatorNet-v0", scenario="paper", noise=0.0) for _ in range(2))
     first.reset(seed=0)
     second.reset(seed=0)
     frozen = np.full(8, 0.5)
@@ -378,7 +378,7 @@ def test_info_masks_are_all_true_and_survive_gymnasiums_add_info_and_the_next_st
     """Every ``_key`` mask of a step is all True (one array per step, shared by the keys); Gymnasium's
     ``_add_info`` writes True into it, which leaves every mask all True; the next steps leave
     this step's arrays as they were (they are copies, the state buffers are reused)."""
-    env = gym.make_vec("ActuatorNet-v1", num_envs=4, vectorization_mode="vector_entry_point")
+    env = gym.make_vec("ActuatorNet-v0", num_envs=4, vectorization_mode="vector_entry_point")
     env.reset(seed=0)
     actions = np.zeros(env.action_space.shape or (), dtype=np.float32)
     info = env.step(actions)[4]

@@ -27,9 +27,9 @@ LIMIT = 40  # short episodes, so time-limit truncation and autoreset happen in t
     ],
 )
 def test_vector_env_equals_single_envs_with_autoreset(scenario: str, extra: dict[str, Any]) -> None:
-    vec = gym.make_vec("ActuatorNet-v1", num_envs=N, scenario=scenario, noise=1.0, max_steps=LIMIT, **extra)
+    vec = gym.make_vec("ActuatorNet-v0", num_envs=N, scenario=scenario, noise=1.0, max_steps=LIMIT, **extra)
     assert isinstance(vec.unwrapped, ActuatorNetVectorEnv)
-    singles = [gym.make("ActuatorNet-v1", scenario=scenario, noise=1.0, max_steps=LIMIT, **extra) for _ in range(N)]
+    singles = [gym.make("ActuatorNet-v0", scenario=scenario, noise=1.0, max_steps=LIMIT, **extra) for _ in range(N)]
     obs, _ = vec.reset(seed=10)
     expected = [env.reset(seed=10 + i)[0] for i, env in enumerate(singles)]
     np.testing.assert_array_equal(obs, np.stack(expected))
@@ -60,7 +60,7 @@ def test_vector_env_equals_single_envs_with_autoreset(scenario: str, extra: dict
 
 
 def test_vector_env_rejects_wrongly_shaped_actions() -> None:
-    vec = gym.make_vec("ActuatorNet-v1", num_envs=2)
+    vec = gym.make_vec("ActuatorNet-v0", num_envs=2)
     vec.reset(seed=0)
     with pytest.raises(ActionError, match=r"actions must have shape \(2, 8\), got shape \(8,\)"):
         vec.step(np.zeros(8, dtype=np.float32))
@@ -68,7 +68,7 @@ def test_vector_env_rejects_wrongly_shaped_actions() -> None:
 
 def test_same_step_autoreset_returns_the_new_episode_and_the_final_observation() -> None:
     vec = ActuatorNetVectorEnv(N, max_steps=LIMIT, autoreset_mode="SameStep", scenario="paper-random")
-    singles = [gym.make("ActuatorNet-v1", scenario="paper-random", max_steps=LIMIT) for _ in range(N)]
+    singles = [gym.make("ActuatorNet-v0", scenario="paper-random", max_steps=LIMIT) for _ in range(N)]
     vec.reset(seed=3)
     for i, env in enumerate(singles):
         env.reset(seed=3 + i)

@@ -3,7 +3,7 @@
 Usage::
 
     python -m training.train --algo ppo --timesteps 200000 --seed 0
-    python -m training.train --algo sac --her        # SAC + HER on ActuatorNetGoal-v1
+    python -m training.train --algo sac --her        # SAC + HER on ActuatorNetGoal-v0
     tensorboard --logdir runs                         # watch it
     python -m training.train --algo ppo --resume runs/<run>/checkpoints/<file>.zip
     python -m training.train --task hold --observation set --residual-base pcs --amplitude-mode log  # corrects PCS
@@ -108,7 +108,7 @@ class Args:
     override: str = ""
     """hyperparameters replacing the file's: NAME=VALUE,... each value read as YAML (log_std_init=-4.6)"""
     her: bool = False
-    """use HER replay on ActuatorNetGoal-v1 (sac and td3)"""
+    """use HER replay on ActuatorNetGoal-v0 (sac and td3)"""
     observation: str = "vector"
     """observation kind: vector (MlpPolicy) or set (per-actuator rows, training.set_policy's SetPolicy)"""
     out: str = "runs"
@@ -145,7 +145,7 @@ class Args:
     """torch CPU threads (0 = torch's default; 1 when running several trainings side by side)"""
     force: bool = False
     """replace a finished run of the same --run-name (without it, such a run is an error)"""
-    env_id: str = field(init=False, default="ActuatorNet-v1")
+    env_id: str = field(init=False, default="ActuatorNet-v0")
 
     def __post_init__(self) -> None:
         if self.algo not in ALGOS:
@@ -173,7 +173,7 @@ class Args:
                 )
         if self.anchor_weight and not self.init:
             raise ConfigError("--anchor-weight pulls toward the --init policy: pass --init too")
-        self.env_id = "ActuatorNetGoal-v1" if self.her else ENV_IDS[self.task]
+        self.env_id = "ActuatorNetGoal-v0" if self.her else ENV_IDS[self.task]
         if self.eval_noise and self.her:
             raise ConfigError("--eval-noise is for the batched validation, not --her's EvalCallback")
         noise_range_option(self.noise_range)  # both options checked here, their errors naming them
@@ -235,7 +235,7 @@ class AtomicCheckpoints(BaseCallback):
 
 def make_train_env(args: Args, n_envs: int, env_kwargs: dict[str, Any], seed: int) -> VecEnv:
     """The training environments: the batched ``ActuatorNetSB3VecEnv`` (one transition per step for
-    all of them), for ``ActuatorNet-v1`` and for the goal-conditioned env that HER needs."""
+    all of them), for ``ActuatorNet-v0`` and for the goal-conditioned env that HER needs."""
     batched: VecEnv = ActuatorNetSB3VecEnv(n_envs, env_id=args.env_id, **env_kwargs)
     if args.residual_base:
         batched = ResidualVecEnv(batched, args.residual_base, args.residual_scale)

@@ -1,4 +1,4 @@
-"""``ActuatorNetGoal-v1``: the goal-conditioned variant for hindsight experience replay."""
+"""``ActuatorNetGoal-v0``: the goal-conditioned variant for hindsight experience replay."""
 
 from __future__ import annotations
 
@@ -54,12 +54,12 @@ def sparse_goal_reward(
 
 
 class ActuatorNetGoalEnv(ActuatorNetEnv):
-    """``ActuatorNet-v1`` with Dict observations and a sparse, goal-only reward (for SB3's HER).
+    """``ActuatorNet-v0`` with Dict observations and a sparse, goal-only reward (for SB3's HER).
 
     ## Observation Space
     ``Dict`` with
 
-    - ``observation``: the ``ActuatorNet-v1`` vector without the goal and the waypoint (element
+    - ``observation``: the ``ActuatorNet-v0`` vector without the goal and the waypoint (element
       position, actuator offsets, obstacle slots), ``Box(-1, 1)``;
     - ``achieved_goal``: the element's normalized position, ``Box(-1, 1, (2,))``;
     - ``desired_goal``: the goal's normalized position, ``Box(-1, 1, (2,))``.
@@ -68,7 +68,7 @@ class ActuatorNetGoalEnv(ActuatorNetEnv):
     ``compute_reward(achieved_goal, desired_goal, info)``: 0 when the two are within
     ``goal_tolerance`` (in workspace units), else -1; it works on batches ``(..., 2)`` and depends on
     the goals only, so HER may relabel them. ``info["reward_terms"]`` still reports the dense terms of
-    ``ActuatorNet-v1`` for diagnostics.
+    ``ActuatorNet-v0`` for diagnostics.
 
     ## Tasks
     ``task="reach"`` (default) and ``task="hold"`` are both supported: the reward above is the same
@@ -83,11 +83,11 @@ class ActuatorNetGoalEnv(ActuatorNetEnv):
     reward crashing. Everything else is as in :class:`ActuatorNetEnv`.
 
     ## Vectorized use
-    ``gymnasium.make_vec("ActuatorNetGoal-v1", num_envs=N)`` gives
+    ``gymnasium.make_vec("ActuatorNetGoal-v0", num_envs=N)`` gives
     :class:`~actuator_env.envs.vector.ActuatorNetGoalVectorEnv` (one transition for all N rows).
 
     ## Version History
-    - v1 (0.6.0): the noise of ``ActuatorNet-v1`` (a counter-based stream per episode).
+    - v1 (0.6.0): the noise of ``ActuatorNet-v0`` (a counter-based stream per episode).
     - v0 (0.2.0): ``task`` argument; a native vector env; the integrator of ``ActuatorNet-v0`` 0.2.0.
     - v0 (0.1.0): initial release.
     """

@@ -1,4 +1,4 @@
-"""The Gymnasium ids: ``ActuatorNet-v1`` (reach), ``ActuatorNetHold-v1`` (hold), ``ActuatorNetGoal-v1``.
+"""The Gymnasium ids: ``ActuatorNet-v0`` (reach), ``ActuatorNetHold-v0`` (hold), ``ActuatorNetGoal-v0``.
 
 :func:`register_envs` is called by ``import actuator_env`` and by every process that builds the envs
 by id without importing the package first (an RLlib worker).
@@ -10,7 +10,7 @@ from gymnasium.envs.registration import register, registry
 
 from actuator_env.step.params import TASK_SPECS
 
-GOAL_ENV_ID = "ActuatorNetGoal-v1"
+GOAL_ENV_ID = "ActuatorNetGoal-v0"
 
 
 def register_envs() -> None:

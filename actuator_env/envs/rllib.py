@@ -8,12 +8,12 @@ Usage::
 
     ray.init()
     register_rllib_envs()  # once, in the driver: Ray's registry hands the creators to every worker
-    config = PPOConfig().environment("ActuatorNet-v1", env_config={"scenario": "paper-random"})
+    config = PPOConfig().environment("ActuatorNet-v0", env_config={"scenario": "paper-random"})
     algo = config.build_algo()
     algo.train()
 
 The creators are plain picklable objects that import :mod:`actuator_env` where they run, so a worker
-needs nothing but the package installed. ``ActuatorNetGoal-v1`` is registered with its Dict
+needs nothing but the package installed. ``ActuatorNetGoal-v0`` is registered with its Dict
 observation flattened to one Box (``gymnasium.wrappers.FlattenObservation``: ``achieved_goal``,
 ``desired_goal`` and ``observation`` concatenated, in that key order): RLlib's default models take
 Box observations, and HER-style relabelling is not what RLlib offers.
@@ -27,7 +27,7 @@ from typing import Any
 
 import gymnasium as gym
 
-RLLIB_IDS = ("ActuatorNet-v1", "ActuatorNetHold-v1", "ActuatorNetGoal-v1")
+RLLIB_IDS = ("ActuatorNet-v0", "ActuatorNetHold-v0", "ActuatorNetGoal-v0")
 
 
 @dataclass(frozen=True)

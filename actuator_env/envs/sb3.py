@@ -34,11 +34,11 @@ RENDER_FPS = int(ActuatorNetEnv.metadata["render_fps"])
 
 
 class ActuatorNetSB3VecEnv(VecEnv):
-    """``num_envs`` ActuatorNet-v1 sub-environments as one SB3 ``VecEnv``.
+    """``num_envs`` ActuatorNet-v0 sub-environments as one SB3 ``VecEnv``.
 
     Args:
         num_envs: Number of sub-environments.
-        env_id: ``"ActuatorNet-v1"``, ``"ActuatorNetHold-v1"`` or ``"ActuatorNetGoal-v1"`` (its registered
+        env_id: ``"ActuatorNet-v0"``, ``"ActuatorNetHold-v0"`` or ``"ActuatorNetGoal-v0"`` (its registered
             arguments are the defaults).
         **kwargs: Arguments of :class:`~actuator_env.envs.single.ActuatorNetEnv`, shared by all.
 
@@ -49,7 +49,7 @@ class ActuatorNetSB3VecEnv(VecEnv):
     def __init__(
         self,
         num_envs: int,
-        env_id: str = "ActuatorNet-v1",
+        env_id: str = "ActuatorNet-v0",
         render_mode: str | None = None,
         **kwargs: Any,
     ) -> None:
@@ -58,7 +58,7 @@ class ActuatorNetSB3VecEnv(VecEnv):
         self._render_mode = render_mode
         self._renderer: Any = None
         spec = gym.spec(env_id)
-        vector_class = ActuatorNetGoalVectorEnv if env_id == "ActuatorNetGoal-v1" else ActuatorNetVectorEnv
+        vector_class = ActuatorNetGoalVectorEnv if env_id == "ActuatorNetGoal-v0" else ActuatorNetVectorEnv
         self.vector = vector_class(
             num_envs,
             autoreset_mode=AutoresetMode.SAME_STEP,

@@ -1,4 +1,4 @@
-"""``ActuatorNet-v1`` and ``ActuatorNetHold-v1``: one environment, a batch of one of the shared transition."""
+"""``ActuatorNet-v0`` and ``ActuatorNetHold-v0``: one environment, a batch of one of the shared transition."""
 
 from __future__ import annotations
 
@@ -67,7 +67,7 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     ``U(x) = k sum_i a_i / |x - x_i|^2`` (Schiff et al., "Actuator Networks", ICRA 2008). The moving
     element follows steepest descent, ``dx/dt = -grad U(x) + noise``, and must reach the goal (task
     ``"reach"``) or be brought to rest there (task ``"hold"``, the paper's positioning task,
-    ``ActuatorNetHold-v1``) without touching a polygonal obstacle or leaving the workspace. Each step
+    ``ActuatorNetHold-v0``) without touching a polygonal obstacle or leaving the workspace. Each step
     holds the chosen amplitudes for ``dt`` time units while an embedded Runge-Kutta pair with error
     control integrates the flow (see :mod:`actuator_env.physics.dynamics`). Every rule of a step lives
     in one compiled transition (:mod:`actuator_env.step.transition`), shared with the vector envs.
@@ -164,8 +164,8 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     closed: touching an edge counts), enters an actuator or reaches the bounds (unless ``terminate_on_collision`` is
     False: then walls and bounds just stop the element). ``truncated`` only at the time limit,
     which follows the task however it is chosen: ``max_steps``, by default 400 steps for the reach task
-    and 500 for the hold task (a reach plus the 40-step hold), for ``ActuatorNetHold-v1`` and
-    ``gymnasium.make("ActuatorNet-v1", task="hold")`` alike. The env truncates by itself, as Minigrid's
+    and 500 for the hold task (a reach plus the 40-step hold), for ``ActuatorNetHold-v0`` and
+    ``gymnasium.make("ActuatorNet-v0", task="hold")`` alike. The env truncates by itself, as Minigrid's
     do (the ids register no ``max_episode_steps``; ``env.unwrapped.params.max_episode_steps`` is the
     limit); ``gymnasium.make(..., max_episode_steps=N)`` adds Gymnasium's ``TimeLimit`` outside, which
     can shorten an episode but not lengthen it: pass ``max_steps=N`` for that.
@@ -214,7 +214,7 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     for this and later episodes.
 
     ## Vectorized use
-    ``gymnasium.make_vec("ActuatorNet-v1", num_envs=N)`` gives
+    ``gymnasium.make_vec("ActuatorNet-v0", num_envs=N)`` gives
     :class:`~actuator_env.envs.vector.ActuatorNetVectorEnv` (all N elements in one call of the
     transition, threaded for N >= 16, each sub-environment equal to a single env seeded ``seed + i``);
     :class:`~actuator_env.envs.sb3.ActuatorNetSB3VecEnv` is the same as a Stable-Baselines3 VecEnv.
@@ -225,32 +225,19 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     method of the vector env gives it for all N rows.
 
     ## Version History
-    - v1 (unreleased): ``amplitude_mode="log"``, ``noise_range`` and ``observation="set-squeeze"``
-      (new; without them nothing changes). The time limit
-      follows the task however it is chosen (``max_steps``, the task's by default):
-      ``gymnasium.make("ActuatorNet-v1", task="hold")`` now truncates at 500 steps (was 400); the
-      registered ids' own tasks are unchanged. ``env.spec.max_episode_steps`` is ``None``
-      (the env truncates by itself).
-    - v1 (0.6.0): the noise is drawn inside the transition from a counter-based stream per episode
-      (Philox4x32-10, keyed from ``np_random`` at every reset) instead of blocks of ``np_random``
-      normals: under the same seed every noisy trajectory differs from v0's (the noise's law, the
-      dynamics, rewards and observations do not), the vector env still equals N single envs, and one
-      reset seed gives the same standard normals at every noise level. Hold task: presets draw
-      holdable goals only. Scenarios with an actuator inside an obstacle, or a start or goal on an
-      actuator's disk (its rim included), are refused. The v0 ids are gone
-      (``gymnasium.make`` of one names the v1 id). See ``CHANGELOG.md``.
-    - v0 (0.5.0): the hold task's ``dwell`` term is potential-based (``RewardParams.discount``): the
-      constant +0.25 per step inside of 0.2.0-0.4.0 paid a schedule that leaves the tolerance and
-      comes back more than completing the hold (~111 against ~19 over a 500-step episode). Returns
-      of the hold task change; dynamics, the existing observations, success and the reach task's
-      reward do not. New: ``observation="blind"``; ``noise="paper"``.
-    - v0 (0.3.0): ``observation="set"`` (per-actuator rows); the default observation is unchanged.
-    - v0 (0.2.0): Bogacki-Shampine 3(2) integrator with error control instead of explicit Euler
-      (trajectories move by the old integrator's error: up to a few tenths of a unit per step);
-      obstacles closed (a start on an edge is rejected); ``task`` / ``hold_time``,
-      ``ActuatorNetHold-v0``; ``dwell`` reward term; ``held_time`` and ``field_evaluations`` in
-      ``info`` (``substeps`` is gone); an actuator hit stops the element on the actuator's disk.
-    - v0 (0.1.0): initial release.
+    - v0 (1.0.0): the first public release; versioning starts here (a change that moves
+      trajectories or returns under the same seed bumps the ``-vN`` suffix). Relative to the last
+      development snapshot, returns change: every shaping term (``progress``, ``proximity``,
+      ``dwell``) is exactly potential-based, ``discount * Phi(s') - Phi(s)`` with ``Phi = 0`` once the
+      episode terminates (the success step of a hold no longer keeps the dwell potential); dynamics,
+      observations and success do not change.
+    - Development snapshots 0.1.0-0.6.0 (never released; their ids were ``ActuatorNet-v0`` for
+      0.1-0.5 and ``ActuatorNet-v1`` for 0.6) had other rules: Euler integration (0.1), a constant
+      dwell reward (0.2-0.4), blocks of ``np_random`` normals instead of the per-episode Philox
+      stream (before 0.6), a 400-step limit for ``task="hold"`` made by ``ActuatorNet-v*``, returns
+      whose shaping kept its potential at termination (all of them). Figures measured under them are
+      not comparable with 1.0.0's; agents trained under them say so in ``agents/manifest.json``
+      (``package_version``) and in the comparison's tables. ``CHANGELOG.md`` lists every change.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 8}  # noqa: RUF012

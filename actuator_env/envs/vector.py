@@ -1,4 +1,4 @@
-"""Native vector envs: N rows of one transition, for ``ActuatorNet-v1``, ``ActuatorNetHold-v1`` and the goal env.
+"""Native vector envs: N rows of one transition, for ``ActuatorNet-v0``, ``ActuatorNetHold-v0`` and the goal env.
 
 The N sub-environments live in arrays (:class:`~actuator_env.step.transition.Rows`): a step is one call of
 the compiled transition for all of them (threaded for large N), with no Python loop over the
@@ -59,7 +59,7 @@ def _autoreset_mode(value: AutoresetMode | str) -> AutoresetMode:
 
 
 class ActuatorNetVectorEnv(PortableSpec, VectorEnv[Any, Any, Any]):
-    """``num_envs`` copies of ``ActuatorNet-v1`` stepped together by one call of the transition.
+    """``num_envs`` copies of ``ActuatorNet-v0`` stepped together by one call of the transition.
 
     Args:
         num_envs: Number of sub-environments.
@@ -226,7 +226,7 @@ class ActuatorNetVectorEnv(PortableSpec, VectorEnv[Any, Any, Any]):
 
 
 class ActuatorNetGoalVectorEnv(ActuatorNetVectorEnv):
-    """``num_envs`` copies of ``ActuatorNetGoal-v1``: Dict observations ``(N, ...)``, sparse goal reward.
+    """``num_envs`` copies of ``ActuatorNetGoal-v0``: Dict observations ``(N, ...)``, sparse goal reward.
 
     The same transition as :class:`ActuatorNetVectorEnv`; observations, reward and the default
     ``terminate_on_collision=False`` are those of :class:`~actuator_env.envs.goal.ActuatorNetGoalEnv`.

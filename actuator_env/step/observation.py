@@ -229,8 +229,8 @@ class ObservationLayout:
         if self.kind == "blind" and not self.include_goal:
             raise ConfigError(
                 "observation='blind' is not offered by the goal-conditioned environment: its achieved_goal "
-                "is the element's position, which a blind policy must never see; use ActuatorNet-v1 or "
-                "ActuatorNetHold-v1 with observation='blind'"
+                "is the element's position, which a blind policy must never see; use ActuatorNet-v0 or "
+                "ActuatorNetHold-v0 with observation='blind'"
             )
 
     @property

@@ -51,8 +51,8 @@ class TaskSpec:
 # (0.01 units^2/time) the noise-free restoring flow then keeps the element's stationary spread
 # sqrt(D / (2 rate)) at 0.5 units, within the 1-unit tolerance.
 TASK_SPECS: dict[TaskKind, TaskSpec] = {
-    "reach": TaskSpec("ActuatorNet-v1", 400),
-    "hold": TaskSpec("ActuatorNetHold-v1", 500, goal_rate=0.02),
+    "reach": TaskSpec("ActuatorNet-v0", 400),
+    "hold": TaskSpec("ActuatorNetHold-v0", 500, goal_rate=0.02),
 }
 # Time [time units] the element must stay within the goal tolerance in the hold task: 40 steps of
 # dt = 5. Left alone at a goal at the default noise, the element stays within 1 unit for 10 steps in

@@ -1,4 +1,4 @@
-"""Record reference trajectories of ``ActuatorNet-v1`` (``python tests/data/make_golden.py``).
+"""Record reference trajectories of ``ActuatorNet-v0`` (``python tests/data/make_golden.py``).
 
 ``golden.npz`` is this script's output for the version in ``VERSION``; ``tests/test_transition.py``
 replays the recorded actions and asserts the same positions, rewards and flags to round-off. A change
@@ -30,7 +30,7 @@ OUT = Path(__file__).with_name("golden.npz")
 
 def record(scenario: str, noise: float, task: str) -> dict[str, np.ndarray]:
     """Positions, rewards and flags of ``STEPS`` steps with seeded uniform actions (resets included)."""
-    env = gym.make("ActuatorNet-v1", scenario=scenario, noise=noise, task=task)
+    env = gym.make("ActuatorNet-v0", scenario=scenario, noise=noise, task=task)
     rng = np.random.default_rng(SEED)
     env.reset(seed=SEED)
     n = env.action_space.shape[0]  # type: ignore[index]

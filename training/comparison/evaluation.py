@@ -126,7 +126,7 @@ def run_episode(
 ) -> Episode:
     """Run ``factory(env)``'s policy on one case at one noise level, in a single env."""
     env = gym.make(
-        "ActuatorNet-v1",
+        "ActuatorNet-v0",
         scenario=case.scenario,
         noise=case.noise(noise),
         task=case.task,

@@ -1,10 +1,10 @@
 # RL Zoo hyperparameters for ActuatorNet (the values of training/hyperparams.yml, version 1). The
 # training reward weights are environment arguments, passed with --env-kwargs:
-#   python -m rl_zoo3.train --algo ppo --env ActuatorNet-v1 --gym-packages actuator_env \
+#   python -m rl_zoo3.train --algo ppo --env ActuatorNet-v0 --gym-packages actuator_env \
 #       --conf-file training/rlzoo/ppo.yml \
 #       --env-kwargs scenario:"'paper-random'" rewards:"dict(progress_weight=1.0, proximity_weight=10.0)"
-#   python -m rl_zoo3.enjoy --algo ppo --env ActuatorNet-v1 --gym-packages actuator_env -f logs/
-ActuatorNet-v1:
+#   python -m rl_zoo3.enjoy --algo ppo --env ActuatorNet-v0 --gym-packages actuator_env -f logs/
+ActuatorNet-v0:
   n_envs: 16
   n_timesteps: !!float 3e6
   policy: 'MlpPolicy'

@@ -1,8 +1,8 @@
 # RL Zoo hyperparameters for ActuatorNet with the set observation and the permutation-equivariant
 # set policy (training/set_policy.py; importing it registers the policy name "SetPolicy"):
-#   python -m rl_zoo3.train --algo ppo --env ActuatorNet-v1 --gym-packages actuator_env training.set_policy \
+#   python -m rl_zoo3.train --algo ppo --env ActuatorNet-v0 --gym-packages actuator_env training.set_policy \
 #       --conf-file training/rlzoo/ppo_set.yml --env-kwargs scenario:"'random'" observation:"'set'"
-ActuatorNet-v1:
+ActuatorNet-v0:
   n_envs: 16
   n_timesteps: !!float 1e6
   policy: 'SetPolicy'

@@ -1,8 +1,8 @@
 # RL Zoo hyperparameters for ActuatorNet (the values of training/hyperparams.yml, version 1).
-#   python -m rl_zoo3.train --algo sac --env ActuatorNet-v1 --gym-packages actuator_env \
+#   python -m rl_zoo3.train --algo sac --env ActuatorNet-v0 --gym-packages actuator_env \
 #       --conf-file training/rlzoo/sac.yml \
 #       --env-kwargs scenario:"'paper-random'" rewards:"dict(progress_weight=1.0, proximity_weight=10.0)"
-ActuatorNet-v1:
+ActuatorNet-v0:
   n_envs: 16
   n_timesteps: !!float 4e5
   policy: 'MlpPolicy'
