@@ -17,7 +17,7 @@ from actuator_env.scenarios.scenario import Scenario
 from actuator_env.step.params import TASK_SPECS, EnvParams, TaskParams
 from actuator_env.step.rewards import RewardParams
 
-__version__ = "0.6.0"
+__version__ = "1.0.0"
 
 MAX_EPISODE_STEPS = TASK_SPECS["reach"].max_episode_steps
 HOLD_MAX_EPISODE_STEPS = TASK_SPECS["hold"].max_episode_steps

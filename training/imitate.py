@@ -36,6 +36,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecMonitor
 
+import actuator_env
 import training.set_policy  # noqa: F401  (registers "SetPolicy")
 from actuator_env.cli import dataclass_parser, run_cli
 from actuator_env.control.interface import EnvView, ScriptedPolicy
@@ -408,7 +409,9 @@ def main(argv: Sequence[str] | None = None) -> Path:
     if (run / "model.zip").exists() and not args.force:
         raise ConfigError(f"{run} already holds a finished run; pass --force to replace it or --out for another folder")
     run.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(run / "args.json", json.dumps(asdict(args), indent=2) + "\n")
+    # The package version is recorded so a shipped agent says which env rules it learned under.
+    record = {**asdict(args), "package_version": actuator_env.__version__}
+    atomic_write_text(run / "args.json", json.dumps(record, indent=2) + "\n")
     started = time.perf_counter()
 
     # --- environment, learner, teacher -------------------------------------------------------------

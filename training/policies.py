@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+import actuator_env
 from actuator_env.control.interface import EnvView
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AmplitudeMode, in_mode
@@ -56,6 +57,9 @@ class AgentEntry:
         base: A residual agent's scripted base (manifest ``"residual": {"base": ..., "scale": ...}``,
             :mod:`training.residual`), or ``None``.
         residual_scale: A residual agent's correction bound (action units).
+        package_version: The ``actuator_env`` version it was trained under (manifest
+            ``package_version``): a 0.x development snapshot had other env rules (the env card's
+            version history), so its training returns are not this release's.
     """
 
     algo: str
@@ -68,6 +72,12 @@ class AgentEntry:
     amplitude_mode: AmplitudeMode = "repulsive"
     base: str | None = None
     residual_scale: float = 0.0
+    package_version: str = actuator_env.__version__
+
+    @property
+    def from_snapshot(self) -> bool:
+        """Whether it was trained under a development snapshot (0.x) rather than a release."""
+        return self.package_version.split(".")[0] == "0"
 
     def runs_on(self, task: str) -> bool:
         """Whether the comparison runs this agent on ``task``'s cases."""
@@ -86,6 +96,7 @@ def load_manifest(agents_dir: Path = AGENTS_DIR) -> list[AgentEntry]:
             task=(e.get("tasks") or [None])[0], observation=e.get("observation", "vector"),
             amplitude_mode=e.get("amplitude_mode", "repulsive"),
             base=e.get("residual", {}).get("base"), residual_scale=float(e.get("residual", {}).get("scale", 0.0)),
+            package_version=str(e.get("package_version", actuator_env.__version__)),
         )
         for e in data["agents"]
     ]  # fmt: skip

@@ -24,8 +24,10 @@ from typing import Any
 
 import numpy as np
 
+from actuator_env import __version__
 from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.errors import ConfigError
+from actuator_env.step.params import TASK_SPECS
 from training.atomic import atomic_write_text
 from training.policies import AGENTS_DIR
 from training.train import Args
@@ -44,6 +46,12 @@ def option_words(option: str, value: Any) -> list[str]:
     return [flag, str(value)]
 
 
+def trained_under(args: dict[str, Any]) -> dict[str, str]:
+    """The package version a run was trained under (its ``args.json``'s ``package_version``; runs
+    written before that field existed: this version's), for the manifest's ``package_version``."""
+    return {"package_version": str(args.get("package_version", __version__))}
+
+
 def imitation_entry(run: Path, args: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
     """Describe one :mod:`training.imitate` run's model (it runs on its own task only)."""
     from training.imitate import Args
@@ -55,7 +63,8 @@ def imitation_entry(run: Path, args: dict[str, Any], summary: dict[str, Any]) ->
     policy_name += "-gate" if args.get("squeeze_gate") else ""  # a network of its own (GatedSqueezeHead)
     name = f"{policy_name}_{args['task']}_s{args['seed']}.zip"
     defaults = Args().__dict__
-    shown = {key: value for key, value in args.items() if key not in ("out", "force") and value != defaults.get(key)}
+    unshown = ("out", "force", "package_version")  # where and under what, not what
+    shown = {key: value for key, value in args.items() if key not in unshown and value != defaults.get(key)}
     flags = [word for key, value in shown.items() for word in option_words(key, value)]
     return {
         "algo": "ppo",
@@ -63,11 +72,14 @@ def imitation_entry(run: Path, args: dict[str, Any], summary: dict[str, Any]) ->
         "seed": args["seed"],
         "file": name,
         "command": " ".join(["python -m training.imitate", *flags]),
+        "env_id": TASK_SPECS[args["task"]].env_id,
+        **trained_under(args),
         "task": args["task"],
         "tasks": [args["task"]],
         "observation": observation,
         "teacher": args["teacher"],
-        "scenario": f"random ({args['num_actuators']} actuators, 1 obstacle)",
+        "scenario": "random",
+        "num_actuators": args["num_actuators"],
         "noise": args["noise"],
         "wall_time_s": summary["wall_time_s"],
         "result": {
@@ -128,6 +140,7 @@ def entry(run: Path) -> dict[str, Any]:
         "file": name,
         "command": "python -m training.train " + " ".join(flags),
         "env_id": args["env_id"],
+        **trained_under(args),
         "task": task,
         "overrides": args.get("overrides", {}),  # hyperparameters a sweep set beyond the YAML file
         "scenario": args["scenario"],

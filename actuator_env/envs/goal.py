@@ -87,9 +87,10 @@ class ActuatorNetGoalEnv(ActuatorNetEnv):
     :class:`~actuator_env.envs.vector.ActuatorNetGoalVectorEnv` (one transition for all N rows).
 
     ## Version History
-    - v1 (0.6.0): the noise of ``ActuatorNet-v0`` (a counter-based stream per episode).
-    - v0 (0.2.0): ``task`` argument; a native vector env; the integrator of ``ActuatorNet-v0`` 0.2.0.
-    - v0 (0.1.0): initial release.
+    - v0 (1.0.0): the first public release: the rules of ``ActuatorNet-v0`` 1.0.0 (its reward is
+      the -1-per-step sparse reward, unchanged). Development snapshots 0.1.0-0.6.0 (ids
+      ``ActuatorNetGoal-v0``, then ``-v1``) drew their noise otherwise (before 0.6.0) or integrated
+      by Euler (0.1.0): their figures are not comparable.
     """
 
     _include_goal: ClassVar[bool] = False
