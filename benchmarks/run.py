@@ -70,7 +70,8 @@ def steps_per_second(env_id: str, steps: int, pool: bool = False) -> float:
         drawn = [env.action_space.sample() for _ in range(ACTION_POOL)]
         actions = itertools.cycle(drawn)
     else:
-        actions = iter(env.action_space.sample, None)  # a fresh sample at every step
+        # A fresh sample at every step (iter(sample, None) would compare an array with None).
+        actions = (env.action_space.sample() for _ in itertools.count())
     for _ in range(WARMUP_STEPS):
         _, _, terminated, truncated, _ = env.step(next(actions))
         if terminated or truncated:
