@@ -39,6 +39,10 @@ def test_a_quick_dataset_loads_back_and_its_actions_replay_its_observations(
         assert terminated or truncated
     with pytest.raises(ConfigError, match=r"datasets exist: \['actuatornet/random/greedy-levels-hold-set-v0'\]"):
         main(["--quick", "--teachers", "greedy-levels", "--tasks", "hold", "--observations", "set"])
+    with pytest.raises(ConfigError, match="noise"):  # refused before --force deletes the dataset
+        main(["--quick", "--force", "--noise", "-1", "--teachers", "greedy-levels", "--tasks", "hold",
+              "--observations", "set"])  # fmt: skip
+    assert minari.load_dataset(ids[0]).total_episodes == QUICK_EPISODES
 
 
 def test_imitation_clones_a_dataset_and_refuses_one_of_another_observation(

@@ -114,6 +114,8 @@ def main(argv: Sequence[str] | None = None) -> list[str]:
     existing = sorted(set(ids) & set(minari.list_local_datasets()))
     if existing and not args.force:
         raise ConfigError(f"datasets exist: {existing}; pass --force to replace them")
+    for _, task, observation in jobs:  # a bad argument must fail before --force deletes anything
+        gym.make(TASK_SPECS[task].env_id, scenario=args.family, noise=args.noise, observation=observation).close()
     for name in existing:
         minari.delete_dataset(name)
     for (teacher, task, observation), name in zip(jobs, ids, strict=True):
