@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import re
 import shutil
 from pathlib import Path
 from typing import Any
@@ -167,6 +168,26 @@ def renamed(item: dict[str, Any], name: str) -> dict[str, Any]:
     return {**item, "name": name, "file": f"{name}_{item['task']}_s{item['seed']}.zip"}
 
 
+def _recipe(item: dict[str, Any]) -> str:
+    """An entry's training command without its seed: entries of one policy differ by the seed only."""
+    return re.sub(r" --seed \d+", "", str(item.get("command", "")))
+
+
+def mixed_recipes(shipped: list[dict[str, Any]], existing: list[dict[str, Any]]) -> list[str]:
+    """Where a run would join a policy (name and task) trained by another command: the comparison
+    averages a policy's seeds, so a different run among them silently changes its published row."""
+    problems = []
+    for item in shipped:
+        others = [e for e in existing if e.get("name", e["algo"]) == item["name"] and e.get("task") == item.get("task")]
+        differing = [e for e in others if _recipe(e) != _recipe(item)]
+        if differing:
+            problems.append(
+                f"{item['file']} would join policy {item['name']!r} ({item.get('task')}), whose seeds were trained by "
+                f"{_recipe(differing[0])!r}, not {_recipe(item)!r}"
+            )
+    return problems
+
+
 def main(argv: list[str] | None = None) -> None:
     """Ship the given runs."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
@@ -185,6 +206,11 @@ def main(argv: list[str] | None = None) -> None:
     replaced = sorted(files & {e["file"] for e in existing} | {f for f in files if (args.agents / f).exists()})
     if replaced and not args.force:
         raise ConfigError(f"already shipped in {args.agents}: {replaced}; pass --force to replace them")
+    mixed = [m for m in mixed_recipes(shipped, [e for e in existing if e["file"] not in files]) if not args.force]
+    if mixed:
+        raise ConfigError(
+            f"{mixed[0]}: pass --name to ship the run as a policy of its own (or --force to add it anyway)"
+        )
     if args.only and existing and not args.force:
         raise ConfigError(f"--only drops the {len(existing)} other entries of {path}; pass --force as well")
     args.agents.mkdir(parents=True, exist_ok=True)
