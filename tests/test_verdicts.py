@@ -4,6 +4,7 @@ cells, the aggregate over families, and the tables that show them."""
 from __future__ import annotations
 
 import re
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -19,6 +20,7 @@ from training.comparison.evaluation import (
     summarize,
     task_table,
 )
+from training.comparison.report import aggregate_table, verdict_table, write_report
 from training.comparison.suite import FAMILIES
 
 ALPHA = 0.05
@@ -161,3 +163,63 @@ def test_a_paired_table_shows_only_the_verdicts_that_hold() -> None:
     lines = paired_table(rows, "reach", 1.0).splitlines()
     assert lines[0] == "| policy | paper | random |"
     assert re.fullmatch(r"\| a \| \+16 \[\+\d+, \+\d+\] \*\*ahead\*\* \| \+0 \[\+0, \+0\] \|", lines[2])
+
+
+def _aggregate(policy: str, noise: float, families: int, verdict: str, **values: float) -> dict[str, Any]:
+    row: dict[str, Any] = {"policy": policy, "reference": "pcs", "task": "reach", "noise": noise,
+                           "families": list(FAMILIES[:families]), "cases": 50 * families, "verdict": verdict,
+                           "improvement_low": 0.4, "improvement_high": 0.5, "p": 0.2, "p_holm": 0.9}  # fmt: skip
+    row.update(values)
+    row["improvement_probability"] = (1 + row["difference"]) / 2
+    return row
+
+
+VERDICT_CELL = re.compile(r"(\d+)% vs (\d+)%, ([+-]\d+) \[([+-]\d+), ([+-]\d+)\]( \*\*(ahead|behind)\*\*)?")
+
+
+def test_the_readme_verdict_table_has_its_documented_format() -> None:
+    aggregate = [
+        _aggregate("ppo-set", 0.0, 7, "behind", policy_success=0.86, reference_success=0.97, difference=-0.11,
+                   low=-0.14, high=-0.08),
+        _aggregate("ppo-set", 1.0, 7, NO_DIFFERENCE, policy_success=0.88, reference_success=0.9, difference=-0.021,
+                   low=-0.07, high=0.004),
+        _aggregate("ppo", 1.0, 4, "behind", policy_success=0.4, reference_success=0.97, difference=-0.57,
+                   low=-0.62, high=-0.52),
+    ]  # fmt: skip
+    lines = verdict_table(aggregate, "reach").splitlines()
+    assert lines[:2] == ["| policy | noise 0 | noise 1 |", "|---|---|---|"]
+    assert lines[2] == "| ppo-set | 86% vs 97%, -11 [-14, -8] **behind** | 88% vs 90%, -2 [-7, +0] |"
+    assert lines[3] == "| ppo (4 of 7 families) | - | 40% vs 97%, -57 [-62, -52] **behind** |"
+    # Every cell parses back to its row (the README test's job).
+    levels = [float(h.strip().removeprefix("noise ")) for h in lines[0].strip("|").split("|")[1:]]
+    by_key = {(r["policy"], r["noise"]): r for r in aggregate}
+    for line in lines[2:]:
+        name, *cells = (c.strip() for c in line.strip("|").split("|"))
+        for level, cell in zip(levels, cells, strict=True):
+            row = by_key.get((name.split(" (")[0], level))
+            if row is None:
+                assert cell == "-"
+                continue
+            match = VERDICT_CELL.fullmatch(cell)
+            assert match is not None
+            keys = ("policy_success", "reference_success", "difference", "low", "high")
+            assert [int(v) for v in match.groups()[:5]] == [round(100 * row[k]) for k in keys]
+            assert (match.group(7) or NO_DIFFERENCE) == row["verdict"]
+    assert verdict_table([], "reach") == "No aggregate rows for reach."
+
+
+def test_the_report_leads_with_the_aggregate_verdicts(tmp_path: Path) -> None:
+    episodes = _cell("pcs", "paper", BASE) + _cell("a", "paper", CLEAR)
+    rows, paired, aggregate = summarize(episodes), paired_rows(episodes), aggregate_rows(episodes)
+    table = aggregate_table(aggregate, "reach", 1.0).splitlines()
+    assert table[0].startswith("| policy | cases | success | pcs | difference [95%] | P(X > pcs) [95%] | p |")
+    assert table[2].startswith("| a | 50 | 76% | 60% | +16 [")
+    assert table[2].endswith("| 0.008 | 0.008 | ahead |")
+    report = tmp_path / "report.md"
+    write_report(report, "test", rows, [], episodes, {"success": tmp_path / "s.png"}, [], paired, aggregate)
+    text = report.read_text(encoding="utf-8")
+    assert text.index("## Verdicts against pcs") < text.index("### reach, noise 1") < text.index("## The suite")
+    assert text.index("## Success: reach") < text.index("## Paired differences to pcs")
+    assert "Holm over the 1 cells of this table (50 cases each): 1 ahead, 0 behind" in text
+    assert "50 cases pooled. Minimum detectable difference (80% power at the Bonferroni level 0.05/1" in text
+    assert "McNemar's exact test on the discordant" not in text

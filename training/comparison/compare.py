@@ -12,11 +12,23 @@ suite's seven families (:mod:`training.comparison.suite`: the paper preset, the 
 random start/goal, random 8-, 12- and 20-actuator layouts, 10-actuator layouts without obstacles,
 and the paper preset under the paper's own noise model) at noise 0, 1 and 2. The training seed is the unit:
 each learned algorithm's seeds are its runs (a scripted policy is one), and every cell reports the
-mean success with its case-level 95% interval [in brackets] and, for several seeds, the seed-level
-stratified-bootstrap interval (in parentheses). Writes ``results/report.md`` (tables and figures),
-``results/summary.json`` and ``.csv``, ``results/paired.json`` (every policy's paired difference to
-``pcs``), ``results/episodes.json``, ``results/cases.json``,
-``results/success_vs_noise.png`` and ``results/trajectories_<task>.png``.
+mean success with its 95% Wilson interval over the cases [in brackets] and, for several seeds, the
+seed-level stratified-bootstrap interval (in parentheses).
+
+Writes, in ``--out`` (default ``results/``):
+
+- ``aggregate.json``: every policy against ``pcs`` per task and noise level, pooled over the
+  families both ran (:func:`~training.comparison.evaluation.aggregate_rows`): the difference with
+  its family-stratified paired bootstrap interval, the probability of improvement, the
+  permutation test's p, Holm's adjusted p over all the rows, and the verdict;
+- ``paired.json``: the same per (task, family, noise) cell
+  (:func:`~training.comparison.evaluation.paired_rows`), Holm over each (task, noise) table's cells;
+- ``report.md``: the aggregate verdict tables first, then the success and paired tables per task
+  and noise level (families as columns) and the figures;
+- ``summary.json`` and ``.csv`` (a row per policy x task x family x noise), ``episodes.json``,
+  ``cases.json``, ``success_vs_noise.png`` and ``trajectories_<task>.png``.
+
+The terminal gets the aggregate verdict tables (the per-cell tables are in ``report.md``).
 """
 
 from __future__ import annotations
@@ -35,10 +47,11 @@ from actuator_env.cli import HelpFormatter, progress, run_cli, stop_signals
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.errors import ConfigError, ModelFileError
 from actuator_env.step.params import TASKS
+from baselines.statistics import SIGNIFICANCE
 from training.atomic import atomic_write_text
-from training.comparison.evaluation import Episode, episode_record, paired_rows, run_cases, summarize, task_table
+from training.comparison.evaluation import Episode, aggregate_rows, episode_record, paired_rows, run_cases, summarize
 from training.comparison.plots import layouts_grid, success_grid, trajectory_grid
-from training.comparison.report import write_report
+from training.comparison.report import aggregate_table, write_report
 from training.comparison.suite import FAMILIES, SPLITS, Case, build_suite
 from training.policies import (
     AGENTS_DIR,
@@ -151,9 +164,17 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         summarize(episodes),
         key=lambda r: (order[r["policy"]], TASKS.index(r["task"]), FAMILIES.index(r["family"]), r["noise"]),
     )
-    paired = paired_rows(episodes) if "pcs" in args.policies else []
+
+    def in_order(row: dict[str, Any]) -> tuple[int, float, int, int]:
+        """Tables' order: task, noise level, family (none in the aggregate), the policies' order."""
+        family = FAMILIES.index(row["family"]) if "family" in row else 0
+        return (TASKS.index(row["task"]), row["noise"], family, order[row["policy"]])
+
+    paired = sorted(paired_rows(episodes), key=in_order) if "pcs" in args.policies else []
+    aggregate = sorted(aggregate_rows(episodes), key=in_order) if "pcs" in args.policies else []
     _write(args.out, rows, episodes, suite)
     atomic_write_text(args.out / "paired.json", json.dumps(paired, indent=2) + "\n")
+    atomic_write_text(args.out / "aggregate.json", json.dumps(aggregate, indent=2) + "\n")
     figures = {"success": args.out / "success_vs_noise.png"}
     success_grid(rows, figures["success"])
     for task in args.tasks:
@@ -170,17 +191,26 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         f"families {', '.join(args.families)}), "
         f"noise levels {args.noise}, {len(episodes)} episodes in {elapsed:.0f} s on {args.jobs} processes"
     )
-    write_report(args.out / "report.md", header, rows, suite, episodes, figures, skipped, paired)
+    write_report(args.out / "report.md", header, rows, suite, episodes, figures, skipped, paired, aggregate)
 
     print(f"\nActuatorNet comparison: {header}")
-    for task in args.tasks:
-        print(f"\n## {task}\n\n" + task_table(rows, task))
+    if not aggregate:
+        print("\nNo verdicts: pcs, the reference, was not among the policies (the tables are in report.md).")
+    for task in [t for t in TASKS if t in args.tasks]:
+        for noise in sorted({r["noise"] for r in aggregate if r["task"] == task}):
+            print(f"\n## {task}, noise {noise:g}: against pcs, pooled over the families\n")
+            print(aggregate_table(aggregate, task, noise))
     for note in skipped:
         print(f"not run (trained for other spaces): {note}")
     crashed = [e for e in episodes if e.error]
     for e in crashed[:20]:
         print(f"CRASHED: {e.policy} {e.variant} on {e.family}/{e.task} case {e.index} at noise {e.noise:g}: {e.error}")
-    print(f"\nwrote {args.out}/report.md, summary.json, summary.csv, episodes.json, cases.json and the figures")
+    if aggregate:
+        print(f"\nverdicts: Holm-adjusted p < {SIGNIFICANCE:g} over the {len(aggregate)} rows above")
+    print(
+        f"wrote {args.out}/report.md, aggregate.json, paired.json, summary.json, summary.csv, episodes.json, "
+        "cases.json and the figures"
+    )
     if crashed:
         raise SystemExit(f"{len(crashed)} of {len(episodes)} episodes crashed (counted as failures; listed above)")
     return rows
