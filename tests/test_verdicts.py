@@ -221,5 +221,6 @@ def test_the_report_leads_with_the_aggregate_verdicts(tmp_path: Path) -> None:
     assert text.index("## Verdicts against pcs") < text.index("### reach, noise 1") < text.index("## The suite")
     assert text.index("## Success: reach") < text.index("## Paired differences to pcs")
     assert "Holm over the 1 cells of this table (50 cases each): 1 ahead, 0 behind" in text
-    assert "50 cases pooled. Minimum detectable difference (80% power at the Bonferroni level 0.05/1" in text
+    detectable = r"50 cases pooled. Minimum detectable difference \(80% power at the Bonferroni level 0.05/1, "
+    assert re.search(detectable + r"from each row's own discordance\): \d+ points\.", text)
     assert "McNemar's exact test on the discordant" not in text

@@ -202,9 +202,12 @@ def _detectable(rows: Sequence[Mapping[str, Any]], tests: int) -> str:
     median = float(np.median(detectable))
     text = (
         f" Minimum detectable difference ({POWER:.0%} power at the Bonferroni level {SIGNIFICANCE:g}/{tests}, "
-        f"from each row's own discordance): median {points(median)} points, {points(detectable[0])} to "
-        f"{points(detectable[-1])}"
+        f"from each row's own discordance): "
     )
+    if len(detectable) == 1:
+        text += f"{points(median)} points"
+    else:
+        text += f"median {points(median)} points, {points(detectable[0])} to {points(detectable[-1])}"
     if median > 1.0:  # more than the largest possible difference
         text += " (over 100 points: at this case count no difference can be detected)"
     identical = len(rows) - len(detectable)
