@@ -10,6 +10,7 @@ import contextlib
 import dataclasses
 import inspect
 import itertools
+import math
 import signal
 import sys
 import textwrap
@@ -36,6 +37,14 @@ def positive_int(text: str) -> int:
     value = int(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
+    return value
+
+
+def noise_level(text: str) -> float:
+    """An argparse type: a finite noise level >= 0."""
+    value = float(text)
+    if not (math.isfinite(value) and value >= 0.0):
+        raise argparse.ArgumentTypeError(f"a noise level must be a finite number >= 0, got {text}")
     return value
 
 

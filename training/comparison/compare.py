@@ -39,11 +39,13 @@ import io
 import json
 import os
 import time
+from collections.abc import Sequence
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from actuator_env.cli import HelpFormatter, progress, run_cli, stop_signals
+from actuator_env import __version__
+from actuator_env.cli import HelpFormatter, noise_level, positive_int, progress, run_cli, stop_signals
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.errors import ConfigError, ModelFileError
 from actuator_env.step.params import TASKS
@@ -117,16 +119,19 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     parser = argparse.ArgumentParser(prog=PROG, description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--split", choices=SPLITS, default="test",
                         help="suite split: test (reporting, the default) or dev (tuning)")  # fmt: skip
-    parser.add_argument("--cases", type=int, default=DEFAULT_CASES, help="cases per family and task")
+    parser.add_argument("--cases", type=positive_int, default=DEFAULT_CASES, help="cases per family and task")
     parser.add_argument("--quick", action="store_true", help=f"{QUICK_CASES} cases per family and task")
-    parser.add_argument("--noise", type=float, nargs="+", default=[0.0, 1.0, 2.0], help="noise levels")
+    parser.add_argument("--noise", type=noise_level, nargs="+", default=[0.0, 1.0, 2.0], help="noise levels (>= 0)")
     parser.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS), help="tasks")
     parser.add_argument("--families", nargs="+", choices=FAMILIES, default=list(FAMILIES), help="scenario families")
     parser.add_argument("--policies", nargs="+", choices=known, default=default, metavar="POLICY",
                         help=f"policies to compare (known besides the default: {list(OPTIONAL)})")  # fmt: skip
     parser.add_argument("--agents", type=Path, default=AGENTS_DIR, help="folder with the shipped agents' manifest.json")
     parser.add_argument("--out", type=Path, default=Path("results"), help="output folder")
-    parser.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), help="worker processes")
+    parser.add_argument("--jobs", type=positive_int, default=min(2, os.cpu_count() or 1), help="worker processes")
+    parser.add_argument("--merge", type=Path, nargs="+", default=[], metavar="DIR",
+                        help="earlier runs' output folders on the same suite: their episodes of policies not run "
+                        "now join this report (e.g. one policy re-run after a change)")  # fmt: skip
     args = parser.parse_args(argv)
     if args.agents != AGENTS_DIR and not (args.agents / "manifest.json").exists():
         raise ConfigError(f"--agents {args.agents}: no manifest.json there (training.ship writes one)")
@@ -158,8 +163,11 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         for batch in progress(pool.imap_unordered(_run, jobs), len(jobs), "batches"):
             episodes += batch
     elapsed = time.perf_counter() - started
+    merged = [e for folder in args.merge for e in merged_episodes(folder, suite, args.policies)]
+    policies = list(dict.fromkeys([*args.policies, *(e.policy for e in merged)]))
+    episodes += merged
 
-    order = {name: k for k, name in enumerate(args.policies)}
+    order = {name: k for k, name in enumerate(policies)}
     rows = sorted(
         summarize(episodes),
         key=lambda r: (order[r["policy"]], TASKS.index(r["task"]), FAMILIES.index(r["family"]), r["noise"]),
@@ -170,8 +178,8 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         family = FAMILIES.index(row["family"]) if "family" in row else 0
         return (TASKS.index(row["task"]), row["noise"], family, order[row["policy"]])
 
-    paired = sorted(paired_rows(episodes), key=in_order) if "pcs" in args.policies else []
-    aggregate = sorted(aggregate_rows(episodes), key=in_order) if "pcs" in args.policies else []
+    paired = sorted(paired_rows(episodes), key=in_order) if "pcs" in policies else []
+    aggregate = sorted(aggregate_rows(episodes), key=in_order) if "pcs" in policies else []
     _write(args.out, rows, episodes, suite)
     atomic_write_text(args.out / "paired.json", json.dumps(paired, indent=2) + "\n")
     atomic_write_text(args.out / "aggregate.json", json.dumps(aggregate, indent=2) + "\n")
@@ -179,8 +187,8 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     success_grid(rows, figures["success"])
     for task in args.tasks:
         figures[f"trajectories_{task}"] = args.out / f"trajectories_{task}.png"
-        trajectory_grid(suite, episodes, list(args.policies), task, figures[f"trajectories_{task}"])
-    shown = [p for p in LAYOUT_POLICIES if p in args.policies]
+        trajectory_grid(suite, episodes, policies, task, figures[f"trajectories_{task}"])
+    shown = [p for p in LAYOUT_POLICIES if p in policies]
     if "random" in args.families and 1.0 in args.noise and shown:
         figures["layouts"] = args.out / "layouts_random.png"
         layouts_grid(
@@ -189,9 +197,11 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     header = (
         f"{args.split} split, {len(suite)} cases ({cases_per_family} per family and task; "
         f"families {', '.join(args.families)}), "
-        f"noise levels {args.noise}, {len(episodes)} episodes in {elapsed:.0f} s on {args.jobs} processes"
+        f"noise levels {args.noise}, {len(episodes) - len(merged)} episodes in {elapsed:.0f} s on {args.jobs} processes"
+        + (f", {len(merged)} more from {', '.join(str(f) for f in args.merge)}" if merged else "")
     )
-    write_report(args.out / "report.md", header, rows, suite, episodes, figures, skipped, paired, aggregate)
+    snapshots = snapshot_note([a for a in agents if a.name in policies])
+    write_report(args.out / "report.md", header, rows, suite, episodes, figures, skipped, paired, aggregate, snapshots)
 
     print(f"\nActuatorNet comparison: {header}")
     if not aggregate:
@@ -214,6 +224,47 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     if crashed:
         raise SystemExit(f"{len(crashed)} of {len(episodes)} episodes crashed (counted as failures; listed above)")
     return rows
+
+
+def snapshot_note(agents: Sequence[AgentEntry]) -> str:
+    """One sentence naming the agents trained under a development snapshot (0.x), with its version:
+    they are evaluated under this release's rules, but learned under others."""
+    versions: dict[str, set[str]] = {}
+    for agent in agents:
+        if agent.from_snapshot:
+            versions.setdefault(agent.name, set()).add(agent.package_version)
+    if not versions:
+        return ""
+    named = ", ".join(f"`{name}` ({', '.join(sorted(v))})" for name, v in versions.items())
+    return (
+        f"Trained under development snapshots of the env (versions 0.x, whose rules differ from {__version__}'s; "
+        f"the env card's version history says how): {named}. They are evaluated here under {__version__}'s rules."
+    )
+
+
+def merged_episodes(folder: Path, suite: Sequence[Case], running: Sequence[str]) -> list[Episode]:
+    """The episodes of ``folder/episodes.json`` whose policy is not in ``running``, checked to be of
+    this ``suite`` (the same case seeds, by ``folder/cases.json``).
+
+    Raises:
+        ConfigError: the folder holds no finished run, or one of another suite.
+    """
+    missing = [name for name in ("episodes.json", "cases.json") if not (folder / name).exists()]
+    if missing:
+        raise ConfigError(f"--merge {folder}: no {' or '.join(missing)} there (a comparison's --out folder)")
+    seeds = {(c.family, c.task, c.index): c.seed for c in suite}
+    theirs = {(c["family"], c["task"], c["index"]): c["seed"] for c in json.loads((folder / "cases.json").read_text())}
+    differing = [key for key, seed in theirs.items() if key in seeds and seeds[key] != seed]
+    if differing:
+        raise ConfigError(
+            f"--merge {folder}: its case {differing[0]} has another seed than this suite's (another split?)"
+        )
+    records = json.loads((folder / "episodes.json").read_text(encoding="utf-8"))
+    return [
+        Episode(**record)
+        for record in records
+        if record["policy"] not in running and (record["family"], record["task"], record["index"]) in seeds
+    ]
 
 
 def _write(out: Path, rows: list[dict[str, Any]], episodes: list[Episode], suite: list[Case]) -> None:

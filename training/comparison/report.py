@@ -268,8 +268,10 @@ def write_report(
     skipped: Sequence[str],
     paired: Sequence[dict[str, Any]] = (),
     aggregate: Sequence[dict[str, Any]] = (),
+    snapshots: str = "",
 ) -> None:
-    """Write the markdown report (figures are referenced relative to ``path``'s folder): the aggregate
+    """Write the markdown report (``snapshots``: a sentence on agents trained under older rules, shown
+    under the header) (figures are referenced relative to ``path``'s folder): the aggregate
     verdicts first (when ``aggregate`` has rows), then the suite, the success and paired tables per
     task and noise level, the figures, per-seed rates and endings."""
     tasks = [task for task in TASKS if any(r["task"] == task for r in rows)]
@@ -278,6 +280,7 @@ def write_report(
         "",
         f"Written by `python -m training.comparison`: {header}.",
         "",
+        *([snapshots, ""] if snapshots else []),
         "**Tasks.** *reach*: the element's position at the end of a step is within 1 unit of the goal "
         "(a fly-by counts). *hold*: it stays within 1 unit for 200 consecutive time units (40 steps), "
         "the paper's task of bringing it to rest at the goal; leaving resets the count. "

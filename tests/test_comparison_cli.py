@@ -1,0 +1,65 @@
+"""``python -m training.comparison``'s own arguments: refused when wrong, and earlier runs merged."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from training.comparison.compare import main
+
+SMALL = ["--quick", "--families", "paper", "--tasks", "reach", "--noise", "0", "--jobs", "1"]
+
+
+@pytest.mark.parametrize(
+    ("words", "message"),
+    [
+        (["--noise", "-1"], "a noise level must be a finite number >= 0, got -1"),
+        (["--noise", "nan"], "a noise level must be a finite number >= 0, got nan"),
+        (["--cases", "0"], "must be a positive integer, got 0"),
+        (["--jobs", "0"], "must be a positive integer, got 0"),
+    ],
+)
+def test_a_bad_argument_is_refused_before_anything_runs(
+    words: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit) as stop:
+        main(words)
+    assert stop.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_a_merge_folder_of_no_run_is_named(tmp_path: Path) -> None:
+    from actuator_env.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"--merge .*: no episodes\.json or cases\.json there"):
+        main([*SMALL, "--policies", "pcs", "--merge", str(tmp_path), "--out", str(tmp_path / "out")])
+
+
+@pytest.mark.integration
+def test_an_earlier_runs_policies_join_the_report(tmp_path: Path) -> None:
+    main([*SMALL, "--policies", "pcs", "greedy", "--out", str(tmp_path / "first")])
+    main([*SMALL, "--policies", "pcs", "all-off", "--merge", str(tmp_path / "first"), "--out", str(tmp_path / "both")])
+    rows = json.loads((tmp_path / "both" / "summary.json").read_text(encoding="utf-8"))
+    assert [r["policy"] for r in rows] == ["pcs", "all-off", "greedy"]  # pcs from this run, greedy merged
+    first = json.loads((tmp_path / "first" / "summary.json").read_text(encoding="utf-8"))
+    assert rows[2] == first[1]
+    paired = json.loads((tmp_path / "both" / "paired.json").read_text(encoding="utf-8"))
+    assert {r["policy"] for r in paired} == {"all-off", "greedy"}
+    with pytest.raises(Exception, match="another seed"):  # the dev split's cases are not the test split's
+        main([*SMALL, "--split", "dev", "--policies", "pcs", "--merge", str(tmp_path / "first"),
+              "--out", str(tmp_path / "dev")])  # fmt: skip
+
+
+def test_agents_from_development_snapshots_are_named_with_their_versions() -> None:
+    from training.comparison.compare import snapshot_note
+    from training.policies import AgentEntry
+
+    old = AgentEntry("ppo", 0, "a.zip", {}, name="ppo-set", package_version="0.6.0")
+    older = AgentEntry("ppo", 1, "b.zip", {}, name="ppo-set", package_version="0.5.0")
+    new = AgentEntry("ppo", 0, "c.zip", {}, name="mine", package_version="1.0.0")
+    note = snapshot_note([old, older, new])
+    assert "`ppo-set` (0.5.0, 0.6.0)" in note
+    assert "mine" not in note
+    assert snapshot_note([new]) == ""
