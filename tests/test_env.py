@@ -114,20 +114,27 @@ def test_analytic_push_reaches_the_goal_and_terminates_with_success() -> None:
     assert info["is_success"]
     terms = info["reward_terms"]
     assert terms["success"] == 10.0
-    np.testing.assert_allclose(terms["progress"], 0.1 * 15.0, atol=0.02)
+    # Potential-based with Phi(s') = 0 on termination: the terminating step pays w * d, d = 15 before it.
+    assert terms["progress"] == pytest.approx(0.1 * 15.0, rel=1e-12)
     np.testing.assert_allclose(terms["energy"], -1e-3 * a * env.dt)
     assert terms["proximity"] == 0.0  # off by default
     assert reward == pytest.approx(sum(terms.values()))
 
 
-def test_proximity_term_is_the_decrease_of_log_one_plus_distance() -> None:
+def test_proximity_term_is_the_discounted_decrease_of_log_one_plus_distance() -> None:
+    """Potential-based, Phi = -w log(1 + d): a step that does not terminate pays
+    w (log(1 + d) - discount * log(1 + d'))."""
     env = ActuatorNetEnv(scenario=LINE, noise=0.0, rewards={"proximity_weight": 2.0})
     env.reset(seed=0)
     before = env.path_distance(env.position)[0]
-    _, _, _, _, info = env.step(amplitude_action([0.01, 0.0, 0.0]))
+    _, _, terminated, _, info = env.step(amplitude_action([0.01, 0.0, 0.0]))
     after = info["distance"]
     assert after < before
-    np.testing.assert_allclose(info["reward_terms"]["proximity"], 2.0 * (np.log1p(before) - np.log1p(after)))
+    assert not terminated
+    discount = env.params.rewards.discount
+    np.testing.assert_allclose(
+        info["reward_terms"]["proximity"], 2.0 * (np.log1p(before) - discount * np.log1p(after)), rtol=1e-12
+    )
 
 
 def step_until_done(env: ActuatorNetEnv, action: np.ndarray, limit: int = 50) -> tuple[bool, dict[str, Any]]:

@@ -113,7 +113,7 @@ class Rules(NamedTuple):
     log_decades: float  # D of LOG_MAP
     dt: float  # [time], for the energy term
     weights: Any  # (TERM_COUNT,) float64: each term's weight, by its column T_PROGRESS ... T_ENERGY
-    discount: float  # the learner's gamma, for which the dwell shaping is potential-based
+    discount: float  # the learner's gamma, for which the shaping terms are potential-based
 
 
 class Layouts(NamedTuple):
@@ -952,6 +952,16 @@ def begin_rows(dyn: Dynamics, rules: Rules, layouts: Layouts, state: State, rows
 
 
 @jit
+def shaping(potential: float, next_potential: float, discount: float, terminated: bool) -> float:
+    """The potential-based shaping reward ``discount * Phi(s') - Phi(s)`` of one step (Ng, Harada and
+    Russell 1999), ``Phi(s') = 0`` when the step ``terminated`` (``next_potential`` is then not read, so
+    an infinite one does no harm)."""
+    if terminated:
+        return -potential
+    return discount * next_potential - potential
+
+
+@jit
 def transition_row(
     b: int,
     dyn: Dynamics,
@@ -1022,11 +1032,18 @@ def transition_row(
         energy += abs(amp[i])
     terms = out.terms[b]
     w = rules.weights
-    terms[T_PROGRESS] = w[T_PROGRESS] * (previous - distance)
-    terms[T_PROXIMITY] = w[T_PROXIMITY] * (math.log1p(previous) - math.log1p(distance))
-    # Potential-based (Phi = dwell weight * held): leaving gives back what staying earned.
+    # The shaping terms, each exactly potential-based: discount * Phi(s') - Phi(s), with Phi(s') = 0 when
+    # the step terminates (the episode's absorbing state; a truncation keeps Phi(s'): the learner
+    # bootstraps there). The distance a terminating step ends at is never read.
+    terminated = flags[TERMINATED]
+    terms[T_PROGRESS] = shaping(-w[T_PROGRESS] * previous, -w[T_PROGRESS] * distance, rules.discount, terminated)
+    terms[T_PROXIMITY] = shaping(
+        -w[T_PROXIMITY] * math.log1p(previous), -w[T_PROXIMITY] * math.log1p(distance), rules.discount, terminated
+    )
+    # Phi = dwell weight * held: leaving gives back what staying earned, and so does completing.
     hold_task = rules.hold_steps > 1
-    terms[T_DWELL] = w[T_DWELL] * (rules.discount * held - state.held[b]) if hold_task else 0.0
+    dwell = shaping(w[T_DWELL] * state.held[b], w[T_DWELL] * held, rules.discount, terminated)
+    terms[T_DWELL] = dwell if hold_task else 0.0
     terms[T_SUCCESS] = w[T_SUCCESS] if success else 0.0
     terms[T_COLLISION] = -w[T_COLLISION] if crashed else 0.0
     terms[T_EXIT] = -w[T_EXIT] if exited else 0.0
