@@ -27,8 +27,9 @@ class Hyperparams:
     """Hyperparameters of one algorithm; ``None`` means the algorithm does not use the field.
 
     ``rewards`` holds :class:`~actuator_env.step.rewards.RewardParams` fields for the training
-    environments (the success criterion, and so every evaluation, is unaffected by them);
-    ``log_std_init`` is the initial log standard deviation of PPO's Gaussian policy.
+    environments (the success criterion, and so every evaluation, is unaffected by them), whose
+    ``discount`` follows ``gamma`` (:func:`training_rewards`); ``log_std_init`` is the initial log
+    standard deviation of PPO's Gaussian policy.
     """
 
     n_envs: int = 1
@@ -68,6 +69,26 @@ class Hyperparams:
             policy["open_gate_exploration"] = self.open_gate_exploration
         kwargs["policy_kwargs"] = policy
         return kwargs
+
+
+def training_rewards(hyperparams: Hyperparams) -> dict[str, float]:
+    """The training environments' :class:`~actuator_env.step.rewards.RewardParams` fields: the entry's
+    ``rewards`` with ``discount`` set to the agent's ``gamma``.
+
+    The env's shaping terms are potential-based at ``rewards.discount`` only, so it must be the
+    discount the agent learns with: ``--override gamma=0.95`` trains on an env discounting at 0.95.
+
+    Raises:
+        ConfigError: the entry (or an override) sets ``rewards.discount`` to another value than ``gamma``.
+    """
+    rewards = dict(hyperparams.rewards or {})
+    discount = rewards.get("discount", hyperparams.gamma)
+    if discount != hyperparams.gamma:
+        raise ConfigError(
+            f"rewards.discount {discount} differs from gamma {hyperparams.gamma}: the env's shaping terms are "
+            "potential-based at the agent's discount only; drop rewards.discount (it follows gamma) or make them equal"
+        )
+    return {**rewards, "discount": hyperparams.gamma}
 
 
 # How each field of Hyperparams is checked when read from YAML (see _checked).

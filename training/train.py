@@ -35,6 +35,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
 import actuator_env  # noqa: F401  (registers the environments)
@@ -54,6 +55,7 @@ from training.config import (
     load_hyperparams,
     noise_range_option,
     parse_number,
+    training_rewards,
     validation_levels,
     with_overrides,
 )
@@ -352,6 +354,25 @@ def make_model(args: Args, env: Any, run_dir: Path, hp: Hyperparams) -> BaseAlgo
     return model
 
 
+def check_discount(model: BaseAlgorithm, discount: float, resume: str = "") -> None:
+    """Refuse a model that learns with another discount than the environments' shaping is set for.
+
+    A fresh model takes the hyperparameters' ``gamma``, as the environments do; a resumed one keeps its
+    checkpoint's.
+
+    Raises:
+        ConfigError: ``model.gamma`` differs from ``discount`` (one line naming both).
+    """
+    assert isinstance(model, OnPolicyAlgorithm | OffPolicyAlgorithm)  # PPO, SAC and TD3: each has a gamma
+    gamma = float(model.gamma)
+    if gamma != discount:
+        source = f"the checkpoint {resume}" if resume else "the model"
+        raise ConfigError(
+            f"{source} learns with gamma {gamma} but the environments' rewards.discount is {discount}: "
+            f"pass --override gamma={gamma}"
+        )
+
+
 def train(args: Args, overrides: Mapping[str, Any] | None = None) -> Path:
     """Run one training; returns the run folder.
 
@@ -385,10 +406,10 @@ def train(args: Args, overrides: Mapping[str, Any] | None = None) -> Path:
         env_kwargs["observation"] = args.observation
     if args.amplitude_mode != "repulsive":
         env_kwargs["amplitude_mode"] = args.amplitude_mode
-    if hp.rewards:
-        env_kwargs["rewards"] = hp.rewards
+    env_kwargs["rewards"] = training_rewards(hp)  # the shaping's discount is the agent's gamma
     env = make_train_env(args, n_envs, env_kwargs, args.seed)
     model = make_model(args, env, run_dir, hp)
+    check_discount(model, env_kwargs["rewards"]["discount"], args.resume)
     callbacks = CallbackList(
         [
             make_evaluation(args, env_kwargs, run_dir, n_envs),

@@ -4,6 +4,9 @@
 #       --conf-file training/rlzoo/ppo.yml \
 #       --env-kwargs scenario:"'paper-random'" rewards:"dict(progress_weight=1.0, proximity_weight=10.0)"
 #   python -m rl_zoo3.enjoy --algo ppo --env ActuatorNet-v0 --gym-packages actuator_env -f logs/
+# gamma is the environment's rewards.discount too (its shaping terms are potential-based at that
+# discount only; 0.99 by default, as here): changing gamma, pass the same discount, e.g.
+#   rewards:"dict(progress_weight=1.0, proximity_weight=10.0, discount=0.95)" with gamma: 0.95.
 ActuatorNet-v0:
   n_envs: 16
   n_timesteps: !!float 3e6

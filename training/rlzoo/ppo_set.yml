@@ -2,6 +2,9 @@
 # set policy (training/set_policy.py; importing it registers the policy name "SetPolicy"):
 #   python -m rl_zoo3.train --algo ppo --env ActuatorNet-v0 --gym-packages actuator_env training.set_policy \
 #       --conf-file training/rlzoo/ppo_set.yml --env-kwargs scenario:"'random'" observation:"'set'"
+# gamma is the environment's rewards.discount too (its shaping terms are potential-based at that
+# discount only; 0.99 by default, as here): changing gamma, pass the same discount, e.g.
+#   rewards:"dict(progress_weight=1.0, proximity_weight=10.0, discount=0.95)" with gamma: 0.95.
 ActuatorNet-v0:
   n_envs: 16
   n_timesteps: !!float 1e6
