@@ -142,13 +142,18 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     The goal-conditioned env refuses it (its ``achieved_goal`` is the position).
 
     ## Rewards
-    The sum of the terms in ``info["reward_terms"]`` (weights in :class:`RewardParams`):
-    ``progress`` (decrease of the obstacle-aware shortest-path distance to the goal, 0.1 per unit),
-    ``proximity`` (decrease of ``log(1 + distance)``, weight 0 by default: shaping for the last units),
-    ``dwell`` (the hold task's potential-based shaping ``0.25 (0.99 held' - held)``, ``held`` the run
-    of consecutive step ends within the tolerance: about +0.25 a step while the element stays, and
-    leaving gives back what the run earned, so no leave-and-return schedule earns more than
-    completing; never paid in the reach task), ``success`` (+10 on completing the task),
+    The sum of the terms in ``info["reward_terms"]`` (weights in :class:`RewardParams`). Three are
+    shaping, each exactly potential-based: ``discount * Phi(s') - Phi(s)``, ``discount`` the learner's
+    gamma (``rewards.discount``, 0.99; ``python -m training.train`` sets it to the agent's) and
+    ``Phi(s') = 0`` on a step that terminates (kept at a truncation, where a learner bootstraps), so
+    over a terminated episode each sums, discounted, to ``-Phi(s_0)`` whatever the path:
+    ``progress`` (``Phi = -0.1 d``, ``d`` the obstacle-aware shortest-path distance to the goal:
+    ``0.1 (d - 0.99 d')`` a step, ``0.1 d`` on the terminating one), ``proximity``
+    (``Phi = -w log(1 + d)``, weight 0 by default: shaping for the last units) and ``dwell`` (the hold
+    task's, ``Phi = 0.25 held``, ``held`` the run of consecutive step ends within the tolerance: about
+    +0.25 a step while the element stays; leaving gives back what the run earned, and so does
+    completing, so no leave-and-return schedule earns more than completing; never paid in the reach
+    task). The others are what the task pays: ``success`` (+10 on completing the task),
     ``collision`` (-10 on hitting an obstacle or entering an actuator's radius), ``exit`` (-10 on
     reaching the workspace bounds) and ``energy`` (-0.001 per unit of ``sum_i |a_i| dt``).
 
