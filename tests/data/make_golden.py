@@ -6,10 +6,9 @@ that moves trajectories (the integrator, the noise draws, a reward term) re-reco
 same commit, says why, and bumps the version. Recorded for 0.6.0: the noise is drawn in the transition
 from a Philox stream per episode, whose key is one more draw from ``np_random`` at every reset (of
 0.5.0's cases only ``paper/0.0/reach`` replayed unchanged: no noise and a fixed scenario; 0.5.0 was
-recorded for the hold task's potential-based dwell term). Re-recorded under 0.6.0 for the release's
-exact shaping (every shaping term discount * Phi(s') - Phi(s), Phi(s') = 0 on termination): only the
-rewards changed; the actions, positions and flags replay unchanged. ``VERSION`` follows
-``actuator_env.__version__``: the release's bump sets both.
+recorded for the hold task's potential-based dwell term). Recorded for 1.0.0, the first release:
+exact shaping (every shaping term discount * Phi(s') - Phi(s), Phi(s') = 0 on termination); against
+0.6.0's file only the rewards changed, the actions, positions and flags replay unchanged.
 """
 
 from __future__ import annotations
@@ -27,7 +26,7 @@ CASES = (
 )  # fmt: skip
 STEPS = 150
 SEED = 7
-VERSION = "0.6.0"
+VERSION = "1.0.0"
 OUT = Path(__file__).with_name("golden.npz")
 
 
