@@ -38,7 +38,7 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
-import actuator_env  # noqa: F401  (registers the environments)
+import actuator_env  # registers the environments; its version goes into args.json
 import training.set_policy  # noqa: F401  (registers the "SetPolicy" name)
 from actuator_env.cli import Stopped, dataclass_parser, run_cli, stop_signals
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
@@ -384,7 +384,12 @@ def train(args: Args, overrides: Mapping[str, Any] | None = None) -> Path:
     if (run_dir / "model.zip").exists() and not (args.force or args.resume):
         raise ConfigError(f"{run_dir} holds a finished run; pass --force to replace it or another --run-name")
     (run_dir / "checkpoints").mkdir(parents=True, exist_ok=True)
-    record = {**dataclasses.asdict(args), "overrides": dict(overrides or {})}
+    # The package version is recorded so a shipped agent says which env rules it learned under.
+    record = {
+        **dataclasses.asdict(args),
+        "overrides": dict(overrides or {}),
+        "package_version": actuator_env.__version__,
+    }
     atomic_write_text(run_dir / "args.json", json.dumps(record, indent=2) + "\n")
 
     if args.threads:
