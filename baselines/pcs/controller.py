@@ -2,13 +2,17 @@
 
 Each call of :meth:`PCSController.act` continues the current phase (push, cage, convey, final,
 flyby, or hold still) or hands over to the next: a push hands over to the cage once inside the next
-incenter's capture region, a cage to the next push (:func:`~baselines.pcs.replanning.next_push`)
-or to the final phase, and anything that noise took off its path re-plans
-(:func:`~baselines.pcs.replanning.recover`). The searches return phases; only this class assigns
-its state.
+incenter's capture region (``deep_handover``: once ``capture_margin`` deep), a cage to the next
+push (:func:`~baselines.pcs.replanning.next_push`) or to the final phase. With the extensions
+``replan_on_deviation`` and ``phase_timeouts`` anything that noise took off its path, or that
+outlasts its limit, re-plans (:func:`~baselines.pcs.replanning.recover`); without them (the
+paper's Algorithm 1) a phase goes on until it ends. The searches return phases; only this class
+assigns its state, and :attr:`PCSController.events` counts what it did beyond its plan.
 """
 
 from __future__ import annotations
+
+import collections
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,7 +25,7 @@ from baselines.pcs.endgame import Approach, Endgame
 from baselines.pcs.fields import Waypoint
 from baselines.pcs.phases import Phase
 from baselines.pcs.replanning import next_push, recover
-from baselines.pcs.settings import FailureCode, NoPlanError, PCSSettings, StepKind
+from baselines.pcs.settings import ControllerEvent, FailureCode, NoPlanError, PCSSettings, StepKind
 from baselines.pcs.simulation import LookAhead
 from baselines.pcs.workspace import Workspace
 from baselines.triangulation import Triangulation
@@ -53,6 +57,9 @@ class PCSController:
         reason: ``""`` when PCS can guide the element, else why not (then :meth:`act` keeps all
             actuators off).
         failure: The reason's code (``""`` if none).
+        events: How often the closed loop did what its plan did not say
+            (:data:`~baselines.pcs.settings.ControllerEvent`: re-plans, time-outs, capped pushes,
+            deep handovers, ...), since the controller was built.
     """
 
     def __init__(
@@ -73,6 +80,7 @@ class PCSController:
         self.endgame = Endgame(self.space, self.look, flyby_tolerance)
         self.reason = ""
         self.failure: FailureCode = ""
+        self.events: collections.Counter[ControllerEvent] = collections.Counter()
         self._ending: Approach | None = None  # how the plan ends (None without a plan)
         self._path: tuple[int, ...] = ()  # the planned path, until the first phase takes it over
         self._phase: Phase | None = None
@@ -172,11 +180,13 @@ class PCSController:
 
     def _continue(self, phase: Phase, x: FloatArray) -> tuple[StepKind, int, FloatArray] | None:
         """Act in ``phase``, or switch ``self._phase`` and return ``None``."""
-        space, triangle = self.space, phase.triangle
-        timed_out = phase.replans and phase.steps > (phase.limit or self.settings.max_phase_steps)
+        space, triangle, settings = self.space, phase.triangle, self.settings
+        limit = phase.limit or settings.max_phase_steps
+        timed_out = settings.phase_timeouts and phase.replans and phase.steps > limit
         if phase.kind == "hold" or timed_out:
             # A failed search is costly and, without noise, would fail again: retry every few steps.
             if phase.steps >= (HOLD_RETRY if phase.kind == "hold" else 1):
+                self.events["hold_retry" if phase.kind == "hold" else "timeout"] += 1
                 self._phase = recover(space, self.look, x, phase.path)
                 return None
             return "hold", -1, phase.amplitudes
@@ -195,16 +205,39 @@ class PCSController:
             return "convey", triangle, phase.chain[phase.waypoint].amplitudes
         depth = space.capture_depth(x, triangle)
         if phase.kind == "push":
-            # Cage once safely inside the next capture region, or once the push starts to leave it.
-            if depth >= phase.switch_depth or 0.0 < depth < phase.last_depth:
-                self._phase = Phase("cage", phase.path, phase.index, space.cage_field(triangle))
-                return None
-            phase.last_depth = depth
-            if phase.steps > 0 and space.find(x) not in phase.corridor:
-                self._phase = recover(space, self.look, x, phase.path)  # noise took it off the path
-                return None
-            return phase.label, triangle, phase.amplitudes
+            return self._push(phase, x, depth)
         return self._cage(phase, x, depth)
+
+    def _note(self, phase: Phase, event: ControllerEvent) -> None:
+        """Count ``event`` once for ``phase``."""
+        if event not in phase.noted:
+            phase.noted.add(event)
+            self.events[event] += 1
+
+    def _push(self, phase: Phase, x: FloatArray, depth: float) -> tuple[StepKind, int, FloatArray] | None:
+        """Push towards ``phase``'s triangle (``depth``: the element's capture depth there); hand over
+        to its cage once captured (the paper's: at the first step inside the capture region; with
+        ``deep_handover``: once safely inside, or once the push starts to leave it)."""
+        triangle, space = phase.triangle, self.space
+        if phase.steps == 0 and float(phase.amplitudes.max()) < 1.0:
+            self._note(phase, "capped_push")
+        if self.settings.deep_handover:
+            handover = depth >= phase.switch_depth or 0.0 < depth < phase.last_depth
+            if depth > 0.0 and not handover:
+                self._note(phase, "deep_handover")  # inside, but pushed on
+        else:
+            handover = depth > 0.0
+        if handover:
+            self._phase = Phase("cage", phase.path, phase.index, space.cage_field(triangle))
+            return None
+        phase.last_depth = depth
+        if phase.steps > 0 and space.find(x) not in phase.corridor:  # noise took it off the path
+            if self.settings.replan_on_deviation:
+                self.events["replan"] += 1
+                self._phase = recover(space, self.look, x, phase.path)
+                return None
+            self._note(phase, "off_path")
+        return phase.label, triangle, phase.amplitudes
 
     def _cage(self, phase: Phase, x: FloatArray, depth: float) -> tuple[StepKind, int, FloatArray] | None:
         """Cage and squeeze towards the incenter of ``phase``'s triangle (``depth``: the element's
@@ -230,9 +263,12 @@ class PCSController:
             else:  # the reach task's flyby: a push through the goal (the env ends on touching it)
                 self._phase = self._flyby_phase(phase)
             return None
-        if depth == 0.0:
-            self._phase = recover(self.space, self.look, x, phase.path)  # noise knocked it out of the basin
-            return None
+        if depth == 0.0:  # noise knocked it out of the basin
+            if self.settings.replan_on_deviation:
+                self.events["replan"] += 1
+                self._phase = recover(self.space, self.look, x, phase.path)
+                return None
+            self._note(phase, "off_path")
         kind: StepKind = "squeeze" if distance <= SQUEEZE_FRACTION * self.space.inradii[triangle] else "cage"
         return kind, triangle, phase.amplitudes
 

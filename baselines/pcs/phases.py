@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -36,6 +36,7 @@ class Phase:
     switch_depth: float = np.inf  # a push hands over to the cage at this capture depth [units]
     corridor: frozenset[int] = frozenset()  # triangles a push may cross (from its noise-free simulation)
     label: StepKind = "push"  # a push phase's step kind: the paper's "push", a "search_push" or a "pair_push"
+    noted: set[str] = field(default_factory=set)  # the controller events already counted for this phase
 
     @property
     def triangle(self) -> int:

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -15,7 +16,14 @@ from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.physics.dynamics import DynamicsParams
 from actuator_env.scenarios.scenario import Scenario
 from baselines.pcs.policy import PCSPolicy, Trace
-from baselines.pcs.settings import PUSH_KINDS, FailureCode, NoPlanError, PCSSettings, StepKind
+from baselines.pcs.settings import (
+    PUSH_KINDS,
+    ControllerEvent,
+    FailureCode,
+    NoPlanError,
+    PCSSettings,
+    StepKind,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -55,6 +63,9 @@ class Plan:
         reason: ``""`` for a valid plan, otherwise why there is none.
         failure: A short code of the reason (``"no_path"``, ``"final_squeeze"``, ...), ``""`` if none.
         reached: Whether the noise-free simulation of the plan ended at the goal.
+        events: What the controller did beyond its plan while the plan was simulated
+            (:attr:`PCSController.events <baselines.pcs.controller.PCSController>`: capped pushes,
+            deep handovers, re-plans, ...), by event.
     """
 
     steps: tuple[PlanStep, ...]
@@ -62,6 +73,7 @@ class Plan:
     reason: str = ""
     reached: bool = False
     failure: FailureCode = ""
+    events: Mapping[ControllerEvent, int] = field(default_factory=dict)
 
     def __bool__(self) -> bool:
         return bool(self.steps) and not self.reason
@@ -97,18 +109,20 @@ def plan(
     try:
         record = rollout(env, policy, seed=0, max_steps=max_steps)
     except NoPlanError as error:
-        triangles = () if policy.controllers[0] is None else tuple(policy.controllers[0].path)
-        return Plan(steps=(), triangles=triangles, reason=str(error), failure=error.code)
+        controller = policy.controllers[0]
+        triangles = () if controller is None else tuple(controller.path)
+        events = {} if controller is None else dict(controller.events)
+        return Plan(steps=(), triangles=triangles, reason=str(error), failure=error.code, events=events)
     controller = policy.controllers[0]
     assert controller is not None  # the rollout took at least one step, or raised
-    triangles = tuple(controller.path)
+    triangles, events = tuple(controller.path), dict(controller.events)
     if record.ending in ("collision", "hit_actuator", "exit"):
         reason = f"noise-free simulation left the path at {record.positions[-1].tolist()}"
-        return Plan(steps=(), triangles=triangles, reason=reason, failure="simulation")
+        return Plan(steps=(), triangles=triangles, reason=reason, failure="simulation", events=events)
     if not record.success:
         reason = f"the goal was not reached within {max_steps} steps"
-        return Plan(steps=(), triangles=triangles, reason=reason, failure="simulation")
-    return Plan(steps=_merge(policy.traces[0], dyn.dt), triangles=triangles, reached=True)
+        return Plan(steps=(), triangles=triangles, reason=reason, failure="simulation", events=events)
+    return Plan(steps=_merge(policy.traces[0], dyn.dt), triangles=triangles, reached=True, events=events)
 
 
 def _merge(records: Trace, dt: float) -> tuple[PlanStep, ...]:

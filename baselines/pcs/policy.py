@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 from typing import Any
 
 import numpy as np
@@ -9,7 +10,7 @@ from numpy.typing import NDArray
 
 from actuator_env.control.interface import EnvView, ScriptedPolicy
 from baselines.pcs.controller import FEEDBACK_FRACTION, PCSController
-from baselines.pcs.settings import FINAL_KINDS, NoPlanError, PCSSettings, StepKind
+from baselines.pcs.settings import FINAL_KINDS, ControllerEvent, NoPlanError, PCSSettings, StepKind
 
 FloatArray = NDArray[np.float64]
 Trace = list[tuple[StepKind, int, FloatArray, FloatArray]]  # (kind, triangle, target (2,), amplitudes (n,))
@@ -45,6 +46,12 @@ class PCSPolicy(ScriptedPolicy):
         """Why PCS cannot guide the element in ``row``'s current episode (``""`` if it can)."""
         controller = self.controllers[row] if row < len(self.controllers) else None
         return "" if controller is None else controller.reason
+
+    def events(self, row: int = 0) -> collections.Counter[ControllerEvent]:
+        """What ``row``'s controller did beyond its plan in the current episode
+        (:attr:`PCSController.events`; empty before the episode's first step)."""
+        controller = self.controllers[row] if row < len(self.controllers) else None
+        return collections.Counter() if controller is None else collections.Counter(controller.events)
 
     def start(self, view: EnvView, row: int) -> None:
         """A fresh controller for the row's scenario."""

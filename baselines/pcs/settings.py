@@ -24,7 +24,18 @@ PUSH_KINDS: tuple[StepKind, ...] = ("push", "search_push", "pair_push")
 FINAL_KINDS: tuple[StepKind, ...] = ("final", "lp_final", "stand_in", "flyby", "correct")  # steps aimed at the goal
 EXTENSIONS = (
     "searched_pushes", "lp_squeeze", "approach_neighbours", "conveying", "stand_in", "flyby", "hold_feedback",
-    "checked_final",
+    "checked_final", "replan_on_deviation", "phase_timeouts", "push_cap", "deep_handover",
+)  # fmt: skip
+# What the closed-loop controller did beyond following its plan, counted in PCSController.events:
+# "replan" (noise took the element off its path and the controller re-planned), "off_path" (the
+# same seen without replan_on_deviation: the phase went on), "timeout" (a phase outlasted its limit
+# and re-planned), "capped_push" (a push started below full amplitude: push_cap, or a searched
+# smaller step or pair), "deep_handover" (a push went on inside the next capture region instead of
+# handing over at its entry), "hold_retry" (a controller holding still for want of a move searched
+# again).
+ControllerEvent = Literal["replan", "off_path", "timeout", "capped_push", "deep_handover", "hold_retry"]
+CONTROLLER_EVENTS: tuple[ControllerEvent, ...] = (
+    "replan", "off_path", "timeout", "capped_push", "deep_handover", "hold_retry",
 )  # fmt: skip
 FailureCode = Literal[
     "", "start_outside", "goal_outside", "start_blocked", "goal_blocked", "no_path", "final_squeeze", "no_push",
@@ -49,10 +60,12 @@ class PCSSettings:
             the triangle's inradius (so noise that keeps the element jittering around a weakly
             curved minimum does not stall it); never below ``min_cage_tolerance``.
         min_cage_tolerance: Lower bound of the cage tolerance [units].
-        push_step: Largest displacement [units] one environment step of a push should cause; the
-            push amplitude is lowered near the pushing actuator to respect it (max 1).
+        push_step: Largest displacement [units] the first environment step of a push should cause:
+            with ``push_cap`` the amplitude of a push is lowered near its actuator to respect it (max
+            1); searched and flyby pushes also try fractions of it.
         path_cost: ``"cycles"`` (fewest PCS cycles) or ``"length"`` (shortest incenter path).
-        max_phase_steps: Environment steps a phase may last before the controller re-plans.
+        max_phase_steps: Environment steps a push or cage may last before the controller re-plans
+            (with ``phase_timeouts``); also the horizon of the noise-free searches.
         final_steps: Time budget of the final squeeze [environment steps]: a squeeze whose noise-free
             descent from the approach triangle's incenter does not come within ``descent.tolerance``
             of the goal in this many steps is not a plan (half the reach task's 400-step episode:
@@ -64,8 +77,9 @@ class PCSSettings:
             up to ``max_phase_steps``, while none has landed).
         push_candidates: Nearest actuators tried when searching a push (a distant one pushes with a
             speed that falls as ``1/d^3``; this keeps the search independent of the layout's size).
-        capture_margin: Depth [units] inside the next capture region at which a push hands over to
-            the cage (earlier if the push starts to leave the region).
+        capture_margin: Depth [units] inside the next capture region a searched push must reach to
+            count as landing, and (with ``deep_handover``) at which a push hands over to the cage
+            (earlier if the push starts to leave the region).
         capture_spacing: Grid spacing [units] of the capture maps.
         descent: Settings of the capture-region descent.
         searched_pushes: Extension (each of the following is one, on by default, off in
@@ -83,6 +97,16 @@ class PCSSettings:
         checked_final: The final step must bring the element to the goal noise-free within
             ``final_steps`` (else it is not a plan, and a slow final phase re-plans); the paper only
             asks that the goal be a feasible minimum, and its final squeeze is held to the end.
+        replan_on_deviation: Re-plan when noise takes the element off its path (a push leaves the
+            triangles its noise-free run crossed, a cage loses the element from its basin); else
+            the phase goes on, as the paper's loop does (the controller notes ``"off_path"``).
+        phase_timeouts: A push or cage that lasts more than ``max_phase_steps`` steps (a final
+            squeeze or flyby more than its own limit) re-plans; else a phase lasts until it ends.
+        push_cap: A push's amplitude is lowered so that its first step moves the element at most
+            ``push_step``; else the pushing actuator is at full amplitude 1.
+        deep_handover: A push hands over to the cage ``capture_margin`` deep inside the next capture
+            region (or once it starts to leave the region); else at the first step inside it, as
+            the paper's Algorithm 1 (line 5) does.
     """
 
     cage_tolerance: float = 0.15
@@ -105,6 +129,10 @@ class PCSSettings:
     flyby: bool = True
     hold_feedback: bool = True
     checked_final: bool = True
+    replan_on_deviation: bool = True
+    phase_timeouts: bool = True
+    push_cap: bool = True
+    deep_handover: bool = True
 
     @classmethod
     def paper(cls, **overrides: Any) -> PCSSettings:

@@ -81,15 +81,20 @@ class Workspace:
     def push_field(self, actuator: int, position: FloatArray, scale: float = 1.0) -> FloatArray:
         """Amplitudes ``(n,)`` of a single-actuator push, held for the whole push.
 
-        A lone actuator moves the element radially with ``r^4 = r0^4 + 8 k a t``, so the amplitude
-        that moves it ``push_step`` in the first ``dt`` is closed-form (capped at 1); later steps,
-        farther away, move it less, so a push never jumps over a capture region. ``scale`` shrinks
-        that first displacement (``scale * push_step``).
+        With ``push_cap`` (extension): a lone actuator moves the element radially with
+        ``r^4 = r0^4 + 8 k a t``, so the amplitude that moves it ``push_step`` in the first ``dt`` is
+        closed-form (capped at 1); later steps, farther away, move it less, so a push never jumps
+        over a capture region. Without it the full push (``scale`` 1) is the paper's: amplitude 1.
+        ``scale`` < 1 shrinks that first displacement to ``scale * push_step`` (the searched and
+        flyby pushes' smaller steps, which are theirs with or without the cap).
         """
+        amplitudes = np.zeros(self.scenario.num_actuators)
+        if scale >= 1.0 and not self.settings.push_cap:
+            amplitudes[actuator] = 1.0
+            return amplitudes
         r0 = float(np.linalg.norm(position - self.triangulation.actuators[actuator]))
         step = scale * self.settings.push_step
         amplitude = ((r0 + step) ** 4 - r0**4) / (8.0 * self.dynamics.strength * self.dynamics.dt)
-        amplitudes = np.zeros(self.scenario.num_actuators)
         amplitudes[actuator] = min(1.0, amplitude)
         return amplitudes
 
