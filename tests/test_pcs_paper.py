@@ -1,9 +1,12 @@
 """`pcs-paper` is the paper's Algorithm 1: the four closed-loop behaviours beyond it are named
-settings, off in `PCSSettings.paper()`, each changing what the controller does when switched on."""
+settings, off in `PCSSettings.paper()`, each changing what the controller does when switched on;
+what refuses the paper's method is counted by failure code."""
 
 from __future__ import annotations
 
 import collections
+import functools
+from typing import Any
 
 import numpy as np
 import pytest
@@ -11,8 +14,9 @@ import pytest
 from actuator_env import DynamicsParams, paper_scenario
 from actuator_env.control.rollout import rollout
 from actuator_env.envs.single import ActuatorNetEnv
+from baselines.amplitudes import feasible_region
 from baselines.pcs import PCSController, PCSPolicy, PCSSettings, plan
-from baselines.pcs.settings import EXTENSIONS
+from baselines.pcs.settings import EXTENSIONS, reason_code, tagged_reason
 
 NEW_SETTINGS = ("replan_on_deviation", "phase_timeouts", "push_cap", "deep_handover")
 EXTRAS = ("replan", "timeout", "capped_push", "deep_handover")  # the events the paper's method never has
@@ -190,3 +194,71 @@ def test_a_cage_outlasting_max_phase_steps_times_out_only_with_phase_timeouts(ti
     kinds = {controller.act(stuck)[0] for _ in range(3 * limit)}
     assert kinds <= {"cage", "squeeze"}
     assert controller.events["timeout"] == (2 if timeouts else 0)  # a fresh cage after each time-out
+
+
+def test_a_refusal_note_leads_with_its_failure_code() -> None:
+    assert tagged_reason("no_path", "no way") == "[no_path] no way"
+    assert tagged_reason("", "") == ""
+    assert reason_code("[final_squeeze] infeasible final squeeze: ...") == "final_squeeze"
+    assert reason_code("[teleport] nowhere") is None
+    assert reason_code("a reason without a code") is None
+
+
+def _scripted(name: str, env: Any) -> Any:
+    from training.scripted import scripted_policy
+
+    return scripted_policy(name)
+
+
+def test_failure_counts_give_each_policys_refusals_by_code_and_its_endings() -> None:
+    """Random layouts' reach cases run by pcs-paper and pcs: every refused episode is counted by the
+    code its controller gives, every other by its ending."""
+    from training.comparison.evaluation import run_cases
+    from training.comparison.failures import ENDINGS, failure_counts, failure_table, outcome
+    from training.comparison.suite import build_suite
+
+    cases = build_suite(6, tasks=["reach"], families=["random"])
+    episodes = [
+        episode
+        for name in ("pcs-paper", "pcs")
+        for episode in run_cases(name, functools.partial(_scripted, name), cases, 0.0)
+    ]
+    counts = failure_counts(episodes)
+    assert list(counts) == ["pcs-paper", "pcs"]
+    expected: dict[str, collections.Counter[str]] = {"pcs-paper": collections.Counter(), "pcs": collections.Counter()}
+    for episode, case in zip(episodes, cases + cases, strict=True):
+        settings = PCSSettings.paper() if episode.policy == "pcs-paper" else PCSSettings()
+        code = PCSController(case.scenario, DynamicsParams(), settings, flyby_tolerance=1.0).failure
+        assert outcome(episode) == code if code else outcome(episode) in ENDINGS
+        expected[episode.policy][code or outcome(episode)] += 1
+    assert counts == expected
+    assert sum(counts["pcs-paper"].values()) == len(cases)
+    assert counts["pcs-paper"]["final_squeeze"] > 0  # what limits the paper's method here
+    table = failure_table(counts)
+    assert "| pcs-paper | 6 |" in table
+    assert "final_squeeze" in table.splitlines()[0]
+
+
+def test_paper_refusals_place_every_goal_and_plan_only_feasible_ones() -> None:
+    """The counts without episodes: every layout's goal in one place, the feasible ones exactly those
+    in a free triangle's closed-form feasible region (checked with feasible_region), and the paper's
+    method plans no goal outside it."""
+    from training.comparison.failures import FAILURE_SEED, GOAL_PLACES, PLANNED, paper_refusals
+    from training.comparison.suite import family_generator
+
+    layouts = 40
+    refusals, places = paper_refusals("random", "reach", layouts)
+    assert sum(refusals.values()) == layouts
+    assert sum(places[p] for p in GOAL_PLACES) == layouts
+    generator = family_generator("random", "reach")
+    feasible = 0
+    for k in range(layouts):
+        scenario = generator(np.random.default_rng(FAILURE_SEED + k))
+        controller = PCSController(scenario, DynamicsParams(), PCSSettings.paper())
+        tri = controller.triangulation
+        goal_t = int(tri.find(scenario.goal[None])[0])
+        free = goal_t >= 0 and not tri.blocked[goal_t]
+        feasible += bool(free and feasible_region(tri.corners[goal_t], scenario.goal[None])[0])
+    assert places["feasible"] == feasible
+    assert 0 < refusals[PLANNED] <= feasible
+    assert refusals["final_squeeze"] == places["infeasible"]

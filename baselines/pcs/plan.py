@@ -23,6 +23,7 @@ from baselines.pcs.settings import (
     NoPlanError,
     PCSSettings,
     StepKind,
+    tagged_reason,
 )
 
 FloatArray = NDArray[np.float64]
@@ -189,11 +190,12 @@ class PCSReplayPolicy(ScriptedPolicy):
         params = view.params
         result = plan(view.scenarios[row], params.dynamics, self.settings, params.goal_tolerance)
         self._schedules[row] = [step.amplitudes for step in result.steps for _ in range(step.steps)]
-        self._reasons[row] = result.reason
+        self._reasons[row] = tagged_reason(result.failure, result.reason)
         self._cursor[row] = 0
 
     def reason(self, row: int) -> str:
-        """Why the row's scenario has no PCS plan (``""`` if it has one)."""
+        """Why the row's scenario has no PCS plan, led by the failure code (``"[no_path] ..."``; ``""``
+        if it has one)."""
         return self._reasons[row] if row < len(self._reasons) else ""
 
     def amplitudes(self, view: EnvView, row: int) -> FloatArray:

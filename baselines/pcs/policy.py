@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from actuator_env.control.interface import EnvView, ScriptedPolicy
 from baselines.pcs.controller import FEEDBACK_FRACTION, PCSController
-from baselines.pcs.settings import FINAL_KINDS, ControllerEvent, NoPlanError, PCSSettings, StepKind
+from baselines.pcs.settings import FINAL_KINDS, ControllerEvent, NoPlanError, PCSSettings, StepKind, tagged_reason
 
 FloatArray = NDArray[np.float64]
 Trace = list[tuple[StepKind, int, FloatArray, FloatArray]]  # (kind, triangle, target (2,), amplitudes (n,))
@@ -43,9 +43,10 @@ class PCSPolicy(ScriptedPolicy):
         self.last_kind: StepKind | None = None
 
     def reason(self, row: int = 0) -> str:
-        """Why PCS cannot guide the element in ``row``'s current episode (``""`` if it can)."""
+        """Why PCS cannot guide the element in ``row``'s current episode, led by the failure code
+        (:func:`~baselines.pcs.settings.tagged_reason`: ``"[no_path] ..."``; ``""`` if it can)."""
         controller = self.controllers[row] if row < len(self.controllers) else None
-        return "" if controller is None else controller.reason
+        return "" if controller is None else tagged_reason(controller.failure, controller.reason)
 
     def events(self, row: int = 0) -> collections.Counter[ControllerEvent]:
         """What ``row``'s controller did beyond its plan in the current episode

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, cast, get_args
 
 from baselines.capture import DescentSettings
 from baselines.triangulation import PATH_COSTS, PathCost
@@ -41,6 +41,25 @@ FailureCode = Literal[
     "", "start_outside", "goal_outside", "start_blocked", "goal_blocked", "no_path", "final_squeeze", "no_push",
     "simulation",
 ]  # fmt: skip
+
+
+FAILURE_CODES: frozenset[str] = frozenset(code for code in get_args(FailureCode) if code)
+
+
+def tagged_reason(code: FailureCode, reason: str) -> str:
+    """A refusal as a policy reports it (``ScriptedPolicy.reason``, hence an episode's note): the
+    reason led by its code in brackets, ``"[final_squeeze] infeasible final squeeze: ..."``; ``""``
+    for no refusal."""
+    return f"[{code}] {reason}" if reason else ""
+
+
+def reason_code(note: str) -> FailureCode | None:
+    """The failure code a :func:`tagged_reason` leads with; ``None`` if ``note`` has none."""
+    if note.startswith("[") and "] " in note:
+        code = note[1 : note.index("] ")]
+        if code in FAILURE_CODES:
+            return cast(FailureCode, code)
+    return None
 
 
 class NoPlanError(Exception):
