@@ -17,6 +17,7 @@ from actuator_env.step.params import TASK_SPECS, TASKS
 from baselines.statistics import BOOTSTRAP_REPS, POWER, SIGNIFICANCE
 from training.atomic import atomic_write_text
 from training.comparison.evaluation import NO_DIFFERENCE, Episode, difference_text, paired_table, points, task_table
+from training.comparison.failures import failure_counts, failure_table
 from training.comparison.suite import FAMILY_ORDER, Case
 
 
@@ -79,19 +80,6 @@ def _seed_table(rows: Sequence[dict[str, Any]]) -> str:
             f"| {r['policy']} | {r['task']} | {r['family']} | {r['noise']:g} | {per_seed} | "
             f"{r['success_rate']:.0%} ({r['seed_ci_low']:.0%}-{r['seed_ci_high']:.0%}) |"
         )
-    return "\n".join(lines)
-
-
-def _endings(episodes: Sequence[Episode]) -> str:
-    """How the episodes ended, per policy and task (all families and noise levels)."""
-    kinds = ("success", "collision", "hit_actuator", "exit", "time_limit", "crashed")
-    lines = ["| policy | task | " + " | ".join(kinds) + " |", "|---|---|" + "---|" * len(kinds)]
-    for policy in dict.fromkeys(e.policy for e in episodes):
-        for task in [t for t in TASKS if any(e.task == t for e in episodes)]:
-            mine = [e for e in episodes if (e.policy, e.task) == (policy, task)]
-            if mine:
-                counts = [sum(e.ending == k for e in mine) for k in kinds]
-                lines.append(f"| {policy} | {task} | " + " | ".join(str(c) for c in counts) + " |")
     return "\n".join(lines)
 
 
@@ -348,7 +336,10 @@ def write_report(
             "",
         ]
     parts += ["## Learned agents, seed by seed", "", _seed_table(rows), "", "## How episodes ended", "",
-              _endings(episodes), ""]  # fmt: skip
+              "Per policy and task over every family and noise level: each ending, and where a planner refused a "
+              "case, the refusal's code instead (PCS's `final_squeeze`: the goal is no feasible minimum of the "
+              "squeeze it may use; `no_path`, `start_blocked`, ...: `baselines/pcs/settings.py`).", "",
+              failure_table(failure_counts(episodes, key=lambda e: (e.policy, e.task))), ""]  # fmt: skip
     if skipped:
         parts += ["## Not run", "", "Agents trained for other observation or action spaces:", ""]
         parts += [f"- {note}" for note in skipped] + [""]
