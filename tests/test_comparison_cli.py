@@ -40,11 +40,11 @@ def test_a_merge_folder_of_no_run_is_named(tmp_path: Path) -> None:
 @pytest.mark.integration
 def test_an_earlier_runs_policies_join_the_report(tmp_path: Path) -> None:
     main([*SMALL, "--policies", "pcs", "greedy", "--out", str(tmp_path / "first")])
-    main([*SMALL, "--policies", "pcs", "all-off", "--merge", str(tmp_path / "first"), "--out", str(tmp_path / "both")])
+    main([*SMALL, "--policies", "all-off", "pcs", "--merge", str(tmp_path / "first"), "--out", str(tmp_path / "both")])
     rows = json.loads((tmp_path / "both" / "summary.json").read_text(encoding="utf-8"))
-    assert [r["policy"] for r in rows] == ["pcs", "all-off", "greedy"]  # pcs from this run, greedy merged
+    assert [r["policy"] for r in rows] == ["pcs", "greedy", "all-off"]  # greedy merged; the default order kept
     first = json.loads((tmp_path / "first" / "summary.json").read_text(encoding="utf-8"))
-    assert rows[2] == first[1]
+    assert rows[1] == first[1]
     paired = json.loads((tmp_path / "both" / "paired.json").read_text(encoding="utf-8"))
     assert {r["policy"] for r in paired} == {"all-off", "greedy"}
     with pytest.raises(Exception, match="another seed"):  # the dev split's cases are not the test split's

@@ -164,7 +164,11 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
             episodes += batch
     elapsed = time.perf_counter() - started
     merged = [e for folder in args.merge for e in merged_episodes(folder, suite, args.policies)]
-    policies = list(dict.fromkeys([*args.policies, *(e.policy for e in merged)]))
+    # The tables keep the default order whichever run a policy came from; other names go last.
+    policies = sorted(
+        dict.fromkeys([*args.policies, *(e.policy for e in merged)]),
+        key=lambda name: known.index(name) if name in known else len(known),
+    )
     episodes += merged
 
     order = {name: k for k, name in enumerate(policies)}
