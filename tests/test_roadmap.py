@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from typing import Any
 
 import numpy as np
 import pytest
+from numpy.typing import NDArray
 
 from actuator_env.control.interface import EnvView, ScriptedPolicy
-from actuator_env.control.rollout import rollout, rollout_batch
+from actuator_env.control.rollout import EpisodeRecord, rollout, rollout_batch
 from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.physics.dynamics import DynamicsParams, NoiseParams
@@ -121,19 +124,44 @@ def test_noise_free_the_blind_plan_is_certain_and_reaches_and_holds_the_goal() -
     assert rollout(env, RoadmapPolicy(), seed=0, max_steps=500).success
 
 
+class Misled:
+    """A policy shown a view that lies about the element: it is always at the goal and has never been
+    there long (finite lies, so a policy that reads them acts on them rather than failing)."""
+
+    def __init__(self, policy: RoadmapPolicy) -> None:
+        self.policy = policy
+
+    def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
+        goals = np.array([s.goal for s in view.scenarios])
+        lie = dataclasses.replace(view, positions=goals, held_time=np.zeros_like(view.held_time))
+        return self.policy.act(observation, lie)
+
+
 def test_the_blind_policy_acts_the_same_whatever_the_noise_did() -> None:
-    """Open loop: the actions depend on the scenario only, not on where the noise took the element."""
+    """Open loop: two noisy episodes (seeds 1, 2) and the noise-free run of the same plan take the element
+    to different places, while their blind observations and the policy's actions stay identical; and
+    the policy, told a false position, acts the same. A policy that read the position (or an
+    observation that carried it) would tell these runs apart."""
     scenario = _layout()
-    actions = []
-    for seed in (1, 2):
-        env = ActuatorNetEnv(scenario=scenario, noise=2.0, task="hold", observation="blind", max_obstacles=0)
-        record = rollout(env, RoadmapPolicy(), seed=seed, max_steps=60)
-        actions.append(np.array([info["amplitudes"] for info in record.infos]))
-        positions = record.positions
-    steps = min(len(a) for a in actions)
-    np.testing.assert_array_equal(actions[0][:steps], actions[1][:steps])
-    assert steps > 20
-    assert positions.shape[0] > 1
+    noisy = NoiseParams().scaled(2.0)
+
+    def run(noise: float, seed: int, misled: bool = False) -> EpisodeRecord:
+        env = ActuatorNetEnv(scenario=scenario, noise=noise, task="hold", observation="blind", max_obstacles=0)
+        policy = RoadmapPolicy(noise=noisy)  # the noise-2 roadmap and plan in every run
+        return rollout(env, Misled(policy) if misled else policy, seed=seed, max_steps=60, keep_observations=True)
+
+    reference = run(2.0, 1)
+    for name, record in (("seed 2", run(2.0, 2)), ("noise-free", run(0.0, 1)), ("misled", run(2.0, 1, True))):
+        steps = min(record.steps, reference.steps)
+        assert steps > 20
+        if name != "misled":  # the same seed as the reference: the same trajectory if the actions are the same
+            gap = np.linalg.norm(record.positions[: steps + 1] - reference.positions[: steps + 1], axis=1)
+            assert gap.max() > 1.0, f"{name}: the element went where seed 1 took it; the test shows nothing"
+        assert record.observations is not None
+        assert reference.observations is not None
+        for k in range(steps + 1):
+            np.testing.assert_array_equal(record.observations[k], reference.observations[k], err_msg=f"{name} {k}")
+        np.testing.assert_array_equal(record.actions[:steps], reference.actions[:steps], err_msg=name)
 
 
 def test_a_reach_roadmap_ends_at_a_stand_in_where_no_minimum_holds_the_goal() -> None:
