@@ -34,9 +34,10 @@ compare: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest $(ARGS)
 
-# The long tests (subprocesses, trainings, the wheel, RL Zoo): apart from the default run, which stays short.
+# The long tests (subprocesses, trainings and the learnability run, the wheel, RL Zoo): apart from the
+# default run, which stays short. CI runs them; `slow` (too long for CI) stays out even when integration.
 test-integration: $(STAMP)
-	$(BIN)/python -m pytest -m "integration and not ray" $(ARGS)
+	$(BIN)/python -m pytest -m "integration and not ray and not slow" $(ARGS)
 
 # Lint, format check and types.
 lint: $(STAMP)

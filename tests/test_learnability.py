@@ -1,4 +1,4 @@
-"""Learnability: PPO learns an easy cage within a fixed budget (slow; `python -m pytest -m slow`)."""
+"""Learnability: PPO learns an easy cage within a fixed budget (integration: `make test-integration`, CI)."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ BUDGET = 60_000  # environment steps
 THRESHOLD = 0.8  # success rate over 20 evaluation episodes at noise level 0.5
 
 
-@pytest.mark.slow
+@pytest.mark.integration
 def test_ppo_learns_an_easy_cage_within_budget() -> None:
     kwargs: dict[str, Any] = {"scenario": EASY, "noise": 0.5, "max_steps": 50}
     env = make_vec_env("ActuatorNet-v0", n_envs=8, seed=0, env_kwargs=kwargs)
