@@ -65,4 +65,4 @@ $(RAY_STAMP): pyproject.toml
 	touch $(RAY_STAMP)
 
 test-ray: $(RAY_STAMP)
-	$(RAY_VENV)/bin/python -m pytest -m ray $(ARGS)
+	$(RAY_VENV)/bin/python -m pytest -m "ray and not slow" $(ARGS)
