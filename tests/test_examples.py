@@ -15,13 +15,20 @@ def _python_blocks(page: str) -> list[str]:
     return re.findall(r"```python\n(.*?)```", (ROOT / page).read_text(encoding="utf-8"), re.S)
 
 
+def _examples() -> list[tuple[str, int]]:
+    return [(page, k) for page in PAGES for k in range(len(_python_blocks(page)))]
+
+
 @pytest.mark.parametrize("page", PAGES)
-def test_every_python_example_of_the_page_runs(page: str, capsys: pytest.CaptureFixture[str]) -> None:
-    blocks = _python_blocks(page)
-    assert blocks, f"{page} has no python example"
-    namespace: dict[str, object] = {}
-    for block in blocks:  # one namespace per page: later blocks may use the names of earlier ones
-        exec(compile(block, page, "exec"), namespace)  # the project's own examples
+def test_every_page_has_an_example(page: str) -> None:
+    assert _python_blocks(page), f"{page} has no python example"
+
+
+@pytest.mark.parametrize(("page", "block"), _examples())
+def test_every_python_example_runs_on_its_own(page: str, block: int, capsys: pytest.CaptureFixture[str]) -> None:
+    """Each block in a fresh namespace: a reader copies one block, not the page."""
+    code = _python_blocks(page)[block]
+    exec(compile(code, f"{page}, python block {block + 1}", "exec"), {})  # the project's own examples
     capsys.readouterr()  # their prints are not the test's output
 
 
