@@ -42,7 +42,7 @@ def test_the_published_verdicts_are_corrected_ones() -> None:
     rows = _aggregate() + json.loads((RESULTS / "paired.json").read_text(encoding="utf-8"))
     for row in rows:
         assert row["verdict"] in ("ahead", "behind", NO_DIFFERENCE)
-        significant = float(row["p_holm"]) < 0.05  # type: ignore[arg-type]
+        significant = float(str(row["p_holm"])) < 0.05
         assert (row["verdict"] != NO_DIFFERENCE) == significant, row
 
 
