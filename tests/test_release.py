@@ -51,7 +51,8 @@ def test_every_manifest_entry_builds_its_env_and_says_what_it_was_trained_under(
     assert isinstance(env_id, str)
     gym.make(env_id).close()  # refuses an unregistered or deprecated id
     task = entry.get("task") or "reach"
-    assert env_id == {name: spec.env_id for name, spec in TASK_SPECS.items()}[str(task)]
+    ids: dict[str, str] = {name: spec.env_id for name, spec in TASK_SPECS.items()}
+    assert env_id == ids[str(task)]
     version = entry["package_version"]
     assert isinstance(version, str)
     assert VERSION.match(version), version
