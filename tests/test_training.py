@@ -349,7 +349,7 @@ def test_figures_and_report_for_any_number_of_families_and_noise_levels(
     report = (tmp_path / "report.md").read_text(encoding="utf-8")
     assert "## Success: reach" in report
     assert "![success against noise](success.png)" in report
-    assert "| pcs | 100% [100%-100%]" in report
+    assert "| pcs | 100% [21-100]" in report  # Wilson at one case: the bootstrap gave [100%-100%]
     assert (tmp_path / "tracks.png").stat().st_size > 0
 
 
