@@ -63,3 +63,27 @@ def test_agents_from_development_snapshots_are_named_with_their_versions() -> No
     assert "`ppo-set` (0.5.0, 0.6.0)" in note
     assert "mine" not in note
     assert snapshot_note([new]) == ""
+
+
+def _manifest(folder: Path, name: str) -> Path:
+    folder.mkdir(parents=True)
+    entry = {"algo": "ppo", "name": name, "seed": 0, "file": f"{name}_reach_s0.zip", "tasks": ["reach"],
+             "observation": "set", "env_id": "ActuatorNet-v0", "package_version": "1.0.0"}  # fmt: skip
+    (folder / "manifest.json").write_text(json.dumps({"agents": [entry]}), encoding="utf-8")
+    return folder
+
+
+def test_a_users_agents_are_policies_beside_the_shipped_ones(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    mine = _manifest(tmp_path / "mine", "my-ppo")
+    with pytest.raises(SystemExit):  # my-ppo and a shipped agent are accepted; the bad --cases after them is not
+        main(["--agents", str(mine), "--policies", "pcs", "my-ppo", "ppo-set", "--cases", "0"])
+    assert "--cases: must be a positive integer, got 0" in capsys.readouterr().err
+
+
+def test_a_users_agent_named_like_a_shipped_policy_is_refused(tmp_path: Path) -> None:
+    from actuator_env.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"\['ppo-set'\] also name shipped or scripted policies"):
+        main(["--agents", str(_manifest(tmp_path / "clash", "ppo-set")), "--policies", "pcs"])

@@ -113,8 +113,11 @@ PROG = "python -m training.comparison"
 
 def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     """Run the comparison; returns the summary rows."""
-    agents_all = load_manifest()
-    default = list(SCRIPTED) + list(dict.fromkeys(a.name for a in agents_all))
+    # --agents is read first: the agents of its folders are policies the choices below must know.
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--agents", type=Path, nargs="+", default=[])
+    agents = load_manifest() + [a for folder in pre.parse_known_args(argv)[0].agents for a in user_agents(folder)]
+    default = list(SCRIPTED) + list(dict.fromkeys(a.name for a in agents))
     known = default + list(OPTIONAL)
     parser = argparse.ArgumentParser(prog=PROG, description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--split", choices=SPLITS, default="test",
@@ -126,16 +129,15 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     parser.add_argument("--families", nargs="+", choices=FAMILIES, default=list(FAMILIES), help="scenario families")
     parser.add_argument("--policies", nargs="+", choices=known, default=default, metavar="POLICY",
                         help=f"policies to compare (known besides the default: {list(OPTIONAL)})")  # fmt: skip
-    parser.add_argument("--agents", type=Path, default=AGENTS_DIR, help="folder with the shipped agents' manifest.json")
+    parser.add_argument("--agents", type=Path, nargs="+", default=[], metavar="DIR",
+                        help="folders of your own agents, each with the manifest.json that training.ship "
+                        "--agents DIR writes: run beside the shipped ones")  # fmt: skip
     parser.add_argument("--out", type=Path, default=Path("results"), help="output folder")
     parser.add_argument("--jobs", type=positive_int, default=min(2, os.cpu_count() or 1), help="worker processes")
     parser.add_argument("--merge", type=Path, nargs="+", default=[], metavar="DIR",
                         help="earlier runs' output folders on the same suite: their episodes of policies not run "
                         "now join this report (e.g. one policy re-run after a change)")  # fmt: skip
     args = parser.parse_args(argv)
-    if args.agents != AGENTS_DIR and not (args.agents / "manifest.json").exists():
-        raise ConfigError(f"--agents {args.agents}: no manifest.json there (training.ship writes one)")
-    agents = load_manifest(args.agents) if args.agents != AGENTS_DIR else agents_all
     cases_per_family = QUICK_CASES if args.quick else args.cases
 
     started = time.perf_counter()
@@ -228,6 +230,28 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     if crashed:
         raise SystemExit(f"{len(crashed)} of {len(episodes)} episodes crashed (counted as failures; listed above)")
     return rows
+
+
+def user_agents(folder: Path) -> list[AgentEntry]:
+    """The agents of ``folder/manifest.json``, to run beside the shipped ones.
+
+    Raises:
+        ConfigError: there is no manifest, or one of its names is a shipped policy's or a scripted
+            one's (the comparison would pool their seeds as one policy).
+    """
+    if folder.resolve() == AGENTS_DIR.resolve():
+        return []  # the shipped agents are always there
+    if not (folder / "manifest.json").exists():
+        raise ConfigError(f"--agents {folder}: no manifest.json there (training.ship --agents {folder} writes one)")
+    taken = set(SCRIPTED) | set(OPTIONAL) | {a.name for a in load_manifest()}
+    mine = load_manifest(folder)
+    clashes = sorted({a.name for a in mine} & taken)
+    if clashes:
+        raise ConfigError(
+            f"--agents {folder}: {clashes} also name shipped or scripted policies; ship yours under another name "
+            f"(python -m training.ship --name ...)"
+        )
+    return mine
 
 
 def snapshot_note(agents: Sequence[AgentEntry]) -> str:
