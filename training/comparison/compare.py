@@ -116,7 +116,8 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     # --agents is read first: the agents of its folders are policies the choices below must know.
     pre = argparse.ArgumentParser(add_help=False)
     pre.add_argument("--agents", type=Path, nargs="+", default=[])
-    agents = load_manifest() + [a for folder in pre.parse_known_args(argv)[0].agents for a in user_agents(folder)]
+    shipped = load_manifest()
+    agents = shipped + [a for folder in pre.parse_known_args(argv)[0].agents for a in user_agents(folder, shipped)]
     default = list(SCRIPTED) + list(dict.fromkeys(a.name for a in agents))
     known = default + list(OPTIONAL)
     parser = argparse.ArgumentParser(prog=PROG, description=__doc__, formatter_class=HelpFormatter)
@@ -232,8 +233,8 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     return rows
 
 
-def user_agents(folder: Path) -> list[AgentEntry]:
-    """The agents of ``folder/manifest.json``, to run beside the shipped ones.
+def user_agents(folder: Path, shipped: Sequence[AgentEntry]) -> list[AgentEntry]:
+    """The agents of ``folder/manifest.json``, to run beside the ``shipped`` ones.
 
     Raises:
         ConfigError: there is no manifest, or one of its names is a shipped policy's or a scripted
@@ -243,7 +244,7 @@ def user_agents(folder: Path) -> list[AgentEntry]:
         return []  # the shipped agents are always there
     if not (folder / "manifest.json").exists():
         raise ConfigError(f"--agents {folder}: no manifest.json there (training.ship --agents {folder} writes one)")
-    taken = set(SCRIPTED) | set(OPTIONAL) | {a.name for a in load_manifest()}
+    taken = set(SCRIPTED) | set(OPTIONAL) | {a.name for a in shipped}
     mine = load_manifest(folder)
     clashes = sorted({a.name for a in mine} & taken)
     if clashes:
