@@ -65,3 +65,13 @@ def test_agents_trained_under_a_development_snapshot_are_marked() -> None:
     for agent in agents:
         assert agent.from_snapshot == agent.package_version.startswith("0.")
     assert any(a.from_snapshot for a in agents)  # every agent shipped so far predates 1.0.0
+
+
+SNAPSHOTS = [("0.6.0", True), ("0.1.0", True), ("1.0.0", False), ("10.0.0", False)]
+
+
+@pytest.mark.parametrize(("version", "snapshot"), SNAPSHOTS)
+def test_a_snapshot_is_a_0x_version(version: str, snapshot: bool) -> None:
+    from training.policies import AgentEntry
+
+    assert AgentEntry("ppo", 0, "a.zip", {}, package_version=version).from_snapshot is snapshot
