@@ -16,6 +16,7 @@ from actuator_env.control.interface import ScriptedPolicy
 from actuator_env.errors import ConfigError
 from actuator_env.step.observation import ObservationKind
 from baselines.heuristics import FINE_LEVELS, AllOffPolicy, GreedyPusher, GreedySqueeze, RandomPolicy
+from baselines.mpc import MPCPolicy
 from baselines.pcs import PCSPolicy, PCSReplayPolicy, PCSSettings
 from baselines.pcs.settings import EXTENSIONS
 from baselines.roadmap import RoadmapPolicy
@@ -46,11 +47,14 @@ ROADMAP_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {
     "roadmap-blind": RoadmapPolicy,
     "pcs-replay": PCSReplayPolicy,
 }
+# The sampling model-predictive planner around PCS (not run by default: it plans at every step near the
+# goal; `python -m training.comparison --policies pcs mpc ...`).
+MPC_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {"mpc": MPCPolicy}
 # The observation a scripted policy is evaluated with ("vector" unless named): the blind ones run
 # on observation="blind", so nothing but the layout, start, goal and clock reaches them.
 SCRIPTED_OBSERVATIONS: dict[str, ObservationKind] = {"roadmap-blind": "blind", "pcs-replay": "blind"}
 SCRIPTED = tuple(SCRIPTED_POLICIES)  # run by default
-OPTIONAL = {**ABLATIONS, **ROADMAP_POLICIES}  # known by name, run when asked for
+OPTIONAL = {**ABLATIONS, **ROADMAP_POLICIES, **MPC_POLICIES}  # known by name, run when asked for
 
 
 def scripted_policy(name: str) -> ScriptedPolicy:

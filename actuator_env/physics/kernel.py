@@ -652,6 +652,78 @@ def follow_batch(
     return arrival
 
 
+# What a look-ahead rollout ended with (lookahead_batch's outcome codes).
+LOOKAHEAD_OPEN = 0  # neither success nor failure within the horizon
+LOOKAHEAD_SUCCESS = 1  # the task's success rule met
+LOOKAHEAD_FAILED = 2  # a collision, an actuator hit or an exit
+
+
+@jit
+def lookahead_batch(
+    x0: float,
+    y0: float,
+    held0: int,
+    sequences: Any,
+    normals: Any,
+    heading_std: float,
+    drift_std: float,
+    actuators: Any,
+    bounds: Any,
+    edge_start: Any,
+    edge_end: Any,
+    edge_mask: Any,
+    goal: Any,
+    tolerance: float,
+    hold_steps: int,
+    dyn: Dynamics,
+) -> Any:
+    """Noisy rollouts of candidate amplitude sequences in one layout: the planners' lean look-ahead.
+
+    Candidate ``c`` holds ``sequences[c, t]`` ``(C, H, n)`` [amplitudes] at step ``t`` from ``(x0, y0)``
+    with ``held0`` step ends already within ``tolerance`` of ``goal``, under each noise draw ``k`` of
+    ``normals`` ``(K, H, 3)`` (standard normals: heading ``heading_std * z0`` [rad], drift
+    ``drift_std * (z1, z2)`` [units/time], as :func:`transition_row` draws them), stepped by
+    :func:`integrate_row`: the environments' own integrator. The task's rule as the transition's: a
+    step end within ``tolerance`` extends the run of such step ends, any other resets it; success at
+    a run of ``hold_steps``; failure at a collision, an actuator hit or an exit. No observation, no
+    path distance, no reward: what a planner's score needs and no more.
+
+    Returns ``(outcome, steps, held, x, y)``, each ``(C, K)``: the ``LOOKAHEAD_*`` code, the steps
+    taken (the horizon when open), the run at the end and the final position.
+    """
+    count = sequences.shape[0]
+    horizon = sequences.shape[1]
+    draws = normals.shape[0]
+    outcome = np.zeros((count, draws), dtype=np.int8)
+    steps = np.full((count, draws), horizon, dtype=np.int64)
+    held_end = np.zeros((count, draws), dtype=np.int64)
+    end_x = np.empty((count, draws))
+    end_y = np.empty((count, draws))
+    for c in range(count):
+        for k in range(draws):
+            x = x0
+            y = y0
+            held = held0
+            for t in range(horizon):
+                x, y, collided, hit, exited, _, _ = integrate_row(
+                    x, y, actuators, sequences[c, t], bounds, edge_start, edge_end, edge_mask,
+                    heading_std * normals[k, t, 0], drift_std * normals[k, t, 1], drift_std * normals[k, t, 2], dyn,
+                )  # fmt: skip
+                # math.hypot, as the transition's rule, so a boundary case decides alike.
+                held = held + 1 if math.hypot(x - goal[0], y - goal[1]) <= tolerance else 0
+                if held >= hold_steps:
+                    outcome[c, k] = LOOKAHEAD_SUCCESS
+                elif collided or hit or exited:
+                    outcome[c, k] = LOOKAHEAD_FAILED
+                if outcome[c, k] != LOOKAHEAD_OPEN:
+                    steps[c, k] = t + 1
+                    break
+            held_end[c, k] = held
+            end_x[c, k] = x
+            end_y[c, k] = y
+    return outcome, steps, held_end, end_x, end_y
+
+
 @jit
 def path_row(
     px: float, py: float, nodes: Any, node_to_goal: Any, edge_start: Any, edge_end: Any, edge_mask: Any

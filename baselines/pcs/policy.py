@@ -54,6 +54,12 @@ class PCSPolicy(ScriptedPolicy):
         controller = self.controllers[row] if row < len(self.controllers) else None
         return collections.Counter() if controller is None else collections.Counter(controller.events)
 
+    def final_phase(self, row: int = 0) -> bool:
+        """Whether ``row``'s last step aimed at the goal itself (a step of ``FINAL_KINDS``: the final
+        squeeze, a stand-in, a flyby, a hold correction), not at a triangle on the way."""
+        trace = self.traces[row] if row < len(self.traces) else []
+        return bool(trace) and trace[-1][0] in FINAL_KINDS
+
     def start(self, view: EnvView, row: int) -> None:
         """A fresh controller for the row's scenario."""
         while len(self.controllers) < view.batch:

@@ -1,0 +1,212 @@
+"""``MPCPolicy``: sampling model-predictive control on the policy boundary, around a base policy."""
+
+from __future__ import annotations
+
+import math
+import zlib
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from actuator_env.control.interface import EnvView, ScriptedPolicy
+from actuator_env.control.lookahead import FAILED, NOISE_COLUMNS, SUCCESS, Lookahead, LookaheadResult
+from actuator_env.physics.holdability import holdability
+from actuator_env.step.actions import amplitudes_of, to_actions
+from baselines.mpc.settings import MPCSettings
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass
+class _Row:
+    """One row's planner state for its current episode."""
+
+    lookahead: Lookahead
+    rng: np.random.Generator
+    anchor: FloatArray | None  # (n,) the continuation field: the goal's stiffest squeeze (hold), or None
+    plan: FloatArray | None = None  # (H, n) amplitudes of the last solution
+    since: int = 0  # steps of ``plan`` applied
+    decisions: int = 0  # look-aheads taken this episode
+    deviations: int = 0  # decisions that applied another field than the base's
+
+
+def score(
+    result: LookaheadResult, hold_steps: int, tolerance: float, goal: FloatArray, settings: MPCSettings
+) -> FloatArray:
+    """The task's own score of each rollout ``(C, K)``, in [0, 1]: a success 1 less
+    ``settings.earliness`` per horizon of steps it took, a failure (collision, hit, exit) 0, a rollout
+    still open at the horizon ``settings.open_weight`` times its progress — in the hold task the run
+    within the tolerance at the end (with a distance term below one step's worth), in the reach task
+    ``tolerance / (tolerance + distance)``."""
+    horizon = max(int(result.steps.max()), 1)
+    distance = np.hypot(result.positions[..., 0] - goal[0], result.positions[..., 1] - goal[1])
+    closeness = tolerance / (tolerance + distance)
+    if hold_steps > 1:
+        progress = (np.minimum(result.held, hold_steps) + closeness) / (hold_steps + 1)
+    else:
+        progress = closeness
+    values = settings.open_weight * progress
+    values = np.where(result.outcome == SUCCESS, 1.0 - settings.earliness * result.steps / horizon, values)
+    return np.where(result.outcome == FAILED, 0.0, values)
+
+
+def choose(scores: FloatArray, confidence: float) -> int:
+    """The candidate (row of ``scores`` ``(C, K)``) whose paired advantage over candidate 0 (the base)
+    has the largest lower confidence bound (mean less ``confidence`` standard errors), 0 unless that
+    bound is positive: over many candidates the best mean alone is biased upward (the winner's curse),
+    so the base is left only for a difference the draws support."""
+    difference = scores - scores[0]
+    draws = scores.shape[1]
+    bound = difference.mean(axis=1) - confidence * difference.std(axis=1, ddof=1) / math.sqrt(draws)
+    best = int(np.argmax(bound))
+    return best if bound[best] > 0.0 else 0
+
+
+class MPCPolicy(ScriptedPolicy):
+    """Sampling-based model-predictive control on the env's own transition, around a base policy.
+
+    Within ``settings.engage_radius`` of the goal, at every decision: candidate amplitude sequences
+    over the task's horizon — the base policy's field held, perturbations of it in log amplitude
+    (applied for ``first_steps`` then the base's field, and held throughout), random held fields and
+    the last solution shifted one step — are rolled out from the element's position by
+    :class:`~actuator_env.control.lookahead.Lookahead` (the environments' integrator, the task's rule)
+    under ``draws`` noise draws common to all candidates, sampled from the planner's own generator
+    with the environment's noise law (never the environment's stream). Each rollout is scored by the
+    task's own criterion (:func:`score`), and the first field of the chosen candidate (:func:`choose`,
+    or MPPI's weighted average when ``temperature`` > 0) is applied. Elsewhere, and where no
+    candidate is better than the base with confidence, the base policy acts; it is asked every step,
+    so its own state (PCS's phases) follows the episode.
+
+    Args:
+        env: Optional environment for SB3-style :meth:`predict`.
+        base: The policy whose field is the first candidate and the continuation (default: PCS with
+            this project's extensions).
+        settings: Planner tuning.
+    """
+
+    def __init__(
+        self, env: Any = None, base: ScriptedPolicy | None = None, settings: MPCSettings | None = None
+    ) -> None:
+        super().__init__(env)
+        if base is None:
+            from baselines.pcs import PCSPolicy  # PCS imports much; only the default base needs it
+
+            base = PCSPolicy()
+        self.base = base
+        self.settings = settings or MPCSettings()
+        self._rows: list[_Row | None] = []
+
+    def reason(self, row: int = 0) -> str:
+        """The base policy's refusal for the row (``""`` if it has a plan)."""
+        return self.base.reason(row)
+
+    def statistics(self, row: int = 0) -> tuple[int, int]:
+        """``(decisions, deviations)`` of the row's current episode: look-aheads taken and those that
+        applied another field than the base's."""
+        state = self._rows[row] if row < len(self._rows) else None
+        return (0, 0) if state is None else (state.decisions, state.deviations)
+
+    def start(self, view: EnvView, row: int) -> None:
+        """The base's new episode, a look-ahead of the row's scenario and a generator keyed by it."""
+        self.base.start(view, row)
+        while len(self._rows) < view.batch:
+            self._rows.append(None)
+        scenario = view.scenarios[row]
+        params = view.params
+        key = zlib.crc32(b"".join([scenario.actuators.tobytes(), scenario.start.tobytes(), scenario.goal.tobytes()]))
+        self._rows[row] = _Row(
+            lookahead=Lookahead(scenario, params.dynamics, params.goal_tolerance, params.hold_steps),
+            rng=np.random.default_rng([self.settings.seed, key]),
+            anchor=self._anchor(view, row),
+        )
+
+    @staticmethod
+    def _anchor(view: EnvView, row: int) -> FloatArray | None:
+        """The hold task's continuation: the goal's stiffest squeeze over all actuators (the
+        holdability LP), a feedback law by itself; ``None`` in the reach task or at a goal that is
+        not holdable (the base's field continues instead)."""
+        params = view.params
+        scenario = view.scenarios[row]
+        if params.hold_steps <= 1:
+            return None
+        hold = holdability(scenario.goal, scenario.actuators, params.dynamics.strength)
+        return hold.amplitudes if hold.holdable else None
+
+    def amplitudes(self, view: EnvView, row: int) -> FloatArray:
+        """The chosen field for the row (the base's outside the engage radius)."""
+        if row >= len(self._rows) or self._rows[row] is None:
+            self.start(view, row)
+        state = self._rows[row]
+        assert state is not None
+        base = np.asarray(self.base.amplitudes(view, row), dtype=np.float64)
+        position = view.positions[row]
+        goal = view.scenarios[row].goal
+        final = getattr(self.base, "final_phase", None)  # a staged base: plan only in its final phase
+        away = math.hypot(position[0] - goal[0], position[1] - goal[1]) > self.settings.engage_radius
+        if away or (final is not None and not final(row)):
+            state.plan = None
+            return base
+        if state.plan is not None and state.since < min(self.settings.replan_every, state.plan.shape[0]):
+            state.since += 1
+            return state.plan[state.since - 1]
+        return self._decide(view, row, state, base)
+
+    def candidates(self, view: EnvView, state: _Row, base: FloatArray) -> FloatArray:
+        """Candidate sequences ``(C, H, n)`` [amplitudes] of one decision, as the environment will apply
+        them (rounded through its action encoding). Each ends in the continuation field (the hold
+        task's goal squeeze, else the base's field), held: the base's field for ``first_steps`` then
+        the continuation; the last solution shifted; the continuation held from now; perturbations of
+        the base's field for ``first_steps`` then the continuation, and of the continuation held;
+        random fields for ``first_steps`` then the continuation."""
+        settings = self.settings
+        horizon = settings.horizon(view.params.hold_steps > 1)
+        first = min(settings.first_steps, horizon)
+        n = base.shape[0]
+        rest = base if state.anchor is None else state.anchor
+        tail = np.broadcast_to(rest, (horizon, n))
+
+        def lead(fields: FloatArray) -> FloatArray:  # (k, n) fields for `first` steps, then the tail
+            sequences = np.repeat(tail[None], fields.shape[0], axis=0)
+            sequences[:, :first] = fields[:, None, :]
+            return sequences
+
+        shifted = tail.copy()
+        if state.plan is not None:
+            left = state.plan[state.since :][:horizon]
+            shifted[: left.shape[0]] = left
+        perturb = state.rng.standard_normal((2, settings.perturbations, n)) * settings.sigma
+        around_base = amplitudes_of(np.clip(to_actions(base, "log") + perturb[0], -1.0, 1.0), "log")
+        around_rest = amplitudes_of(np.clip(to_actions(rest, "log") + perturb[1], -1.0, 1.0), "log")
+        random = amplitudes_of(state.rng.uniform(-1.0, 1.0, (settings.random, n)), "log")
+        sequences = np.concatenate([
+            lead(base[None]), shifted[None], tail[None], lead(around_base),
+            np.repeat(around_rest[:, None, :], horizon, axis=1), lead(random),
+        ])  # fmt: skip
+        mode = view.params.amplitude_mode
+        return amplitudes_of(to_actions(sequences, mode), mode)
+
+    def _decide(self, view: EnvView, row: int, state: _Row, base: FloatArray) -> FloatArray:
+        settings = self.settings
+        sequences = self.candidates(view, state, base)
+        normals = state.rng.standard_normal((settings.draws, sequences.shape[1], NOISE_COLUMNS))
+        held = int(round(view.held_time[row] / view.params.dynamics.dt))
+        result = state.lookahead.rollout(view.positions[row], held, sequences, normals, view.params.noise)
+        scores = score(result, view.params.hold_steps, view.params.goal_tolerance, view.scenarios[row].goal, settings)
+        state.decisions += 1
+        if settings.temperature > 0.0:
+            mean = scores.mean(axis=1)
+            weights = np.exp((mean - mean.max()) / settings.temperature)
+            weights /= weights.sum()
+            first = to_actions(sequences[:, 0], "log").astype(np.float64)
+            chosen = int(np.argmax(mean))
+            plan = sequences[chosen].copy()
+            plan[0] = amplitudes_of(weights @ first, "log")
+        else:
+            chosen = choose(scores, settings.confidence)
+            plan = sequences[chosen]
+        state.deviations += int(not np.array_equal(plan[0], sequences[0, 0]))
+        state.plan = plan
+        state.since = 1
+        return plan[0]
