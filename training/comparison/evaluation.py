@@ -398,14 +398,24 @@ def _matrix(
 
 
 def points(value: float) -> int:
-    """A fraction in percentage points, rounded to the nearest integer (Python's ``round``: half to
-    even), so that ``-0.001`` reads ``+0``, not ``-0``."""
+    """A fraction in percentage points, rounded to the nearest integer (Python's ``round``: half to even)."""
     return round(100 * value)
 
 
+ZERO = 1e-9  # a signed value within this of 0 is 0 (a mean difference's rounding error), not a negative
+
+
+def signed_points(value: float) -> str:
+    """A signed fraction in percentage points: ``+12``, ``-3``, and ``-0`` for a negative value that
+    rounds to 0 (``-0.003``), so that an interval ``[-7, -0]`` lies below zero as its value does;
+    ``+0`` for 0 itself and for a positive value that rounds to 0."""
+    rounded = points(value)
+    return "-0" if rounded == 0 and value < -ZERO else f"{rounded:+d}"
+
+
 def difference_text(row: Mapping[str, Any]) -> str:
-    """``+12 [+4, +20]``: a row's difference and interval in signed percentage points (:func:`points`)."""
-    return f"{points(row['difference']):+d} [{points(row['low']):+d}, {points(row['high']):+d}]"
+    """``+12 [+4, +20]``: a row's difference and interval in signed percentage points (:func:`signed_points`)."""
+    return f"{signed_points(row['difference'])} [{signed_points(row['low'])}, {signed_points(row['high'])}]"
 
 
 def _paired_cell(row: dict[str, Any] | None) -> str:
