@@ -16,6 +16,7 @@ nav:
   - Push-Cage-Squeeze: pcs.md
   - The unmonitored element: roadmap.md
   - The comparison: comparison.md
+  - "Leaderboard (1.0.0)": leaderboard.md
   - "The comparison: full report (1.0.0)": results/report.md
   - Training: training.md
   - Speed: speed.md

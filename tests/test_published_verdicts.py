@@ -1,9 +1,10 @@
 """What the README and the docs say about who is ahead of PCS is what the corrected test gave.
 
 ``docs/results/`` holds the published run's ``aggregate.json`` and ``paired.json`` (from
-``python -m training.comparison``, the command in ``docs/comparison.md``); the README's verdict tables
-must be :func:`training.comparison.report.verdict_table` of that file, cell for cell, and no page may
-use the words of the uncorrected verdicts of the 0.x snapshots.
+``python -m training.comparison``, the commands in ``docs/comparison.md``); the verdict tables of
+``docs/comparison.md`` must be :func:`training.comparison.report.verdict_table` of that file, cell for
+cell (the README's leaderboard tables are checked against it in ``tests/test_report.py``), and no
+page may use the words of the uncorrected verdicts of the 0.x snapshots.
 """
 
 from __future__ import annotations
@@ -31,10 +32,10 @@ def _aggregate() -> list[dict[str, object]]:
 
 
 @pytest.mark.parametrize("task", ["reach", "hold"])
-def test_the_readme_verdict_table_is_the_published_aggregate(task: str) -> None:
+def test_the_comparison_pages_verdict_table_is_the_published_aggregate(task: str) -> None:
     table = verdict_table(_aggregate(), task)
-    assert table in (ROOT / "README.md").read_text(encoding="utf-8"), (
-        f"README.md's {task} verdict table is not verdict_table(docs/results/aggregate.json):\n{table}"
+    assert table in (ROOT / "docs" / "comparison.md").read_text(encoding="utf-8"), (
+        f"docs/comparison.md's {task} verdict table is not verdict_table(docs/results/aggregate.json):\n{table}"
     )
 
 

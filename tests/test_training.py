@@ -513,21 +513,6 @@ def test_bad_noise_levels_are_refused_by_name(argv: list[str], message: str) -> 
         parse_args(argv)
 
 
-def test_the_headline_table_has_a_cell_per_family_and_task_at_the_default_noise() -> None:
-    from training.comparison.report import headline_table
-
-    def row(policy: str, task: str, family: str, noise: float, rate: float) -> dict[str, object]:
-        return {"policy": policy, "task": task, "family": family, "noise": noise, "success_rate": rate}
-
-    rows = [row("pcs", "reach", "random", 1.0, 0.88), row("pcs", "hold", "random", 1.0, 0.5),
-            row("pcs", "reach", "paper", 1.0, 1.0), row("pcs", "reach", "paper", 2.0, 0.1),
-            row("ppo-set", "reach", "random", 1.0, 0.815)]  # fmt: skip
-    lines = headline_table(rows).splitlines()
-    assert lines[0] == "| family | pcs, reach | ppo-set, reach | pcs, hold |"
-    assert lines[2] == "| paper | 100% | - | - |"  # the families in the suite's order; noise 2 left out
-    assert lines[3] == "| random | 88% | 82% | 50% |"
-
-
 def test_a_set_agent_ships_under_its_own_name_for_its_task(tmp_path: Path) -> None:
     from training.policies import load_manifest
     from training.ship import main as ship

@@ -190,7 +190,7 @@ def test_the_readme_verdict_table_has_its_documented_format() -> None:
     assert lines[:2] == ["| policy | noise 0 | noise 1 |", "|---|---|---|"]
     assert lines[2] == "| ppo-set | 86% vs 97%, -11 [-14, -8] **behind** | 88% vs 90%, -2 [-7, +0] |"
     assert lines[3] == "| ppo (4 of 7 families) | - | 40% vs 97%, -57 [-62, -52] **behind** |"
-    # Every cell parses back to its row (the README test's job).
+    # Every cell parses back to its row (the published tables' test's job: docs/comparison.md).
     levels = [float(h.strip().removeprefix("noise ")) for h in lines[0].strip("|").split("|")[1:]]
     by_key = {(r["policy"], r["noise"]): r for r in aggregate}
     for line in lines[2:]:

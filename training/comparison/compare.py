@@ -23,12 +23,15 @@ Writes, in ``--out`` (default ``results/``):
   permutation test's p, Holm's adjusted p over all the rows, and the verdict;
 - ``paired.json``: the same per (task, family, noise) cell
   (:func:`~training.comparison.evaluation.paired_rows`), Holm over each (task, noise) table's cells;
-- ``report.md``: the aggregate verdict tables first, then the success and paired tables per task
-  and noise level (families as columns) and the figures;
+- ``leaderboard.json`` (:func:`~training.comparison.report.leaderboard`): per task, every policy's
+  success per family at the default noise (1), its pooled difference to ``pcs`` with its interval
+  and the verdict, ranked by the difference;
+- ``report.md``: the leaderboard first, then the aggregate verdict tables per noise level, the
+  success and paired tables per task and noise level (families as columns) and the figures;
 - ``summary.json`` and ``.csv`` (a row per policy x task x family x noise), ``episodes.json``,
   ``cases.json``, ``success_vs_noise.png`` and ``trajectories_<task>.png``.
 
-The terminal gets the aggregate verdict tables (the per-cell tables are in ``report.md``).
+The terminal gets the leaderboard and where the rest is (``report.md``).
 """
 
 from __future__ import annotations
@@ -49,11 +52,10 @@ from actuator_env.cli import HelpFormatter, noise_level, positive_int, progress,
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.errors import ConfigError, ModelFileError
 from actuator_env.step.params import TASKS
-from baselines.statistics import SIGNIFICANCE
 from training.atomic import atomic_write_text
 from training.comparison.evaluation import Episode, aggregate_rows, episode_record, paired_rows, run_cases, summarize
 from training.comparison.plots import layouts_grid, success_grid, trajectory_grid
-from training.comparison.report import aggregate_table, write_report
+from training.comparison.report import Skipped, leaderboard, skipped_lines, terminal_text, write_report
 from training.comparison.suite import FAMILIES, SPLITS, Case, build_suite
 from training.policies import (
     AGENTS_DIR,
@@ -148,14 +150,14 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         groups.setdefault((case.family, case.task), ())
         groups[(case.family, case.task)] += (case,)
     jobs: list[Job] = []
-    skipped: list[str] = []
+    skipped: list[Skipped] = []
     for name in args.policies:
         variants: list[AgentEntry | None] = [a for a in agents if a.name == name] or [None]
         for cases in groups.values():
             for agent in variants:
                 if agent is not None and not _fits(agent, cases):
                     if agent.runs_on(cases[0].task):  # an agent of the other task is not news
-                        skipped.append(f"{name} s{agent.seed} on {cases[0].family} ({cases[0].task})")
+                        skipped.append(Skipped(name, agent.seed, cases[0].family, cases[0].task))
                     continue
                 jobs += [(name, agent, cases, noise) for noise in args.noise]
 
@@ -205,28 +207,25 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         f"{args.split} split, {len(suite)} cases ({cases_per_family} per family and task; "
         f"families {', '.join(args.families)}), "
         f"noise levels {args.noise}, {len(episodes) - len(merged)} episodes in {elapsed:.0f} s on {args.jobs} processes"
-        + (f", {len(merged)} more from {', '.join(str(f) for f in args.merge)}" if merged else "")
+        + merge_note(merged, args.merge, policies)
     )
     snapshots = snapshot_note([a for a in agents if a.name in policies])
-    write_report(args.out / "report.md", header, rows, suite, episodes, figures, skipped, paired, aggregate, snapshots)
+    board = leaderboard(rows, aggregate, run=header)
+    atomic_write_text(args.out / "leaderboard.json", json.dumps(board, indent=2) + "\n")
+    write_report(
+        args.out / "report.md", header, rows, suite, episodes, figures, skipped, paired, aggregate, snapshots, board
+    )
 
+    print(terminal_text(board, args.out / "report.md"))
     print(f"\nActuatorNet comparison: {header}")
-    if not aggregate:
-        print("\nNo verdicts: pcs, the reference, was not among the policies (the tables are in report.md).")
-    for task in [t for t in TASKS if t in args.tasks]:
-        for noise in sorted({r["noise"] for r in aggregate if r["task"] == task}):
-            print(f"\n## {task}, noise {noise:g}: against pcs, pooled over the families\n")
-            print(aggregate_table(aggregate, task, noise))
-    for note in skipped:
-        print(f"not run (trained for other spaces): {note}")
+    for line in skipped_lines(skipped):
+        print(line)
     crashed = [e for e in episodes if e.error]
     for e in crashed[:20]:
         print(f"CRASHED: {e.policy} {e.variant} on {e.family}/{e.task} case {e.index} at noise {e.noise:g}: {e.error}")
-    if aggregate:
-        print(f"\nverdicts: Holm-adjusted p < {SIGNIFICANCE:g} over the {len(aggregate)} rows above")
     print(
-        f"wrote {args.out}/report.md, aggregate.json, paired.json, summary.json, summary.csv, episodes.json, "
-        "cases.json and the figures"
+        f"wrote {args.out}/report.md, leaderboard.json, aggregate.json, paired.json, summary.json, summary.csv, "
+        "episodes.json, cases.json and the figures"
     )
     if crashed:
         raise SystemExit(f"{len(crashed)} of {len(episodes)} episodes crashed (counted as failures; listed above)")
@@ -253,6 +252,20 @@ def user_agents(folder: Path, shipped: Sequence[AgentEntry]) -> list[AgentEntry]
             f"(python -m training.ship --name ...)"
         )
     return mine
+
+
+def merge_note(merged: Sequence[Episode], folders: Sequence[Path], policies: Sequence[str]) -> str:
+    """The header's account of ``--merge``: ``""`` without merged episodes, else how many episodes of
+    which policies came from which earlier run folders (each named as it was given to ``--merge``)."""
+    if not merged:
+        return ""
+    names = [p for p in policies if any(e.policy == p for e in merged)]
+    where = ", ".join(f"`{folder}`" for folder in folders)
+    return (
+        f"; {len(merged)} more episodes, of {len(names)} policies not run now ({', '.join(names)}), merged from "
+        f"the earlier run{'s' if len(folders) > 1 else ''} in {where} (`--merge`, the folder as given on the "
+        "command line)"
+    )
 
 
 def snapshot_note(agents: Sequence[AgentEntry]) -> str:

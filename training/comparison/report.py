@@ -1,15 +1,20 @@
-"""``results/report.md``: the comparison as a person reads it (verdicts, tables, figures, the suite, how to read them).
+"""``results/report.md``: the comparison as a person reads it (leaderboard, verdicts, tables, figures, the suite).
 
-It leads with the aggregate verdicts against PCS per task and noise level (:func:`aggregate_table`),
-then the per-cell tables, one per task and noise level with the families as columns.
-:func:`verdict_table` renders the aggregate verdicts of one task for the README.
+It leads with the leaderboard (:func:`leaderboard`, also ``results/leaderboard.json``): per task,
+a row per policy with its success per family at the default noise, its pooled difference to PCS
+with its interval and the verdict. Then the aggregate verdicts against PCS per task and noise level
+(:func:`aggregate_table`), and the per-cell tables, one per task and noise level with the families
+as columns: no table is wider than 12 columns. :func:`leaderboard_page` is the docs page of a
+leaderboard, :func:`short_leaderboard_table` the README's; :func:`verdict_table` renders the
+aggregate verdicts of one task at every noise level.
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -39,30 +44,209 @@ def _suite_table(suite: Sequence[Case], episodes: Sequence[Episode]) -> str:
     return "\n".join(lines)
 
 
-HEADLINE_NOISE = 1.0  # the environment's default noise level
+HEADLINE_NOISE = 1.0  # the environment's default noise level (ActuatorNetEnv's noise=1.0): the leaderboard's
+REFERENCE = "reference"  # the leaderboard's verdict for the reference itself
 
 
-def headline_table(rows: Sequence[dict[str, Any]], noise: float = HEADLINE_NOISE) -> str:
-    """One row per family, one column per policy and task: mean success at ``noise`` (learned agents:
-    the mean of their seeds). The README's table."""
-    at = [r for r in rows if r["noise"] == noise]
-    if not at:
-        return f"No results at noise {noise:g} in this run."
-    policies = list(dict.fromkeys(r["policy"] for r in at))
-    tasks = [t for t in TASKS if any(r["task"] == t for r in at)]
-    columns = [(p, t) for t in tasks for p in policies if any((r["policy"], r["task"]) == (p, t) for r in at)]
-    families = sorted({r["family"] for r in at}, key=lambda f: FAMILY_ORDER.get(f, 99))
-    cell = {(r["policy"], r["task"], r["family"]): r for r in at}
+def _leaderboard_noise(rows: Sequence[Mapping[str, Any]], noise: float) -> float:
+    """``noise`` if the run has it, else the run's level nearest to it (the lower of two as near)."""
+    levels = sorted({float(r["noise"]) for r in rows})
+    if not levels or noise in levels:
+        return noise
+    return min(levels, key=lambda level: (abs(level - noise), level))
+
+
+def leaderboard(
+    rows: Sequence[Mapping[str, Any]],
+    aggregate: Sequence[Mapping[str, Any]],
+    noise: float = HEADLINE_NOISE,
+    run: str = "",
+) -> dict[str, Any]:
+    """The leaderboard of a comparison (``leaderboard.json``): per task, every policy at ``noise``
+    (the default level; the run's nearest level if it has no results there), ranked by its pooled
+    difference to the reference.
+
+    ``rows`` are the summary rows (``summary.json`` / ``.csv``: ``policy``, ``task``, ``family``,
+    ``noise``, ``cases``, ``success_rate``), ``aggregate`` the aggregate rows (``aggregate.json``);
+    ``run`` describes the run (the report's header). The result::
+
+        {"run": ..., "noise": 1.0, "reference": "pcs", "families": [...], "holm_tests": 81,
+         "tasks": {"reach": [entry, ...], "hold": [...]}}
+
+    An entry: ``policy``; ``families``: its success per family (the seed mean), only where it
+    ran; ``cases`` and ``success``: its mean success over all of them (each case weighs the same);
+    and, from its aggregate row at ``noise``, ``compared_families`` (pooled with the reference),
+    ``reference_success`` (the reference's on those), ``difference`` [``low``, ``high``] (the 95%
+    stratified paired bootstrap interval), ``p_holm`` (Holm over the ``holm_tests`` aggregate rows)
+    and ``verdict`` (``ahead`` / ``behind`` / ``no difference detected``); the reference's own
+    entry has ``difference`` 0 and ``verdict`` ``"reference"``; a policy without an aggregate row
+    has ``difference`` and ``verdict`` ``None``. The order: by ``difference``, highest first, the
+    reference at 0 among them; then the policies without one, by ``success``; ties keep the order
+    of ``rows``. ``reference`` is ``None`` where ``aggregate`` is empty.
+    """
+    noise = _leaderboard_noise(rows, noise)
+    at = [r for r in rows if float(r["noise"]) == noise]
+    families = sorted({str(r["family"]) for r in at}, key=lambda f: FAMILY_ORDER.get(f, len(FAMILY_ORDER)))
+    reference = str(aggregate[0]["reference"]) if aggregate else None
+    tasks: dict[str, list[dict[str, Any]]] = {}
+    for task in [t for t in TASKS if any(r["task"] == t for r in at)]:
+        pooled = {r["policy"]: r for r in aggregate if r["task"] == task and float(r["noise"]) == noise}
+        entries = []
+        for policy in dict.fromkeys(str(r["policy"]) for r in at if r["task"] == task):
+            cells = {str(r["family"]): r for r in at if (r["task"], r["policy"]) == (task, policy)}
+            cases = sum(int(r["cases"]) for r in cells.values())
+            entry: dict[str, Any] = {
+                "policy": policy,
+                "families": {f: float(cells[f]["success_rate"]) for f in families if f in cells},
+                "cases": cases,
+                "success": sum(float(r["success_rate"]) * int(r["cases"]) for r in cells.values()) / cases,
+                "compared_families": None, "reference_success": None, "difference": None, "low": None,
+                "high": None, "p_holm": None, "verdict": None,
+            }  # fmt: skip
+            mine = pooled.get(policy)
+            if mine is not None:
+                entry |= {key: mine[key] for key in ("reference_success", "difference", "low", "high", "p_holm")}
+                entry |= {"compared_families": list(mine["families"]), "verdict": mine["verdict"]}
+            elif policy == reference:
+                entry |= {"reference_success": entry["success"], "difference": 0.0, "verdict": REFERENCE}
+            entries.append(entry)
+        entries.sort(key=lambda e: (0, -e["difference"]) if e["difference"] is not None else (1, -e["success"]))
+        tasks[task] = entries
+    return {
+        "run": run,
+        "noise": noise,
+        "reference": reference,
+        "families": families,
+        "holm_tests": len(aggregate),
+        "tasks": tasks,
+    }
+
+
+def _entry_name(entry: Mapping[str, Any], families: int) -> str:
+    """The policy's name, then `` (k of K families)`` where it was compared on fewer families than the board has."""
+    compared = entry["compared_families"]
+    fewer = compared is not None and len(compared) < families
+    return str(entry["policy"]) + (f" ({len(compared)} of {families} families)" if fewer else "")
+
+
+def _entry_difference(entry: Mapping[str, Any]) -> str:
+    if entry["verdict"] == REFERENCE:
+        return "0"
+    return "-" if entry["difference"] is None else difference_text(entry)
+
+
+def leaderboard_table(board: Mapping[str, Any], task: str) -> str:
+    """Markdown: the leaderboard of ``task`` (:func:`leaderboard`), a row per policy in its order.
+
+    Columns: policy (`` (k of K families)`` where it was compared with the reference on fewer
+    families than the board has); its success per family (``-`` where it did not run); *all*: its
+    success over every case it ran; *vs {reference} [95%]*: the pooled difference in percentage
+    points with its interval (``0`` for the reference itself); the verdict."""
+    entries = board["tasks"].get(task)
+    if not entries:
+        return f"No results for {task}."
+    families = board["families"]
+    versus = f"vs {board['reference']} [95%]" if board["reference"] else "vs reference"
     lines = [
-        "| family | " + " | ".join(f"{p}, {t}" for p, t in columns) + " |",
-        "|---|" + "---|" * len(columns),
+        "| policy | " + " | ".join(families) + f" | all | {versus} | verdict |",
+        "|---|" + "---|" * (len(families) + 3),
     ]
-    for family in families:
-        values = [cell.get((p, t, family)) for p, t in columns]
+    for e in entries:
+        cells = [f"{points(e['families'][f])}%" if f in e["families"] else "-" for f in families]
         lines.append(
-            f"| {family} | " + " | ".join("-" if r is None else f"{r['success_rate']:.0%}" for r in values) + " |"
+            f"| {_entry_name(e, len(families))} | " + " | ".join(cells)
+            + f" | {points(e['success'])}% | {_entry_difference(e)} | {e['verdict'] or '-'} |"
+        )  # fmt: skip
+    return "\n".join(lines)
+
+
+README_TOP = 5  # the README's leaderboards: the best ranked policies, and ALWAYS_SHOWN
+ALWAYS_SHOWN = ("pcs", "pcs-paper")  # the planner and the paper's method alone
+
+
+def short_leaderboard_table(
+    board: Mapping[str, Any], task: str, top: int = README_TOP, always: Sequence[str] = ALWAYS_SHOWN
+) -> str:
+    """Markdown for the README: the first ``top`` policies of ``task``'s leaderboard and those of
+    ``always`` below them, in the leaderboard's order; columns policy, *success* (over every case
+    it ran), *vs {reference} [95%]*, verdict (as in :func:`leaderboard_table`)."""
+    entries = board["tasks"].get(task)
+    if not entries:
+        return f"No results for {task}."
+    shown = [e for k, e in enumerate(entries) if k < top or e["policy"] in always]
+    families = len(board["families"])
+    lines = [f"| policy | success | vs {board['reference']} [95%] | verdict |", "|---|---|---|---|"]
+    for e in shown:
+        lines.append(
+            f"| {_entry_name(e, families)} | {points(e['success'])}% | {_entry_difference(e)} | {e['verdict'] or '-'} |"
         )
     return "\n".join(lines)
+
+
+def _leaderboard_method(board: Mapping[str, Any]) -> str:
+    """The paragraph above the leaderboard tables: what the columns are."""
+    reference = board["reference"]
+    text = (
+        f"Success at noise {board['noise']:g} (the environment's default level) per family, mean over a "
+        "learned agent's training seeds; *all*: over every case the policy ran"
+    )
+    if reference is None:
+        return text + ". No verdicts: the reference, pcs, was not among the policies."
+    return text + (
+        f"; *vs {reference} [95%]*: its success minus {reference}'s on the same cases, in percentage points, "
+        "with the 95% paired bootstrap interval stratified by family; the verdict is the exact permutation "
+        f"test's, Holm-corrected over all {board['holm_tests']} verdicts of the run: **ahead** / **behind** "
+        f"only where the adjusted p < {SIGNIFICANCE:g}, *no difference detected* otherwise (not a tie). "
+        f"Ranked by the difference ({reference} itself at 0)."
+    )
+
+
+def leaderboard_markdown(board: Mapping[str, Any], level: int = 2) -> str:
+    """Markdown: the explanation of the columns and a leaderboard table per task, each under a
+    heading of ``level``."""
+    parts = [_leaderboard_method(board), ""]
+    for task in board["tasks"]:
+        parts += [f"{'#' * level} {task}", "", leaderboard_table(board, task), ""]
+    return "\n".join(parts).rstrip("\n")
+
+
+LEADERBOARD_PAGE_NOTE = (
+    "<!-- Generated from results/leaderboard.json by python -m training.comparison.publish; do not edit. -->"
+)
+
+
+def leaderboard_page(board: Mapping[str, Any]) -> str:
+    """The docs page ``docs/leaderboard.md`` of a leaderboard (:func:`leaderboard`)."""
+    return "\n".join(
+        [
+            "# Leaderboard",
+            "",
+            LEADERBOARD_PAGE_NOTE,
+            "",
+            f"The published comparison ([the full report](results/report.md), [how it is run](comparison.md)): "
+            f"{board['run']}."
+            if board["run"]
+            else "The published comparison ([the full report](results/report.md)).",
+            "",
+            leaderboard_markdown(board),
+            "",
+        ]
+    )
+
+
+def terminal_text(board: Mapping[str, Any], report: Path) -> str:
+    """What the comparison prints first: the leaderboard, then where the rest is."""
+    return "\n".join(
+        [
+            f"# Leaderboard at noise {board['noise']:g}",
+            "",
+            leaderboard_markdown(board),
+            "",
+            f"The rest is in {report}: the verdicts against the reference at every noise level, the suite, "
+            "success and paired differences per family and noise level with their intervals, the figures, "
+            "per-seed rates and how episodes ended.",
+        ]
+    )
 
 
 def _seed_table(rows: Sequence[dict[str, Any]]) -> str:
@@ -150,7 +334,8 @@ def verdict_table(aggregate: Sequence[Mapping[str, Any]], task: str) -> str:
     - A cell is ``{S}% vs {R}%, {D:+d} [{L:+d}, {H:+d}]``, then `` **ahead**`` or `` **behind**``
       where that is the verdict (nothing for "no difference detected"): S and R the policy's and the
       reference's mean success (``policy_success``, ``reference_success``), D the difference ``difference``
-      and [L, H] its interval (``low``, ``high``), every number ``round(100 * value)`` (Python's round);
+      and [L, H] its interval (``low``, ``high``), every number ``round(100 * value)`` (Python's round),
+      a negative D, L or H that rounds to 0 written ``-0`` (:func:`~training.comparison.evaluation.signed_points`);
       ``-`` where the policy has no row at that level. As a regular expression:
       ``(\\d+)% vs (\\d+)%, ([+-]\\d+) \\[([+-]\\d+), ([+-]\\d+)\\]( \\*\\*(ahead|behind)\\*\\*)?``.
     - The verdict is the aggregate's: Holm-adjusted p below 0.05 over every row of the run's aggregate.
@@ -246,6 +431,51 @@ def _verdict_method(aggregate: Sequence[Mapping[str, Any]]) -> str:
     )
 
 
+class Skipped(NamedTuple):
+    """An agent the comparison did not run on a (family, task): trained for other spaces."""
+
+    policy: str
+    seed: int
+    family: str
+    task: str
+
+
+def _skipped_groups(skipped: Sequence[Skipped]) -> list[tuple[str, str, list[int], list[str]]]:
+    """``(policy, task, seeds, families)`` per policy and task of ``skipped``, in their first order
+    (the families in the suite's order)."""
+    groups: dict[tuple[str, str], tuple[set[int], set[str]]] = {}
+    for s in skipped:
+        seeds, families = groups.setdefault((s.policy, s.task), (set(), set()))
+        seeds.add(s.seed)
+        families.add(s.family)
+    return [
+        (policy, task, sorted(seeds), sorted(families, key=lambda f: FAMILY_ORDER.get(f, len(FAMILY_ORDER))))
+        for (policy, task), (seeds, families) in groups.items()
+    ]
+
+
+def skipped_table(skipped: Sequence[Skipped]) -> str:
+    """Markdown: the agents not run, a row per policy and task: its seeds and the families skipped."""
+    lines = ["| policy | task | seeds | families not run |", "|---|---|---|---|"]
+    for policy, task, seeds, families in _skipped_groups(skipped):
+        lines.append(f"| {policy} | {task} | {', '.join(map(str, seeds))} | {', '.join(families)} |")
+    return "\n".join(lines)
+
+
+def skipped_lines(skipped: Sequence[Skipped]) -> list[str]:
+    """The terminal's lines of the agents not run: one per policy and task."""
+    return [
+        f"not run (trained for other spaces): {policy} on {task}, seeds {', '.join(map(str, seeds))}: "
+        f"{', '.join(families)}"
+        for policy, task, seeds, families in _skipped_groups(skipped)
+    ]
+
+
+def _link(figure: Path, folder: Path) -> str:
+    """``figure``'s path from ``folder`` (the report's), with forward slashes."""
+    return Path(os.path.relpath(figure.resolve(), folder.resolve())).as_posix()
+
+
 def write_report(
     path: Path,
     header: str,
@@ -253,16 +483,20 @@ def write_report(
     suite: Sequence[Case],
     episodes: Sequence[Episode],
     figures: Mapping[str, Path],
-    skipped: Sequence[str],
+    skipped: Sequence[Skipped],
     paired: Sequence[dict[str, Any]] = (),
     aggregate: Sequence[dict[str, Any]] = (),
     snapshots: str = "",
+    board: Mapping[str, Any] | None = None,
 ) -> None:
     """Write the markdown report (``snapshots``: a sentence on agents trained under older rules, shown
-    under the header) (figures are referenced relative to ``path``'s folder): the aggregate
-    verdicts first (when ``aggregate`` has rows), then the suite, the success and paired tables per
-    task and noise level, the figures, per-seed rates and endings."""
+    under the header; figures are referenced by their path from ``path``'s folder): the leaderboard
+    first (``board``, else :func:`leaderboard` of ``rows`` and ``aggregate``), then the aggregate
+    verdicts per noise level (when ``aggregate`` has rows), the suite, the success and paired tables
+    per task and noise level, the figures, per-seed rates, endings and the agents not run."""
     tasks = [task for task in TASKS if any(r["task"] == task for r in rows)]
+    board = leaderboard(rows, aggregate, run=header) if board is None else board
+    folder = path.parent
     parts = [
         "# ActuatorNet comparison",
         "",
@@ -273,6 +507,10 @@ def write_report(
         "(a fly-by counts). *hold*: it stays within 1 unit for 200 consecutive time units (40 steps), "
         "the paper's task of bringing it to rest at the goal; leaving resets the count. "
         f"Hold goals are holdable with a rate of at least {TASK_SPECS['hold'].goal_rate} per time unit.",
+        "",
+        f"## Leaderboard (noise {board['noise']:g})",
+        "",
+        leaderboard_markdown(board, level=3),
         "",
     ]
     if aggregate:
@@ -287,19 +525,18 @@ def write_report(
         "",
         _suite_table(suite, episodes),
         "",
-        f"## At the default noise (level {HEADLINE_NOISE:g})",
-        "",
-        headline_table(rows),
-        "",
-        "**How to read a success cell.** `86% [75-93] (79-84)`: mean success over the cases, then [its 95% "
-        "Wilson score interval with n = the number of cases: how much the figure depends on which cases the "
-        "suite drew; for several seeds it is taken on the seed-mean rate] and, for learned agents with several "
-        "training seeds, (the seed-level 95% interval, stratified bootstrap over seeds: how much it depends on "
-        "which seeds were trained), all in percent. Scripted policies are one seed.",
-        "",
     ]
     for task in tasks:
         parts += [f"## Success: {task}", ""]
+        if task == tasks[0]:
+            parts += [
+                "**How to read a success cell.** `86% [75-93] (79-84)`: mean success over the cases, then [its 95% "
+                "Wilson score interval with n = the number of cases: how much the figure depends on which cases "
+                "the suite drew; for several seeds it is taken on the seed-mean rate] and, for learned agents with "
+                "several training seeds, (the seed-level 95% interval, stratified bootstrap over seeds: how much "
+                "it depends on which seeds were trained), all in percent. Scripted policies are one seed.",
+                "",
+            ]
         for noise in sorted({r["noise"] for r in rows if r["task"] == task}):
             parts += [f"### {task}, noise {noise:g}", "", task_table(rows, task, noise), ""]
     if paired:
@@ -323,16 +560,16 @@ def write_report(
             for noise in _sorted_levels(paired, task):
                 parts += [f"### {task}, noise {noise:g}", "", paired_table(paired, task, noise), ""]
                 parts += [paired_note(paired, task, noise), ""]
-    parts += ["## Success against noise", "", f"![success against noise]({figures['success'].name})", ""]
+    parts += ["## Success against noise", "", f"![success against noise]({_link(figures['success'], folder)})", ""]
     for task in tasks:
         key = f"trajectories_{task}"
         if key in figures:
-            parts += [f"## Trajectories: {task}", "", f"![trajectories, {task}]({figures[key].name})", ""]
+            parts += [f"## Trajectories: {task}", "", f"![trajectories, {task}]({_link(figures[key], folder)})", ""]
     if "layouts" in figures:
         parts += [
             "## Agents beside PCS on unseen layouts",
             "",
-            f"![unseen random layouts]({figures['layouts'].name})",
+            f"![unseen random layouts]({_link(figures['layouts'], folder)})",
             "",
         ]
     parts += ["## Learned agents, seed by seed", "", _seed_table(rows), "", "## How episodes ended", "",
@@ -341,6 +578,6 @@ def write_report(
               "squeeze it may use; `no_path`, `start_blocked`, ...: `baselines/pcs/settings.py`).", "",
               failure_table(failure_counts(episodes, key=lambda e: (e.policy, e.task))), ""]  # fmt: skip
     if skipped:
-        parts += ["## Not run", "", "Agents trained for other observation or action spaces:", ""]
-        parts += [f"- {note}" for note in skipped] + [""]
+        parts += ["## Not run", "", "Agents trained for other observation or action spaces than these families':", ""]
+        parts += [skipped_table(skipped), ""]
     atomic_write_text(path, "\n".join(parts))
