@@ -38,9 +38,19 @@ def test_a_merge_folder_of_no_run_is_named(tmp_path: Path) -> None:
 
 
 @pytest.mark.integration
-def test_an_earlier_runs_policies_join_the_report(tmp_path: Path) -> None:
+def test_an_earlier_runs_policies_join_the_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from training.comparison.report import terminal_text
+
     main([*SMALL, "--policies", "pcs", "greedy", "--out", str(tmp_path / "first")])
+    capsys.readouterr()
     main([*SMALL, "--policies", "all-off", "pcs", "--merge", str(tmp_path / "first"), "--out", str(tmp_path / "both")])
+    board = json.loads((tmp_path / "both" / "leaderboard.json").read_text(encoding="utf-8"))
+    assert board["noise"] == 0.0  # the run's level nearest to the default
+    assert {e["policy"] for e in board["tasks"]["reach"]} == {"pcs", "greedy", "all-off"}
+    printed = capsys.readouterr().out
+    assert printed.startswith(terminal_text(board, tmp_path / "both" / "report.md"))  # the leaderboard first
+    merged = f"of 1 policy not run now (greedy), merged from the earlier run in `{tmp_path / 'first'}`"
+    assert merged in (tmp_path / "both" / "report.md").read_text(encoding="utf-8")
     rows = json.loads((tmp_path / "both" / "summary.json").read_text(encoding="utf-8"))
     assert [r["policy"] for r in rows] == ["pcs", "greedy", "all-off"]  # greedy merged; the default order kept
     first = json.loads((tmp_path / "first" / "summary.json").read_text(encoding="utf-8"))

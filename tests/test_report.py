@@ -157,6 +157,8 @@ def test_a_full_report_leads_with_the_leaderboard_and_no_table_is_wider_than_12_
                 for seed in range(3):
                     episodes += _cell("ppo-set", family, seed, noise, task, variant=f"s{seed}", cases=3)
     rows, paired, aggregate = summarize(episodes), paired_rows(episodes), aggregate_rows(episodes)
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "figures").symlink_to(tmp_path / "elsewhere")  # like docs/figures -> ../figures
     figures = {"success": tmp_path / "figures" / "s.png", "trajectories_reach": tmp_path / "t.png"}
     skipped = [Skipped("ppo", seed, family, task) for task in ("reach", "hold") for seed in (2, 0, 1)
                for family in ("hull-10", "large", "random-12")]  # fmt: skip
@@ -171,7 +173,7 @@ def test_a_full_report_leads_with_the_leaderboard_and_no_table_is_wider_than_12_
     assert sections[0] == "Leaderboard (noise 1)"
     assert sections[1] == "Verdicts against pcs"
     assert tables[0] == leaderboard_table(leaderboard(rows, aggregate), "reach").splitlines()
-    assert "![success against noise](figures/s.png)" in text  # a figure by its path from the report
+    assert "![success against noise](figures/s.png)" in text  # by its path from the report, the link kept
     # The agents not run: a row per policy and task, not a line per seed and family.
     assert text.endswith(skipped_table(skipped) + "\n")
     assert skipped_table(skipped).splitlines()[2:] == [  # the families in the suite's order
@@ -228,3 +230,13 @@ def test_the_readme_leaderboard_tables_are_the_published_ones(task: str) -> None
     assert table in (ROOT / "README.md").read_text(encoding="utf-8"), (
         f"README.md's {task} leaderboard is not short_leaderboard_table(docs/results/leaderboard.json):\n{table}"
     )
+
+
+def test_the_published_report_leads_with_the_published_leaderboard_and_no_table_is_wider_than_12_columns() -> None:
+    text = (RESULTS / "report.md").read_text(encoding="utf-8")
+    board = _published()
+    tables = _tables(text)
+    assert max(_columns(line) for table in tables for line in table) <= MOST_COLUMNS
+    assert re.findall(r"^## (.+)$", text, re.MULTILINE)[0] == "Leaderboard (noise 1)"
+    assert tables[:2] == [leaderboard_table(board, task).splitlines() for task in ("reach", "hold")]
+    assert f"Written by `python -m training.comparison`: {board['run']}." in text

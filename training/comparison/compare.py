@@ -262,7 +262,8 @@ def merge_note(merged: Sequence[Episode], folders: Sequence[Path], policies: Seq
     names = [p for p in policies if any(e.policy == p for e in merged)]
     where = ", ".join(f"`{folder}`" for folder in folders)
     return (
-        f"; {len(merged)} more episodes, of {len(names)} policies not run now ({', '.join(names)}), merged from "
+        f"; {len(merged)} more episodes, of {len(names)} polic{'y' if len(names) == 1 else 'ies'} not run now "
+        f"({', '.join(names)}), merged from "
         f"the earlier run{'s' if len(folders) > 1 else ''} in {where} (`--merge`, the folder as given on the "
         "command line)"
     )

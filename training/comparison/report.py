@@ -472,8 +472,9 @@ def skipped_lines(skipped: Sequence[Skipped]) -> list[str]:
 
 
 def _link(figure: Path, folder: Path) -> str:
-    """``figure``'s path from ``folder`` (the report's), with forward slashes."""
-    return Path(os.path.relpath(figure.resolve(), folder.resolve())).as_posix()
+    """``figure``'s path from ``folder`` (the report's), with forward slashes (symbolic links not
+    followed: a link to a figure is named as the link)."""
+    return Path(os.path.relpath(figure, folder)).as_posix()
 
 
 def write_report(
