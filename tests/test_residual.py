@@ -143,9 +143,12 @@ def test_a_run_starts_at_its_bases_validation_and_ships_with_its_base(tmp_path: 
     scenarios = validation_scenarios("random", "hold", 6)
     expected = validation_successes(GreedySqueeze(), scenarios, "hold", 1.0, "set")
     np.testing.assert_array_equal(first, expected)  # the log mode's base is the repulsive base here
-    ship.main([str(run), "--agents", str(tmp_path / "agents")])
+    with pytest.raises(ConfigError, match=r"recipe 'residual' has no name chosen for .*'greedy-squeeze'.*--name"):
+        ship.main([str(run), "--agents", str(tmp_path / "agents")])  # names are chosen, not built from options
+    ship.main([str(run), "--agents", str(tmp_path / "agents"), "--name", "ppo-set-residual-greedy-squeeze-log"])
     (agent,) = load_manifest(tmp_path / "agents")
     assert agent.name == "ppo-set-residual-greedy-squeeze-log"
+    assert (agent.recipe, agent.recipe_params) == ("residual", {"base": "greedy-squeeze", "scale": SCALE})
     assert (agent.base, agent.residual_scale) == ("greedy-squeeze", SCALE)
     assert "--residual-base greedy-squeeze" in agent.record["command"]
     assert isinstance(make_policy(agent.name, ActuatorNetVectorEnv(1, observation="set"), agent), ResidualPolicy)

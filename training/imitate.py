@@ -410,7 +410,7 @@ def main(argv: Sequence[str] | None = None) -> Path:
         raise ConfigError(f"{run} already holds a finished run; pass --force to replace it or --out for another folder")
     run.mkdir(parents=True, exist_ok=True)
     # The package version is recorded so a shipped agent says which env rules it learned under.
-    record = {**asdict(args), "package_version": actuator_env.__version__}
+    record = {**asdict(args), "recipe": "imitation", "package_version": actuator_env.__version__}
     atomic_write_text(run / "args.json", json.dumps(record, indent=2) + "\n")
     started = time.perf_counter()
 

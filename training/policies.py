@@ -2,14 +2,14 @@
 
 Scripted: the tables of :mod:`training.scripted` (``pcs``, ``pcs-paper``, the greedy pushers, the
 ablations and the roadmap policies; re-exported here). Learned: the agents listed in
-``agents/manifest.json``, named ``<algo>`` with one variant per training seed; a residual agent
-(:mod:`training.residual`) runs its scripted base inside it.
+``agents/manifest.json``, by their names, one variant per training seed, each loaded by the recipe it
+names (:mod:`training.recipes`; a residual agent runs its scripted base inside it).
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +21,7 @@ from actuator_env.control.interface import EnvView
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AmplitudeMode, in_mode
 from actuator_env.step.observation import ObservationKind
+from training.recipes import migrate_entry, recipe_named
 from training.scripted import (
     ABLATIONS,
     OPTIONAL,
@@ -54,9 +55,9 @@ class AgentEntry:
         observation: The observation kind it reads (``"vector"`` or ``"set"``).
         amplitude_mode: The amplitude mode it was trained in: its actions are that mode's, and
             :class:`ModelPolicy` converts them for an env in another mode.
-        base: A residual agent's scripted base (manifest ``"residual": {"base": ..., "scale": ...}``,
-            :mod:`training.residual`), or ``None``.
-        residual_scale: A residual agent's correction bound (action units).
+        recipe: The recipe that made it, which loads it (manifest ``"recipe"``, :mod:`training.recipes`).
+        recipe_params: What makes it within its recipe (manifest ``"recipe_params"``): a residual
+            agent's ``base`` and ``scale``, a student's ``teacher``, ...
         package_version: The ``actuator_env`` version it was trained under (manifest
             ``package_version``): a 0.x development snapshot had other env rules (the env card's
             version history), so its training returns are not this release's.
@@ -70,9 +71,19 @@ class AgentEntry:
     task: str | None = None
     observation: ObservationKind = "vector"
     amplitude_mode: AmplitudeMode = "repulsive"
-    base: str | None = None
-    residual_scale: float = 0.0
+    recipe: str = "rl"
+    recipe_params: dict[str, Any] = field(default_factory=dict)
     package_version: str = actuator_env.__version__
+
+    @property
+    def base(self) -> str | None:
+        """A residual agent's scripted base (:mod:`training.residual`), or ``None``."""
+        return self.recipe_params.get("base") if self.recipe == "residual" else None
+
+    @property
+    def residual_scale(self) -> float:
+        """A residual agent's correction bound (action units; 0 for other agents)."""
+        return float(self.recipe_params.get("scale", 0.0)) if self.recipe == "residual" else 0.0
 
     @property
     def from_snapshot(self) -> bool:
@@ -85,21 +96,24 @@ class AgentEntry:
 
 
 def load_manifest(agents_dir: Path = AGENTS_DIR) -> list[AgentEntry]:
-    """The agents of ``agents_dir/manifest.json`` (none if the file is absent)."""
+    """The agents of ``agents_dir/manifest.json`` (none if the file is absent); entries written before
+    recipes were recorded are read in the new form (:func:`training.recipes.migrate_entry`)."""
     path = agents_dir / "manifest.json"
     if not path.exists():
         return []
     data = json.loads(path.read_text(encoding="utf-8"))
-    return [
-        AgentEntry(
-            e["algo"], int(e["seed"]), str(agents_dir / e["file"]), e, name=e.get("name", e["algo"]),
-            task=(e.get("tasks") or [None])[0], observation=e.get("observation", "vector"),
-            amplitude_mode=e.get("amplitude_mode", "repulsive"),
-            base=e.get("residual", {}).get("base"), residual_scale=float(e.get("residual", {}).get("scale", 0.0)),
-            package_version=str(e.get("package_version", actuator_env.__version__)),
-        )
-        for e in data["agents"]
-    ]  # fmt: skip
+    return [agent_entry(migrate_entry(e), agents_dir) for e in data["agents"]]
+
+
+def agent_entry(e: dict[str, Any], agents_dir: Path) -> AgentEntry:
+    """The :class:`AgentEntry` of a manifest entry ``e`` (with ``"recipe"``) in ``agents_dir``."""
+    return AgentEntry(
+        e["algo"], int(e["seed"]), str(agents_dir / e["file"]), e, name=e.get("name", e["algo"]),
+        task=(e.get("tasks") or [None])[0], observation=e.get("observation", "vector"),
+        amplitude_mode=e.get("amplitude_mode", "repulsive"), recipe=recipe_named(e["recipe"], "recipe").name,
+        recipe_params=dict(e.get("recipe_params", {})),
+        package_version=str(e.get("package_version", actuator_env.__version__)),
+    )  # fmt: skip
 
 
 class ModelPolicy:
@@ -123,14 +137,8 @@ class ModelPolicy:
 
 def make_policy(name: str, env: Any, agent: AgentEntry | None = None) -> Any:
     """The policy ``name`` for ``env``, a single or a vector env (``agent`` for learned ones)."""
-    if agent is not None:
-        from training.model_files import load_agent  # SB3 and torch are only imported for learned agents
-
-        if agent.base is not None:
-            from training.residual import load_residual
-
-            return load_residual(agent.algo, agent.file, env, agent.base, agent.residual_scale, agent.amplitude_mode)
-        return ModelPolicy(load_agent(agent.algo, agent.file, env), agent.amplitude_mode)
+    if agent is not None:  # its recipe loads it (SB3 and torch are only imported for learned agents)
+        return recipe_named(agent.recipe, f"agent {agent.name!r}: recipe").load(agent, env)
     if name not in SCRIPTED_POLICIES and name not in OPTIONAL:
         known = list(SCRIPTED_POLICIES) + list(OPTIONAL)
         raise ConfigError(f"unknown policy {name!r}; known: {known} and the agents in the manifest")

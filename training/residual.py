@@ -45,12 +45,12 @@ from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AmplitudeMode, in_mode
 from actuator_env.step.observation import SET_FEATURES
 from training.model_files import load_agent
+from training.recipes.residual import DEFAULT_SCALE
 from training.scripted import SCRIPTED_POLICIES, scripted_policy
 from training.set_policy import PerActuatorHead
 
 FloatArray = NDArray[np.float32]
 BASE_COLUMNS = 1  # the columns a residual agent's rows add to the set observation: the base's action
-DEFAULT_SCALE = 0.25  # largest correction, in action units (log mode: a factor of 10^0.375 = 2.4)
 
 
 def check_base(name: str) -> str:

@@ -6,10 +6,13 @@ Usage::
     python -m training.ship --force runs/ppo_s0                         # replace a shipped ppo_s0
     python -m training.ship --name dagger-agent-squeeze-gate-2 runs/imitate/...  # a name of your own
 
-For each run folder: ``model.zip`` becomes ``agents/<algo>_s<seed>.zip`` (set agents:
-``agents/<algo>-set_<task>_s<seed>.zip``); the manifest records the command that trained it, seed,
-timesteps, wall time and the last periodic evaluation (success rate and mean return over its
-episodes). The manifest's other entries are kept; a file that is already shipped is replaced only
+For each run folder: ``model.zip`` becomes ``agents/<name>_s<seed>.zip`` for an agent that runs
+on every task (the vector observation), else ``agents/<name>_<task>_s<seed>.zip``; ``<name>`` is
+``--name``, or the name the run's recipe chose for its kind of agent (:mod:`training.recipes`: ``ppo``,
+``ppo-set``, ``ppo-set-residual-pcs-log``, ``dagger``, ...; a kind it chose none for needs ``--name``).
+The manifest records the recipe and its parameters (``"recipe"``, ``"recipe_params"``), the command
+that trained it, seed, timesteps, wall time and the last periodic evaluation (success rate and mean
+return over its episodes). The manifest's other entries are kept; a file that is already shipped is replaced only
 with ``--force``, and ``--only`` writes a manifest of the given runs alone.
 """
 
@@ -31,9 +34,9 @@ from actuator_env.errors import ConfigError
 from actuator_env.step.params import TASK_SPECS
 from training.atomic import atomic_write_text
 from training.policies import AGENTS_DIR
-from training.train import Args
+from training.recipes import migrate_entry, recipe_of_record
+from training.train_args import Args
 
-IMITATION_NAME = "dagger"  # the comparison's name for the set agents trained by training.imitate
 REPRODUCED = ("algo", "scenario", "noise", "timesteps", "seed")  # always in a shipped command
 NOT_REPRODUCED = ("out", "run_name", "resume", "progress", "device", "hyperparams", "force")  # where, not what
 
@@ -53,32 +56,28 @@ def trained_under(args: dict[str, Any]) -> dict[str, str]:
     return {"package_version": str(args.get("package_version", __version__))}
 
 
-def imitation_entry(run: Path, args: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
-    """Describe one :mod:`training.imitate` run's model (it runs on its own task only)."""
+def imitation_entry(run: Path, args: dict[str, Any], summary: dict[str, Any], name: str = "") -> dict[str, Any]:
+    """Describe one :mod:`training.imitate` run's model (it runs on its own task only), shipped as
+    ``name`` (default: its recipe's choice)."""
     from training.imitate import Args
 
+    recipe = recipe_of_record(args)
     observation = args.get("observation", "set")
-    # The greedy-levels students on "set" are "dagger"; other teachers' are policies of their own.
-    default = args["teacher"] == "greedy-levels" and observation == "set"
-    policy_name = IMITATION_NAME if default else f"{IMITATION_NAME}-{args['teacher'].replace('+', '-')}"
-    policy_name += "-gate" if args.get("squeeze_gate") else ""  # a network of its own (GatedSqueezeHead)
-    name = f"{policy_name}_{args['task']}_s{args['seed']}.zip"
     defaults = Args().__dict__
-    unshown = ("out", "force", "package_version")  # where and under what, not what
+    unshown = ("out", "force", "package_version", "recipe")  # where and under what, not what
     shown = {key: value for key, value in args.items() if key not in unshown and value != defaults.get(key)}
     flags = [word for key, value in shown.items() for word in option_words(key, value)]
-    return {
+    item = {
         "algo": "ppo",
-        "name": policy_name,
+        "recipe": recipe.name,
+        "recipe_params": recipe.params(args),
         "seed": args["seed"],
-        "file": name,
         "command": " ".join(["python -m training.imitate", *flags]),
         "env_id": TASK_SPECS[args["task"]].env_id,
         **trained_under(args),
         "task": args["task"],
         "tasks": [args["task"]],
         "observation": observation,
-        "teacher": args["teacher"],
         "scenario": "random",
         "num_actuators": args["num_actuators"],
         "noise": args["noise"],
@@ -89,35 +88,28 @@ def imitation_entry(run: Path, args: dict[str, Any], summary: dict[str, Any]) ->
             "validation_cases": args["validation_cases"],
         },
     }
+    return renamed(item, name) if name else named(item, recipe.default_name(item))
 
 
-def entry(run: Path) -> dict[str, Any]:
-    """Describe one run's model as a manifest entry (its ``file`` the name it is shipped under).
+def entry(run: Path, name: str = "") -> dict[str, Any]:
+    """Describe one run's model as a manifest entry, shipped as ``name`` (default: its recipe's choice;
+    its ``file`` the name it is shipped under).
 
     Raises:
-        ConfigError: ``run`` is not a finished run folder.
+        ConfigError: ``run`` is not a finished run folder, or its recipe chose no name for it and
+            ``name`` is empty.
     """
     missing = [name for name in ("args.json", "summary.json", "model.zip") if not (run / name).exists()]
     if missing:
         raise ConfigError(f"run {str(run)!r} is not a finished run folder: no {', '.join(missing)}")
     args = json.loads((run / "args.json").read_text(encoding="utf-8"))
     summary = json.loads((run / "summary.json").read_text(encoding="utf-8"))
-    if "teacher" in args:
-        return imitation_entry(run, args, summary)
+    recipe = recipe_of_record(args)
+    if recipe.trained_by == "training.imitate":
+        return imitation_entry(run, args, summary, name)
     observation = args.get("observation", "vector")
     mode = args.get("amplitude_mode", "repulsive")
-    policy_name = args["algo"] if observation == "vector" else f"{args['algo']}-{observation}"
-    # A fine-tuning (--init), a residual (--residual-base) and a log-mode agent are policies of their
-    # own: ppo-set-ft-log, ppo-set-residual-pcs-log, say.
-    base = args.get("residual_base", "")
-    policy_name += ("-ft" if args.get("init") else "") + (f"-residual-{base}" if base else "")
-    policy_name += "-log" if mode == "log" else ""
     task = args.get("task", "reach")
-    name = (
-        f"{args['algo']}_s{args['seed']}.zip"
-        if observation == "vector"
-        else f"{policy_name}_{task}_s{args['seed']}.zip"
-    )
     evaluations = np.load(run / "evaluations.npz")
     flags = ["--algo", args["algo"], "--scenario", args["scenario"], "--noise", str(args["noise"]),
              "--timesteps", str(args["timesteps"]), "--seed", str(args["seed"])]  # fmt: skip
@@ -131,14 +123,12 @@ def entry(run: Path) -> dict[str, Any]:
     runs_on = {} if observation == "vector" else {"tasks": [task], "observation": observation}
     if mode != "repulsive":
         runs_on["amplitude_mode"] = mode  # the comparison converts its actions to its envs' mode
-    if base:  # the comparison runs the base inside the agent (training.residual.load_residual)
-        runs_on["residual"] = {"base": base, "scale": args["residual_scale"]}
-    return {
+    item = {
         "algo": args["algo"],
-        "name": policy_name,
+        "recipe": recipe.name,
+        "recipe_params": recipe.params(args),
         **runs_on,
         "seed": args["seed"],
-        "file": name,
         "command": "python -m training.train " + " ".join(flags),
         "env_id": args["env_id"],
         **trained_under(args),
@@ -155,6 +145,14 @@ def entry(run: Path) -> dict[str, Any]:
             "eval_episodes": int(evaluations["results"].shape[1]),
         },
     }
+    return renamed(item, name) if name else named(item, recipe.default_name(item))
+
+
+def named(item: dict[str, Any], name: str) -> dict[str, Any]:
+    """``item`` under its recipe's chosen ``name``: file ``<name>_s<seed>.zip`` for an agent of every
+    task (no ``"tasks"``), ``<name>_<task>_s<seed>.zip`` otherwise."""
+    task = f"_{item['task']}" if "tasks" in item else ""
+    return {"algo": item["algo"], "name": name, **item, "file": f"{name}{task}_s{item['seed']}.zip"}
 
 
 def renamed(item: dict[str, Any], name: str) -> dict[str, Any]:
@@ -165,7 +163,7 @@ def renamed(item: dict[str, Any], name: str) -> dict[str, Any]:
     """
     if not name or not all(c.isalnum() or c == "-" for c in name):
         raise ConfigError(f"--name must be letters, digits and '-', got {name!r}")
-    return {**item, "name": name, "file": f"{name}_{item['task']}_s{item['seed']}.zip"}
+    return {"algo": item["algo"], "name": name, **item, "file": f"{name}_{item['task']}_s{item['seed']}.zip"}
 
 
 def _recipe(item: dict[str, Any]) -> str:
@@ -196,12 +194,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--force", action="store_true", help="replace models that are already shipped")
     parser.add_argument("--only", action="store_true", help="write a manifest of these runs alone (needs --force)")
     parser.add_argument(
-        "--name", default="", help="the comparison's name for these runs (default: from their arguments)"
+        "--name", default="", help="the comparison's name for these runs (default: the one their recipe chose)"
     )
     args = parser.parse_args(argv)
-    shipped = [renamed(entry(run), args.name) if args.name else entry(run) for run in args.runs]
+    shipped = [entry(run, args.name) for run in args.runs]
     path = args.agents / "manifest.json"
-    existing = json.loads(path.read_text(encoding="utf-8"))["agents"] if path.exists() else []
+    # Entries written before recipes were recorded are kept in the new form.
+    written = json.loads(path.read_text(encoding="utf-8"))["agents"] if path.exists() else []
+    existing = [migrate_entry(e) for e in written]
     files = {e["file"] for e in shipped}
     replaced = sorted(files & {e["file"] for e in existing} | {f for f in files if (args.agents / f).exists()})
     if replaced and not args.force:

@@ -11,6 +11,7 @@ agents are loaded (the recipes, the manifest) must leave what they do alone. Rec
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -40,7 +41,8 @@ def record(agent: AgentEntry) -> np.ndarray:
 
 def main() -> None:
     """Write ``OUT``."""
-    np.savez_compressed(OUT, **{Path(agent.file).name: record(agent) for agent in load_manifest()})
+    arrays: dict[str, Any] = {Path(agent.file).name: record(agent) for agent in load_manifest()}
+    np.savez_compressed(OUT, **arrays)
     print(f"wrote {OUT}")
 
 
