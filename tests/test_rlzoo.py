@@ -26,7 +26,8 @@ def test_rl_zoo_trains_and_enjoys_a_few_hundred_steps(tmp_path: Path) -> None:
     done = subprocess.run(train, cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr[-2000:]
     assert list(logs.glob("ppo/ActuatorNet-v0_1/ActuatorNet-v0.zip"))
-    enjoy = [sys.executable, "-m", "rl_zoo3.enjoy", *common, "-f", str(logs), "-n", "30", "--no-render"]
+    # One whole episode (400 steps at most): the file's paper-random layouts do not end in 30 steps.
+    enjoy = [sys.executable, "-m", "rl_zoo3.enjoy", *common, "-f", str(logs), "-n", "450", "--no-render"]
     done = subprocess.run(enjoy, cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "Mean reward" in done.stdout
@@ -53,8 +54,7 @@ def test_rl_zoo_trains_the_set_policy_by_name(tmp_path: Path) -> None:
     conf = CONF.parent / "ppo_set.yml"
     command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "ActuatorNet-v0", "--gym-packages",
                "actuator_env", "training.set_policy", "--conf-file", str(conf), "-n", "512", "--eval-freq", "-1",
-               "--log-folder", str(tmp_path / "logs"), "--seed", "0",
-               "--env-kwargs", "scenario:'random'", "observation:'set'"]  # fmt: skip
+               "--log-folder", str(tmp_path / "logs"), "--seed", "0"]  # fmt: skip  (the file's env_kwargs: set rows)
     done = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr[-2000:]
     (saved,) = (tmp_path / "logs").glob("ppo/ActuatorNet-v0_1/ActuatorNet-v0.zip")

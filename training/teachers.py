@@ -1,0 +1,69 @@
+"""The teachers of :mod:`training.imitate` by name (:data:`TEACHERS`): scripted policies, PCS with the
+greedy pusher where it has no plan, and a set agent squeezed near a holdable goal."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from actuator_env.control.interface import EnvView, ScriptedPolicy
+from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
+from actuator_env.errors import ConfigError
+from actuator_env.step.observation import SQUEEZE_COLUMN
+from baselines.heuristics import GreedyPusher, SqueezeEndgame
+from baselines.pcs import PCSPolicy
+from training.finetune import recorded_amplitude_mode, recorded_set_observation
+from training.model_files import load_agent
+from training.policies import ModelPolicy, scripted_policy
+
+TEACHERS = ("greedy-levels", "greedy", "pcs", "pcs+greedy", "greedy-squeeze", "agent+squeeze")
+
+
+class PlanOrGreedy(ScriptedPolicy):
+    """PCS where it has a plan for the row's episode, the greedy pusher where it has none."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.pcs = PCSPolicy()
+        self.greedy = GreedyPusher()
+
+    def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
+        """PCS's actions, with the greedy pusher's in the rows PCS has no plan for."""
+        actions = self.pcs.act(observation, view)
+        reasons = [c.reason if c is not None else "" for c in self.pcs.controllers]
+        unplanned = view.active & np.array([bool(reasons[r]) if r < len(reasons) else False for r in range(view.batch)])
+        if unplanned.any():
+            fallback = self.greedy.act(observation, replace(view, active=unplanned))
+            actions[unplanned] = fallback[unplanned]
+        return actions
+
+
+class SetAgent:
+    """A set-policy model file on the policy boundary, in the amplitude mode and set observation its
+    record names; a ``"set"`` agent in a ``"set-squeeze"`` env reads the constant column it was trained
+    with."""
+
+    def __init__(self, file: str) -> None:
+        probe = ActuatorNetSB3VecEnv(num_envs=1, scenario="random", observation="set")
+        self.policy = ModelPolicy(load_agent("ppo", file, probe), recorded_amplitude_mode(file) or "repulsive")
+        probe.close()
+        self.observation = recorded_set_observation(file)
+
+    def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
+        """The agent's actions ``(B, n)``."""
+        if self.observation == "set" and view.params.layout.kind == "set-squeeze":
+            observation = observation.copy()
+            observation[:, 1:, SQUEEZE_COLUMN] = 1.0
+        return self.policy.act(observation, view)
+
+
+def make_teacher(name: str, agent: str = "") -> Any:
+    """The teacher ``name`` (one of :data:`TEACHERS`; ``agent``: the model file of ``"agent+squeeze"``)."""
+    if name not in TEACHERS:
+        raise ConfigError(f"teacher must be one of {list(TEACHERS)}, got {name!r}")
+    if name == "agent+squeeze":
+        return SqueezeEndgame(SetAgent(agent))
+    return PlanOrGreedy() if name == "pcs+greedy" else scripted_policy(name)
