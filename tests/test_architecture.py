@@ -78,14 +78,46 @@ def test_actuator_env_folders_import_only_floors_below_or_their_own() -> None:
     assert not wrong, wrong
 
 
+LEARNING_SIDE = sorted(
+    path for path in (ROOT / "training").rglob("*.py") if "comparison" not in path.relative_to(ROOT / "training").parts
+)
+
+
 def test_the_learning_side_of_training_never_imports_the_comparison() -> None:
+    assert ROOT / "training" / "recipes" / "base.py" in LEARNING_SIDE  # the subpackages are read too
     wrong = [
         f"{path.relative_to(ROOT)} imports {name}"
-        for path in sorted((ROOT / "training").glob("*.py"))
+        for path in LEARNING_SIDE
         for name in _imports(path)
         if name.startswith("training.comparison")
     ]
     assert not wrong, wrong
+
+
+# The modules that ask the recipes: a recipe importing one of them would put the dispatch back inside it.
+DISPATCHERS = ("training.train", "training.ship", "training.curves")
+
+
+def test_the_recipes_never_import_the_modules_that_dispatch_on_them() -> None:
+    wrong = [
+        f"{path.relative_to(ROOT)} imports {name}"
+        for path in sorted((ROOT / "training" / "recipes").glob("*.py"))
+        for name in _imports(path)
+        if name in DISPATCHERS
+    ]
+    assert not wrong, wrong
+
+
+LONGEST = 350  # lines: a module longer than this holds more than one thing (issue 36)
+
+
+def test_no_learning_module_is_longer_than_it_should_be() -> None:
+    long = {
+        str(p.relative_to(ROOT)): n
+        for p in LEARNING_SIDE
+        if (n := len(p.read_text(encoding="utf-8").splitlines())) > LONGEST
+    }
+    assert not long, long
 
 
 def test_the_rule_reader_sees_imports_inside_functions(tmp_path: Path) -> None:
