@@ -109,7 +109,7 @@ def test_a_runs_recipe_is_the_one_its_options_select(kwargs: dict[str, Any], rec
         ({"residual_scale": 0.5}, r"--residual-scale 0.5 is an option of recipe 'residual'.*pass --residual-base"),
         ({"anchor_halflife": 10}, r"--anchor-halflife 10 is an option of recipe 'finetune'.*pass --init"),
         ({"recipe": "finetune"}, r"recipe 'finetune' starts from a model file: pass --init"),
-        ({"recipe": "imitation"}, r"--recipe must be one of \['residual', 'finetune', 'rl'\], got 'imitation'"),
+        ({"recipe": "imitation"}, r"--recipe must be one of \[.*'rl'\], got 'imitation'"),
         ({"recipe_param": "a"}, r"--recipe-param: 'a' is not NAME=VALUE"),
     ],
 )

@@ -40,7 +40,7 @@ def test_threads_set_torch_and_numba_the_latter_bounded_by_its_pool() -> None:
     finally:
         torch.set_num_threads(before[0])
         numba.set_num_threads(before[1])
-    with pytest.raises(ConfigError, match="--threads must be 0 .* got -1"):
+    with pytest.raises(ConfigError, match=r"--threads must be 0 .* got -1"):
         Args(threads=-1)
 
 
@@ -71,7 +71,7 @@ def test_a_run_reports_its_final_validation_and_counts_its_real_steps(
     summary = json.loads((run / "summary.json").read_text(encoding="utf-8"))
     with np.load(run / "evaluations.npz") as data:
         last, step = float(data["successes"][-1].mean()), int(data["timesteps"][-1])
-    assert summary["timesteps"] == 128  # two rollouts of 2 envs x 32 steps
+    assert summary["timesteps"] == step == 128  # two rollouts of 2 envs x 32 steps: the final model's validation
     assert (summary["validation_success"], summary["validation_step"]) == (last, 128)
     assert (summary["validation_episodes"], summary["validation_curve"]) == (3, "evaluations.npz")
     out = capsys.readouterr()
