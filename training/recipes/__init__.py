@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 from actuator_env.errors import ConfigError
-from training.recipes import finetune, imitation, residual, rl
+from training.recipes import entropy_decay, finetune, imitation, residual, rl
 from training.recipes.base import Recipe, Record, refuse_foreign_options
 
 if TYPE_CHECKING:
@@ -27,6 +27,7 @@ RECIPES: dict[str, Recipe] = {
         residual.RECIPE,
         finetune.RECIPE,
         imitation.RECIPE,
+        entropy_decay.RECIPE,
         rl.RECIPE,
     )
 }
