@@ -1,114 +1,105 @@
-"""The compiled noise-free look-ahead of the planners (actuator_env.control.interface.follow_layout)
-against the environment's own step, looped in Python the way the rule is documented."""
+"""The planners' look-ahead (actuator_env.control.lookahead): the env's own integrator and task rule."""
 
 from __future__ import annotations
 
+import gymnasium as gym
 import numpy as np
 import pytest
-from numpy.typing import NDArray
 
-from actuator_env import DynamicsParams, RandomScenarioGenerator, Scenario
-from actuator_env.control.interface import RepeatedLayout, follow_layout
-from actuator_env.physics.kernel import near_actuators_batch
+from actuator_env import Scenario
+from actuator_env.control.interface import RepeatedLayout
+from actuator_env.control.lookahead import FAILED, OPEN, SUCCESS, Lookahead
+from actuator_env.errors import ConfigError
+from actuator_env.physics.dynamics import DynamicsParams, NoiseParams
+from actuator_env.physics.holdability import holdability
+from actuator_env.step.actions import amplitudes_of
+from baselines.pcs import PCSPolicy
 
-DYNAMICS = DynamicsParams()
-HANDOVER = 1.0  # [units]
-RADIUS = 0.5  # [units]
-CLEARANCE = 3.0 * DYNAMICS.actuator_radius  # [units]
-STEPS = 40
-
-
-Chains = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]
-
-
-def chains(seed: int, count: int = 240, length: int = 3) -> tuple[Scenario, Chains]:
-    """A random layout and ``count`` chains whose waypoints lie where their fields carry the element
-    after a few noise-free steps (so that some arrive), from random starts (so that some collide,
-    exit or pass near an actuator first)."""
-    rng = np.random.default_rng(seed)
-    scenario = RandomScenarioGenerator()(rng)
-    layout = RepeatedLayout(scenario)
-    low, high = np.array(scenario.bounds[:2]), np.array(scenario.bounds[2:])
-    starts = low + rng.random((count, 2)) * (high - low)
-    fields = rng.random((count, length, scenario.num_actuators)) ** 4
-    points = np.zeros((count, length, 2))
-    x = starts.copy()
-    for i in range(length):
-        for _ in range(int(rng.integers(2, 8))):
-            x = layout.step(x, fields[:, i], DYNAMICS).positions
-        points[:, i] = x
-    lengths = rng.integers(1, length + 1, count).astype(np.int64)
-    return scenario, (starts, fields, points, lengths)
+GOAL = np.array([50.0, 50.0])
+SQUARE = GOAL + 6.0 * np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+CAGE = Scenario(actuators=SQUARE, start=GOAL + np.array([3.0, 1.0]), goal=GOAL)
 
 
-def reference(scenario: Scenario, starts: NDArray[np.float64], fields: NDArray[np.float64],
-              points: NDArray[np.float64], lengths: NDArray[np.int64]) -> NDArray[np.int64]:  # fmt: skip
-    """The documented rule, all chains stepped together by the environment's integrator."""
-    layout = RepeatedLayout(scenario)
-    rows = np.arange(starts.shape[0])
-    pos, index = starts.copy(), np.zeros(starts.shape[0], dtype=np.int64)
-    arrival = np.zeros(starts.shape[0], dtype=np.int64)
-    running = np.ones(starts.shape[0], dtype=bool)
-    for step in range(1, STEPS + 1):
-        result = layout.step(pos, fields[rows, index], DYNAMICS, active=running)
-        pos = result.positions
-        gaps = np.linalg.norm(pos[:, None] - scenario.actuators[None], axis=2).min(axis=1)
-        running &= ~(result.collided | result.exited | result.hit_actuator | (gaps < CLEARANCE))
-        distance = np.linalg.norm(pos - points[rows, index], axis=1)
-        last = index == lengths - 1
-        near = running & last & (distance <= RADIUS)
-        arrival[near] = step
-        running &= ~near
-        index = np.where(running & ~last & (distance <= HANDOVER), index + 1, index)
-    return arrival
+def test_a_recorded_noise_free_episode_is_reproduced_bit_for_bit() -> None:
+    env = gym.make("ActuatorNet-v0", scenario="paper", noise=0.0, task="hold")
+    observation, _ = env.reset(seed=3)
+    policy = PCSPolicy(env)
+    view = env.unwrapped.policy_view()  # type: ignore[attr-defined]
+    start = view.positions[0].copy()
+    fields, positions = [], []
+    for _ in range(40):
+        action, _ = policy.predict(observation)
+        observation, _, terminated, truncated, info = env.step(action)
+        fields.append(info["amplitudes"])
+        positions.append(env.unwrapped.policy_view().positions[0].copy())  # type: ignore[attr-defined]
+        if terminated or truncated:
+            break
+    params = env.unwrapped.params  # type: ignore[attr-defined]
+    lookahead = Lookahead(view.scenarios[0], params.dynamics, params.goal_tolerance, params.hold_steps)
+    for steps in (1, 7, len(fields)):
+        sequence = np.array(fields[:steps])[None]
+        result = lookahead.rollout(start, 0, sequence, np.zeros((1, steps, 3)), params.noise)
+        assert result.positions[0, 0].tolist() == positions[steps - 1].tolist()
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_compiled_chains_arrive_when_the_environments_steps_do(seed: int) -> None:
-    scenario, arrays = chains(seed)
-    expected = reference(scenario, *arrays)
-    got = follow_layout(scenario, *arrays, DYNAMICS, STEPS, RADIUS, HANDOVER, CLEARANCE)
-    np.testing.assert_array_equal(got, expected)
-    # Not vacuous: chains of every length arrive, and others do not.
-    lengths = arrays[3]
-    assert set(lengths[expected > 0]) == {1, 2, 3}
-    assert (expected == 0).sum() > 10
+def test_noise_draws_are_scaled_as_the_environment_draws_them() -> None:
+    dynamics = DynamicsParams()
+    noise = NoiseParams().scaled(2.0)
+    normals = np.random.default_rng(0).standard_normal((5, 1, 3))
+    field = np.full((1, 1, 4), 0.3)
+    result = Lookahead(CAGE, dynamics, 1.0, 1).rollout(CAGE.start, 0, field, normals, noise)
+    drift_std = np.sqrt(noise.diffusion / dynamics.dt)  # [units/time] per axis: variance diffusion * dt over a step
+    expected = RepeatedLayout(CAGE).step(
+        np.repeat(CAGE.start[None], 5, axis=0), np.repeat(field[0], 5, axis=0), dynamics,
+        heading=noise.heading_std * normals[:, 0, 0], drift=drift_std * normals[:, 0, 1:],
+    ).positions  # fmt: skip
+    assert result.positions[0].tolist() == expected.tolist()
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_first_and_soonest_choose_the_chain_and_steps_that_all_chooses(seed: int) -> None:
-    scenario, arrays = chains(seed)
-    every = follow_layout(scenario, *arrays, DYNAMICS, STEPS, RADIUS, HANDOVER, CLEARANCE)
-    first = follow_layout(scenario, *arrays, DYNAMICS, STEPS, RADIUS, HANDOVER, CLEARANCE, until="first")
-    soonest = follow_layout(scenario, *arrays, DYNAMICS, STEPS, RADIUS, HANDOVER, CLEARANCE, until="soonest")
-    arrived = np.flatnonzero(every)
-    cut = int(arrived[0]) + 1
-    np.testing.assert_array_equal(first[:cut], every[:cut])
-    assert not first[cut:].any()
-    best = int(np.argmin(np.where(every > 0, every, STEPS + 1)))
-    assert int(np.argmin(np.where(soonest > 0, soonest, STEPS + 1))) == best
-    assert soonest[best] == every[best]
-    reported = soonest > 0
-    np.testing.assert_array_equal(soonest[reported], every[reported])
-    assert reported.sum() < arrived.size  # the chains that could not win were cut short
+def test_the_hold_rule_counts_from_the_run_it_is_given_and_leaving_resets_it() -> None:
+    squeeze = holdability(GOAL, SQUARE, DynamicsParams().strength).amplitudes
+    lookahead = Lookahead(CAGE, DynamicsParams(), 1.0, 40)
+    held = np.repeat(squeeze[None, None], 3, axis=1)  # (1, 3, n): the goal's squeeze, 3 steps
+    quiet = np.zeros((1, 3, 3))
+    at_goal = lookahead.rollout(GOAL, 38, held, quiet, NoiseParams())
+    assert (at_goal.outcome[0, 0], at_goal.steps[0, 0], at_goal.held[0, 0]) == (SUCCESS, 2, 40)
+    assert lookahead.rollout(GOAL, 0, held, quiet, NoiseParams()).outcome[0, 0] == OPEN
+    off = np.zeros((1, 1, 4))  # no field: the element stays 3 units out
+    away = lookahead.rollout(GOAL + np.array([3.0, 0.0]), 38, off, quiet[:, :1], NoiseParams())
+    assert (away.outcome[0, 0], away.held[0, 0]) == (OPEN, 0)  # a step end outside: the run is 0
 
 
-def test_follow_layout_refuses_bad_modes_and_shapes_naming_them() -> None:
-    scenario, (starts, fields, points, lengths) = chains(0, count=4)
-    with pytest.raises(ValueError, match=r"until must be one of .*'sooner'"):
-        follow_layout(scenario, starts, fields, points, lengths, DYNAMICS, STEPS, RADIUS, HANDOVER, CLEARANCE, "sooner")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match=r"points \(4, 2, 2\)"):
-        follow_layout(scenario, starts, fields, points[:, :2], lengths, DYNAMICS, STEPS, RADIUS, HANDOVER, CLEARANCE)
-    with pytest.raises(ValueError, match=r"lengths must be in \[1, 3\], got \[0"):
-        follow_layout(scenario, starts, fields, points, lengths * 0, DYNAMICS, STEPS, RADIUS, HANDOVER, CLEARANCE)
+def test_an_exit_is_a_failure_at_its_step() -> None:
+    edge = Scenario(actuators=SQUARE, start=np.array([50.0, 1.0]), goal=GOAL, bounds=(0.0, 0.0, 100.0, 100.0))
+    push = np.zeros((1, 5, 4))
+    push[0, :, 1] = 1.0  # the far-side actuators off, the upper-left on: pushes the element down and out
+    push[0, :, 0] = 1.0
+    result = Lookahead(edge, DynamicsParams(), 1.0, 1).rollout(edge.start, 0, push, np.zeros((1, 5, 3)), NoiseParams())
+    assert result.outcome[0, 0] == FAILED
+    assert 1 <= result.steps[0, 0] <= 5
+    assert result.positions[0, 0, 1] == pytest.approx(0.0)  # stopped on the bound
 
 
-def test_near_actuator_is_strictly_closer_than_the_clearance() -> None:
-    scenario, (starts, _, _, _) = chains(3, count=400)
-    actuators = scenario.actuators
-    on_the_circle = actuators[:5] + np.array([CLEARANCE, 0.0])  # exactly the clearance away: not near
-    points = np.concatenate([starts, on_the_circle, actuators[:3] + 0.5 * CLEARANCE])
-    expected = np.linalg.norm(points[:, None] - actuators[None], axis=2).min(axis=1) < CLEARANCE
-    np.testing.assert_array_equal(near_actuators_batch(points, actuators, CLEARANCE), expected)
-    assert expected[-3:].all()
-    assert not expected[-8:-3].any()
+@pytest.mark.parametrize(
+    ("sequences", "normals", "match"),
+    [
+        (np.zeros((2, 3)), np.zeros((1, 3, 3)), r"sequences must be \(C, H >= 1, 4\)"),
+        (np.zeros((2, 3, 5)), np.zeros((1, 3, 3)), r"sequences must be \(C, H >= 1, 4\)"),
+        (np.zeros((2, 3, 4)), np.zeros((1, 2, 3)), r"normals must be \(K >= 1, 3, 3\)"),
+        (np.full((2, 3, 4), np.nan), np.zeros((1, 3, 3)), "sequences must be finite"),
+    ],
+)
+def test_malformed_rollouts_are_refused_by_name(sequences: np.ndarray, normals: np.ndarray, match: str) -> None:
+    with pytest.raises(ConfigError, match=match):
+        Lookahead(CAGE, DynamicsParams(), 1.0, 1).rollout(CAGE.start, 0, sequences, normals, NoiseParams())
+
+
+def test_an_impossible_task_rule_is_refused() -> None:
+    with pytest.raises(ConfigError, match="hold_steps must be >= 1"):
+        Lookahead(CAGE, DynamicsParams(), 1.0, 0)
+    with pytest.raises(ConfigError, match="tolerance must be finite and > 0"):
+        Lookahead(CAGE, DynamicsParams(), 0.0, 1)
+
+
+def test_amplitudes_of_the_log_mode_round_trip_exactly_off() -> None:
+    assert amplitudes_of(np.array([-1.0]), "log")[0] == 0.0  # the candidates' "off" is exactly off

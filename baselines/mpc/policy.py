@@ -43,10 +43,8 @@ def score(
     horizon = max(int(result.steps.max()), 1)
     distance = np.hypot(result.positions[..., 0] - goal[0], result.positions[..., 1] - goal[1])
     closeness = tolerance / (tolerance + distance)
-    if hold_steps > 1:
-        progress = (np.minimum(result.held, hold_steps) + closeness) / (hold_steps + 1)
-    else:
-        progress = closeness
+    run = (np.minimum(result.held, hold_steps) + closeness) / (hold_steps + 1)
+    progress = run if hold_steps > 1 else closeness
     values = settings.open_weight * progress
     values = np.where(result.outcome == SUCCESS, 1.0 - settings.earliness * result.steps / horizon, values)
     return np.where(result.outcome == FAILED, 0.0, values)
@@ -67,17 +65,24 @@ def choose(scores: FloatArray, confidence: float) -> int:
 class MPCPolicy(ScriptedPolicy):
     """Sampling-based model-predictive control on the env's own transition, around a base policy.
 
-    Within ``settings.engage_radius`` of the goal, at every decision: candidate amplitude sequences
-    over the task's horizon — the base policy's field held, perturbations of it in log amplitude
-    (applied for ``first_steps`` then the base's field, and held throughout), random held fields and
-    the last solution shifted one step — are rolled out from the element's position by
-    :class:`~actuator_env.control.lookahead.Lookahead` (the environments' integrator, the task's rule)
-    under ``draws`` noise draws common to all candidates, sampled from the planner's own generator
-    with the environment's noise law (never the environment's stream). Each rollout is scored by the
-    task's own criterion (:func:`score`), and the first field of the chosen candidate (:func:`choose`,
-    or MPPI's weighted average when ``temperature`` > 0) is applied. Elsewhere, and where no
-    candidate is better than the base with confidence, the base policy acts; it is asked every step,
-    so its own state (PCS's phases) follows the episode.
+    Every step the base policy (PCS by default) is asked for its field, so its own state follows the
+    episode; then one of two look-aheads, each rolling candidate fields out from the element's
+    position by :class:`~actuator_env.control.lookahead.Lookahead` (the environments' integrator and
+    the task's rule) under noise draws from the planner's own generator with the environment's noise
+    law (never the environment's stream: the episode's future noise is not observable):
+
+    - **At the goal** (within ``engage_radius``, and in the base's final phase): candidate sequences
+      over the task's horizon, each ending in the continuation field (the hold task's stiffest
+      squeeze of the goal, a feedback law by itself; the base's field in the reach task) — the
+      base's field, the last solution shifted one step, the continuation alone, the continuation
+      with one actuator set to each of ``push_levels``, perturbations in log amplitude, random
+      fields — under common draws, scored by the task's own criterion (:func:`score`); the first
+      field of the chosen one (:func:`choose`, or MPPI's weighted average) is applied.
+    - **On the way**, the shield: the base's field held for ``shield_horizon`` steps; where it fails
+      under some draws (collision, actuator hit, exit), the strongest scaled copy that fails less.
+
+    Where no candidate is better, the base's field is applied unchanged (with every candidate but the
+    base removed, the policy is the base policy: tested).
 
     Args:
         env: Optional environment for SB3-style :meth:`predict`.
@@ -135,7 +140,7 @@ class MPCPolicy(ScriptedPolicy):
         return hold.amplitudes if hold.holdable else None
 
     def amplitudes(self, view: EnvView, row: int) -> FloatArray:
-        """The chosen field for the row (the base's outside the engage radius)."""
+        """The chosen field for the row: the goal phase's choice, or the shield's, or the base's."""
         if row >= len(self._rows) or self._rows[row] is None:
             self.start(view, row)
         state = self._rows[row]
@@ -143,15 +148,38 @@ class MPCPolicy(ScriptedPolicy):
         base = np.asarray(self.base.amplitudes(view, row), dtype=np.float64)
         position = view.positions[row]
         goal = view.scenarios[row].goal
-        final = getattr(self.base, "final_phase", None)  # a staged base: plan only in its final phase
+        final = getattr(self.base, "final_phase", None) if self.settings.final_only else None
         away = math.hypot(position[0] - goal[0], position[1] - goal[1]) > self.settings.engage_radius
         if away or (final is not None and not final(row)):
             state.plan = None
-            return base
+            return self._shield(view, row, state, base) if self.settings.shield_draws else base
         if state.plan is not None and state.since < min(self.settings.replan_every, state.plan.shape[0]):
             state.since += 1
-            return state.plan[state.since - 1]
+            return np.asarray(state.plan[state.since - 1], dtype=np.float64)
         return self._decide(view, row, state, base)
+
+    def _shield(self, view: EnvView, row: int, state: _Row, base: FloatArray) -> FloatArray:
+        """On the way: the base's field unless, held for ``shield_horizon`` steps, it fails (collides,
+        hits, exits) under some of ``shield_draws`` noise draws; then the first of its scaled copies
+        (strongest first) that fails least often, the base kept where none fails less."""
+        settings = self.settings
+        horizon = settings.shield_horizon
+        mode = view.params.amplitude_mode
+        fields = np.concatenate([base[None], np.asarray(settings.shield_scales)[:, None] * base[None]])
+        fields = amplitudes_of(to_actions(fields, mode), mode)
+        sequences = np.repeat(fields[:, None, :], horizon, axis=1)
+        normals = state.rng.standard_normal((settings.shield_draws, horizon, NOISE_COLUMNS))
+        held = round(view.held_time[row] / view.params.dynamics.dt)
+        result = state.lookahead.rollout(view.positions[row], held, sequences, normals, view.params.noise)
+        failures = (result.outcome == FAILED).sum(axis=1)
+        if failures[0] == 0:
+            return base
+        state.decisions += 1
+        best = int(np.argmin(failures))  # the first (strongest) among the least failing
+        if failures[best] >= failures[0]:
+            return base
+        state.deviations += 1
+        return np.asarray(fields[best], dtype=np.float64)
 
     def candidates(self, view: EnvView, state: _Row, base: FloatArray) -> FloatArray:
         """Candidate sequences ``(C, H, n)`` [amplitudes] of one decision, as the environment will apply
@@ -180,9 +208,12 @@ class MPCPolicy(ScriptedPolicy):
         around_base = amplitudes_of(np.clip(to_actions(base, "log") + perturb[0], -1.0, 1.0), "log")
         around_rest = amplitudes_of(np.clip(to_actions(rest, "log") + perturb[1], -1.0, 1.0), "log")
         random = amplitudes_of(state.rng.uniform(-1.0, 1.0, (settings.random, n)), "log")
+        levels = np.asarray(settings.push_levels)
+        pushes = np.repeat(rest[None], n * levels.size, axis=0)  # (n L, n): actuator i set to each level
+        pushes[np.arange(n * levels.size), np.repeat(np.arange(n), levels.size)] = np.tile(levels, n)
         sequences = np.concatenate([
             lead(base[None]), shifted[None], tail[None], lead(around_base),
-            np.repeat(around_rest[:, None, :], horizon, axis=1), lead(random),
+            np.repeat(around_rest[:, None, :], horizon, axis=1), lead(random), lead(pushes),
         ])  # fmt: skip
         mode = view.params.amplitude_mode
         return amplitudes_of(to_actions(sequences, mode), mode)
@@ -191,7 +222,7 @@ class MPCPolicy(ScriptedPolicy):
         settings = self.settings
         sequences = self.candidates(view, state, base)
         normals = state.rng.standard_normal((settings.draws, sequences.shape[1], NOISE_COLUMNS))
-        held = int(round(view.held_time[row] / view.params.dynamics.dt))
+        held = round(view.held_time[row] / view.params.dynamics.dt)
         result = state.lookahead.rollout(view.positions[row], held, sequences, normals, view.params.noise)
         scores = score(result, view.params.hold_steps, view.params.goal_tolerance, view.scenarios[row].goal, settings)
         state.decisions += 1
@@ -209,4 +240,4 @@ class MPCPolicy(ScriptedPolicy):
         state.deviations += int(not np.array_equal(plan[0], sequences[0, 0]))
         state.plan = plan
         state.since = 1
-        return plan[0]
+        return np.asarray(plan[0], dtype=np.float64)

@@ -7,55 +7,81 @@ from dataclasses import dataclass
 from actuator_env.config import check_fields
 from actuator_env.errors import ConfigError
 
+# Amplitudes one actuator is set to in the goal phase's candidates (the continuation with one actuator
+# changed): off, a few decades of pushes, full.
+PUSH_LEVELS = (0.0, 0.02, 0.05, 0.1, 0.2, 0.4, 0.7, 1.0)
+# The base's field scaled by these in the shield's candidates, strongest first.
+SHIELD_SCALES = (0.7, 0.5, 0.3, 0.15, 0.0)
+
+
+def _unit_levels(name: str, values: object) -> tuple[float, ...]:
+    """``values`` as a tuple of floats in [0, 1] (an amplitude or a scale), naming ``name`` if not."""
+    if isinstance(values, str | bytes) or not isinstance(values, tuple | list):
+        raise ConfigError(f"mpc.{name} must be a tuple of numbers in [0, 1], got {values!r}")
+    levels = tuple(float(v) for v in values)
+    if any(not 0.0 <= v <= 1.0 for v in levels):
+        raise ConfigError(f"mpc.{name} must lie in [0, 1], got {values!r}")
+    return levels
+
 
 @dataclass(frozen=True)
 class MPCSettings:
     """How many candidates, how far ahead, under how many noise draws, and when to leave the base.
 
-    At a decision the planner rolls out ``1 + 2 * perturbations + random + 1`` candidate sequences
-    (the base policy's field held; each perturbation for the first ``first_steps`` steps then the
-    base's field, and held; random fields held; the last solution shifted one step) over ``horizon``
-    steps under ``draws`` common noise draws, and applies the first field of the candidate whose mean
-    score beats the base's by the most at the lower confidence bound (mean paired difference less
-    ``confidence`` standard errors); none beating it there, the base's. ``temperature`` > 0 instead
-    averages the candidates' first fields in log amplitude with the weights
-    ``exp((score - best) / temperature)`` (MPPI's rule).
+    Two regimes (:class:`~baselines.mpc.policy.MPCPolicy`). **At the goal** (within
+    ``engage_radius`` of it, and in the base's final phase when the base has one): candidate
+    sequences over the task's horizon under ``draws`` common noise draws, scored by the task's own
+    criterion; the candidate whose paired advantage over the base has the largest lower confidence
+    bound (mean less ``confidence`` standard errors) is applied, the base where that bound is not
+    positive; ``temperature`` > 0 instead averages the first fields in log amplitude with weights
+    ``exp((score - best) / temperature)`` (MPPI's rule). **On the way**, the shield: the base's field
+    held for ``shield_horizon`` steps under ``shield_draws`` draws; where it fails (collides, hits an
+    actuator, exits) under some, the strongest of its scaled copies (``shield_scales``) that fails
+    least often.
 
     Attributes:
-        horizon_reach: Look-ahead steps in the reach task [steps].
-        horizon_hold: Look-ahead steps in the hold task [steps] (the hold needs 40: a shorter one
-            cannot see a success from a standing start).
-        draws: Noise draws per decision, common to all candidates (common random numbers).
-        perturbations: Perturbed copies of the base field per decision.
-        random: Random held fields per decision.
-        first_steps: Steps a perturbation is applied before the base field takes over [steps].
-        sigma: Standard deviation of a perturbation in log amplitude (the action of the ``"log"`` mode,
-            in [-1, 1]).
+        horizon_reach: Look-ahead steps at the goal in the reach task [steps].
+        horizon_hold: Look-ahead steps at the goal in the hold task [steps].
+        draws: Noise draws per goal-phase decision, common to all candidates (common random numbers).
+        push_levels: Amplitudes one actuator of the continuation field is set to, each a candidate.
+        perturbations: Perturbed copies of the base's and of the continuation's field per decision.
+        random: Random fields per decision.
+        first_steps: Steps a candidate's own field is applied before the continuation [steps].
+        sigma: Standard deviation of a perturbation in log amplitude (the ``"log"`` mode's action).
         confidence: Standard errors of the paired difference a candidate must beat the base by.
         temperature: 0: the lower-confidence-bound choice; > 0: MPPI's weighted average.
-        replan_every: Decisions are taken every this many steps; in between the solution's next field
-            is applied [steps].
-        engage_radius: Plan only within this distance of the goal [units]; elsewhere the base acts
-            (its success needs the goal in reach of a horizon; far away every candidate scores alike).
-        open_weight: Score of a rollout still open at the horizon per unit of its run within the
-            tolerance, as a fraction of the hold length (a success scores 1, a failure 0).
-        earliness: Score a success loses per step it takes, as a fraction of the horizon.
+        replan_every: Goal-phase decisions every this many steps; in between the solution's next
+            field is applied [steps].
+        engage_radius: The goal phase begins within this distance of the goal [units].
+        final_only: With a staged base (one with ``final_phase(row)``, PCS), the goal phase also waits
+            for the base's final phase (a push on its way through is not scored as a hold).
+        open_weight: Score of a rollout still open at the horizon, times its progress, as a fraction
+            of a success's (a success scores 1, a failure 0).
+        earliness: Score a success loses per horizon of steps it takes.
+        shield_draws: Noise draws of the shield per step (0: no shield).
+        shield_horizon: Steps the shield holds a field [steps].
+        shield_scales: Factors of the base's field the shield tries, strongest first.
         seed: Seed of the planner's own noise generator (keyed per episode by its scenario).
     """
 
-    horizon_reach: int = 12
-    horizon_hold: int = 44
-    draws: int = 8
-    perturbations: int = 16
-    random: int = 4
-    first_steps: int = 2
+    horizon_reach: int = 1
+    horizon_hold: int = 1
+    draws: int = 32
+    push_levels: tuple[float, ...] = PUSH_LEVELS
+    perturbations: int = 0
+    random: int = 0
+    first_steps: int = 1
     sigma: float = 0.3
-    confidence: float = 1.0
+    confidence: float = 0.0
     temperature: float = 0.0
     replan_every: int = 1
     engage_radius: float = 3.0
+    final_only: bool = True
     open_weight: float = 0.5
     earliness: float = 0.1
+    shield_draws: int = 8
+    shield_horizon: int = 4
+    shield_scales: tuple[float, ...] = SHIELD_SCALES
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -66,19 +92,22 @@ class MPCSettings:
             nonneg=("confidence", "temperature", "open_weight", "earliness"),
             integers={
                 "horizon_reach": 1, "horizon_hold": 1, "draws": 2, "perturbations": 0, "random": 0,
-                "first_steps": 1, "replan_every": 1, "seed": 0,
+                "first_steps": 1, "replan_every": 1, "shield_draws": 0, "shield_horizon": 1, "seed": 0,
             },
         )  # fmt: skip
+        object.__setattr__(self, "push_levels", _unit_levels("push_levels", self.push_levels))
+        object.__setattr__(self, "shield_scales", _unit_levels("shield_scales", self.shield_scales))
         if self.open_weight >= 1.0:
             raise ConfigError(
                 f"mpc.open_weight must be < 1 (an open rollout scores below a success), got {self.open_weight}"
             )
-
-    @property
-    def candidates(self) -> int:
-        """Candidate sequences per decision."""
-        return 3 + 2 * self.perturbations + self.random
+        if not isinstance(self.final_only, bool):
+            raise ConfigError(f"mpc.final_only must be a bool, got {self.final_only!r}")
 
     def horizon(self, hold: bool) -> int:
-        """The look-ahead of the task (``hold``: the hold task)."""
+        """The goal phase's look-ahead in the task (``hold``: the hold task) [steps]."""
         return self.horizon_hold if hold else self.horizon_reach
+
+    def candidates(self, actuators: int) -> int:
+        """Goal-phase candidate sequences per decision for a layout of ``actuators``."""
+        return 3 + 2 * self.perturbations + self.random + actuators * len(self.push_levels)

@@ -1,0 +1,117 @@
+"""The sampling model-predictive planner (baselines.mpc): its rules, its boundary, its errors."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from actuator_env import Scenario
+from actuator_env.control.interface import EnvView, ScriptedPolicy
+from actuator_env.control.lookahead import FAILED, OPEN, SUCCESS, LookaheadResult
+from actuator_env.control.rollout import rollout
+from actuator_env.errors import ConfigError
+from baselines.mpc import MPCPolicy, MPCSettings, choose, score
+from baselines.pcs import PCSPolicy
+from training.scripted import scripted_policy
+
+GOAL = np.array([50.0, 50.0])
+SQUARE = GOAL + 6.0 * np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+NONE = {"engage_radius": 1e-9, "shield_draws": 0}  # no look-ahead anywhere: the base alone
+
+
+class Constant(ScriptedPolicy):
+    """The same field every step."""
+
+    def __init__(self, field: np.ndarray) -> None:
+        super().__init__()
+        self.field = field
+
+    def amplitudes(self, view: EnvView, row: int) -> np.ndarray:
+        return self.field
+
+
+def _track(policy_factory, scenario: object = "paper", task: str = "hold", noise: float = 2.0, seed: int = 5):  # type: ignore[no-untyped-def]
+    env = gym.make("ActuatorNet-v0", scenario=scenario, noise=noise, task=task)
+    record = rollout(env, policy_factory(env), seed)
+    env.close()
+    return record
+
+
+def test_without_a_look_ahead_the_planner_is_its_base_exactly() -> None:
+    base = _track(lambda env: PCSPolicy())
+    planner = _track(lambda env: MPCPolicy(settings=MPCSettings(**NONE)))
+    assert planner.steps == base.steps
+    assert planner.positions.tolist() == base.positions.tolist()
+
+
+def test_the_planner_is_deterministic_under_its_seed() -> None:
+    first = _track(lambda env: MPCPolicy(settings=MPCSettings(seed=3)), task="reach", noise=2.0, seed=11)
+    second = _track(lambda env: MPCPolicy(settings=MPCSettings(seed=3)), task="reach", noise=2.0, seed=11)
+    assert first.positions.tolist() == second.positions.tolist()
+
+
+def test_the_shield_weakens_a_push_that_would_leave_the_workspace() -> None:
+    near_edge = Scenario(actuators=SQUARE, start=np.array([50.0, 2.0]), goal=GOAL)
+    push = np.array([1.0, 1.0, 0.0, 0.0])  # the two upper actuators: the element is pushed down, out
+    env = gym.make("ActuatorNet-v0", scenario=near_edge, noise=1.0, task="reach")
+    env.reset(seed=0)
+    planner = MPCPolicy(base=Constant(push), settings=MPCSettings(shield_draws=8, shield_horizon=4))
+    view = env.unwrapped.policy_view()  # type: ignore[attr-defined]
+    planner.start(view, 0)
+    chosen = planner.amplitudes(view, 0)
+    scales = [s for s in MPCSettings().shield_scales if np.allclose(chosen, s * push, atol=1e-6)]
+    assert scales  # a scaled copy of the push, not the push itself
+    assert planner.statistics(0) == (1, 1)
+    far = MPCPolicy(base=Constant(push * 1e-3), settings=MPCSettings())  # a push too weak to leave: kept
+    far.start(view, 0)
+    assert np.array_equal(far.amplitudes(view, 0), push * 1e-3)
+    assert far.statistics(0) == (0, 0)
+
+
+def test_choose_leaves_the_base_only_for_an_advantage_the_draws_support() -> None:
+    base = np.array([0.5, 0.4, 0.6, 0.5])
+    scores = np.stack([base, base + 0.2, base + np.array([1.0, -0.4, 1.0, -0.4])])
+    assert choose(scores, 0.0) == 2  # the largest mean
+    assert choose(scores, 1.0) == 1  # the largest lower bound: the steady advantage
+    assert choose(np.stack([base, base]), 0.0) == 0  # no advantage: the base
+    assert choose(np.stack([base, base - 0.1]), 0.0) == 0
+
+
+def test_score_is_the_tasks_own() -> None:
+    settings = MPCSettings(open_weight=0.5, earliness=0.1)
+    result = LookaheadResult(
+        outcome=np.array([[SUCCESS, FAILED, OPEN]], dtype=np.int8),
+        steps=np.array([[5, 2, 10]]),
+        held=np.array([[40, 0, 9]]),
+        positions=np.array([[[50.0, 50.0], [0.0, 0.0], [50.0, 51.0]]]),
+    )
+    hold = score(result, 40, 1.0, GOAL, settings)[0]
+    assert hold[0] == pytest.approx(1.0 - 0.1 * 5 / 10)
+    assert hold[1] == 0.0
+    assert hold[2] == pytest.approx(0.5 * (9 + 1.0 / 2.0) / 41)  # the run and closeness 1 / (1 + 1)
+    reach = score(result, 1, 1.0, GOAL, settings)[0]
+    assert reach[2] == pytest.approx(0.5 * 1.0 / 2.0)
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "match"),
+    [
+        ("draws", 1, "mpc.draws"),
+        ("horizon_hold", 0, "mpc.horizon_hold"),
+        ("push_levels", (0.5, 1.5), r"mpc.push_levels must lie in \[0, 1\]"),
+        ("shield_scales", "0.5", "mpc.shield_scales must be a tuple"),
+        ("open_weight", 1.0, "mpc.open_weight must be < 1"),
+        ("engage_radius", -1.0, "mpc.engage_radius"),
+        ("final_only", "yes", "mpc.final_only must be a bool"),
+    ],
+)
+def test_impossible_settings_are_refused_by_name(field: str, value: object, match: str) -> None:
+    with pytest.raises(ConfigError, match=match):
+        MPCSettings(**{field: value})  # type: ignore[arg-type]
+
+
+def test_the_planner_is_known_by_name() -> None:
+    policy = scripted_policy("mpc")
+    assert isinstance(policy, MPCPolicy)
+    assert isinstance(policy.base, PCSPolicy)
