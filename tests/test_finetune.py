@@ -255,6 +255,7 @@ def test_the_exponential_head_state_inverts_the_log_mode_state() -> None:
     ("kwargs", "message"),
     [
         ({"teacher": "agent+squeeze"}, "--teacher agent\\+squeeze and --teacher-agent FILE go together"),
+        ({"teacher": "agent+squeeze+mpc"}, "--teacher agent\\+squeeze\\+mpc and --teacher-agent FILE go together"),
         ({"teacher_agent": "agents/dagger_hold_s0.zip"}, "go together"),
         ({"observation": "vector"}, "--observation must be one of \\['set', 'set-squeeze'\\]"),
     ],

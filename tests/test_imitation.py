@@ -122,3 +122,24 @@ def test_a_squeeze_imitation_from_a_shipped_agent_starts_as_it_and_ships_under_i
         "set-squeeze",
     )
     assert "--teacher-agent agents/ppo-set-ft-log_hold_s0.zip" in shipped["command"]
+
+
+def test_the_planner_around_the_agent_teacher_keeps_its_actions_unless_a_look_ahead_changes_them() -> None:
+    from actuator_env.envs.vector import ActuatorNetVectorEnv
+    from baselines.heuristics import SqueezeEndgame
+    from baselines.mpc import MPCPolicy
+    from training.teachers import make_teacher
+
+    agent = "agents/ppo-set-ft-log_hold_s0.zip"
+    teacher = make_teacher("agent+squeeze+mpc", agent)
+    assert isinstance(teacher, MPCPolicy)
+    assert isinstance(teacher.base, SqueezeEndgame)
+    env = ActuatorNetVectorEnv(4, scenario="random", task="hold", observation="set-squeeze", noise=2.0)
+    observation, _ = env.reset(seed=0)
+    view = env.policy_view()
+    planned = teacher.act(observation, view)
+    alone = make_teacher("agent+squeeze", agent).act(observation, view)
+    changed = [row for row in range(4) if teacher.statistics(row)[1]]
+    kept = [row for row in range(4) if row not in changed]
+    np.testing.assert_array_equal(planned[kept], alone[kept])
+    assert all(not np.array_equal(planned[row], alone[row]) for row in changed)

@@ -11,6 +11,7 @@ from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.control.lookahead import FAILED, OPEN, SUCCESS, LookaheadResult
 from actuator_env.control.rollout import rollout
 from actuator_env.errors import ConfigError
+from actuator_env.step.actions import amplitudes_of, to_actions
 from baselines.mpc import MPCPolicy, MPCSettings, choose, score
 from baselines.pcs import PCSPolicy
 from training.scripted import scripted_policy
@@ -58,14 +59,13 @@ def test_the_shield_weakens_a_push_that_would_leave_the_workspace() -> None:
     env.reset(seed=0)
     planner = MPCPolicy(base=Constant(push), settings=MPCSettings(shield_draws=8, shield_horizon=4))
     view = env.unwrapped.policy_view()  # type: ignore[attr-defined]
-    planner.start(view, 0)
-    chosen = planner.amplitudes(view, 0)
+    observation = np.zeros(1)  # the constant base reads none
+    chosen = amplitudes_of(planner.act(observation, view)[0], "repulsive")
     scales = [s for s in MPCSettings().shield_scales if np.allclose(chosen, s * push, atol=1e-6)]
     assert scales  # a scaled copy of the push, not the push itself
     assert planner.statistics(0) == (1, 1)
     far = MPCPolicy(base=Constant(push * 1e-3), settings=MPCSettings())  # a push too weak to leave: kept
-    far.start(view, 0)
-    assert np.array_equal(far.amplitudes(view, 0), push * 1e-3)
+    assert np.array_equal(far.act(observation, view)[0], to_actions(push * 1e-3, "repulsive"))
     assert far.statistics(0) == (0, 0)
 
 

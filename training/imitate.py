@@ -67,9 +67,10 @@ class Args:
     task: str = "reach"
     """task: reach or hold"""
     teacher: str = "greedy-levels"
-    """policy whose actions label the visited states (agent+squeeze: --teacher-agent, squeezed near the goal)"""
+    """policy whose actions label the visited states (agent+squeeze: --teacher-agent, squeezed near the goal;
+    agent+squeeze+mpc: the model-predictive planner around it)"""
     teacher_agent: str = ""
-    """for --teacher agent+squeeze: a set-policy model file (its actions, the squeeze near a holdable goal)"""
+    """for --teacher agent+squeeze[+mpc]: a set-policy model file (its actions, the squeeze near a holdable goal)"""
     observation: str = "set"
     """the set observation: set, or set-squeeze (each actuator row's last column its goal-squeeze amplitude)"""
     seed: int = 0
@@ -132,8 +133,8 @@ class Args:
     def __post_init__(self) -> None:
         noise_range_option(self.noise_range)  # errors name the option
         validation_levels(self.noise, self.eval_noise)
-        if (self.teacher == "agent+squeeze") != bool(self.teacher_agent):
-            raise ConfigError("--teacher agent+squeeze and --teacher-agent FILE go together")
+        if self.teacher.startswith("agent+") != bool(self.teacher_agent):
+            raise ConfigError(f"--teacher {self.teacher} and --teacher-agent FILE go together (agent+ teachers)")
         if self.observation not in SET_KINDS:
             raise ConfigError(f"--observation must be one of {list(SET_KINDS)}, got {self.observation!r}")
         if self.squeeze_gate and self.observation != "set-squeeze":

@@ -1,5 +1,6 @@
-"""The teachers of :mod:`training.imitate` by name (:data:`TEACHERS`): scripted policies, PCS with the
-greedy pusher where it has no plan, and a set agent squeezed near a holdable goal."""
+"""The teachers of :mod:`training.imitate` by name (:data:`TEACHERS`): scripted policies (``mpc``
+among them), PCS with the greedy pusher where it has no plan, a set agent squeezed near a holdable
+goal (``agent+squeeze``), and the model-predictive planner around that agent (``agent+squeeze+mpc``)."""
 
 from __future__ import annotations
 
@@ -14,12 +15,15 @@ from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
 from actuator_env.step.observation import SQUEEZE_COLUMN
 from baselines.heuristics import GreedyPusher, SqueezeEndgame
+from baselines.mpc import MPCPolicy
 from baselines.pcs import PCSPolicy
 from training.finetune import recorded_amplitude_mode, recorded_set_observation
 from training.model_files import load_agent
 from training.policies import ModelPolicy, scripted_policy
 
-TEACHERS = ("greedy-levels", "greedy", "pcs", "pcs+greedy", "greedy-squeeze", "agent+squeeze")
+TEACHERS = (
+    "greedy-levels", "greedy", "pcs", "pcs+greedy", "greedy-squeeze", "agent+squeeze", "mpc", "agent+squeeze+mpc",
+)  # fmt: skip
 
 
 class PlanOrGreedy(ScriptedPolicy):
@@ -66,4 +70,6 @@ def make_teacher(name: str, agent: str = "") -> Any:
         raise ConfigError(f"teacher must be one of {list(TEACHERS)}, got {name!r}")
     if name == "agent+squeeze":
         return SqueezeEndgame(SetAgent(agent))
+    if name == "agent+squeeze+mpc":  # the planner's look-aheads around that teacher
+        return MPCPolicy(base=SqueezeEndgame(SetAgent(agent)))
     return PlanOrGreedy() if name == "pcs+greedy" else scripted_policy(name)

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.control.interface import EnvView, ScriptedPolicy
+from actuator_env.control.interface import EnvView, Policy, ScriptedPolicy
 from actuator_env.control.lookahead import FAILED, NOISE_COLUMNS, SUCCESS, Lookahead, LookaheadResult
 from actuator_env.physics.holdability import holdability
 from actuator_env.step.actions import amplitudes_of, to_actions
@@ -86,14 +86,14 @@ class MPCPolicy(ScriptedPolicy):
 
     Args:
         env: Optional environment for SB3-style :meth:`predict`.
-        base: The policy whose field is the first candidate and the continuation (default: PCS with
-            this project's extensions).
+        base: Any policy on the boundary (``act(observation, view)``: a scripted policy, a learned
+            agent's :class:`~training.policies.ModelPolicy`, ...) whose field is the first candidate
+            and the continuation (default: PCS with this project's extensions). A base with
+            ``final_phase(row)`` (PCS) is planned for at the goal only in its final phase.
         settings: Planner tuning.
     """
 
-    def __init__(
-        self, env: Any = None, base: ScriptedPolicy | None = None, settings: MPCSettings | None = None
-    ) -> None:
+    def __init__(self, env: Any = None, base: Policy | None = None, settings: MPCSettings | None = None) -> None:
         super().__init__(env)
         if base is None:
             from baselines.pcs import PCSPolicy  # PCS imports much; only the default base needs it
@@ -104,8 +104,9 @@ class MPCPolicy(ScriptedPolicy):
         self._rows: list[_Row | None] = []
 
     def reason(self, row: int = 0) -> str:
-        """The base policy's refusal for the row (``""`` if it has a plan)."""
-        return self.base.reason(row)
+        """The base policy's refusal for the row (``""`` if it has a plan or plans none)."""
+        reason = getattr(self.base, "reason", None)
+        return str(reason(row)) if reason is not None else ""
 
     def statistics(self, row: int = 0) -> tuple[int, int]:
         """``(decisions, deviations)`` of the row's current episode: look-aheads taken and those that
@@ -114,8 +115,8 @@ class MPCPolicy(ScriptedPolicy):
         return (0, 0) if state is None else (state.decisions, state.deviations)
 
     def start(self, view: EnvView, row: int) -> None:
-        """The base's new episode, a look-ahead of the row's scenario and a generator keyed by it."""
-        self.base.start(view, row)
+        """A look-ahead of the row's scenario and a generator keyed by it (the base starts its own
+        episode in its ``act``)."""
         while len(self._rows) < view.batch:
             self._rows.append(None)
         scenario = view.scenarios[row]
@@ -139,26 +140,42 @@ class MPCPolicy(ScriptedPolicy):
         hold = holdability(scenario.goal, scenario.actuators, params.dynamics.strength)
         return hold.amplitudes if hold.holdable else None
 
+    def act(self, observation: Any, view: EnvView) -> NDArray[np.float32]:
+        """Actions ``(B, n)``: the base's, each active row's replaced where a look-ahead chose another
+        field (the base's own actions are returned unchanged elsewhere)."""
+        actions = np.array(self.base.act(observation, view), dtype=np.float32)
+        mode = view.params.amplitude_mode
+        for row in np.flatnonzero(view.active):
+            if view.episode_starts[row] or row >= len(self._rows) or self._rows[row] is None:
+                self.start(view, int(row))
+            base = amplitudes_of(actions[row], mode)
+            chosen = self._refine(view, int(row), base)
+            if chosen is not None:
+                actions[row] = to_actions(chosen, mode)
+        return actions
+
     def amplitudes(self, view: EnvView, row: int) -> FloatArray:
-        """The chosen field for the row: the goal phase's choice, or the shield's, or the base's."""
-        if row >= len(self._rows) or self._rows[row] is None:
-            self.start(view, row)
+        """Not used: the planner acts on the whole batch around its base's actions (:meth:`act`)."""
+        raise TypeError("MPCPolicy acts through act(observation, view): its base needs the observation")
+
+    def _refine(self, view: EnvView, row: int, base: FloatArray) -> FloatArray | None:
+        """The field for the row where a look-ahead chose one other than the base's ``base`` ``(n,)``
+        (the goal phase's, or the shield's); ``None`` to keep the base's action."""
         state = self._rows[row]
         assert state is not None
-        base = np.asarray(self.base.amplitudes(view, row), dtype=np.float64)
         position = view.positions[row]
         goal = view.scenarios[row].goal
         final = getattr(self.base, "final_phase", None) if self.settings.final_only else None
         away = math.hypot(position[0] - goal[0], position[1] - goal[1]) > self.settings.engage_radius
         if away or (final is not None and not final(row)):
             state.plan = None
-            return self._shield(view, row, state, base) if self.settings.shield_draws else base
+            return self._shield(view, row, state, base) if self.settings.shield_draws else None
         if state.plan is not None and state.since < min(self.settings.replan_every, state.plan.shape[0]):
             state.since += 1
             return np.asarray(state.plan[state.since - 1], dtype=np.float64)
         return self._decide(view, row, state, base)
 
-    def _shield(self, view: EnvView, row: int, state: _Row, base: FloatArray) -> FloatArray:
+    def _shield(self, view: EnvView, row: int, state: _Row, base: FloatArray) -> FloatArray | None:
         """On the way: the base's field unless, held for ``shield_horizon`` steps, it fails (collides,
         hits, exits) under some of ``shield_draws`` noise draws; then the first of its scaled copies
         (strongest first) that fails least often, the base kept where none fails less."""
@@ -173,11 +190,11 @@ class MPCPolicy(ScriptedPolicy):
         result = state.lookahead.rollout(view.positions[row], held, sequences, normals, view.params.noise)
         failures = (result.outcome == FAILED).sum(axis=1)
         if failures[0] == 0:
-            return base
+            return None
         state.decisions += 1
         best = int(np.argmin(failures))  # the first (strongest) among the least failing
         if failures[best] >= failures[0]:
-            return base
+            return None
         state.deviations += 1
         return np.asarray(fields[best], dtype=np.float64)
 
