@@ -137,3 +137,47 @@ def layouts_grid(
     fig.suptitle(f"{family} layouts never trained on, noise {noise:g}", fontsize=10)
     fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+def pooled_success(
+    rows: Sequence[dict[str, Any]],
+    policies: Sequence[str],
+    path: Path,
+    extra: dict[str, dict[str, list[tuple[float, float]]]] | None = None,
+) -> None:
+    """Success against noise pooled over the families: one panel per task, a line per policy.
+
+    ``rows`` are aggregate rows (:func:`~training.comparison.evaluation.aggregate_rows`: the
+    policy's and the reference's success over the cases both ran); ``extra`` adds lines measured
+    elsewhere, ``{label: {task: [(noise, success), ...]}}`` (dashed).
+    """
+    tasks = [task for task in TASKS if any(r["task"] == task for r in rows)]
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.6 * len(tasks), 3.6), squeeze=False, sharey=True)
+    for ax, task in zip(axes[0], tasks, strict=True):
+        for k, policy in enumerate(policies):
+            mine = sorted((r for r in rows if r["task"] == task and r["policy"] == policy), key=lambda r: r["noise"])
+            if policy == (rows[0]["reference"] if rows else None):  # the reference over the most cases
+                widest: dict[float, dict[str, Any]] = {}
+                for r in rows:
+                    if r["task"] == task and r["cases"] > widest.get(r["noise"], {"cases": -1})["cases"]:
+                        widest[r["noise"]] = r
+                points = sorted((noise, r["reference_success"]) for noise, r in widest.items())
+            else:
+                points = [(r["noise"], r["policy_success"]) for r in mine]
+            if points:
+                x, y = zip(*points, strict=True)
+                ax.plot(x, y, marker=MARKERS[k % len(MARKERS)], color=f"C{k}", label=policy, lw=1.5)
+        for j, (label, lines) in enumerate((extra or {}).items()):
+            if lines.get(task):
+                x, y = zip(*sorted(lines[task]), strict=True)
+                ax.plot(x, y, ls="--", marker="x", color=f"C{len(policies) + j}", label=label, lw=1.2)
+        ax.set_title(task)
+        ax.set_xlabel("noise level (1 = default)")
+        ax.set_ylim(-0.03, 1.03)
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("success rate, pooled over the families")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 4), fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.16, 1, 1))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
