@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import re
+import sys
 from pathlib import Path
 
 import pytest
@@ -97,3 +99,41 @@ def test_a_users_agent_named_like_a_shipped_policy_is_refused(tmp_path: Path) ->
 
     with pytest.raises(ConfigError, match=r"\['ppo-set'\] also name shipped or scripted policies"):
         main(["--agents", str(_manifest(tmp_path / "clash", "ppo-set")), "--policies", "pcs"])
+
+
+@pytest.mark.parametrize(
+    ("words", "message"),
+    [
+        (["--address", "auto", "--jobs", "2"], "--jobs 2 with --address auto: the cluster's CPUs run the batches"),
+        (["--address", "head-node"], "--address head-node: expected auto or HOST:PORT"),
+        (["--address", "10.0.0.1:gcs"], "--address 10.0.0.1:gcs: expected auto or HOST:PORT"),
+    ],
+)
+def test_a_bad_address_is_refused_before_anything_runs(words: list[str], message: str) -> None:
+    from actuator_env.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        main([*SMALL[:-2], "--policies", "pcs", *words])
+
+
+def test_an_address_without_ray_installed_says_how_to_install_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    from actuator_env.errors import ConfigError
+
+    monkeypatch.setitem(sys.modules, "ray", None)  # an import of ray now fails, as without the extra
+    with pytest.raises(
+        ConfigError, match=r"--address auto: running on a Ray cluster needs Ray \(ray is not installed\)"
+    ):
+        main([*SMALL[:-2], "--policies", "pcs", "--address", "auto"])
+
+
+def test_the_pool_returns_the_batches_in_the_jobs_order() -> None:
+    from training.comparison.compare import run_batches
+    from training.comparison.suite import build_suite
+
+    cases = tuple(build_suite(2, tasks=["reach"], families=["paper"], split="dev"))
+    # pcs plans first, so the other worker finishes the all-off batches before it: they come back out of order
+    jobs = [(name, None, cases, 0.0) for name in ("pcs", "all-off", "greedy", "all-off")]
+    episodes, where = run_batches(jobs, 2, None)
+    assert where == "2 processes"
+    assert [e.policy for e in episodes] == ["pcs"] * 2 + ["all-off"] * 2 + ["greedy"] * 2 + ["all-off"] * 2
+    assert [e.index for e in episodes] == [0, 1] * 4

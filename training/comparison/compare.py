@@ -6,6 +6,7 @@ Usage::
     python -m training.comparison --split dev      # the development split: tune and ablate here
     python -m training.comparison --quick          # a small suite (smoke test)
     python -m training.comparison --cases 20 --noise 0 1 --tasks hold --policies pcs greedy
+    python -m training.comparison --address auto   # on the running Ray cluster of `ray start --head`
 
 Both tasks (reach: touch the goal; hold: stay within the tolerance for 200 time units) on the
 suite's seven families (:mod:`training.comparison.suite`: the paper preset, the paper layout with
@@ -32,6 +33,11 @@ Writes, in ``--out`` (default ``results/``):
   ``cases.json``, ``success_vs_noise.png`` and ``trajectories_<task>.png``.
 
 The terminal gets the leaderboard and where the rest is (``report.md``).
+
+The batches (one policy on the cases of one family and task at one noise level) run on ``--jobs``
+local processes, or with ``--address`` as Ray tasks on a running Ray cluster
+(:mod:`training.comparison.cluster`; the ``ray`` extra): the same episodes either way, written in
+the batches' order.
 """
 
 from __future__ import annotations
@@ -53,6 +59,7 @@ from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.errors import ConfigError, ModelFileError
 from actuator_env.step.params import TASKS
 from training.atomic import atomic_write_text
+from training.comparison.cluster import check_address, ray_cluster
 from training.comparison.evaluation import Episode, aggregate_rows, episode_record, paired_rows, run_cases, summarize
 from training.comparison.plots import layouts_grid, success_grid, trajectory_grid
 from training.comparison.report import Skipped, leaderboard, skipped_lines, terminal_text, write_report
@@ -72,6 +79,7 @@ QUICK_CASES = 3
 LAYOUT_POLICIES = ("pcs", "greedy-levels", "dagger")  # drawn side by side on unseen random layouts
 LAYOUT_CASES = 4
 Job = tuple[str, AgentEntry | None, tuple[Case, ...], float]
+LOCAL_JOBS = min(2, os.cpu_count() or 1)  # the local pool's default size
 
 
 def _run(job: Job) -> list[Episode]:
@@ -79,6 +87,18 @@ def _run(job: Job) -> list[Episode]:
     variant = "" if agent is None else f"s{agent.seed}"
     observation = SCRIPTED_OBSERVATIONS.get(name, "vector") if agent is None else agent.observation
     return run_cases(name, lambda env: make_policy(name, env, agent), cases, noise, variant, observation)
+
+
+def _run_numbered(item: tuple[int, Job]) -> tuple[int, list[Episode]]:
+    """A numbered batch's episodes, with its number: the episodes are put back in the jobs' order."""
+    number, job = item
+    return number, _run(job)
+
+
+def _run_numbered_on_ray(item: tuple[int, Job]) -> tuple[int, list[Episode]]:
+    """:func:`_run_numbered` as a Ray task: the worker's threads limited as the pool's are first."""
+    _init_worker()
+    return _run_numbered(item)
 
 
 def _init_worker() -> None:
@@ -136,11 +156,24 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
                         help="folders of your own agents, each with the manifest.json that training.ship "
                         "--agents DIR writes: run beside the shipped ones")  # fmt: skip
     parser.add_argument("--out", type=Path, default=Path("results"), help="output folder")
-    parser.add_argument("--jobs", type=positive_int, default=min(2, os.cpu_count() or 1), help="worker processes")
+    parser.add_argument("--jobs", type=positive_int, default=argparse.SUPPRESS,
+                        help=f"worker processes of the local pool (default: min(2, the cores), {LOCAL_JOBS} here); "
+                        "not with --address")  # fmt: skip
+    parser.add_argument("--address", default=None, metavar="ADDRESS",
+                        help="run the batches as Ray tasks on the running Ray cluster at ADDRESS instead of on "
+                        "local processes: auto (the cluster `ray start --head` started on this machine) or "
+                        "HOST:PORT; needs the ray extra")  # fmt: skip
     parser.add_argument("--merge", type=Path, nargs="+", default=[], metavar="DIR",
                         help="earlier runs' output folders on the same suite: their episodes of policies not run "
                         "now join this report (e.g. one policy re-run after a change)")  # fmt: skip
     args = parser.parse_args(argv)
+    if args.address is not None and hasattr(args, "jobs"):
+        raise ConfigError(
+            f"--jobs {args.jobs} with --address {args.address}: the cluster's CPUs run the batches; give one of the two"
+        )
+    args.jobs = getattr(args, "jobs", LOCAL_JOBS)
+    if args.address is not None:
+        check_address(args.address)
     cases_per_family = QUICK_CASES if args.quick else args.cases
 
     started = time.perf_counter()
@@ -161,12 +194,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
                     continue
                 jobs += [(name, agent, cases, noise) for noise in args.noise]
 
-    episodes: list[Episode] = []
-    # SIGTERM or SIGINT (whatever disposition was inherited) leaves the block as Stopped, so the
-    # pool's exit terminates its workers instead of leaving them to die on a broken pipe.
-    with stop_signals(), get_context("spawn").Pool(args.jobs, initializer=_init_worker) as pool:
-        for batch in progress(pool.imap_unordered(_run, jobs), len(jobs), "batches"):
-            episodes += batch
+    episodes, where = run_batches(jobs, args.jobs, args.address)
     elapsed = time.perf_counter() - started
     merged = [e for folder in args.merge for e in merged_episodes(folder, suite, args.policies)]
     # The tables keep the default order whichever run a policy came from; other names go last.
@@ -206,7 +234,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     header = (
         f"{args.split} split, {len(suite)} cases ({cases_per_family} per family and task; "
         f"families {', '.join(args.families)}), "
-        f"noise levels {args.noise}, {len(episodes) - len(merged)} episodes in {elapsed:.0f} s on {args.jobs} processes"
+        f"noise levels {args.noise}, {len(episodes) - len(merged)} episodes in {elapsed:.0f} s on {where}"
         + merge_note(merged, args.merge, policies)
     )
     snapshots = snapshot_note([a for a in agents if a.name in policies])
@@ -230,6 +258,32 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     if crashed:
         raise SystemExit(f"{len(crashed)} of {len(episodes)} episodes crashed (counted as failures; listed above)")
     return rows
+
+
+def run_batches(jobs: Sequence[Job], processes: int, address: str | None) -> tuple[list[Episode], str]:
+    """Every batch's episodes, in the order of ``jobs``, and where they ran (for the report's header):
+    on ``processes`` local worker processes, or with an ``address`` as Ray tasks on that cluster
+    (:func:`~training.comparison.cluster.ray_cluster`).
+
+    SIGTERM or SIGINT (whatever disposition was inherited) leaves the run as
+    :class:`~actuator_env.cli.Stopped`, so the pool's exit terminates its workers instead of leaving
+    them to die on a broken pipe, and a cluster's pending tasks are cancelled."""
+    numbered = list(enumerate(jobs))
+    batches: dict[int, list[Episode]] = {}
+    with stop_signals():
+        if address is None:
+            with get_context("spawn").Pool(processes, initializer=_init_worker) as pool:
+                for number, batch in progress(pool.imap_unordered(_run_numbered, numbered), len(jobs), "batches"):
+                    batches[number] = batch
+            where = f"{processes} processes"
+        else:
+            with ray_cluster(address) as cluster:
+                where = cluster.description()
+                for number, batch in progress(
+                    cluster.imap_unordered(_run_numbered_on_ray, numbered), len(jobs), "batches"
+                ):
+                    batches[number] = batch
+    return [e for number in range(len(jobs)) for e in batches[number]], where
 
 
 def user_agents(folder: Path, shipped: Sequence[AgentEntry]) -> list[AgentEntry]:
