@@ -3,8 +3,9 @@
 Each batch, the work unit of the local process pool (one policy on the cases of one family and task
 at one noise level), becomes one Ray task of one CPU; the episodes are the pool's, since a batch
 runs the same code on the same cases and seeds wherever it runs. Ray core is enough (the ``ray``
-extra brings it); every node needs this package installed at the same version, and the files of
-``--agents`` folders at the same paths (the shipped agents come with the package).
+extra brings it); every node needs this package installed at the same version, and the agents'
+files at the same paths (the shipped ones are the checkout's ``agents/``, the others ``--agents``
+folders): a task opens the path the driver names.
 """
 
 from __future__ import annotations
