@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import inspect
+import itertools
+import textwrap
 import warnings
 from pathlib import Path
 from typing import Any
@@ -546,3 +549,21 @@ def test_the_log_amplitude_mode_maps_actions_exponentially_and_inverts() -> None
         _, _, _, _, info = back.step(np.full(3, to_actions(np.array([a]), "log")[0]))
         assert info["amplitudes"][0] == pytest.approx(a, rel=1e-6, abs=1e-9)
         back.reset(seed=0)
+
+
+def test_the_goal_env_cards_sb3_check_runs_as_written_and_says_why(capsys: pytest.CaptureFixture[str]) -> None:
+    """The card's ``check_env(... .unwrapped)`` passes; the made env itself fails as the card says."""
+    from actuator_env.envs.goal import ActuatorNetGoalEnv
+
+    card = inspect.getdoc(ActuatorNetGoalEnv)
+    assert card is not None
+    block = card.split("## Checking with SB3")[1].split("::\n", 1)[1].splitlines()
+    indented = itertools.takewhile(lambda line: not line.strip() or line.startswith("    "), block)
+    code = textwrap.dedent("\n".join(indented))  # the literal block after "::"
+    assert 'check_env(gymnasium.make("ActuatorNetGoal-v0").unwrapped)' in code
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        exec(compile(code, "ActuatorNetGoalEnv's card", "exec"), {})  # the project's own example
+    assert "We detected your env to be a GoalEnv" in capsys.readouterr().out  # SB3 checked it as a goal env
+    with pytest.raises(AttributeError, match="'OrderEnforcing' object has no attribute 'compute_reward'"):
+        sb3_check_env(gym.make("ActuatorNetGoal-v0"))

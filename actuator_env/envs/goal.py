@@ -86,6 +86,22 @@ class ActuatorNetGoalEnv(ActuatorNetEnv):
     ``gymnasium.make_vec("ActuatorNetGoal-v0", num_envs=N)`` gives
     :class:`~actuator_env.envs.vector.ActuatorNetGoalVectorEnv` (one transition for all N rows).
 
+    ## Checking with SB3
+    Stable-Baselines3's ``check_env`` calls ``compute_reward`` on the object it is given, and the
+    wrappers that ``gymnasium.make`` adds (``OrderEnforcing``, ``PassiveEnvChecker``) forward no
+    attributes in Gymnasium 1.x: ``check_env(gymnasium.make("ActuatorNetGoal-v0"))`` fails with
+    ``'OrderEnforcing' object has no attribute 'compute_reward'``. Check the env itself::
+
+        import gymnasium
+        from stable_baselines3.common.env_checker import check_env
+
+        import actuator_env  # noqa: F401  (registers the environments)
+
+        check_env(gymnasium.make("ActuatorNetGoal-v0").unwrapped)
+
+    SB3's HER needs no unwrapping: it finds ``compute_reward`` through the wrappers
+    (``get_wrapper_attr``).
+
     ## Version History
     - v0 (1.0.0): the first public release: the rules of ``ActuatorNet-v0`` 1.0.0 (its reward is
       the -1-per-step sparse reward, unchanged). Development snapshots 0.1.0-0.6.0 (ids
