@@ -55,8 +55,8 @@ docs-serve: $(STAMP)
 # All of it, then the tests.
 check: lint test
 
-# The Ray Tune sweep and RLlib tests, in their own environment: RLlib pins gymnasium==1.2.2, and the
-# main environment keeps the newest Gymnasium the project supports.
+# The Ray tests (the Tune sweep, RLlib, the comparison on a local cluster), in their own environment:
+# RLlib pins gymnasium==1.2.2, and the main environment keeps the newest Gymnasium the project supports.
 $(RAY_STAMP): pyproject.toml
 	$(PYTHON) -m venv $(RAY_VENV)
 	$(RAY_VENV)/bin/python -m pip install --quiet --upgrade pip
