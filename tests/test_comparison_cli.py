@@ -82,6 +82,7 @@ def _manifest(folder: Path, name: str) -> Path:
     entry = {"algo": "ppo", "name": name, "seed": 0, "file": f"{name}_reach_s0.zip", "tasks": ["reach"],
              "observation": "set", "env_id": "ActuatorNet-v0", "package_version": "1.0.0"}  # fmt: skip
     (folder / "manifest.json").write_text(json.dumps({"agents": [entry]}), encoding="utf-8")
+    (folder / str(entry["file"])).write_bytes(b"")  # the manifest's schema checks that the file is there
     return folder
 
 

@@ -519,7 +519,7 @@ def test_a_set_agent_ships_under_its_own_name_for_its_task(tmp_path: Path) -> No
 
     run = _finished_run(tmp_path / "r", 4)
     args = json.loads((run / "args.json").read_text(encoding="utf-8"))
-    args.update(observation="set", task="hold", scenario="random")
+    args.update(observation="set", task="hold", scenario="random", env_id="ActuatorNetHold-v0")
     (run / "args.json").write_text(json.dumps(args), encoding="utf-8")
     ship([str(run), "--agents", str(tmp_path / "agents")])
     (agent,) = load_manifest(tmp_path / "agents")
@@ -537,7 +537,7 @@ def test_ship_name_gives_runs_a_policy_name_of_their_own(tmp_path: Path) -> None
 
     run = _finished_run(tmp_path / "r", 4)
     args = json.loads((run / "args.json").read_text(encoding="utf-8"))
-    args.update(observation="set", task="hold", scenario="random")
+    args.update(observation="set", task="hold", scenario="random", env_id="ActuatorNetHold-v0")
     (run / "args.json").write_text(json.dumps(args), encoding="utf-8")
     ship([str(run), "--agents", str(tmp_path / "agents"), "--name", "ppo-set-stage-2"])
     (agent,) = load_manifest(tmp_path / "agents")

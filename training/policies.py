@@ -21,6 +21,7 @@ from actuator_env.control.interface import EnvView
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AmplitudeMode, in_mode
 from actuator_env.step.observation import ObservationKind
+from training.manifest import ManifestEntry
 from training.recipes import migrate_entry, recipe_named
 from training.scripted import (
     ABLATIONS,
@@ -106,13 +107,18 @@ def load_manifest(agents_dir: Path = AGENTS_DIR) -> list[AgentEntry]:
 
 
 def agent_entry(e: dict[str, Any], agents_dir: Path) -> AgentEntry:
-    """The :class:`AgentEntry` of a manifest entry ``e`` (with ``"recipe"``) in ``agents_dir``."""
+    """The :class:`AgentEntry` of a manifest entry ``e`` (with ``"recipe"``) in ``agents_dir``, every
+    field checked by the manifest's schema (:class:`training.manifest.ManifestEntry`).
+
+    Raises:
+        ConfigError: a field of the wrong type or value, an unknown or a missing one (naming it).
+        ModelFileError: the entry's file is not in ``agents_dir``.
+    """
+    m = ManifestEntry.of(e, agents_dir)
     return AgentEntry(
-        e["algo"], int(e["seed"]), str(agents_dir / e["file"]), e, name=e.get("name", e["algo"]),
-        task=(e.get("tasks") or [None])[0], observation=e.get("observation", "vector"),
-        amplitude_mode=e.get("amplitude_mode", "repulsive"), recipe=recipe_named(e["recipe"], "recipe").name,
-        recipe_params=dict(e.get("recipe_params", {})),
-        package_version=str(e.get("package_version", actuator_env.__version__)),
+        m.algo, m.seed, str(agents_dir / m.file), e, name=m.name, task=m.tasks[0] if m.tasks else None,
+        observation=m.observation, amplitude_mode=m.amplitude_mode, recipe=m.recipe,
+        recipe_params=dict(m.recipe_params), package_version=m.package_version,
     )  # fmt: skip
 
 

@@ -63,6 +63,30 @@ class Recipe:
         """The manifest's ``"recipe_params"``: what makes a run of this recipe, read from its args.json."""
         return {}
 
+    param_types: ClassVar[Mapping[str, tuple[type, ...]]] = {}
+    """the types of its manifest ``"recipe_params"``, by name"""
+    required_params: ClassVar[tuple[str, ...]] = ()
+    """the ``"recipe_params"`` its agents cannot be loaded without"""
+
+    def check_params(self, params: Mapping[str, Any], where: str) -> None:
+        """Refuse a manifest entry's ``"recipe_params"`` that this recipe does not take, lacks or mistypes.
+
+        Raises:
+            ConfigError: naming ``where`` (the entry), the parameter and its value.
+        """
+        unknown = sorted(set(params) - set(self.param_types))
+        missing = [name for name in self.required_params if name not in params]
+        if unknown or missing:
+            raise ConfigError(
+                f"{where}: recipe {self.name!r} takes recipe_params {sorted(self.param_types)} "
+                f"(needs {list(self.required_params)}), got unknown {unknown}, missing {missing}"
+            )
+        for name, value in params.items():
+            kinds = self.param_types[name]
+            if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
+                expected = " or ".join(kind.__name__ for kind in kinds)
+                raise ConfigError(f"{where}: recipe_params {name} must be {expected}, got {value!r}")
+
     # --- training ----------------------------------------------------------------------------------
     def wrap_env(self, env: VecEnv, args: Args) -> VecEnv:
         """The training env this recipe learns in (the batched env as built, by default)."""

@@ -50,6 +50,7 @@ class EntropyDecay(Recipe):
 
     name: ClassVar[str] = "entropy-decay"
     how_to_select: ClassVar[str] = "pass --recipe entropy-decay"
+    param_types: ClassVar[dict[str, tuple[type, ...]]] = {"start": (int, float), "halflife": (int,)}
 
     def check(self, args: Args) -> None:
         """PPO only; the parameters in range."""

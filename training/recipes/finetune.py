@@ -42,6 +42,10 @@ class FineTune(Recipe):
         if not args.init:
             raise ConfigError("recipe 'finetune' starts from a model file: pass --init")
 
+    param_types: ClassVar[dict[str, tuple[type, ...]]] = {
+        "init": (str,), "anchor_weight": (int, float), "anchor_halflife": (int,),
+    }  # fmt: skip
+
     def params(self, record: Record) -> dict[str, Any]:
         """The start and the anchor (the warm-up is an option of every PPO recipe)."""
         return {key: record[key] for key in ("init", "anchor_weight", "anchor_halflife") if key in record}

@@ -32,6 +32,10 @@ class Imitation(Recipe):
         """A run of :mod:`training.imitate` (its arguments name a teacher)."""
         return "teacher" in record
 
+    param_types: ClassVar[dict[str, tuple[type, ...]]] = {
+        "teacher": (str,), "teacher_agent": (str,), "squeeze_gate": (bool,),
+    }  # fmt: skip
+
     def params(self, record: Record) -> dict[str, Any]:
         """The teacher (and the agent it squeezes), and whether the head has a squeeze gate."""
         return {

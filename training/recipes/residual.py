@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from actuator_env.errors import ConfigError
@@ -49,6 +50,20 @@ class Residual(Recipe):
     def params(self, record: Record) -> dict[str, Any]:
         """The base and the correction's bound."""
         return {"base": record["residual_base"], "scale": record["residual_scale"]}
+
+    param_types: ClassVar[dict[str, tuple[type, ...]]] = {"base": (str,), "scale": (int, float)}
+    required_params: ClassVar[tuple[str, ...]] = ("base", "scale")
+
+    def check_params(self, params: Mapping[str, Any], where: str) -> None:
+        """Typed, a known base and a usable bound (:func:`training.residual.check_base`'s rules)."""
+        super().check_params(params, where)
+        from training.policies import SCRIPTED_POLICIES  # the bases; imported here, policies imports us
+
+        base, scale = params["base"], params["scale"]
+        if base not in SCRIPTED_POLICIES:
+            raise ConfigError(f"{where}: recipe_params base must be one of {sorted(SCRIPTED_POLICIES)}, got {base!r}")
+        if not 0.0 < float(scale) <= 2.0:
+            raise ConfigError(f"{where}: recipe_params scale must be in (0, 2] (action units), got {scale!r}")
 
     def wrap_env(self, env: VecEnv, args: Args) -> VecEnv:
         """The base runs on every row; the agent's action is added to its."""
