@@ -63,10 +63,34 @@ def load_agent(algo: str, file: str | Path, env: Any) -> Any:
         expected = getattr(env, f"single_{name}", None) or getattr(env, name)
         found = getattr(model, name)
         if expected != found:
-            raise ModelFileError(
-                f"model file {file} was trained with {name} {found}, but the environment has {expected}"
-            )
+            raise ModelFileError(space_mismatch(file, name, found, expected))
     return model
+
+
+def space_mismatch(file: str | Path, name: str, found: Any, expected: Any) -> str:
+    """The one message of a model that does not fit an env: both spaces, and what to pass instead.
+
+    SB3 says ``Observation spaces do not match: (9, 11) != (9, 10)`` for ``PPO.load(file, env=env)``
+    into such an env; this says which of the env's arguments differ from the model's training.
+    """
+    found_shape, expected_shape = tuple(getattr(found, "shape", ()) or ()), tuple(getattr(expected, "shape", ()) or ())
+    if name == "action_space":
+        hint = "it drives another actuator count: build the env on the layout size it was trained on"
+    elif len(found_shape) == 2 and len(expected_shape) != 2:
+        hint = "it reads a set observation: build the env with observation='set' (or 'set-squeeze', as it was trained)"
+    elif len(found_shape) != 2 and len(expected_shape) == 2:
+        hint = "it reads the vector observation: build the env with observation='vector'"
+    elif len(found_shape) == 2 and found_shape[1] > expected_shape[1]:
+        hint = (
+            f"its rows carry {found_shape[1] - expected_shape[1]} more column(s) than the env's: a residual agent, "
+            "whose rows hold its scripted base's action; load it with its base (make_policy, or load_agent by name)"
+        )
+    else:
+        hint = "it was trained for another actuator count or obstacle slots (max_obstacles), or another observation"
+    return (
+        f"model file {file} was trained with {name} {found}, but the environment has {expected}: {hint}; "
+        "training.agents.load_agent(name or path) builds the env an agent's record describes"
+    )
 
 
 def _is_set_policy(model: Any) -> bool:
