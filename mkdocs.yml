@@ -15,6 +15,7 @@ nav:
   - The environments: environment.md
   - Push-Cage-Squeeze: pcs.md
   - The unmonitored element: roadmap.md
+  - The model-predictive planner: mpc.md
   - The comparison: comparison.md
   - "Leaderboard (1.0.0)": leaderboard.md
   - "The comparison: full report (1.0.0)": results/report.md

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PAGES = ("README.md", "docs/environment.md", "docs/roadmap.md")
+PAGES = ("README.md", "docs/environment.md", "docs/roadmap.md", "docs/mpc.md")
 
 
 def _python_blocks(page: str) -> list[str]:

@@ -115,3 +115,37 @@ def test_the_planner_is_known_by_name() -> None:
     policy = scripted_policy("mpc")
     assert isinstance(policy, MPCPolicy)
     assert isinstance(policy.base, PCSPolicy)
+
+
+def test_the_noise_figure_reads_the_roadmaps_cells_and_refuses_a_missing_row(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from training.comparison.noise_figure import ROOT, markdown_pooled
+
+    page = tmp_path / "page.md"
+    page.write_text(
+        "Reach:\n\n| policy | a, noise 0 | b, noise 0 | a, noise 2 |\n|---|---|---|---|\n"
+        "| roadmap | 100% [93%–100%] | 50% [1%–2%] | 20% [1%–2%] |\n\nHold:\n\n| policy | a, noise 0 |\n|---|---|\n"
+        "| roadmap | 10% [1%–2%] |\n",
+        encoding="utf-8",
+    )
+    assert markdown_pooled(page, "roadmap") == {"reach": [(0.0, 0.75), (2.0, 0.2)], "hold": [(0.0, 0.1)]}
+    with pytest.raises(ConfigError, match="no row 'pcs'"):
+        markdown_pooled(page, "pcs")
+    published = markdown_pooled(ROOT / "docs" / "roadmap.md", "roadmap")  # the page the figure reads
+    assert [level for level, _ in published["hold"]] == [0.0, 1.0, 2.0]
+
+
+def test_the_tuning_runs_compare_on_the_dev_split_and_check_every_variant_first(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from training.comparison.variants import main
+
+    lines = main(["--task", "reach", "--noise", "0", "--cases", "1", "--jobs", "1",
+                  "--variant", "none", '{"shield_draws": 0, "engage_radius": 1e-9}'])  # fmt: skip
+    assert lines[0].startswith("pcs: ")
+    assert lines[1].startswith("none: ")
+    assert "+0.0 points (better on 0, worse on 0)" in lines[1]
+    with pytest.raises(ConfigError, match=r"--variant bad: unknown key\(s\) \['horizon'\]"):
+        main(["--cases", "1", "--variant", "bad", '{"horizon": 3}'])
+    with pytest.raises(SystemExit):
+        main(["--cases", "1", "--variant", "x", "not json"])
+    assert "--variant: not JSON" in capsys.readouterr().err
