@@ -18,7 +18,7 @@ from training.scripted import scripted_policy
 
 GOAL = np.array([50.0, 50.0])
 SQUARE = GOAL + 6.0 * np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
-NONE = {"engage_radius": 1e-9, "shield_draws": 0}  # no look-ahead anywhere: the base alone
+NONE = MPCSettings(engage_radius=1e-9, shield_draws=0)  # no look-ahead anywhere: the base alone
 
 
 class Constant(ScriptedPolicy):
@@ -41,7 +41,7 @@ def _track(policy_factory, scenario: object = "paper", task: str = "hold", noise
 
 def test_without_a_look_ahead_the_planner_is_its_base_exactly() -> None:
     base = _track(lambda env: PCSPolicy())
-    planner = _track(lambda env: MPCPolicy(settings=MPCSettings(**NONE)))
+    planner = _track(lambda env: MPCPolicy(settings=NONE))
     assert planner.steps == base.steps
     assert planner.positions.tolist() == base.positions.tolist()
 
