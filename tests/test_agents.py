@@ -74,12 +74,13 @@ def test_a_vector_agent_loads_for_every_task_and_a_set_agent_for_its_own() -> No
 
 def _published_cells() -> list[tuple[str, str, str, float, float]]:
     """Per learned agent, a published cell every case of every seed succeeded or failed in (its
-    per-case successes are then known without the episodes), at the lowest noise."""
+    per-case successes are then known without the episodes): a success one where there is one (its
+    episodes end early), at the lowest noise."""
     names = {a.name for a in SHIPPED}
     with (ROOT / "docs" / "results" / "summary.csv").open(encoding="utf-8") as f:
         rows = [r for r in csv.DictReader(f) if r["policy"] in names and float(r["success_rate"]) in (0.0, 1.0)]
     cells: dict[str, tuple[str, str, str, float, float]] = {}
-    for r in sorted(rows, key=lambda r: float(r["noise"])):
+    for r in sorted(rows, key=lambda r: (float(r["success_rate"]) != 1.0, float(r["noise"]))):  # quick ones first
         cells.setdefault(
             r["policy"], (r["policy"], r["task"], r["family"], float(r["noise"]), float(r["success_rate"]))
         )
