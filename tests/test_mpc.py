@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -18,7 +20,7 @@ from training.scripted import scripted_policy
 
 GOAL = np.array([50.0, 50.0])
 SQUARE = GOAL + 6.0 * np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
-NONE = {"engage_radius": 1e-9, "shield_draws": 0}  # no look-ahead anywhere: the base alone
+NONE: dict[str, Any] = {"engage_radius": 1e-9, "shield_draws": 0}  # no look-ahead anywhere: the base alone
 
 
 class Constant(ScriptedPolicy):
