@@ -31,9 +31,12 @@ from actuator_env.errors import ConfigError
 from actuator_env.scenarios.generators import FAMILY_NAMES
 from actuator_env.step.observation import ObservationKind
 from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
-from training.policies import scripted_policy
+from baselines.registry import scripted_names
+from training.scripted import SCRIPTED_TEACHERS, scripted_policy
 
-TEACHERS = ("pcs", "greedy-levels")
+# The scripted teachers whose datasets are written by default (ScriptedSpec.dataset: pcs, greedy-levels);
+# any of SCRIPTED_TEACHERS (imitation's scripted teachers, the same table) can be asked for.
+DATASET_TEACHERS = scripted_names(dataset=True)
 OBSERVATIONS: tuple[ObservationKind, ...] = ("vector", "set")
 DATASET_SEED = 5_000_000  # episode seeds: apart from training, validation (3,000,000+) and the suite's splits
 EPISODES = 200
@@ -94,7 +97,9 @@ def main(argv: Sequence[str] | None = None) -> list[str]:
     """Write the datasets; returns their ids."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     parser.add_argument("--family", choices=FAMILY_NAMES, default="random", help="scenario family of the layouts")
-    parser.add_argument("--teachers", nargs="+", choices=TEACHERS, default=list(TEACHERS), help="scripted teachers")
+    parser.add_argument(
+        "--teachers", nargs="+", choices=SCRIPTED_TEACHERS, default=list(DATASET_TEACHERS), help="scripted teachers"
+    )
     parser.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS), help="tasks")
     parser.add_argument("--observations", nargs="+", choices=OBSERVATIONS, default=list(OBSERVATIONS),
                         help="observation kinds (one dataset each)")  # fmt: skip

@@ -1,7 +1,8 @@
 """Every policy the harness compares, by name, on the policy boundary (``act(observation, view)``).
 
-Scripted: the tables of :mod:`training.scripted` (``pcs``, ``pcs-paper``, the greedy pushers, the
-ablations and the roadmap policies; re-exported here). Learned: the agents listed in
+Scripted: the rows of :data:`baselines.registry.SCRIPTED_SPECS` (``pcs``, ``pcs-paper``, the greedy
+pushers, the ablations, the roadmap policies, ``mpc``), through the views of :mod:`training.scripted`
+(re-exported here). Learned: the agents listed in
 ``agents/manifest.json``, by their names, one variant per training seed, each loaded by the recipe it
 names (:mod:`training.recipes`; a residual agent runs its scripted base inside it).
 """

@@ -1,65 +1,44 @@
-"""The scripted policies by name: what the comparison, imitation and residual agents build them from.
+"""The scripted policies by name, as the training side names them: views of the one table,
+:data:`baselines.registry.SCRIPTED_SPECS` (add a policy there, not here).
 
-:data:`SCRIPTED_POLICIES` (name -> factory, run by default): ``pcs`` (the paper's method with this
-project's extensions), ``pcs-paper`` (the paper's method alone), ``greedy``, ``greedy-levels``,
-``greedy-squeeze``, ``random``, ``all-off``; for ablations, ``pcs-without-<extension>``
-(:data:`ABLATIONS`), and the unmonitored element's ``roadmap``, ``roadmap-blind`` and ``pcs-replay``
-(:data:`ROADMAP_POLICIES`), run when asked for.
+:data:`SCRIPTED_POLICIES` (name -> factory) holds those the comparison runs by default (``pcs``,
+``pcs-paper``, the greedy pushers, ``random``, ``all-off``; also the residual agents' bases),
+:data:`OPTIONAL` those it runs when asked for: the ablations (:data:`ABLATIONS`), the roadmap
+policies (:data:`ROADMAP_POLICIES`) and ``mpc`` (:data:`MPC_POLICIES`). :data:`SCRIPTED_OBSERVATIONS`
+names the policies evaluated with another observation than ``"vector"``; :data:`SCRIPTED_TEACHERS`
+those imitation and the Minari datasets may take as teachers.
 """
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable
 
 from actuator_env.control.interface import ScriptedPolicy
-from actuator_env.errors import ConfigError
 from actuator_env.step.observation import ObservationKind
-from baselines.heuristics import FINE_LEVELS, AllOffPolicy, GreedyPusher, GreedySqueeze, RandomPolicy
-from baselines.mpc import MPCPolicy
-from baselines.pcs import PCSPolicy, PCSReplayPolicy, PCSSettings
-from baselines.pcs.settings import EXTENSIONS
-from baselines.roadmap import RoadmapPolicy
+from baselines.registry import SCRIPTED_SPECS, Group, scripted_names, scripted_policy
 
-SCRIPTED_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {
-    "pcs": PCSPolicy,
-    "pcs-paper": lambda: PCSPolicy(settings=PCSSettings.paper()),
-    "greedy": GreedyPusher,
-    "greedy-levels": lambda: GreedyPusher(levels=FINE_LEVELS),
-    "greedy-squeeze": GreedySqueeze,
-    "random": lambda: RandomPolicy(seed=0),
-    "all-off": AllOffPolicy,
+
+def _factories(names: tuple[str, ...]) -> dict[str, Callable[[], ScriptedPolicy]]:
+    return {name: SCRIPTED_SPECS[name].factory for name in names}
+
+
+def _group(group: Group) -> dict[str, Callable[[], ScriptedPolicy]]:
+    return _factories(scripted_names(default=False, group=group))
+
+
+SCRIPTED_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = _factories(scripted_names(default=True))
+ABLATIONS = _group("ablation")
+ROADMAP_POLICIES = _group("roadmap")
+MPC_POLICIES = _group("mpc")
+# The observation a scripted policy is evaluated with ("vector" unless named).
+SCRIPTED_OBSERVATIONS: dict[str, ObservationKind] = {
+    name: spec.observation for name, spec in SCRIPTED_SPECS.items() if spec.observation != "vector"
 }
-
-
-# pcs with one extension switched off: the ablation table's rows (python -m training.comparison --split dev ...).
-def _pcs_without(extension: str) -> ScriptedPolicy:
-    return PCSPolicy(settings=PCSSettings().without(extension))
-
-
-ABLATIONS: dict[str, Callable[[], ScriptedPolicy]] = {
-    f"pcs-without-{name}": functools.partial(_pcs_without, name) for name in EXTENSIONS
-}
-# The roadmap planner of the unmonitored element (not run by default: a roadmap per layout costs
-# ~2 s; `python -m training.comparison --policies pcs roadmap roadmap-blind pcs-replay all-off ...`).
-ROADMAP_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {
-    "roadmap": lambda: RoadmapPolicy(closed_loop=True),
-    "roadmap-blind": RoadmapPolicy,
-    "pcs-replay": PCSReplayPolicy,
-}
-# The sampling model-predictive planner around PCS (not run by default: it plans at every step near the
-# goal; `python -m training.comparison --policies pcs mpc ...`).
-MPC_POLICIES: dict[str, Callable[[], ScriptedPolicy]] = {"mpc": MPCPolicy}
-# The observation a scripted policy is evaluated with ("vector" unless named): the blind ones run
-# on observation="blind", so nothing but the layout, start, goal and clock reaches them.
-SCRIPTED_OBSERVATIONS: dict[str, ObservationKind] = {"roadmap-blind": "blind", "pcs-replay": "blind"}
 SCRIPTED = tuple(SCRIPTED_POLICIES)  # run by default
-OPTIONAL = {**ABLATIONS, **ROADMAP_POLICIES, **MPC_POLICIES}  # known by name, run when asked for
+OPTIONAL = _factories(scripted_names(default=False))  # known by name, run when asked for
+SCRIPTED_TEACHERS = scripted_names(teacher=True)  # imitation's and the datasets' scripted teachers
 
-
-def scripted_policy(name: str) -> ScriptedPolicy:
-    """A fresh scripted policy ``name`` (of :data:`SCRIPTED_POLICIES` or :data:`ABLATIONS`)."""
-    factory = SCRIPTED_POLICIES.get(name) or OPTIONAL.get(name)
-    if factory is None:
-        raise ConfigError(f"unknown scripted policy {name!r}; known: {list(SCRIPTED_POLICIES) + list(OPTIONAL)}")
-    return factory()
+__all__ = [
+    "ABLATIONS", "MPC_POLICIES", "OPTIONAL", "ROADMAP_POLICIES", "SCRIPTED", "SCRIPTED_OBSERVATIONS",
+    "SCRIPTED_POLICIES", "SCRIPTED_TEACHERS", "scripted_policy",
+]  # fmt: skip

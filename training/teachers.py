@@ -1,9 +1,13 @@
-"""The teachers of :mod:`training.imitate` by name (:data:`TEACHERS`): scripted policies (``mpc``
-among them), PCS with the greedy pusher where it has no plan, a set agent squeezed near a holdable
-goal (``agent+squeeze``), and the model-predictive planner around that agent (``agent+squeeze+mpc``)."""
+"""The teachers of :mod:`training.imitate` by name (:data:`TEACHERS`): the scripted policies the
+registry marks as teachers (``ScriptedSpec.teacher`` in :data:`baselines.registry.SCRIPTED_SPECS`:
+``pcs``, the greedy pushers, ``mpc``), and the composite teachers made here
+(:data:`COMPOSITE_TEACHERS`): PCS with the greedy pusher where it has no plan (``pcs+greedy``), a set
+agent squeezed near a holdable goal (``agent+squeeze``), and the model-predictive planner around that
+agent (``agent+squeeze+mpc``)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -19,11 +23,8 @@ from baselines.mpc import MPCPolicy
 from baselines.pcs import PCSPolicy
 from training.finetune import recorded_amplitude_mode, recorded_set_observation
 from training.model_files import load_agent
-from training.policies import ModelPolicy, scripted_policy
-
-TEACHERS = (
-    "greedy-levels", "greedy", "pcs", "pcs+greedy", "greedy-squeeze", "agent+squeeze", "mpc", "agent+squeeze+mpc",
-)  # fmt: skip
+from training.policies import ModelPolicy
+from training.scripted import SCRIPTED_TEACHERS, scripted_policy
 
 
 class PlanOrGreedy(ScriptedPolicy):
@@ -64,12 +65,26 @@ class SetAgent:
         return self.policy.act(observation, view)
 
 
+def _agent_squeeze(agent: str) -> Any:
+    return SqueezeEndgame(SetAgent(agent))
+
+
+def _agent_squeeze_mpc(agent: str) -> Any:
+    return MPCPolicy(base=SqueezeEndgame(SetAgent(agent)))  # the planner's look-aheads around that teacher
+
+
+# Teachers that are not plain scripted policies: name -> factory of the agent's model file ("" if unused).
+COMPOSITE_TEACHERS: dict[str, Callable[[str], Any]] = {
+    "pcs+greedy": lambda agent: PlanOrGreedy(),
+    "agent+squeeze": _agent_squeeze,
+    "agent+squeeze+mpc": _agent_squeeze_mpc,
+}
+TEACHERS = SCRIPTED_TEACHERS + tuple(COMPOSITE_TEACHERS)
+
+
 def make_teacher(name: str, agent: str = "") -> Any:
-    """The teacher ``name`` (one of :data:`TEACHERS`; ``agent``: the model file of ``"agent+squeeze"``)."""
+    """The teacher ``name`` (one of :data:`TEACHERS`; ``agent``: the model file of the ``agent+`` teachers)."""
     if name not in TEACHERS:
         raise ConfigError(f"teacher must be one of {list(TEACHERS)}, got {name!r}")
-    if name == "agent+squeeze":
-        return SqueezeEndgame(SetAgent(agent))
-    if name == "agent+squeeze+mpc":  # the planner's look-aheads around that teacher
-        return MPCPolicy(base=SqueezeEndgame(SetAgent(agent)))
-    return PlanOrGreedy() if name == "pcs+greedy" else scripted_policy(name)
+    composite = COMPOSITE_TEACHERS.get(name)
+    return scripted_policy(name) if composite is None else composite(agent)
