@@ -13,10 +13,14 @@ from actuator_env.step.params import TASKS
 from training.comparison.suite import (
     FAMILIES,
     FAMILY_STRIDE,
+    SEED_BLOCKS,
     SPLIT_SEEDS,
+    SUITE_FAMILIES,
     TASK_STRIDE,
     Case,
+    SuiteFamily,
     build_suite,
+    suite_table,
 )
 from training.validation import VALIDATION_SEED
 
@@ -75,7 +79,8 @@ def test_the_seeds_follow_the_blocks_and_the_cases_are_reproducible(splits: dict
     for split, cases in splits.items():
         for c in cases:
             assert c.split == split
-            expected = SPLIT_SEEDS[split] + FAMILIES.index(c.family) * FAMILY_STRIDE + TASKS.index(c.task) * TASK_STRIDE
+            block = SUITE_FAMILIES[c.family].seed_block
+            expected = SPLIT_SEEDS[split] + block * FAMILY_STRIDE + TASKS.index(c.task) * TASK_STRIDE
             assert c.seed == expected + c.index
     again = build_suite(CASES, split="test")
     assert [c.seed for c in again] == [c.seed for c in splits["test"]]
@@ -89,7 +94,7 @@ def test_dev_and_test_splits_are_disjoint_and_apart_from_validation(splits: dict
     # Whole blocks, not just these cases: every seed a split can give (up to TASK_STRIDE cases per family
     # and task) lies in its own range, apart from the other split's and from validation's first 100,000.
     ranges = {
-        split: (base, base + (len(FAMILIES) - 1) * FAMILY_STRIDE + len(TASKS) * TASK_STRIDE)
+        split: (base, base + (SEED_BLOCKS - 1) * FAMILY_STRIDE + len(TASKS) * TASK_STRIDE)
         for split, base in SPLIT_SEEDS.items()
     }
     (dev_lo, dev_hi), (test_lo, test_hi) = ranges["dev"], ranges["test"]
@@ -110,3 +115,30 @@ def test_the_default_split_is_dev_and_a_bad_split_is_refused() -> None:
     assert build_suite(1, tasks=["reach"], families=["paper"], split="test")[0].seed == 4_000_000
     with pytest.raises(ValueError, match="split must be one of"):
         build_suite(1, split="train")  # type: ignore[arg-type]
+
+
+def test_the_seed_blocks_are_explicit_so_the_tables_order_moves_no_case() -> None:
+    # The blocks the families had when their place in the table gave them: kept as numbers.
+    assert {n: f.seed_block for n, f in SUITE_FAMILIES.items()} == {
+        "paper": 0, "paper-random": 1, "random": 2, "large": 3, "random-12": 4, "paper-cone": 5, "hull-10": 6,
+    }  # fmt: skip
+    assert all(f.seed_block < SEED_BLOCKS for f in SUITE_FAMILIES.values())
+    # A subset, in another order, holds the same cases as the whole suite.
+    whole = {(c.family, c.task, c.index): c.seed for c in build_suite(1, tasks=["reach"])}
+    part = build_suite(1, tasks=["reach"], families=["hull-10", "random"])
+    assert [(c.family, c.seed) for c in part] == [(f, whole[(f, "reach", 0)]) for f in ("hull-10", "random")]
+
+
+def test_the_suite_table_refuses_a_shared_block_a_repeated_name_and_unknown_values() -> None:
+    with pytest.raises(ValueError, match="'a' and 'b' share seed block 7"):
+        suite_table(SuiteFamily("a", "random", 7), SuiteFamily("b", "large", 7))
+    with pytest.raises(ValueError, match="suite family 'a' is listed twice"):
+        suite_table(SuiteFamily("a", "random", 7), SuiteFamily("a", "large", 8))
+    with pytest.raises(ValueError, match="unknown scenario family 'huge'; known: \\['paper'"):
+        SuiteFamily("a", "huge", 7)
+    with pytest.raises(ValueError, match="seed_block must be in \\[0, 10\\), got 10"):
+        SuiteFamily("a", "random", 10)
+    with pytest.raises(ValueError, match="noise_model must be one of \\['project', 'paper'\\], got 'loud'"):
+        SuiteFamily("a", "random", 7, noise_model="loud")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="unknown family 'huge'; known: \\['paper'"):
+        build_suite(1, families=["huge"])

@@ -181,8 +181,7 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     ``field_evaluations``, ``integration_truncated``, ``action_clipped``, ``amplitudes (n,)``.
 
     ## Arguments
-    - ``scenario``: a :class:`Scenario`, a preset name (the benchmark's families: ``"paper"``,
-      ``"paper-random"``, ``"random"``, ``"large"``, ``"random-12"``, ``"hull-10"``), a path to a
+    - ``scenario``: a :class:`Scenario`, a preset name (the scenario families, below), a path to a
       scenario JSON file, or a generator ``rng -> Scenario``. Default ``"paper"``. With
       ``task="hold"`` a preset draws only goals where the actuators can hold a minimum with a rate
       of at least 0.02 per time unit (``TaskSpec.goal_rate``, the benchmark suite's rule; the
@@ -217,6 +216,20 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     how RLlib passes its ``env_config``).
     Reset options: ``{"scenario": ...}`` replaces the scenario source (same forms as the argument)
     for this and later episodes.
+
+    The presets (:data:`~actuator_env.scenarios.generators.FAMILY_SPECS`; the benchmark suite draws
+    its families from them):
+
+    <!-- generated: scenario presets -->
+    | preset | actuators | obstacles | scenarios |
+    |---|---|---|---|
+    | `paper` | 8 | 1 | the paper's layout (Fig. 6) with its own start and goal |
+    | `paper-random` | 8 | 1 | the paper's layout, a random start and goal |
+    | `random` | 8 | 1 | random layouts, a rotated rectangular obstacle |
+    | `large` | 20 | 3 | random layouts, smaller obstacles |
+    | `random-12` | 12 | 1 | random layouts, closer actuators |
+    | `hull-10` | 10 | 0 | random layouts, goals holdable (inside the hull) for both tasks |
+    <!-- end generated -->
 
     ## Vectorized use
     ``gymnasium.make_vec("ActuatorNet-v0", num_envs=N)`` gives

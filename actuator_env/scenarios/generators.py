@@ -1,4 +1,4 @@
-"""Scenario generators, kept apart from the dynamics: the paper preset and a random family.
+"""Scenario generators, kept apart from the dynamics, and the scenario families (:data:`FAMILY_SPECS`).
 
 A generator is a callable ``generator(rng) -> Scenario``. The environment calls it with its own
 ``np_random`` at every reset, so episodes are reproducible from the reset seed.
@@ -311,41 +311,90 @@ HULL_SPACING = 15.0  # [units]: as for 12 actuators (18 does not fit 10 either)
 HULL_GOAL_RATE = 0.02  # [1/time]: hull-10's goals are holdable (so inside the hull), for both tasks
 
 
-def family(name: str, min_goal_rate: float = 0.0) -> ScenarioGenerator:
-    """The scenario family ``name`` (the benchmark suite's families are these; :data:`PRESETS` names
-    them for the environments), its goals holdable with at least ``min_goal_rate`` [1/time] (0: any).
+@dataclass(frozen=True)
+class FamilySpec:
+    """One scenario family of :data:`FAMILY_SPECS`: an environment preset (``scenario=name``) and what
+    the benchmark suite's families draw from.
 
-    - ``paper``: the paper preset (its own start and goal whatever the rate).
-    - ``paper-random``: the paper layout with random start and goal.
-    - ``random``: 8 actuators, one obstacle.
-    - ``large``: 20 actuators, three obstacles.
-    - ``random-12``: 12 actuators, one obstacle.
-    - ``hull-10``: 10 actuators, no obstacle, goals holdable (inside the hull) at any ``min_goal_rate``.
+    Attributes:
+        name: The preset's name.
+        make: ``make(min_goal_rate) -> generator``: the family's generator, its goals holdable with at
+            least ``min_goal_rate`` [1/time] (0: any); a module-level callable, so presets pickle.
+        actuators, obstacles: What every layout of the family has.
+        description: What the family is, in a phrase (the env card's table of presets).
     """
-    if name == "paper":
-        return FixedScenario(paper_scenario())
-    if name == "paper-random":
-        return RandomEndpointsGenerator(paper_scenario(), min_goal_rate=min_goal_rate)
-    if name == "random":
-        return RandomScenarioGenerator(num_actuators=8, num_obstacles=1, min_goal_rate=min_goal_rate)
-    if name == "large":
-        return RandomScenarioGenerator(
-            num_actuators=LARGE_ACTUATORS, num_obstacles=LARGE_OBSTACLES, min_spacing=LARGE_SPACING,
-            obstacle_size=LARGE_OBSTACLE_SIZE, min_goal_rate=min_goal_rate,
-        )  # fmt: skip
-    if name == "random-12":
-        return RandomScenarioGenerator(
-            num_actuators=TWELVE_ACTUATORS, num_obstacles=1, min_spacing=TWELVE_SPACING, min_goal_rate=min_goal_rate
-        )
-    if name == "hull-10":
-        return RandomScenarioGenerator(
-            num_actuators=HULL_ACTUATORS, num_obstacles=0, min_spacing=HULL_SPACING,
-            min_goal_rate=max(min_goal_rate, HULL_GOAL_RATE),
-        )  # fmt: skip
-    raise ScenarioError(f"unknown scenario family {name!r}; known: {sorted(FAMILY_NAMES)}")
+
+    name: str
+    make: Callable[[float], ScenarioGenerator]
+    actuators: int
+    obstacles: int
+    description: str
 
 
-FAMILY_NAMES = ("paper", "paper-random", "random", "large", "random-12", "hull-10")
+def _paper(min_goal_rate: float) -> ScenarioGenerator:
+    return FixedScenario(paper_scenario())  # its own goal whatever the rate
+
+
+def _paper_random(min_goal_rate: float) -> ScenarioGenerator:
+    return RandomEndpointsGenerator(paper_scenario(), min_goal_rate=min_goal_rate)
+
+
+def _random(min_goal_rate: float) -> ScenarioGenerator:
+    return RandomScenarioGenerator(num_actuators=8, num_obstacles=1, min_goal_rate=min_goal_rate)
+
+
+def _large(min_goal_rate: float) -> ScenarioGenerator:
+    return RandomScenarioGenerator(
+        num_actuators=LARGE_ACTUATORS, num_obstacles=LARGE_OBSTACLES, min_spacing=LARGE_SPACING,
+        obstacle_size=LARGE_OBSTACLE_SIZE, min_goal_rate=min_goal_rate,
+    )  # fmt: skip
+
+
+def _random_12(min_goal_rate: float) -> ScenarioGenerator:
+    return RandomScenarioGenerator(
+        num_actuators=TWELVE_ACTUATORS, num_obstacles=1, min_spacing=TWELVE_SPACING, min_goal_rate=min_goal_rate
+    )
+
+
+def _hull_10(min_goal_rate: float) -> ScenarioGenerator:
+    return RandomScenarioGenerator(
+        num_actuators=HULL_ACTUATORS, num_obstacles=0, min_spacing=HULL_SPACING,
+        min_goal_rate=max(min_goal_rate, HULL_GOAL_RATE),
+    )  # fmt: skip
+
+
+# The scenario families, one row each: every one is an env preset (so it trains) and may be a suite
+# family (training/comparison/suite.py:SUITE_FAMILIES, which gives it its seeds).
+FAMILY_SPECS: dict[str, FamilySpec] = {
+    spec.name: spec
+    for spec in (
+        FamilySpec("paper", _paper, 8, 1, "the paper's layout (Fig. 6) with its own start and goal"),
+        FamilySpec("paper-random", _paper_random, 8, 1, "the paper's layout, a random start and goal"),
+        FamilySpec("random", _random, 8, 1, "random layouts, a rotated rectangular obstacle"),
+        FamilySpec("large", _large, LARGE_ACTUATORS, LARGE_OBSTACLES, "random layouts, smaller obstacles"),
+        FamilySpec("random-12", _random_12, TWELVE_ACTUATORS, 1, "random layouts, closer actuators"),
+        FamilySpec(
+            "hull-10", _hull_10, HULL_ACTUATORS, 0, "random layouts, goals holdable (inside the hull) for both tasks"
+        ),
+    )
+}
+FAMILY_NAMES = tuple(FAMILY_SPECS)
+
+
+def family(name: str, min_goal_rate: float = 0.0) -> ScenarioGenerator:
+    """The generator of the scenario family ``name`` (a row of :data:`FAMILY_SPECS`; :data:`PRESETS`
+    names them for the environments), its goals holdable with at least ``min_goal_rate`` [1/time]
+    (0: any; ``paper`` keeps its own goal, ``hull-10``'s goals are holdable at any rate).
+
+    Raises:
+        ScenarioError: an unknown name, listing the known ones.
+    """
+    spec = FAMILY_SPECS.get(name)
+    if spec is None:
+        raise ScenarioError(f"unknown scenario family {name!r}; known: {sorted(FAMILY_NAMES)}")
+    return spec.make(min_goal_rate)
+
+
 # Preset names the environments accept: every family (with the task's goal rate, resolve_scenario).
 PRESETS: dict[str, Callable[[], ScenarioGenerator]] = {name: functools.partial(family, name) for name in FAMILY_NAMES}
 
@@ -379,7 +428,9 @@ def resolve_scenario(source: object, goal_rate: float = 0.0) -> ScenarioGenerato
 
 __all__ = [
     "FAMILY_NAMES",
+    "FAMILY_SPECS",
     "PRESETS",
+    "FamilySpec",
     "FixedScenario",
     "RandomEndpointsGenerator",
     "RandomScenarioGenerator",

@@ -1,8 +1,10 @@
-"""The observation's tables, generated from its declaration in :mod:`actuator_env.step.observation`.
+"""The observation's tables, generated from its declaration in :mod:`actuator_env.step.observation`,
+and the env card's table of scenario presets, generated from
+:data:`~actuator_env.scenarios.generators.FAMILY_SPECS`.
 
 ``python -m actuator_env.step.observation_tables`` rewrites every generated block of the files in
 ``TARGETS`` (the env card, ``ObservationLayout``'s docstring, ``docs/environment.md``) from
-``VECTOR_BLOCKS``, ``SET_COLUMNS`` and ``BLIND_BLOCKS``; ``--check`` only reports the stale ones
+``VECTOR_BLOCKS``, ``SET_COLUMNS``, ``BLIND_BLOCKS`` and ``FAMILY_SPECS``; ``--check`` only reports the stale ones
 (exit 1), as the tests do. A block is the lines between ``<!-- generated: <table> -->`` and
 ``<!-- end generated -->``, in Markdown (Gymnasium's env cards use Markdown tables too), indented
 as its opening marker is.
@@ -15,6 +17,7 @@ import re
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from actuator_env.scenarios.generators import FAMILY_SPECS
 from actuator_env.step.observation import BLIND_BLOCKS, SET_COLUMNS, VECTOR_BLOCKS, Block
 
 # Files with generated blocks, relative to the repository's root (a source checkout).
@@ -53,10 +56,16 @@ def _blind_table() -> list[str]:
     return _blocks_table(BLIND_BLOCKS)
 
 
+def _presets_table() -> list[str]:
+    rows = [(f"`{s.name}`", str(s.actuators), str(s.obstacles), s.description) for s in FAMILY_SPECS.values()]
+    return _rows(("preset", "actuators", "obstacles", "scenarios"), rows)
+
+
 TABLES: dict[str, Callable[[], list[str]]] = {
     "vector blocks": _vector_table,
     "set columns": _set_table,
     "blind blocks": _blind_table,
+    "scenario presets": _presets_table,
 }
 
 

@@ -3,7 +3,8 @@
 Two splits of the same families: ``dev`` (tuning, ablations, the tests) and ``test`` (what the
 comparison reports). No tuning decision may quote a ``test`` figure.
 
-Families:
+Families (:data:`SUITE_FAMILIES`, one row each: the scenario family drawn from, the seed block, the
+noise model):
 
 - ``paper``: the paper preset (Fig. 6) with its fixed start and goal; the cases differ in their
   episode seed (the noise).
@@ -36,17 +37,13 @@ import numpy as np
 from actuator_env.errors import ConfigError
 from actuator_env.physics.dynamics import PAPER_STRENGTH, NoiseParams
 from actuator_env.physics.holdability import holdability
-from actuator_env.scenarios.generators import ScenarioGenerator
+from actuator_env.scenarios.generators import FAMILY_NAMES, ScenarioGenerator
 from actuator_env.scenarios.generators import family as scenario_family
 from actuator_env.scenarios.scenario import Scenario
 from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 
 NoiseModel = Literal["project", "paper"]
-FAMILIES = ("paper", "paper-random", "random", "large", "random-12", "paper-cone", "hull-10")
-# The noise model a family's noise levels scale: this project's (heading cone + diffusion) unless named
-# here; "paper": the paper's heading cone alone (NoiseParams.paper()).
-FAMILY_NOISE: dict[str, NoiseModel] = {"paper-cone": "paper"}
-FAMILY_ORDER = {family: k for k, family in enumerate(FAMILIES)}  # the families' order in every table and figure
+NOISE_MODELS: tuple[NoiseModel, ...] = ("project", "paper")
 # Two disjoint streams of cases, far from the seeds training (small integers) and imitation's
 # validation (3,000,000+) draw from, one block per family and task in each: ``dev`` for tuning and
 # ablations (every seed PCS was ever tuned on is here), ``test`` for reporting, looked at by no tuning.
@@ -55,6 +52,97 @@ SplitName = Literal["dev", "test"]
 SPLIT_SEEDS: dict[str, int] = {"dev": 2_000_000, "test": 4_000_000}
 FAMILY_STRIDE = 100_000
 TASK_STRIDE = 10_000
+SEED_BLOCKS = 10  # family blocks a split holds: dev's last seed stays below validation's 3,000,000
+
+
+@dataclass(frozen=True)
+class SuiteFamily:
+    """One family of the suite (:data:`SUITE_FAMILIES`).
+
+    Attributes:
+        name: Its name in the suite, ``--families`` and every table.
+        scenario_family: The scenario family its layouts are drawn from
+            (:data:`~actuator_env.scenarios.generators.FAMILY_SPECS`).
+        seed_block: Its block of seeds: case ``i`` of task ``t`` in a split has the seed
+            ``SPLIT_SEEDS[split] + seed_block * FAMILY_STRIDE + TASKS.index(t) * TASK_STRIDE + i``.
+            Given here, not taken from the table's order, so a new family takes a free block and no
+            other family's cases move.
+        noise_model: The noise model its noise levels scale: ``"project"`` (this project's heading
+            cone and diffusion) or ``"paper"`` (the paper's heading cone alone, ``NoiseParams.paper()``).
+    """
+
+    name: str
+    scenario_family: str
+    seed_block: int
+    noise_model: NoiseModel = "project"
+
+    def __post_init__(self) -> None:
+        if self.scenario_family not in FAMILY_NAMES:
+            raise ConfigError(
+                f"suite family {self.name!r}: unknown scenario family {self.scenario_family!r}; "
+                f"known: {list(FAMILY_NAMES)}"
+            )
+        if not 0 <= self.seed_block < SEED_BLOCKS:
+            raise ConfigError(
+                f"suite family {self.name!r}: seed_block must be in [0, {SEED_BLOCKS}), got {self.seed_block}"
+            )
+        if self.noise_model not in NOISE_MODELS:
+            raise ConfigError(
+                f"suite family {self.name!r}: noise_model must be one of {list(NOISE_MODELS)}, got {self.noise_model!r}"
+            )
+
+
+def suite_table(*families: SuiteFamily) -> dict[str, SuiteFamily]:
+    """The families by name, in the order given (the order of every table and figure).
+
+    Raises:
+        ConfigError: two families with one name or one seed block.
+    """
+    table: dict[str, SuiteFamily] = {}
+    blocks: dict[int, str] = {}
+    for f in families:
+        if f.name in table:
+            raise ConfigError(f"suite family {f.name!r} is listed twice")
+        if f.seed_block in blocks:
+            raise ConfigError(f"suite families {blocks[f.seed_block]!r} and {f.name!r} share seed block {f.seed_block}")
+        table[f.name], blocks[f.seed_block] = f, f.name
+    return table
+
+
+# The suite's families, in the order of every table and figure; each keeps its seed block.
+SUITE_FAMILIES = suite_table(
+    SuiteFamily("paper", "paper", seed_block=0),
+    SuiteFamily("paper-random", "paper-random", seed_block=1),
+    SuiteFamily("random", "random", seed_block=2),
+    SuiteFamily("large", "large", seed_block=3),
+    SuiteFamily("random-12", "random-12", seed_block=4),
+    SuiteFamily("paper-cone", "paper", seed_block=5, noise_model="paper"),  # the paper preset, the paper's noise
+    SuiteFamily("hull-10", "hull-10", seed_block=6),
+)
+FAMILIES = tuple(SUITE_FAMILIES)
+# The noise model of the families that do not run under this project's.
+FAMILY_NOISE: dict[str, NoiseModel] = {
+    n: f.noise_model for n, f in SUITE_FAMILIES.items() if f.noise_model != "project"
+}
+FAMILY_ORDER = {family: k for k, family in enumerate(FAMILIES)}  # the families' order in every table and figure
+
+
+def suite_family(name: str) -> SuiteFamily:
+    """The suite family ``name``.
+
+    Raises:
+        ConfigError: an unknown name, listing the known ones.
+    """
+    if name not in SUITE_FAMILIES:
+        raise ConfigError(f"unknown family {name!r}; known: {list(FAMILIES)}")
+    return SUITE_FAMILIES[name]
+
+
+def case_seed(split: SplitName, family: str, task: TaskKind, index: int) -> int:
+    """The reset seed of case ``index`` of ``family`` and ``task`` in ``split``: the family's seed
+    block and the task's place in ``TASKS`` (a subset of the suite holds the same cases as the whole)."""
+    block = suite_family(family).seed_block
+    return SPLIT_SEEDS[split] + block * FAMILY_STRIDE + TASKS.index(task) * TASK_STRIDE + index
 
 
 @dataclass(frozen=True)
@@ -91,13 +179,8 @@ class Case:
 
 
 def family_generator(family: str, task: TaskKind) -> ScenarioGenerator:
-    """The scenario generator of ``family`` for ``task`` (hold: holdable goals only)."""
-    rate = TASK_SPECS[task].goal_rate
-    if family == "paper-cone":  # the paper preset; its noise model is the family's difference
-        return scenario_family("paper")
-    if family not in FAMILIES:
-        raise ConfigError(f"unknown family {family!r}; known: {list(FAMILIES)}")
-    return scenario_family(family, rate)
+    """The scenario generator of the suite family ``family`` for ``task`` (hold: holdable goals only)."""
+    return scenario_family(suite_family(family).scenario_family, TASK_SPECS[task].goal_rate)
 
 
 def build_suite(
@@ -107,19 +190,17 @@ def build_suite(
     split: SplitName = "dev",
 ) -> list[Case]:
     """``cases_per_family`` cases for every family and task of ``split``, reproducible from
-    :data:`SPLIT_SEEDS` (``"dev"`` by default: tuning never looks at ``"test"``)."""
+    :data:`SPLIT_SEEDS` and the families' seed blocks (``"dev"`` by default: tuning never looks at ``"test"``)."""
     if split not in SPLIT_SEEDS:
         raise ConfigError(f"split must be one of {list(SPLITS)}, got {split!r}")
     cases = []
     for family in families:
+        model = suite_family(family).noise_model
         for task in tasks:
             generator = family_generator(family, task)
             for i in range(cases_per_family):
-                # Seeds by the family's and task's place in FAMILIES and TASKS: a subset of the suite
-                # holds the same cases as the whole.
-                seed = SPLIT_SEEDS[split] + FAMILIES.index(family) * FAMILY_STRIDE + TASKS.index(task) * TASK_STRIDE + i
+                seed = case_seed(split, family, task, i)
                 scenario = generator(np.random.default_rng(seed))
                 rate = holdability(scenario.goal, scenario.actuators, PAPER_STRENGTH).rate
-                model = FAMILY_NOISE.get(family, "project")
                 cases.append(Case(family, task, i, scenario, seed, max(rate, 0.0), split, model))
     return cases
