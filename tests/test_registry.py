@@ -1,0 +1,117 @@
+"""One registry per concept: the scripted policies (baselines/registry.py), the scenario families
+(actuator_env/scenarios/generators.py) and who reads them: the comparison, imitation, the datasets,
+the residual bases and the env card."""
+
+from __future__ import annotations
+
+import pickle
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from actuator_env.control.interface import ScriptedPolicy
+from actuator_env.errors import ConfigError, ScenarioError
+from actuator_env.scenarios.generators import FAMILY_NAMES, FAMILY_SPECS, PRESETS, family
+from baselines.pcs.settings import EXTENSIONS
+from baselines.registry import SCRIPTED_SPECS, ScriptedSpec, scripted_names, scripted_policy, scripted_spec
+
+ROOT = Path(__file__).resolve().parent.parent
+# The tables as they were spelled by hand before the registry (training/scripted.py, teachers.py, datasets.py).
+DEFAULT = ("pcs", "pcs-paper", "greedy", "greedy-levels", "greedy-squeeze", "random", "all-off")
+OPTIONAL = (*(f"pcs-without-{e}" for e in EXTENSIONS), "roadmap", "roadmap-blind", "pcs-replay", "mpc")
+IMITATION_TEACHERS = {
+    "greedy-levels",
+    "greedy",
+    "pcs",
+    "pcs+greedy",
+    "greedy-squeeze",
+    "agent+squeeze",
+    "mpc",
+    "agent+squeeze+mpc",
+}
+
+
+def test_the_scripted_table_holds_the_policies_the_hand_kept_lists_held_in_their_order() -> None:
+    from training import scripted
+
+    assert tuple(SCRIPTED_SPECS) == DEFAULT + OPTIONAL
+    assert scripted.SCRIPTED == DEFAULT == scripted_names(default=True)
+    assert tuple(scripted.OPTIONAL) == OPTIONAL
+    assert tuple(scripted.ABLATIONS) == tuple(f"pcs-without-{e}" for e in EXTENSIONS)
+    assert tuple(scripted.ROADMAP_POLICIES) == ("roadmap", "roadmap-blind", "pcs-replay")
+    assert tuple(scripted.MPC_POLICIES) == ("mpc",)
+    assert scripted.SCRIPTED_OBSERVATIONS == {"roadmap-blind": "blind", "pcs-replay": "blind"}
+    assert {spec.group for spec in SCRIPTED_SPECS.values()} == {"pcs", "heuristic", "ablation", "roadmap", "mpc"}
+
+
+@pytest.mark.parametrize("name", list(SCRIPTED_SPECS))
+def test_every_row_makes_a_fresh_scripted_policy_and_its_factory_pickles(name: str) -> None:
+    first, second = scripted_policy(name), scripted_policy(name)
+    assert isinstance(first, ScriptedPolicy)
+    assert first is not second
+    pickle.dumps(SCRIPTED_SPECS[name].factory)  # batches run in other processes
+
+
+def test_imitation_and_the_datasets_read_the_same_teacher_table() -> None:
+    from training import datasets, teachers
+
+    scripted_teachers = scripted_names(teacher=True)
+    assert set(teachers.TEACHERS) == IMITATION_TEACHERS  # the names imitation accepted before
+    assert scripted_teachers + tuple(teachers.COMPOSITE_TEACHERS) == teachers.TEACHERS
+    assert datasets.DATASET_TEACHERS == ("pcs", "greedy-levels") == scripted_names(dataset=True)  # the CLI's default
+    assert set(datasets.DATASET_TEACHERS) <= set(scripted_teachers)
+    assert not set(teachers.COMPOSITE_TEACHERS) & set(SCRIPTED_SPECS)
+    for name in scripted_teachers:  # a scripted teacher is the registry's policy
+        assert type(teachers.make_teacher(name)) is type(scripted_policy(name))
+
+
+def test_unknown_names_and_bad_rows_are_refused_naming_the_value_and_the_known_ones() -> None:
+    from training.policies import make_policy
+    from training.teachers import make_teacher
+
+    with pytest.raises(ConfigError, match=r"unknown scripted policy 'pcss'; known: \['pcs', 'pcs-paper'"):
+        scripted_spec("pcss")
+    with pytest.raises(ConfigError, match=r"unknown policy 'pcss'; known: \['pcs'"):
+        make_policy("pcss", None)
+    with pytest.raises(ConfigError, match=r"teacher must be one of \['pcs', 'greedy'.*got 'random'"):
+        make_teacher("random")  # a scripted policy, but not a teacher
+    with pytest.raises(ConfigError, match="group must be one of"):
+        ScriptedSpec("x", scripted_spec("pcs").factory, "planner")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="observation must be one of"):
+        ScriptedSpec("x", scripted_spec("pcs").factory, "pcs", observation="pixels")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="a dataset teacher must be a teacher"):
+        ScriptedSpec("x", scripted_spec("pcs").factory, "pcs", dataset=True)
+
+
+def test_the_family_table_is_the_presets_and_every_family_draws_what_its_row_says() -> None:
+    assert FAMILY_NAMES == tuple(FAMILY_SPECS) == ("paper", "paper-random", "random", "large", "random-12", "hull-10")
+    assert set(PRESETS) == set(FAMILY_SPECS)
+    for name, spec in FAMILY_SPECS.items():
+        assert spec.name == name
+        for rate in (0.0, 0.02):
+            scenario = family(name, rate)(np.random.default_rng(0))
+            assert scenario.actuators.shape == (spec.actuators, 2), name
+            assert len(scenario.obstacles) == spec.obstacles, name
+        pickle.dumps(PRESETS[name])
+    with pytest.raises(ScenarioError, match=r"unknown scenario family 'huge'; known: \['hull-10', 'large'"):
+        family("huge")
+
+
+def test_the_suite_families_draw_from_the_scenario_families() -> None:
+    from training.comparison.suite import SUITE_FAMILIES
+
+    assert {f.scenario_family for f in SUITE_FAMILIES.values()} == set(FAMILY_NAMES)  # every family is benchmarked
+    assert [n for n, f in SUITE_FAMILIES.items() if n != f.scenario_family] == ["paper-cone"]  # the paper's noise
+
+
+def test_the_env_card_lists_every_preset_from_the_table() -> None:
+    from actuator_env.envs.single import ActuatorNetEnv
+    from actuator_env.step import observation_tables
+
+    card = ActuatorNetEnv.__doc__ or ""
+    start = card.index("<!-- generated: scenario presets -->")
+    block = card[start : card.index("<!-- end generated -->", start)]
+    assert re.findall(r"^\s*\| `([a-z0-9-]+)` \|", block, re.MULTILINE) == list(FAMILY_SPECS)
+    assert observation_tables.table("scenario presets")[2].startswith("| `paper` | 8 | 1 |")
