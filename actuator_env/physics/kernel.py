@@ -46,10 +46,8 @@ POTENTIAL, GRAD_X, GRAD_Y, HESS_XX, HESS_XY, HESS_YY, STIFFNESS, NEAREST_SQ = ra
 FIELD_VALUES = 8
 
 # Columns of State.flags.
-SUCCESS, TERMINATED, TRUNCATED, COLLIDED, HIT_ACTUATOR, EXITED, INTEGRATION_TRUNCATED, INSIDE, CLIPPED, INVALID = range(
-    10
-)
-FLAG_COUNT = 10
+SUCCESS, TERMINATED, TRUNCATED, COLLIDED, HIT_ACTUATOR, EXITED, INTEGRATION_TRUNCATED, CLIPPED, INVALID = range(9)
+FLAG_COUNT = 9
 # Columns of the integrator's event flags (a prefix-free subset, in this order).
 EVENT_COLLIDED, EVENT_HIT, EVENT_EXITED, EVENT_TRUNCATED = range(4)
 
@@ -147,7 +145,7 @@ class State(NamedTuple):
     amplitudes: Any  # (B, n) held over the last step
     terms: Any  # (B, TERM_COUNT) reward terms of the last step
     rewards: Any  # (B,) their sum
-    flags: Any  # (B, FLAG_COUNT) bool, columns SUCCESS ... CLIPPED
+    flags: Any  # (B, FLAG_COUNT) bool, columns SUCCESS ... INVALID
     evaluations: Any  # (B,) int64 field evaluations of the last step
 
 
@@ -1095,7 +1093,6 @@ def transition_row(
     flags[HIT_ACTUATOR] = hit
     flags[EXITED] = exited
     flags[INTEGRATION_TRUNCATED] = integration_truncated
-    flags[INSIDE] = inside
     flags[CLIPPED] = clipped
 
     previous = state.distance[b]

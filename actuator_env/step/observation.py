@@ -128,8 +128,6 @@ SET_COLUMNS = (
 )
 if len(SET_COLUMNS) != SET_FEATURES:  # the kernel's width and this declaration must agree
     raise ImportError(f"SET_COLUMNS declares {len(SET_COLUMNS)} columns, the kernel writes {SET_FEATURES}")
-ELEMENT_COLUMNS = tuple(column.element for column in SET_COLUMNS)  # row 0, the element
-ACTUATOR_COLUMNS = tuple(column.actuator for column in SET_COLUMNS)  # rows 1..n, one per actuator
 
 
 def normalize(points: FloatArray, bounds: FloatArray) -> FloatArray:
