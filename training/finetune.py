@@ -28,6 +28,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import LOG_DECADES, AmplitudeMode, check_amplitude_mode
 from actuator_env.step.observation import SET_KINDS, SQUEEZE_COLUMN, ObservationKind
+from training.manifest import manifest_entries
 from training.model_files import load_agent
 from training.set_policy import GatedSqueezeHead
 
@@ -92,11 +93,9 @@ def recorded(init: str | Path, name: str, default: str) -> str | None:
     (shipped agents), else the ``args.json`` of its run folder (the file's or, for a checkpoint, its
     parent's), ``default`` where the record omits it; ``None`` when no record names the file."""
     path = Path(init).resolve()
-    manifest = path.parent / "manifest.json"
-    if manifest.exists():
-        for entry in json.loads(manifest.read_text(encoding="utf-8")).get("agents", []):
-            if entry.get("file") == path.name:
-                return str(entry.get(name, default))
+    for entry in manifest_entries(path.parent):
+        if entry.get("file") == path.name:
+            return str(entry.get(name, default))
     for folder in (path.parent, path.parent.parent):
         args = folder / "args.json"
         if args.exists():

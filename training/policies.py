@@ -9,7 +9,6 @@ names (:mod:`training.recipes`; a residual agent runs its scripted base inside i
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,6 +21,7 @@ from actuator_env.control.interface import EnvView
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AmplitudeMode, in_mode
 from actuator_env.step.observation import ObservationKind
+from training.manifest import manifest_entries
 from training.recipes import migrate_entry, recipe_named
 from training.scripted import (
     ABLATIONS,
@@ -99,11 +99,7 @@ class AgentEntry:
 def load_manifest(agents_dir: Path = AGENTS_DIR) -> list[AgentEntry]:
     """The agents of ``agents_dir/manifest.json`` (none if the file is absent); entries written before
     recipes were recorded are read in the new form (:func:`training.recipes.migrate_entry`)."""
-    path = agents_dir / "manifest.json"
-    if not path.exists():
-        return []
-    data = json.loads(path.read_text(encoding="utf-8"))
-    return [agent_entry(migrate_entry(e), agents_dir) for e in data["agents"]]
+    return [agent_entry(migrate_entry(e), agents_dir) for e in manifest_entries(agents_dir)]
 
 
 def agent_entry(e: dict[str, Any], agents_dir: Path) -> AgentEntry:

@@ -33,6 +33,7 @@ from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.errors import ConfigError
 from actuator_env.step.params import TASK_SPECS
 from training.atomic import atomic_write_text
+from training.manifest import manifest_entries
 from training.policies import AGENTS_DIR
 from training.recipes import migrate_entry, recipe_of_record
 from training.train_args import Args
@@ -200,8 +201,7 @@ def main(argv: list[str] | None = None) -> None:
     shipped = [entry(run, args.name) for run in args.runs]
     path = args.agents / "manifest.json"
     # Entries written before recipes were recorded are kept in the new form.
-    written = json.loads(path.read_text(encoding="utf-8"))["agents"] if path.exists() else []
-    existing = [migrate_entry(e) for e in written]
+    existing = [migrate_entry(e) for e in manifest_entries(args.agents)]
     files = {e["file"] for e in shipped}
     replaced = sorted(files & {e["file"] for e in existing} | {f for f in files if (args.agents / f).exists()})
     if replaced and not args.force:

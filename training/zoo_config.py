@@ -15,7 +15,6 @@ trained with 64 and 64; no reward weights); generated, they cannot.
 from __future__ import annotations
 
 import argparse
-import json
 import shlex
 from pathlib import Path
 from typing import Any
@@ -26,6 +25,7 @@ from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.errors import ConfigError
 from actuator_env.step.observation import SET_KINDS, ObservationKind
 from training.config import load_hyperparams, training_rewards, with_overrides
+from training.manifest import manifest_entries
 from training.policies import AGENTS_DIR
 from training.train_args import Args, parse_args, parse_overrides
 
@@ -40,8 +40,7 @@ def shipped_args(policy: str, agents_dir: Path = AGENTS_DIR) -> Args:
     Raises:
         ConfigError: the manifest has no such policy.
     """
-    entries = json.loads((agents_dir / "manifest.json").read_text(encoding="utf-8"))["agents"]
-    for entry in entries:
+    for entry in manifest_entries(agents_dir):
         if entry.get("name", entry["algo"]) == policy:
             words = shlex.split(entry["command"])
             return parse_args(words[3:])  # after "python -m training.train"
