@@ -115,3 +115,37 @@ def test_the_env_card_lists_every_preset_from_the_table() -> None:
     block = card[start : card.index("<!-- end generated -->", start)]
     assert re.findall(r"^\s*\| `([a-z0-9-]+)` \|", block, re.MULTILINE) == list(FAMILY_SPECS)
     assert observation_tables.table("scenario presets")[2].startswith("| `paper` | 8 | 1 |")
+
+
+@pytest.mark.parametrize("task", ["reach", "hold"])
+def test_imitation_draws_the_random_family_and_validates_on_the_validation_scenarios(task: str) -> None:
+    from dataclasses import replace
+
+    from training.imitate import generator
+    from training.validation import validation_scenarios
+
+    rate = 0.02 if task == "hold" else 0.0
+    assert generator(task, 8) == family("random", rate)  # the family's row, not a second spelling of it
+    assert generator(task, 6) == replace(family("random", rate), num_actuators=6)  # type: ignore[type-var]
+    ours = validation_scenarios(generator(task, 8), task, 3)  # type: ignore[arg-type]
+    theirs = validation_scenarios("random", task, 3)  # type: ignore[arg-type]
+    for a, b in zip(ours, theirs, strict=True):
+        np.testing.assert_array_equal(a.actuators, b.actuators)
+        np.testing.assert_array_equal(a.goal, b.goal)
+
+
+def test_the_manifest_has_one_parser(tmp_path: Path) -> None:
+    import json
+
+    from training.finetune import recorded, recorded_set_observation
+    from training.manifest import manifest_entries
+    from training.policies import load_manifest
+
+    assert manifest_entries(tmp_path) == [] == load_manifest(tmp_path)
+    entry = {"algo": "ppo", "seed": 0, "file": "a.zip", "recipe": "rl", "observation": "set-squeeze"}
+    (tmp_path / "manifest.json").write_text(json.dumps({"agents": [entry]}))
+    assert manifest_entries(tmp_path) == [entry]
+    assert [e.file for e in load_manifest(tmp_path)] == [str(tmp_path / "a.zip")]
+    assert recorded_set_observation(tmp_path / "a.zip") == "set-squeeze"
+    assert recorded(tmp_path / "a.zip", "amplitude_mode", "repulsive") == "repulsive"
+    assert recorded(tmp_path / "b.zip", "observation", "set") is None  # no entry, no args.json

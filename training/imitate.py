@@ -25,7 +25,7 @@ import io
 import json
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -41,7 +41,7 @@ import training.set_policy  # noqa: F401  (registers "SetPolicy")
 from actuator_env.cli import dataclass_parser, run_cli
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
-from actuator_env.scenarios.generators import RandomScenarioGenerator
+from actuator_env.scenarios.generators import RandomScenarioGenerator, family
 from actuator_env.step.observation import SET_KINDS, ObservationKind
 from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 from training.atomic import atomic_write, atomic_write_text
@@ -49,7 +49,7 @@ from training.config import noise_range_option, validation_levels
 from training.imitation_fit import dataset_labels, fit, head_outputs, parameter_groups, start_state, z_error
 from training.policies import ModelPolicy
 from training.teachers import TEACHERS, PlanOrGreedy, SetAgent, make_teacher
-from training.validation import VALIDATION_SEED, validation_successes
+from training.validation import validation_scenarios, validation_successes
 
 __all__ = [  # the teachers and the fit, re-exported: imitation is run and tested through this module
     "TEACHERS", "Args", "PlanOrGreedy", "SetAgent", "dataset_labels", "fit", "head_outputs", "main", "make_teacher",
@@ -148,18 +148,19 @@ class Args:
 
 
 def generator(task: str, num_actuators: int) -> RandomScenarioGenerator:
-    """Random layouts with one obstacle (the suite's ``random`` family; hold: holdable goals only)."""
-    rate = TASK_SPECS[task].goal_rate  # type: ignore[index]
-    return RandomScenarioGenerator(num_actuators=num_actuators, num_obstacles=1, min_goal_rate=rate)
+    """The scenario family ``random`` (the suite's; hold: holdable goals only) with ``num_actuators``
+    actuators instead of its 8."""
+    source = family("random", TASK_SPECS[task].goal_rate)  # type: ignore[index]
+    assert isinstance(source, RandomScenarioGenerator)  # the family's row says so
+    return replace(source, num_actuators=num_actuators)
 
 
 def validate(model: PPO | None, args: Args, policy: Any = None) -> float:
-    """Success rate on the validation layouts (:data:`~training.validation.VALIDATION_SEED` + i) of
-    ``model`` (deterministic) or of a scripted ``policy``, all rows in one vector env; with several
-    ``--eval-noise`` levels, the mean of their rates."""
-    source = generator(args.task, args.num_actuators)
-    scenarios = [source(np.random.default_rng(VALIDATION_SEED + i)) for i in range(args.validation_cases)]
+    """Success rate on the validation layouts (:func:`~training.validation.validation_scenarios` of
+    :func:`generator`) of ``model`` (deterministic) or of a scripted ``policy``, all rows in one
+    vector env; with several ``--eval-noise`` levels, the mean of their rates."""
     task: TaskKind = args.task  # type: ignore[assignment]
+    scenarios = validation_scenarios(generator(task, args.num_actuators), task, args.validation_cases)
     chosen = policy or ModelPolicy(model)
     levels = validation_levels(args.noise, args.eval_noise)
     observation: ObservationKind = args.observation  # type: ignore[assignment]  # checked in Args

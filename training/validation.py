@@ -20,7 +20,7 @@ from actuator_env.control.interface import Policy
 from actuator_env.control.rollout import rollout_batch
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.errors import ConfigError
-from actuator_env.scenarios.generators import resolve_scenario
+from actuator_env.scenarios.generators import ScenarioGenerator, resolve_scenario
 from actuator_env.scenarios.scenario import Scenario
 from actuator_env.step.observation import ObservationKind
 from actuator_env.step.params import TASK_SPECS, TaskKind
@@ -30,8 +30,12 @@ from training.policies import ModelPolicy
 VALIDATION_SEED = 3_000_000  # validation layouts: apart from training draws and the suite's splits
 
 
-def validation_scenarios(scenario: str, task: TaskKind, cases: int) -> list[Scenario]:
-    """``cases`` validation scenarios of ``scenario`` for ``task``: draws ``VALIDATION_SEED + i``."""
+def validation_scenarios(scenario: str | ScenarioGenerator, task: TaskKind, cases: int) -> list[Scenario]:
+    """``cases`` validation scenarios of ``scenario`` for ``task``: draws ``VALIDATION_SEED + i``.
+
+    ``scenario``: a preset name (its goals drawn as the env draws them for ``task``) or a generator
+    (used as it is).
+    """
     if cases < 1:
         raise ConfigError(f"validation cases must be at least 1, got {cases}")
     source = resolve_scenario(scenario, TASK_SPECS[task].goal_rate)  # as the env resolves it
