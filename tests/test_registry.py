@@ -149,3 +149,24 @@ def test_the_manifest_has_one_parser(tmp_path: Path) -> None:
     assert recorded_set_observation(tmp_path / "a.zip") == "set-squeeze"
     assert recorded(tmp_path / "a.zip", "amplitude_mode", "repulsive") == "repulsive"
     assert recorded(tmp_path / "b.zip", "observation", "set") is None  # no entry, no args.json
+
+
+def test_the_architecture_pages_worked_diffs_are_the_files_as_they_are() -> None:
+    """Every hunk of a ```diff block with a ``+++ b/<file>`` header reads, on its new side, as
+    consecutive lines of that file: the worked examples are real diffs, kept true."""
+    page = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"^```diff\n(.*?)^```$", page, re.MULTILINE | re.DOTALL)
+    checked = 0
+    for block in blocks:
+        target: list[str] = []
+        hunk: list[str] = []
+        for line in [*block.splitlines(), "@@ end"]:
+            if line.startswith(("@@", "--- ", "+++ ")) and hunk:
+                new_side = [h[1:] for h in hunk if h[:1] in (" ", "+", "")]
+                assert any(target[k : k + len(new_side)] == new_side for k in range(len(target))), hunk
+                checked, hunk = checked + 1, []
+            if line.startswith("+++ b/"):
+                target = (ROOT / line.removeprefix("+++ b/")).read_text(encoding="utf-8").splitlines()
+            elif target and not line.startswith(("@@", "--- ")):
+                hunk.append(line)
+    assert checked == 5  # the registry's two hunks, the family's three

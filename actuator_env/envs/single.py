@@ -228,7 +228,7 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     | `random` | 8 | 1 | random layouts, a rotated rectangular obstacle |
     | `large` | 20 | 3 | random layouts, smaller obstacles |
     | `random-12` | 12 | 1 | random layouts, closer actuators |
-    | `hull-10` | 10 | 0 | random layouts, goals holdable (inside the hull) for both tasks |
+    | `hull-10` | 10 | 0 | random layouts, holdable goals (inside the hull) |
     <!-- end generated -->
 
     ## Vectorized use

@@ -373,9 +373,7 @@ FAMILY_SPECS: dict[str, FamilySpec] = {
         FamilySpec("random", _random, 8, 1, "random layouts, a rotated rectangular obstacle"),
         FamilySpec("large", _large, LARGE_ACTUATORS, LARGE_OBSTACLES, "random layouts, smaller obstacles"),
         FamilySpec("random-12", _random_12, TWELVE_ACTUATORS, 1, "random layouts, closer actuators"),
-        FamilySpec(
-            "hull-10", _hull_10, HULL_ACTUATORS, 0, "random layouts, goals holdable (inside the hull) for both tasks"
-        ),
+        FamilySpec("hull-10", _hull_10, HULL_ACTUATORS, 0, "random layouts, holdable goals (inside the hull)"),
     )
 }
 FAMILY_NAMES = tuple(FAMILY_SPECS)
