@@ -32,7 +32,9 @@ def test_every_python_example_runs_on_its_own(page: str, block: int, capsys: pyt
     capsys.readouterr()  # their prints are not the test's output
 
 
-COMMAND_PAGES = ("README.md", "docs/training.md")
+COMMAND_PAGES = ("README.md", "docs/training.md")  # each has commands of every parser
+# The dated lab notes (docs/lab/) keep the commands of the runs they record: those they have must parse too.
+LAB_PAGES = tuple(sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs" / "lab").glob("*.md")))
 PARSERS = ("training.train", "training.imitate")
 
 
@@ -50,7 +52,7 @@ def _commands(page: str, module: str) -> list[list[str]]:
     return commands
 
 
-@pytest.mark.parametrize("page", COMMAND_PAGES)
+@pytest.mark.parametrize("page", COMMAND_PAGES + LAB_PAGES)
 @pytest.mark.parametrize("module", PARSERS)
 def test_every_training_command_of_the_page_parses(page: str, module: str) -> None:
     import importlib
@@ -64,4 +66,8 @@ def test_every_training_command_of_the_page_parses(page: str, module: str) -> No
             parse_args(words)  # the options exist and fit together (Args' checks)
         except SystemExit:
             pytest.fail(f"{page}: python -m {module} {' '.join(words)} does not parse")
-    assert commands, f"{page} has no python -m {module} command to check"
+    assert commands or page in LAB_PAGES, f"{page} has no python -m {module} command to check"
+
+
+def test_the_lab_notes_have_commands_to_check() -> None:
+    assert sum(len(_commands(page, module)) for page in LAB_PAGES for module in PARSERS) > 0

@@ -63,7 +63,7 @@ def parameter_groups(model: PPO, args: Args) -> list[dict[str, Any]]:
     The gate starts shut (its logit at ``GATE_INIT_BIAS``) and Adam moves a parameter by about its
     step size per step: with everything at 1e-3, one round's fit (28 steps) left the gate at a mean
     opening of 0.008 near the goal while the rest of the network, fitting the squeeze labels
-    instead, forgot the approach (docs/training.md, "A gate for the squeeze").
+    instead, forgot the approach (docs/lab/2026-12-17-holding-at-noise-2.md, "A gate for the squeeze").
     """
     parameters = list(model.policy.parameters())
     if not args.squeeze_gate:

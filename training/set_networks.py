@@ -125,7 +125,7 @@ class GatedSqueezeHead(ExponentialHead):
     the squeeze, for RL to learn.
 
     Holding needs the squeeze, the solution of a linear program over the whole layout; a network
-    that has to compute it from the rows does not learn it (docs/training.md, "Holding at noise 2"),
+    that has to compute it from the rows does not learn it (docs/lab/2026-12-17-holding-at-noise-2.md),
     while with the gate copying it is one output per actuator that can stay shut far from the goal.
     The gate reads the rows themselves (the element's distance to the goal is in them), not the
     embedding trained for the approach. Both start at nothing (their last layers' weights zero, the

@@ -116,7 +116,7 @@ class SetActorCriticPolicy(ActorCriticPolicy):
     ``open_gate_exploration`` (with the gate; default 1: the shared log-std alone) is the fraction of
     the Gaussian's standard deviation an actuator keeps where its gate is fully open:
     ``sigma_i = sigma (1 - (1 - f) g_i)``. The squeeze does not survive exploration that the approach
-    needs (docs/training.md, "Holding at noise 2"), so this spares the actuators that copy it. The
+    needs (docs/lab/2026-12-17-holding-at-noise-2.md), so this spares the actuators that copy it. The
     gate enters the deviation detached: exploration follows the gate, it does not steer it (else the
     policy gradient could open a gate to explore less). ``net_arch`` is not used.
     """

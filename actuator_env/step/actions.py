@@ -7,7 +7,7 @@ attractive); ``"log"``, ``a = (10^(D (x + 1) / 2) - 1) / (10^D - 1)`` in [0, 1] 
 exploration noise on ``x`` changes an amplitude by a factor, not by an amount: a small amplitude stays
 small and an actuator that is off stays nearly off, where in ``"repulsive"`` the same noise turns
 every off actuator on half the time (a DAgger hold policy keeps 70% success under 0.2 decades of
-relative noise and drops from 72% to 14% under an additive 0.05; docs/training.md).
+relative noise and drops from 72% to 14% under an additive 0.05; docs/lab/2026-12-17-log-amplitude.md).
 """
 
 from __future__ import annotations
