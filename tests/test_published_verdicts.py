@@ -20,7 +20,7 @@ from training.comparison.report import verdict_table
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "docs" / "results"
-DOCS = sorted(p for p in (ROOT / "docs").glob("*.md") if p.name != "changelog.md")  # the changelog keeps history
+DOCS = sorted(p for p in (ROOT / "docs").glob("**/*.md") if p.name != "changelog.md")  # the changelog keeps history
 PAGES = ("README.md", *(str(p.relative_to(ROOT)) for p in DOCS))
 # 0.x's words for a cell that had not passed a corrected test: "ties PCS", "a win", "beats PCS".
 UNCORRECTED = re.compile(r"\bties? (?:with )?(?:`?pcs`?|PCS)\b|\bwins?\b|\bbeats? (?:`?pcs`?|PCS)\b", re.IGNORECASE)
