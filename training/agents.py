@@ -32,7 +32,7 @@ import actuator_env
 from actuator_env.control.interface import EnvView
 from actuator_env.errors import ConfigError, ModelFileError
 from actuator_env.step.params import TASK_SPECS, TASKS
-from training.manifest import ManifestEntry
+from training.manifest import MANIFEST, ManifestEntry, manifest_entries
 from training.policies import AGENTS_DIR, AgentEntry, agent_entry, load_manifest, make_policy
 from training.recipes import migrate_entry, recipe_of_record
 
@@ -113,7 +113,7 @@ def find_agent(name: str, task: str | None = None, seed: int = 0, agents_dir: Pa
     agents = load_manifest(agents_dir)
     named = [a for a in agents if a.name == name]
     if not named:
-        where = agents_dir / "manifest.json"
+        where = agents_dir / MANIFEST
         raise ConfigError(f"no agent {name!r} in {where}; its agents: {sorted({a.name for a in agents})}")
     tasks = [t for t in TASKS if any(a.runs_on(t) for a in named)]
     chosen = task or ("reach" if "reach" in tasks else tasks[0])
@@ -161,17 +161,15 @@ def _entry_of_path(path: Path) -> AgentEntry:
         ModelFileError: no such file, or no record of how it was trained.
     """
     if path.is_dir():
-        if (path / "manifest.json").exists() and not (path / "args.json").exists():
+        if (path / MANIFEST).exists() and not (path / "args.json").exists():
             names = sorted({a.name for a in load_manifest(path)})
             raise ConfigError(f"{path} is a folder of agents {names}: pass load_agent(name, agents_dir={str(path)!r})")
         path = path / RUN_MODEL
     if not path.is_file():
         raise ModelFileError(f"model file {path} does not exist")
-    manifest = path.parent / "manifest.json"
-    if manifest.exists():
-        for record in json.loads(manifest.read_text(encoding="utf-8")).get("agents", []):
-            if record.get("file") == path.name:
-                return agent_entry(migrate_entry(record), path.parent)
+    for record in manifest_entries(path.parent):
+        if record.get("file") == path.name:
+            return agent_entry(migrate_entry(record), path.parent)
     for folder in (path.parent, path.parent.parent):
         if (folder / "args.json").exists():
             return run_entry(path, json.loads((folder / "args.json").read_text(encoding="utf-8")))

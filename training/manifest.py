@@ -1,5 +1,8 @@
-"""The schema of a manifest entry (``agents/manifest.json``, a ``--agents DIR`` folder's): one frozen
-dataclass, :class:`ManifestEntry`, every field typed and checked when a manifest is read.
+"""Reading ``manifest.json``, the list of shipped agents in an agents folder: the one parser of the
+file (:func:`manifest_entries`; :func:`training.policies.load_manifest` makes
+:class:`~training.policies.AgentEntry` rows of its entries, :mod:`training.ship` merges into them,
+:func:`training.finetune.recorded` and :mod:`training.zoo_config` look fields up in them), and the
+schema of an entry: one frozen dataclass, :class:`ManifestEntry`, every field typed and checked.
 
 An entry says what an agent is (its algorithm, seed, file and recipe) and everything its env needs
 (the env id, task, observation, amplitude mode, scenario family and noise it was trained in, and the
@@ -10,6 +13,7 @@ the agent, the field and the value, never later as an agent that acts wrong.
 
 from __future__ import annotations
 
+import json
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
@@ -26,12 +30,23 @@ from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 from training.config import ALGOS, Algo
 from training.recipes import recipe_named
 
-__all__ = ["NAME", "ManifestEntry", "check_name"]
+__all__ = ["MANIFEST", "NAME", "ManifestEntry", "check_name", "manifest_entries"]
+
+MANIFEST = "manifest.json"
 
 NAME = re.compile(r"^[A-Za-z0-9-]+$")  # a policy name: it becomes a file name (training.ship)
 VERSION = re.compile(r"^\d+\.\d+\.\d+$")
 GOAL_ENV_ID = "ActuatorNetGoal-v0"  # HER runs' env (actuator_env.envs.registration)
 _NUMBER = (int, float)
+
+
+def manifest_entries(agents_dir: Path) -> list[dict[str, Any]]:
+    """The entries of ``agents_dir/manifest.json`` as written (none if the file is absent); entries
+    written before recipes were recorded are not migrated here (:func:`training.recipes.migrate_entry`)."""
+    path = Path(agents_dir) / MANIFEST
+    if not path.exists():
+        return []
+    return list(json.loads(path.read_text(encoding="utf-8")).get("agents", []))
 
 
 def check_name(name: object, where: str) -> str:
