@@ -144,6 +144,7 @@ def test_the_manifest_has_one_parser(tmp_path: Path) -> None:
     assert manifest_entries(tmp_path) == [] == load_manifest(tmp_path)
     entry = {"algo": "ppo", "seed": 0, "file": "a.zip", "recipe": "rl", "observation": "set-squeeze"}
     (tmp_path / "manifest.json").write_text(json.dumps({"agents": [entry]}))
+    (tmp_path / "a.zip").write_bytes(b"")  # the manifest's schema checks that the file is there
     assert manifest_entries(tmp_path) == [entry]
     assert [e.file for e in load_manifest(tmp_path)] == [str(tmp_path / "a.zip")]
     assert recorded_set_observation(tmp_path / "a.zip") == "set-squeeze"
