@@ -355,12 +355,28 @@ def test_the_adaptive_build_runs_whichever_build_is_faster_now() -> None:
     assert adaptive.current == 1
 
 
+def _primes(count: int) -> list[int]:
+    """The first ``count`` primes."""
+    found: list[int] = []
+    candidate = 2
+    while len(found) < count:
+        if all(candidate % p for p in found):
+            found.append(candidate)
+        candidate += 1
+    return found
+
+
+def test_primes_are_the_first_primes() -> None:
+    assert _primes(7) == [2, 3, 5, 7, 11, 13, 17]
+
+
 def test_each_reward_weight_scales_the_term_of_its_name() -> None:
     from actuator_env import ActuatorNetEnv
     from actuator_env.step.rewards import TERM_WEIGHTS
 
     ones = dict.fromkeys(TERM_WEIGHTS.values(), 1.0)
-    primes = dict(zip(TERM_WEIGHTS.values(), (2.0, 3.0, 5.0, 7.0, 11.0, 13.0, 17.0), strict=True))
+    # A distinct prime per declared term: no product of one term's weight is another's.
+    primes = dict(zip(TERM_WEIGHTS.values(), map(float, _primes(len(TERM_WEIGHTS))), strict=True))
     terms = []
     for weights in (ones, primes):
         env = ActuatorNetEnv(scenario="paper", noise=0.0, rewards=weights)

@@ -14,59 +14,125 @@ from numpy.typing import NDArray
 from actuator_env.config import check_fields
 from actuator_env.errors import ConfigError
 
-# Each term and the RewardParams field that weighs it, in the order of the kernel's term columns
-# (T_PROGRESS ... T_ENERGY): a new term is an entry here, a field below and its arithmetic in the kernel.
-TERM_WEIGHTS = {
-    "progress": "progress_weight",
-    "proximity": "proximity_weight",
-    "dwell": "dwell_weight",
-    "success": "success_bonus",
-    "collision": "collision_penalty",
-    "exit": "exit_penalty",
-    "energy": "energy_weight",
-}
+
+@dataclass(frozen=True)
+class RewardTerm:
+    """A reward term, declared once: its key in ``info["reward_terms"]``, the :class:`RewardParams`
+    field that weighs it and what it pays (the docs' reward tables are generated from it).
+
+    Attributes:
+        name: The key in ``info["reward_terms"]``.
+        field: The :class:`RewardParams` field, the weight ``w`` of the term.
+        pays: What a step pays, in terms of ``w`` (a table cell: no ``|``).
+        shaping: Whether the term is potential-based shaping (:data:`SHAPING`) or the task's own.
+        nonneg: Whether the weight must be >= 0 (the sign of the term is in ``pays``).
+    """
+
+    name: str
+    field: str
+    pays: str
+    shaping: bool = False
+    nonneg: bool = True
+
+
+# The terms, in the order of the kernel's term columns (T_PROGRESS ... T_ENERGY): a new term is an
+# entry here, a field of RewardParams and its arithmetic (and column) in the kernel.
+REWARD_TERMS: tuple[RewardTerm, ...] = (
+    RewardTerm(
+        "progress",
+        "progress_weight",
+        "`Phi = -w d`, `d` the obstacle-aware shortest-path distance to the goal [units] (`d'` after "
+        "the step): `w (d - discount d')` a step, `w d` on a terminating one",
+        shaping=True,
+    ),
+    RewardTerm(
+        "proximity",
+        "proximity_weight",
+        "`Phi = -w log(1 + d)`: `w (log(1 + d) - discount log(1 + d'))`; it grows near the goal, where "
+        "`progress` gives little signal for the last units",
+        shaping=True,
+    ),
+    RewardTerm(
+        "dwell",
+        "dwell_weight",
+        "the hold task's: `Phi = w held`, `held` the run of consecutive step ends within the tolerance: "
+        "about `+w` a step while the element stays; leaving gives back what the run earned, and so does "
+        "completing the hold (`-w (hold_steps - 1)`), so a completed hold's dwell sums to 0 and no "
+        "leave-and-return schedule earns more than completing; never paid in the reach task",
+        shaping=True,
+    ),
+    RewardTerm("success", "success_bonus", "`+w` on completing the task (reaching the goal, or completing the hold)"),
+    RewardTerm("collision", "collision_penalty", "`-w` on hitting an obstacle or entering an actuator's radius"),
+    RewardTerm("exit", "exit_penalty", "`-w` on reaching the workspace bounds"),
+    RewardTerm("energy", "energy_weight", "`-w sum_i abs(a_i) dt`, the step's actuation [`w`: 1/(amplitude time)]"),
+)
+# What every shaping term shares (printed above the generated reward table).
+SHAPING = (
+    "The shaping terms are each exactly potential-based (Ng, Harada and Russell 1999): a step from "
+    "`s` to `s'` pays `discount * Phi(s') - Phi(s)`, `discount` the learner's gamma (`rewards.discount`, "
+    "{discount} by default; `python -m training.train` sets it to the agent's), with `Phi(s') = 0` "
+    "on a step that terminates (the episode's absorbing state) and kept at a truncation (where a "
+    "learner bootstraps from `s'`). Over a terminated episode each sums, discounted, to `-Phi(s_0)` "
+    "whatever the path, so at `gamma == discount` the optimal policies are those of the other terms."
+)
+# Each term's RewardParams field, by the term's name.
+TERM_WEIGHTS = {term.name: term.field for term in REWARD_TERMS}
 # Keys of info["reward_terms"].
 TERM_NAMES = tuple(TERM_WEIGHTS)
+# The RewardParams fields that must be finite and >= 0.
+NONNEG_FIELDS = (*(term.field for term in REWARD_TERMS if term.nonneg), "discount")
 
 
 @dataclass(frozen=True)
 class RewardParams:
-    """Weights of the reward terms.
+    """Weights of the reward terms, and the discount for which the shaping terms are potential-based.
 
-    ``progress``, ``proximity`` and ``dwell`` are shaping terms, each exactly potential-based (Ng,
-    Harada and Russell 1999): a step from ``s`` to ``s'`` pays ``F = discount * Phi(s') - Phi(s)``,
-    with ``Phi(s') = 0`` when the step terminates (success, collision, actuator hit, exit: the
-    episode's absorbing state) and ``Phi(s')`` kept when it is truncated at the time limit (where a
-    learner bootstraps from ``s'``). Over an episode of ``T`` steps the discounted sum of each telescopes
-    to ``discount^T * Phi(s_T) * [not terminated] - Phi(s_0)``: every terminated episode gets the same
-    ``-Phi(s_0)`` from it, whatever its path, so at the learner's ``gamma == discount`` the optimal
-    policies are those of the other terms alone (success, collision, exit, energy). ``d`` below is the
-    obstacle-aware shortest-path distance to the goal [units] before the step, ``d'`` after it.
+    <!-- generated: reward terms -->
+    | term | weight `w` | default `w` | kind |
+    |---|---|---|---|
+    | `progress` | `progress_weight` | 0.1 | shaping |
+    | `proximity` | `proximity_weight` | 0 | shaping |
+    | `dwell` | `dwell_weight` | 0.25 | shaping |
+    | `success` | `success_bonus` | 10 | task |
+    | `collision` | `collision_penalty` | 10 | task |
+    | `exit` | `exit_penalty` | 10 | task |
+    | `energy` | `energy_weight` | 0.001 | task |
+
+    What a step pays:
+
+    - `progress`: `Phi = -w d`, `d` the obstacle-aware shortest-path distance to the goal [units] (`d'`
+      after the step): `w (d - discount d')` a step, `w d` on a terminating one.
+    - `proximity`: `Phi = -w log(1 + d)`: `w (log(1 + d) - discount log(1 + d'))`; it grows near the
+      goal, where `progress` gives little signal for the last units.
+    - `dwell`: the hold task's: `Phi = w held`, `held` the run of consecutive step ends within the
+      tolerance: about `+w` a step while the element stays; leaving gives back what the run earned, and
+      so does completing the hold (`-w (hold_steps - 1)`), so a completed hold's dwell sums to 0 and no
+      leave-and-return schedule earns more than completing; never paid in the reach task.
+    - `success`: `+w` on completing the task (reaching the goal, or completing the hold).
+    - `collision`: `-w` on hitting an obstacle or entering an actuator's radius.
+    - `exit`: `-w` on reaching the workspace bounds.
+    - `energy`: `-w sum_i abs(a_i) dt`, the step's actuation [`w`: 1/(amplitude time)].
+
+    The shaping terms are each exactly potential-based (Ng, Harada and Russell 1999): a step from `s` to
+    `s'` pays `discount * Phi(s') - Phi(s)`, `discount` the learner's gamma (`rewards.discount`, 0.99 by
+    default; `python -m training.train` sets it to the agent's), with `Phi(s') = 0` on a step that
+    terminates (the episode's absorbing state) and kept at a truncation (where a learner bootstraps from
+    `s'`). Over a terminated episode each sums, discounted, to `-Phi(s_0)` whatever the path, so at
+    `gamma == discount` the optimal policies are those of the other terms.
+    <!-- end generated -->
 
     Attributes:
-        progress_weight: Weight ``w`` [1/units] of the progress shaping, ``Phi = -w d``: a step pays
-            ``w (d - discount * d')`` (the decrease ``w (d - d')`` plus ``(1 - discount) w d'``), and a
-            terminating step ``w d``.
-        proximity_weight: Weight ``w`` of the proximity shaping, ``Phi = -w log(1 + d)``:
-            ``w (log(1 + d) - discount * log(1 + d'))``, ``w log(1 + d)`` on a terminating step. It
-            grows near the goal, where the linear progress term gives little signal for the last
-            units (0 by default).
-        dwell_weight: Weight ``w`` of the hold task's dwell shaping, ``Phi = w * held``, ``held`` the run
-            of consecutive step ends within the tolerance: a step pays ``w (discount * held' - held)``
-            (about ``w`` while staying), leaving pays ``-w * held`` (it gives back what the run
-            earned) and so does the step that completes the hold (``-w * (hold_steps - 1)``: the
-            potential ends with the episode). A completed hold's dwell terms sum to 0 at the
-            learner's discount: they cannot be farmed by leaving and coming back. Never paid in the
-            reach task (a run of one step is its success).
+        progress_weight: Weight of ``progress`` [1/units] (the table above).
+        proximity_weight: Weight of ``proximity``.
+        dwell_weight: Weight of ``dwell``.
         discount: The discount ``gamma`` for which the shaping terms are potential-based; in [0, 1]. It
             must be the learner's: ``python -m training.train`` sets it to the agent's ``gamma``
             (0.99, the default of Stable-Baselines3's algorithms and of this project's
             hyperparameters). Changing it changes every shaping term's per-step value.
-        success_bonus: Reward on completing the task (reaching the goal, or completing the hold); a
-            term of its own, not shaping.
-        collision_penalty: Subtracted on hitting an obstacle or entering an actuator.
-        exit_penalty: Subtracted on reaching the workspace bounds.
-        energy_weight: Cost per unit of actuation ``sum_i |a_i| * dt`` [1/(amplitude * time)].
+        success_bonus: Weight of ``success``.
+        collision_penalty: Weight of ``collision``.
+        exit_penalty: Weight of ``exit``.
+        energy_weight: Weight of ``energy`` [1/(amplitude * time)].
     """
 
     progress_weight: float = 0.1
@@ -82,16 +148,7 @@ class RewardParams:
         check_fields(
             self,
             "rewards",
-            nonneg=(
-                "progress_weight",
-                "proximity_weight",
-                "dwell_weight",
-                "success_bonus",
-                "collision_penalty",
-                "exit_penalty",
-                "energy_weight",
-                "discount",
-            ),
+            nonneg=NONNEG_FIELDS,
         )
         if self.discount > 1.0:
             raise ConfigError(f"rewards.discount must be in [0, 1], got {self.discount!r}")
