@@ -14,6 +14,9 @@ nav:
   - Home: index.md
   - Environments:
       - The environments: environment.md
+      - "ActuatorNet-v0 (reach)": envs/reach.md
+      - "ActuatorNetHold-v0 (hold)": envs/hold.md
+      - "ActuatorNetGoal-v0 (goal)": envs/goal.md
   - Baselines:
       - Push-Cage-Squeeze: pcs.md
       - The unmonitored element: roadmap.md

@@ -1,5 +1,5 @@
 """The observation declared once: the blocks' slices hold what the declaration names, and every table
-of the docs is generated from it."""
+of the docs (and every generated page) is what the declarations generate now."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import actuator_env  # noqa: F401
+from actuator_env.envs import reference
 from actuator_env.envs.goal import ActuatorNetGoalEnv
 from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.scenarios.scenario import Scenario
@@ -76,18 +77,20 @@ def test_the_set_kind_has_no_blocks() -> None:
 
 
 def test_every_generated_table_is_current() -> None:
-    assert observation_tables.stale_files() == [], "run: python -m actuator_env.step.observation_tables"
+    assert reference.stale_files() == [], f"run: {reference.COMMAND}"
 
 
 def test_a_stale_table_is_found_and_rewritten(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    for name in observation_tables.TARGETS:
+    for name in (*reference.TARGETS, *reference.PAGES):
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy(observation_tables.ROOT / name, tmp_path / name)
+        shutil.copy(reference.ROOT / name, tmp_path / name)
     card = tmp_path / "docs/environment.md"
     card.write_text(card.read_text().replace("| 9 | 0 |", "| 9 | zero |"))  # a hand edit of a generated row
-    assert observation_tables.main(["--check", "--root", str(tmp_path)]) == 1
-    assert "docs/environment.md: stale" in capsys.readouterr().out
-    assert observation_tables.main(["--root", str(tmp_path)]) == 0
-    assert card.read_text() == (observation_tables.ROOT / "docs/environment.md").read_text()
-    with pytest.raises(KeyError, match="no generated table 'reward terms'"):
-        observation_tables.table("reward terms")
+    (tmp_path / "docs/envs/hold.md").unlink()  # a page not yet written
+    assert reference.main(["--check", "--root", str(tmp_path)]) == 1
+    assert capsys.readouterr().out.splitlines() == ["docs/environment.md: stale", "docs/envs/hold.md: stale"]
+    assert reference.main(["--root", str(tmp_path)]) == 0
+    assert card.read_text() == (reference.ROOT / "docs/environment.md").read_text()
+    assert (tmp_path / "docs/envs/hold.md").read_text() == (reference.ROOT / "docs/envs/hold.md").read_text()
+    with pytest.raises(KeyError, match="no generated table 'rewards'"):
+        observation_tables.table("rewards")

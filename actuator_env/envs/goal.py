@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import numpy as np
@@ -110,10 +111,11 @@ class ActuatorNetGoalEnv(ActuatorNetEnv):
     """
 
     _include_goal: ClassVar[bool] = False
+    # A -1-per-step reward must not end on a crash (Episode End, above).
+    ARGUMENT_DEFAULTS: ClassVar[Mapping[str, Any]] = {"terminate_on_collision": False}
 
     def __init__(self, **kwargs: Any) -> None:
-        kwargs.setdefault("terminate_on_collision", False)
-        super().__init__(**kwargs)
+        super().__init__(**{**self.ARGUMENT_DEFAULTS, **kwargs})
 
     def _make_observation_space(self) -> spaces.Space[Any]:
         return goal_space(self.params)

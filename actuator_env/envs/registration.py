@@ -11,6 +11,8 @@ from gymnasium.envs.registration import register, registry
 from actuator_env.step.params import TASK_SPECS
 
 GOAL_ENV_ID = "ActuatorNetGoal-v0"
+# Every id register_envs registers, the tasks' first.
+ENV_IDS = (*(spec.env_id for spec in TASK_SPECS.values()), GOAL_ENV_ID)
 
 
 def register_envs() -> None:

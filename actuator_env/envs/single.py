@@ -142,20 +142,42 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     The goal-conditioned env refuses it (its ``achieved_goal`` is the position).
 
     ## Rewards
-    The sum of the terms in ``info["reward_terms"]`` (weights in :class:`RewardParams`). Three are
-    shaping, each exactly potential-based: ``discount * Phi(s') - Phi(s)``, ``discount`` the learner's
-    gamma (``rewards.discount``, 0.99; ``python -m training.train`` sets it to the agent's) and
-    ``Phi(s') = 0`` on a step that terminates (kept at a truncation, where a learner bootstraps), so
-    over a terminated episode each sums, discounted, to ``-Phi(s_0)`` whatever the path:
-    ``progress`` (``Phi = -0.1 d``, ``d`` the obstacle-aware shortest-path distance to the goal:
-    ``0.1 (d - 0.99 d')`` a step, ``0.1 d`` on the terminating one), ``proximity``
-    (``Phi = -w log(1 + d)``, weight 0 by default: shaping for the last units) and ``dwell`` (the hold
-    task's, ``Phi = 0.25 held``, ``held`` the run of consecutive step ends within the tolerance: about
-    +0.25 a step while the element stays; leaving gives back what the run earned, and so does
-    completing, so no leave-and-return schedule earns more than completing; never paid in the reach
-    task). The others are what the task pays: ``success`` (+10 on completing the task),
-    ``collision`` (-10 on hitting an obstacle or entering an actuator's radius), ``exit`` (-10 on
-    reaching the workspace bounds) and ``energy`` (-0.001 per unit of ``sum_i |a_i| dt``).
+    The sum of the terms in ``info["reward_terms"]``, each a weight of :class:`RewardParams` (the
+    ``rewards`` argument) times what the step did (:data:`~actuator_env.step.rewards.REWARD_TERMS`):
+
+    <!-- generated: reward terms -->
+    | term | weight `w` | default `w` | kind |
+    |---|---|---|---|
+    | `progress` | `progress_weight` | 0.1 | shaping |
+    | `proximity` | `proximity_weight` | 0 | shaping |
+    | `dwell` | `dwell_weight` | 0.25 | shaping |
+    | `success` | `success_bonus` | 10 | task |
+    | `collision` | `collision_penalty` | 10 | task |
+    | `exit` | `exit_penalty` | 10 | task |
+    | `energy` | `energy_weight` | 0.001 | task |
+
+    What a step pays:
+
+    - `progress`: `Phi = -w d`, `d` the obstacle-aware shortest-path distance to the goal [units] (`d'`
+      after the step): `w (d - discount d')` a step, `w d` on a terminating one.
+    - `proximity`: `Phi = -w log(1 + d)`: `w (log(1 + d) - discount log(1 + d'))`; it grows near the
+      goal, where `progress` gives little signal for the last units.
+    - `dwell`: the hold task's: `Phi = w held`, `held` the run of consecutive step ends within the
+      tolerance: about `+w` a step while the element stays; leaving gives back what the run earned, and
+      so does completing the hold (`-w (hold_steps - 1)`), so a completed hold's dwell sums to 0 and no
+      leave-and-return schedule earns more than completing; never paid in the reach task.
+    - `success`: `+w` on completing the task (reaching the goal, or completing the hold).
+    - `collision`: `-w` on hitting an obstacle or entering an actuator's radius.
+    - `exit`: `-w` on reaching the workspace bounds.
+    - `energy`: `-w sum_i abs(a_i) dt`, the step's actuation [`w`: 1/(amplitude time)].
+
+    The shaping terms are each exactly potential-based (Ng, Harada and Russell 1999): a step from `s` to
+    `s'` pays `discount * Phi(s') - Phi(s)`, `discount` the learner's gamma (`rewards.discount`, 0.99 by
+    default; `python -m training.train` sets it to the agent's), with `Phi(s') = 0` on a step that
+    terminates (the episode's absorbing state) and kept at a truncation (where a learner bootstraps from
+    `s'`). Over a terminated episode each sums, discounted, to `-Phi(s_0)` whatever the path, so at
+    `gamma == discount` the optimal policies are those of the other terms.
+    <!-- end generated -->
 
     ## Starting State
     The element starts at the scenario's ``start``. The scenario is drawn at every reset from the
@@ -181,6 +203,17 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     ``field_evaluations``, ``integration_truncated``, ``action_clipped``, ``amplitudes (n,)``.
 
     ## Arguments
+    The registered ids and the arguments they pass (:mod:`actuator_env.envs.registration`); every
+    argument below may be given to any of them:
+
+    <!-- generated: registered ids -->
+    | id | entry point | task | episode limit | default arguments |
+    |---|---|---|---|---|
+    | `ActuatorNet-v0` | actuator_env.envs.single:ActuatorNetEnv | reach | 400 | none |
+    | `ActuatorNetHold-v0` | actuator_env.envs.single:ActuatorNetEnv | hold | 500 | `task='hold'` |
+    | `ActuatorNetGoal-v0` | actuator_env.envs.goal:ActuatorNetGoalEnv | reach | 400 | `terminate_on_collision=False` |
+    <!-- end generated -->
+
     - ``scenario``: a :class:`Scenario`, a preset name (the scenario families, below), a path to a
       scenario JSON file, or a generator ``rng -> Scenario``. Default ``"paper"``. With
       ``task="hold"`` a preset draws only goals where the actuators can hold a minimum with a rate
@@ -261,6 +294,8 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 8}  # noqa: RUF012
     # Whether the observation vector holds the goal and waypoint (the goal env passes them apart).
     _include_goal: ClassVar[bool] = True
+    # Arguments whose default a subclass changes (the docs' table of registered ids shows them).
+    ARGUMENT_DEFAULTS: ClassVar[Mapping[str, Any]] = {}
 
     def __init__(
         self,

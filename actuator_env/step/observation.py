@@ -38,7 +38,7 @@ BLIND_ELAPSED_STEPS = 1000
 SET_FEATURES = kernel.SET_FEATURES
 # The set rows' last column: 1 in every actuator row of "set"; the squeeze amplitude in "set-squeeze".
 SQUEEZE_COLUMN = SET_FEATURES - 1
-GENERATOR = "python -m actuator_env.step.observation_tables"  # writes the tables of this declaration
+GENERATOR = "python -m actuator_env.envs.reference"  # writes the tables of this declaration
 
 Repeat = Literal["once", "actuator", "slot", "vertex"]
 
