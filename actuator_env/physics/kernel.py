@@ -1,26 +1,41 @@
-"""Compiled physics kernel: the field, the integrator, the geometry and the one batched transition.
+"""Compiled physics kernel: the whole step of ActuatorNet, compiled by numba, in one file.
 
-Every quantity of the model is computed here exactly once, per point, inside loops compiled by numba:
+One file on purpose: numba's disk cache is keyed by the file of each compiled function alone, so a
+function calling into another file keeps a stale compiled copy when that file changes. It reads as a
+map instead: one block of constants, the argument bundles, then banner-commented sections in the
+order of a step, each helper beside its user and each ``*_batch`` function (the typed wrappers' entry
+points, :mod:`actuator_env.physics.dynamics`, ``field``, ``geometry``) beside the row it loops over.
 
-- :func:`field_at` evaluates the field of a layout at one point (potential, gradient, Hessian,
-  stiffness bound, nearest actuator);
-- :func:`integrate_row` integrates one element over one environment step with an embedded
-  Bogacki-Shampine 3(2) pair under error control (paper Eq. 3), every substep's chord tested against
-  obstacle edges, actuator disks and the bounds;
-- :func:`first_hit` intersects a segment with obstacle edges;
-- :func:`path_row` and :func:`dense_dijkstra` give the obstacle-aware shortest-path distance;
-- :func:`encode_row` writes an observation vector;
-- :func:`philox4x32` and :func:`standard_normals` draw each row's noise from its own counter-based
-  stream (Philox4x32-10), inside the step;
-- :func:`transition_serial` / :func:`transition_parallel` are **the** step of ActuatorNet for ``B``
-  rows: integration, path distance, the task's success rule, reward terms, termination, time limit
-  and observation. The single env is a batch of one, the vector envs a batch of N; nothing outside
-  this function decides a reward, a termination or a success.
+- **Constants**: the field's values (:data:`POTENTIAL` ... :data:`NEAREST_SQ`), the columns of
+  ``State.flags`` and ``State.terms``, the amplitude maps, Philox's words, the integrator's step-size
+  control, the set observation's width and decades, the look-ahead's modes and outcome codes.
+- **Arguments**: :class:`Dynamics`, :class:`Rules`, :class:`Layouts`, :class:`State`,
+  :class:`NoiseStream`, :class:`Noise`, NamedTuples numba passes as typed tuples.
+- **1. Amplitudes**: :func:`amplitude_of` maps a clipped action to an amplitude.
+- **2. Noise**: :func:`philox4x32` and :func:`standard_normals` draw each row's noise from its own
+  counter-based stream (Philox4x32-10), inside the step.
+- **3. Field**: :func:`field_at` evaluates the field of a layout at one point (potential, gradient,
+  Hessian, stiffness bound, nearest actuator); :func:`gradient_at` the gradient alone.
+- **4. Geometry**: :func:`first_hit` intersects a segment with obstacle edges, ``_exit_fraction``
+  with the bounds, :func:`disk_entry` with the actuator disks.
+- **5. Integrator**: :func:`integrate_row` integrates one element over one environment step with an
+  embedded Bogacki-Shampine 3(2) pair under error control (paper Eq. 3), every substep's chord tested
+  against obstacle edges, actuator disks and the bounds.
+- **6. Path distance**: :func:`dense_dijkstra` gives the nodes' distances to the goal (once per
+  scenario), :func:`path_row` a point's obstacle-aware shortest-path distance and first node.
+- **7. Observation encoders**: :func:`encode_row` (the vector), :func:`encode_set_row`,
+  :func:`encode_blind_row`, and :func:`observe_row`, which picks the one the rules ask for.
+- **8. The transition**: :func:`begin_rows` begins episodes; :func:`transition_row` is one row's step
+  (:func:`shaping` its potential-based terms); :func:`transition_serial` / :func:`transition_parallel`
+  are **the** step of ActuatorNet for ``B`` rows: integration, path distance, the task's success rule,
+  reward terms, termination, time limit and observation. The single env is a batch of one, the
+  vector envs a batch of N; nothing outside this function decides a reward, a termination or a
+  success.
+- **9. Planners' look-ahead**: :func:`follow_batch` (noise-free chains of held fields, PCS's search)
+  and :func:`lookahead_batch` (noisy rollouts of candidate sequences), both stepped by the
+  integrator of section 5, as an environment step.
 
-Arguments travel bundled in NamedTuples (:class:`Dynamics`, :class:`Rules`, :class:`Layouts`,
-:class:`State`, :class:`NoiseStream`), which numba passes as typed tuples. Compilation
-is cached on disk (``cache=True``), so only the first import on a machine pays for it.
-
+Compilation is cached on disk (``cache=True``), so only the first import on a machine pays for it.
 Arrays are float64 and C-ordered per row; batched inputs carry the batch axis first: points
 ``(B, 2)``, actuators ``(B, n, 2)``, amplitudes ``(B, n)``, edges ``(B, E, 2)`` with a mask ``(B, E)``.
 Division by zero follows IEEE (``error_model="numpy"``): at an actuator the field is infinite, as the
@@ -41,19 +56,37 @@ F = TypeVar("F", bound=Callable[..., Any])
 # numba is untyped: this keeps the decorated functions' signatures visible to mypy.
 jit = cast(Callable[[F], F], numba.njit(cache=True, error_model="numpy", nogil=True))
 
+# ==================================================================================================
+# Constants: every module-level constant of the kernel (indices and columns first, then by section)
+# ==================================================================================================
+
 # Indices of the values returned by field_at, and their count.
 POTENTIAL, GRAD_X, GRAD_Y, HESS_XX, HESS_XY, HESS_YY, STIFFNESS, NEAREST_SQ = range(8)
 FIELD_VALUES = 8
-
 # Columns of State.flags.
 SUCCESS, TERMINATED, TRUNCATED, COLLIDED, HIT_ACTUATOR, EXITED, INTEGRATION_TRUNCATED, CLIPPED, INVALID = range(9)
 FLAG_COUNT = 9
 # Columns of the integrator's event flags (a prefix-free subset, in this order).
 EVENT_COLLIDED, EVENT_HIT, EVENT_EXITED, EVENT_TRUNCATED = range(4)
-
 # Columns of State.terms: the reward terms, in the order of actuator_env.step.rewards.TERM_NAMES.
 T_PROGRESS, T_PROXIMITY, T_DWELL, T_SUCCESS, T_COLLISION, T_EXIT, T_ENERGY = range(7)
 TERM_COUNT = 7
+
+# How an action in [-1, 1] becomes an amplitude (actuator_env.step.actions.AMPLITUDE_MODES, in order).
+REPULSIVE_MAP = 0  # (action + 1) / 2 in [0, 1], the paper's
+MIXED_MAP = 1  # the action itself, in [-1, 1] (negative: attractive)
+LOG_MAP = 2  # (10^(D (action + 1) / 2) - 1) / (10^D - 1) in [0, 1]: exactly 0 at -1, 1 at 1
+
+# Philox4x32-10 (Salmon, Moraes, Dror and Shaw 2011, "Parallel random numbers: as easy as 1, 2, 3"):
+# multipliers and Weyl key increments of the reference implementation, Random123.
+PHILOX_M0 = 0xD2511F53
+PHILOX_M1 = 0xCD9E8D57
+PHILOX_W0 = 0x9E3779B9
+PHILOX_W1 = 0xBB67AE85
+PHILOX_ROUNDS = 10
+WORD = 0xFFFFFFFF  # 32-bit mask
+TWO_PI = 2.0 * math.pi
+DOUBLE_53 = 1.0 / 9007199254740992.0  # 2**-53: two 32-bit words -> a double in [0, 1)
 
 # Bogacki-Shampine 3(2) step-size control: safety factor and the bounds of one step-size change.
 BS_SAFETY = 0.9
@@ -63,7 +96,29 @@ REJECT_SHRINK = 0.25  # step-size factor after a substep whose stages met a sing
 INITIAL_STEP_SAFETY = 2.0  # measured: fewer evaluations than 1 or 4 at the same accuracy
 TINY = 1e-300  # keeps the first step-size guess finite in a field-free region
 
+# Columns of the set observation, declared in actuator_env.step.observation.SET_COLUMNS (which
+# checks its length against this width). Row 0 is the element's, rows 1..n one per actuator.
+SET_FEATURES = 10
+# Logarithmic columns, so that a tenth of a unit near the goal is as visible as ten units far away:
+# log10 of the waypoint distance [units] / 2 (0.01 to 100 units span [-1, 1]) and log10 of an
+# actuator's step length at amplitude 1 [units] / 3 (0.001 to 1000 units).
+LOG_DISTANCE_DECADES = 2.0
+LOG_STEP_DECADES = 3.0
 
+# How far follow_batch runs its chains (actuator_env.control.simulate.FOLLOW_MODES, in order).
+FOLLOW_ALL = 0  # every chain to its end
+FOLLOW_FIRST = 1  # chains in order until one arrives; the later ones are not run (0)
+FOLLOW_SOONEST = 2  # a chain only as long as it could still arrive sooner than every earlier one
+
+# What a look-ahead rollout ended with (lookahead_batch's outcome codes).
+LOOKAHEAD_OPEN = 0  # neither success nor failure within the horizon
+LOOKAHEAD_SUCCESS = 1  # the task's success rule met
+LOOKAHEAD_FAILED = 2  # a collision, an actuator hit or an exit
+
+
+# ==================================================================================================
+# The arguments: bundles numba passes as typed tuples
+# ==================================================================================================
 class Dynamics(NamedTuple):
     """Constants of the integrator (see :class:`actuator_env.physics.dynamics.DynamicsParams`)."""
 
@@ -76,23 +131,6 @@ class Dynamics(NamedTuple):
     max_speed: float  # speed cap [units/time] (inf: none)
     max_substeps: int  # attempted substeps per call before giving up
     backoff: float  # a collided element stops this far before the wall [units]
-
-
-# How an action in [-1, 1] becomes an amplitude (actuator_env.step.actions.AMPLITUDE_MODES, in order).
-REPULSIVE_MAP = 0  # (action + 1) / 2 in [0, 1], the paper's
-MIXED_MAP = 1  # the action itself, in [-1, 1] (negative: attractive)
-LOG_MAP = 2  # (10^(D (action + 1) / 2) - 1) / (10^D - 1) in [0, 1]: exactly 0 at -1, 1 at 1
-
-
-@jit
-def amplitude_of(action: float, amplitude_map: int, log_decades: float) -> float:
-    """The amplitude of a clipped ``action`` under ``amplitude_map``."""
-    if amplitude_map == REPULSIVE_MAP:
-        return (action + 1.0) / 2.0
-    if amplitude_map == MIXED_MAP:
-        return action
-    amplitude: float = (10.0 ** (log_decades * (action + 1.0) / 2.0) - 1.0) / (10.0**log_decades - 1.0)
-    return amplitude
 
 
 class Rules(NamedTuple):
@@ -166,18 +204,23 @@ class Noise(NamedTuple):
     drift: Any  # (B, 2) [units/time]
 
 
-# Philox4x32-10 (Salmon, Moraes, Dror and Shaw 2011, "Parallel random numbers: as easy as 1, 2, 3"):
-# multipliers and Weyl key increments of the reference implementation, Random123.
-PHILOX_M0 = 0xD2511F53
-PHILOX_M1 = 0xCD9E8D57
-PHILOX_W0 = 0x9E3779B9
-PHILOX_W1 = 0xBB67AE85
-PHILOX_ROUNDS = 10
-WORD = 0xFFFFFFFF  # 32-bit mask
-TWO_PI = 2.0 * math.pi
-DOUBLE_53 = 1.0 / 9007199254740992.0  # 2**-53: two 32-bit words -> a double in [0, 1)
+# ==================================================================================================
+# 1. Amplitudes: an action in [-1, 1] becomes an amplitude
+# ==================================================================================================
+@jit
+def amplitude_of(action: float, amplitude_map: int, log_decades: float) -> float:
+    """The amplitude of a clipped ``action`` under ``amplitude_map``."""
+    if amplitude_map == REPULSIVE_MAP:
+        return (action + 1.0) / 2.0
+    if amplitude_map == MIXED_MAP:
+        return action
+    amplitude: float = (10.0 ** (log_decades * (action + 1.0) / 2.0) - 1.0) / (10.0**log_decades - 1.0)
+    return amplitude
 
 
+# ==================================================================================================
+# 2. Noise: each row's counter-based stream (Philox4x32-10) and its standard normals
+# ==================================================================================================
 @jit
 def philox4x32(c0: int, c1: int, c2: int, c3: int, k0: int, k1: int) -> Any:
     """Philox4x32-10 of the counter ``(c0, c1, c2, c3)`` under the key ``(k0, k1)``: four 32-bit words.
@@ -226,6 +269,9 @@ def standard_normals(k0: int, k1: int, step: int) -> Any:
     return z0, z1, z2
 
 
+# ==================================================================================================
+# 3. Field: potential, gradient, Hessian and stiffness bound of a layout at a point
+# ==================================================================================================
 @jit
 def field_at(x: float, y: float, actuators: Any, amplitudes: Any, strength: float) -> Any:
     """The field of one layout at ``(x, y)``: a tuple indexed by :data:`POTENTIAL` ... :data:`NEAREST_SQ`.
@@ -274,6 +320,34 @@ def field_batch(points: Any, actuators: Any, amplitudes: Any, strength: float) -
     return out
 
 
+@jit
+def gradient_at(x: float, y: float, actuators: Any, amplitudes: Any, strength: float) -> Any:
+    """``grad U`` of one layout at ``(x, y)``: ``(gx, gy)``, computed exactly as in :func:`field_at`.
+
+    The integrator's stages need the gradient alone; :func:`field_at` sums the potential, the
+    Hessian and the stiffness bound beside it, which the compiler does not drop (measured: 20 against
+    52 ns per evaluation of 8 actuators). The same operations in the same order give the same bits
+    (tested against :func:`field_at`).
+    """
+    gx = 0.0
+    gy = 0.0
+    for i in range(actuators.shape[0]):
+        a = amplitudes[i]
+        if a == 0.0:
+            continue  # as in field_at
+        dx = x - actuators[i, 0]
+        dy = y - actuators[i, 1]
+        d2 = dx * dx + dy * dy
+        inv_d2 = 1.0 / d2
+        w = 2.0 * strength * a * inv_d2 * inv_d2  # 2 k a / d^4
+        gx -= w * dx
+        gy -= w * dy
+    return gx, gy
+
+
+# ==================================================================================================
+# 4. Geometry: a chord against the obstacle edges, the bounds and the actuator disks
+# ==================================================================================================
 @jit
 def first_hit(px: float, py: float, qx: float, qy: float, starts: Any, ends: Any, mask: Any) -> float:
     """Smallest ``t`` in [0, 1] where segment ``p + t (q - p)`` meets an unmasked edge, else ``inf``.
@@ -325,30 +399,36 @@ def _exit_fraction(px: float, py: float, qx: float, qy: float, bounds: Any) -> f
 
 
 @jit
-def gradient_at(x: float, y: float, actuators: Any, amplitudes: Any, strength: float) -> Any:
-    """``grad U`` of one layout at ``(x, y)``: ``(gx, gy)``, computed exactly as in :func:`field_at`.
+def disk_entry(px: float, py: float, qx: float, qy: float, actuators: Any, radius_sq: float) -> float:
+    """Smallest ``t`` in [0, 1] where segment ``p + t (q - p)`` enters an actuator's disk, else ``inf``.
 
-    The integrator's stages need the gradient alone; :func:`field_at` sums the potential, the
-    Hessian and the stiffness bound beside it, which the compiler does not drop (measured: 20 against
-    52 ns per evaluation of 8 actuators). The same operations in the same order give the same bits
-    (tested against :func:`field_at`).
+    Exact for the segment (not only its endpoints), so a long substep cannot jump over an actuator.
     """
-    gx = 0.0
-    gy = 0.0
+    rx = qx - px
+    ry = qy - py
+    a = rx * rx + ry * ry
+    best = math.inf
     for i in range(actuators.shape[0]):
-        a = amplitudes[i]
-        if a == 0.0:
-            continue  # as in field_at
-        dx = x - actuators[i, 0]
-        dy = y - actuators[i, 1]
-        d2 = dx * dx + dy * dy
-        inv_d2 = 1.0 / d2
-        w = 2.0 * strength * a * inv_d2 * inv_d2  # 2 k a / d^4
-        gx -= w * dx
-        gy -= w * dy
-    return gx, gy
+        fx = px - actuators[i, 0]
+        fy = py - actuators[i, 1]
+        c = fx * fx + fy * fy - radius_sq
+        if c <= 0.0:
+            return 0.0  # already inside
+        half_b = fx * rx + fy * ry
+        if a == 0.0 or half_b >= 0.0:
+            continue  # not moving, or moving away from this actuator
+        disc = half_b * half_b - a * c
+        if disc < 0.0:
+            continue
+        t = (-half_b - math.sqrt(disc)) / a
+        if t <= 1.0 and t < best:
+            best = t
+    return best
 
 
+# ==================================================================================================
+# 5. Integrator: one environment step of one element (Bogacki-Shampine 3(2) under error control)
+# ==================================================================================================
 @jit
 def drifted(
     gx: float, gy: float, cos_h: float, sin_h: float, wx: float, wy: float, max_speed: float
@@ -380,34 +460,6 @@ def velocity(
     """The element's velocity at ``(x, y)``: :func:`drifted` of :func:`gradient_at`."""
     gx, gy = gradient_at(x, y, actuators, amplitudes, strength)
     return drifted(gx, gy, cos_h, sin_h, wx, wy, max_speed)
-
-
-@jit
-def disk_entry(px: float, py: float, qx: float, qy: float, actuators: Any, radius_sq: float) -> float:
-    """Smallest ``t`` in [0, 1] where segment ``p + t (q - p)`` enters an actuator's disk, else ``inf``.
-
-    Exact for the segment (not only its endpoints), so a long substep cannot jump over an actuator.
-    """
-    rx = qx - px
-    ry = qy - py
-    a = rx * rx + ry * ry
-    best = math.inf
-    for i in range(actuators.shape[0]):
-        fx = px - actuators[i, 0]
-        fy = py - actuators[i, 1]
-        c = fx * fx + fy * fy - radius_sq
-        if c <= 0.0:
-            return 0.0  # already inside
-        half_b = fx * rx + fy * ry
-        if a == 0.0 or half_b >= 0.0:
-            continue  # not moving, or moving away from this actuator
-        disc = half_b * half_b - a * c
-        if disc < 0.0:
-            continue
-        t = (-half_b - math.sqrt(disc)) / a
-        if t <= 1.0 and t < best:
-            best = t
-    return best
 
 
 @jit
@@ -559,167 +611,34 @@ def integrate_batch(
     return out, events, evaluations
 
 
+# ==================================================================================================
+# 6. Path distance: node distances to the goal (at a reset), then a point's distance and waypoint
+# ==================================================================================================
 @jit
-def near_actuator(x: float, y: float, actuators: Any, clearance: float) -> bool:
-    """Whether ``(x, y)`` is closer than ``clearance`` [units] to an actuator's center (the look-ahead's
-    rejection of a path that noise would carry into an actuator)."""
-    for a in range(actuators.shape[0]):
-        ax = x - actuators[a, 0]
-        ay = y - actuators[a, 1]
-        if math.sqrt(ax * ax + ay * ay) < clearance:
-            return True
-    return False
+def dense_dijkstra(weights: Any, source: int) -> Any:
+    """Shortest-path lengths ``(V,)`` from ``source`` in a dense graph ``weights (V, V)`` (``inf``: no edge).
 
-
-@jit
-def near_actuators_batch(positions: Any, actuators: Any, clearance: float) -> Any:
-    """:func:`near_actuator` for every row of ``positions (C, 2)`` in one layout ``actuators (n, 2)``: ``(C,)``."""
-    out = np.zeros(positions.shape[0], dtype=np.bool_)
-    for c in range(positions.shape[0]):
-        out[c] = near_actuator(positions[c, 0], positions[c, 1], actuators, clearance)
-    return out
-
-
-# How far follow_batch runs its chains (actuator_env.control.interface.FOLLOW_MODES, in order).
-FOLLOW_ALL = 0  # every chain to its end
-FOLLOW_FIRST = 1  # chains in order until one arrives; the later ones are not run (0)
-FOLLOW_SOONEST = 2  # a chain only as long as it could still arrive sooner than every earlier one
-
-
-@jit
-def follow_batch(
-    starts: Any,
-    fields: Any,
-    points: Any,
-    lengths: Any,
-    steps: int,
-    radius: float,
-    handover: float,
-    clearance: float,
-    actuators: Any,
-    bounds: Any,
-    edge_start: Any,
-    edge_end: Any,
-    edge_mask: Any,
-    dyn: Dynamics,
-    until: int,
-) -> Any:
-    """Noise-free chains of held fields in one layout: the steps ``(C,)`` after which each chain arrives.
-
-    Chain ``c`` starts at ``starts[c]`` ``(C, 2)`` and holds ``fields[c, i]`` ``(C, L, n)`` until a
-    step ends within ``handover`` of ``points[c, i]`` ``(C, L, 2)``, then the next of its
-    ``lengths[c]`` waypoints; it arrives at the first step (of ``steps``) ending within ``radius`` of
-    its last waypoint. 0 where it does not, or first collides, exits, hits an actuator or ends a step
-    closer than ``clearance`` [units] to an actuator's center. Chains are independent, so each runs
-    to its end before the next (one :func:`integrate_row` per step, as an environment step).
-    ``until`` (:data:`FOLLOW_ALL`, :data:`FOLLOW_FIRST`, :data:`FOLLOW_SOONEST`) skips the work a
-    search does not need: the first arriving chain, or the soonest (the first among equals), and its
-    steps are those of :data:`FOLLOW_ALL` either way.
+    O(V^2) Dijkstra: the visibility graphs here have tens of nodes, where this beats a sparse solver.
     """
-    count = starts.shape[0]
-    arrival = np.zeros(count, dtype=np.int64)
-    budget = steps
-    for c in range(count):
-        if budget < 1:
-            break
-        x = starts[c, 0]
-        y = starts[c, 1]
-        index = 0
-        for step in range(1, budget + 1):
-            x, y, collided, hit, exited, _, _ = integrate_row(
-                x, y, actuators, fields[c, index], bounds, edge_start, edge_end, edge_mask, 0.0, 0.0, 0.0, dyn
-            )
-            if collided or hit or exited:
-                break
-            if near_actuator(x, y, actuators, clearance):
-                break
-            px = x - points[c, index, 0]
-            py = y - points[c, index, 1]
-            distance = math.sqrt(px * px + py * py)
-            if index == lengths[c] - 1:
-                if distance <= radius:
-                    arrival[c] = step
-                    break
-            elif distance <= handover:
-                index += 1
-        if arrival[c] > 0:
-            if until == FOLLOW_FIRST:
-                break
-            if until == FOLLOW_SOONEST:
-                budget = arrival[c] - 1  # a later chain is chosen only if it arrives strictly sooner
-    return arrival
-
-
-# What a look-ahead rollout ended with (lookahead_batch's outcome codes).
-LOOKAHEAD_OPEN = 0  # neither success nor failure within the horizon
-LOOKAHEAD_SUCCESS = 1  # the task's success rule met
-LOOKAHEAD_FAILED = 2  # a collision, an actuator hit or an exit
-
-
-@jit
-def lookahead_batch(
-    x0: float,
-    y0: float,
-    held0: int,
-    sequences: Any,
-    normals: Any,
-    heading_std: float,
-    drift_std: float,
-    actuators: Any,
-    bounds: Any,
-    edge_start: Any,
-    edge_end: Any,
-    edge_mask: Any,
-    goal: Any,
-    tolerance: float,
-    hold_steps: int,
-    dyn: Dynamics,
-) -> Any:
-    """Noisy rollouts of candidate amplitude sequences in one layout: the planners' lean look-ahead.
-
-    Candidate ``c`` holds ``sequences[c, t]`` ``(C, H, n)`` [amplitudes] at step ``t`` from ``(x0, y0)``
-    with ``held0`` step ends already within ``tolerance`` of ``goal``, under each noise draw ``k`` of
-    ``normals`` ``(K, H, 3)`` (standard normals: heading ``heading_std * z0`` [rad], drift
-    ``drift_std * (z1, z2)`` [units/time], as :func:`transition_row` draws them), stepped by
-    :func:`integrate_row`: the environments' own integrator. The task's rule as the transition's: a
-    step end within ``tolerance`` extends the run of such step ends, any other resets it; success at
-    a run of ``hold_steps``; failure at a collision, an actuator hit or an exit. No observation, no
-    path distance, no reward: what a planner's score needs and no more.
-
-    Returns ``(outcome, steps, held, x, y)``, each ``(C, K)``: the ``LOOKAHEAD_*`` code, the steps
-    taken (the horizon when open), the run at the end and the final position.
-    """
-    count = sequences.shape[0]
-    horizon = sequences.shape[1]
-    draws = normals.shape[0]
-    outcome = np.zeros((count, draws), dtype=np.int8)
-    steps = np.full((count, draws), horizon, dtype=np.int64)
-    held_end = np.zeros((count, draws), dtype=np.int64)
-    end_x = np.empty((count, draws))
-    end_y = np.empty((count, draws))
-    for c in range(count):
-        for k in range(draws):
-            x = x0
-            y = y0
-            held = held0
-            for t in range(horizon):
-                x, y, collided, hit, exited, _, _ = integrate_row(
-                    x, y, actuators, sequences[c, t], bounds, edge_start, edge_end, edge_mask,
-                    heading_std * normals[k, t, 0], drift_std * normals[k, t, 1], drift_std * normals[k, t, 2], dyn,
-                )  # fmt: skip
-                # math.hypot, as the transition's rule, so a boundary case decides alike.
-                held = held + 1 if math.hypot(x - goal[0], y - goal[1]) <= tolerance else 0
-                if held >= hold_steps:
-                    outcome[c, k] = LOOKAHEAD_SUCCESS
-                elif collided or hit or exited:
-                    outcome[c, k] = LOOKAHEAD_FAILED
-                if outcome[c, k] != LOOKAHEAD_OPEN:
-                    steps[c, k] = t + 1
-                    break
-            held_end[c, k] = held
-            end_x[c, k] = x
-            end_y[c, k] = y
-    return outcome, steps, held_end, end_x, end_y
+    count = weights.shape[0]
+    dist = np.full(count, math.inf)
+    done = np.zeros(count, dtype=np.bool_)
+    dist[source] = 0.0
+    for _ in range(count):
+        u = -1
+        best = math.inf
+        for v in range(count):
+            if not done[v] and dist[v] < best:
+                best = dist[v]
+                u = v
+        if u < 0:
+            break  # the rest is unreachable
+        done[u] = True
+        for v in range(count):
+            candidate = best + weights[u, v]
+            if candidate < dist[v]:
+                dist[v] = candidate
+    return dist
 
 
 @jit
@@ -788,6 +707,9 @@ def path_query_batch(
     return dist, waypoint
 
 
+# ==================================================================================================
+# 7. Observation encoders: the vector, the set rows and the blind vector
+# ==================================================================================================
 @jit
 def _normalized(value: float, low: float, high: float) -> float:
     """``value`` mapped from ``[low, high]`` to [-1, 1] and clipped there (the clip removes rounding)."""
@@ -849,16 +771,6 @@ def encode_batch(
     """:func:`encode_row` for every index in ``rows``, into ``out (B, size)``."""
     for b in rows:
         encode_row(b, positions, actuators, bounds, static, goals, waypoints, with_goal, out)
-
-
-# Columns of the set observation, declared in actuator_env.step.observation.SET_COLUMNS (which
-# checks its length against this width). Row 0 is the element's, rows 1..n one per actuator.
-SET_FEATURES = 10
-# Logarithmic columns, so that a tenth of a unit near the goal is as visible as ten units far away:
-# log10 of the waypoint distance [units] / 2 (0.01 to 100 units span [-1, 1]) and log10 of an
-# actuator's step length at amplitude 1 [units] / 3 (0.001 to 1000 units).
-LOG_DISTANCE_DECADES = 2.0
-LOG_STEP_DECADES = 3.0
 
 
 @jit
@@ -932,6 +844,17 @@ def encode_set_row(
 
 
 @jit
+def encode_blind_row(b: int, static: Any, elapsed: int, scale: float, out: Any) -> None:
+    """Blind observation row ``out[b]``: the episode's static block (start, goal, actuators,
+    obstacles; :class:`actuator_env.step.observation.ObservationLayout`) and the elapsed steps, never the
+    element's position."""
+    size = static.shape[1]
+    for j in range(size):
+        out[b, j] = min(max(static[b, j], -1.0), 1.0)
+    out[b, size] = 2.0 * min(elapsed / scale, 1.0) - 1.0
+
+
+@jit
 def observe_row(
     b: int,
     dyn: Dynamics,
@@ -958,17 +881,9 @@ def observe_row(
         )  # fmt: skip
 
 
-@jit
-def encode_blind_row(b: int, static: Any, elapsed: int, scale: float, out: Any) -> None:
-    """Blind observation row ``out[b]``: the episode's static block (start, goal, actuators,
-    obstacles; :class:`actuator_env.step.observation.ObservationLayout`) and the elapsed steps, never the
-    element's position."""
-    size = static.shape[1]
-    for j in range(size):
-        out[b, j] = min(max(static[b, j], -1.0), 1.0)
-    out[b, size] = 2.0 * min(elapsed / scale, 1.0) - 1.0
-
-
+# ==================================================================================================
+# 8. The transition: a row's begin, its step (success rule, reward terms, termination), the batch
+# ==================================================================================================
 @jit
 def _copy_row(b: int, source: State, target: State) -> None:
     """Row ``b`` of ``source`` into ``target``, with no events (a row that does not step)."""
@@ -1170,28 +1085,155 @@ def transition_parallel(
             _copy_row(b, state, out)
 
 
+# ==================================================================================================
+# 9. Planners' look-ahead: noise-free chains of held fields (PCS) and noisy rollouts of sequences
+# ==================================================================================================
 @jit
-def dense_dijkstra(weights: Any, source: int) -> Any:
-    """Shortest-path lengths ``(V,)`` from ``source`` in a dense graph ``weights (V, V)`` (``inf``: no edge).
+def near_actuator(x: float, y: float, actuators: Any, clearance: float) -> bool:
+    """Whether ``(x, y)`` is closer than ``clearance`` [units] to an actuator's center (the look-ahead's
+    rejection of a path that noise would carry into an actuator)."""
+    for a in range(actuators.shape[0]):
+        ax = x - actuators[a, 0]
+        ay = y - actuators[a, 1]
+        if math.sqrt(ax * ax + ay * ay) < clearance:
+            return True
+    return False
 
-    O(V^2) Dijkstra: the visibility graphs here have tens of nodes, where this beats a sparse solver.
+
+@jit
+def near_actuators_batch(positions: Any, actuators: Any, clearance: float) -> Any:
+    """:func:`near_actuator` for every row of ``positions (C, 2)`` in one layout ``actuators (n, 2)``: ``(C,)``."""
+    out = np.zeros(positions.shape[0], dtype=np.bool_)
+    for c in range(positions.shape[0]):
+        out[c] = near_actuator(positions[c, 0], positions[c, 1], actuators, clearance)
+    return out
+
+
+@jit
+def follow_batch(
+    starts: Any,
+    fields: Any,
+    points: Any,
+    lengths: Any,
+    steps: int,
+    radius: float,
+    handover: float,
+    clearance: float,
+    actuators: Any,
+    bounds: Any,
+    edge_start: Any,
+    edge_end: Any,
+    edge_mask: Any,
+    dyn: Dynamics,
+    until: int,
+) -> Any:
+    """Noise-free chains of held fields in one layout: the steps ``(C,)`` after which each chain arrives.
+
+    Chain ``c`` starts at ``starts[c]`` ``(C, 2)`` and holds ``fields[c, i]`` ``(C, L, n)`` until a
+    step ends within ``handover`` of ``points[c, i]`` ``(C, L, 2)``, then the next of its
+    ``lengths[c]`` waypoints; it arrives at the first step (of ``steps``) ending within ``radius`` of
+    its last waypoint. 0 where it does not, or first collides, exits, hits an actuator or ends a step
+    closer than ``clearance`` [units] to an actuator's center. Chains are independent, so each runs
+    to its end before the next (one :func:`integrate_row` per step, as an environment step).
+    ``until`` (:data:`FOLLOW_ALL`, :data:`FOLLOW_FIRST`, :data:`FOLLOW_SOONEST`) skips the work a
+    search does not need: the first arriving chain, or the soonest (the first among equals), and its
+    steps are those of :data:`FOLLOW_ALL` either way.
     """
-    count = weights.shape[0]
-    dist = np.full(count, math.inf)
-    done = np.zeros(count, dtype=np.bool_)
-    dist[source] = 0.0
-    for _ in range(count):
-        u = -1
-        best = math.inf
-        for v in range(count):
-            if not done[v] and dist[v] < best:
-                best = dist[v]
-                u = v
-        if u < 0:
-            break  # the rest is unreachable
-        done[u] = True
-        for v in range(count):
-            candidate = best + weights[u, v]
-            if candidate < dist[v]:
-                dist[v] = candidate
-    return dist
+    count = starts.shape[0]
+    arrival = np.zeros(count, dtype=np.int64)
+    budget = steps
+    for c in range(count):
+        if budget < 1:
+            break
+        x = starts[c, 0]
+        y = starts[c, 1]
+        index = 0
+        for step in range(1, budget + 1):
+            x, y, collided, hit, exited, _, _ = integrate_row(
+                x, y, actuators, fields[c, index], bounds, edge_start, edge_end, edge_mask, 0.0, 0.0, 0.0, dyn
+            )
+            if collided or hit or exited:
+                break
+            if near_actuator(x, y, actuators, clearance):
+                break
+            px = x - points[c, index, 0]
+            py = y - points[c, index, 1]
+            distance = math.sqrt(px * px + py * py)
+            if index == lengths[c] - 1:
+                if distance <= radius:
+                    arrival[c] = step
+                    break
+            elif distance <= handover:
+                index += 1
+        if arrival[c] > 0:
+            if until == FOLLOW_FIRST:
+                break
+            if until == FOLLOW_SOONEST:
+                budget = arrival[c] - 1  # a later chain is chosen only if it arrives strictly sooner
+    return arrival
+
+
+@jit
+def lookahead_batch(
+    x0: float,
+    y0: float,
+    held0: int,
+    sequences: Any,
+    normals: Any,
+    heading_std: float,
+    drift_std: float,
+    actuators: Any,
+    bounds: Any,
+    edge_start: Any,
+    edge_end: Any,
+    edge_mask: Any,
+    goal: Any,
+    tolerance: float,
+    hold_steps: int,
+    dyn: Dynamics,
+) -> Any:
+    """Noisy rollouts of candidate amplitude sequences in one layout: the planners' lean look-ahead.
+
+    Candidate ``c`` holds ``sequences[c, t]`` ``(C, H, n)`` [amplitudes] at step ``t`` from ``(x0, y0)``
+    with ``held0`` step ends already within ``tolerance`` of ``goal``, under each noise draw ``k`` of
+    ``normals`` ``(K, H, 3)`` (standard normals: heading ``heading_std * z0`` [rad], drift
+    ``drift_std * (z1, z2)`` [units/time], as :func:`transition_row` draws them), stepped by
+    :func:`integrate_row`: the environments' own integrator. The task's rule as the transition's: a
+    step end within ``tolerance`` extends the run of such step ends, any other resets it; success at
+    a run of ``hold_steps``; failure at a collision, an actuator hit or an exit. No observation, no
+    path distance, no reward: what a planner's score needs and no more.
+
+    Returns ``(outcome, steps, held, x, y)``, each ``(C, K)``: the ``LOOKAHEAD_*`` code, the steps
+    taken (the horizon when open), the run at the end and the final position.
+    """
+    count = sequences.shape[0]
+    horizon = sequences.shape[1]
+    draws = normals.shape[0]
+    outcome = np.zeros((count, draws), dtype=np.int8)
+    steps = np.full((count, draws), horizon, dtype=np.int64)
+    held_end = np.zeros((count, draws), dtype=np.int64)
+    end_x = np.empty((count, draws))
+    end_y = np.empty((count, draws))
+    for c in range(count):
+        for k in range(draws):
+            x = x0
+            y = y0
+            held = held0
+            for t in range(horizon):
+                x, y, collided, hit, exited, _, _ = integrate_row(
+                    x, y, actuators, sequences[c, t], bounds, edge_start, edge_end, edge_mask,
+                    heading_std * normals[k, t, 0], drift_std * normals[k, t, 1], drift_std * normals[k, t, 2], dyn,
+                )  # fmt: skip
+                # math.hypot, as the transition's rule, so a boundary case decides alike.
+                held = held + 1 if math.hypot(x - goal[0], y - goal[1]) <= tolerance else 0
+                if held >= hold_steps:
+                    outcome[c, k] = LOOKAHEAD_SUCCESS
+                elif collided or hit or exited:
+                    outcome[c, k] = LOOKAHEAD_FAILED
+                if outcome[c, k] != LOOKAHEAD_OPEN:
+                    steps[c, k] = t + 1
+                    break
+            held_end[c, k] = held
+            end_x[c, k] = x
+            end_y[c, k] = y
+    return outcome, steps, held_end, end_x, end_y
