@@ -2,9 +2,9 @@
 core kept busy by another process (``python benchmarks/threads.py``).
 
 Steps a vector env of N rows on the paper preset with a pool of pre-drawn actions, once with each
-build forced and once with the env's own choice (:class:`actuator_env.step.transition.AdaptiveBuild`),
+build forced and once with the env's own choice (:class:`actuator_env.step.builds.AdaptiveBuild`),
 after a warm-up; each figure is the median of three repeats. ``PARALLEL_MIN_BATCH`` in
-``actuator_env/step/transition.py`` is set from the idle columns; the busy columns run the same with a
+``actuator_env/step/builds.py`` is set from the idle columns; the busy columns run the same with a
 busy-looping Python process beside them (what a second training, or a learner beside the env, does).
 """
 
@@ -24,7 +24,7 @@ import numpy as np
 from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.physics import kernel
-from actuator_env.step.transition import _FastCall
+from actuator_env.step.builds import _FastCall
 
 POOL = 16
 SIZES = (16, 32, 64, 128, 256, 1024, 4096)

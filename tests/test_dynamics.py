@@ -348,7 +348,7 @@ def test_one_noise_stream_scales_with_the_noise_level() -> None:
 @pytest.mark.parametrize("bit_generator", [np.random.PCG64, np.random.PCG64DXSM, np.random.MT19937, np.random.Philox])
 @pytest.mark.parametrize("before", ["nothing", "a 32-bit draw", "float32 draws"])
 def test_a_reset_key_is_numpys_two_32_bit_integers_and_leaves_the_same_state(bit_generator: type, before: str) -> None:
-    from actuator_env.step.transition import KEY_BOUND, draw_key
+    from actuator_env.step.noise_streams import KEY_BOUND, draw_key
 
     for seed in range(20):
         reference, fast = np.random.Generator(bit_generator(seed)), np.random.Generator(bit_generator(seed))

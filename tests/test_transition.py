@@ -325,7 +325,7 @@ def test_read_only_and_float32_actions_step_like_writable_float64_ones() -> None
 
 
 def test_the_adaptive_build_runs_whichever_build_is_faster_now() -> None:
-    from actuator_env.step.transition import PROBE_EVERY, AdaptiveBuild
+    from actuator_env.step.builds import PROBE_EVERY, AdaptiveBuild
 
     now = [0.0]
     cost = {"serial": 1.0, "threaded": 0.25}  # [s] per call, changed below as a busy core would

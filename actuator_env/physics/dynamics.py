@@ -103,7 +103,7 @@ class NoiseParams:
 
     Both noises take one value per environment step, held for that step; the environments draw them
     inside the transition from a counter-based stream per episode (Philox4x32-10, keyed from the
-    env's ``np_random`` at every reset: :class:`actuator_env.step.transition.NoiseStreams`).
+    env's ``np_random`` at every reset: :class:`actuator_env.step.noise_streams.NoiseStreams`).
 
     Attributes:
         heading_std: Standard deviation of the angle [rad] by which the descent direction is rotated.

@@ -10,24 +10,33 @@ a termination, a success or an info entry of its own.
 
 from __future__ import annotations
 
-import logging
 import math
-import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
 from actuator_env.errors import ActionError, ScenarioError
 from actuator_env.physics import kernel
-from actuator_env.physics.dynamics import NoiseParams
 from actuator_env.physics.field import nearest_distance
 from actuator_env.physics.holdability import holdability
 from actuator_env.scenarios.path_distance import PathDistance
 from actuator_env.scenarios.scenario import Scenario
 from actuator_env.step.batch import ScenarioBatch
+
+# Re-exported: these lived here before step/builds.py and step/noise_streams.py split by concern.
+from actuator_env.step.builds import COMPILE_NOTICE as COMPILE_NOTICE
+from actuator_env.step.builds import PARALLEL_MIN_BATCH as PARALLEL_MIN_BATCH
+from actuator_env.step.builds import PROBE_EVERY as PROBE_EVERY
+from actuator_env.step.builds import TIMING_MEMORY as TIMING_MEMORY
+from actuator_env.step.builds import AdaptiveBuild as AdaptiveBuild
+from actuator_env.step.builds import _FastCall as _FastCall
+from actuator_env.step.builds import cached_on_disk as cached_on_disk
+from actuator_env.step.builds import notice_compile as notice_compile
+from actuator_env.step.noise_streams import KEY_BOUND as KEY_BOUND
+from actuator_env.step.noise_streams import NoiseStreams as NoiseStreams
+from actuator_env.step.noise_streams import draw_key as draw_key
 from actuator_env.step.params import EnvParams
 from actuator_env.step.rewards import TERM_NAMES
 
@@ -35,18 +44,6 @@ FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.int64]
 
-# Keys of the rows' noise streams are drawn below this bound (Philox4x32's key words are 32 bits).
-KEY_BOUND = 2**32
-# From this many rows on, the threaded build of the transition may run (measured with
-# benchmarks/threads.py: below it, waking the threads costs more than they save even on idle cores).
-PARALLEL_MIN_BATCH = 16
-# Threaded batches keep timing the build they run and, every PROBE_EVERY calls, time the other one:
-# the faster by a running mean of the last calls runs next. On a core another process holds, the
-# threads' barrier waits for a time slice (benchmarks/threads.py: the threaded build fell to a fifth
-# of its idle rate at 16-64 rows), and the serial build is then the faster. Both builds give
-# bit-identical results.
-PROBE_EVERY = 64
-TIMING_MEMORY = 0.25  # weight of the newest call in a build's running mean of call times
 # Scenarios whose checked, prepared form is kept (a fixed scenario is prepared once).
 PREPARED_CACHE = 64
 
@@ -103,169 +100,6 @@ def empty_state(batch: int, num_actuators: int, observation_size: int) -> kernel
         flags=np.zeros((batch, kernel.FLAG_COUNT), dtype=np.bool_),
         evaluations=np.zeros(batch, dtype=np.int64),
     )
-
-
-class NoiseStreams:
-    """Each row's noise stream (:class:`~actuator_env.physics.kernel.NoiseStream`): a Philox key drawn
-    from the row's generator at a reset, the episode's step counter the transition advances, and the
-    row's noise scale.
-
-    The transition draws a step's heading and drift from the key and the counter inside the compiled
-    row, so no noise is drawn ahead in Python and a row's noise does not depend on the batch it is in.
-    With a ``noise_range`` every episode also draws its level (a factor on ``noise``) uniformly from
-    the range, after its key.
-
-    Args:
-        noise: The noise at level 1 when ``noise_range`` is given, else every episode's noise.
-        dt: Step length [time] (the drift's standard deviation depends on it).
-        batch: Number of rows ``B``.
-        noise_range: ``(low, high)`` levels, or ``None`` (every episode at ``noise``).
-    """
-
-    def __init__(
-        self, noise: NoiseParams, dt: float, batch: int, noise_range: tuple[float, float] | None = None
-    ) -> None:
-        self.noise = noise
-        self.dt = dt
-        self.noise_range = noise_range
-        self.levels = np.ones(batch)  # (B,) each row's level, a factor on ``noise``
-        scale = np.array([noise.heading_std, math.sqrt(noise.diffusion / dt)], dtype=np.float64)
-        self.stream = kernel.NoiseStream(
-            key=np.zeros((batch, 2), dtype=np.uint64),
-            counter=np.zeros(batch, dtype=np.int64),
-            scale=np.tile(scale, (batch, 1)),
-        )
-
-    def seed(self, rows: list[int], generators: Sequence[np.random.Generator | None]) -> None:
-        """Start each of ``rows``' streams for a new episode: a key from its generator (zeros for
-        ``None``: a state set up before any reset), counter 0. One draw of two words, whatever the
-        noise level, so a reset seed gives the same scenario and the same standard normals at every
-        level; with a ``noise_range``, then one uniform draw for the episode's level (the range's low
-        end for ``None``). The arrays are written once for all rows."""
-        stream = self.stream
-        keys = []
-        for row, rng in zip(rows, generators, strict=True):  # each generator's draws in their order
-            keys.append((0, 0) if rng is None else draw_key(rng))
-            if self.noise_range is not None:
-                low, high = self.noise_range
-                level = low if rng is None else float(rng.uniform(low, high))
-                self.levels[row] = level
-                # The arithmetic of NoiseParams.scaled, so a range (L, L) keys the same scale as noise=L.
-                scale = stream.scale[row]
-                scale[0] = self.noise.heading_std * level
-                scale[1] = math.sqrt(self.noise.diffusion * level**2 / self.dt)
-        stream.key[rows] = keys
-        stream.counter[rows] = 0
-
-
-def draw_key(rng: np.random.Generator) -> tuple[int, int]:
-    """Two words in ``[0, KEY_BOUND)`` from ``rng``: the values, and the generator's state after
-    them, of ``rng.integers(0, KEY_BOUND, size=2, dtype=np.uint64)``, in a tenth of its time.
-
-    NumPy draws a full 32-bit range with one ``next_uint32`` of the bit generator per value (its
-    bounded-integer path for a range of exactly 2**32, any bit generator); calling that function
-    directly skips ``integers``' argument handling, which cost ~30 us of a reset's ~35 (2026-12-17).
-    Tested equal to ``integers`` for NumPy's bit generators, also with a half-used 32-bit buffer.
-    """
-    bits = rng.bit_generator.ctypes
-    return bits.next_uint32(bits.state), bits.next_uint32(bits.state)
-
-
-class AdaptiveBuild:
-    """The transition's serial or threaded build, whichever is faster on this machine right now.
-
-    Every call is timed; every :data:`PROBE_EVERY` calls the other build runs once so that its
-    estimate stays current (a core another process takes, or gives back, changes which wins). The
-    choice changes no result: the builds are bit-identical (``tests/test_transition.py``).
-
-    Args:
-        serial: The serial build's fast call.
-        threaded: The threaded build's fast call.
-        clock: Seconds, monotonic (a test passes a fake one).
-    """
-
-    def __init__(
-        self,
-        serial: Callable[..., None],
-        threaded: Callable[..., None],
-        clock: Callable[[], float] = time.perf_counter,
-    ) -> None:
-        self.builds = (serial, threaded)
-        self.clock = clock
-        self.means = [0.0, 0.0]  # running mean call time [s] per build (0: not timed yet)
-        self.current = 1  # start threaded; the first probe times the serial build
-        self.calls = 0
-
-    @property
-    def threaded(self) -> bool:
-        """Whether the threaded build is the one running now."""
-        return self.current == 1
-
-    def __call__(self, *args: Any) -> None:
-        self.calls += 1
-        probing = self.calls % PROBE_EVERY == 0
-        build = 1 - self.current if probing else self.current
-        started = self.clock()
-        self.builds[build](*args)
-        spent = self.clock() - started
-        mean = self.means[build]
-        self.means[build] = spent if mean == 0.0 else (1.0 - TIMING_MEMORY) * mean + TIMING_MEMORY * spent
-        other = self.means[1 - self.current]
-        if other > 0.0 and other < self.means[self.current]:
-            self.current = 1 - self.current
-
-
-LOG = logging.getLogger("actuator_env")
-COMPILE_NOTICE = (
-    "compiling ActuatorNet's transition for this machine (first use only, tens of seconds; numba caches it on "
-    "disk, and later processes load it in under a second)"
-)
-_compile_noticed = False
-
-
-def cached_on_disk(dispatcher: Any) -> bool:
-    """Whether numba's disk cache holds a compiled version of ``dispatcher`` for its current source
-    (``True`` when it cannot tell: the check reads numba's cache index, which is not public API)."""
-    try:
-        return bool(dispatcher._cache._cache_file._load_index())
-    except Exception:  # a numba without these internals: say nothing rather than guess
-        return True
-
-
-def notice_compile(dispatcher: Any) -> None:
-    """Log :data:`COMPILE_NOTICE` once per process when ``dispatcher`` is about to compile from
-    nothing, so a first step that takes seconds is not mistaken for a hang."""
-    global _compile_noticed
-    if not _compile_noticed and not dispatcher.overloads and not cached_on_disk(dispatcher):
-        _compile_noticed = True
-        LOG.warning(COMPILE_NOTICE)
-
-
-class _FastCall:
-    """A compiled function called through the overload chosen at its first call.
-
-    numba's dispatcher types every argument at every call; for the transition's bundled arguments
-    that costs about 6 us, three times the work of a single env's step. :class:`Rows` keeps its arrays'
-    dtypes and layouts fixed (C-contiguous float64, int64, bool, float32), so after the first call the
-    compiled overload is called directly.
-    """
-
-    def __init__(self, dispatcher: Any) -> None:
-        self.dispatcher = dispatcher
-        self.entry: Callable[..., None] | None = None
-
-    def __call__(self, *args: Any) -> None:
-        if self.entry is not None:
-            self.entry(*args)
-            return
-        notice_compile(self.dispatcher)
-        self.dispatcher(*args)
-        types = tuple(numba.typeof(a) for a in args)  # type: ignore[no-untyped-call]
-        self.entry = self.dispatcher.overloads[types].entry_point
-
-    def __getstate__(self) -> dict[str, Any]:
-        # The compiled entry point does not pickle: an unpickled call types its arguments again.
-        return {"dispatcher": self.dispatcher, "entry": None}
 
 
 class Rows:
