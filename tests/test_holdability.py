@@ -12,7 +12,7 @@ import pytest
 from scipy.optimize import linprog
 
 from actuator_env import RandomScenarioGenerator, paper_scenario
-from actuator_env.control.interface import RepeatedLayout
+from actuator_env.control.simulate import RepeatedLayout
 from actuator_env.physics.dynamics import PAPER_STRENGTH, DynamicsParams
 from actuator_env.physics.field import gradient, hessian
 from actuator_env.physics.holdability import holdability

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from actuator_env import Scenario
-from actuator_env.control.interface import RepeatedLayout
 from actuator_env.control.lookahead import FAILED, OPEN, SUCCESS, Lookahead
+from actuator_env.control.simulate import RepeatedLayout
 from actuator_env.errors import ConfigError
 from actuator_env.physics.dynamics import DynamicsParams, NoiseParams
 from actuator_env.physics.holdability import holdability

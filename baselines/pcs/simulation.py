@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from actuator_env.control.interface import FollowMode, RepeatedLayout, follow_layout
+from actuator_env.control.simulate import FollowMode, RepeatedLayout, follow_layout
 from actuator_env.physics import kernel
 from actuator_env.physics.dynamics import DynamicsParams, StepResult
 from actuator_env.scenarios.scenario import Scenario
@@ -61,7 +61,7 @@ class LookAhead:
         ends a step within ``radius`` of its last waypoint, 0 if it does not within ``steps`` or fails
         first (:meth:`failed`: a collision, an exit, or within ``ACTUATOR_CLEARANCE`` of an actuator).
         ``until`` ("all", "first", "soonest") skips chains a search cannot choose
-        (:func:`~actuator_env.control.interface.follow_layout`)."""
+        (:func:`~actuator_env.control.simulate.follow_layout`)."""
         count = len(chains)
         lengths = np.array([len(c) for c in chains], dtype=np.int64)
         fields = np.zeros((count, int(lengths.max()), self.scenario.num_actuators))

@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 from scipy.spatial import Delaunay
 
 from actuator_env.blas_threads import one_blas_thread
-from actuator_env.control.interface import RepeatedLayout
+from actuator_env.control.simulate import RepeatedLayout
 from actuator_env.physics.dynamics import DynamicsParams, NoiseParams
 from actuator_env.physics.geometry import points_in_any_polygon
 from actuator_env.scenarios.scenario import Scenario
