@@ -124,3 +124,57 @@ def test_the_rule_reader_sees_imports_inside_functions(tmp_path: Path) -> None:
     source = tmp_path / "m.py"
     source.write_text("import os\n\ndef f():\n    from training.comparison.suite import Case\n", encoding="utf-8")
     assert _imports(source) == {"os", "training.comparison.suite"}
+
+
+KERNEL = ROOT / "actuator_env" / "physics" / "kernel.py"
+
+
+def test_the_kernel_keeps_its_constants_in_one_block_at_the_top() -> None:
+    body = ast.parse(KERNEL.read_text(encoding="utf-8")).body
+    first_definition = next(i for i, node in enumerate(body) if isinstance(node, ast.FunctionDef | ast.ClassDef))
+    late = [
+        ast.unparse(node.targets[0] if isinstance(node, ast.Assign) else node.target)
+        for node in body[first_definition:]
+        if isinstance(node, ast.Assign | ast.AnnAssign)
+    ]
+    assert not late, f"module-level constants below the first definition of kernel.py: {late}"
+
+
+def test_the_kernels_map_lists_its_sections_in_order_with_their_functions() -> None:
+    """The docstring's numbered items are the banners' sections, in order, and every function an item
+    names is defined in that section."""
+    import re
+
+    text = KERNEL.read_text(encoding="utf-8")
+    tree = ast.parse(text)
+    docstring = ast.get_docstring(tree) or ""
+    items = re.findall(r"^- \*\*(\d+)\. ([^*]+)\*\*:(.*?)(?=^- \*\*|\n\n|\Z)", docstring, flags=re.M | re.S)
+    banners = [(int(m[1]), m[2], number) for number, line in enumerate(text.splitlines(), 1)
+               if (m := re.match(r"# (\d+)\. ([^:]+):", line))]  # fmt: skip
+    assert [(int(n), title) for n, title, _ in items] == [(n, title) for n, title, _ in banners]
+    assert [n for n, _, _ in banners] == list(range(1, len(banners) + 1))
+    starts = [line for _, _, line in banners] + [len(text.splitlines()) + 1]
+    where = {
+        node.name: node.lineno for node in tree.body if isinstance(node, ast.FunctionDef | ast.ClassDef)
+    }  # fmt: skip
+    wrong = []
+    for k, (_, title, prose) in enumerate(items):
+        for name in re.findall(r":func:`(\w+)`", prose):
+            if not starts[k] < where[name] < starts[k + 1]:
+                wrong.append(f"{name} is mapped to section {k + 1} ({title})")
+    assert not wrong, wrong
+
+
+def test_the_split_modules_names_are_still_importable_from_where_they_were() -> None:
+    from actuator_env.control import interface, simulate
+    from actuator_env.step import builds, noise_streams, transition
+
+    moved = {
+        transition: (builds, ("AdaptiveBuild", "_FastCall", "PROBE_EVERY", "PARALLEL_MIN_BATCH", "notice_compile")),
+        interface: (simulate, ("RepeatedLayout", "follow_layout", "simulate_layouts", "FOLLOW_MODES", "FollowMode")),
+    }
+    for old, (new, names) in moved.items():
+        for name in names:
+            assert getattr(old, name) is getattr(new, name), f"{old.__name__}.{name}"
+    for name in ("NoiseStreams", "draw_key", "KEY_BOUND"):
+        assert getattr(transition, name) is getattr(noise_streams, name), f"transition.{name}"
