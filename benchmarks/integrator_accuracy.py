@@ -5,7 +5,7 @@ needs no wall events), 200 noise-free trajectories of 40 environment steps from 
 least 4 units from every actuator, each step holding uniform random amplitudes in [0, 1]. A
 trajectory is compared until it comes within 2 units of an actuator or leaves the workspace (where
 the environment would end it). Prints the field evaluations per step and the largest and the
-95th-percentile end-of-step deviation from the reference.
+95th-percentile end-of-step deviation from the reference. ``--quick``: 3 trajectories (a smoke run).
 """
 
 from __future__ import annotations
@@ -14,15 +14,17 @@ import argparse
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from smoke import parse_args  # the sibling module's (benchmarks/ is the script's own sys.path entry)
 
 from actuator_env import paper_scenario
-from actuator_env.cli import HelpFormatter, run_cli
+from actuator_env.cli import HelpFormatter, positive_int, run_cli
 from actuator_env.physics.dynamics import DynamicsParams, integrate
 from actuator_env.physics.field import gradient, nearest_distance
 
 STEPS = 40
 MIN_START_DISTANCE = 4.0  # [units]
 STOP_DISTANCE = 2.0  # [units]: closer to an actuator, the comparison stops
+QUICK_TRAJECTORIES = 3
 
 
 def reference_step(x: np.ndarray, actuators: np.ndarray, amplitudes: np.ndarray, params: DynamicsParams) -> np.ndarray:
@@ -38,13 +40,13 @@ def reference_step(x: np.ndarray, actuators: np.ndarray, amplitudes: np.ndarray,
 def main(argv: list[str] | None = None) -> None:
     """Run the comparison and print its figures."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
-    parser.add_argument("--trajectories", type=int, default=200)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--trajectories", type=positive_int, default=200, help="random starts compared")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the starts and the amplitudes")
     defaults = DynamicsParams()
     parser.add_argument("--tolerance", type=float, default=defaults.tolerance, help="local error per substep [units]")
     parser.add_argument("--chord-tolerance", type=float, default=defaults.chord_tolerance, help="[units]")
     parser.add_argument("--max-displacement", type=float, default=defaults.max_substep_displacement, help="[units]")
-    args = parser.parse_args(argv)
+    args = parse_args(parser, argv, trajectories=QUICK_TRAJECTORIES)
     scenario = paper_scenario()
     params = DynamicsParams(
         tolerance=args.tolerance,

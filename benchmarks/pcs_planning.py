@@ -4,6 +4,7 @@ Usage::
 
     python benchmarks/pcs_planning.py                 # reach and hold, 40 random layouts, noise 1
     python benchmarks/pcs_planning.py --layouts 10 --repeats 5
+    python benchmarks/pcs_planning.py --quick      # a smoke run: 2 layouts, 1 pass
 
 For each task: random 8-actuator layouts (reset seeds 100, 101, ...), the median over ``--repeats``
 passes (with min and max) of :meth:`baselines.pcs.PCSPolicy.start` per layout (the plan: pushes,
@@ -18,22 +19,24 @@ import statistics
 import time
 
 import gymnasium as gym
+from smoke import parse_args  # the sibling module's (benchmarks/ is the script's own sys.path entry)
 
 import actuator_env  # noqa: F401  (registers the environments)
-from actuator_env.cli import run_cli
+from actuator_env.cli import HelpFormatter, noise_level, positive_int, run_cli
 from baselines.pcs import PCSPolicy
 
 ENV_ID = "ActuatorNet-v0"
 SEED = 100
+QUICK = {"layouts": 2, "repeats": 1}
 
 
 def main(argv: list[str] | None = None) -> None:
     """Print the table."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--layouts", type=int, default=40, help="layouts per task")
-    parser.add_argument("--repeats", type=int, default=3, help="timed passes of the plans")
-    parser.add_argument("--noise", type=float, default=1.0, help="noise level")
-    args = parser.parse_args(argv)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
+    parser.add_argument("--layouts", type=positive_int, default=40, help="layouts per task")
+    parser.add_argument("--repeats", type=positive_int, default=3, help="timed passes of the plans")
+    parser.add_argument("--noise", type=noise_level, default=1.0, help="noise level")
+    args = parse_args(parser, argv, **QUICK)
     print("| task | plan per episode [ms] median (min-max) | episode [ms] | steps per episode | plan share |")
     print("|---|---|---|---|---|")
     for task in ("reach", "hold"):

@@ -3,6 +3,7 @@
 Usage::
 
     python benchmarks/profile_step.py
+    python benchmarks/profile_step.py --quick   # a smoke run: tiny loops (the row parts still compile: a few seconds)
 
 Single env (``gymnasium.make("ActuatorNet-v0")``, paper preset, default noise): microseconds to
 sample a random action, for a whole step (resets included) with pre-drawn actions, inside the
@@ -12,7 +13,7 @@ env-steps per second and the mean field evaluations per env step. Then the compi
 thread: nanoseconds per row of the whole transition and of its parts run alone over the same rows
 (the integrator with the step's own amplitudes and noise draw, the shortest-path query, the
 observation, and the noise draw alone; the rest is the action map, the rules and the reward terms),
-medians of ``REPEATS``. The profiler wraps the env's own
+medians of ``--repeats``. The profiler wraps the env's own
 ``Rows`` (a look inside, not an interface).
 """
 
@@ -26,9 +27,10 @@ from typing import Any
 import gymnasium as gym
 import numba
 import numpy as np
+from smoke import parse_args  # the sibling module's (benchmarks/ is the script's own sys.path entry)
 
 import actuator_env  # noqa: F401  (registers the environments)
-from actuator_env.cli import HelpFormatter, run_cli
+from actuator_env.cli import HelpFormatter, positive_int, run_cli
 from actuator_env.physics import kernel
 
 STEPS = 20_000  # single-env steps timed
@@ -37,6 +39,7 @@ VECTOR_STEPS = 100
 WARMUP = 200
 REPEATS = 7  # timed passes over the rows per part
 PASSES = 20  # transitions of all rows per timed pass
+QUICK = {"steps": 300, "vector_steps": 3, "repeats": 3, "passes": 1}
 
 
 def _timed(function: Callable[..., Any], spent: list[float]) -> Callable[..., Any]:
@@ -58,13 +61,13 @@ def _instrument(rows: Any) -> tuple[list[float], list[float]]:
     return kernel, resets
 
 
-def single() -> None:
-    """Print the single-env split."""
+def single(steps: int) -> None:
+    """Print the single-env split over ``steps`` timed steps."""
     env = gym.make("ActuatorNet-v0")
     env.reset(seed=0)
     env.action_space.seed(0)
     started = time.perf_counter()
-    actions = [env.action_space.sample() for _ in range(STEPS + WARMUP)]
+    actions = [env.action_space.sample() for _ in range(steps + WARMUP)]
     sample = (time.perf_counter() - started) / len(actions)
     kernel, noise = _instrument(env.unwrapped._rows)  # type: ignore[attr-defined]
     for k, action in enumerate(actions):
@@ -74,26 +77,26 @@ def single() -> None:
         _, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             env.reset()
-    total = (time.perf_counter() - started) / STEPS
+    total = (time.perf_counter() - started) / steps
     print(f"single env: sample {sample * 1e6:.1f} us, step {total * 1e6:.1f} us, of which transition "
-          f"{kernel[0] / STEPS * 1e6:.1f} us and resets {noise[0] / STEPS * 1e6:.1f} us")  # fmt: skip
+          f"{kernel[0] / steps * 1e6:.1f} us and resets {noise[0] / steps * 1e6:.1f} us")  # fmt: skip
 
 
-def vector() -> None:
-    """Print the vector-env split."""
+def vector(steps: int) -> None:
+    """Print the vector-env split over ``steps`` timed calls."""
     env = gym.make_vec("ActuatorNet-v0", num_envs=VECTOR_ENVS, vectorization_mode="vector_entry_point")
     env.reset(seed=0)
     env.action_space.seed(0)
-    actions = [env.action_space.sample() for _ in range(VECTOR_STEPS + 1)]
+    actions = [env.action_space.sample() for _ in range(steps + 1)]
     env.step(actions[0])
     kernel, noise = _instrument(env.unwrapped._rows)  # type: ignore[attr-defined]
     evaluations = []
     started = time.perf_counter()
     for action in actions[1:]:
         evaluations.append(float(np.mean(env.step(action)[4]["field_evaluations"])))
-    total = (time.perf_counter() - started) / VECTOR_STEPS
+    total = (time.perf_counter() - started) / steps
     print(f"vector env, N = {VECTOR_ENVS}: step {total * 1e3:.2f} ms ({VECTOR_ENVS / total:,.0f} env-steps/s), "
-          f"transition {kernel[0] / VECTOR_STEPS / total:.0%}, resets {noise[0] / VECTOR_STEPS / total:.0%}, "
+          f"transition {kernel[0] / steps / total:.0%}, resets {noise[0] / steps / total:.0%}, "
           f"field evaluations per env step {np.mean(evaluations):.2f}")  # fmt: skip
 
 
@@ -149,8 +152,9 @@ def _transition(
             kernel.transition_row(b, dyn, rules, layouts, state, actions, noise, out)
 
 
-def row_parts() -> None:
-    """Print the compiled row's split (one thread, the vector env's rows after some random steps)."""
+def row_parts(repeats: int, passes: int) -> None:
+    """Print the compiled row's split (one thread, the vector env's rows after some random steps): the
+    median of ``repeats`` timed runs of ``passes`` transitions of all rows per part."""
     env = gym.make_vec("ActuatorNet-v0", num_envs=VECTOR_ENVS, vectorization_mode="vector_entry_point")
     env.reset(seed=0)
     env.action_space.seed(0)
@@ -162,25 +166,25 @@ def row_parts() -> None:
     actions = np.ascontiguousarray(env.action_space.sample(), dtype=np.float64)
     counter = stream.counter.copy()
     parts: dict[str, Callable[[], Any]] = {
-        "transition": lambda: _transition(dyn, rules, layouts, state, actions, stream, out, PASSES),
-        "integrator": lambda: _integrate_only(dyn, layouts, state, out.amplitudes, stream, PASSES),
-        "path query": lambda: _path_only(layouts, out, rows._spare, PASSES),
-        "observation": lambda: _observe_only(dyn, rules, layouts, out, PASSES),
-        "noise draw": lambda: _noise_only(stream, PASSES),  # a part of the integrator's figure
+        "transition": lambda: _transition(dyn, rules, layouts, state, actions, stream, out, passes),
+        "integrator": lambda: _integrate_only(dyn, layouts, state, out.amplitudes, stream, passes),
+        "path query": lambda: _path_only(layouts, out, rows._spare, passes),
+        "observation": lambda: _observe_only(dyn, rules, layouts, out, passes),
+        "noise draw": lambda: _noise_only(stream, passes),  # a part of the integrator's figure
     }
     nanoseconds = {}
     for name, part in parts.items():
         part()  # compile
         times = []
-        for _ in range(REPEATS):
+        for _ in range(repeats):
             stream.counter[:] = counter
             started = time.perf_counter()
             part()
-            times.append((time.perf_counter() - started) / (PASSES * VECTOR_ENVS) * 1e9)
+            times.append((time.perf_counter() - started) / (passes * VECTOR_ENVS) * 1e9)
         nanoseconds[name] = (float(np.median(times)), min(times), max(times))
     whole = nanoseconds["transition"][0]
     rest = whole - sum(nanoseconds[name][0] for name in ("integrator", "path query", "observation"))
-    print(f"compiled row, one thread, N = {VECTOR_ENVS}: ns per row, median of {REPEATS} (min-max), share")
+    print(f"compiled row, one thread, N = {VECTOR_ENVS}: ns per row, median of {repeats} (min-max), share")
     for name, (median, low, high) in nanoseconds.items():
         print(f"  {name:12s} {median:7.0f} ({low:.0f}-{high:.0f})  {median / whole:4.0%}")
     print(f"  {'the rest':12s} {rest:7.0f}  {rest / whole:4.0%}  (action map, rules, reward terms)")
@@ -189,10 +193,15 @@ def row_parts() -> None:
 
 def main(argv: list[str] | None = None) -> None:
     """Print the splits."""
-    argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter).parse_args(argv)
-    single()
-    vector()
-    row_parts()
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
+    parser.add_argument("--steps", type=positive_int, default=STEPS, help="single-env steps timed")
+    parser.add_argument("--vector-steps", type=positive_int, default=VECTOR_STEPS, help="vector-env calls timed")
+    parser.add_argument("--repeats", type=positive_int, default=REPEATS, help="timed passes per row part (median)")
+    parser.add_argument("--passes", type=positive_int, default=PASSES, help="transitions of all rows per timed pass")
+    args = parse_args(parser, argv, **QUICK)
+    single(args.steps)
+    vector(args.vector_steps)
+    row_parts(args.repeats, args.passes)
 
 
 if __name__ == "__main__":

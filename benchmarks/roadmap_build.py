@@ -4,11 +4,12 @@ Usage::
 
     python benchmarks/roadmap_build.py            # 5 layouts per size, sizes 8, 10, 12, 16, 20
     python benchmarks/roadmap_build.py --layouts 2
+    python benchmarks/roadmap_build.py --quick     # a smoke run: one layout of 8 and of 10 actuators
 
 For each size: random layouts without obstacles and with a holdable goal, the median build time of
 :func:`baselines.roadmap.build_roadmap` (the squeezes' linear programs and the edges' rollouts, at
-the default noise), its nodes and edges, and the time relative to the 8-actuator median of the same
-run. One warm-up build first (numba compiles the integrator).
+the default noise), its nodes and edges, and the time relative to the first size's median (8
+actuators unless ``--sizes`` says otherwise) of the same run. One warm-up build first (numba compiles the integrator).
 """
 
 from __future__ import annotations
@@ -18,24 +19,37 @@ import statistics
 import time
 
 import numpy as np
+from smoke import parse_args  # the sibling module's (benchmarks/ is the script's own sys.path entry)
 
-from actuator_env.cli import run_cli
+from actuator_env.cli import HelpFormatter, positive_int, run_cli
 from actuator_env.scenarios.generators import RandomScenarioGenerator
 from baselines.roadmap import build_roadmap
 
 SIZES = (8, 10, 12, 16, 20)
 SPACING = {8: 18.0, 10: 15.0, 12: 15.0, 16: 12.0, 20: 10.0}  # [units] between actuators: what fits
+QUICK = {"layouts": 1, "sizes": [8, 10]}
+
+
+def size(text: str) -> int:
+    """An argparse type: a number of actuators with a spacing in :data:`SPACING`."""
+    n = positive_int(text)
+    if n not in SPACING:
+        raise argparse.ArgumentTypeError(f"sizes measured: {', '.join(map(str, SPACING))}; got {text}")
+    return n
 
 
 def main(argv: list[str] | None = None) -> None:
     """Print the table."""
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--layouts", type=int, default=5, help="layouts per size")
-    args = parser.parse_args(argv)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
+    parser.add_argument("--layouts", type=positive_int, default=5, help="layouts per size")
+    parser.add_argument(
+        "--sizes", type=size, nargs="+", default=list(SIZES), help="numbers of actuators (the first is the base)"
+    )
+    args = parse_args(parser, argv, **QUICK)
     warm = RandomScenarioGenerator(num_actuators=8, num_obstacles=0, min_goal_rate=0.02)
     build_roadmap(warm(np.random.default_rng(0)))
     rows = []
-    for n in SIZES:
+    for n in args.sizes:
         generator = RandomScenarioGenerator(
             num_actuators=n, num_obstacles=0, min_spacing=SPACING[n], min_goal_rate=0.02
         )
@@ -51,7 +65,7 @@ def main(argv: list[str] | None = None) -> None:
             (n, statistics.median(times), min(times), max(times), statistics.median(nodes), statistics.median(edges))
         )
     base = rows[0][1]
-    print("| actuators | build [s] median (min-max) | x the 8-actuator build | nodes | edges |")
+    print(f"| actuators | build [s] median (min-max) | x the {args.sizes[0]}-actuator build | nodes | edges |")
     print("|---|---|---|---|---|")
     for n, median, low, high, node_count, edge_count in rows:
         print(

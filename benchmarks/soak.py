@@ -4,6 +4,7 @@ Usage::
 
     python benchmarks/soak.py --steps 1000000      # the full soak (about an hour on 2 cores)
     python benchmarks/soak.py --steps 100000
+    python benchmarks/soak.py --quick              # a smoke run: 2,000 steps, a line every 1,000
 
 Each episode draws a random layout (3-10 actuators, 0-2 obstacles); every other episode starts the
 element just outside an actuator's radius. Actions are uniform in [-1.5, 1.5] (so clipping is
@@ -20,11 +21,13 @@ import sys
 import time
 
 import numpy as np
+from smoke import parse_args  # the sibling module's (benchmarks/ is the script's own sys.path entry)
 
 from actuator_env import ActuatorNetEnv, RandomScenarioGenerator, ScenarioError
-from actuator_env.cli import HelpFormatter, run_cli
+from actuator_env.cli import HelpFormatter, positive_int, run_cli
 
 REPORT_EVERY = 100_000  # steps between progress lines
+QUICK = {"steps": 2_000, "report_every": 1_000}
 PAGE = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096
 
 
@@ -40,9 +43,10 @@ def rss_mb() -> float:
 def main(argv: list[str] | None = None) -> int:
     """Run the soak and print its report."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
-    parser.add_argument("--steps", type=int, default=1_000_000)
-    parser.add_argument("--seed", type=int, default=0)
-    args = parser.parse_args(argv)
+    parser.add_argument("--steps", type=positive_int, default=1_000_000, help="random steps in all")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the layouts, noise levels and actions")
+    parser.add_argument("--report-every", type=positive_int, default=REPORT_EVERY, help="steps between progress lines")
+    args = parse_args(parser, argv, **QUICK)
     rng = np.random.default_rng(args.seed)
     steps = episodes = bad = max_substeps = truncated = 0
     started = time.perf_counter()
@@ -71,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
                 if bad == 0:
                     print(f"non-finite value at step {steps}: scenario {scenario.to_json()}", file=sys.stderr)
                 bad += 1
-            if steps % REPORT_EVERY == 0 or steps == args.steps:
+            if steps % args.report_every == 0 or steps == args.steps:
                 rate = steps / (time.perf_counter() - started)
                 print(
                     f"{steps:>9} {rate:>8.0f} {episodes:>8} {max_substeps:>12} {bad:>10} {rss_mb():>7.1f}", flush=True
