@@ -76,9 +76,13 @@ def _global_state_kept() -> Iterator[None]:
     assert _environment() == environment
 
 
+# Set by others than the scripts: pytest (the test's phase) and torch's inductor (at PPO's first use).
+FOREIGN_VARIABLES = frozenset({"PYTEST_CURRENT_TEST", "KMP_DUPLICATE_LIB_OK", "TORCHINDUCTOR_CACHE_DIR"})
+
+
 def _environment() -> dict[str, str]:
-    """The environment variables but pytest's own (``PYTEST_CURRENT_TEST`` names the test's phase)."""
-    return {name: value for name, value in os.environ.items() if name != "PYTEST_CURRENT_TEST"}
+    """The environment variables but :data:`FOREIGN_VARIABLES`."""
+    return {name: value for name, value in os.environ.items() if name not in FOREIGN_VARIABLES}
 
 
 @pytest.mark.parametrize("pool", [False, True])
