@@ -184,7 +184,7 @@ class GreedySqueeze(ScriptedPolicy):
 class SqueezeEndgame:
     """``policy``'s actions, replaced within ``endgame``'s capture radius of a holdable goal by
     ``endgame``'s (the squeeze and its corrections): a learned approach with a scripted hold, to tell
-    where a learned hold fails (``python -m training.endgame_probe``) and to label states for imitation.
+    where a learned hold fails (``python -m training.diagnostics.endgame_probe``) and to label states for imitation.
 
     Args:
         policy: Any policy on the policy boundary (``act(observation, view)``).

@@ -20,13 +20,13 @@ from actuator_env.control.rollout import rollout
 from actuator_env.errors import ConfigError, ModelFileError
 from actuator_env.step.params import TASK_SPECS, TaskKind
 from training import LoadedAgent, load_agent
+from training.agents.model_files import load_agent as load_model
+from training.agents.policies import AGENTS_DIR, AgentEntry, ModelPolicy, load_manifest, make_policy
 from training.comparison.compare import _run, user_agents
 from training.comparison.evaluation import run_episode
 from training.comparison.suite import build_suite
-from training.model_files import load_agent as load_model
-from training.policies import AGENTS_DIR, AgentEntry, ModelPolicy, load_manifest, make_policy
-from training.residual import ResidualPolicy, residual_space
-from training.train_args import Args
+from training.rl.residual import ResidualPolicy, residual_space
+from training.rl.train_args import Args
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = load_manifest()

@@ -95,7 +95,7 @@ def test_the_learning_side_of_training_never_imports_the_comparison() -> None:
 
 
 # The modules that ask the recipes: a recipe importing one of them would put the dispatch back inside it.
-DISPATCHERS = ("training.train", "training.ship", "training.curves")
+DISPATCHERS = ("training.train", "training.ship", "training.diagnostics.curves")
 
 
 def test_the_recipes_never_import_the_modules_that_dispatch_on_them() -> None:

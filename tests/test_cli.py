@@ -18,7 +18,8 @@ from actuator_env import cli
 ROOT = Path(__file__).resolve().parent.parent
 ENTRY_POINTS = (
     "training.train", "training.comparison.compare", "training.imitate", "training.sweep", "training.ship",
-    "training.curves", "training.comparison.failures", "training.animate", "training.exploration_noise",
+    "training.diagnostics.curves", "training.comparison.failures", "training.animate",
+    "training.diagnostics.exploration_noise",
     "baselines.evaluate", "baselines.figures", "baselines.conjectures",
     "benchmarks.run", "benchmarks.threads", "benchmarks.profile_step", "benchmarks.roadmap_build",
     "benchmarks.integrator_accuracy", "benchmarks.soak", "benchmarks.env_rates",
@@ -34,10 +35,10 @@ def _user_errors(tmp: Path) -> dict[str, list[str]]:
         "training.imitate": ["--init", str(inner / "model.zip"), "--out", str(tmp / "imitate")],
         "training.sweep": ["--set", "learning_rate"],  # no '=' (or, without the ray extra: Ray missing)
         "training.ship": [str(tmp / "no-run")],
-        "training.curves": [str(tmp / "no-run")],
+        "training.diagnostics.curves": [str(tmp / "no-run")],
         "training.comparison.failures": ["--policy", "nobody"],
         "training.animate": ["--agent", "nobody"],
-        "training.exploration_noise": ["--agent", str(tmp / "no-model.zip")],
+        "training.diagnostics.exploration_noise": ["--agent", str(tmp / "no-model.zip")],
         "baselines.evaluate": ["paper", "--noise", "-1", "--episodes", "1"],
         "baselines.figures": ["--out", str(tmp / "file.txt" / "figures")],
     }
@@ -77,7 +78,7 @@ def test_a_bug_keeps_its_traceback() -> None:
 
 def test_the_module_prints_the_error_line_without_a_traceback(tmp_path: Path) -> None:
     result = subprocess.run(
-        [sys.executable, "-m", "training.curves", str(tmp_path / "nothing")],
+        [sys.executable, "-m", "training.diagnostics.curves", str(tmp_path / "nothing")],
         cwd=ROOT, capture_output=True, text=True, timeout=120, check=False,
     )  # fmt: skip
     assert result.returncode == 2

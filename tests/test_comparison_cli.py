@@ -65,8 +65,8 @@ def test_an_earlier_runs_policies_join_the_report(tmp_path: Path, capsys: pytest
 
 
 def test_agents_from_development_snapshots_are_named_with_their_versions() -> None:
+    from training.agents.policies import AgentEntry
     from training.comparison.compare import snapshot_note
-    from training.policies import AgentEntry
 
     old = AgentEntry("ppo", 0, "a.zip", {}, name="ppo-set", package_version="0.6.0")
     older = AgentEntry("ppo", 1, "b.zip", {}, name="ppo-set", package_version="0.5.0")

@@ -10,7 +10,7 @@ import pytest
 from stable_baselines3 import PPO
 
 from actuator_env.errors import ConfigError
-from training.policies import load_manifest
+from training.agents.policies import load_manifest
 from training.recipes import recipe_for
 from training.recipes.entropy_decay import entropy_coefficient
 from training.ship import main as ship

@@ -11,7 +11,7 @@ import pytest
 from actuator_env.control.interface import EnvView
 from actuator_env.envs.single import ActuatorNetEnv
 from actuator_env.step.actions import AMPLITUDE_MODES, AmplitudeMode, amplitudes_of, to_actions
-from training.exploration_noise import NoisyPolicy
+from training.diagnostics.exploration_noise import NoisyPolicy
 
 ACTIONS = np.array([-1.0, -0.5, 0.0, 0.3, 1.0])
 

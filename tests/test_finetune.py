@@ -11,12 +11,13 @@ import pytest
 import torch as th
 from stable_baselines3 import PPO
 
-import training.set_policy  # noqa: F401  (registers "SetPolicy")
+import training.networks.set_policy  # noqa: F401  (registers "SetPolicy")
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import LOG_DECADES
-from training.config import HYPERPARAMS_FILE, load_hyperparams, with_overrides
-from training.finetune import (
+from training.networks.set_policy import ExponentialHead, GatedSqueezeHead
+from training.rl.config import HYPERPARAMS_FILE, load_hyperparams, with_overrides
+from training.rl.finetune import (
     CriticWarmup,
     ImitationAnchor,
     actor_parameters,
@@ -29,7 +30,6 @@ from training.finetune import (
     recorded_amplitude_mode,
     start_from,
 )
-from training.set_policy import ExponentialHead, GatedSqueezeHead
 from training.train import Args, make_model, parse_overrides
 
 N_STEPS = 16  # per env and update: 64 samples with 4 envs
@@ -174,7 +174,7 @@ def test_the_log_mode_refuses_a_policy_whose_head_is_not_its_map() -> None:
 def test_a_log_mode_agent_sets_the_same_amplitudes_in_a_repulsive_env() -> None:
     from actuator_env.envs.vector import ActuatorNetVectorEnv
     from actuator_env.step.actions import amplitudes_of
-    from training.policies import ModelPolicy
+    from training.agents.policies import ModelPolicy
 
     file = "agents/dagger_reach_s0.zip"
     envs = {
@@ -332,7 +332,7 @@ def test_set_squeeze_runs_take_the_set_hyperparameters() -> None:
 
 
 def test_the_set_observation_an_agent_reads_is_the_one_its_record_names(tmp_path: Path) -> None:
-    from training.finetune import recorded_set_observation
+    from training.rl.finetune import recorded_set_observation
 
     assert recorded_set_observation("agents/ppo-set-ft-log_hold_s0.zip") == "set"
     assert recorded_set_observation("agents/dagger-agent-squeeze-gate-2_hold_s0.zip") == "set-squeeze"

@@ -147,10 +147,10 @@ def test_the_squeeze_endgame_replaces_a_policy_only_near_a_holdable_goal() -> No
 def test_the_endgame_probe_runs_a_log_mode_agent_in_its_own_mode_alone_and_with_the_endgame() -> None:
     from actuator_env.envs.vector import ActuatorNetVectorEnv
     from baselines.heuristics import SqueezeEndgame
-    from training.endgame_probe import probe
-    from training.model_files import load_agent
-    from training.policies import ModelPolicy
-    from training.validation import validation_episodes, validation_scenarios
+    from training.agents.model_files import load_agent
+    from training.agents.policies import ModelPolicy
+    from training.diagnostics.endgame_probe import probe
+    from training.rl.validation import validation_episodes, validation_scenarios
 
     file = "agents/ppo-set-ft-log_hold_s0.zip"  # log mode, by its manifest entry
     [(noise, alone, helped)] = probe(file, "hold", [1.0], cases=4)

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 import torch as th
 
+from training.agents.model_files import load_agent
 from training.imitate import PlanOrGreedy, main, make_teacher
-from training.model_files import load_agent
-from training.set_policy import ExponentialHead
+from training.networks.set_policy import ExponentialHead
 
 
 def test_exponential_head_spans_decades_and_inverts() -> None:
@@ -86,7 +86,7 @@ def test_a_short_dagger_run_writes_a_model_that_loads(tmp_path: Path) -> None:
         phases = [row["phase"] for row in csv.DictReader(f)]
     assert phases == ["teacher", "init", "ppo", "ppo"]
 
-    from training.curves import load_curve
+    from training.diagnostics.curves import load_curve
 
     name, (steps, success) = load_curve(tuned)
     assert name == "dagger (reach)"
@@ -108,8 +108,8 @@ def test_a_squeeze_imitation_from_a_shipped_agent_starts_as_it_and_ships_under_i
         rows = list(csv.DictReader(f))
     assert [row["phase"] for row in rows] == ["teacher", "init", "dagger"]
     # The start is the agent itself (the same amplitudes), validated on the same layouts and levels.
+    from training.agents.policies import ModelPolicy
     from training.imitate import Args, validate
-    from training.policies import ModelPolicy
 
     probe = gym.make("ActuatorNetHold-v0", scenario="random", observation="set")
     alone = ModelPolicy(load_agent("ppo", agent, probe), "log")
@@ -128,7 +128,7 @@ def test_the_planner_around_the_agent_teacher_keeps_its_actions_unless_a_look_ah
     from actuator_env.envs.vector import ActuatorNetVectorEnv
     from baselines.heuristics import SqueezeEndgame
     from baselines.mpc import MPCPolicy
-    from training.teachers import make_teacher
+    from training.imitation.teachers import make_teacher
 
     agent = "agents/ppo-set-ft-log_hold_s0.zip"
     teacher = make_teacher("agent+squeeze+mpc", agent)

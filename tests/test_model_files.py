@@ -10,7 +10,7 @@ from stable_baselines3 import PPO
 
 import actuator_env  # noqa: F401
 from actuator_env import ModelFileError
-from training.model_files import load_agent
+from training.agents.model_files import load_agent
 from training.train import Args, train
 
 

@@ -14,7 +14,7 @@ from actuator_env.errors import ConfigError
 from actuator_env.step.actions import amplitudes_of, to_actions
 from baselines.mpc import MPCPolicy, MPCSettings, choose, score
 from baselines.pcs import PCSPolicy
-from training.scripted import scripted_policy
+from training.agents.scripted import scripted_policy
 
 GOAL = np.array([50.0, 50.0])
 SQUARE = GOAL + 6.0 * np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])

@@ -29,7 +29,7 @@ def _controller(**overrides: object) -> PCSController:
 
 
 def test_the_new_settings_are_extensions_off_in_the_paper_and_ablated_by_name() -> None:
-    from training.scripted import ABLATIONS, scripted_policy
+    from training.agents.scripted import ABLATIONS, scripted_policy
 
     paper, default = PCSSettings.paper(), PCSSettings()
     for name in NEW_SETTINGS:
@@ -205,7 +205,7 @@ def test_a_refusal_note_leads_with_its_failure_code() -> None:
 
 
 def _scripted(name: str, env: Any) -> Any:
-    from training.scripted import scripted_policy
+    from training.agents.scripted import scripted_policy
 
     return scripted_policy(name)
 

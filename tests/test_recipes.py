@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from actuator_env.errors import ConfigError
-from training.policies import AGENTS_DIR, load_manifest
+from training.agents.policies import AGENTS_DIR, load_manifest
 from training.recipes import RECIPES, migrate_entry, recipe_for, recipe_of_record
 from training.train import Args
 

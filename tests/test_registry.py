@@ -18,7 +18,7 @@ from baselines.pcs.settings import EXTENSIONS
 from baselines.registry import SCRIPTED_SPECS, ScriptedSpec, scripted_names, scripted_policy, scripted_spec
 
 ROOT = Path(__file__).resolve().parent.parent
-# The tables as they were spelled by hand before the registry (training/scripted.py, teachers.py, datasets.py).
+# The tables as they were spelled by hand before the registry (training/agents/scripted.py, teachers.py, datasets.py).
 DEFAULT = ("pcs", "pcs-paper", "greedy", "greedy-levels", "greedy-squeeze", "random", "all-off")
 OPTIONAL = (*(f"pcs-without-{e}" for e in EXTENSIONS), "roadmap", "roadmap-blind", "pcs-replay", "mpc")
 IMITATION_TEACHERS = {
@@ -34,7 +34,7 @@ IMITATION_TEACHERS = {
 
 
 def test_the_scripted_table_holds_the_policies_the_hand_kept_lists_held_in_their_order() -> None:
-    from training import scripted
+    from training.agents import scripted
 
     assert tuple(SCRIPTED_SPECS) == DEFAULT + OPTIONAL
     assert scripted.SCRIPTED == DEFAULT == scripted_names(default=True)
@@ -55,7 +55,8 @@ def test_every_row_makes_a_fresh_scripted_policy_and_its_factory_pickles(name: s
 
 
 def test_imitation_and_the_datasets_read_the_same_teacher_table() -> None:
-    from training import datasets, teachers
+    from training import datasets
+    from training.imitation import teachers
 
     scripted_teachers = scripted_names(teacher=True)
     assert set(teachers.TEACHERS) == IMITATION_TEACHERS  # the names imitation accepted before
@@ -68,8 +69,8 @@ def test_imitation_and_the_datasets_read_the_same_teacher_table() -> None:
 
 
 def test_unknown_names_and_bad_rows_are_refused_naming_the_value_and_the_known_ones() -> None:
-    from training.policies import make_policy
-    from training.teachers import make_teacher
+    from training.agents.policies import make_policy
+    from training.imitation.teachers import make_teacher
 
     with pytest.raises(ConfigError, match=r"unknown scripted policy 'pcss'; known: \['pcs', 'pcs-paper'"):
         scripted_spec("pcss")
@@ -122,7 +123,7 @@ def test_imitation_draws_the_random_family_and_validates_on_the_validation_scena
     from dataclasses import replace
 
     from training.imitate import generator
-    from training.validation import validation_scenarios
+    from training.rl.validation import validation_scenarios
 
     rate = 0.02 if task == "hold" else 0.0
     assert generator(task, 8) == family("random", rate)  # the family's row, not a second spelling of it
@@ -137,9 +138,9 @@ def test_imitation_draws_the_random_family_and_validates_on_the_validation_scena
 def test_the_manifest_has_one_parser(tmp_path: Path) -> None:
     import json
 
-    from training.finetune import recorded, recorded_set_observation
-    from training.manifest import manifest_entries
-    from training.policies import load_manifest
+    from training.agents.manifest import manifest_entries
+    from training.agents.policies import load_manifest
+    from training.rl.finetune import recorded, recorded_set_observation
 
     assert manifest_entries(tmp_path) == [] == load_manifest(tmp_path)
     entry = {"algo": "ppo", "seed": 0, "file": "a.zip", "recipe": "rl", "observation": "set-squeeze"}

@@ -11,7 +11,7 @@ import pytest
 
 import actuator_env
 from actuator_env.step.params import TASK_SPECS
-from training.policies import AGENTS_DIR, load_manifest
+from training.agents.policies import AGENTS_DIR, load_manifest
 
 ROOT = Path(__file__).resolve().parent.parent
 VERSION = re.compile(r"^\d+\.\d+\.\d+$")
@@ -72,6 +72,6 @@ SNAPSHOTS = [("0.6.0", True), ("0.1.0", True), ("1.0.0", False), ("10.0.0", Fals
 
 @pytest.mark.parametrize(("version", "snapshot"), SNAPSHOTS)
 def test_a_snapshot_is_a_0x_version(version: str, snapshot: bool) -> None:
-    from training.policies import AgentEntry
+    from training.agents.policies import AgentEntry
 
     assert AgentEntry("ppo", 0, "a.zip", {}, package_version=version).from_snapshot is snapshot

@@ -1,4 +1,4 @@
-"""Residual agents (:mod:`training.residual`): the rows carry the base's action, the correction is
+"""Residual agents (:mod:`training.rl.residual`): the rows carry the base's action, the correction is
 bounded, a fresh agent acts exactly as its base (in training, in validation and once shipped), and
 bad configurations are refused naming the value."""
 
@@ -13,7 +13,7 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3 import PPO
 
-import training.set_policy  # noqa: F401  (registers "SetPolicy")
+import training.networks.set_policy  # noqa: F401  (registers "SetPolicy")
 from actuator_env.control.interface import ScriptedPolicy
 from actuator_env.control.rollout import rollout_batch
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
@@ -23,8 +23,9 @@ from actuator_env.step.observation import SET_FEATURES
 from baselines.heuristics import GreedySqueeze
 from baselines.pcs import PCSPolicy
 from training import ship
-from training.policies import AgentEntry, load_manifest, make_policy
-from training.residual import (
+from training.agents.policies import AgentEntry, load_manifest, make_policy
+from training.networks.set_policy import PerActuatorHead, SetActorCriticPolicy
+from training.rl.residual import (
     BASE_COLUMNS,
     ResidualPolicy,
     ResidualVecEnv,
@@ -35,9 +36,8 @@ from training.residual import (
     residual_space,
     zero_correction,
 )
-from training.set_policy import PerActuatorHead, SetActorCriticPolicy
+from training.rl.validation import validation_scenarios, validation_successes
 from training.train import Args, train
-from training.validation import validation_scenarios, validation_successes
 
 SCALE = 0.25
 ACTIONS = spaces.Box(-1.0, 1.0, (8,), np.float32)

@@ -54,13 +54,13 @@ def test_rl_zoo_trains_the_set_policy_by_name(tmp_path: Path) -> None:
     conf = CONF.parent / "ppo_set.yml"
     # No --env-kwargs: the file's env_kwargs give the set rows (and the training reward weights).
     command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "ActuatorNet-v0", "--gym-packages",
-               "actuator_env", "training.set_policy", "--conf-file", str(conf), "-n", "512", "--eval-freq", "-1",
-               "--log-folder", str(tmp_path / "logs"), "--seed", "0"]  # fmt: skip
+               "actuator_env", "training.networks.set_policy", "--conf-file", str(conf), "-n", "512",
+               "--eval-freq", "-1", "--log-folder", str(tmp_path / "logs"), "--seed", "0"]  # fmt: skip
     done = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr[-2000:]
     (saved,) = (tmp_path / "logs").glob("ppo/ActuatorNet-v0_1/ActuatorNet-v0.zip")
     from stable_baselines3 import PPO
 
-    from training.set_policy import SetActorCriticPolicy
+    from training.networks.set_policy import SetActorCriticPolicy
 
     assert isinstance(PPO.load(saved, device="cpu").policy, SetActorCriticPolicy)

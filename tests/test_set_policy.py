@@ -12,8 +12,8 @@ from stable_baselines3 import PPO, SAC
 
 import actuator_env  # noqa: F401
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
-from training.model_files import load_agent
-from training.set_policy import SetActorCriticPolicy, SetSACPolicy
+from training.agents.model_files import load_agent
+from training.networks.set_policy import SetActorCriticPolicy, SetSACPolicy
 
 PERMUTATION = np.array([3, 7, 0, 5, 1, 6, 2, 4])
 

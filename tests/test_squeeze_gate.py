@@ -1,4 +1,4 @@
-"""The squeeze gate (:class:`training.set_policy.GatedSqueezeHead`): open it sets the squeeze column's
+"""The squeeze gate (:class:`training.networks.set_policy.GatedSqueezeHead`): open it sets the squeeze column's
 amplitudes, shut the head's; it follows a permutation of the actuators; an imitation started from an
 agent without it acts as that agent; its fit can leave everything but the gate where it is."""
 
@@ -13,13 +13,13 @@ import torch as th
 from stable_baselines3 import PPO
 from stable_baselines3.common.distributions import DiagGaussianDistribution
 
-import training.set_policy  # noqa: F401  (registers "SetPolicy")
+import training.networks.set_policy  # noqa: F401  (registers "SetPolicy")
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import LOG_DECADES
 from actuator_env.step.observation import SQUEEZE_COLUMN
-from training.model_files import load_agent
-from training.set_policy import GATE_INIT_BIAS, SQUEEZE_HEAD_PREFIXES, GatedSqueezeHead
+from training.agents.model_files import load_agent
+from training.networks.set_policy import GATE_INIT_BIAS, SQUEEZE_HEAD_PREFIXES, GatedSqueezeHead
 
 PERMUTATION = np.array([3, 7, 0, 5, 1, 6, 2, 4])
 AGENT = "agents/ppo-set-ft-log_hold_s0.zip"  # log mode, linear head, trained on observation="set"
@@ -181,7 +181,7 @@ def test_gate_options_that_do_not_fit_are_refused(kwargs: dict[str, Any], messag
 
 def test_a_frozen_trunk_fits_the_gate_alone(env: ActuatorNetSB3VecEnv) -> None:
     from training.imitate import fit, parameter_groups
-    from training.set_policy import GATE_PREFIX
+    from training.networks.set_policy import GATE_PREFIX
 
     observations = np.concatenate([env.reset(), env.step(np.zeros((4, 8), np.float32))[0]])
     labels = 2.0 * observations[:, 1:, SQUEEZE_COLUMN] - 1.0  # the squeeze: the gate should open

@@ -22,7 +22,7 @@ from training.comparison.suite import (
     build_suite,
     suite_table,
 )
-from training.validation import VALIDATION_SEED
+from training.rl.validation import VALIDATION_SEED
 
 CASES = 3
 # What suite.py's docstring says of each family: (actuators, obstacles, fixed start and goal, noise model).

@@ -12,11 +12,11 @@ import pytest
 import torch
 from stable_baselines3 import PPO, SAC
 
-import training.set_policy  # noqa: F401  (registers "SetPolicy")
+import training.networks.set_policy  # noqa: F401  (registers "SetPolicy")
 from actuator_env.cli import run_cli
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
-from training.run_tools import set_threads, steps_run
+from training.rl.run_tools import set_threads, steps_run
 from training.train import Args, main, parse_args, train
 
 

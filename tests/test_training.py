@@ -22,13 +22,13 @@ from actuator_env import ConfigError, paper_scenario
 from actuator_env.control.interface import EnvView
 from actuator_env.step.observation import ObservationKind
 from baselines.pcs import PCSPolicy
+from training.agents.model_files import ALGORITHMS
+from training.agents.policies import ModelPolicy, make_policy
 from training.comparison.evaluation import Episode, run_cases, run_episode, summarize, task_table
 from training.comparison.suite import FAMILIES, Case
-from training.config import Algo, Hyperparams, load_hyperparams
-from training.model_files import ALGORITHMS
-from training.policies import ModelPolicy, make_policy
+from training.rl.config import Algo, Hyperparams, load_hyperparams
+from training.rl.validation import validation_episodes, validation_scenarios
 from training.train import Args, parse_args, train
-from training.validation import validation_episodes, validation_scenarios
 
 
 @pytest.mark.integration
@@ -68,7 +68,7 @@ def test_smoke_training_then_save_load_gives_identical_actions(
     obs, _ = env.reset(seed=1)
     model = ALGORITHMS[algo].load(model_file, env=env, device="cpu")
     if observation == "set":
-        from training.set_policy import SetActorCriticPolicy, SetSACPolicy
+        from training.networks.set_policy import SetActorCriticPolicy, SetSACPolicy
 
         assert isinstance(model.policy, SetActorCriticPolicy | SetSACPolicy)
     again = ALGORITHMS[algo].load(model_file, env=env if her else None, device="cpu")  # HER needs the env
@@ -354,8 +354,8 @@ def test_figures_and_report_for_any_number_of_families_and_noise_levels(
 
 
 def test_training_curves_group_runs_by_algorithm(tmp_path: Path) -> None:
-    from training.curves import load_curve
-    from training.curves import main as curves
+    from training.diagnostics.curves import load_curve
+    from training.diagnostics.curves import main as curves
 
     runs = []
     for algo, seed in (("ppo", 0), ("ppo", 1), ("sac", 0)):
@@ -514,7 +514,7 @@ def test_bad_noise_levels_are_refused_by_name(argv: list[str], message: str) -> 
 
 
 def test_a_set_agent_ships_under_its_own_name_for_its_task(tmp_path: Path) -> None:
-    from training.policies import load_manifest
+    from training.agents.policies import load_manifest
     from training.ship import main as ship
 
     run = _finished_run(tmp_path / "r", 4)
@@ -532,7 +532,7 @@ def test_a_set_agent_ships_under_its_own_name_for_its_task(tmp_path: Path) -> No
 
 
 def test_ship_name_gives_runs_a_policy_name_of_their_own(tmp_path: Path) -> None:
-    from training.policies import load_manifest
+    from training.agents.policies import load_manifest
     from training.ship import main as ship
 
     run = _finished_run(tmp_path / "r", 4)
@@ -550,7 +550,7 @@ def test_ship_name_gives_runs_a_policy_name_of_their_own(tmp_path: Path) -> None
 
 
 def test_training_curves_split_a_run_by_validation_noise_and_name_a_residuals_base(tmp_path: Path) -> None:
-    from training.curves import load_curves
+    from training.diagnostics.curves import load_curves
 
     run = tmp_path / "residual"
     run.mkdir()

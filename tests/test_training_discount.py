@@ -16,7 +16,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 import training.train
 from actuator_env import ConfigError
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
-from training.config import Hyperparams, load_hyperparams, training_rewards
+from training.rl.config import Hyperparams, load_hyperparams, training_rewards
 from training.train import parse_args, parse_overrides, train
 
 OTHER_GAMMA = 0.95  # not the hyperparameters' 0.99

@@ -1,4 +1,4 @@
-"""training/rlzoo/*.yml are the shipped agents' recipes, generated (``python -m training.zoo_config``)."""
+"""training/rlzoo/*.yml are the shipped agents' recipes, generated (``python -m training.rl.zoo_config``)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import yaml
 import actuator_env  # noqa: F401  (registers the environments)
 from actuator_env.errors import ConfigError
 from training import zoo_config
-from training.config import load_hyperparams, training_rewards
+from training.rl.config import load_hyperparams, training_rewards
 
 
 def test_the_files_are_what_the_generator_writes() -> None:

@@ -18,7 +18,7 @@ __all__ = ["LoadedAgent", "load_agent"]
 def __getattr__(name: str) -> Any:
     """``load_agent`` and ``LoadedAgent``, from :mod:`training.agents` on first use."""
     if name in __all__:
-        from training import agents
+        from training.agents import loading as agents
 
         return getattr(agents, name)
     raise AttributeError(f"module 'training' has no attribute {name!r}")

@@ -2,7 +2,7 @@
 
 By default the first shipped ``ppo-set`` reach agent (trained on 8-actuator layouts) drives the
 element on a 12-actuator layout it never saw: the ``random-12`` family drawn with the first
-validation seed (:data:`training.validation.VALIDATION_SEED`), episode seed the same, noise 1. The
+validation seed (:data:`training.rl.validation.VALIDATION_SEED`), episode seed the same, noise 1. The
 frames show the field of every step's amplitudes (:func:`actuator_env.render.animation.animate_episode`).
 """
 
@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-import training.set_policy  # noqa: F401  (registers the "SetPolicy" name)
+import training.networks.set_policy  # noqa: F401  (registers the "SetPolicy" name)
 from actuator_env.cli import HelpFormatter, positive_int, run_cli
 from actuator_env.control.rollout import rollout
 from actuator_env.envs.single import ActuatorNetEnv
@@ -21,8 +21,8 @@ from actuator_env.errors import ConfigError
 from actuator_env.render.animation import animate_episode
 from actuator_env.scenarios.generators import PRESETS, resolve_scenario
 from actuator_env.step.params import TASKS
-from training.policies import AGENTS_DIR, AgentEntry, load_manifest, make_policy
-from training.validation import VALIDATION_SEED
+from training.agents.policies import AGENTS_DIR, AgentEntry, load_manifest, make_policy
+from training.rl.validation import VALIDATION_SEED
 
 DEFAULT_AGENT = "ppo-set"
 DRAW_EVERY = 2  # steps per frame

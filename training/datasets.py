@@ -32,7 +32,7 @@ from actuator_env.scenarios.generators import FAMILY_NAMES
 from actuator_env.step.observation import ObservationKind
 from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 from baselines.registry import scripted_names
-from training.scripted import SCRIPTED_TEACHERS, scripted_policy
+from training.agents.scripted import SCRIPTED_TEACHERS, scripted_policy
 
 # The scripted teachers whose datasets are written by default (ScriptedSpec.dataset: pcs, greedy-levels);
 # any of SCRIPTED_TEACHERS (imitation's scripted teachers, the same table) can be asked for.

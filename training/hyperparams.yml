@@ -1,7 +1,7 @@
 # ActuatorNet training hyperparameters, per algorithm and scenario family.
 # Version 1. Keys are Stable-Baselines3 constructor arguments; `net_arch` is a list of layer sizes,
 # `log_std_init` PPO's initial log standard deviation, `rewards` RewardParams fields for the training
-# environments (evaluation and the comparison judge success only). Loaded by training.config into
+# environments (evaluation and the comparison judge success only). Loaded by training.rl.config into
 # typed dataclasses (no eval'd strings).
 #
 # Tuning notes (2026-12-12, exploratory runs: paper-random, noise 1, 1M PPO steps, 50 episodes): the

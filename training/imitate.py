@@ -9,7 +9,7 @@ Usage::
 Round 0 lets the teacher drive; in round ``r`` each row follows the teacher with probability
 ``beta ** r`` and the learner otherwise, and every visited observation is labelled with the teacher's
 action (DAgger: the learner is taught in the states it reaches itself). After each round the policy
-(:class:`training.set_policy.SetActorCriticPolicy`) is fitted to all labels gathered so far (squared
+(:class:`training.networks.set_policy.SetActorCriticPolicy`) is fitted to all labels gathered so far (squared
 error of its deterministic actions, :func:`fit`), and scored on held-out validation layouts
 (deterministic actions; seeds apart from training and from the benchmark suite). The best round's
 model is kept. PPO fine-tuning then continues from it with the environment's reward, validated the same way.
@@ -37,19 +37,19 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecMonitor
 
 import actuator_env
-import training.set_policy  # noqa: F401  (registers "SetPolicy")
+import training.networks.set_policy  # noqa: F401  (registers "SetPolicy")
 from actuator_env.cli import dataclass_parser, run_cli
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
 from actuator_env.scenarios.generators import RandomScenarioGenerator, family
 from actuator_env.step.observation import SET_KINDS, ObservationKind
 from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
+from training.agents.policies import ModelPolicy
 from training.atomic import atomic_write, atomic_write_text
-from training.config import noise_range_option, validation_levels
-from training.imitation_fit import dataset_labels, fit, head_outputs, parameter_groups, start_state, z_error
-from training.policies import ModelPolicy
-from training.teachers import TEACHERS, PlanOrGreedy, SetAgent, make_teacher
-from training.validation import validation_scenarios, validation_successes
+from training.imitation.fit import dataset_labels, fit, head_outputs, parameter_groups, start_state, z_error
+from training.imitation.teachers import TEACHERS, PlanOrGreedy, SetAgent, make_teacher
+from training.rl.config import noise_range_option, validation_levels
+from training.rl.validation import validation_scenarios, validation_successes
 
 __all__ = [  # the teachers and the fit, re-exported: imitation is run and tested through this module
     "TEACHERS", "Args", "PlanOrGreedy", "SetAgent", "dataset_labels", "fit", "head_outputs", "main", "make_teacher",
@@ -156,7 +156,7 @@ def generator(task: str, num_actuators: int) -> RandomScenarioGenerator:
 
 
 def validate(model: PPO | None, args: Args, policy: Any = None) -> float:
-    """Success rate on the validation layouts (:func:`~training.validation.validation_scenarios` of
+    """Success rate on the validation layouts (:func:`~training.rl.validation.validation_scenarios` of
     :func:`generator`) of ``model`` (deterministic) or of a scripted ``policy``, all rows in one
     vector env; with several ``--eval-noise`` levels, the mean of their rates."""
     task: TaskKind = args.task  # type: ignore[assignment]

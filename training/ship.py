@@ -32,11 +32,11 @@ from actuator_env import __version__
 from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.errors import ConfigError
 from actuator_env.step.params import TASK_SPECS
+from training.agents.manifest import manifest_entries
+from training.agents.policies import AGENTS_DIR
 from training.atomic import atomic_write_text
-from training.manifest import manifest_entries
-from training.policies import AGENTS_DIR
 from training.recipes import migrate_entry, recipe_of_record
-from training.train_args import Args
+from training.rl.train_args import Args
 
 REPRODUCED = ("algo", "scenario", "noise", "timesteps", "seed")  # always in a shipped command
 NOT_REPRODUCED = ("out", "run_name", "resume", "progress", "device", "hyperparams", "force")  # where, not what

@@ -30,7 +30,7 @@ from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.errors import ConfigError
 from actuator_env.step.params import TASKS
 from training.atomic import atomic_write_text
-from training.config import ALGOS, parse_number
+from training.rl.config import ALGOS, parse_number
 
 TRIAL_CPUS = 1
 

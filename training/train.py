@@ -11,7 +11,7 @@ Usage::
 A run folder ``runs/<task>-<observation>-<scenario>__<algo>__s<seed>__<time>`` holds ``args.json``,
 TensorBoard logs, periodic checkpoints (with the replay buffer for off-policy algorithms),
 ``evaluations.npz`` (the periodic evaluation's success on validation layouts the run never trains on,
-:mod:`training.validation`) and the final ``model.zip``. For a family name, training draws the
+:mod:`training.rl.validation`) and the final ``model.zip``. For a family name, training draws the
 family's layouts with the task's goal rate (hold: holdable goals only, as in the benchmark suite).
 SIGINT (Ctrl-C) or SIGTERM saves ``checkpoints/interrupted.zip``
 (whatever signal disposition the process inherited) and exits non-zero.
@@ -36,23 +36,23 @@ from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 
 import actuator_env  # registers the environments; its version goes into args.json
-import training.set_policy  # noqa: F401  (registers the "SetPolicy" name)
+import training.networks.set_policy  # noqa: F401  (registers the "SetPolicy" name)
 from actuator_env.cli import Stopped, run_cli, stop_signals
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
 from actuator_env.step.observation import SET_KINDS, ObservationKind
 from actuator_env.step.params import TASK_SPECS, TaskKind
+from training.agents.model_files import ALGORITHMS, load_agent
 from training.atomic import atomic_write, atomic_write_text
-from training.checkpoints import AtomicCheckpoints, replay_buffer_path, save_checkpoint
-from training.config import Hyperparams, load_hyperparams, training_rewards, with_overrides
-from training.model_files import ALGORITHMS, load_agent
 from training.recipes import recipe_for
-from training.run_tools import ProgressBar, final_validation, set_threads, validation_line
-from training.train_args import ENV_IDS, Args, parse_overrides
-from training.train_args import parse_args as _parse_args
-from training.validation import ValidationCallback, validation_scenarios
+from training.rl.checkpoints import AtomicCheckpoints, replay_buffer_path, save_checkpoint
+from training.rl.config import Hyperparams, load_hyperparams, training_rewards, with_overrides
+from training.rl.run_tools import ProgressBar, final_validation, set_threads, validation_line
+from training.rl.train_args import ENV_IDS, Args, parse_overrides
+from training.rl.train_args import parse_args as _parse_args
+from training.rl.validation import ValidationCallback, validation_scenarios
 
-__all__ = [  # the arguments are training.train_args', re-exported: callers build runs through this module
+__all__ = [  # the arguments are training.rl.train_args', re-exported: callers build runs through this module
     "ENV_IDS", "Args", "check_discount", "make_model", "make_train_env", "parse_args", "parse_overrides", "train",
 ]  # fmt: skip
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes draw from seeds apart from the training ones
@@ -99,7 +99,7 @@ def run_label(args: Args) -> str:
 
 def make_evaluation(args: Args, env_kwargs: dict[str, Any], run_dir: Path, n_envs: int) -> BaseCallback:
     """The periodic evaluation: on ``args.eval_episodes`` validation layouts, batched
-    (:class:`~training.validation.ValidationCallback`); the goal env's dictionary observations go
+    (:class:`~training.rl.validation.ValidationCallback`); the goal env's dictionary observations go
     through SB3's ``EvalCallback`` on as many episodes of a separate env."""
     task: TaskKind = args.task  # type: ignore[assignment]
     if not args.her:

@@ -102,7 +102,7 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
 
     ``observation="set"``: ``Box(-1, 1, (n + 1, 10), float32)``, one row for the element and one
     per actuator with the same ten columns whatever ``n`` and the obstacles, so that a network that
-    treats the rows as a set (:mod:`training.set_policy`) runs on any number of actuators and
+    treats the rows as a set (:mod:`training.networks.set_policy`) runs on any number of actuators and
     obstacles. ``L`` is the larger side of the workspace, ``u_i`` the unit vector from actuator ``i``
     to the element (the direction it pushes), ``w`` the waypoint, ``s_i = 2 k dt / r_i^3`` the step
     length [units] at amplitude 1; every entry is clipped to [-1, 1]:

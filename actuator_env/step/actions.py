@@ -24,7 +24,7 @@ AmplitudeMode = Literal["repulsive", "mixed", "log"]
 AMPLITUDE_MODES: tuple[AmplitudeMode, ...] = ("repulsive", "mixed", "log")
 # Decades D of the "log" map a = (10^(D (x + 1) / 2) - 1) / (10^D - 1): x = 0 gives ~10^(-D/2). Three
 # span what a step needs (an actuator's push falls with the cube of its distance; holding takes about
-# a hundredth of a push), the range of training.set_policy's exponential head, whose z is this x.
+# a hundredth of a push), the range of training.networks.set_policy's exponential head, whose z is this x.
 LOG_DECADES = 3.0
 
 

@@ -87,7 +87,7 @@ class MPCPolicy(ScriptedPolicy):
     Args:
         env: Optional environment for SB3-style :meth:`predict`.
         base: Any policy on the boundary (``act(observation, view)``: a scripted policy, a learned
-            agent's :class:`~training.policies.ModelPolicy`, ...) whose field is the first candidate
+            agent's :class:`~training.agents.policies.ModelPolicy`, ...) whose field is the first candidate
             and the continuation (default: PCS with this project's extensions). A base with
             ``final_phase(row)`` (PCS) is planned for at the goal only in its final phase.
         settings: Planner tuning.

@@ -1,7 +1,7 @@
 """Record every shipped agent's actions on fixed observations (``python tests/data/make_shipped_actions.py``).
 
 ``shipped_actions.npz`` is this script's output: for each entry of ``agents/manifest.json`` (by its
-file), the deterministic actions of :func:`training.policies.make_policy` over ``STEPS`` steps of
+file), the deterministic actions of :func:`training.agents.policies.make_policy` over ``STEPS`` steps of
 ``ROWS`` seeded episodes on its task and observation, in the comparison's repulsive envs.
 ``tests/test_recipes.py`` replays them and asserts the same actions, bit for bit: a change to how
 agents are loaded (the recipes, the manifest) must leave what they do alone. Recorded on the code of
@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from actuator_env.envs.vector import ActuatorNetVectorEnv
-from training.policies import AgentEntry, load_manifest, make_policy
+from training.agents.policies import AgentEntry, load_manifest, make_policy
 
 ROWS = 2
 STEPS = 6

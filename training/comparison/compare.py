@@ -58,13 +58,7 @@ from actuator_env.cli import HelpFormatter, noise_level, positive_int, progress,
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.errors import ConfigError, ModelFileError
 from actuator_env.step.params import TASKS
-from training.atomic import atomic_write_text
-from training.comparison.cluster import check_address, ray_cluster
-from training.comparison.evaluation import Episode, aggregate_rows, episode_record, paired_rows, run_cases, summarize
-from training.comparison.plots import layouts_grid, success_grid, trajectory_grid
-from training.comparison.report import Skipped, leaderboard, skipped_lines, terminal_text, write_report
-from training.comparison.suite import FAMILIES, SPLITS, Case, build_suite
-from training.policies import (
+from training.agents.policies import (
     AGENTS_DIR,
     OPTIONAL,
     SCRIPTED,
@@ -73,6 +67,12 @@ from training.policies import (
     load_manifest,
     make_policy,
 )
+from training.atomic import atomic_write_text
+from training.comparison.cluster import check_address, ray_cluster
+from training.comparison.evaluation import Episode, aggregate_rows, episode_record, paired_rows, run_cases, summarize
+from training.comparison.plots import layouts_grid, success_grid, trajectory_grid
+from training.comparison.report import Skipped, leaderboard, skipped_lines, terminal_text, write_report
+from training.comparison.suite import FAMILIES, SPLITS, Case, build_suite
 
 DEFAULT_CASES = 50
 QUICK_CASES = 3

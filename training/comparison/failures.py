@@ -33,9 +33,9 @@ from actuator_env.scenarios.path_distance import PathDistance
 from actuator_env.step.params import TASKS, TaskKind
 from baselines.pcs import PCSController, PCSSettings
 from baselines.pcs.settings import reason_code
+from training.agents.policies import load_manifest, make_policy
 from training.comparison.evaluation import Episode, run_episode
 from training.comparison.suite import FAMILIES, Case, family_generator
-from training.policies import load_manifest, make_policy
 
 FAILURE_SEED = 500_000
 DETOUR = 0.5  # [units] a shortest path longer than the straight line by more than this goes around the obstacle

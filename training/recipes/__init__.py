@@ -16,7 +16,7 @@ from training.recipes import entropy_decay, finetune, imitation, residual, rl
 from training.recipes.base import Recipe, Record, refuse_foreign_options
 
 if TYPE_CHECKING:
-    from training.train_args import Args
+    from training.rl.train_args import Args
 
 __all__ = ["RECIPES", "Recipe", "check_run", "migrate_entry", "recipe_for", "recipe_of_entry", "recipe_of_record"]
 
@@ -106,7 +106,7 @@ def migrate_entry(entry: Mapping[str, Any]) -> dict[str, Any]:
         params = {"base": residual_record["base"], "scale": float(residual_record["scale"])}
         return {**out, "recipe": "residual", "recipe_params": params}
     if "--init" in shlex.split(command):
-        from training.train_args import Args  # the defaults of the options a command leaves out
+        from training.rl.train_args import Args  # the defaults of the options a command leaves out
 
         halflife = Args.__dataclass_fields__["anchor_halflife"].default
         params = {

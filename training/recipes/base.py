@@ -6,7 +6,7 @@ policy's network, how it prepares a fresh model (weights from a teacher, a zeroe
 callbacks, what it writes into the manifest (``"recipe"`` and ``"recipe_params"``), the name its
 agents ship under unless ``--name`` gives one, how its training curves are labelled, and how a
 shipped entry is loaded back onto the policy boundary. :mod:`training.train`, :mod:`training.ship`,
-:func:`training.policies.make_policy` and :mod:`training.curves` ask the recipe; none of them
+:func:`training.agents.policies.make_policy` and :mod:`training.diagnostics.curves` ask the recipe; none of them
 branches on a recipe's options.
 
 The methods of :class:`Recipe` are the hooks, each with the default a plain run takes; a recipe
@@ -27,9 +27,9 @@ if TYPE_CHECKING:
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import VecEnv
 
-    from training.config import Hyperparams
-    from training.policies import AgentEntry
-    from training.train_args import Args
+    from training.agents.policies import AgentEntry
+    from training.rl.config import Hyperparams
+    from training.rl.train_args import Args
 
 Record = Mapping[str, Any]  # a run's args.json, or a manifest entry
 
@@ -40,7 +40,7 @@ class Recipe:
     Attributes:
         name: The recipe's name (``--recipe``, the manifest's ``"recipe"``).
         trained_by: The module whose command trains it (``python -m <trained_by>``).
-        options: The :class:`~training.train_args.Args` fields this recipe owns: set in a run of
+        options: The :class:`~training.rl.train_args.Args` fields this recipe owns: set in a run of
             another recipe, they are refused by name.
     """
 
@@ -107,7 +107,7 @@ class Recipe:
         """
         if not args.critic_warmup:
             return []
-        from training.finetune import CriticWarmup
+        from training.rl.finetune import CriticWarmup
 
         return [CriticWarmup(args.critic_warmup)]
 
@@ -168,8 +168,8 @@ class Recipe:
 
     def load(self, agent: AgentEntry, env: Any) -> Any:
         """A shipped agent on the policy boundary (``act(observation, view)``) for ``env``."""
-        from training.model_files import load_agent
-        from training.policies import ModelPolicy
+        from training.agents.model_files import load_agent
+        from training.agents.policies import ModelPolicy
 
         return ModelPolicy(load_agent(agent.algo, agent.file, env), agent.amplitude_mode)
 
@@ -189,7 +189,7 @@ def refuse_foreign_options(recipe: Recipe, args: Args, recipes: Mapping[str, Rec
     Raises:
         ConfigError: e.g. ``--residual-scale 0.5`` without ``--residual-base``.
     """
-    from training.train_args import Args
+    from training.rl.train_args import Args
 
     defaults = Args.__dataclass_fields__
     for other in recipes.values():

@@ -16,8 +16,8 @@ from training.recipes.base import Recipe, Record
 if TYPE_CHECKING:
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from training.config import Hyperparams
-    from training.train_args import Args
+    from training.rl.config import Hyperparams
+    from training.rl.train_args import Args
 
 DEFAULTS = {"start": 0.01, "halflife": 100_000}
 
@@ -60,7 +60,7 @@ class EntropyDecay(Recipe):
 
     def params(self, record: Record) -> dict[str, Any]:
         """``start`` and ``halflife``, as the run took them."""
-        from training.train_args import parse_pairs
+        from training.rl.train_args import parse_pairs
 
         return decay_params(parse_pairs(str(record.get("recipe_param", "")), "--recipe-param"))
 

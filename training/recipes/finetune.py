@@ -1,5 +1,5 @@
 """Fine-tuning: PPO that starts from a model file's policy (a DAgger student, say), with the remedies
-of :mod:`training.finetune` (a critic warm-up, a KL anchor to the start)."""
+of :mod:`training.rl.finetune` (a critic warm-up, a KL anchor to the start)."""
 
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from training.config import Hyperparams
-    from training.train_args import Args
+    from training.rl.config import Hyperparams
+    from training.rl.train_args import Args
 
 # policy_kwargs a run's hyperparameters set even when --init gives the network: how it explores.
 RUN_POLICY_KWARGS = ("open_gate_exploration",)
@@ -52,7 +52,7 @@ class FineTune(Recipe):
 
     def policy_kwargs(self, args: Args, env: Any, run_kwargs: dict[str, Any]) -> dict[str, Any]:
         """The file's network, with this run's exploration (which a policy's shape does not fix)."""
-        from training.finetune import init_kwargs, init_policy_kwargs
+        from training.rl.finetune import init_kwargs, init_policy_kwargs
 
         from_file, _ = init_kwargs(init_policy_kwargs(args.init, env), args.init, args.amplitude_mode)
         exploration = {k: run_kwargs[k] for k in RUN_POLICY_KWARGS if k in run_kwargs}
@@ -62,7 +62,7 @@ class FineTune(Recipe):
         """The file's weights (an exponential head rebuilt as the log mode's linear one where asked)."""
         from stable_baselines3 import PPO
 
-        from training.finetune import init_kwargs, init_policy, init_policy_kwargs, start_from
+        from training.rl.finetune import init_kwargs, init_policy, init_policy_kwargs, start_from
 
         assert isinstance(model, PPO)  # check() refuses another algorithm
         _, convert = init_kwargs(init_policy_kwargs(args.init, env), args.init, args.amplitude_mode)
@@ -72,7 +72,7 @@ class FineTune(Recipe):
         """The warm-up, and the KL anchor to the ``--init`` policy where ``--anchor-weight`` asks."""
         callbacks = super().callbacks(args, env, hp)
         if args.anchor_weight:
-            from training.finetune import ImitationAnchor, init_policy
+            from training.rl.finetune import ImitationAnchor, init_policy
 
             reference = init_policy(args.init, env, hp.log_std_init)
             callbacks.append(ImitationAnchor(reference, args.anchor_weight, args.anchor_halflife, hp.learning_rate))

@@ -1,4 +1,4 @@
-"""Residual RL: a bounded, learned correction on a scripted base's actions (:mod:`training.residual`)."""
+"""Residual RL: a bounded, learned correction on a scripted base's actions (:mod:`training.rl.residual`)."""
 
 from __future__ import annotations
 
@@ -15,9 +15,9 @@ if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
     from stable_baselines3.common.vec_env import VecEnv
 
-    from training.config import Hyperparams
-    from training.policies import AgentEntry
-    from training.train_args import Args
+    from training.agents.policies import AgentEntry
+    from training.rl.config import Hyperparams
+    from training.rl.train_args import Args
 
 
 class Residual(Recipe):
@@ -36,7 +36,7 @@ class Residual(Recipe):
 
     def check(self, args: Args) -> None:
         """A known base, a usable scale, and a fresh PPO set policy."""
-        from training.residual import check_base, check_scale
+        from training.rl.residual import check_base, check_scale
 
         check_base(args.residual_base)
         check_scale(args.residual_scale)
@@ -55,9 +55,9 @@ class Residual(Recipe):
     required_params: ClassVar[tuple[str, ...]] = ("base", "scale")
 
     def check_params(self, params: Mapping[str, Any], where: str) -> None:
-        """Typed, a known base and a usable bound (:func:`training.residual.check_base`'s rules)."""
+        """Typed, a known base and a usable bound (:func:`training.rl.residual.check_base`'s rules)."""
         super().check_params(params, where)
-        from training.policies import SCRIPTED_POLICIES  # the bases; imported here, policies imports us
+        from training.agents.policies import SCRIPTED_POLICIES  # the bases; imported here, policies imports us
 
         base, scale = params["base"], params["scale"]
         if base not in SCRIPTED_POLICIES:
@@ -67,13 +67,13 @@ class Residual(Recipe):
 
     def wrap_env(self, env: VecEnv, args: Args) -> VecEnv:
         """The base runs on every row; the agent's action is added to its."""
-        from training.residual import ResidualVecEnv
+        from training.rl.residual import ResidualVecEnv
 
         return ResidualVecEnv(env, args.residual_base, args.residual_scale)
 
     def policy_kwargs(self, args: Args, env: Any, run_kwargs: dict[str, Any]) -> dict[str, Any]:
         """The base's action as each row's extra column."""
-        from training.residual import BASE_COLUMNS
+        from training.rl.residual import BASE_COLUMNS
 
         return {**run_kwargs, "extra_columns": BASE_COLUMNS}
 
@@ -81,7 +81,7 @@ class Residual(Recipe):
         """The head zeroed: the run starts as its base, exactly."""
         from stable_baselines3 import PPO
 
-        from training.residual import zero_correction
+        from training.rl.residual import zero_correction
 
         assert isinstance(model, PPO)  # check() refuses another algorithm
         zero_correction(model.policy)
@@ -92,7 +92,7 @@ class Residual(Recipe):
 
     def validation_policy(self, args: Args) -> Any:
         """The model around a fresh base, as the comparison runs it."""
-        from training.residual import residual_policy_maker
+        from training.rl.residual import residual_policy_maker
 
         return residual_policy_maker(args.residual_base, args.residual_scale)
 
@@ -107,8 +107,8 @@ class Residual(Recipe):
         return label + "".join(f", {word}" for word in override_words(record.get("overrides", {})))
 
     def load(self, agent: AgentEntry, env: Any) -> Any:
-        """The model around a fresh base (:func:`training.residual.load_residual`)."""
-        from training.residual import load_residual
+        """The model around a fresh base (:func:`training.rl.residual.load_residual`)."""
+        from training.rl.residual import load_residual
 
         params = agent.recipe_params
         return load_residual(agent.algo, agent.file, env, params["base"], float(params["scale"]), agent.amplitude_mode)

@@ -1,4 +1,4 @@
-"""Plot the training curves of run folders: ``python -m training.curves runs/ppo_s0 runs/sac_s0 ...``.
+"""Plot the training curves of run folders: ``python -m training.diagnostics.curves runs/ppo_s0 runs/sac_s0 ...``.
 
 Each run's ``evaluations.npz`` (written by ``training.train``'s periodic evaluation) gives the success
 rate against training steps; runs are grouped by the algorithm in their ``args.json``. An imitation
@@ -17,7 +17,7 @@ import numpy as np
 
 from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.errors import ConfigError
-from training.curve_plots import training_curves
+from training.diagnostics.curve_plots import training_curves
 from training.recipes import recipe_of_record
 from training.recipes.base import override_words
 

@@ -4,7 +4,7 @@
 your own (``agents_dir``, what ``training.ship --agents DIR`` writes), a model file, or a run folder
 (``training.train`` or ``training.imitate`` output: ``args.json`` and ``model.zip``), and returns a
 :class:`LoadedAgent`: the policy, built as the comparison builds it
-(:func:`training.policies.make_policy`: a residual agent runs its scripted base inside it, a model of
+(:func:`training.agents.policies.make_policy`: a residual agent runs its scripted base inside it, a model of
 another amplitude mode has its actions converted), and a ``gymnasium.make`` env configured as the
 agent's record says: its task's env id, observation kind, amplitude mode, scenario family and noise.
 
@@ -32,8 +32,8 @@ import actuator_env
 from actuator_env.control.interface import EnvView
 from actuator_env.errors import ConfigError, ModelFileError
 from actuator_env.step.params import TASK_SPECS, TASKS
-from training.manifest import MANIFEST, ManifestEntry, manifest_entries
-from training.policies import AGENTS_DIR, AgentEntry, agent_entry, load_manifest, make_policy
+from training.agents.manifest import MANIFEST, ManifestEntry, manifest_entries
+from training.agents.policies import AGENTS_DIR, AgentEntry, agent_entry, load_manifest, make_policy
 from training.recipes import migrate_entry, recipe_of_record
 
 __all__ = ["AgentPolicy", "LoadedAgent", "env_kwargs_of", "find_agent", "load_agent", "run_entry"]
@@ -46,7 +46,7 @@ class AgentPolicy:
     comparison runs it) and SB3-style (``predict(observation)``, one observation of its own env).
 
     Attributes:
-        boundary: The policy as :func:`~training.policies.make_policy` builds it.
+        boundary: The policy as :func:`~training.agents.policies.make_policy` builds it.
         env: The single env ``predict`` reads the view of (the :class:`LoadedAgent`'s).
     """
 
@@ -83,7 +83,7 @@ class LoadedAgent:
         policy: The agent's policy (:class:`AgentPolicy`).
         env: A ``gymnasium.make(env_id, **env_kwargs)`` env, configured as the agent was trained.
         entry: The agent's record, as the comparison reads it (its fields checked by the manifest's
-            schema, :class:`~training.manifest.ManifestEntry`).
+            schema, :class:`~training.agents.manifest.ManifestEntry`).
         env_id: The Gymnasium id of :attr:`env` (the task's).
         env_kwargs: The arguments :attr:`env` was made with: its record's, then the caller's.
     """

@@ -21,10 +21,10 @@ from actuator_env.step.observation import SQUEEZE_COLUMN
 from baselines.heuristics import GreedyPusher, SqueezeEndgame
 from baselines.mpc import MPCPolicy
 from baselines.pcs import PCSPolicy
-from training.finetune import recorded_amplitude_mode, recorded_set_observation
-from training.model_files import load_agent
-from training.policies import ModelPolicy
-from training.scripted import SCRIPTED_TEACHERS, scripted_policy
+from training.agents.model_files import load_agent
+from training.agents.policies import ModelPolicy
+from training.agents.scripted import SCRIPTED_TEACHERS, scripted_policy
+from training.rl.finetune import recorded_amplitude_mode, recorded_set_observation
 
 
 class PlanOrGreedy(ScriptedPolicy):

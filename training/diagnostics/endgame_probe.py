@@ -1,7 +1,7 @@
-"""Whether an agent's hold fails in the approach or at the goal: ``python -m training.endgame_probe``.
+"""Whether an agent's hold fails in the approach or at the goal: ``python -m training.diagnostics.endgame_probe``.
 
 The agent's deterministic policy is run on the validation layouts
-(:func:`training.validation.validation_scenarios`, one episode each) twice per noise level: alone,
+(:func:`training.rl.validation.validation_scenarios`, one episode each) twice per noise level: alone,
 and with :class:`~baselines.heuristics.GreedySqueeze`'s endgame in its place within the capture
 radius of the goal (the goal's stiffest squeeze with the hold feedback, where the goal has one).
 If the second holds where the first does not, the agent brings the element to the goal but cannot
@@ -18,16 +18,16 @@ from actuator_env.cli import HelpFormatter, positive_int, run_cli
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.step.params import TASKS, TaskKind
 from baselines.heuristics import SqueezeEndgame
-from training.finetune import recorded_amplitude_mode, recorded_set_observation
-from training.model_files import load_agent
-from training.policies import ModelPolicy
-from training.validation import validation_episodes, validation_scenarios
+from training.agents.model_files import load_agent
+from training.agents.policies import ModelPolicy
+from training.rl.finetune import recorded_amplitude_mode, recorded_set_observation
+from training.rl.validation import validation_episodes, validation_scenarios
 
 
 def probe(file: str, task: TaskKind, noise_levels: list[float], cases: int) -> list[tuple[float, float, float]]:
     """``[(noise, success alone, success with the endgame)]`` of the PPO set-policy model ``file``
-    (its actions in the amplitude mode its record names: :func:`~training.finetune.recorded_amplitude_mode`;
-    its observation the set kind the record names: :func:`~training.finetune.recorded_set_observation`)."""
+    (its actions in the amplitude mode its record names: :func:`~training.rl.finetune.recorded_amplitude_mode`;
+    its observation the set kind the record names: :func:`~training.rl.finetune.recorded_set_observation`)."""
     scenarios = validation_scenarios("random", task, cases)
     observation = recorded_set_observation(file)
     env = ActuatorNetVectorEnv(1, scenario=scenarios[0], task=task, observation=observation)

@@ -1,7 +1,7 @@
 """Every policy the harness compares, by name, on the policy boundary (``act(observation, view)``).
 
 Scripted: the rows of :data:`baselines.registry.SCRIPTED_SPECS` (``pcs``, ``pcs-paper``, the greedy
-pushers, the ablations, the roadmap policies, ``mpc``), through the views of :mod:`training.scripted`
+pushers, the ablations, the roadmap policies, ``mpc``), through the views of :mod:`training.agents.scripted`
 (re-exported here). Learned: the agents listed in
 ``agents/manifest.json``, by their names, one variant per training seed, each loaded by the recipe it
 names (:mod:`training.recipes`; a residual agent runs its scripted base inside it).
@@ -21,9 +21,8 @@ from actuator_env.control.interface import EnvView
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AmplitudeMode, in_mode
 from actuator_env.step.observation import ObservationKind
-from training.manifest import ManifestEntry, manifest_entries
-from training.recipes import migrate_entry, recipe_named
-from training.scripted import (
+from training.agents.manifest import ManifestEntry, manifest_entries
+from training.agents.scripted import (
     ABLATIONS,
     OPTIONAL,
     ROADMAP_POLICIES,
@@ -32,13 +31,14 @@ from training.scripted import (
     SCRIPTED_POLICIES,
     scripted_policy,
 )
+from training.recipes import migrate_entry, recipe_named
 
 __all__ = [  # the scripted tables, re-exported: callers name policies through this module
     "ABLATIONS", "AGENTS_DIR", "OPTIONAL", "ROADMAP_POLICIES", "SCRIPTED", "SCRIPTED_OBSERVATIONS",
     "SCRIPTED_POLICIES", "AgentEntry", "ModelPolicy", "load_manifest", "make_policy", "scripted_policy",
 ]  # fmt: skip
 
-AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
+AGENTS_DIR = Path(__file__).resolve().parents[2] / "agents"
 
 
 @dataclass(frozen=True)
@@ -78,7 +78,7 @@ class AgentEntry:
 
     @property
     def base(self) -> str | None:
-        """A residual agent's scripted base (:mod:`training.residual`), or ``None``."""
+        """A residual agent's scripted base (:mod:`training.rl.residual`), or ``None``."""
         return self.recipe_params.get("base") if self.recipe == "residual" else None
 
     @property
@@ -104,7 +104,7 @@ def load_manifest(agents_dir: Path = AGENTS_DIR) -> list[AgentEntry]:
 
 def agent_entry(e: dict[str, Any], agents_dir: Path) -> AgentEntry:
     """The :class:`AgentEntry` of a manifest entry ``e`` (with ``"recipe"``) in ``agents_dir``, every
-    field checked by the manifest's schema (:class:`training.manifest.ManifestEntry`).
+    field checked by the manifest's schema (:class:`training.agents.manifest.ManifestEntry`).
 
     Raises:
         ConfigError: a field of the wrong type or value, an unknown or a missing one (naming it).

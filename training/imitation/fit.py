@@ -13,13 +13,13 @@ from stable_baselines3 import PPO
 
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import LOG_DECADES
-from training.finetune import (
+from training.networks.set_policy import GATE_PREFIX, SQUEEZE_HEAD_PREFIXES, GatedSqueezeHead
+from training.rl.finetune import (
     exponential_head_state,
     recorded_amplitude_mode,
     recorded_set_observation,
     squeeze_column_state,
 )
-from training.set_policy import GATE_PREFIX, SQUEEZE_HEAD_PREFIXES, GatedSqueezeHead
 
 if TYPE_CHECKING:
     from training.imitate import Args
@@ -80,7 +80,7 @@ def parameter_groups(model: PPO, args: Args) -> list[dict[str, Any]]:
 
 
 def head_outputs(model: PPO, observations: th.Tensor) -> th.Tensor:
-    """The action head's ``z (B, n)`` (:class:`training.set_policy.ExponentialHead`), differentiable."""
+    """The action head's ``z (B, n)`` (:class:`training.networks.set_policy.ExponentialHead`), differentiable."""
     policy: Any = model.policy
     latent = policy.mlp_extractor.forward_actor(policy.extract_features(observations, policy.pi_features_extractor))
     z: th.Tensor = policy.action_net.latent(latent)

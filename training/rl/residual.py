@@ -1,8 +1,8 @@
 """Residual RL: a learned, bounded correction on a scripted base policy's actions.
 
-A residual agent is a set policy (:class:`~training.set_policy.SetActorCriticPolicy` with one extra
+A residual agent is a set policy (:class:`~training.networks.set_policy.SetActorCriticPolicy` with one extra
 column) whose output ``c`` in [-1, 1]^n corrects the action of a scripted base (``pcs``,
-``greedy-squeeze``, ... of :data:`training.scripted.SCRIPTED_POLICIES`), actuator by actuator::
+``greedy-squeeze``, ... of :data:`training.agents.scripted.SCRIPTED_POLICIES`), actuator by actuator::
 
     action = base_action + scale * c        (then clipped to [-1, 1] by the transition, as always)
 
@@ -44,10 +44,10 @@ from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AmplitudeMode, in_mode
 from actuator_env.step.observation import SET_FEATURES
-from training.model_files import load_agent
+from training.agents.model_files import load_agent
+from training.agents.scripted import SCRIPTED_POLICIES, scripted_policy
+from training.networks.set_policy import PerActuatorHead
 from training.recipes.residual import DEFAULT_SCALE
-from training.scripted import SCRIPTED_POLICIES, scripted_policy
-from training.set_policy import PerActuatorHead
 
 FloatArray = NDArray[np.float32]
 BASE_COLUMNS = 1  # the columns a residual agent's rows add to the set observation: the base's action
@@ -166,7 +166,7 @@ def load_residual(
     algo: str, file: str, env: Any, base: str, scale: float, amplitude_mode: AmplitudeMode | None = None
 ) -> ResidualPolicy:
     """A shipped residual agent for ``env`` (any actuator count): its model, checked by
-    :func:`~training.model_files.load_agent` against the residual spaces, around a fresh ``base``."""
+    :func:`~training.agents.model_files.load_agent` against the residual spaces, around a fresh ``base``."""
     model = load_agent(algo, file, ResidualSpaces.of(env))
     return ResidualPolicy(model, scripted_policy(check_base(base)), scale, amplitude_mode)
 

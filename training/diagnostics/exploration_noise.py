@@ -1,7 +1,7 @@
-"""How much exploration noise a policy survives: ``python -m training.exploration_noise``.
+"""How much exploration noise a policy survives: ``python -m training.diagnostics.exploration_noise``.
 
 PPO explores with a Gaussian on its actions. An agent's deterministic policy is run on the
-validation layouts (:func:`training.validation.validation_scenarios`, one episode each, noise level
+validation layouts (:func:`training.rl.validation.validation_scenarios`, one episode each, noise level
 ``--noise``, default 1; in the set observation the agent's record names) with a Gaussian of
 standard deviation ``sigma`` added to its action in two spaces:
 
@@ -28,9 +28,9 @@ from actuator_env.control.interface import EnvView
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.step.actions import AmplitudeMode, amplitudes_of, to_actions
 from actuator_env.step.params import TASKS, TaskKind
-from training.finetune import recorded_set_observation
-from training.model_files import load_agent
-from training.validation import validation_episodes, validation_scenarios
+from training.agents.model_files import load_agent
+from training.rl.finetune import recorded_set_observation
+from training.rl.validation import validation_episodes, validation_scenarios
 
 SPACES: tuple[AmplitudeMode, ...] = ("repulsive", "log")
 DEFAULT_SIGMAS = (0.0, 0.01, 0.05, 0.1, 0.2, 0.37)  # 0.37 = exp(-1), the hyperparameters' initial std

@@ -24,8 +24,8 @@ from actuator_env.scenarios.generators import ScenarioGenerator, resolve_scenari
 from actuator_env.scenarios.scenario import Scenario
 from actuator_env.step.observation import ObservationKind
 from actuator_env.step.params import TASK_SPECS, TaskKind
+from training.agents.policies import ModelPolicy
 from training.atomic import atomic_write
-from training.policies import ModelPolicy
 
 VALIDATION_SEED = 3_000_000  # validation layouts: apart from training draws and the suite's splits
 
@@ -84,14 +84,14 @@ class ValidationCallback(BaseCallback):
 
     Writes ``evaluations.npz`` in ``folder`` after every evaluation (``timesteps (E,)``, ``successes
     (E, cases)``, ``results (E, cases)`` the returns: the layout of SB3's ``EvalCallback``, which
-    :mod:`training.curves` and :mod:`training.ship` read) and logs ``eval/success_rate``. With several
+    :mod:`training.diagnostics.curves` and :mod:`training.ship` read) and logs ``eval/success_rate``. With several
     ``noise`` levels every evaluation runs the layouts at each, level after level (``cases`` is then
     layouts x levels, and ``noise_levels (cases,)`` in the file says each column's level). Evaluates
     once more when training ends, so the curve ends at the final model, and with ``at_start`` once
     before a fresh run's first step (a fine-tuning curve starts at its starting policy). ``env_kwargs``
     go to the validation env (the training env's ``amplitude_mode``, say); ``policy`` makes what is
-    evaluated from the model (default :class:`~training.policies.ModelPolicy`; a residual agent's
-    :class:`~training.residual.ResidualPolicy` runs its base too).
+    evaluated from the model (default :class:`~training.agents.policies.ModelPolicy`; a residual agent's
+    :class:`~training.rl.residual.ResidualPolicy` runs its base too).
     """
 
     def __init__(

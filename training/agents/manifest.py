@@ -1,12 +1,12 @@
 """Reading ``manifest.json``, the list of shipped agents in an agents folder: the one parser of the
-file (:func:`manifest_entries`; :func:`training.policies.load_manifest` makes
-:class:`~training.policies.AgentEntry` rows of its entries, :mod:`training.ship` merges into them,
-:func:`training.finetune.recorded` and :mod:`training.zoo_config` look fields up in them), and the
+file (:func:`manifest_entries`; :func:`training.agents.policies.load_manifest` makes
+:class:`~training.agents.policies.AgentEntry` rows of its entries, :mod:`training.ship` merges into them,
+:func:`training.rl.finetune.recorded` and :mod:`training.rl.zoo_config` look fields up in them), and the
 schema of an entry: one frozen dataclass, :class:`ManifestEntry`, every field typed and checked.
 
 An entry says what an agent is (its algorithm, seed, file and recipe) and everything its env needs
 (the env id, task, observation, amplitude mode, scenario family and noise it was trained in, and the
-package version it was trained under). :func:`training.policies.load_manifest` reads every entry
+package version it was trained under). :func:`training.agents.policies.load_manifest` reads every entry
 through :meth:`ManifestEntry.of`, so a wrong field is refused when the manifest is read, by name:
 the agent, the field and the value, never later as an agent that acts wrong.
 """
@@ -27,8 +27,8 @@ from actuator_env.errors import ConfigError, ModelFileError
 from actuator_env.step.actions import AMPLITUDE_MODES, AmplitudeMode
 from actuator_env.step.observation import OBSERVATION_KINDS, ObservationKind
 from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
-from training.config import ALGOS, Algo
 from training.recipes import recipe_named
+from training.rl.config import ALGOS, Algo
 
 __all__ = ["MANIFEST", "NAME", "ManifestEntry", "check_name", "manifest_entries"]
 

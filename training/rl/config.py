@@ -18,7 +18,7 @@ from actuator_env.step.rewards import RewardParams
 
 Algo = Literal["ppo", "sac", "td3"]
 ALGOS: tuple[Algo, ...] = ("ppo", "sac", "td3")
-HYPERPARAMS_FILE = Path(__file__).with_name("hyperparams.yml")
+HYPERPARAMS_FILE = Path(__file__).resolve().parents[1] / "hyperparams.yml"
 SUPPORTED_VERSION = 1
 
 

@@ -12,8 +12,8 @@ from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AMPLITUDE_MODES
 from actuator_env.step.observation import OBSERVATION_KINDS, SET_KINDS
 from actuator_env.step.params import TASK_SPECS, TASKS
-from training.config import ALGOS, HYPERPARAMS_FILE, Algo, noise_range_option, parse_number, validation_levels
 from training.recipes.residual import DEFAULT_SCALE
+from training.rl.config import ALGOS, HYPERPARAMS_FILE, Algo, noise_range_option, parse_number, validation_levels
 
 ENV_IDS = {task: spec.env_id for task, spec in TASK_SPECS.items()}
 
@@ -47,7 +47,7 @@ class Args:
     her: bool = False
     """use HER replay on ActuatorNetGoal-v0 (sac and td3)"""
     observation: str = "vector"
-    """observation kind: vector (MlpPolicy) or set (per-actuator rows, training.set_policy's SetPolicy)"""
+    """observation kind: vector (MlpPolicy) or set (per-actuator rows, training.networks.set_policy's SetPolicy)"""
     out: str = "runs"
     """folder holding run folders"""
     run_name: str = ""
@@ -71,7 +71,7 @@ class Args:
     anchor_halflife: int = 250_000
     """environment steps over which the anchor's weight halves"""
     residual_base: str = ""
-    """scripted policy whose actions the agent corrects (pcs, greedy-squeeze, ...; empty: none; training.residual)"""
+    """scripted policy whose actions the agent corrects (pcs, greedy-squeeze, ...; empty: none; training.rl.residual)"""
     residual_scale: float = DEFAULT_SCALE
     """largest correction of a residual agent, in action units"""
     recipe: str = ""
@@ -142,7 +142,7 @@ def parse_args(argv: list[str] | None = None, description: str | None = None) ->
 
 def parse_pairs(text: str, option: str) -> dict[str, Any]:
     """``NAME=VALUE,...`` as a mapping, each value a number as Python reads it
-    (:func:`~training.config.parse_number`: YAML 1.1 reads ``1e-4`` as text), anything else as YAML.
+    (:func:`~training.rl.config.parse_number`: YAML 1.1 reads ``1e-4`` as text), anything else as YAML.
 
     Raises:
         ConfigError: a pair without ``=`` or a repeated name (naming ``option``).
@@ -161,7 +161,7 @@ def parse_pairs(text: str, option: str) -> dict[str, Any]:
 
 def parse_overrides(text: str) -> dict[str, Any]:
     """``--override``'s ``NAME=VALUE,...`` as a mapping (checked by
-    :func:`~training.config.with_overrides` against the hyperparameters' types).
+    :func:`~training.rl.config.with_overrides` against the hyperparameters' types).
 
     Raises:
         ConfigError: a pair without ``=`` or a repeated name.

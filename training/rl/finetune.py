@@ -28,9 +28,9 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import LOG_DECADES, AmplitudeMode, check_amplitude_mode
 from actuator_env.step.observation import SET_KINDS, SQUEEZE_COLUMN, ObservationKind
-from training.manifest import manifest_entries
-from training.model_files import load_agent
-from training.set_policy import GatedSqueezeHead
+from training.agents.manifest import manifest_entries
+from training.agents.model_files import load_agent
+from training.networks.set_policy import GatedSqueezeHead
 
 ANCHOR_EPOCHS = 1  # passes over a rollout's states per anchor update
 ANCHOR_BATCH = 512  # states per anchor gradient step
@@ -156,7 +156,7 @@ def init_kwargs(
 
 def log_mode_state(reference: ActorCriticPolicy) -> dict[str, th.Tensor]:
     """``reference``'s weights with its exponential head's inner layer as the linear head
-    (:func:`log_mode_kwargs`); a :class:`~training.set_policy.GatedSqueezeHead`'s as they are (the
+    (:func:`log_mode_kwargs`); a :class:`~training.networks.set_policy.GatedSqueezeHead`'s as they are (the
     same head outputs ``z`` in the log mode)."""
     if isinstance(reference.action_net, GatedSqueezeHead):
         return dict(reference.state_dict())

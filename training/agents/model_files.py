@@ -36,11 +36,11 @@ def load_agent(algo: str, file: str | Path, env: Any) -> Any:
     """Load an SB3 model for ``env`` (a single or a vector env), checking that it was trained for the
     same spaces.
 
-    A set policy (:mod:`training.set_policy`, trained with ``observation="set"``) has no weight that
+    A set policy (:mod:`training.networks.set_policy`, trained with ``observation="set"``) has no weight that
     depends on the actuator count: it is loaded for any ``env`` with the set observation, with that
     env's spaces (an 8-actuator model runs 12 actuators). A residual agent's
-    rows carry its base's action (:mod:`training.residual`): pass an ``env`` with the residual spaces
-    (:func:`training.residual.residual_space`).
+    rows carry its base's action (:mod:`training.rl.residual`): pass an ``env`` with the residual spaces
+    (:func:`training.rl.residual.residual_space`).
 
     Model files are pickles: load only files from trusted sources.
 
@@ -94,13 +94,13 @@ def space_mismatch(file: str | Path, name: str, found: Any, expected: Any) -> st
 
 
 def _is_set_policy(model: Any) -> bool:
-    from training.set_policy import SetActorCriticPolicy, SetSACPolicy
+    from training.networks.set_policy import SetActorCriticPolicy, SetSACPolicy
 
     return isinstance(model.policy, SetActorCriticPolicy | SetSACPolicy)
 
 
 def _is_set_space(space: Any, extra_columns: int = 0) -> bool:
-    from training.set_policy import check_set_space
+    from training.networks.set_policy import check_set_space
 
     try:
         check_set_space(space, extra_columns)

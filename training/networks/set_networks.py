@@ -5,7 +5,7 @@ by one shared map.
 :class:`PerActuatorHead` (linear), :class:`ExponentialHead` (an amplitude over decades: small
 corrections as learnable as pushes) and :class:`GatedSqueezeHead` (the exponential head mixed with
 each actuator's squeeze amplitude through a learned gate), used by
-:class:`training.set_policy.SetActorCriticPolicy`.
+:class:`training.networks.set_policy.SetActorCriticPolicy`.
 """
 
 from __future__ import annotations
