@@ -25,7 +25,7 @@ import io
 import json
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +46,7 @@ from actuator_env.step.observation import SET_KINDS, ObservationKind
 from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 from training.agents.policies import ModelPolicy
 from training.atomic import atomic_write, atomic_write_text
+from training.imitation.args import Args
 from training.imitation.fit import dataset_labels, fit, head_outputs, parameter_groups, start_state, z_error
 from training.imitation.teachers import TEACHERS, PlanOrGreedy, SetAgent, make_teacher
 from training.rl.config import noise_range_option, validation_levels
@@ -58,93 +59,6 @@ __all__ = [  # the teachers and the fit, re-exported: imitation is run and teste
 FINETUNE_LOG_STD = -1.0
 FINETUNE_N_STEPS = 128  # per env and PPO update: 4,096 steps with 32 envs
 FINETUNE_BATCH = 1024  # exploration restored before PPO (maximum likelihood shrinks the std)
-
-
-@dataclass(frozen=True)
-class Args:
-    """Command-line arguments (``--help`` lists them with their defaults)."""
-
-    task: str = "reach"
-    """task: reach or hold"""
-    teacher: str = "greedy-levels"
-    """policy whose actions label the visited states (agent+squeeze: --teacher-agent, squeezed near the goal;
-    agent+squeeze+mpc: the model-predictive planner around it)"""
-    teacher_agent: str = ""
-    """for --teacher agent+squeeze[+mpc]: a set-policy model file (its actions, the squeeze near a holdable goal)"""
-    observation: str = "set"
-    """the set observation: set, or set-squeeze (each actuator row's last column its goal-squeeze amplitude)"""
-    seed: int = 0
-    """seed of the run (layouts, DAgger's coin flips, the network's initial weights)"""
-    num_actuators: int = 8
-    """actuators of the random training and validation layouts (one obstacle each)"""
-    noise: float = 1.0
-    """noise level of the training and validation episodes"""
-    noise_range: str = ""
-    """LOW,HIGH: each training episode at --noise times a level drawn from [LOW, HIGH] (empty: all at --noise)"""
-    eval_noise: str = ""
-    """validation noise levels, comma-separated factors on --noise (empty: 1); a round scores their mean"""
-    num_envs: int = 32
-    """episodes collected side by side (rows of one vector env)"""
-    rounds: int = 10
-    """DAgger rounds (round 0: the teacher drives)"""
-    steps_per_round: int = 200
-    """steps of every row per round (labelled states per round: this times --num-envs)"""
-    beta: float = 0.5
-    """in round r a row follows the teacher with probability beta ** r, else the learner"""
-    epochs: int = 8
-    """passes over all labels gathered so far after each round"""
-    batch_size: int = 1024
-    """labels per gradient step of the fit"""
-    learning_rate: float = 1e-3
-    """Adam's step size for the fit"""
-    hidden: int = 64
-    """width of every layer of the set network"""
-    amplitude_decades: float = 3.0
-    """range of the exponential amplitude head, in decades below the full amplitude"""
-    z_weight: float = 0.1
-    """weight of the squared error in the head's latent z beside the error in action space"""
-    squeeze_gate: bool = False
-    """mix each actuator's output with its squeeze amplitude through a learned gate (--observation set-squeeze)"""
-    gate_learning_rate: float = 3e-2
-    """with --squeeze-gate: the fit's step size for the gate (it starts shut and must open within a round)"""
-    trunk_learning_rate: float = -1.0
-    """with --squeeze-gate: the fit's step size for everything but the gate (negative: --learning-rate; 0 freezes)"""
-    z_clip: bool = False
-    """no z error beyond +-1 on a label's side at that bound (the env clips there): for a start from an RL agent"""
-    validation_cases: int = 64
-    """validation layouts (seeds 3,000,000 + i), one episode each"""
-    init: str = ""
-    """model file to start from (e.g. a finished DAgger run, to fine-tune it only)"""
-    dataset: str = ""
-    """Minari dataset id (python -m training.datasets, set observation) whose actions are labels before round 0"""
-    finetune_timesteps: int = 0
-    """PPO steps after DAgger, with the environment's reward (0: none)"""
-    finetune_learning_rate: float = 1e-4
-    """PPO's learning rate while fine-tuning"""
-    finetune_check: int = 50_000
-    """PPO steps between validations while fine-tuning"""
-    threads: int = 1
-    """torch CPU threads"""
-    out: str = "runs/imitate"
-    """folder of run folders (each <task>_<teacher>_s<seed>)"""
-    force: bool = False
-    """replace a finished run of the same task, teacher and seed"""
-
-    def __post_init__(self) -> None:
-        noise_range_option(self.noise_range)  # errors name the option
-        validation_levels(self.noise, self.eval_noise)
-        if self.teacher.startswith("agent+") != bool(self.teacher_agent):
-            raise ConfigError(f"--teacher {self.teacher} and --teacher-agent FILE go together (agent+ teachers)")
-        if self.observation not in SET_KINDS:
-            raise ConfigError(f"--observation must be one of {list(SET_KINDS)}, got {self.observation!r}")
-        if self.squeeze_gate and self.observation != "set-squeeze":
-            raise ConfigError(
-                f"--squeeze-gate reads the squeeze column: it needs --observation set-squeeze, got {self.observation!r}"
-            )
-        if self.trunk_learning_rate >= 0.0 and not self.squeeze_gate:
-            raise ConfigError(
-                f"--trunk-learning-rate {self.trunk_learning_rate:g} needs --squeeze-gate (the rest beside the gate)"
-            )
 
 
 def generator(task: str, num_actuators: int) -> RandomScenarioGenerator:
@@ -199,12 +113,47 @@ def parse_args(argv: list[str] | None = None) -> Args:
     return Args(**vars(parser.parse_args(argv)))
 
 
+@dataclass
+class Progress:
+    """Where a run stands: its folder, its start, one log row per phase and check, and its best phase
+    so far (``rate``, the policy's ``state`` and the ``phase``'s name)."""
+
+    run: Path
+    started: float
+    log: list[dict[str, Any]] = field(default_factory=list)
+    best: dict[str, Any] = field(default_factory=lambda: {"rate": -1.0, "state": None, "phase": ""})
+
+    def wall(self) -> float:
+        """Seconds since the run started, rounded as the log keeps them."""
+        return round(time.perf_counter() - self.started, 1)
+
+
 def main(argv: Sequence[str] | None = None) -> Path:
     """Run imitation (and fine-tuning); returns the run folder."""
     args = parse_args(None if argv is None else list(argv))
     th.set_num_threads(args.threads)
     th.manual_seed(args.seed)
     rng = np.random.default_rng(args.seed)
+    progress = Progress(start_run(args), time.perf_counter())
+    env, model = make_learner(args)
+    teacher = make_teacher(args.teacher, args.teacher_agent)
+    teacher_rate = validate(None, args, make_teacher(args.teacher, args.teacher_agent))
+    progress.log.append({"phase": "teacher", "validation_success": teacher_rate})
+    print(f"teacher {args.teacher}: validation success {teacher_rate:.3f}", flush=True)
+    if args.init:
+        start_from_init(args, model, progress)
+    dagger(args, env, model, teacher, rng, progress)
+    if args.finetune_timesteps > 0:
+        finetune(args, model, progress)
+    model.policy.load_state_dict(progress.best["state"])
+    write_run(progress.run, model, progress.best, progress.log, progress.started)
+    best = progress.best
+    print(f"kept {best['phase']} (validation success {best['rate']:.3f}); wrote {progress.run}/model.zip")
+    return progress.run
+
+
+def start_run(args: Args) -> Path:
+    """The run folder, checked before anything is written, with its ``args.json``."""
     run = Path(args.out) / f"{args.task}_{args.teacher}_s{args.seed}"
     if args.init and Path(args.init).resolve().parent == run.resolve():
         raise ConfigError(
@@ -216,9 +165,12 @@ def main(argv: Sequence[str] | None = None) -> Path:
     # The package version is recorded so a shipped agent says which env rules it learned under.
     record = {**asdict(args), "recipe": "imitation", "package_version": actuator_env.__version__}
     atomic_write_text(run / "args.json", json.dumps(record, indent=2) + "\n")
-    started = time.perf_counter()
+    return run
 
-    # --- environment, learner, teacher -------------------------------------------------------------
+
+def make_learner(args: Args) -> tuple[ActuatorNetSB3VecEnv, PPO]:
+    """The training env (``--num-envs`` rows of random layouts) and the learner: a PPO model of the set
+    policy, set up for the fine-tuning that may follow the fit."""
     env = ActuatorNetSB3VecEnv(
         num_envs=args.num_envs, scenario=generator(args.task, args.num_actuators), noise=args.noise,
         task=args.task, observation=args.observation, noise_range=noise_range_option(args.noise_range),
@@ -231,20 +183,24 @@ def main(argv: Sequence[str] | None = None) -> Path:
         policy_kwargs={"hidden": args.hidden, "amplitude_decades": args.amplitude_decades,
                        "squeeze_gate": args.squeeze_gate},
     )  # fmt: skip
-    teacher = make_teacher(args.teacher, args.teacher_agent)
-    teacher_rate = validate(None, args, make_teacher(args.teacher, args.teacher_agent))
-    log: list[dict[str, Any]] = [{"phase": "teacher", "validation_success": teacher_rate}]
-    print(f"teacher {args.teacher}: validation success {teacher_rate:.3f}", flush=True)
-    best: dict[str, Any] = {"rate": -1.0, "state": None, "phase": ""}
+    return env, model
 
-    if args.init:  # continue from a model file (e.g. a finished DAgger run, for fine-tuning only)
-        model.policy.load_state_dict(start_state(args, model.policy.state_dict()))
-        rate = validate(model, args)
-        log.append({"phase": "init", "step": 0, "validation_success": rate})
-        best.update(rate=rate, state=_copy_state(model), phase="init")
-        print(f"init {args.init}: validation success {rate:.3f}", flush=True)
 
-    # --- DAgger ----------------------------------------------------------------------------------
+def start_from_init(args: Args, model: PPO, progress: Progress) -> None:
+    """Continue from ``--init``'s model file (a finished DAgger run, say, to fine-tune it only): its
+    weights, validated, are the first best phase."""
+    model.policy.load_state_dict(start_state(args, model.policy.state_dict()))
+    rate = validate(model, args)
+    progress.log.append({"phase": "init", "step": 0, "validation_success": rate})
+    progress.best.update(rate=rate, state=_copy_state(model), phase="init")
+    print(f"init {args.init}: validation success {rate:.3f}", flush=True)
+
+
+def dagger(
+    args: Args, env: ActuatorNetSB3VecEnv, model: PPO, teacher: Any, rng: np.random.Generator, progress: Progress
+) -> None:
+    """Behaviour cloning from ``--dataset`` first (if given), then ``--rounds`` DAgger rounds; the run
+    folder is written after every round."""
     observations: list[NDArray[np.float32]] = []
     labels: list[NDArray[np.float32]] = []
     optimizer = th.optim.Adam(parameter_groups(model, args))
@@ -253,10 +209,11 @@ def main(argv: Sequence[str] | None = None) -> Path:
         loss = fit(model, optimizer, np.concatenate(observations), np.concatenate(labels), args, rng)
         rate = validate(model, args)
         samples = sum(len(o) for o in observations)
-        log.append({"phase": "dataset", "step": 0, "samples": samples, "loss": round(loss, 4),
-                    "validation_success": rate, "wall_s": round(time.perf_counter() - started, 1)})  # fmt: skip
+        progress.log.append({"phase": "dataset", "step": 0, "samples": samples, "loss": round(loss, 4),
+                             "validation_success": rate, "wall_s": progress.wall()})  # fmt: skip
         print(f"dataset {args.dataset}: {samples} labels, validation success {rate:.3f}", flush=True)
-        best.update(rate=rate, state=_copy_state(model), phase="dataset")
+        # The cloned start replaces --init's as the phase to beat, whichever validated higher.
+        progress.best.update(rate=rate, state=_copy_state(model), phase="dataset")
     obs: Any = env.reset()
     for round_ in range(args.rounds):
         follow_teacher = args.beta**round_
@@ -270,25 +227,21 @@ def main(argv: Sequence[str] | None = None) -> Path:
         loss = fit(model, optimizer, np.concatenate(observations), np.concatenate(labels), args, rng)
         rate = validate(model, args)
         samples = sum(len(o) for o in observations)
-        wall = round(time.perf_counter() - started, 1)
-        log.append({"phase": "dagger", "step": round_, "samples": samples, "loss": round(loss, 4),
-                    "validation_success": rate, "wall_s": wall})  # fmt: skip
+        progress.log.append({"phase": "dagger", "step": round_, "samples": samples, "loss": round(loss, 4),
+                             "validation_success": rate, "wall_s": progress.wall()})  # fmt: skip
         print(f"round {round_}: {samples} labels, loss {loss:.4f}, validation success {rate:.3f}", flush=True)
-        if rate > best["rate"]:
-            best.update(rate=rate, state=_copy_state(model), phase=f"dagger {round_}")
-        write_run(run, model, best, log, started)
+        if rate > progress.best["rate"]:
+            progress.best.update(rate=rate, state=_copy_state(model), phase=f"dagger {round_}")
+        write_run(progress.run, model, progress.best, progress.log, progress.started)
 
-    # --- PPO fine-tuning ---------------------------------------------------------------------------
-    if args.finetune_timesteps > 0:
-        model.policy.load_state_dict(best["state"])
-        with th.no_grad():
-            model.policy.log_std.fill_(FINETUNE_LOG_STD)
-        model.learn(args.finetune_timesteps, callback=Validation(args, log, best, started))
 
-    model.policy.load_state_dict(best["state"])
-    write_run(run, model, best, log, started)
-    print(f"kept {best['phase']} (validation success {best['rate']:.3f}); wrote {run}/model.zip")
-    return run
+def finetune(args: Args, model: PPO, progress: Progress) -> None:
+    """PPO from the best phase so far, with the environment's reward and its exploration restored,
+    validated every ``--finetune-check`` steps."""
+    model.policy.load_state_dict(progress.best["state"])
+    with th.no_grad():
+        model.policy.log_std.fill_(FINETUNE_LOG_STD)
+    model.learn(args.finetune_timesteps, callback=Validation(args, progress.log, progress.best, progress.started))
 
 
 def write_run(run: Path, model: PPO, best: dict[str, Any], log: list[dict[str, Any]], started: float) -> None:

@@ -60,7 +60,7 @@ def trained_under(args: dict[str, Any]) -> dict[str, str]:
 def imitation_entry(run: Path, args: dict[str, Any], summary: dict[str, Any], name: str = "") -> dict[str, Any]:
     """Describe one :mod:`training.imitate` run's model (it runs on its own task only), shipped as
     ``name`` (default: its recipe's choice)."""
-    from training.imitate import Args
+    from training.imitation.args import Args
 
     recipe = recipe_of_record(args)
     observation = args.get("observation", "set")

@@ -22,7 +22,7 @@ from training.rl.finetune import (
 )
 
 if TYPE_CHECKING:
-    from training.imitate import Args
+    from training.imitation.args import Args
 
 
 def start_state(args: Args, fresh: dict[str, th.Tensor]) -> dict[str, th.Tensor]:
