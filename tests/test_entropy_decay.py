@@ -11,7 +11,7 @@ from stable_baselines3 import PPO
 
 from actuator_env.errors import ConfigError
 from training.agents.policies import load_manifest
-from training.recipes import recipe_for
+from training.recipes import check_run, recipe_for
 from training.recipes.entropy_decay import entropy_coefficient
 from training.ship import main as ship
 from training.train import Args, train
@@ -46,7 +46,7 @@ def test_a_run_decays_its_entropy_bonus_and_ships_with_its_parameters(tmp_path: 
 )
 def test_bad_parameters_are_refused_by_name(kwargs: dict[str, str], message: str) -> None:
     with pytest.raises(ConfigError, match=message):
-        Args(recipe="entropy-decay", **kwargs)  # type: ignore[arg-type]
+        check_run(Args(recipe="entropy-decay", **kwargs))  # type: ignore[arg-type]
 
 
 def test_the_coefficient_halves_every_halflife() -> None:

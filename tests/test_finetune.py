@@ -16,6 +16,7 @@ from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import LOG_DECADES
 from training.networks.set_policy import ExponentialHead, GatedSqueezeHead
+from training.recipes import check_run
 from training.rl.config import HYPERPARAMS_FILE, load_hyperparams, with_overrides
 from training.rl.finetune import (
     CriticWarmup,
@@ -116,7 +117,7 @@ def test_the_anchor_weight_halves_every_halflife() -> None:
 )
 def test_fine_tuning_options_refuse_what_they_cannot_do(kwargs: dict[str, Any], message: str) -> None:
     with pytest.raises(ConfigError, match=message):
-        Args(**kwargs)
+        check_run(Args(**kwargs))
 
 
 def test_an_override_sets_the_exploration_a_fine_tuning_starts_from(tmp_path: Path) -> None:

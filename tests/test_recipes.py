@@ -13,8 +13,8 @@ import pytest
 
 from actuator_env.errors import ConfigError
 from training.agents.policies import AGENTS_DIR, load_manifest
-from training.recipes import RECIPES, migrate_entry, recipe_for, recipe_of_record
-from training.train import Args
+from training.recipes import RECIPES, check_run, migrate_entry, recipe_for, recipe_of_record
+from training.train import Args, parse_args, train
 
 SHIPPED = Path(__file__).parent / "data" / "shipped_actions.npz"
 _spec = importlib.util.spec_from_file_location("make_shipped_actions", SHIPPED.with_name("make_shipped_actions.py"))
@@ -115,7 +115,15 @@ def test_a_runs_recipe_is_the_one_its_options_select(kwargs: dict[str, Any], rec
 )
 def test_a_recipes_options_are_refused_elsewhere_by_name(kwargs: dict[str, Any], message: str) -> None:
     with pytest.raises(ConfigError, match=message):
-        Args(**kwargs)
+        check_run(Args(**kwargs))
+
+
+def test_the_command_and_train_check_the_recipe_before_writing(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match=r"--residual-scale 0.5 is an option of recipe 'residual'"):
+        parse_args(["--residual-scale", "0.5"])
+    with pytest.raises(ConfigError, match=r"--anchor-halflife 10 is an option of recipe 'finetune'"):
+        train(Args(anchor_halflife=10, out=str(tmp_path / "runs")))
+    assert not (tmp_path / "runs").exists()
 
 
 def test_a_kind_of_agent_its_recipe_chose_no_name_for_needs_one() -> None:

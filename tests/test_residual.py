@@ -25,6 +25,7 @@ from baselines.pcs import PCSPolicy
 from training import ship
 from training.agents.policies import AgentEntry, load_manifest, make_policy
 from training.networks.set_policy import PerActuatorHead, SetActorCriticPolicy
+from training.recipes import check_run
 from training.rl.residual import (
     BASE_COLUMNS,
     ResidualPolicy,
@@ -203,11 +204,11 @@ def test_a_scale_outside_its_range_is_refused(value: float) -> None:
 
 def test_residual_configurations_that_do_not_fit_are_refused() -> None:
     with pytest.raises(ConfigError, match="--observation vector"):
-        Args(residual_base="pcs", observation="vector")
+        check_run(Args(residual_base="pcs", observation="vector"))
     with pytest.raises(ConfigError, match="--algo sac"):
-        Args(residual_base="pcs", observation="set", algo="sac")
+        check_run(Args(residual_base="pcs", observation="set", algo="sac"))
     with pytest.raises(ConfigError, match="'nope'"):
-        Args(residual_base="nope", observation="set")
+        check_run(Args(residual_base="nope", observation="set"))
     with pytest.raises(ConfigError, match="set observation"):
         residual_space(ActuatorNetSB3VecEnv(1).observation_space)
     space = ActuatorNetSB3VecEnv(1, observation="set-squeeze").observation_space

@@ -10,7 +10,7 @@ import yaml
 
 import actuator_env  # noqa: F401  (registers the environments)
 from actuator_env.errors import ConfigError
-from training import zoo_config
+from training.rl import zoo_config
 from training.rl.config import load_hyperparams, training_rewards
 
 

@@ -44,7 +44,7 @@ from actuator_env.errors import ConfigError
 from actuator_env.scenarios.generators import RandomScenarioGenerator, family
 from actuator_env.step.observation import SET_KINDS, ObservationKind
 from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
-from training.agents.policies import ModelPolicy
+from training.agents.entries import ModelPolicy
 from training.atomic import atomic_write, atomic_write_text
 from training.imitation.args import Args
 from training.imitation.fit import dataset_labels, fit, head_outputs, parameter_groups, start_state, z_error

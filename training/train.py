@@ -44,7 +44,7 @@ from actuator_env.step.observation import SET_KINDS, ObservationKind
 from actuator_env.step.params import TASK_SPECS, TaskKind
 from training.agents.model_files import ALGORITHMS, load_agent
 from training.atomic import atomic_write, atomic_write_text
-from training.recipes import recipe_for
+from training.recipes import check_run, recipe_for
 from training.rl.checkpoints import AtomicCheckpoints, replay_buffer_path, save_checkpoint
 from training.rl.config import Hyperparams, load_hyperparams, training_rewards, with_overrides
 from training.rl.run_tools import ProgressBar, final_validation, set_threads, validation_line
@@ -59,8 +59,11 @@ EVAL_SEED_OFFSET = 10_000  # evaluation episodes draw from seeds apart from the 
 
 
 def parse_args(argv: list[str] | None = None) -> Args:
-    """The command line's :class:`Args` (the parser built from its fields and their docstrings)."""
-    return _parse_args(argv, __doc__)
+    """The command line's :class:`Args` (the parser built from its fields and their docstrings), its
+    recipe's checks passed (:func:`~training.recipes.check_run`)."""
+    args = _parse_args(argv, __doc__)
+    check_run(args)
+    return args
 
 
 def make_train_env(args: Args, n_envs: int, env_kwargs: dict[str, Any], seed: int) -> VecEnv:
@@ -180,7 +183,11 @@ def train(args: Args, overrides: Mapping[str, Any] | None = None) -> Path:
 
     ``overrides`` replaces hyperparameters of the file's entry (checked by type; a sweep's search
     space goes through here, with no YAML file per trial).
+
+    Raises:
+        ConfigError: ``args`` its recipe refuses (:func:`~training.recipes.check_run`), before anything is written.
     """
+    check_run(args)
     stamp = time.strftime("%Y%m%d-%H%M%S")
     run_dir = Path(args.out) / (args.run_name or f"{run_label(args)}__{args.algo}__s{args.seed}__{stamp}")
     if (run_dir / "model.zip").exists() and not (args.force or args.resume):

@@ -27,7 +27,6 @@ from actuator_env.errors import ConfigError, ModelFileError
 from actuator_env.step.actions import AMPLITUDE_MODES, AmplitudeMode
 from actuator_env.step.observation import OBSERVATION_KINDS, ObservationKind
 from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
-from training.recipes import recipe_named
 from training.rl.config import ALGOS, Algo
 
 __all__ = ["MANIFEST", "NAME", "ManifestEntry", "check_name", "manifest_entries"]
@@ -174,7 +173,6 @@ class ManifestEntry:
             raise field_error("tasks", f"[] (every task) or its own task [{self.task!r}]")
         if self.env_id not in (TASK_SPECS[self.task].env_id, GOAL_ENV_ID) or self.env_id not in registry:
             raise field_error("env_id", f"its task's registered id {TASK_SPECS[self.task].env_id!r}")
-        recipe_named(self.recipe, f"{where}: recipe").check_params(self.recipe_params, where)
         if Path(self.file).name != self.file:
             raise field_error("file", "a file name in the manifest's folder (no folder)")
         if check_file and not (agents_dir / self.file).is_file():

@@ -18,8 +18,8 @@ from actuator_env.cli import HelpFormatter, positive_int, run_cli
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.step.params import TASKS, TaskKind
 from baselines.heuristics import SqueezeEndgame
+from training.agents.entries import ModelPolicy
 from training.agents.model_files import load_agent
-from training.agents.policies import ModelPolicy
 from training.rl.finetune import recorded_amplitude_mode, recorded_set_observation
 from training.rl.validation import validation_episodes, validation_scenarios
 

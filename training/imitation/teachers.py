@@ -21,8 +21,8 @@ from actuator_env.step.observation import SQUEEZE_COLUMN
 from baselines.heuristics import GreedyPusher, SqueezeEndgame
 from baselines.mpc import MPCPolicy
 from baselines.pcs import PCSPolicy
+from training.agents.entries import ModelPolicy
 from training.agents.model_files import load_agent
-from training.agents.policies import ModelPolicy
 from training.agents.scripted import SCRIPTED_TEACHERS, scripted_policy
 from training.rl.finetune import recorded_amplitude_mode, recorded_set_observation
 

@@ -106,13 +106,12 @@ def migrate_entry(entry: Mapping[str, Any]) -> dict[str, Any]:
         params = {"base": residual_record["base"], "scale": float(residual_record["scale"])}
         return {**out, "recipe": "residual", "recipe_params": params}
     if "--init" in shlex.split(command):
-        from training.rl.train_args import Args  # the defaults of the options a command leaves out
+        from training.rl.config import ANCHOR_HALFLIFE  # the default a command leaves out
 
-        halflife = Args.__dataclass_fields__["anchor_halflife"].default
         params = {
             "init": _flag(command, "--init", ""),
             "anchor_weight": _flag(command, "--anchor-weight", 0.0),
-            "anchor_halflife": _flag(command, "--anchor-halflife", halflife),
+            "anchor_halflife": _flag(command, "--anchor-halflife", ANCHOR_HALFLIFE),
         }
         return {**out, "recipe": "finetune", "recipe_params": params}
     return {**out, "recipe": "rl", "recipe_params": {}}

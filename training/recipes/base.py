@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import VecEnv
 
-    from training.agents.policies import AgentEntry
+    from training.agents.entries import AgentEntry
     from training.rl.config import Hyperparams
     from training.rl.train_args import Args
 
@@ -168,8 +168,8 @@ class Recipe:
 
     def load(self, agent: AgentEntry, env: Any) -> Any:
         """A shipped agent on the policy boundary (``act(observation, view)``) for ``env``."""
+        from training.agents.entries import ModelPolicy
         from training.agents.model_files import load_agent
-        from training.agents.policies import ModelPolicy
 
         return ModelPolicy(load_agent(agent.algo, agent.file, env), agent.amplitude_mode)
 
@@ -189,9 +189,7 @@ def refuse_foreign_options(recipe: Recipe, args: Args, recipes: Mapping[str, Rec
     Raises:
         ConfigError: e.g. ``--residual-scale 0.5`` without ``--residual-base``.
     """
-    from training.rl.train_args import Args
-
-    defaults = Args.__dataclass_fields__
+    defaults = type(args).__dataclass_fields__  # the run's Args: its options' defaults
     for other in recipes.values():
         if other is recipe:
             continue

@@ -60,7 +60,7 @@ class EntropyDecay(Recipe):
 
     def params(self, record: Record) -> dict[str, Any]:
         """``start`` and ``halflife``, as the run took them."""
-        from training.rl.train_args import parse_pairs
+        from training.rl.config import parse_pairs
 
         return decay_params(parse_pairs(str(record.get("recipe_param", "")), "--recipe-param"))
 

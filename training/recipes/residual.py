@@ -9,13 +9,11 @@ from actuator_env.errors import ConfigError
 from actuator_env.step.observation import SET_KINDS
 from training.recipes.base import Recipe, Record, override_words
 
-DEFAULT_SCALE = 0.25  # largest correction, in action units (log mode: a factor of 10^0.375 = 2.4)
-
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
     from stable_baselines3.common.vec_env import VecEnv
 
-    from training.agents.policies import AgentEntry
+    from training.agents.entries import AgentEntry
     from training.rl.config import Hyperparams
     from training.rl.train_args import Args
 
@@ -57,7 +55,7 @@ class Residual(Recipe):
     def check_params(self, params: Mapping[str, Any], where: str) -> None:
         """Typed, a known base and a usable bound (:func:`training.rl.residual.check_base`'s rules)."""
         super().check_params(params, where)
-        from training.agents.policies import SCRIPTED_POLICIES  # the bases; imported here, policies imports us
+        from training.agents.scripted import SCRIPTED_POLICIES  # the bases
 
         base, scale = params["base"], params["scale"]
         if base not in SCRIPTED_POLICIES:

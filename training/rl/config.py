@@ -221,3 +221,26 @@ def validation_levels(noise: float, text: str, name: str = "--eval-noise") -> li
     """
     levels = parse_levels(name, text) if text else [1.0]
     return [noise * require_finite(name, level, nonneg=True) for level in levels]
+
+
+def parse_pairs(text: str, option: str) -> dict[str, Any]:
+    """``NAME=VALUE,...`` as a mapping, each value a number as Python reads it
+    (:func:`~training.rl.config.parse_number`: YAML 1.1 reads ``1e-4`` as text), anything else as YAML.
+
+    Raises:
+        ConfigError: a pair without ``=`` or a repeated name (naming ``option``).
+    """
+    pairs: dict[str, Any] = {}
+    for pair in filter(None, (part.strip() for part in text.split(","))):
+        name, equals, value = pair.partition("=")
+        if not equals or not name.strip():
+            raise ConfigError(f"{option}: {pair!r} is not NAME=VALUE")
+        if name.strip() in pairs:
+            raise ConfigError(f"{option}: {name.strip()!r} is given twice")
+        number = parse_number(value.strip())
+        pairs[name.strip()] = yaml.safe_load(value.strip()) if number is None else number
+    return pairs
+
+
+RESIDUAL_SCALE = 0.25  # residual RL's largest correction, in action units (log mode: a factor of 10^0.375 = 2.4)
+ANCHOR_HALFLIFE = 250_000  # env steps over which the KL anchor to a fine-tuned start halves

@@ -47,7 +47,7 @@ from actuator_env.step.observation import SET_FEATURES
 from training.agents.model_files import load_agent
 from training.agents.scripted import SCRIPTED_POLICIES, scripted_policy
 from training.networks.set_policy import PerActuatorHead
-from training.recipes.residual import DEFAULT_SCALE
+from training.rl.config import RESIDUAL_SCALE as DEFAULT_SCALE
 
 FloatArray = NDArray[np.float32]
 BASE_COLUMNS = 1  # the columns a residual agent's rows add to the set observation: the base's action

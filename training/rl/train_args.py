@@ -5,22 +5,33 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, get_args
 
-import yaml
-
 from actuator_env.cli import dataclass_parser
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AMPLITUDE_MODES
 from actuator_env.step.observation import OBSERVATION_KINDS, SET_KINDS
 from actuator_env.step.params import TASK_SPECS, TASKS
-from training.recipes.residual import DEFAULT_SCALE
-from training.rl.config import ALGOS, HYPERPARAMS_FILE, Algo, noise_range_option, parse_number, validation_levels
+from training.rl.config import (
+    ALGOS,
+    ANCHOR_HALFLIFE,
+    HYPERPARAMS_FILE,
+    RESIDUAL_SCALE,
+    Algo,
+    noise_range_option,
+    parse_pairs,
+    validation_levels,
+)
 
 ENV_IDS = {task: spec.env_id for task, spec in TASK_SPECS.items()}
 
 
 @dataclass
 class Args:
-    """Command-line arguments of a training run."""
+    """Command-line arguments of a training run, each checked on construction.
+
+    The checks of the run's recipe (its options together, no option of another recipe) are the
+    recipes' own: :func:`training.recipes.check_run`, which :func:`training.train.parse_args` and
+    :func:`training.train.train` call (the recipes read these arguments; this module does not import them).
+    """
 
     algo: Algo = "ppo"
     """algorithm: ppo, sac or td3"""
@@ -68,11 +79,11 @@ class Args:
     """environment steps at the start during which only the critic learns (the actor is frozen)"""
     anchor_weight: float = 0.0
     """weight of KL(start policy || policy), pulled down after every rollout (needs --init; 0 = off)"""
-    anchor_halflife: int = 250_000
+    anchor_halflife: int = ANCHOR_HALFLIFE
     """environment steps over which the anchor's weight halves"""
     residual_base: str = ""
     """scripted policy whose actions the agent corrects (pcs, greedy-squeeze, ...; empty: none; training.rl.residual)"""
-    residual_scale: float = DEFAULT_SCALE
+    residual_scale: float = RESIDUAL_SCALE
     """largest correction of a residual agent, in action units"""
     recipe: str = ""
     """recipe of the agent (training/recipes/; empty: the one its options select: residual, finetune or rl)"""
@@ -108,9 +119,6 @@ class Args:
         if self.critic_warmup and self.algo != "ppo":  # PPO's actor and critic: every PPO recipe's option
             raise ConfigError(f"--init, --critic-warmup and --anchor-weight are for ppo, got --algo {self.algo}")
         parse_pairs(self.recipe_param, "--recipe-param")  # its errors name it
-        from training.recipes import check_run
-
-        check_run(self)
         self.env_id = "ActuatorNetGoal-v0" if self.her else ENV_IDS[self.task]
         if self.eval_noise and self.her:
             raise ConfigError("--eval-noise is for the batched validation, not --her's EvalCallback")
@@ -138,25 +146,6 @@ def parse_args(argv: list[str] | None = None, description: str | None = None) ->
     choices = {"algo": get_args(Algo), "task": TASKS, "amplitude_mode": AMPLITUDE_MODES}
     parser = dataclass_parser(Args, description, choices)
     return Args(**vars(parser.parse_args(argv)))
-
-
-def parse_pairs(text: str, option: str) -> dict[str, Any]:
-    """``NAME=VALUE,...`` as a mapping, each value a number as Python reads it
-    (:func:`~training.rl.config.parse_number`: YAML 1.1 reads ``1e-4`` as text), anything else as YAML.
-
-    Raises:
-        ConfigError: a pair without ``=`` or a repeated name (naming ``option``).
-    """
-    pairs: dict[str, Any] = {}
-    for pair in filter(None, (part.strip() for part in text.split(","))):
-        name, equals, value = pair.partition("=")
-        if not equals or not name.strip():
-            raise ConfigError(f"{option}: {pair!r} is not NAME=VALUE")
-        if name.strip() in pairs:
-            raise ConfigError(f"{option}: {name.strip()!r} is given twice")
-        number = parse_number(value.strip())
-        pairs[name.strip()] = yaml.safe_load(value.strip()) if number is None else number
-    return pairs
 
 
 def parse_overrides(text: str) -> dict[str, Any]:

@@ -24,7 +24,7 @@ from actuator_env.scenarios.generators import ScenarioGenerator, resolve_scenari
 from actuator_env.scenarios.scenario import Scenario
 from actuator_env.step.observation import ObservationKind
 from actuator_env.step.params import TASK_SPECS, TaskKind
-from training.agents.policies import ModelPolicy
+from training.agents.entries import ModelPolicy
 from training.atomic import atomic_write
 
 VALIDATION_SEED = 3_000_000  # validation layouts: apart from training draws and the suite's splits

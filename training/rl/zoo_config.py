@@ -24,8 +24,8 @@ import yaml
 from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.errors import ConfigError
 from actuator_env.step.observation import SET_KINDS, ObservationKind
+from training.agents.entries import AGENTS_DIR
 from training.agents.manifest import manifest_entries
-from training.agents.policies import AGENTS_DIR
 from training.rl.config import load_hyperparams, training_rewards, with_overrides
 from training.rl.train_args import Args, parse_args, parse_overrides
 
