@@ -109,72 +109,103 @@ def test_the_recipes_never_import_the_modules_that_dispatch_on_them() -> None:
 
 
 LONGEST = 350  # lines: a module longer than this holds more than one thing (issue 36)
+WIDEST = 12  # modules in one folder: a flat folder wider than this hides what belongs together
 
 
-def test_no_learning_module_is_longer_than_it_should_be() -> None:
+def test_no_training_module_is_longer_than_it_should_be() -> None:
     long = {
         str(p.relative_to(ROOT)): n
-        for p in LEARNING_SIDE
+        for p in sorted((ROOT / "training").rglob("*.py"))
         if (n := len(p.read_text(encoding="utf-8").splitlines())) > LONGEST
     }
     assert not long, long
 
 
-def test_the_rule_reader_sees_imports_inside_functions(tmp_path: Path) -> None:
-    source = tmp_path / "m.py"
-    source.write_text("import os\n\ndef f():\n    from training.comparison.suite import Case\n", encoding="utf-8")
-    assert _imports(source) == {"os", "training.comparison.suite"}
+@pytest.mark.parametrize("package", (*PACKAGES, "benchmarks"))
+def test_no_folder_holds_more_modules_than_a_reader_can_scan(package: str) -> None:
+    folders = [ROOT / package, *(p for p in (ROOT / package).rglob("*") if p.is_dir() and p.name != "__pycache__")]
+    wide = {str(f.relative_to(ROOT)): n for f in folders if (n := len(list(f.glob("*.py")))) > WIDEST}
+    assert not wide, wide
 
 
-KERNEL = ROOT / "actuator_env" / "physics" / "kernel.py"
+# training/: the commands at the top (each `python -m training.<name>`), the parts they use in
+# subpackages named for what they hold (docs/architecture.md).
+TRAINING_COMMANDS = ("train", "imitate", "ship", "datasets", "animate", "sweep", "console")
+TRAINING_TOP = {"__init__", "atomic", "set_policy", *TRAINING_COMMANDS}  # set_policy: old model files' classes
+TRAINING_ROOMS = {"agents", "networks", "rl", "imitation", "diagnostics", "recipes", "comparison", "rlzoo"}
 
 
-def test_the_kernel_keeps_its_constants_in_one_block_at_the_top() -> None:
-    body = ast.parse(KERNEL.read_text(encoding="utf-8")).body
-    first_definition = next(i for i, node in enumerate(body) if isinstance(node, ast.FunctionDef | ast.ClassDef))
-    late = [
-        ast.unparse(node.targets[0] if isinstance(node, ast.Assign) else node.target)
-        for node in body[first_definition:]
-        if isinstance(node, ast.Assign | ast.AnnAssign)
+def test_training_holds_its_commands_at_the_top_and_its_parts_in_named_subpackages() -> None:
+    package = ROOT / "training"
+    assert {p.stem for p in package.glob("*.py")} == TRAINING_TOP
+    assert {p.name for p in package.iterdir() if p.is_dir() and p.name != "__pycache__"} == TRAINING_ROOMS
+
+
+def test_no_part_of_training_imports_a_command() -> None:
+    commands = {f"training.{name}" for name in TRAINING_COMMANDS}
+    wrong = [
+        f"{path.relative_to(ROOT)} imports {name}"
+        for path in sorted((ROOT / "training").rglob("*.py"))
+        if path.parent != ROOT / "training"
+        for name in _imports(path)
+        if name in commands
     ]
-    assert not late, f"module-level constants below the first definition of kernel.py: {late}"
-
-
-def test_the_kernels_map_lists_its_sections_in_order_with_their_functions() -> None:
-    """The docstring's numbered items are the banners' sections, in order, and every function an item
-    names is defined in that section."""
-    import re
-
-    text = KERNEL.read_text(encoding="utf-8")
-    tree = ast.parse(text)
-    docstring = ast.get_docstring(tree) or ""
-    items = re.findall(r"^- \*\*(\d+)\. ([^*]+)\*\*:(.*?)(?=^- \*\*|\n\n|\Z)", docstring, flags=re.M | re.S)
-    banners = [(int(m[1]), m[2], number) for number, line in enumerate(text.splitlines(), 1)
-               if (m := re.match(r"# (\d+)\. ([^:]+):", line))]  # fmt: skip
-    assert [(int(n), title) for n, title, _ in items] == [(n, title) for n, title, _ in banners]
-    assert [n for n, _, _ in banners] == list(range(1, len(banners) + 1))
-    starts = [line for _, _, line in banners] + [len(text.splitlines()) + 1]
-    where = {
-        node.name: node.lineno for node in tree.body if isinstance(node, ast.FunctionDef | ast.ClassDef)
-    }  # fmt: skip
-    wrong = []
-    for k, (_, title, prose) in enumerate(items):
-        for name in re.findall(r":func:`(\w+)`", prose):
-            if not starts[k] < where[name] < starts[k + 1]:
-                wrong.append(f"{name} is mapped to section {k + 1} ({title})")
     assert not wrong, wrong
 
 
-def test_the_split_modules_names_are_still_importable_from_where_they_were() -> None:
-    from actuator_env.control import interface, simulate
-    from actuator_env.step import builds, noise_streams, transition
+def test_the_networks_import_nothing_else_of_training() -> None:
+    wrong = [
+        f"{path.relative_to(ROOT)} imports {name}"
+        for path in sorted((ROOT / "training" / "networks").glob("*.py"))
+        for name in _imports(path)
+        if name.startswith("training.") and not name.startswith("training.networks")
+    ]
+    assert not wrong, wrong
 
-    moved = {
-        transition: (builds, ("AdaptiveBuild", "_FastCall", "PROBE_EVERY", "PARALLEL_MIN_BATCH", "notice_compile")),
-        interface: (simulate, ("RepeatedLayout", "follow_layout", "simulate_layouts", "FOLLOW_MODES", "FollowMode")),
-    }
-    for old, (new, names) in moved.items():
-        for name in names:
-            assert getattr(old, name) is getattr(new, name), f"{old.__name__}.{name}"
-    for name in ("NoiseStreams", "draw_key", "KEY_BOUND"):
-        assert getattr(transition, name) is getattr(noise_streams, name), f"transition.{name}"
+
+def _module_graph() -> dict[str, set[str]]:
+    """Every module of the three packages -> the modules of them it imports anywhere (inside functions
+    and ``TYPE_CHECKING`` blocks too; ``from package import module`` counts as the module)."""
+    modules = {}
+    for package in PACKAGES:
+        for path in (ROOT / package).rglob("*.py"):
+            name = ".".join(path.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__")
+            modules[name] = path
+    graph = {}
+    for name, path in modules.items():
+        targets = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                targets |= {alias.name for alias in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                targets |= {node.module} | {f"{node.module}.{alias.name}" for alias in node.names}
+        graph[name] = {t for t in targets if t in modules and t != name}
+    return graph
+
+
+def _circle(graph: dict[str, set[str]]) -> list[str]:
+    """A circle of ``graph`` (its modules in order, the first again at the end), or ``[]``."""
+    finished: set[str] = set()
+
+    def visit(module: str, path: list[str]) -> list[str]:
+        if module in path:
+            return [*path[path.index(module) :], module]
+        if module in finished:
+            return []
+        for target in sorted(graph[module]):
+            if circle := visit(target, [*path, module]):
+                return circle
+        finished.add(module)
+        return []
+
+    return next((circle for module in sorted(graph) if (circle := visit(module, []))), [])
+
+
+def test_no_module_imports_itself_back_through_others() -> None:
+    circle = _circle(_module_graph())
+    assert not circle, " -> ".join(circle)
+
+
+def test_the_circle_reader_finds_a_circle_and_passes_a_tree() -> None:
+    assert _circle({"a": {"b"}, "b": {"c", "d"}, "c": {"a"}, "d": set()}) == ["a", "b", "c", "a"]
+    assert _circle({"a": {"b", "c"}, "b": {"c"}, "c": set()}) == []

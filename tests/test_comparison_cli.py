@@ -41,7 +41,7 @@ def test_a_merge_folder_of_no_run_is_named(tmp_path: Path) -> None:
 
 @pytest.mark.integration
 def test_an_earlier_runs_policies_join_the_report(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from training.comparison.report import terminal_text
+    from training.comparison.report.leaderboard import terminal_text
 
     main([*SMALL, "--policies", "pcs", "greedy", "--out", str(tmp_path / "first")])
     capsys.readouterr()

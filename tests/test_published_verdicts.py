@@ -2,7 +2,7 @@
 
 ``docs/results/`` holds the published run's ``aggregate.json`` and ``paired.json`` (from
 ``python -m training.comparison``, the commands in ``docs/comparison.md``); the verdict tables of
-``docs/comparison.md`` must be :func:`training.comparison.report.verdict_table` of that file, cell for
+``docs/comparison.md`` must be :func:`training.comparison.report.verdicts.verdict_table` of that file, cell for
 cell (the README's leaderboard tables are checked against it in ``tests/test_report.py``), and no
 page may use the words of the uncorrected verdicts of the 0.x snapshots.
 """
@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from training.comparison.evaluation import NO_DIFFERENCE
-from training.comparison.report import verdict_table
+from training.comparison.report.verdicts import verdict_table
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "docs" / "results"

@@ -23,16 +23,14 @@ from training.comparison.evaluation import (
     summarize,
 )
 from training.comparison.publish import RESULTS, load_summary, published_leaderboard
-from training.comparison.report import (
+from training.comparison.report.document import Skipped, skipped_table, write_report
+from training.comparison.report.leaderboard import (
     REFERENCE,
-    Skipped,
     leaderboard,
     leaderboard_page,
     leaderboard_table,
     short_leaderboard_table,
-    skipped_table,
     terminal_text,
-    write_report,
 )
 from training.comparison.suite import FAMILIES, Case
 

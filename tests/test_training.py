@@ -327,8 +327,8 @@ def test_ship_copies_models_and_writes_a_reproducible_manifest(tmp_path: Path) -
 def test_figures_and_report_for_any_number_of_families_and_noise_levels(
     families: int, noises: int, tmp_path: Path
 ) -> None:
-    from training.comparison.plots import success_grid, trajectory_grid
-    from training.comparison.report import write_report
+    from training.comparison.report.document import write_report
+    from training.comparison.report.plots import success_grid, trajectory_grid
 
     names = ("paper", "random")[:families]
     suite = [_case(family=name, index=0, seed=k) for k, name in enumerate(names)]

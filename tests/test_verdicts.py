@@ -20,7 +20,8 @@ from training.comparison.evaluation import (
     summarize,
     task_table,
 )
-from training.comparison.report import aggregate_table, verdict_table, write_report
+from training.comparison.report.document import write_report
+from training.comparison.report.verdicts import aggregate_table, verdict_table
 from training.comparison.suite import FAMILIES
 
 ALPHA = 0.05

@@ -24,7 +24,7 @@ Writes, in ``--out`` (default ``results/``):
   permutation test's p, Holm's adjusted p over all the rows, and the verdict;
 - ``paired.json``: the same per (task, family, noise) cell
   (:func:`~training.comparison.evaluation.paired_rows`), Holm over each (task, noise) table's cells;
-- ``leaderboard.json`` (:func:`~training.comparison.report.leaderboard`): per task, every policy's
+- ``leaderboard.json`` (:func:`~training.comparison.report.leaderboard.leaderboard`): per task, every policy's
   success per family at the default noise (1), its pooled difference to ``pcs`` with its interval
   and the verdict, ranked by the difference;
 - ``report.md``: the leaderboard first, then the aggregate verdict tables per noise level, the
@@ -70,8 +70,9 @@ from training.agents.policies import (
 from training.atomic import atomic_write_text
 from training.comparison.cluster import check_address, ray_cluster
 from training.comparison.evaluation import Episode, aggregate_rows, episode_record, paired_rows, run_cases, summarize
-from training.comparison.plots import layouts_grid, success_grid, trajectory_grid
-from training.comparison.report import Skipped, leaderboard, skipped_lines, terminal_text, write_report
+from training.comparison.report.document import Skipped, skipped_lines, write_report
+from training.comparison.report.leaderboard import leaderboard, terminal_text
+from training.comparison.report.plots import layouts_grid, success_grid, trajectory_grid
 from training.comparison.suite import FAMILIES, SPLITS, Case, build_suite
 
 DEFAULT_CASES = 50

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.errors import ConfigError
-from training.comparison.plots import pooled_success
+from training.comparison.report.plots import pooled_success
 
 ROOT = Path(__file__).resolve().parent.parent.parent
 POLICIES = ("pcs", "mpc", "ppo-set-residual-pcs-log", "ppo-set-ft-log", "dagger-agent-squeeze-gate-2")

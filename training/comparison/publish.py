@@ -7,8 +7,8 @@ Usage::
 
 Reads ``aggregate.json`` and the summary rows (``summary.json``, else ``summary.csv``) of
 ``--results`` and the run's description from its ``report.md`` (the ``Written by ...`` line), and
-writes ``--results/leaderboard.json`` (:func:`~training.comparison.report.leaderboard`) and the
-page ``--page`` (:func:`~training.comparison.report.leaderboard_page` of that JSON).
+writes ``--results/leaderboard.json`` (:func:`~training.comparison.report.leaderboard.leaderboard`) and the
+page ``--page`` (:func:`~training.comparison.report.leaderboard.leaderboard_page` of that JSON).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from typing import Any
 from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.errors import ConfigError
 from training.atomic import atomic_write_text
-from training.comparison.report import leaderboard, leaderboard_page
+from training.comparison.report.leaderboard import leaderboard, leaderboard_page
 
 ROOT = Path(__file__).resolve().parent.parent.parent
 RESULTS = ROOT / "docs" / "results"  # the published run's data
@@ -65,7 +65,7 @@ def run_description(folder: Path) -> str:
 
 
 def published_leaderboard(folder: Path = RESULTS) -> dict[str, Any]:
-    """The leaderboard of the comparison saved in ``folder`` (:func:`~training.comparison.report.leaderboard`).
+    """The leaderboard of the comparison saved in ``folder`` (:func:`~training.comparison.report.leaderboard.leaderboard`).
 
     Raises:
         ConfigError: ``folder`` holds no ``aggregate.json`` or no summary.
