@@ -121,7 +121,7 @@ def test_no_training_module_is_longer_than_it_should_be() -> None:
     assert not long, long
 
 
-@pytest.mark.parametrize("package", (*PACKAGES, "benchmarks"))
+@pytest.mark.parametrize("package", [*PACKAGES, "benchmarks"])
 def test_no_folder_holds_more_modules_than_a_reader_can_scan(package: str) -> None:
     folders = [ROOT / package, *(p for p in (ROOT / package).rglob("*") if p.is_dir() and p.name != "__pycache__")]
     wide = {str(f.relative_to(ROOT)): n for f in folders if (n := len(list(f.glob("*.py")))) > WIDEST}

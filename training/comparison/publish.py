@@ -65,7 +65,8 @@ def run_description(folder: Path) -> str:
 
 
 def published_leaderboard(folder: Path = RESULTS) -> dict[str, Any]:
-    """The leaderboard of the comparison saved in ``folder`` (:func:`~training.comparison.report.leaderboard.leaderboard`).
+    """The leaderboard of the comparison saved in ``folder``
+    (:func:`~training.comparison.report.leaderboard.leaderboard`).
 
     Raises:
         ConfigError: ``folder`` holds no ``aggregate.json`` or no summary.
