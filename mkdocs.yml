@@ -22,6 +22,7 @@ nav:
       - The unmonitored element: roadmap.md
       - "The model-predictive planner": mpc.md
   - Training how-to: training.md
+  - Evaluate your agent: evaluate.md
   - Results:
       - The comparison: comparison.md
       - "Leaderboard (1.0.0)": leaderboard.md

@@ -22,7 +22,8 @@ from actuator_env.step.params import TASK_SPECS, TaskKind
 from training import LoadedAgent, load_agent
 from training.agents.model_files import load_agent as load_model
 from training.agents.policies import AGENTS_DIR, AgentEntry, ModelPolicy, load_manifest, make_policy
-from training.comparison.compare import _run, user_agents
+from training.comparison.arguments import user_agents
+from training.comparison.compare import _run
 from training.comparison.evaluation import run_episode
 from training.comparison.suite import build_suite
 from training.rl.residual import ResidualPolicy, residual_space

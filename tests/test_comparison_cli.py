@@ -66,7 +66,7 @@ def test_an_earlier_runs_policies_join_the_report(tmp_path: Path, capsys: pytest
 
 def test_agents_from_development_snapshots_are_named_with_their_versions() -> None:
     from training.agents.policies import AgentEntry
-    from training.comparison.compare import snapshot_note
+    from training.comparison.report.document import snapshot_note
 
     old = AgentEntry("ppo", 0, "a.zip", {}, name="ppo-set", package_version="0.6.0")
     older = AgentEntry("ppo", 1, "b.zip", {}, name="ppo-set", package_version="0.5.0")
@@ -138,3 +138,90 @@ def test_the_pool_returns_the_batches_in_the_jobs_order() -> None:
     assert where == "2 processes"
     assert [e.policy for e in episodes] == ["pcs"] * 2 + ["all-off"] * 2 + ["greedy"] * 2 + ["all-off"] * 2
     assert [e.index for e in episodes] == [0, 1] * 4
+
+
+def _run_folder(folder: Path, seed: int) -> Path:
+    """A finished training run of a set PPO agent, outside the repository: its args.json and the
+    shipped ppo-set model as its model.zip."""
+    import dataclasses
+    import shutil
+
+    from training.agents.entries import AGENTS_DIR
+    from training.train import Args
+
+    folder.mkdir(parents=True)
+    args = dataclasses.asdict(Args(algo="ppo", scenario="random", observation="set", task="reach", seed=seed))
+    (folder / "args.json").write_text(json.dumps(args), encoding="utf-8")
+    shutil.copy(AGENTS_DIR / f"ppo-set_reach_s{seed}.zip", folder / "model.zip")
+    return folder / "model.zip"
+
+
+def test_model_files_enter_as_agents_named_and_pooled_by_seed(tmp_path: Path) -> None:
+    from training.agents.policies import load_manifest
+    from training.comparison.arguments import path_agents
+
+    shipped = load_manifest()
+    files = [_run_folder(tmp_path / f"run{seed}", seed) for seed in (0, 1)]
+    mine = path_agents([f"mine={files[0]}", f"mine={files[1]}"], shipped)
+    assert [(a.name, a.seed, a.task, a.observation) for a in mine] == [
+        ("mine", 0, "reach", "set"),
+        ("mine", 1, "reach", "set"),
+    ]
+    assert [a.file for a in mine] == [str(f) for f in files]
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("{file}", r"--agent .*model\.zip: 'ppo-set' is already a scripted, shipped or --agents policy; name yours: "
+                   r"--agent MY-NAME="),
+        ("pcs={file}", r"'pcs' is already a scripted, shipped or --agents policy"),
+        ("my_agent={file}", r"name must be letters, digits and '-', got 'my_agent'"),
+        ("mine={file}.missing", r"model file .*model\.zip\.missing does not exist"),
+    ],
+)  # fmt: skip
+def test_a_model_file_that_cannot_enter_is_refused_by_name(tmp_path: Path, spec: str, message: str) -> None:
+    from actuator_env.errors import ConfigError, ModelFileError
+    from training.agents.policies import load_manifest
+    from training.comparison.arguments import path_agents
+
+    file = _run_folder(tmp_path / "run", 0)
+    with pytest.raises((ConfigError, ModelFileError), match=message):
+        path_agents([spec.format(file=file)], load_manifest())
+
+
+def test_one_seed_of_one_name_twice_is_refused(tmp_path: Path) -> None:
+    from actuator_env.errors import ConfigError
+
+    file = _run_folder(tmp_path / "run", 0)
+    with pytest.raises(ConfigError, match=r"'mine' already has a model of seed 0 for that task"):
+        main(["--agent", f"mine={file}", "--agent", f"mine={file}", "--policies", "pcs"])
+
+
+def test_a_model_files_name_is_a_policy_of_the_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    file = _run_folder(tmp_path / "run", 0)
+    with pytest.raises(SystemExit):  # mine is accepted; the bad --cases after it is not
+        main(["--agent", f"mine={file}", "--policies", "pcs", "mine", "--cases", "0"])
+    assert "--cases: must be a positive integer, got 0" in capsys.readouterr().err
+
+
+@pytest.mark.integration
+def test_a_users_model_file_is_ranked_in_that_runs_leaderboard_and_nothing_tracked_changes(tmp_path: Path) -> None:
+    import subprocess
+
+    root = Path(__file__).resolve().parent.parent
+    status = ["git", "status", "--porcelain"]
+    before = subprocess.run(status, cwd=root, capture_output=True, text=True, check=True).stdout
+    file = _run_folder(tmp_path / "run", 0)
+    out = tmp_path / "out"
+    main([*SMALL, "--agent", f"mine={file}", "--policies", "pcs", "mine", "ppo-set", "--out", str(out)])
+    board = json.loads((out / "leaderboard.json").read_text(encoding="utf-8"))
+    ranked = {e["policy"]: e for e in board["tasks"]["reach"]}
+    assert set(ranked) == {"pcs", "mine", "ppo-set"}
+    # The same model as ppo-set's seed 0: the same episodes (ppo-set pools its three seeds).
+    episodes = json.loads((out / "episodes.json").read_text(encoding="utf-8"))
+    mine = [(e["index"], e["success"]) for e in episodes if e["policy"] == "mine"]
+    theirs = [(e["index"], e["success"]) for e in episodes if e["policy"] == "ppo-set" and e["variant"] == "s0"]
+    assert mine == theirs
+    assert len(mine) == 3
+    assert subprocess.run(status, cwd=root, capture_output=True, text=True, check=True).stdout == before

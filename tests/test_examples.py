@@ -71,3 +71,35 @@ def test_every_training_command_of_the_page_parses(page: str, module: str) -> No
 
 def test_the_lab_notes_have_commands_to_check() -> None:
     assert sum(len(_commands(page, module)) for page in LAB_PAGES for module in PARSERS) > 0
+
+
+def test_the_evaluate_pages_commands_parse_and_find_their_agents(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """docs/evaluate.md as a user runs it: its trainings' commands parse; with their run folders in
+    place (the shipped ppo-set's models, as those runs would leave them), its comparisons parse and
+    bring the two seeds of ``mine``."""
+    import dataclasses
+    import json
+    import shutil
+
+    from training.agents.entries import AGENTS_DIR
+    from training.comparison.arguments import parse_arguments
+    from training.train import parse_args
+
+    page = "docs/evaluate.md"
+    trainings = _commands(page, "training.train")
+    comparisons = _commands(page, "training.comparison")
+    assert len(trainings) == 2
+    assert len(comparisons) == 2
+    monkeypatch.chdir(tmp_path)
+    for words in trainings:
+        args = parse_args(words)
+        run = Path(args.out) / args.run_name
+        run.mkdir(parents=True)
+        (run / "args.json").write_text(json.dumps(dataclasses.asdict(args)), encoding="utf-8")
+        shutil.copy(AGENTS_DIR / f"ppo-set_reach_s{args.seed}.zip", run / "model.zip")
+    for words in comparisons:
+        options = parse_arguments(words)
+        assert [(a.name, a.seed) for a in options.agents if a.name == "mine"] == [("mine", 0), ("mine", 1)]
+        assert "mine" in options.args.policies

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from training.comparison.evaluation import NO_DIFFERENCE
+from training.comparison.analysis import NO_DIFFERENCE
 from training.comparison.report.verdicts import verdict_table
 
 ROOT = Path(__file__).resolve().parent.parent

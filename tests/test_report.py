@@ -12,18 +12,10 @@ from typing import Any
 import pytest
 
 from actuator_env import paper_scenario
-from training.comparison.compare import merge_note
-from training.comparison.evaluation import (
-    NO_DIFFERENCE,
-    Episode,
-    aggregate_rows,
-    difference_text,
-    paired_rows,
-    signed_points,
-    summarize,
-)
+from training.comparison.analysis import NO_DIFFERENCE, aggregate_rows, paired_rows, summarize
+from training.comparison.evaluation import Episode
 from training.comparison.publish import RESULTS, load_summary, published_leaderboard
-from training.comparison.report.document import Skipped, skipped_table, write_report
+from training.comparison.report.document import Skipped, merge_note, skipped_table, write_report
 from training.comparison.report.leaderboard import (
     REFERENCE,
     leaderboard,
@@ -32,6 +24,7 @@ from training.comparison.report.leaderboard import (
     short_leaderboard_table,
     terminal_text,
 )
+from training.comparison.report.tables import difference_text, signed_points
 from training.comparison.suite import FAMILIES, Case
 
 ROOT = Path(__file__).resolve().parent.parent

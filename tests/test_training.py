@@ -24,7 +24,9 @@ from actuator_env.step.observation import ObservationKind
 from baselines.pcs import PCSPolicy
 from training.agents.model_files import ALGORITHMS
 from training.agents.policies import ModelPolicy, make_policy
-from training.comparison.evaluation import Episode, run_cases, run_episode, summarize, task_table
+from training.comparison.analysis import summarize
+from training.comparison.evaluation import Episode, run_cases, run_episode
+from training.comparison.report.tables import task_table
 from training.comparison.suite import FAMILIES, Case
 from training.rl.config import Algo, Hyperparams, load_hyperparams
 from training.rl.validation import validation_episodes, validation_scenarios

@@ -11,16 +11,10 @@ import numpy as np
 import pytest
 
 from baselines.statistics import permutation_p
-from training.comparison.evaluation import (
-    NO_DIFFERENCE,
-    Episode,
-    aggregate_rows,
-    paired_rows,
-    paired_table,
-    summarize,
-    task_table,
-)
+from training.comparison.analysis import NO_DIFFERENCE, aggregate_rows, paired_rows, summarize
+from training.comparison.evaluation import Episode
 from training.comparison.report.document import write_report
+from training.comparison.report.tables import paired_table, task_table
 from training.comparison.report.verdicts import aggregate_table, verdict_table
 from training.comparison.suite import FAMILIES
 

@@ -16,9 +16,17 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from training.agents.loading import AgentPolicy, LoadedAgent, env_kwargs_of, find_agent, load_agent, run_entry
+    from training.agents.loading import (
+        AgentPolicy,
+        LoadedAgent,
+        entry_of_path,
+        env_kwargs_of,
+        find_agent,
+        load_agent,
+        run_entry,
+    )
 
-__all__ = ["AgentPolicy", "LoadedAgent", "env_kwargs_of", "find_agent", "load_agent", "run_entry"]
+__all__ = ["AgentPolicy", "LoadedAgent", "entry_of_path", "env_kwargs_of", "find_agent", "load_agent", "run_entry"]
 
 
 def __getattr__(name: str) -> Any:

@@ -36,7 +36,7 @@ from training.agents.manifest import MANIFEST, ManifestEntry, manifest_entries
 from training.agents.policies import AGENTS_DIR, AgentEntry, agent_entry, load_manifest, make_policy
 from training.recipes import migrate_entry, recipe_of_record
 
-__all__ = ["AgentPolicy", "LoadedAgent", "env_kwargs_of", "find_agent", "load_agent", "run_entry"]
+__all__ = ["AgentPolicy", "LoadedAgent", "entry_of_path", "env_kwargs_of", "find_agent", "load_agent", "run_entry"]
 
 RUN_MODEL = "model.zip"  # a run folder's final model (training.train, training.imitate)
 
@@ -153,7 +153,7 @@ def _task_env_id(task: str) -> str:
     return next((spec.env_id for name, spec in TASK_SPECS.items() if name == task), "")
 
 
-def _entry_of_path(path: Path) -> AgentEntry:
+def entry_of_path(path: Path) -> AgentEntry:
     """The record of a model file or a run folder: its entry in a ``manifest.json`` beside it, else
     its run's ``args.json`` (the file's folder or, for a checkpoint, its parent).
 
@@ -211,7 +211,7 @@ def load_agent(
             ``env_kwargs`` override of the spaces): both spaces and what to pass instead.
     """
     if _is_path(name_or_path):
-        entry = _entry_of_path(Path(name_or_path))
+        entry = entry_of_path(Path(name_or_path))
         chosen = task or entry.task or entry.record.get("task", "reach")
         if not entry.runs_on(chosen):
             raise ConfigError(f"{name_or_path}: agent {entry.name!r} runs on task {entry.task!r} only, got {chosen!r}")

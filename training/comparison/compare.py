@@ -19,11 +19,11 @@ seed-level stratified-bootstrap interval (in parentheses).
 Writes, in ``--out`` (default ``results/``):
 
 - ``aggregate.json``: every policy against ``pcs`` per task and noise level, pooled over the
-  families both ran (:func:`~training.comparison.evaluation.aggregate_rows`): the difference with
+  families both ran (:func:`~training.comparison.analysis.aggregate_rows`): the difference with
   its family-stratified paired bootstrap interval, the probability of improvement, the
   permutation test's p, Holm's adjusted p over all the rows, and the verdict;
 - ``paired.json``: the same per (task, family, noise) cell
-  (:func:`~training.comparison.evaluation.paired_rows`), Holm over each (task, noise) table's cells;
+  (:func:`~training.comparison.analysis.paired_rows`), Holm over each (task, noise) table's cells;
 - ``leaderboard.json`` (:func:`~training.comparison.report.leaderboard.leaderboard`): per task, every policy's
   success per family at the default noise (1), its pooled difference to ``pcs`` with its interval
   and the verdict, ranked by the difference;
@@ -42,45 +42,37 @@ the batches' order.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import io
 import json
-import os
 import time
 from collections.abc import Sequence
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from actuator_env import __version__
-from actuator_env.cli import HelpFormatter, noise_level, positive_int, progress, run_cli, stop_signals
+from actuator_env.cli import progress, run_cli, stop_signals
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.errors import ConfigError, ModelFileError
 from actuator_env.step.params import TASKS
 from training.agents.policies import (
-    AGENTS_DIR,
-    OPTIONAL,
-    SCRIPTED,
     SCRIPTED_OBSERVATIONS,
     AgentEntry,
-    load_manifest,
     make_policy,
 )
 from training.atomic import atomic_write_text
-from training.comparison.cluster import check_address, ray_cluster
-from training.comparison.evaluation import Episode, aggregate_rows, episode_record, paired_rows, run_cases, summarize
-from training.comparison.report.document import Skipped, skipped_lines, write_report
+from training.comparison.analysis import aggregate_rows, paired_rows, summarize
+from training.comparison.arguments import Options, parse_arguments
+from training.comparison.cluster import ray_cluster
+from training.comparison.evaluation import Episode, episode_record, run_cases
+from training.comparison.report.document import Skipped, merge_note, skipped_lines, snapshot_note, write_report
 from training.comparison.report.leaderboard import leaderboard, terminal_text
 from training.comparison.report.plots import layouts_grid, success_grid, trajectory_grid
-from training.comparison.suite import FAMILIES, SPLITS, Case, build_suite
+from training.comparison.suite import FAMILIES, Case, build_suite
 
-DEFAULT_CASES = 50
-QUICK_CASES = 3
 LAYOUT_POLICIES = ("pcs", "greedy-levels", "dagger")  # drawn side by side on unseen random layouts
 LAYOUT_CASES = 4
 Job = tuple[str, AgentEntry | None, tuple[Case, ...], float]
-LOCAL_JOBS = min(2, os.cpu_count() or 1)  # the local pool's default size
 
 
 def _run(job: Job) -> list[Episode]:
@@ -131,61 +123,55 @@ def _fits(agent: AgentEntry, cases: tuple[Case, ...]) -> bool:
     return True
 
 
-PROG = "python -m training.comparison"
-
-
 def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     """Run the comparison; returns the summary rows."""
-    # --agents is read first: the agents of its folders are policies the choices below must know.
-    pre = argparse.ArgumentParser(add_help=False)
-    pre.add_argument("--agents", type=Path, nargs="+", default=[])
-    shipped = load_manifest()
-    agents = shipped + [a for folder in pre.parse_known_args(argv)[0].agents for a in user_agents(folder, shipped)]
-    default = list(SCRIPTED) + list(dict.fromkeys(a.name for a in agents))
-    known = default + list(OPTIONAL)
-    parser = argparse.ArgumentParser(prog=PROG, description=__doc__, formatter_class=HelpFormatter)
-    parser.add_argument("--split", choices=SPLITS, default="test",
-                        help="suite split: test (reporting, the default) or dev (tuning)")  # fmt: skip
-    parser.add_argument("--cases", type=positive_int, default=DEFAULT_CASES, help="cases per family and task")
-    parser.add_argument("--quick", action="store_true", help=f"{QUICK_CASES} cases per family and task")
-    parser.add_argument("--noise", type=noise_level, nargs="+", default=[0.0, 1.0, 2.0], help="noise levels (>= 0)")
-    parser.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS), help="tasks")
-    parser.add_argument("--families", nargs="+", choices=FAMILIES, default=list(FAMILIES), help="scenario families")
-    parser.add_argument("--policies", nargs="+", choices=known, default=default, metavar="POLICY",
-                        help=f"policies to compare (known besides the default: {list(OPTIONAL)})")  # fmt: skip
-    parser.add_argument("--agents", type=Path, nargs="+", default=[], metavar="DIR",
-                        help="folders of your own agents, each with the manifest.json that training.ship "
-                        "--agents DIR writes: run beside the shipped ones")  # fmt: skip
-    parser.add_argument("--out", type=Path, default=Path("results"), help="output folder")
-    parser.add_argument("--jobs", type=positive_int, default=argparse.SUPPRESS,
-                        help=f"worker processes of the local pool (default: min(2, the cores), {LOCAL_JOBS} here); "
-                        "not with --address")  # fmt: skip
-    parser.add_argument("--address", default=None, metavar="ADDRESS",
-                        help="run the batches as Ray tasks on the running Ray cluster at ADDRESS instead of on "
-                        "local processes: auto (the cluster `ray start --head` started on this machine) or "
-                        "HOST:PORT; needs the ray extra")  # fmt: skip
-    parser.add_argument("--merge", type=Path, nargs="+", default=[], metavar="DIR",
-                        help="earlier runs' output folders on the same suite: their episodes of policies not run "
-                        "now join this report (e.g. one policy re-run after a change)")  # fmt: skip
-    args = parser.parse_args(argv)
-    if args.address is not None and hasattr(args, "jobs"):
-        raise ConfigError(
-            f"--jobs {args.jobs} with --address {args.address}: the cluster's CPUs run the batches; give one of the two"
-        )
-    args.jobs = getattr(args, "jobs", LOCAL_JOBS)
-    if args.address is not None:
-        check_address(args.address)
-    cases_per_family = QUICK_CASES if args.quick else args.cases
-
+    options = parse_arguments(argv, __doc__ or "")
+    args = options.args
     started = time.perf_counter()
-    suite = build_suite(cases_per_family, tasks=args.tasks, families=args.families, split=args.split)
+    suite = build_suite(options.cases_per_family, tasks=args.tasks, families=args.families, split=args.split)
+    jobs, skipped = plan_jobs(suite, args.policies, options.agents, args.noise)
+    episodes, where = run_batches(jobs, args.jobs, args.address)
+    elapsed = time.perf_counter() - started
+    merged = [e for folder in args.merge for e in merged_episodes(folder, suite, args.policies)]
+    # The tables keep the default order whichever run a policy came from; other names go last.
+    policies = sorted(
+        dict.fromkeys([*args.policies, *(e.policy for e in merged)]),
+        key=lambda name: options.known.index(name) if name in options.known else len(options.known),
+    )
+    episodes += merged
+    rows, paired, aggregate = tabulate(episodes, policies)
+    header = (
+        f"{args.split} split, {len(suite)} cases ({options.cases_per_family} per family and task; "
+        f"families {', '.join(args.families)}), "
+        f"noise levels {args.noise}, {len(episodes) - len(merged)} episodes in {elapsed:.0f} s on {where}"
+        + merge_note(merged, args.merge, policies)
+    )
+    board = leaderboard(rows, aggregate, run=header)
+    _write(args.out, rows, episodes, suite)
+    atomic_write_text(args.out / "paired.json", json.dumps(paired, indent=2) + "\n")
+    atomic_write_text(args.out / "aggregate.json", json.dumps(aggregate, indent=2) + "\n")
+    atomic_write_text(args.out / "leaderboard.json", json.dumps(board, indent=2) + "\n")
+    figures = draw_figures(args.out, rows, suite, episodes, policies, options)
+    snapshots = snapshot_note([a for a in options.agents if a.name in policies])
+    write_report(
+        args.out / "report.md", header, rows, suite, episodes, figures, skipped, paired, aggregate, snapshots, board
+    )
+    tell(args.out, board, header, skipped, episodes)
+    return rows
+
+
+def plan_jobs(
+    suite: Sequence[Case], policies: Sequence[str], agents: Sequence[AgentEntry], noise: Sequence[float]
+) -> tuple[list[Job], list[Skipped]]:
+    """The batches to run, one per policy variant, family and task, and noise level; and the agents'
+    (family, task) cells they were not trained for, to be named in the report."""
     groups: dict[tuple[str, str], tuple[Case, ...]] = {}
     for case in suite:
         groups.setdefault((case.family, case.task), ())
         groups[(case.family, case.task)] += (case,)
     jobs: list[Job] = []
     skipped: list[Skipped] = []
-    for name in args.policies:
+    for name in policies:
         variants: list[AgentEntry | None] = [a for a in agents if a.name == name] or [None]
         for cases in groups.values():
             for agent in variants:
@@ -193,18 +179,15 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
                     if agent.runs_on(cases[0].task):  # an agent of the other task is not news
                         skipped.append(Skipped(name, agent.seed, cases[0].family, cases[0].task))
                     continue
-                jobs += [(name, agent, cases, noise) for noise in args.noise]
+                jobs += [(name, agent, cases, level) for level in noise]
+    return jobs, skipped
 
-    episodes, where = run_batches(jobs, args.jobs, args.address)
-    elapsed = time.perf_counter() - started
-    merged = [e for folder in args.merge for e in merged_episodes(folder, suite, args.policies)]
-    # The tables keep the default order whichever run a policy came from; other names go last.
-    policies = sorted(
-        dict.fromkeys([*args.policies, *(e.policy for e in merged)]),
-        key=lambda name: known.index(name) if name in known else len(known),
-    )
-    episodes += merged
 
+def tabulate(
+    episodes: Sequence[Episode], policies: Sequence[str]
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]], list[dict[str, Any]]]:
+    """The summary rows (policy, task, family, noise), and with ``pcs`` among the policies the paired
+    cells and the pooled verdicts against it, each in the tables' order."""
     order = {name: k for k, name in enumerate(policies)}
     rows = sorted(
         summarize(episodes),
@@ -218,34 +201,42 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
 
     paired = sorted(paired_rows(episodes), key=in_order) if "pcs" in policies else []
     aggregate = sorted(aggregate_rows(episodes), key=in_order) if "pcs" in policies else []
-    _write(args.out, rows, episodes, suite)
-    atomic_write_text(args.out / "paired.json", json.dumps(paired, indent=2) + "\n")
-    atomic_write_text(args.out / "aggregate.json", json.dumps(aggregate, indent=2) + "\n")
-    figures = {"success": args.out / "success_vs_noise.png"}
-    success_grid(rows, figures["success"])
+    return rows, paired, aggregate
+
+
+def draw_figures(
+    out: Path,
+    rows: Sequence[dict[str, Any]],
+    suite: Sequence[Case],
+    episodes: Sequence[Episode],
+    policies: Sequence[str],
+    options: Options,
+) -> dict[str, Path]:
+    """The report's figures, by name: success against noise, trajectories per task and, on the
+    ``random`` family at noise 1, layouts side by side."""
+    args = options.args
+    figures = {"success": out / "success_vs_noise.png"}
+    success_grid(list(rows), figures["success"])
     for task in args.tasks:
-        figures[f"trajectories_{task}"] = args.out / f"trajectories_{task}.png"
-        trajectory_grid(suite, episodes, policies, task, figures[f"trajectories_{task}"])
+        figures[f"trajectories_{task}"] = out / f"trajectories_{task}.png"
+        trajectory_grid(list(suite), list(episodes), list(policies), task, figures[f"trajectories_{task}"])
     shown = [p for p in LAYOUT_POLICIES if p in policies]
     if "random" in args.families and 1.0 in args.noise and shown:
-        figures["layouts"] = args.out / "layouts_random.png"
-        layouts_grid(
-            suite, episodes, shown, "random", 1.0, range(min(LAYOUT_CASES, cases_per_family)), figures["layouts"]
-        )
-    header = (
-        f"{args.split} split, {len(suite)} cases ({cases_per_family} per family and task; "
-        f"families {', '.join(args.families)}), "
-        f"noise levels {args.noise}, {len(episodes) - len(merged)} episodes in {elapsed:.0f} s on {where}"
-        + merge_note(merged, args.merge, policies)
-    )
-    snapshots = snapshot_note([a for a in agents if a.name in policies])
-    board = leaderboard(rows, aggregate, run=header)
-    atomic_write_text(args.out / "leaderboard.json", json.dumps(board, indent=2) + "\n")
-    write_report(
-        args.out / "report.md", header, rows, suite, episodes, figures, skipped, paired, aggregate, snapshots, board
-    )
+        figures["layouts"] = out / "layouts_random.png"
+        cases = range(min(LAYOUT_CASES, options.cases_per_family))
+        layouts_grid(list(suite), list(episodes), shown, "random", 1.0, cases, figures["layouts"])
+    return figures
 
-    print(terminal_text(board, args.out / "report.md"))
+
+def tell(
+    out: Path, board: dict[str, Any], header: str, skipped: Sequence[Skipped], episodes: Sequence[Episode]
+) -> None:
+    """The terminal's account: the leaderboard, where the rest is, what was skipped or crashed.
+
+    Raises:
+        SystemExit: some episodes crashed (they are counted as failures, and listed).
+    """
+    print(terminal_text(board, out / "report.md"))
     print(f"\nActuatorNet comparison: {header}")
     for line in skipped_lines(skipped):
         print(line)
@@ -253,12 +244,11 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     for e in crashed[:20]:
         print(f"CRASHED: {e.policy} {e.variant} on {e.family}/{e.task} case {e.index} at noise {e.noise:g}: {e.error}")
     print(
-        f"wrote {args.out}/report.md, leaderboard.json, aggregate.json, paired.json, summary.json, summary.csv, "
+        f"wrote {out}/report.md, leaderboard.json, aggregate.json, paired.json, summary.json, summary.csv, "
         "episodes.json, cases.json and the figures"
     )
     if crashed:
         raise SystemExit(f"{len(crashed)} of {len(episodes)} episodes crashed (counted as failures; listed above)")
-    return rows
 
 
 def run_batches(jobs: Sequence[Job], processes: int, address: str | None) -> tuple[list[Episode], str]:
@@ -285,59 +275,6 @@ def run_batches(jobs: Sequence[Job], processes: int, address: str | None) -> tup
                 ):
                     batches[number] = batch
     return [e for number in range(len(jobs)) for e in batches[number]], where
-
-
-def user_agents(folder: Path, shipped: Sequence[AgentEntry]) -> list[AgentEntry]:
-    """The agents of ``folder/manifest.json``, to run beside the ``shipped`` ones.
-
-    Raises:
-        ConfigError: there is no manifest, or one of its names is a shipped policy's or a scripted
-            one's (the comparison would pool their seeds as one policy).
-    """
-    if folder.resolve() == AGENTS_DIR.resolve():
-        return []  # the shipped agents are always there
-    if not (folder / "manifest.json").exists():
-        raise ConfigError(f"--agents {folder}: no manifest.json there (training.ship --agents {folder} writes one)")
-    taken = set(SCRIPTED) | set(OPTIONAL) | {a.name for a in shipped}
-    mine = load_manifest(folder)
-    clashes = sorted({a.name for a in mine} & taken)
-    if clashes:
-        raise ConfigError(
-            f"--agents {folder}: {clashes} also name shipped or scripted policies; ship yours under another name "
-            f"(python -m training.ship --name ...)"
-        )
-    return mine
-
-
-def merge_note(merged: Sequence[Episode], folders: Sequence[Path], policies: Sequence[str]) -> str:
-    """The header's account of ``--merge``: ``""`` without merged episodes, else how many episodes of
-    which policies came from which earlier run folders (each named as it was given to ``--merge``)."""
-    if not merged:
-        return ""
-    names = [p for p in policies if any(e.policy == p for e in merged)]
-    where = ", ".join(f"`{folder}`" for folder in folders)
-    return (
-        f"; {len(merged)} more episodes, of {len(names)} polic{'y' if len(names) == 1 else 'ies'} not run now "
-        f"({', '.join(names)}), merged from "
-        f"the earlier run{'s' if len(folders) > 1 else ''} in {where} (`--merge`, the folder as given on the "
-        "command line)"
-    )
-
-
-def snapshot_note(agents: Sequence[AgentEntry]) -> str:
-    """One sentence naming the agents trained under a development snapshot (0.x), with its version:
-    they are evaluated under this release's rules, but learned under others."""
-    versions: dict[str, set[str]] = {}
-    for agent in agents:
-        if agent.from_snapshot:
-            versions.setdefault(agent.name, set()).add(agent.package_version)
-    if not versions:
-        return ""
-    named = ", ".join(f"`{name}` ({', '.join(sorted(v))})" for name, v in versions.items())
-    return (
-        f"Trained under development snapshots of the env (versions 0.x, whose rules differ from {__version__}'s; "
-        f"the env card's version history says how): {named}. They are evaluated here under {__version__}'s rules."
-    )
 
 
 def merged_episodes(folder: Path, suite: Sequence[Case], running: Sequence[str]) -> list[Episode]:

@@ -18,12 +18,15 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from actuator_env import __version__
 from actuator_env.step.params import TASK_SPECS, TASKS
 from baselines.statistics import POWER, SIGNIFICANCE
+from training.agents.entries import AgentEntry
 from training.atomic import atomic_write_text
-from training.comparison.evaluation import Episode, paired_table, task_table
+from training.comparison.evaluation import Episode
 from training.comparison.failures import failure_counts, failure_table
 from training.comparison.report.leaderboard import leaderboard, leaderboard_markdown
+from training.comparison.report.tables import paired_table, task_table
 from training.comparison.report.verdicts import (
     aggregate_note,
     aggregate_table,
@@ -108,6 +111,37 @@ def skipped_lines(skipped: Sequence[Skipped]) -> list[str]:
         f"{', '.join(families)}"
         for policy, task, seeds, families in _skipped_groups(skipped)
     ]
+
+
+def merge_note(merged: Sequence[Episode], folders: Sequence[Path], policies: Sequence[str]) -> str:
+    """The header's account of ``--merge``: ``""`` without merged episodes, else how many episodes of
+    which policies came from which earlier run folders (each named as it was given to ``--merge``)."""
+    if not merged:
+        return ""
+    names = [p for p in policies if any(e.policy == p for e in merged)]
+    where = ", ".join(f"`{folder}`" for folder in folders)
+    return (
+        f"; {len(merged)} more episodes, of {len(names)} polic{'y' if len(names) == 1 else 'ies'} not run now "
+        f"({', '.join(names)}), merged from "
+        f"the earlier run{'s' if len(folders) > 1 else ''} in {where} (`--merge`, the folder as given on the "
+        "command line)"
+    )
+
+
+def snapshot_note(agents: Sequence[AgentEntry]) -> str:
+    """One sentence naming the agents trained under a development snapshot (0.x), with its version:
+    they are evaluated under this release's rules, but learned under others."""
+    versions: dict[str, set[str]] = {}
+    for agent in agents:
+        if agent.from_snapshot:
+            versions.setdefault(agent.name, set()).add(agent.package_version)
+    if not versions:
+        return ""
+    named = ", ".join(f"`{name}` ({', '.join(sorted(v))})" for name, v in versions.items())
+    return (
+        f"Trained under development snapshots of the env (versions 0.x, whose rules differ from {__version__}'s; "
+        f"the env card's version history says how): {named}. They are evaluated here under {__version__}'s rules."
+    )
 
 
 def _link(figure: Path, folder: Path) -> str:

@@ -11,7 +11,7 @@ from typing import Any
 
 from actuator_env.step.params import TASKS
 from baselines.statistics import SIGNIFICANCE
-from training.comparison.evaluation import difference_text, points
+from training.comparison.report.tables import difference_text, points
 from training.comparison.suite import FAMILY_ORDER
 
 HEADLINE_NOISE = 1.0  # the environment's default noise level (ActuatorNetEnv's noise=1.0): the leaderboard's

@@ -147,7 +147,7 @@ def pooled_success(
 ) -> None:
     """Success against noise pooled over the families: one panel per task, a line per policy.
 
-    ``rows`` are aggregate rows (:func:`~training.comparison.evaluation.aggregate_rows`: the
+    ``rows`` are aggregate rows (:func:`~training.comparison.analysis.aggregate_rows`: the
     policy's and the reference's success over the cases both ran); ``extra`` adds lines measured
     elsewhere, ``{label: {task: [(noise, success), ...]}}`` (dashed).
     """

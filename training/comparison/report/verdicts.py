@@ -10,7 +10,8 @@ from typing import Any
 import numpy as np
 
 from baselines.statistics import BOOTSTRAP_REPS, POWER, SIGNIFICANCE
-from training.comparison.evaluation import NO_DIFFERENCE, difference_text, points
+from training.comparison.analysis import NO_DIFFERENCE
+from training.comparison.report.tables import difference_text, points
 
 P_DECIMALS = (0.01, 0.001)  # p-values at or above these get two / three decimals (p_text)
 
@@ -81,7 +82,7 @@ def verdict_table(aggregate: Sequence[Mapping[str, Any]], task: str) -> str:
       where that is the verdict (nothing for "no difference detected"): S and R the policy's and the
       reference's mean success (``policy_success``, ``reference_success``), D the difference ``difference``
       and [L, H] its interval (``low``, ``high``), every number ``round(100 * value)`` (Python's round),
-      a negative D, L or H that rounds to 0 written ``-0`` (:func:`~training.comparison.evaluation.signed_points`);
+      a negative D, L or H that rounds to 0 written ``-0`` (:func:`~training.comparison.report.tables.signed_points`);
       ``-`` where the policy has no row at that level. As a regular expression:
       ``(\\d+)% vs (\\d+)%, ([+-]\\d+) \\[([+-]\\d+), ([+-]\\d+)\\]( \\*\\*(ahead|behind)\\*\\*)?``.
     - The verdict is the aggregate's: Holm-adjusted p below 0.05 over every row of the run's aggregate.
