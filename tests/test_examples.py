@@ -77,8 +77,8 @@ def test_the_evaluate_pages_commands_parse_and_find_their_agents(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """docs/evaluate.md as a user runs it: its trainings' commands parse; with their run folders in
-    place (the shipped ppo-set's models, as those runs would leave them), its comparisons parse and
-    bring the two seeds of ``mine``."""
+    place (the shipped ppo-set's models, as those runs would leave them), its comparisons and the
+    README's parse and bring the two seeds of ``mine``."""
     import dataclasses
     import json
     import shutil
@@ -90,8 +90,10 @@ def test_the_evaluate_pages_commands_parse_and_find_their_agents(
     page = "docs/evaluate.md"
     trainings = _commands(page, "training.train")
     comparisons = _commands(page, "training.comparison")
+    readme = [words for words in _commands("README.md", "training.comparison") if "--agent" in words]
     assert len(trainings) == 2
     assert len(comparisons) == 2
+    assert len(readme) == 1  # the README's "Enter your own agent" runs the same folders
     monkeypatch.chdir(tmp_path)
     for words in trainings:
         args = parse_args(words)
@@ -99,7 +101,7 @@ def test_the_evaluate_pages_commands_parse_and_find_their_agents(
         run.mkdir(parents=True)
         (run / "args.json").write_text(json.dumps(dataclasses.asdict(args)), encoding="utf-8")
         shutil.copy(AGENTS_DIR / f"ppo-set_reach_s{args.seed}.zip", run / "model.zip")
-    for words in comparisons:
+    for words in comparisons + readme:
         options = parse_arguments(words)
         assert [(a.name, a.seed) for a in options.agents if a.name == "mine"] == [("mine", 0), ("mine", 1)]
         assert "mine" in options.args.policies
