@@ -66,3 +66,4 @@ $(RAY_STAMP): pyproject.toml
 
 test-ray: $(RAY_STAMP)
 	$(RAY_VENV)/bin/python -m pytest -m "ray and not slow" $(ARGS)
+	$(RAY_VENV)/bin/python -m pytest -m "" docs/training.md  # its RLlib example, skipped where ray is missing

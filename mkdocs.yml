@@ -10,6 +10,8 @@ theme:
   features:
     - navigation.sections
     - content.code.copy
+exclude_docs: |
+  conftest.py
 nav:
   - Home: index.md
   - Environments:

@@ -1,4 +1,7 @@
-"""The code examples of the README and the docs run as written, in seconds."""
+"""The commands the README and the docs show parse as written, with the run folders they name.
+
+The Python examples themselves run as tests through pytest-markdown-docs (``--markdown-docs`` in
+pyproject's addopts: every ```python block of README.md and docs/, each on its own)."""
 
 from __future__ import annotations
 
@@ -8,28 +11,6 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PAGES = ("README.md", "docs/environment.md", "docs/roadmap.md", "docs/mpc.md")
-
-
-def _python_blocks(page: str) -> list[str]:
-    return re.findall(r"```python\n(.*?)```", (ROOT / page).read_text(encoding="utf-8"), re.S)
-
-
-def _examples() -> list[tuple[str, int]]:
-    return [(page, k) for page in PAGES for k in range(len(_python_blocks(page)))]
-
-
-@pytest.mark.parametrize("page", PAGES)
-def test_every_page_has_an_example(page: str) -> None:
-    assert _python_blocks(page), f"{page} has no python example"
-
-
-@pytest.mark.parametrize(("page", "block"), _examples())
-def test_every_python_example_runs_on_its_own(page: str, block: int, capsys: pytest.CaptureFixture[str]) -> None:
-    """Each block in a fresh namespace: a reader copies one block, not the page."""
-    code = _python_blocks(page)[block]
-    exec(compile(code, f"{page}, python block {block + 1}", "exec"), {})  # the project's own examples
-    capsys.readouterr()  # their prints are not the test's output
 
 
 COMMAND_PAGES = ("README.md", "docs/training.md")  # each has commands of every parser
