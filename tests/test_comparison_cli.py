@@ -173,9 +173,9 @@ def test_model_files_enter_as_agents_named_and_pooled_by_seed(tmp_path: Path) ->
 @pytest.mark.parametrize(
     ("spec", "message"),
     [
-        ("{file}", r"--agent .*model\.zip: 'ppo-set' is already a scripted, shipped or --agents policy; name yours: "
-                   r"--agent MY-NAME="),
-        ("pcs={file}", r"'pcs' is already a scripted, shipped or --agents policy"),
+        ("{file}", r"--agent .*model\.zip: 'ppo-set' is already a shipped or --agents policy \(their seeds would "
+                   r"pool\); name yours: --agent MY-NAME="),
+        ("pcs={file}", r"'pcs' is already a scripted policy"),
         ("my_agent={file}", r"name must be letters, digits and '-', got 'my_agent'"),
         ("mine={file}.missing", r"model file .*model\.zip\.missing does not exist"),
     ],
@@ -194,8 +194,16 @@ def test_one_seed_of_one_name_twice_is_refused(tmp_path: Path) -> None:
     from actuator_env.errors import ConfigError
 
     file = _run_folder(tmp_path / "run", 0)
-    with pytest.raises(ConfigError, match=r"'mine' already has a model of seed 0 for that task"):
-        main(["--agent", f"mine={file}", "--agent", f"mine={file}", "--policies", "pcs"])
+    with pytest.raises(ConfigError, match=r"'mine' already has a model of seed 0 for task 'reach' \(.*model\.zip\)"):
+        main(["--agent", f"mine={file}", "--agent", f"mine={file}", "--policies", "pcs", "mine"])
+
+
+def test_an_agent_left_out_of_the_policies_is_refused_not_dropped(tmp_path: Path) -> None:
+    from actuator_env.errors import ConfigError
+
+    file = _run_folder(tmp_path / "run", 0)
+    with pytest.raises(ConfigError, match=r"--agent/--agents bring \['mine'\], but --policies leaves them out"):
+        main(["--agent", f"mine={file}", "--policies", "pcs"])
 
 
 def test_a_model_files_name_is_a_policy_of_the_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

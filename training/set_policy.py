@@ -13,3 +13,8 @@ from training.networks import set_policy as _implementation
 def __getattr__(name: str) -> Any:
     """Any name of :mod:`training.networks.set_policy`."""
     return getattr(_implementation, name)
+
+
+def __dir__() -> list[str]:
+    """The names of :mod:`training.networks.set_policy`."""
+    return dir(_implementation)

@@ -99,6 +99,12 @@ def parse_arguments(argv: Sequence[str] | None = None, description: str = "") ->
         raise ConfigError(
             f"--jobs {args.jobs} with --address {args.address}: the cluster's CPUs run the batches; give one of the two"
         )
+    left_out = sorted({a.name for a in agents if a not in shipped} - set(args.policies))
+    if left_out:
+        raise ConfigError(
+            f"--agent/--agents bring {left_out}, but --policies leaves them out: add them to --policies "
+            "(or drop --policies, whose default runs every agent)"
+        )
     args.jobs = getattr(args, "jobs", LOCAL_JOBS)
     if args.address is not None:
         check_address(args.address)
@@ -138,7 +144,8 @@ def path_agents(specs: Sequence[str], others: Sequence[AgentEntry]) -> list[Agen
             folder policy, or one seed of one name given twice.
         ModelFileError: a missing file, or one with no record of how it was trained.
     """
-    taken = set(SCRIPTED) | set(OPTIONAL) | {a.name for a in others}
+    kinds = {name: "a scripted" for name in [*SCRIPTED, *OPTIONAL]}
+    kinds |= {a.name: "a shipped or --agents" for a in others}
     mine: list[AgentEntry] = []
     for spec in specs:
         name, equals, path = spec.partition("=")
@@ -146,12 +153,16 @@ def path_agents(specs: Sequence[str], others: Sequence[AgentEntry]) -> list[Agen
             name, path = "", spec
         entry = entry_of_path(Path(path))
         name = check_name(name or entry.name, f"--agent {spec}")
-        if name in taken:
+        if name in kinds:
             raise ConfigError(
-                f"--agent {spec}: {name!r} is already a scripted, shipped or --agents policy; "
+                f"--agent {spec}: {name!r} is already {kinds[name]} policy (their seeds would pool); "
                 f"name yours: --agent MY-NAME={path}"
             )
-        if any(a.name == name and a.seed == entry.seed and a.task == entry.task for a in mine):
-            raise ConfigError(f"--agent {spec}: {name!r} already has a model of seed {entry.seed} for that task")
+        same = [a for a in mine if a.name == name and a.seed == entry.seed and a.task == entry.task]
+        if same:
+            raise ConfigError(
+                f"--agent {spec}: {name!r} already has a model of seed {entry.seed} for task {entry.task!r} "
+                f"({same[0].file}); one file per training seed"
+            )
         mine.append(dataclasses.replace(entry, name=name, record={**entry.record, "name": name}))
     return mine

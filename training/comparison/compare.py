@@ -266,7 +266,7 @@ def run_batches(jobs: Sequence[Job], processes: int, address: str | None) -> tup
             with get_context("spawn").Pool(processes, initializer=_init_worker) as pool:
                 for number, batch in progress(pool.imap_unordered(_run_numbered, numbered), len(jobs), "batches"):
                     batches[number] = batch
-            where = f"{processes} processes"
+            where = f"{processes} process{'es' if processes > 1 else ''}"
         else:
             with ray_cluster(address) as cluster:
                 where = cluster.description()

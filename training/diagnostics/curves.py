@@ -60,6 +60,7 @@ def main(argv: list[str] | None = None) -> None:
     for run in args.runs:
         for algo, curve in load_curves(run):
             curves.setdefault(algo, []).append(curve)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
     training_curves(curves, args.out)
     print(f"wrote {args.out}")
 

@@ -104,6 +104,8 @@ def main(argv: list[str] | None = None) -> None:
             print(f"wrote {path}")
     if stale:
         raise ConfigError(f"not what python -m training.rl.zoo_config writes: {stale}; run it")
+    if args.check:
+        print(f"{len(ZOO_FILES)} files in {ZOO_DIR} are up to date")
 
 
 if __name__ == "__main__":

@@ -161,7 +161,7 @@ def _leaderboard_method(board: Mapping[str, Any]) -> str:
         "learned agent's training seeds; *all*: over every case the policy ran"
     )
     if reference is None:
-        return text + ". No verdicts: the reference, pcs, was not among the policies."
+        return text + ". No verdicts: they compare each policy with pcs, and this run had not both."
     return text + (
         f"; *vs {reference} [95%]*: its success minus {reference}'s on the same cases, in percentage points, "
         "with the 95% paired bootstrap interval stratified by family; the verdict is the exact permutation "
