@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -18,7 +19,7 @@ from training.scripted import scripted_policy
 
 GOAL = np.array([50.0, 50.0])
 SQUARE = GOAL + 6.0 * np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
-NONE = MPCSettings(engage_radius=1e-9, shield_draws=0)  # no look-ahead anywhere: the base alone
+NONE = MPCSettings(engage_radius=1e-9, shield_draws=0, take_refused=False)  # no look-ahead anywhere: the base alone
 
 
 class Constant(ScriptedPolicy):
@@ -57,16 +58,101 @@ def test_the_shield_weakens_a_push_that_would_leave_the_workspace() -> None:
     push = np.array([1.0, 1.0, 0.0, 0.0])  # the two upper actuators: the element is pushed down, out
     env = gym.make("ActuatorNet-v0", scenario=near_edge, noise=1.0, task="reach")
     env.reset(seed=0)
-    planner = MPCPolicy(base=Constant(push), settings=MPCSettings(shield_draws=8, shield_horizon=4))
+    planner = MPCPolicy(base=Constant(push), settings=MPCSettings(shield_draws=8, shield_horizon=4, shield_reach=True))
     view = env.unwrapped.policy_view()  # type: ignore[attr-defined]
     observation = np.zeros(1)  # the constant base reads none
     chosen = amplitudes_of(planner.act(observation, view)[0], "repulsive")
     scales = [s for s in MPCSettings().shield_scales if np.allclose(chosen, s * push, atol=1e-6)]
     assert scales  # a scaled copy of the push, not the push itself
     assert planner.statistics(0) == (1, 1)
-    far = MPCPolicy(base=Constant(push * 1e-3), settings=MPCSettings())  # a push too weak to leave: kept
+    far = MPCPolicy(base=Constant(push * 1e-3), settings=MPCSettings(shield_reach=True))  # too weak to leave: kept
     assert np.array_equal(far.act(observation, view)[0], to_actions(push * 1e-3, "repulsive"))
     assert far.statistics(0) == (0, 0)
+
+
+class OnTheWay(Constant):
+    """A constant field from a staged base that is never in its final phase (PCS on its way)."""
+
+    def final_phase(self, row: int = 0) -> bool:
+        return False
+
+
+class Refusing(OnTheWay):
+    """A base that refuses its episodes (as PCS does without a plan): every actuator off."""
+
+    def reason(self, row: int = 0) -> str:
+        return "[no_path] no obstacle-free path"
+
+
+def _near_edge_view(task: str, start: tuple[float, float] = (50.0, 2.0)) -> EnvView:
+    scenario = Scenario(actuators=SQUARE, start=np.array(start), goal=GOAL)
+    env = gym.make("ActuatorNet-v0", scenario=scenario, noise=1.0, task=task)
+    env.reset(seed=0)
+    return env.unwrapped.policy_view()  # type: ignore[attr-defined,no-any-return]
+
+
+def test_the_shield_runs_in_the_reach_task_only_when_asked() -> None:
+    push = np.array([1.0, 1.0, 0.0, 0.0])  # pushed down, out of the workspace
+    observation = np.zeros(1)
+    for task, settings, shielded in [
+        ("reach", MPCSettings(), MPCSettings().shield_reach),
+        ("reach", MPCSettings(shield_reach=True), True),
+        ("hold", MPCSettings(shield_reach=False), True),
+    ]:
+        planner = MPCPolicy(base=Constant(push), settings=settings)
+        planner.act(observation, _near_edge_view(task))
+        assert planner.statistics(0) == ((1, 1) if shielded else (0, 0)), (task, settings)
+
+
+def test_the_hull_shield_weakens_a_push_that_would_leave_the_actuators_hull() -> None:
+    # Inside the square of actuators, 1 unit from its lower edge (y = 44), far from the workspace's.
+    push = np.array([1.0, 1.0, 0.0, 0.0])  # down, out of the hull: no exit, no collision
+    view = _near_edge_view("hold", start=(50.0, 45.0))
+    observation = np.zeros(1)
+    plain = MPCPolicy(base=OnTheWay(push), settings=MPCSettings())
+    assert np.array_equal(plain.act(observation, view)[0], to_actions(push, "repulsive"))
+    hull = MPCPolicy(base=OnTheWay(push), settings=MPCSettings(shield_hull=True))
+    chosen = amplitudes_of(hull.act(observation, view)[0], "repulsive")
+    assert hull.statistics(0) == (1, 1)
+    assert any(np.allclose(chosen, s * push, atol=1e-6) for s in MPCSettings().shield_scales)
+
+
+def test_the_rescue_finds_no_field_that_brings_an_element_outside_the_hull_back_in() -> None:
+    # Outside a facet every actuator lies on its inner side, so every repulsive push has an outward
+    # component: only the noise brings the element back, whatever is applied. The rescue keeps the base.
+    view = _near_edge_view("reach", start=(50.0, 43.5))  # half a unit below the hull's lower edge
+    planner = MPCPolicy(base=OnTheWay(np.zeros(4)), settings=MPCSettings(rescue_draws=16))
+    assert np.array_equal(planner.act(np.zeros(1), view)[0], to_actions(np.zeros(4), "repulsive"))
+    assert planner.statistics(0) == (1, 0)
+
+
+def test_an_idle_base_hands_over_to_the_goal_phase_after_idle_after_steps() -> None:
+    view = _near_edge_view("reach", start=(50.0, 40.0))  # 10 units from the goal, the base idle
+    observation = np.zeros(1)
+    planner = MPCPolicy(base=Constant(np.zeros(4)), settings=MPCSettings(shield_draws=0, idle_radius=20.0, idle_after=2))
+    decisions = []
+    for _ in range(4):
+        planner.act(observation, view)
+        decisions.append(planner.statistics(0)[0])
+        view = dataclasses.replace(view, episode_starts=np.zeros(1, dtype=bool))  # the same episode goes on
+    assert decisions == [0, 0, 1, 2]  # idle for more than 2 steps in a row: a goal-phase decision
+    near = MPCPolicy(base=Constant(np.zeros(4)), settings=MPCSettings(shield_draws=0, idle_radius=5.0))
+    near.act(observation, view)
+    assert near.statistics(0) == (0, 0)  # beyond idle_radius: the base
+
+
+def test_an_episode_the_base_refuses_is_taken_by_the_goal_phase() -> None:
+    view = _near_edge_view("reach", start=(50.0, 30.0))  # 20 units from the goal
+    observation = np.zeros(1)
+    taken = MPCPolicy(base=Refusing(np.zeros(4)), settings=MPCSettings(take_refused=True))
+    chosen = amplitudes_of(taken.act(observation, view)[0], "repulsive")
+    assert taken.statistics(0) == (1, 1)
+    assert chosen[2] > 0.0 or chosen[3] > 0.0  # a lower actuator: pushed up, towards the goal
+    assert taken.reason(0) == ""  # the planner guides it: no refusal to report
+    left = MPCPolicy(base=Refusing(np.zeros(4)), settings=MPCSettings(take_refused=False, shield_draws=0))
+    assert np.array_equal(left.act(observation, view)[0], to_actions(np.zeros(4), "repulsive"))
+    assert left.statistics(0) == (0, 0)
+    assert left.reason(0) == "[no_path] no obstacle-free path"
 
 
 def test_choose_leaves_the_base_only_for_an_advantage_the_draws_support() -> None:
@@ -104,6 +190,14 @@ def test_score_is_the_tasks_own() -> None:
         ("open_weight", 1.0, "mpc.open_weight must be < 1"),
         ("engage_radius", -1.0, "mpc.engage_radius"),
         ("final_only", "yes", "mpc.final_only must be a bool"),
+        ("shield_reach", 1, "mpc.shield_reach must be a bool, got 1"),
+        ("shield_hull", "no", "mpc.shield_hull must be a bool, got 'no'"),
+        ("hull_margin", -0.5, "mpc.hull_margin must be >= 0, got -0.5"),
+        ("rescue_draws", -1, "mpc.rescue_draws"),
+        ("idle_radius", -1.0, "mpc.idle_radius must be >= 0, got -1.0"),
+        ("idle_after", 1.5, "mpc.idle_after"),
+        ("take_refused", None, "mpc.take_refused must be a bool, got None"),
+        ("shield_pushes", 0, "mpc.shield_pushes must be a bool, got 0"),
     ],
 )
 def test_impossible_settings_are_refused_by_name(field: str, value: object, match: str) -> None:

@@ -9,9 +9,10 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial import ConvexHull
 
 from actuator_env.control.interface import EnvView, Policy, ScriptedPolicy
-from actuator_env.control.lookahead import FAILED, NOISE_COLUMNS, SUCCESS, Lookahead, LookaheadResult
+from actuator_env.control.lookahead import FAILED, NOISE_COLUMNS, OPEN, SUCCESS, Lookahead, LookaheadResult
 from actuator_env.physics.holdability import holdability
 from actuator_env.step.actions import amplitudes_of, to_actions
 from baselines.mpc.settings import MPCSettings
@@ -26,10 +27,12 @@ class _Row:
     lookahead: Lookahead
     rng: np.random.Generator
     anchor: FloatArray | None  # (n,) the continuation field: the goal's stiffest squeeze (hold), or None
+    hull: FloatArray  # (m, 3) the actuators' convex hull: unit outward normal and offset of each facet
     plan: FloatArray | None = None  # (H, n) amplitudes of the last solution
     since: int = 0  # steps of ``plan`` applied
     decisions: int = 0  # look-aheads taken this episode
     deviations: int = 0  # decisions that applied another field than the base's
+    idle: int = 0  # steps in a row, this one included, that the base applied no field
 
 
 def score(
@@ -60,6 +63,20 @@ def choose(scores: FloatArray, confidence: float) -> int:
     bound = difference.mean(axis=1) - confidence * difference.std(axis=1, ddof=1) / math.sqrt(draws)
     best = int(np.argmax(bound))
     return best if bound[best] > 0.0 else 0
+
+
+def _depth(hull: FloatArray, points: FloatArray) -> FloatArray:
+    """How deep inside the convex hull ``hull`` ``(m, 3)`` (unit outward normals and offsets) each of
+    ``points`` ``(..., 2)`` lies [units]: the distance to the nearest facet's line, negative outside."""
+    return -np.max(points @ hull[:, :2].T + hull[:, 2], axis=-1)
+
+
+def _pushes(field: FloatArray, levels: FloatArray) -> FloatArray:
+    """``field`` ``(n,)`` with one actuator set to each of ``levels``: ``(n L, n)``, actuator by actuator."""
+    n = field.shape[0]
+    pushes = np.repeat(field[None], n * levels.size, axis=0)
+    pushes[np.arange(n * levels.size), np.repeat(np.arange(n), levels.size)] = np.tile(levels, n)
+    return pushes
 
 
 class MPCPolicy(ScriptedPolicy):
@@ -126,6 +143,7 @@ class MPCPolicy(ScriptedPolicy):
             lookahead=Lookahead(scenario, params.dynamics, params.goal_tolerance, params.hold_steps),
             rng=np.random.default_rng([self.settings.seed, key]),
             anchor=self._anchor(view, row),
+            hull=np.asarray(ConvexHull(scenario.actuators).equations, dtype=np.float64),
         )
 
     @staticmethod
@@ -165,35 +183,77 @@ class MPCPolicy(ScriptedPolicy):
         assert state is not None
         position = view.positions[row]
         goal = view.scenarios[row].goal
-        final = getattr(self.base, "final_phase", None) if self.settings.final_only else None
-        away = math.hypot(position[0] - goal[0], position[1] - goal[1]) > self.settings.engage_radius
-        if away or (final is not None and not final(row)):
+        staged = getattr(self.base, "final_phase", None)
+        in_final = staged is None or bool(staged(row))  # a base without phases: any step may aim at the goal
+        distance = math.hypot(position[0] - goal[0], position[1] - goal[1])
+        away = distance > self.settings.engage_radius or (self.settings.final_only and not in_final)
+        state.idle = 0 if base.any() else state.idle + 1
+        idle = distance <= self.settings.idle_radius and state.idle > self.settings.idle_after
+        if away and not idle and not (self.settings.take_refused and self.reason(row)):
             state.plan = None
-            return self._shield(view, row, state, base) if self.settings.shield_draws else None
+            if self.settings.rescue_draws and not in_final and _depth(state.hull, position[None])[0] < 0.0:
+                return self._rescue(view, row, state, base)
+            shield = self.settings.shield_draws and (self.settings.shield_reach or view.params.hold_steps > 1)
+            return self._shield(view, row, state, base, hull=not in_final) if shield else None
         if state.plan is not None and state.since < min(self.settings.replan_every, state.plan.shape[0]):
             state.since += 1
             return np.asarray(state.plan[state.since - 1], dtype=np.float64)
         return self._decide(view, row, state, base)
 
-    def _shield(self, view: EnvView, row: int, state: _Row, base: FloatArray) -> FloatArray | None:
+    def _shield(self, view: EnvView, row: int, state: _Row, base: FloatArray, hull: bool) -> FloatArray | None:
         """On the way: the base's field unless, held for ``shield_horizon`` steps, it fails (collides,
-        hits, exits) under some of ``shield_draws`` noise draws; then the first of its scaled copies
-        (strongest first) that fails least often, the base kept where none fails less."""
+        hits, exits; with ``shield_hull`` and ``hull``, also: ends outside the actuators' hull less
+        ``hull_margin``, the element being inside it now) under some of ``shield_draws`` noise draws;
+        then the first of its scaled copies (strongest first) that fails least often, the base kept
+        where none fails less."""
         settings = self.settings
         horizon = settings.shield_horizon
         mode = view.params.amplitude_mode
         fields = np.concatenate([base[None], np.asarray(settings.shield_scales)[:, None] * base[None]])
+        if settings.shield_pushes:
+            fields = np.concatenate([fields, _pushes(base, np.asarray(settings.push_levels))])
         fields = amplitudes_of(to_actions(fields, mode), mode)
         sequences = np.repeat(fields[:, None, :], horizon, axis=1)
         normals = state.rng.standard_normal((settings.shield_draws, horizon, NOISE_COLUMNS))
         held = round(view.held_time[row] / view.params.dynamics.dt)
         result = state.lookahead.rollout(view.positions[row], held, sequences, normals, view.params.noise)
-        failures = (result.outcome == FAILED).sum(axis=1)
+        failed = result.outcome == FAILED
+        if settings.shield_hull and hull and _depth(state.hull, view.positions[row][None])[0] >= 0.0:
+            failed |= (result.outcome == OPEN) & (_depth(state.hull, result.positions) < settings.hull_margin)
+        failures = failed.sum(axis=1)
         if failures[0] == 0:
             return None
         state.decisions += 1
         best = int(np.argmin(failures))  # the first (strongest) among the least failing
         if failures[best] >= failures[0]:
+            return None
+        state.deviations += 1
+        return np.asarray(fields[best], dtype=np.float64)
+
+    def _rescue(self, view: EnvView, row: int, state: _Row, base: FloatArray) -> FloatArray | None:
+        """Outside the actuators' hull (where PCS finds no capture region): the base's field, or each
+        actuator alone at each of ``push_levels``, held for ``shield_horizon`` steps under
+        ``rescue_draws`` draws; the one that most often ends inside the hull (less ``hull_margin``)
+        without failing, the base kept unless another does so more often."""
+        settings = self.settings
+        horizon = settings.shield_horizon
+        mode = view.params.amplitude_mode
+        n = base.shape[0]
+        levels = np.asarray([level for level in settings.push_levels if level > 0.0])
+        pushes = np.zeros((n * levels.size, n))
+        pushes[np.arange(n * levels.size), np.repeat(np.arange(n), levels.size)] = np.tile(levels, n)
+        fields = amplitudes_of(to_actions(np.concatenate([base[None], pushes]), mode), mode)
+        sequences = np.repeat(fields[:, None, :], horizon, axis=1)
+        normals = state.rng.standard_normal((settings.rescue_draws, horizon, NOISE_COLUMNS))
+        held = round(view.held_time[row] / view.params.dynamics.dt)
+        result = state.lookahead.rollout(view.positions[row], held, sequences, normals, view.params.noise)
+        inside = (result.outcome == SUCCESS) | (
+            (result.outcome == OPEN) & (_depth(state.hull, result.positions) >= settings.hull_margin)
+        )
+        counts = inside.sum(axis=1)
+        state.decisions += 1
+        best = int(np.argmax(counts))
+        if counts[best] <= counts[0]:
             return None
         state.deviations += 1
         return np.asarray(fields[best], dtype=np.float64)
@@ -225,9 +285,7 @@ class MPCPolicy(ScriptedPolicy):
         around_base = amplitudes_of(np.clip(to_actions(base, "log") + perturb[0], -1.0, 1.0), "log")
         around_rest = amplitudes_of(np.clip(to_actions(rest, "log") + perturb[1], -1.0, 1.0), "log")
         random = amplitudes_of(state.rng.uniform(-1.0, 1.0, (settings.random, n)), "log")
-        levels = np.asarray(settings.push_levels)
-        pushes = np.repeat(rest[None], n * levels.size, axis=0)  # (n L, n): actuator i set to each level
-        pushes[np.arange(n * levels.size), np.repeat(np.arange(n), levels.size)] = np.tile(levels, n)
+        pushes = _pushes(rest, np.asarray(settings.push_levels))
         sequences = np.concatenate([
             lead(base[None]), shifted[None], tail[None], lead(around_base),
             np.repeat(around_rest[:, None, :], horizon, axis=1), lead(random), lead(pushes),

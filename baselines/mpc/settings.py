@@ -53,14 +53,34 @@ class MPCSettings:
         replan_every: Goal-phase decisions every this many steps; in between the solution's next
             field is applied [steps].
         engage_radius: The goal phase begins within this distance of the goal [units].
+        idle_radius: The goal phase also runs, whatever the base's phase, within this distance of the
+            goal once the base has applied no field at all (PCS holding still for want of a move) for
+            more than ``idle_after`` steps in a row [units]; 0: never.
+        idle_after: Steps in a row of the base applying no field before ``idle_radius`` engages [steps].
+        take_refused: Where the base refuses the episode (its ``reason(row)`` is not empty: PCS has no
+            plan and keeps every actuator off), the goal phase runs at every step, wherever the
+            element is (then a one-step greedy pusher under the task's score).
         final_only: With a staged base (one with ``final_phase(row)``, PCS), the goal phase also waits
             for the base's final phase (a push on its way through is not scored as a hold).
         open_weight: Score of a rollout still open at the horizon, times its progress, as a fraction
             of a success's (a success scores 1, a failure 0).
         earliness: Score a success loses per horizon of steps it takes.
         shield_draws: Noise draws of the shield per step (0: no shield).
+        shield_reach: Whether the shield runs in the reach task too (in the hold task it runs
+            whenever ``shield_draws`` > 0).
         shield_horizon: Steps the shield holds a field [steps].
         shield_scales: Factors of the base's field the shield tries, strongest first.
+        shield_pushes: The shield also tries the base's field with one actuator set to each of
+            ``push_levels`` (after the scaled copies, which win ties).
+        shield_hull: The shield also counts as failed a rollout that ends outside the actuators'
+            convex hull (less ``hull_margin``), where PCS finds no capture region and holds all
+            actuators off; not while the base is in its final phase (a flyby may pass outside).
+        hull_margin: Depth inside the hull a rollout of the hull criteria must end at [units].
+        rescue_draws: Noise draws of the rescue (0: none): with the element outside the actuators'
+            hull and the base not in its final phase, each actuator alone at each of ``push_levels``
+            is held for ``shield_horizon`` steps, and the one that most often ends inside the hull
+            (less ``hull_margin``) without failing is applied where it does so more often than the
+            base's field.
         seed: Seed of the planner's own noise generator (keyed per episode by its scenario).
     """
 
@@ -76,12 +96,20 @@ class MPCSettings:
     temperature: float = 0.0
     replan_every: int = 1
     engage_radius: float = 3.0
+    idle_radius: float = 0.0
+    idle_after: int = 0
+    take_refused: bool = False
     final_only: bool = True
     open_weight: float = 0.5
     earliness: float = 0.1
     shield_draws: int = 8
+    shield_reach: bool = True
     shield_horizon: int = 4
     shield_scales: tuple[float, ...] = SHIELD_SCALES
+    shield_pushes: bool = False
+    shield_hull: bool = False
+    hull_margin: float = 0.0
+    rescue_draws: int = 0
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -89,10 +117,11 @@ class MPCSettings:
             self,
             "mpc",
             positive=("sigma", "engage_radius"),
-            nonneg=("confidence", "temperature", "open_weight", "earliness"),
+            nonneg=("confidence", "temperature", "open_weight", "earliness", "hull_margin", "idle_radius"),
             integers={
                 "horizon_reach": 1, "horizon_hold": 1, "draws": 2, "perturbations": 0, "random": 0,
-                "first_steps": 1, "replan_every": 1, "shield_draws": 0, "shield_horizon": 1, "seed": 0,
+                "first_steps": 1, "replan_every": 1, "shield_draws": 0, "shield_horizon": 1, "rescue_draws": 0,
+                "idle_after": 0, "seed": 0,
             },
         )  # fmt: skip
         object.__setattr__(self, "push_levels", _unit_levels("push_levels", self.push_levels))
@@ -101,8 +130,9 @@ class MPCSettings:
             raise ConfigError(
                 f"mpc.open_weight must be < 1 (an open rollout scores below a success), got {self.open_weight}"
             )
-        if not isinstance(self.final_only, bool):
-            raise ConfigError(f"mpc.final_only must be a bool, got {self.final_only!r}")
+        for name in ("final_only", "take_refused", "shield_reach", "shield_pushes", "shield_hull"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"mpc.{name} must be a bool, got {getattr(self, name)!r}")
 
     def horizon(self, hold: bool) -> int:
         """The goal phase's look-ahead in the task (``hold``: the hold task) [steps]."""
