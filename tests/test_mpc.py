@@ -117,15 +117,6 @@ def test_the_hull_shield_weakens_a_push_that_would_leave_the_actuators_hull() ->
     assert any(np.allclose(chosen, s * push, atol=1e-6) for s in MPCSettings().shield_scales)
 
 
-def test_the_rescue_finds_no_field_that_brings_an_element_outside_the_hull_back_in() -> None:
-    # Outside a facet every actuator lies on its inner side, so every repulsive push has an outward
-    # component: only the noise brings the element back, whatever is applied. The rescue keeps the base.
-    view = _near_edge_view("reach", start=(50.0, 43.5))  # half a unit below the hull's lower edge
-    planner = MPCPolicy(base=OnTheWay(np.zeros(4)), settings=MPCSettings(rescue_draws=16))
-    assert np.array_equal(planner.act(np.zeros(1), view)[0], to_actions(np.zeros(4), "repulsive"))
-    assert planner.statistics(0) == (1, 0)
-
-
 def test_an_idle_base_hands_over_to_the_goal_phase_after_idle_after_steps() -> None:
     view = _near_edge_view("reach", start=(50.0, 40.0))  # 10 units from the goal, the base idle
     observation = np.zeros(1)
@@ -142,12 +133,12 @@ def test_an_idle_base_hands_over_to_the_goal_phase_after_idle_after_steps() -> N
 
 
 def test_an_episode_the_base_refuses_is_taken_by_the_goal_phase() -> None:
-    view = _near_edge_view("reach", start=(50.0, 30.0))  # 20 units from the goal
+    view = _near_edge_view("reach", start=(46.0, 46.0))  # on the diagonal from the lower left actuator
     observation = np.zeros(1)
     taken = MPCPolicy(base=Refusing(np.zeros(4)), settings=MPCSettings(take_refused=True))
     chosen = amplitudes_of(taken.act(observation, view)[0], "repulsive")
     assert taken.statistics(0) == (1, 1)
-    assert chosen[2] > 0.0 or chosen[3] > 0.0  # a lower actuator: pushed up, towards the goal
+    assert np.flatnonzero(chosen).tolist() == [2]  # the lower left actuator alone: pushed towards the goal
     assert taken.reason(0) == ""  # the planner guides it: no refusal to report
     left = MPCPolicy(base=Refusing(np.zeros(4)), settings=MPCSettings(take_refused=False, shield_draws=0))
     assert np.array_equal(left.act(observation, view)[0], to_actions(np.zeros(4), "repulsive"))
@@ -193,7 +184,6 @@ def test_score_is_the_tasks_own() -> None:
         ("shield_reach", 1, "mpc.shield_reach must be a bool, got 1"),
         ("shield_hull", "no", "mpc.shield_hull must be a bool, got 'no'"),
         ("hull_margin", -0.5, "mpc.hull_margin must be >= 0, got -0.5"),
-        ("rescue_draws", -1, "mpc.rescue_draws"),
         ("idle_radius", -1.0, "mpc.idle_radius must be >= 0, got -1.0"),
         ("idle_after", 1.5, "mpc.idle_after"),
         ("take_refused", None, "mpc.take_refused must be a bool, got None"),

@@ -121,6 +121,11 @@ class MPCPolicy(ScriptedPolicy):
         self._rows: list[_Row | None] = []
 
     def reason(self, row: int = 0) -> str:
+        """The base policy's refusal for the row (``""`` if it has a plan or plans none, or where
+        ``take_refused`` has the planner guide the element instead)."""
+        return "" if self.settings.take_refused else self._refusal(row)
+
+    def _refusal(self, row: int) -> str:
         """The base policy's refusal for the row (``""`` if it has a plan or plans none)."""
         reason = getattr(self.base, "reason", None)
         return str(reason(row)) if reason is not None else ""
@@ -189,10 +194,8 @@ class MPCPolicy(ScriptedPolicy):
         away = distance > self.settings.engage_radius or (self.settings.final_only and not in_final)
         state.idle = 0 if base.any() else state.idle + 1
         idle = distance <= self.settings.idle_radius and state.idle > self.settings.idle_after
-        if away and not idle and not (self.settings.take_refused and self.reason(row)):
+        if away and not idle and not (self.settings.take_refused and self._refusal(row)):
             state.plan = None
-            if self.settings.rescue_draws and not in_final and _depth(state.hull, position[None])[0] < 0.0:
-                return self._rescue(view, row, state, base)
             shield = self.settings.shield_draws and (self.settings.shield_reach or view.params.hold_steps > 1)
             return self._shield(view, row, state, base, hull=not in_final) if shield else None
         if state.plan is not None and state.since < min(self.settings.replan_every, state.plan.shape[0]):
@@ -226,34 +229,6 @@ class MPCPolicy(ScriptedPolicy):
         state.decisions += 1
         best = int(np.argmin(failures))  # the first (strongest) among the least failing
         if failures[best] >= failures[0]:
-            return None
-        state.deviations += 1
-        return np.asarray(fields[best], dtype=np.float64)
-
-    def _rescue(self, view: EnvView, row: int, state: _Row, base: FloatArray) -> FloatArray | None:
-        """Outside the actuators' hull (where PCS finds no capture region): the base's field, or each
-        actuator alone at each of ``push_levels``, held for ``shield_horizon`` steps under
-        ``rescue_draws`` draws; the one that most often ends inside the hull (less ``hull_margin``)
-        without failing, the base kept unless another does so more often."""
-        settings = self.settings
-        horizon = settings.shield_horizon
-        mode = view.params.amplitude_mode
-        n = base.shape[0]
-        levels = np.asarray([level for level in settings.push_levels if level > 0.0])
-        pushes = np.zeros((n * levels.size, n))
-        pushes[np.arange(n * levels.size), np.repeat(np.arange(n), levels.size)] = np.tile(levels, n)
-        fields = amplitudes_of(to_actions(np.concatenate([base[None], pushes]), mode), mode)
-        sequences = np.repeat(fields[:, None, :], horizon, axis=1)
-        normals = state.rng.standard_normal((settings.rescue_draws, horizon, NOISE_COLUMNS))
-        held = round(view.held_time[row] / view.params.dynamics.dt)
-        result = state.lookahead.rollout(view.positions[row], held, sequences, normals, view.params.noise)
-        inside = (result.outcome == SUCCESS) | (
-            (result.outcome == OPEN) & (_depth(state.hull, result.positions) >= settings.hull_margin)
-        )
-        counts = inside.sum(axis=1)
-        state.decisions += 1
-        best = int(np.argmax(counts))
-        if counts[best] <= counts[0]:
             return None
         state.deviations += 1
         return np.asarray(fields[best], dtype=np.float64)

@@ -76,11 +76,6 @@ class MPCSettings:
             convex hull (less ``hull_margin``), where PCS finds no capture region and holds all
             actuators off; not while the base is in its final phase (a flyby may pass outside).
         hull_margin: Depth inside the hull a rollout of the hull criteria must end at [units].
-        rescue_draws: Noise draws of the rescue (0: none): with the element outside the actuators'
-            hull and the base not in its final phase, each actuator alone at each of ``push_levels``
-            is held for ``shield_horizon`` steps, and the one that most often ends inside the hull
-            (less ``hull_margin``) without failing is applied where it does so more often than the
-            base's field.
         seed: Seed of the planner's own noise generator (keyed per episode by its scenario).
     """
 
@@ -109,7 +104,6 @@ class MPCSettings:
     shield_pushes: bool = False
     shield_hull: bool = False
     hull_margin: float = 0.0
-    rescue_draws: int = 0
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -120,8 +114,8 @@ class MPCSettings:
             nonneg=("confidence", "temperature", "open_weight", "earliness", "hull_margin", "idle_radius"),
             integers={
                 "horizon_reach": 1, "horizon_hold": 1, "draws": 2, "perturbations": 0, "random": 0,
-                "first_steps": 1, "replan_every": 1, "shield_draws": 0, "shield_horizon": 1, "rescue_draws": 0,
-                "idle_after": 0, "seed": 0,
+                "first_steps": 1, "replan_every": 1, "shield_draws": 0, "shield_horizon": 1, "idle_after": 0,
+                "seed": 0,
             },
         )  # fmt: skip
         object.__setattr__(self, "push_levels", _unit_levels("push_levels", self.push_levels))
