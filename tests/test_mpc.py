@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -120,7 +121,8 @@ def test_the_hull_shield_weakens_a_push_that_would_leave_the_actuators_hull() ->
 def test_an_idle_base_hands_over_to_the_goal_phase_after_idle_after_steps() -> None:
     view = _near_edge_view("reach", start=(50.0, 40.0))  # 10 units from the goal, the base idle
     observation = np.zeros(1)
-    planner = MPCPolicy(base=Constant(np.zeros(4)), settings=MPCSettings(shield_draws=0, idle_radius=20.0, idle_after=2))
+    idle = MPCSettings(shield_draws=0, idle_radius=20.0, idle_after=2)
+    planner = MPCPolicy(base=Constant(np.zeros(4)), settings=idle)
     decisions = []
     for _ in range(4):
         planner.act(observation, view)

@@ -68,7 +68,7 @@ def choose(scores: FloatArray, confidence: float) -> int:
 def _depth(hull: FloatArray, points: FloatArray) -> FloatArray:
     """How deep inside the convex hull ``hull`` ``(m, 3)`` (unit outward normals and offsets) each of
     ``points`` ``(..., 2)`` lies [units]: the distance to the nearest facet's line, negative outside."""
-    return -np.max(points @ hull[:, :2].T + hull[:, 2], axis=-1)
+    return np.asarray(-np.max(points @ hull[:, :2].T + hull[:, 2], axis=-1), dtype=np.float64)
 
 
 def _pushes(field: FloatArray, levels: FloatArray) -> FloatArray:
@@ -95,8 +95,11 @@ class MPCPolicy(ScriptedPolicy):
       with one actuator set to each of ``push_levels``, perturbations in log amplitude, random
       fields — under common draws, scored by the task's own criterion (:func:`score`); the first
       field of the chosen one (:func:`choose`, or MPPI's weighted average) is applied.
-    - **On the way**, the shield: the base's field held for ``shield_horizon`` steps; where it fails
-      under some draws (collision, actuator hit, exit), the strongest scaled copy that fails less.
+    - **On the way**, the shield (in the hold task; in the reach task too with ``shield_reach``): the
+      base's field held for ``shield_horizon`` steps; where it fails under some draws (collision,
+      actuator hit, exit), the strongest scaled copy that fails less.
+    - **Where the base refuses the episode** (``take_refused``; PCS without a plan keeps every
+      actuator off): the goal phase at every step, wherever the element is.
 
     Where no candidate is better, the base's field is applied unchanged (with every candidate but the
     base removed, the policy is the base policy: tested).

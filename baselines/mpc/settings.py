@@ -37,7 +37,8 @@ class MPCSettings:
     ``exp((score - best) / temperature)`` (MPPI's rule). **On the way**, the shield: the base's field
     held for ``shield_horizon`` steps under ``shield_draws`` draws; where it fails (collides, hits an
     actuator, exits) under some, the strongest of its scaled copies (``shield_scales``) that fails
-    least often.
+    least often; in the hold task only unless ``shield_reach``. **Where the base refuses the episode**
+    (``take_refused``): the goal phase at every step.
 
     Attributes:
         horizon_reach: Look-ahead steps at the goal in the reach task [steps].
@@ -79,7 +80,7 @@ class MPCSettings:
         seed: Seed of the planner's own noise generator (keyed per episode by its scenario).
     """
 
-    horizon_reach: int = 1
+    horizon_reach: int = 3
     horizon_hold: int = 1
     draws: int = 32
     push_levels: tuple[float, ...] = PUSH_LEVELS
@@ -93,12 +94,12 @@ class MPCSettings:
     engage_radius: float = 3.0
     idle_radius: float = 0.0
     idle_after: int = 0
-    take_refused: bool = False
+    take_refused: bool = True
     final_only: bool = True
     open_weight: float = 0.5
     earliness: float = 0.1
     shield_draws: int = 8
-    shield_reach: bool = True
+    shield_reach: bool = False
     shield_horizon: int = 4
     shield_scales: tuple[float, ...] = SHIELD_SCALES
     shield_pushes: bool = False
