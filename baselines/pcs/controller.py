@@ -13,6 +13,7 @@ assigns its state, and :attr:`PCSController.events` counts what it did beyond it
 from __future__ import annotations
 
 import collections
+import functools
 
 import numpy as np
 from numpy.typing import NDArray
@@ -38,6 +39,7 @@ HOLD_RETRY = 10  # steps a controller that found no move holds still before it s
 # Hold feedback (extension): baselines.amplitudes' corrections.
 FEEDBACK_FRACTION = CORRECTION_FRACTION
 FEEDBACK_LEVELS = CORRECTION_LEVELS
+PLAN_CACHE = 256  # plans PCSController.planned keeps per process (the least recently used go first)
 
 
 class PCSController:
@@ -89,6 +91,36 @@ class PCSController:
         except NoPlanError as exc:
             self.reason = str(exc)
             self.failure = exc.code
+
+    @classmethod
+    def planned(
+        cls,
+        scenario: Scenario,
+        dynamics: DynamicsParams,
+        settings: PCSSettings | None = None,
+        flyby_tolerance: float | None = None,
+        feedback_radius: float | None = None,
+    ) -> PCSController:
+        """``PCSController(...)`` of the same arguments, its plan from this process's cache of
+        :data:`PLAN_CACHE` plans: what the constructor computes (the triangulation, the approach and the
+        path, a blocked start's way out, the capture maps) depends on these arguments alone, and the
+        noise is not one of them, so the episodes of one layout at other noise levels, under other
+        seeds or in another policy that runs PCS (a residual agent's base) plan it once. Each call
+        returns a :meth:`fork` of the cached controller, which itself never acts: the same episodes
+        as a controller built anew, step for step (``tests/test_pcs.py``)."""
+        return _plan(scenario, dynamics, settings or PCSSettings(), flyby_tolerance, feedback_radius).fork()
+
+    def fork(self) -> PCSController:
+        """A controller in this one's state that goes on independently: its phase, its banned moves and
+        its event counts are its own; the scenario's geometry, the plan's ending and the capture maps
+        (never changed once computed) are shared."""
+        twin = object.__new__(PCSController)
+        twin.__dict__.update(self.__dict__)
+        twin.space = self.space.fork()
+        twin.endgame = Endgame(twin.space, self.look, self.flyby_tolerance)
+        twin.events = collections.Counter(self.events)
+        twin._phase = None if self._phase is None else self._phase.fork()
+        return twin
 
     # --- what the controller knows ----------------------------------------------------------
     @property
@@ -304,3 +336,16 @@ class PCSController:
         failed = result.collided | result.exited | result.hit_actuator
         distance = np.where(failed, np.inf, np.linalg.norm(result.positions - self.scenario.goal, axis=1))
         return np.asarray(candidates[int(np.argmin(distance))])
+
+
+@functools.lru_cache(maxsize=PLAN_CACHE)
+def _plan(
+    scenario: Scenario,
+    dynamics: DynamicsParams,
+    settings: PCSSettings,
+    flyby_tolerance: float | None,
+    feedback_radius: float | None,
+) -> PCSController:
+    """The cached controller of :meth:`PCSController.planned` (keyed by value: a scenario hashes its
+    plain data)."""
+    return PCSController(scenario, dynamics, settings, flyby_tolerance, feedback_radius)

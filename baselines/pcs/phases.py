@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -37,6 +38,11 @@ class Phase:
     corridor: frozenset[int] = frozenset()  # triangles a push may cross (from its noise-free simulation)
     label: StepKind = "push"  # a push phase's step kind: the paper's "push", a "search_push" or a "pair_push"
     noted: set[str] = field(default_factory=set)  # the controller events already counted for this phase
+
+    def fork(self) -> Phase:
+        """A copy to go on from independently: its counters and its set of noted events its own (the
+        arrays and tuples it holds are never changed in place, so they are shared)."""
+        return dataclasses.replace(self, noted=set(self.noted))
 
     @property
     def triangle(self) -> int:

@@ -28,16 +28,22 @@ class PCSPolicy(ScriptedPolicy):
         settings: Controller tuning.
         strict: Raise :class:`NoPlanError` when the controller has no move (``plan`` uses it) instead of
             switching everything off.
+        plan_cache: Take each row's controller from the process's cache of plans
+            (:meth:`PCSController.planned`: the same episodes, a layout planned once); ``False`` builds
+            every controller anew.
 
     With ``settings.hold_feedback`` (the hold task only; extension, labelled ``"correct"``): during the
     final squeeze, when the element is more than ``FEEDBACK_FRACTION`` of the goal tolerance from the
     goal, add the one actuator push (of ``FEEDBACK_LEVELS``) whose noise-free step ends nearest it.
     """
 
-    def __init__(self, env: Any = None, settings: PCSSettings | None = None, strict: bool = False) -> None:
+    def __init__(
+        self, env: Any = None, settings: PCSSettings | None = None, strict: bool = False, plan_cache: bool = True
+    ) -> None:
         super().__init__(env)
         self.settings = settings or PCSSettings()
         self.strict = strict
+        self.plan_cache = plan_cache
         self.controllers: list[PCSController | None] = []
         self.traces: list[Trace] = []
         self.last_kind: StepKind | None = None
@@ -69,7 +75,8 @@ class PCSPolicy(ScriptedPolicy):
         reach = params.task.kind == "reach"
         flyby = params.goal_tolerance if reach else None  # hold: a flyby is no use
         feedback = None if reach or not self.settings.hold_feedback else FEEDBACK_FRACTION * params.goal_tolerance
-        self.controllers[row] = PCSController(view.scenarios[row], params.dynamics, self.settings, flyby, feedback)
+        make = PCSController.planned if self.plan_cache else PCSController
+        self.controllers[row] = make(view.scenarios[row], params.dynamics, self.settings, flyby, feedback)
         self.traces[row] = []
 
     def amplitudes(self, view: EnvView, row: int) -> FloatArray:

@@ -54,6 +54,15 @@ class Workspace:
         self.banned: frozenset[tuple[int, int]] = frozenset()
         self._maps: dict[int, CaptureMap] = {}
 
+    def fork(self) -> Workspace:
+        """A workspace in this one's state (its banned moves) that shares its geometry and its capture
+        maps, the maps computed by either from then on included: both are functions of the scenario,
+        the dynamics and the settings alone, never changed once made. Only the banned moves are the
+        fork's own (an episode's state)."""
+        twin = object.__new__(Workspace)
+        twin.__dict__.update(self.__dict__)  # banned is a frozenset: ban() replaces it, in the twin alone
+        return twin
+
     def ban(self, move: tuple[int, int]) -> None:
         """Never plan the push ``move = (from, to)`` again."""
         self.banned = self.banned | {move}
