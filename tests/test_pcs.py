@@ -690,3 +690,82 @@ def test_the_replay_is_blind_and_holds_its_last_field() -> None:
     assert policy.reason(0) == ""
     final = plan(paper_scenario()).steps[-1].amplitudes
     np.testing.assert_allclose(record.infos[-1]["amplitudes"], final, atol=1e-6)  # the last field (float32 actions)
+
+
+def _pcs_rows(policy: PCSPolicy, cases: list[Any], noise: float) -> list[tuple[Any, ...]]:
+    """Each row's episode as exactly as it can be compared: positions, amplitudes, ending, the
+    policy's reason and events, for ``cases`` (one family and task) as the rows of one vector env."""
+    from actuator_env.control.rollout import rollout_batch
+    from actuator_env.envs.vector import ActuatorNetVectorEnv
+
+    env = ActuatorNetVectorEnv(
+        len(cases), scenario=cases[0].scenario, noise=cases[0].noise(noise), task=cases[0].task,
+        max_obstacles=max(len(c.scenario.obstacles) for c in cases),
+    )  # fmt: skip
+    records = rollout_batch(
+        env, policy, seed=[c.seed for c in cases], options={"scenarios": [c.scenario for c in cases]}
+    )
+    return [
+        (r.positions.tobytes(), np.array([info["amplitudes"] for info in r.infos]).tobytes(), r.ending, r.steps,
+         policy.reason(row), dict(policy.events(row)))
+        for row, r in enumerate(records)
+    ]  # fmt: skip
+
+
+def test_the_plan_cache_gives_the_episodes_of_controllers_built_anew() -> None:
+    """PCSPolicy's cache of plans (PCSController.planned) changes no episode: with it, every row's
+    positions and amplitudes are bit-identical to a controller built anew for every episode, when the
+    same layouts come back at another noise level and under the paper's settings (cache hits, kept
+    apart by the settings), and within one batch (the paper preset's rows share one layout). The
+    cases cover refusals, a start left by a searched push, a flyby and a conveyed final squeeze."""
+    from baselines.pcs import controller as pcs_controller
+    from training.comparison.suite import build_suite
+
+    suite = build_suite(4, families=["paper", "paper-random"], split="dev")
+    groups: dict[tuple[str, str], list[Any]] = {}
+    for case in suite:
+        groups.setdefault((case.family, case.task), []).append(case)
+    pcs_controller._plan.cache_clear()
+    kinds = set()
+    for settings in (PCSSettings(), PCSSettings.paper()):
+        for noise in (0.0, 2.0):
+            for cases in groups.values():
+                cached = PCSPolicy(settings=settings)
+                assert _pcs_rows(cached, cases, noise) == _pcs_rows(
+                    PCSPolicy(settings=settings, plan_cache=False), cases, noise
+                )
+                for controller in cached.controllers:
+                    assert controller is not None
+                    kinds |= {f"refused {controller.failure}"} if controller.reason else set()
+                    kinds |= {"flyby"} if controller.flyby is not None else set()
+                    kinds |= {"conveyed"} if len(controller.chain) > 1 else set()
+    info = pcs_controller._plan.cache_info()
+    assert info.misses == 2 * (2 + 8)  # per settings: the paper preset once per task, paper-random's 8 layouts
+    assert info.hits + info.misses == 2 * 2 * len(suite)  # every episode's start went through the cache
+    assert {"refused start_blocked", "refused final_squeeze", "flyby", "conveyed"} <= kinds
+
+
+def test_a_fork_of_a_controller_goes_on_alone() -> None:
+    """What an episode changes in a forked controller (its phase, its banned moves, its event counts)
+    leaves the controller it was forked from as it was; the capture maps are shared."""
+    scenario = paper_scenario()
+    original = PCSController(scenario, DynamicsParams())
+    fork = original.fork()
+    position = scenario.start.copy()
+    for _ in range(30):
+        _, _, amplitudes = fork.act(position)
+        position = fork.simulate(position, amplitudes).positions[0]
+    fork.space.ban((0, 1))
+    fork.events["replan"] += 1
+    assert original._phase is None or original._phase.steps == 0
+    assert fork._phase is not None
+    assert fork._phase.steps > 0
+    assert original.space.banned == frozenset()
+    assert (0, 1) in fork.space.banned
+    assert not original.events
+    assert fork.space._maps is original.space._maps
+    again = original.fork()
+    assert (
+        again.act(scenario.start)[2].tolist()
+        == PCSController(scenario, DynamicsParams()).act(scenario.start)[2].tolist()
+    )

@@ -107,8 +107,11 @@ class PCSController:
         noise is not one of them, so the episodes of one layout at other noise levels, under other
         seeds or in another policy that runs PCS (a residual agent's base) plan it once. Each call
         returns a :meth:`fork` of the cached controller, which itself never acts: the same episodes
-        as a controller built anew, step for step (``tests/test_pcs.py``)."""
-        return _plan(scenario, dynamics, settings or PCSSettings(), flyby_tolerance, feedback_radius).fork()
+        as a controller built anew, step for step (``tests/test_pcs.py``); its :attr:`scenario` is the
+        one given (the cached plan's is an equal one)."""
+        controller = _plan(scenario, dynamics, settings or PCSSettings(), flyby_tolerance, feedback_radius).fork()
+        controller.scenario = scenario
+        return controller
 
     def fork(self) -> PCSController:
         """A controller in this one's state that goes on independently: its phase, its banned moves and
