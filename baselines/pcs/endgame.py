@@ -241,10 +241,11 @@ class Endgame:
         space = self.space
         n = space.scenario.num_actuators
         fields = [space.push_field(a, x, scale) for scale in FLYBY_SCALES for a in range(n)]
-        slow = [space.push_field(a, x, FLYBY_SCALES[-1]) for a in range(n)]
-        weights = np.linspace(0.0, 1.0, FLYBY_MIXES)[1:-1]
-        fields += [w * slow[a] + (1 - w) * slow[b] for a in range(n) for b in range(a + 1, n) for w in weights]
-        return np.stack(fields)
+        slow = np.stack([space.push_field(a, x, FLYBY_SCALES[-1]) for a in range(n)])
+        weights = np.linspace(0.0, 1.0, FLYBY_MIXES)[1:-1, None]
+        first, second = np.triu_indices(n, 1)  # every pair (a, b), a < b, in order
+        mixed = weights * slow[first][:, None] + (1 - weights) * slow[second][:, None]  # (pairs, mixes, n)
+        return np.concatenate([np.stack(fields), mixed.reshape(-1, n)])
 
     def reaim(self, x: FloatArray, amplitudes: FloatArray) -> tuple[FloatArray, int] | None:
         """Closed-loop flyby: if the push ``amplitudes`` ``(n,)`` no longer passes the goal noise-free

@@ -78,6 +78,12 @@ class LookAhead:
         self, starts: FloatArray, fields: FloatArray, radius: float, steps: int, until: FollowMode = "all"
     ) -> NDArray[np.int64]:
         """Noise-free steps ``(C,)`` of each push (start ``(C, 2)``, amplitudes ``(C, n)``) until it first
-        ends a step within ``radius`` of the goal, within ``steps``; 0 if never (``until``: :meth:`follow`)."""
-        chains = [(Waypoint(self.scenario.goal, f, 0.0),) for f in fields]
-        return self.follow(starts, chains, steps, radius, until)
+        ends a step within ``radius`` of the goal, within ``steps``; 0 if never (``until``: :meth:`follow`):
+        each push a chain of one waypoint at the goal, its arrays made at once (a flyby search has
+        thousands)."""
+        count = fields.shape[0]
+        return follow_layout(
+            self.scenario, np.asarray(starts, dtype=np.float64), np.asarray(fields, dtype=np.float64)[:, None, :],
+            np.broadcast_to(self.scenario.goal, (count, 1, 2)), np.ones(count, dtype=np.int64), self.dynamics,
+            steps, radius, CHAIN_HANDOVER, ACTUATOR_CLEARANCE * self.dynamics.actuator_radius, until,
+        )  # fmt: skip
