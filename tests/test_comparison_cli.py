@@ -134,8 +134,9 @@ def test_the_pool_returns_the_batches_in_the_jobs_order() -> None:
     cases = tuple(build_suite(2, tasks=["reach"], families=["paper"], split="dev"))
     # pcs plans first, so the other worker finishes the all-off batches before it: they come back out of order
     jobs = [(name, None, cases, 0.0) for name in ("pcs", "all-off", "greedy", "all-off")]
-    episodes, where = run_batches(jobs, 2, None)
+    episodes, where, unfit = run_batches(jobs, 2, None)
     assert where == "2 processes"
+    assert unfit == []
     assert [e.policy for e in episodes] == ["pcs"] * 2 + ["all-off"] * 2 + ["greedy"] * 2 + ["all-off"] * 2
     assert [e.index for e in episodes] == [0, 1] * 4
 
@@ -225,3 +226,33 @@ def test_a_users_model_file_is_ranked_in_that_runs_leaderboard_and_nothing_track
     assert mine == theirs
     assert len(mine) == 3
     assert subprocess.run(status, cwd=root, capture_output=True, text=True, check=True).stdout == before
+
+
+def test_the_batches_that_plan_are_handed_out_first_one_layout_after_another() -> None:
+    from training.agents.policies import load_manifest
+    from training.comparison.compare import dispatch_order
+    from training.comparison.suite import build_suite
+
+    suite = build_suite(1, tasks=["reach", "hold"], families=["paper", "random"], split="dev")
+    groups = [
+        tuple(c for c in suite if (c.family, c.task) == key) for key in dict.fromkeys((c.family, c.task) for c in suite)
+    ]
+    residual = next(a for a in load_manifest() if a.name == "ppo-set-residual-pcs-log" and a.task == "reach")
+    other = next(a for a in load_manifest() if a.name == "ppo-set-ft-log")
+    jobs = [(name, agent, cases, 0.0) for name, agent in [("all-off", None), ("pcs", None), ("ppo-set-ft-log", other),
+            ("pcs-paper", None), ("ppo-set-residual-pcs-log", residual)] for cases in groups]  # fmt: skip
+    order = dispatch_order(jobs)
+    assert sorted(order) == list(range(len(jobs)))
+    planning = [4, 12, 16, 5, 13, 17, 6, 14, 18, 7, 15, 19]  # pcs, pcs-paper, the residual agent: per (family, task)
+    assert order == [*planning, 0, 1, 2, 3, 8, 9, 10, 11]  # then the rest, in the jobs' order
+
+
+def test_an_agent_trained_for_other_spaces_is_found_by_its_batches_and_named(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    main([*SMALL, "--policies", "pcs", "ppo", "--families", "large", "--out", str(tmp_path)])
+    episodes = json.loads((tmp_path / "episodes.json").read_text(encoding="utf-8"))
+    assert [(e["policy"], e["variant"]) for e in episodes] == [("pcs", "")] * 3
+    printed = capsys.readouterr().out
+    assert "not run (trained for other spaces): ppo on reach, seeds 0, 1, 2: large" in printed  # 8 actuators only
+    assert "| ppo | reach | 0, 1, 2 | large |" in (tmp_path / "report.md").read_text(encoding="utf-8")

@@ -55,6 +55,7 @@ from actuator_env.cli import progress, run_cli, stop_signals
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.errors import ConfigError, ModelFileError
 from actuator_env.step.params import TASKS
+from baselines.registry import SCRIPTED_SPECS
 from training.agents.policies import (
     SCRIPTED_OBSERVATIONS,
     AgentEntry,
@@ -75,20 +76,24 @@ LAYOUT_CASES = 4
 Job = tuple[str, AgentEntry | None, tuple[Case, ...], float]
 
 
-def _run(job: Job) -> list[Episode]:
+def _run(job: Job) -> list[Episode] | None:
+    """A batch's episodes; ``None`` for an agent trained for other spaces than these cases' (:func:`_fits`,
+    checked here in the worker: the model it loads is the one the batch runs, loaded once a process)."""
     name, agent, cases, noise = job
+    if agent is not None and not _fits(agent, cases):
+        return None
     variant = "" if agent is None else f"s{agent.seed}"
     observation = SCRIPTED_OBSERVATIONS.get(name, "vector") if agent is None else agent.observation
     return run_cases(name, lambda env: make_policy(name, env, agent), cases, noise, variant, observation)
 
 
-def _run_numbered(item: tuple[int, Job]) -> tuple[int, list[Episode]]:
+def _run_numbered(item: tuple[int, Job]) -> tuple[int, list[Episode] | None]:
     """A numbered batch's episodes, with its number: the episodes are put back in the jobs' order."""
     number, job = item
     return number, _run(job)
 
 
-def _run_numbered_on_ray(item: tuple[int, Job]) -> tuple[int, list[Episode]]:
+def _run_numbered_on_ray(item: tuple[int, Job]) -> tuple[int, list[Episode] | None]:
     """:func:`_run_numbered` as a Ray task: the worker's threads limited as the pool's are first."""
     _init_worker()
     return _run_numbered(item)
@@ -129,8 +134,9 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     args = options.args
     started = time.perf_counter()
     suite = build_suite(options.cases_per_family, tasks=args.tasks, families=args.families, split=args.split)
-    jobs, skipped = plan_jobs(suite, args.policies, options.agents, args.noise)
-    episodes, where = run_batches(jobs, args.jobs, args.address)
+    jobs = plan_jobs(suite, args.policies, options.agents, args.noise)
+    episodes, where, unfit = run_batches(jobs, args.jobs, args.address)
+    skipped = skipped_cells(unfit)
     elapsed = time.perf_counter() - started
     merged = [e for folder in args.merge for e in merged_episodes(folder, suite, args.policies)]
     # The tables keep the default order whichever run a policy came from; other names go last.
@@ -162,25 +168,28 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
 
 def plan_jobs(
     suite: Sequence[Case], policies: Sequence[str], agents: Sequence[AgentEntry], noise: Sequence[float]
-) -> tuple[list[Job], list[Skipped]]:
-    """The batches to run, one per policy variant, family and task, and noise level; and the agents'
-    (family, task) cells they were not trained for, to be named in the report."""
+) -> list[Job]:
+    """The batches to run, one per policy variant, family and task, and noise level (an agent only on
+    its task's cases; whether it was trained for their spaces its batch finds out: :func:`_run`)."""
     groups: dict[tuple[str, str], tuple[Case, ...]] = {}
     for case in suite:
         groups.setdefault((case.family, case.task), ())
         groups[(case.family, case.task)] += (case,)
     jobs: list[Job] = []
-    skipped: list[Skipped] = []
     for name in policies:
         variants: list[AgentEntry | None] = [a for a in agents if a.name == name] or [None]
         for cases in groups.values():
             for agent in variants:
-                if agent is not None and not _fits(agent, cases):
-                    if agent.runs_on(cases[0].task):  # an agent of the other task is not news
-                        skipped.append(Skipped(name, agent.seed, cases[0].family, cases[0].task))
-                    continue
-                jobs += [(name, agent, cases, level) for level in noise]
-    return jobs, skipped
+                if agent is None or agent.runs_on(cases[0].task):  # an agent of the other task is not news
+                    jobs += [(name, agent, cases, level) for level in noise]
+    return jobs
+
+
+def skipped_cells(unfit: Sequence[Job]) -> list[Skipped]:
+    """The agents' (family, task) cells they were not trained for, to be named in the report: one per
+    agent variant and cell of the ``unfit`` batches (all its noise levels), in their order."""
+    cells = [Skipped(name, agent.seed, cases[0].family, cases[0].task) for name, agent, cases, _ in unfit if agent]
+    return list(dict.fromkeys(cells))
 
 
 def tabulate(
@@ -251,16 +260,46 @@ def tell(
         raise SystemExit(f"{len(crashed)} of {len(episodes)} episodes crashed (counted as failures; listed above)")
 
 
-def run_batches(jobs: Sequence[Job], processes: int, address: str | None) -> tuple[list[Episode], str]:
-    """Every batch's episodes, in the order of ``jobs``, and where they ran (for the report's header):
-    on ``processes`` local worker processes, or with an ``address`` as Ray tasks on that cluster
-    (:func:`~training.comparison.cluster.ray_cluster`).
+# Scripted policies of these groups plan (PCS, its ablations, the roadmap, MPC): their batches, and a
+# residual agent's around one of them, are the long ones.
+PLANNING_GROUPS = ("pcs", "ablation", "roadmap", "mpc")
+
+
+def _plans(name: str | None) -> bool:
+    spec = SCRIPTED_SPECS.get(name or "")
+    return spec is not None and spec.group in PLANNING_GROUPS
+
+
+def dispatch_order(jobs: Sequence[Job]) -> list[int]:
+    """The jobs' numbers in the order they are handed to the workers (not the order of the results:
+    :func:`run_batches` puts those back in the jobs' order). The batches that plan come first, so no
+    long one is left to run alone at the end: a scripted planner's and an agent's around one (a
+    residual agent), one (family, task) after another, so that a worker meets a layout's other
+    batches (other noise levels, seeds, policies) while its cache of plans still holds the layout
+    (:meth:`baselines.pcs.PCSController.planned`). Then the rest, in the jobs' order."""
+    groups = list(dict.fromkeys((cases[0].family, cases[0].task) for _, _, cases, _ in jobs))
+
+    def key(number: int) -> tuple[int, int, int]:
+        name, agent, cases, _ = jobs[number]
+        if _plans(name if agent is None else agent.base):
+            return (0, groups.index((cases[0].family, cases[0].task)), number)
+        return (1, 0, number)
+
+    return sorted(range(len(jobs)), key=key)
+
+
+def run_batches(jobs: Sequence[Job], processes: int, address: str | None) -> tuple[list[Episode], str, list[Job]]:
+    """Every batch's episodes, in the order of ``jobs``, where they ran (for the report's header) and
+    the agents' jobs that did not run, their cases being of other spaces than the agent was trained
+    for (:func:`_fits`): on ``processes`` local worker processes, or with an ``address`` as Ray tasks
+    on that cluster (:func:`~training.comparison.cluster.ray_cluster`), handed out in
+    :func:`dispatch_order`.
 
     SIGTERM or SIGINT (whatever disposition was inherited) leaves the run as
     :class:`~actuator_env.cli.Stopped`, so the pool's exit terminates its workers instead of leaving
     them to die on a broken pipe, and a cluster's pending tasks are cancelled."""
-    numbered = list(enumerate(jobs))
-    batches: dict[int, list[Episode]] = {}
+    numbered = [(number, jobs[number]) for number in dispatch_order(jobs)]
+    batches: dict[int, list[Episode] | None] = {}
     with stop_signals():
         if address is None:
             with get_context("spawn").Pool(processes, initializer=_init_worker) as pool:
@@ -274,7 +313,8 @@ def run_batches(jobs: Sequence[Job], processes: int, address: str | None) -> tup
                     cluster.imap_unordered(_run_numbered_on_ray, numbered), len(jobs), "batches"
                 ):
                     batches[number] = batch
-    return [e for number in range(len(jobs)) for e in batches[number]], where
+    episodes = [e for number in range(len(jobs)) for e in batches[number] or ()]
+    return episodes, where, [jobs[number] for number in range(len(jobs)) if batches[number] is None]
 
 
 def merged_episodes(folder: Path, suite: Sequence[Case], running: Sequence[str]) -> list[Episode]:
