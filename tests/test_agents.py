@@ -23,7 +23,7 @@ from training import LoadedAgent, load_agent
 from training.agents.model_files import load_agent as load_model
 from training.agents.policies import AGENTS_DIR, AgentEntry, ModelPolicy, load_manifest, make_policy
 from training.comparison.arguments import user_agents
-from training.comparison.compare import _run
+from training.comparison.batches import _run
 from training.comparison.evaluation import run_episode
 from training.comparison.suite import build_suite
 from training.rl.residual import ResidualPolicy, residual_space
@@ -261,5 +261,6 @@ def test_a_users_run_outside_the_repository_loads_and_enters_a_comparison(tmp_pa
     (agent,) = user_agents(folder, SHIPPED)  # what `python -m training.comparison --agents DIR` runs
     cases = tuple(build_suite(CASES, tasks=["reach"], families=["paper"], split="test"))
     episodes = _run(("my-ppo-set", agent, cases, 0.0))  # a comparison batch, as a worker runs it
+    assert episodes is not None  # it fits the cases' spaces
     assert [e.success for e in episodes] == [True] * CASES  # ppo-set's published paper/reach/0 cell: 1.0
     assert _status() == before

@@ -128,7 +128,7 @@ def test_an_address_without_ray_installed_says_how_to_install_it(monkeypatch: py
 
 
 def test_the_pool_returns_the_batches_in_the_jobs_order() -> None:
-    from training.comparison.compare import run_batches
+    from training.comparison.batches import run_batches
     from training.comparison.suite import build_suite
 
     cases = tuple(build_suite(2, tasks=["reach"], families=["paper"], split="dev"))
@@ -230,7 +230,7 @@ def test_a_users_model_file_is_ranked_in_that_runs_leaderboard_and_nothing_track
 
 def test_the_batches_that_plan_are_handed_out_first_one_layout_after_another() -> None:
     from training.agents.policies import load_manifest
-    from training.comparison.compare import dispatch_order
+    from training.comparison.batches import dispatch_order
     from training.comparison.suite import build_suite
 
     suite = build_suite(1, tasks=["reach", "hold"], families=["paper", "random"], split="dev")

@@ -182,7 +182,7 @@ def test_a_shipped_residual_agent_loads_from_the_manifest_for_twelve_actuators(t
 
 
 def test_the_comparison_runs_a_shipped_residual_agent(tmp_path: Path) -> None:
-    from training.comparison.compare import _fits
+    from training.comparison.batches import _fits
     from training.comparison.suite import build_suite
 
     agent = shipped_residual(tmp_path)

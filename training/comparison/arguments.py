@@ -17,7 +17,7 @@ from actuator_env.step.params import TASKS
 from training.agents.loading import entry_of_path
 from training.agents.manifest import check_name
 from training.agents.policies import AGENTS_DIR, OPTIONAL, SCRIPTED, AgentEntry, load_manifest
-from training.comparison.cluster import check_address
+from training.comparison.batches import check_address
 from training.comparison.suite import FAMILIES, SPLITS
 
 __all__ = [

@@ -34,10 +34,10 @@ Writes, in ``--out`` (default ``results/``):
 
 The terminal gets the leaderboard and where the rest is (``report.md``).
 
-The batches (one policy on the cases of one family and task at one noise level) run on ``--jobs``
-local processes, or with ``--address`` as Ray tasks on a running Ray cluster
-(:mod:`training.comparison.cluster`; the ``ray`` extra): the same episodes either way, written in
-the batches' order.
+The batches (one policy on the cases of one family and task at one noise level,
+:mod:`training.comparison.batches`) run on ``--jobs`` local processes, or with ``--address`` as Ray
+tasks on a running Ray cluster (the ``ray`` extra): the same
+episodes either way, written in the batches' order.
 """
 
 from __future__ import annotations
@@ -47,25 +47,17 @@ import io
 import json
 import time
 from collections.abc import Sequence
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from actuator_env.cli import progress, run_cli, stop_signals
-from actuator_env.envs.vector import ActuatorNetVectorEnv
-from actuator_env.errors import ConfigError, ModelFileError
+from actuator_env.cli import run_cli
+from actuator_env.errors import ConfigError
 from actuator_env.step.params import TASKS
-from baselines.registry import SCRIPTED_SPECS
-from training.agents.policies import (
-    SCRIPTED_OBSERVATIONS,
-    AgentEntry,
-    make_policy,
-)
 from training.atomic import atomic_write_text
 from training.comparison.analysis import aggregate_rows, paired_rows, summarize
 from training.comparison.arguments import Options, parse_arguments
-from training.comparison.cluster import ray_cluster
-from training.comparison.evaluation import Episode, episode_record, run_cases
+from training.comparison.batches import plan_jobs, run_batches, skipped_cells
+from training.comparison.evaluation import Episode, episode_record
 from training.comparison.report.document import Skipped, merge_note, skipped_lines, snapshot_note, write_report
 from training.comparison.report.leaderboard import leaderboard, terminal_text
 from training.comparison.report.plots import layouts_grid, success_grid, trajectory_grid
@@ -73,59 +65,6 @@ from training.comparison.suite import FAMILIES, Case, build_suite
 
 LAYOUT_POLICIES = ("pcs", "greedy-levels", "dagger")  # drawn side by side on unseen random layouts
 LAYOUT_CASES = 4
-Job = tuple[str, AgentEntry | None, tuple[Case, ...], float]
-
-
-def _run(job: Job) -> list[Episode] | None:
-    """A batch's episodes; ``None`` for an agent trained for other spaces than these cases' (:func:`_fits`,
-    checked here in the worker: the model it loads is the one the batch runs, loaded once a process)."""
-    name, agent, cases, noise = job
-    if agent is not None and not _fits(agent, cases):
-        return None
-    variant = "" if agent is None else f"s{agent.seed}"
-    observation = SCRIPTED_OBSERVATIONS.get(name, "vector") if agent is None else agent.observation
-    return run_cases(name, lambda env: make_policy(name, env, agent), cases, noise, variant, observation)
-
-
-def _run_numbered(item: tuple[int, Job]) -> tuple[int, list[Episode] | None]:
-    """A numbered batch's episodes, with its number: the episodes are put back in the jobs' order."""
-    number, job = item
-    return number, _run(job)
-
-
-def _run_numbered_on_ray(item: tuple[int, Job]) -> tuple[int, list[Episode] | None]:
-    """:func:`_run_numbered` as a Ray task: the worker's threads limited as the pool's are first."""
-    _init_worker()
-    return _run_numbered(item)
-
-
-def _init_worker() -> None:
-    import numba
-    import torch
-    from threadpoolctl import threadpool_limits
-
-    # One process per core: torch's, BLAS's and the threaded transition's own threads would
-    # oversubscribe the cores (their threads spin while they wait), costing more than they bring.
-    torch.set_num_threads(1)
-    numba.set_num_threads(1)
-    threadpool_limits(1, user_api="blas")
-
-
-def _fits(agent: AgentEntry, cases: tuple[Case, ...]) -> bool:
-    """Whether ``agent`` was trained for these cases' spaces (actuator count, obstacle slots)."""
-    if not agent.runs_on(cases[0].task):
-        return False
-    probe = ActuatorNetVectorEnv(
-        1, scenario=cases[0].scenario, max_obstacles=max(len(c.scenario.obstacles) for c in cases),
-        observation=agent.observation,
-    )  # fmt: skip
-    try:
-        make_policy(agent.name, probe, agent)  # checks a residual agent against its residual spaces
-    except ModelFileError as error:
-        if "was trained with" in str(error):
-            return False
-        raise
-    return True
 
 
 def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
@@ -164,32 +103,6 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     )
     tell(args.out, board, header, skipped, episodes)
     return rows
-
-
-def plan_jobs(
-    suite: Sequence[Case], policies: Sequence[str], agents: Sequence[AgentEntry], noise: Sequence[float]
-) -> list[Job]:
-    """The batches to run, one per policy variant, family and task, and noise level (an agent only on
-    its task's cases; whether it was trained for their spaces its batch finds out: :func:`_run`)."""
-    groups: dict[tuple[str, str], tuple[Case, ...]] = {}
-    for case in suite:
-        groups.setdefault((case.family, case.task), ())
-        groups[(case.family, case.task)] += (case,)
-    jobs: list[Job] = []
-    for name in policies:
-        variants: list[AgentEntry | None] = [a for a in agents if a.name == name] or [None]
-        for cases in groups.values():
-            for agent in variants:
-                if agent is None or agent.runs_on(cases[0].task):  # an agent of the other task is not news
-                    jobs += [(name, agent, cases, level) for level in noise]
-    return jobs
-
-
-def skipped_cells(unfit: Sequence[Job]) -> list[Skipped]:
-    """The agents' (family, task) cells they were not trained for, to be named in the report: one per
-    agent variant and cell of the ``unfit`` batches (all its noise levels), in their order."""
-    cells = [Skipped(name, agent.seed, cases[0].family, cases[0].task) for name, agent, cases, _ in unfit if agent]
-    return list(dict.fromkeys(cells))
 
 
 def tabulate(
@@ -258,63 +171,6 @@ def tell(
     )
     if crashed:
         raise SystemExit(f"{len(crashed)} of {len(episodes)} episodes crashed (counted as failures; listed above)")
-
-
-# Scripted policies of these groups plan (PCS, its ablations, the roadmap, MPC): their batches, and a
-# residual agent's around one of them, are the long ones.
-PLANNING_GROUPS = ("pcs", "ablation", "roadmap", "mpc")
-
-
-def _plans(name: str | None) -> bool:
-    spec = SCRIPTED_SPECS.get(name or "")
-    return spec is not None and spec.group in PLANNING_GROUPS
-
-
-def dispatch_order(jobs: Sequence[Job]) -> list[int]:
-    """The jobs' numbers in the order they are handed to the workers (not the order of the results:
-    :func:`run_batches` puts those back in the jobs' order). The batches that plan come first, so no
-    long one is left to run alone at the end: a scripted planner's and an agent's around one (a
-    residual agent), one (family, task) after another, so that a worker meets a layout's other
-    batches (other noise levels, seeds, policies) while its cache of plans still holds the layout
-    (:meth:`baselines.pcs.PCSController.planned`). Then the rest, in the jobs' order."""
-    groups = list(dict.fromkeys((cases[0].family, cases[0].task) for _, _, cases, _ in jobs))
-
-    def key(number: int) -> tuple[int, int, int]:
-        name, agent, cases, _ = jobs[number]
-        if _plans(name if agent is None else agent.base):
-            return (0, groups.index((cases[0].family, cases[0].task)), number)
-        return (1, 0, number)
-
-    return sorted(range(len(jobs)), key=key)
-
-
-def run_batches(jobs: Sequence[Job], processes: int, address: str | None) -> tuple[list[Episode], str, list[Job]]:
-    """Every batch's episodes, in the order of ``jobs``, where they ran (for the report's header) and
-    the agents' jobs that did not run, their cases being of other spaces than the agent was trained
-    for (:func:`_fits`): on ``processes`` local worker processes, or with an ``address`` as Ray tasks
-    on that cluster (:func:`~training.comparison.cluster.ray_cluster`), handed out in
-    :func:`dispatch_order`.
-
-    SIGTERM or SIGINT (whatever disposition was inherited) leaves the run as
-    :class:`~actuator_env.cli.Stopped`, so the pool's exit terminates its workers instead of leaving
-    them to die on a broken pipe, and a cluster's pending tasks are cancelled."""
-    numbered = [(number, jobs[number]) for number in dispatch_order(jobs)]
-    batches: dict[int, list[Episode] | None] = {}
-    with stop_signals():
-        if address is None:
-            with get_context("spawn").Pool(processes, initializer=_init_worker) as pool:
-                for number, batch in progress(pool.imap_unordered(_run_numbered, numbered), len(jobs), "batches"):
-                    batches[number] = batch
-            where = f"{processes} processes"
-        else:
-            with ray_cluster(address) as cluster:
-                where = cluster.description()
-                for number, batch in progress(
-                    cluster.imap_unordered(_run_numbered_on_ray, numbered), len(jobs), "batches"
-                ):
-                    batches[number] = batch
-    episodes = [e for number in range(len(jobs)) for e in batches[number] or ()]
-    return episodes, where, [jobs[number] for number in range(len(jobs)) if batches[number] is None]
 
 
 def merged_episodes(folder: Path, suite: Sequence[Case], running: Sequence[str]) -> list[Episode]:
