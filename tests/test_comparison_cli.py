@@ -256,3 +256,72 @@ def test_an_agent_trained_for_other_spaces_is_found_by_its_batches_and_named(
     printed = capsys.readouterr().out
     assert "not run (trained for other spaces): ppo on reach, seeds 0, 1, 2: large" in printed  # 8 actuators only
     assert "| ppo | reach | 0, 1, 2 | large |" in (tmp_path / "report.md").read_text(encoding="utf-8")
+
+
+class _RanError(Exception):
+    """Raised by the stand-in for run_batches: carries the jobs main() planned, by policy and seed."""
+
+
+def _policies_run(monkeypatch: pytest.MonkeyPatch, words: list[str]) -> dict[str, set[str]]:
+    """The policies (and their variants) ``main(words)`` plans batches of, without running one."""
+    from training.comparison import compare
+    from training.comparison.batches import Job
+
+    def stop(jobs: list[Job], processes: int, address: str | None) -> None:
+        ran: dict[str, set[str]] = {}
+        for name, agent, _, _ in jobs:
+            ran.setdefault(name, set()).add("" if agent is None else f"s{agent.seed}")
+        raise _RanError(ran)
+
+    monkeypatch.setattr(compare, "run_batches", stop)
+    with pytest.raises(_RanError) as ran:
+        main([*SMALL, "--tasks", "reach", "hold", *words])
+    result: dict[str, set[str]] = ran.value.args[0]
+    return result
+
+
+def test_the_default_leaves_the_retired_agents_out_and_all_runs_them(monkeypatch: pytest.MonkeyPatch) -> None:
+    from training.agents.policies import SCRIPTED, load_manifest
+    from training.comparison.arguments import RETIRED
+
+    shipped = {a.name for a in load_manifest()}
+    assert set(RETIRED) <= shipped  # retired, not removed: the manifest and the files keep them
+    assert {"pcs", "ppo-set", "ppo-set-ft-log", "ppo-set-residual-pcs-log", "dagger-agent-squeeze-gate-2"} <= (
+        set(SCRIPTED) | shipped
+    ) - set(RETIRED)  # the leaderboard's best policies stay in the default run
+    default = _policies_run(monkeypatch, [])
+    assert set(default) == (set(SCRIPTED) | shipped) - set(RETIRED)
+    everything = _policies_run(monkeypatch, ["--all"])
+    assert set(everything) == set(SCRIPTED) | shipped
+    assert everything["dagger"] == {"s0", "s1", "s2"} == everything["ppo-set-ft-log"]
+    assert _policies_run(monkeypatch, ["--policies", "pcs", "dagger"]) == {"pcs": {""}, "dagger": {"s0", "s1", "s2"}}
+
+
+def test_all_with_policies_is_refused() -> None:
+    from actuator_env.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="--all with --policies"):
+        main([*SMALL, "--all", "--policies", "pcs"])
+
+
+def test_a_retired_agent_runs_by_name(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    main([*SMALL, "--policies", "pcs", "dagger", "--out", str(tmp_path)])
+    episodes = json.loads((tmp_path / "episodes.json").read_text(encoding="utf-8"))
+    ran = [(e["policy"], e["variant"]) for e in episodes]
+    assert ran == [("pcs", "")] * 3 + [("dagger", f"s{seed}") for seed in (0, 1, 2) for _ in range(3)]
+    assert not any(e["error"] for e in episodes)
+    assert "retired agents" not in capsys.readouterr().out  # --policies names what runs
+
+
+def test_a_default_run_says_which_retired_agents_it_left_out() -> None:
+    from training.comparison.arguments import RETIRED, parse_arguments
+    from training.comparison.report.document import retired_note
+
+    retired = parse_arguments(SMALL).retired  # in the manifest's order, the order of the tables
+    assert sorted(retired) == sorted(RETIRED)
+    assert parse_arguments([*SMALL, "--all"]).retired == []
+    assert parse_arguments([*SMALL, "--policies", "pcs", "dagger"]).retired == []
+    assert retired_note(retired) == (
+        f"; the retired agents {', '.join(retired)} not run (superseded by later ones; `--all` runs them too)"
+    )
+    assert retired_note([]) == ""

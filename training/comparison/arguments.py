@@ -25,6 +25,7 @@ __all__ = [
     "LOCAL_JOBS",
     "PROG",
     "QUICK_CASES",
+    "RETIRED",
     "Options",
     "parse_arguments",
     "path_agents",
@@ -35,17 +36,30 @@ PROG = "python -m training.comparison"
 DEFAULT_CASES = 50
 QUICK_CASES = 3
 LOCAL_JOBS = min(2, os.cpu_count() or 1)  # the local pool's default size
+# Shipped agents that later ones superseded, and by what: agents/manifest.json keeps them (and their
+# files), the published results have their rows, and the comparison runs them with --all or when
+# --policies names them; by default it leaves them out.
+RETIRED: dict[str, str] = {
+    "ppo": "the set agents (a vector observation: 4 of the 7 families)",
+    "sac": "the set agents (a vector observation: 4 of the 7 families)",
+    "sac-set": "ppo-set-ft-log",
+    "dagger": "dagger-agent-squeeze-gate-2 and ppo-set-ft-log",
+    "dagger-agent-squeeze-gate": "dagger-agent-squeeze-gate-2",
+}
 
 
 @dataclass(frozen=True)
 class Options:
     """A checked command line: the parsed ``args``, every agent it may run (shipped first), the policy
-    names it knows in the tables' order, and the cases per family and task (``--quick`` or ``--cases``)."""
+    names it knows in the tables' order, the cases per family and task (``--quick`` or ``--cases``),
+    and the retired agents it leaves out (:data:`RETIRED`: by default, not with ``--all`` or
+    ``--policies``)."""
 
     args: argparse.Namespace
     agents: list[AgentEntry]
     known: list[str]
     cases_per_family: int
+    retired: list[str] = dataclasses.field(default_factory=list)
 
 
 def parse_arguments(argv: Sequence[str] | None = None, description: str = "") -> Options:
@@ -64,8 +78,10 @@ def parse_arguments(argv: Sequence[str] | None = None, description: str = "") ->
     shipped = load_manifest()
     agents = shipped + [a for folder in early.agents for a in user_agents(folder, shipped)]
     agents += path_agents(early.agent, agents)
-    default = list(SCRIPTED) + list(dict.fromkeys(a.name for a in agents))
-    known = default + list(OPTIONAL)
+    names = list(dict.fromkeys(a.name for a in agents))
+    everything = list(SCRIPTED) + names
+    default = [name for name in everything if name not in RETIRED]
+    known = everything + list(OPTIONAL)
     parser = argparse.ArgumentParser(prog=PROG, description=description, formatter_class=HelpFormatter)
     parser.add_argument("--split", choices=SPLITS, default="test",
                         help="suite split: test (reporting, the default) or dev (tuning)")  # fmt: skip
@@ -74,8 +90,12 @@ def parse_arguments(argv: Sequence[str] | None = None, description: str = "") ->
     parser.add_argument("--noise", type=noise_level, nargs="+", default=[0.0, 1.0, 2.0], help="noise levels (>= 0)")
     parser.add_argument("--tasks", nargs="+", choices=TASKS, default=list(TASKS), help="tasks")
     parser.add_argument("--families", nargs="+", choices=FAMILIES, default=list(FAMILIES), help="scenario families")
-    parser.add_argument("--policies", nargs="+", choices=known, default=default, metavar="POLICY",
-                        help=f"policies to compare (known besides the default: {list(OPTIONAL)})")  # fmt: skip
+    parser.add_argument("--policies", nargs="+", choices=known, default=None, metavar="POLICY",
+                        help=f"policies to compare (default: the scripted ones and the shipped agents but the retired "
+                        f"{list(RETIRED)}; known besides: {list(OPTIONAL)})")  # fmt: skip
+    parser.add_argument("--all", action="store_true",
+                        help="the retired agents too (superseded, left out by default; the published results have "
+                        "their rows): every default policy and shipped agent; not with --policies")  # fmt: skip
     parser.add_argument("--agents", type=Path, nargs="+", default=[], metavar="DIR",
                         help="folders of your own agents, each with the manifest.json that training.ship "
                         "--agents DIR writes: run beside the shipped ones")  # fmt: skip
@@ -99,10 +119,17 @@ def parse_arguments(argv: Sequence[str] | None = None, description: str = "") ->
         raise ConfigError(
             f"--jobs {args.jobs} with --address {args.address}: the cluster's CPUs run the batches; give one of the two"
         )
+    if args.all and args.policies is not None:
+        raise ConfigError(
+            "--all with --policies: --all runs every default policy and shipped agent; give one of the two"
+        )
+    retired = [] if args.all or args.policies is not None else [name for name in everything if name in RETIRED]
+    if args.policies is None:
+        args.policies = everything if args.all else default
     args.jobs = getattr(args, "jobs", LOCAL_JOBS)
     if args.address is not None:
         check_address(args.address)
-    return Options(args, agents, known, QUICK_CASES if args.quick else args.cases)
+    return Options(args, agents, known, QUICK_CASES if args.quick else args.cases, retired)
 
 
 def user_agents(folder: Path, shipped: Sequence[AgentEntry]) -> list[AgentEntry]:

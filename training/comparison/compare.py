@@ -58,12 +58,20 @@ from training.comparison.analysis import aggregate_rows, paired_rows, summarize
 from training.comparison.arguments import Options, parse_arguments
 from training.comparison.batches import plan_jobs, run_batches, skipped_cells
 from training.comparison.evaluation import Episode, episode_record
-from training.comparison.report.document import Skipped, merge_note, skipped_lines, snapshot_note, write_report
+from training.comparison.report.document import (
+    Skipped,
+    merge_note,
+    retired_note,
+    skipped_lines,
+    snapshot_note,
+    write_report,
+)
 from training.comparison.report.leaderboard import leaderboard, terminal_text
 from training.comparison.report.plots import layouts_grid, success_grid, trajectory_grid
 from training.comparison.suite import FAMILIES, Case, build_suite
 
-LAYOUT_POLICIES = ("pcs", "greedy-levels", "dagger")  # drawn side by side on unseen random layouts
+LAYOUT_POLICIES = ("pcs", "greedy-levels")  # drawn side by side on unseen random layouts, and one agent:
+LAYOUT_AGENTS = ("dagger", "ppo-set-ft-log")  # the first of these the run has (dagger is retired: --all runs it)
 LAYOUT_CASES = 4
 
 
@@ -90,6 +98,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         f"families {', '.join(args.families)}), "
         f"noise levels {args.noise}, {len(episodes) - len(merged)} episodes in {elapsed:.0f} s on {where}"
         + merge_note(merged, args.merge, policies)
+        + retired_note(options.retired)
     )
     board = leaderboard(rows, aggregate, run=header)
     _write(args.out, rows, episodes, suite)
@@ -142,7 +151,7 @@ def draw_figures(
     for task in args.tasks:
         figures[f"trajectories_{task}"] = out / f"trajectories_{task}.png"
         trajectory_grid(list(suite), list(episodes), list(policies), task, figures[f"trajectories_{task}"])
-    shown = [p for p in LAYOUT_POLICIES if p in policies]
+    shown = [p for p in LAYOUT_POLICIES if p in policies] + [p for p in LAYOUT_AGENTS if p in policies][:1]
     if "random" in args.families and 1.0 in args.noise and shown:
         figures["layouts"] = out / "layouts_random.png"
         cases = range(min(LAYOUT_CASES, options.cases_per_family))

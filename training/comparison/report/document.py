@@ -128,6 +128,14 @@ def merge_note(merged: Sequence[Episode], folders: Sequence[Path], policies: Seq
     )
 
 
+def retired_note(retired: Sequence[str]) -> str:
+    """The header's account of the retired agents a default run leaves out: ``""`` for none, else
+    their names and how to run them (``--all``)."""
+    if not retired:
+        return ""
+    return f"; the retired agents {', '.join(retired)} not run (superseded by later ones; `--all` runs them too)"
+
+
 def snapshot_note(agents: Sequence[AgentEntry]) -> str:
     """One sentence naming the agents trained under a development snapshot (0.x), with its version:
     they are evaluated under this release's rules, but learned under others."""
