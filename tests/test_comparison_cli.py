@@ -259,21 +259,21 @@ def test_an_agent_trained_for_other_spaces_is_found_by_its_batches_and_named(
 
 
 class _RanError(Exception):
-    """Raised by the stand-in for run_batches: carries the jobs main() planned, by policy and seed."""
+    """Raised by the stand-in for run_on: carries the jobs main() planned, by policy and seed."""
 
 
 def _policies_run(monkeypatch: pytest.MonkeyPatch, words: list[str]) -> dict[str, set[str]]:
     """The policies (and their variants) ``main(words)`` plans batches of, without running one."""
     from training.comparison import compare
-    from training.comparison.batches import Job
+    from training.comparison.batches import Job, Workers
 
-    def stop(jobs: list[Job], processes: int, address: str | None) -> None:
+    def stop(runner: Workers, jobs: list[Job]) -> None:
         ran: dict[str, set[str]] = {}
         for name, agent, _, _ in jobs:
             ran.setdefault(name, set()).add("" if agent is None else f"s{agent.seed}")
         raise _RanError(ran)
 
-    monkeypatch.setattr(compare, "run_batches", stop)
+    monkeypatch.setattr(compare, "run_on", stop)
     with pytest.raises(_RanError) as ran:
         main([*SMALL, "--tasks", "reach", "hold", *words])
     result: dict[str, set[str]] = ran.value.args[0]
@@ -325,3 +325,12 @@ def test_a_default_run_says_which_retired_agents_it_left_out() -> None:
         f"; the retired agents {', '.join(retired)} not run (superseded by later ones; `--all` runs them too)"
     )
     assert retired_note([]) == ""
+
+
+def test_the_suite_drawn_on_the_workers_is_the_suite() -> None:
+    from training.comparison.batches import suite_on, workers
+    from training.comparison.suite import FAMILIES, build_suite
+
+    with workers(2, None) as runner:
+        drawn = suite_on(runner, 2, ["reach", "hold"], FAMILIES, "test")
+    assert drawn == build_suite(2, split="test")  # each case equal, in build_suite's order

@@ -22,15 +22,16 @@ from typing import Any, TypeVar
 from actuator_env.cli import progress, stop_signals
 from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.errors import ConfigError, ModelFileError
+from actuator_env.step.params import TaskKind
 from baselines.registry import SCRIPTED_SPECS
 from training.agents.policies import SCRIPTED_OBSERVATIONS, AgentEntry, make_policy
 from training.comparison.evaluation import Episode, run_cases
 from training.comparison.report.document import Skipped
-from training.comparison.suite import Case
+from training.comparison.suite import Case, SplitName, build_suite
 
 __all__ = [
-    "PLANNING_GROUPS", "Job", "RayCluster", "check_address", "dispatch_order", "plan_jobs", "ray_cluster",
-    "run_batches", "skipped_cells",
+    "PLANNING_GROUPS", "Job", "LocalPool", "RayCluster", "Workers", "check_address", "dispatch_order", "plan_jobs",
+    "ray_cluster", "run_batches", "run_on", "skipped_cells", "suite_on", "workers",
 ]  # fmt: skip
 
 T = TypeVar("T")
@@ -247,30 +248,81 @@ def dispatch_order(jobs: Sequence[Job]) -> list[int]:
     return sorted(range(len(jobs)), key=key)
 
 
-def run_batches(jobs: Sequence[Job], processes: int, address: str | None) -> tuple[list[Episode], str, list[Job]]:
-    """Every batch's episodes, in the order of ``jobs``, where they ran (for the report's header) and
-    the agents' jobs that did not run, their cases being of other spaces than the agent was trained
-    for (:func:`_fits`): on ``processes`` local worker processes, or with an ``address`` as Ray tasks
-    on that cluster (:func:`ray_cluster`), handed out in
-    :func:`dispatch_order`.
+class LocalPool:
+    """The local worker processes (``multiprocessing``'s spawn pool), each one thread
+    (:func:`_init_worker`); see :func:`workers`."""
 
-    SIGTERM or SIGINT (whatever disposition was inherited) leaves the run as
+    def __init__(self, pool: Any, processes: int) -> None:
+        self._pool = pool
+        self.processes = processes
+
+    def description(self) -> str:
+        """``2 processes``: where the batches ran, for the report's header."""
+        return f"{self.processes} processes"
+
+    def imap_unordered(self, function: Callable[[T], R], items: Iterable[T]) -> Iterator[R]:
+        """``function(item)`` for every item on the workers, yielded as they finish."""
+        results: Iterator[R] = self._pool.imap_unordered(function, items)
+        return results
+
+    def map(self, function: Callable[[T], R], items: Iterable[T]) -> list[R]:
+        """``function(item)`` for every item on the workers, in the items' order."""
+        return list(self._pool.map(function, items))
+
+
+Workers = LocalPool | RayCluster
+
+
+@contextlib.contextmanager
+def workers(processes: int, address: str | None) -> Iterator[Workers]:
+    """The workers the batches run on, started now: ``processes`` local processes, or with an
+    ``address`` the Ray cluster there (:func:`ray_cluster`).
+
+    Inside, SIGTERM or SIGINT (whatever disposition was inherited) leaves the run as
     :class:`~actuator_env.cli.Stopped`, so the pool's exit terminates its workers instead of leaving
     them to die on a broken pipe, and a cluster's pending tasks are cancelled."""
-    numbered = [(number, jobs[number]) for number in dispatch_order(jobs)]
-    batches: dict[int, list[Episode] | None] = {}
     with stop_signals():
         if address is None:
             with get_context("spawn").Pool(processes, initializer=_init_worker) as pool:
-                for number, batch in progress(pool.imap_unordered(_run_numbered, numbered), len(jobs), "batches"):
-                    batches[number] = batch
-            where = f"{processes} processes"
+                yield LocalPool(pool, processes)
         else:
             with ray_cluster(address) as cluster:
-                where = cluster.description()
-                for number, batch in progress(
-                    cluster.imap_unordered(_run_numbered_on_ray, numbered), len(jobs), "batches"
-                ):
-                    batches[number] = batch
+                yield cluster
+
+
+def _suite_group(item: tuple[int, SplitName, str, TaskKind]) -> list[Case]:
+    cases, split, family, task = item
+    return build_suite(cases, tasks=[task], families=[family], split=split)
+
+
+def suite_on(
+    runner: Workers, cases: int, tasks: Sequence[TaskKind], families: Sequence[str], split: SplitName
+) -> list[Case]:
+    """:func:`~training.comparison.suite.build_suite`'s cases, in its order: on a local pool each
+    (family, task) drawn by a worker (a case's draw depends on its seed alone), while the other
+    workers draw theirs; on a Ray cluster here."""
+    if not isinstance(runner, LocalPool):
+        return build_suite(cases, tasks=tasks, families=families, split=split)
+    groups = [(cases, split, family, task) for family in families for task in tasks]
+    return [case for group in runner.map(_suite_group, groups) for case in group]
+
+
+def run_on(runner: Workers, jobs: Sequence[Job]) -> tuple[list[Episode], list[Job]]:
+    """Every batch's episodes on ``runner``, handed out in :func:`dispatch_order` and put back in
+    the order of ``jobs``, and the agents' jobs that did not run, their cases being of other spaces
+    than the agent was trained for (:func:`_fits`)."""
+    numbered = [(number, jobs[number]) for number in dispatch_order(jobs)]
+    function = _run_numbered if isinstance(runner, LocalPool) else _run_numbered_on_ray
+    batches: dict[int, list[Episode] | None] = {}
+    for number, batch in progress(runner.imap_unordered(function, numbered), len(jobs), "batches"):
+        batches[number] = batch
     episodes = [e for number in range(len(jobs)) for e in batches[number] or ()]
-    return episodes, where, [jobs[number] for number in range(len(jobs)) if batches[number] is None]
+    return episodes, [jobs[number] for number in range(len(jobs)) if batches[number] is None]
+
+
+def run_batches(jobs: Sequence[Job], processes: int, address: str | None) -> tuple[list[Episode], str, list[Job]]:
+    """:func:`run_on` on :func:`workers` started for these ``jobs`` alone, and where they ran (for the
+    report's header)."""
+    with workers(processes, address) as runner:
+        episodes, unfit = run_on(runner, jobs)
+        return episodes, runner.description(), unfit

@@ -56,7 +56,7 @@ from actuator_env.step.params import TASKS
 from training.atomic import atomic_write_text
 from training.comparison.analysis import aggregate_rows, paired_rows, summarize
 from training.comparison.arguments import Options, parse_arguments
-from training.comparison.batches import plan_jobs, run_batches, skipped_cells
+from training.comparison.batches import plan_jobs, run_on, skipped_cells, suite_on, workers
 from training.comparison.evaluation import Episode, episode_record
 from training.comparison.report.document import (
     Skipped,
@@ -68,7 +68,7 @@ from training.comparison.report.document import (
 )
 from training.comparison.report.leaderboard import leaderboard, terminal_text
 from training.comparison.report.plots import layouts_grid, success_grid, trajectory_grid
-from training.comparison.suite import FAMILIES, Case, build_suite
+from training.comparison.suite import FAMILIES, Case
 
 LAYOUT_POLICIES = ("pcs", "greedy-levels")  # drawn side by side on unseen random layouts, and one agent:
 LAYOUT_AGENTS = ("dagger", "ppo-set-ft-log")  # the first of these the run has (dagger is retired: --all runs it)
@@ -80,9 +80,11 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     options = parse_arguments(argv, __doc__ or "")
     args = options.args
     started = time.perf_counter()
-    suite = build_suite(options.cases_per_family, tasks=args.tasks, families=args.families, split=args.split)
-    jobs = plan_jobs(suite, args.policies, options.agents, args.noise)
-    episodes, where, unfit = run_batches(jobs, args.jobs, args.address)
+    with workers(args.jobs, args.address) as runner:  # started first: the workers start while the suite is drawn
+        suite = suite_on(runner, options.cases_per_family, args.tasks, args.families, args.split)
+        jobs = plan_jobs(suite, args.policies, options.agents, args.noise)
+        episodes, unfit = run_on(runner, jobs)
+        where = runner.description()
     skipped = skipped_cells(unfit)
     elapsed = time.perf_counter() - started
     merged = [e for folder in args.merge for e in merged_episodes(folder, suite, args.policies)]
