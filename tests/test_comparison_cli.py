@@ -128,14 +128,15 @@ def test_an_address_without_ray_installed_says_how_to_install_it(monkeypatch: py
 
 
 def test_the_pool_returns_the_batches_in_the_jobs_order() -> None:
-    from training.comparison.compare import run_batches
+    from training.comparison.batches import run_batches
     from training.comparison.suite import build_suite
 
     cases = tuple(build_suite(2, tasks=["reach"], families=["paper"], split="dev"))
     # pcs plans first, so the other worker finishes the all-off batches before it: they come back out of order
     jobs = [(name, None, cases, 0.0) for name in ("pcs", "all-off", "greedy", "all-off")]
-    episodes, where = run_batches(jobs, 2, None)
+    episodes, where, unfit = run_batches(jobs, 2, None)
     assert where == "2 processes"
+    assert unfit == []
     assert [e.policy for e in episodes] == ["pcs"] * 2 + ["all-off"] * 2 + ["greedy"] * 2 + ["all-off"] * 2
     assert [e.index for e in episodes] == [0, 1] * 4
 
@@ -233,3 +234,111 @@ def test_a_users_model_file_is_ranked_in_that_runs_leaderboard_and_nothing_track
     assert mine == theirs
     assert len(mine) == 3
     assert subprocess.run(status, cwd=root, capture_output=True, text=True, check=True).stdout == before
+
+
+def test_the_batches_that_plan_are_handed_out_first_one_layout_after_another() -> None:
+    from training.agents.policies import load_manifest
+    from training.comparison.batches import dispatch_order
+    from training.comparison.suite import build_suite
+
+    suite = build_suite(1, tasks=["reach", "hold"], families=["paper", "random"], split="dev")
+    groups = [
+        tuple(c for c in suite if (c.family, c.task) == key) for key in dict.fromkeys((c.family, c.task) for c in suite)
+    ]
+    residual = next(a for a in load_manifest() if a.name == "ppo-set-residual-pcs-log" and a.task == "reach")
+    other = next(a for a in load_manifest() if a.name == "ppo-set-ft-log")
+    jobs = [(name, agent, cases, 0.0) for name, agent in [("all-off", None), ("pcs", None), ("ppo-set-ft-log", other),
+            ("pcs-paper", None), ("ppo-set-residual-pcs-log", residual)] for cases in groups]  # fmt: skip
+    order = dispatch_order(jobs)
+    assert sorted(order) == list(range(len(jobs)))
+    planning = [4, 12, 16, 5, 13, 17, 6, 14, 18, 7, 15, 19]  # pcs, pcs-paper, the residual agent: per (family, task)
+    assert order == [*planning, 0, 1, 2, 3, 8, 9, 10, 11]  # then the rest, in the jobs' order
+
+
+def test_an_agent_trained_for_other_spaces_is_found_by_its_batches_and_named(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    main([*SMALL, "--policies", "pcs", "ppo", "--families", "large", "--out", str(tmp_path)])
+    episodes = json.loads((tmp_path / "episodes.json").read_text(encoding="utf-8"))
+    assert [(e["policy"], e["variant"]) for e in episodes] == [("pcs", "")] * 3
+    printed = capsys.readouterr().out
+    assert "not run (trained for other spaces): ppo on reach, seeds 0, 1, 2: large" in printed  # 8 actuators only
+    assert "| ppo | reach | 0, 1, 2 | large |" in (tmp_path / "report.md").read_text(encoding="utf-8")
+
+
+class _RanError(Exception):
+    """Raised by the stand-in for run_on: carries the jobs main() planned, by policy and seed."""
+
+
+def _policies_run(monkeypatch: pytest.MonkeyPatch, words: list[str]) -> dict[str, set[str]]:
+    """The policies (and their variants) ``main(words)`` plans batches of, without running one."""
+    from training.comparison import compare
+    from training.comparison.batches import Job, Workers
+
+    def stop(runner: Workers, jobs: list[Job]) -> None:
+        ran: dict[str, set[str]] = {}
+        for name, agent, _, _ in jobs:
+            ran.setdefault(name, set()).add("" if agent is None else f"s{agent.seed}")
+        raise _RanError(ran)
+
+    monkeypatch.setattr(compare, "run_on", stop)
+    with pytest.raises(_RanError) as ran:
+        main([*SMALL, "--tasks", "reach", "hold", *words])
+    result: dict[str, set[str]] = ran.value.args[0]
+    return result
+
+
+def test_the_default_leaves_the_retired_agents_out_and_all_runs_them(monkeypatch: pytest.MonkeyPatch) -> None:
+    from training.agents.policies import SCRIPTED, load_manifest
+    from training.comparison.arguments import RETIRED
+
+    shipped = {a.name for a in load_manifest()}
+    assert set(RETIRED) <= shipped  # retired, not removed: the manifest and the files keep them
+    assert {"pcs", "ppo-set", "ppo-set-ft-log", "ppo-set-residual-pcs-log", "dagger-agent-squeeze-gate-2"} <= (
+        set(SCRIPTED) | shipped
+    ) - set(RETIRED)  # the leaderboard's best policies stay in the default run
+    default = _policies_run(monkeypatch, [])
+    assert set(default) == (set(SCRIPTED) | shipped) - set(RETIRED)
+    everything = _policies_run(monkeypatch, ["--all"])
+    assert set(everything) == set(SCRIPTED) | shipped
+    assert everything["dagger"] == {"s0", "s1", "s2"} == everything["ppo-set-ft-log"]
+    assert _policies_run(monkeypatch, ["--policies", "pcs", "dagger"]) == {"pcs": {""}, "dagger": {"s0", "s1", "s2"}}
+
+
+def test_all_with_policies_is_refused() -> None:
+    from actuator_env.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="--all with --policies"):
+        main([*SMALL, "--all", "--policies", "pcs"])
+
+
+def test_a_retired_agent_runs_by_name(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    main([*SMALL, "--policies", "pcs", "dagger", "--out", str(tmp_path)])
+    episodes = json.loads((tmp_path / "episodes.json").read_text(encoding="utf-8"))
+    ran = [(e["policy"], e["variant"]) for e in episodes]
+    assert ran == [("pcs", "")] * 3 + [("dagger", f"s{seed}") for seed in (0, 1, 2) for _ in range(3)]
+    assert not any(e["error"] for e in episodes)
+    assert "retired agents" not in capsys.readouterr().out  # --policies names what runs
+
+
+def test_a_default_run_says_which_retired_agents_it_left_out() -> None:
+    from training.comparison.arguments import RETIRED, parse_arguments
+    from training.comparison.report.document import retired_note
+
+    retired = parse_arguments(SMALL).retired  # in the manifest's order, the order of the tables
+    assert sorted(retired) == sorted(RETIRED)
+    assert parse_arguments([*SMALL, "--all"]).retired == []
+    assert parse_arguments([*SMALL, "--policies", "pcs", "dagger"]).retired == []
+    assert retired_note(retired) == (
+        f"; the retired agents {', '.join(retired)} not run (superseded by later ones; `--all` runs them too)"
+    )
+    assert retired_note([]) == ""
+
+
+def test_the_suite_drawn_on_the_workers_is_the_suite() -> None:
+    from training.comparison.batches import suite_on, workers
+    from training.comparison.suite import FAMILIES, build_suite
+
+    with workers(2, None) as runner:
+        drawn = suite_on(runner, 2, ["reach", "hold"], FAMILIES, "test")
+    assert drawn == build_suite(2, split="test")  # each case equal, in build_suite's order

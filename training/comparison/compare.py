@@ -34,10 +34,10 @@ Writes, in ``--out`` (default ``results/``):
 
 The terminal gets the leaderboard and where the rest is (``report.md``).
 
-The batches (one policy on the cases of one family and task at one noise level) run on ``--jobs``
-local processes, or with ``--address`` as Ray tasks on a running Ray cluster
-(:mod:`training.comparison.cluster`; the ``ray`` extra): the same episodes either way, written in
-the batches' order.
+The batches (one policy on the cases of one family and task at one noise level,
+:mod:`training.comparison.batches`) run on ``--jobs`` local processes, or with ``--address`` as Ray
+tasks on a running Ray cluster (the ``ray`` extra): the same
+episodes either way, written in the batches' order.
 """
 
 from __future__ import annotations
@@ -47,80 +47,32 @@ import io
 import json
 import time
 from collections.abc import Sequence
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from actuator_env.cli import progress, run_cli, stop_signals
-from actuator_env.envs.vector import ActuatorNetVectorEnv
-from actuator_env.errors import ConfigError, ModelFileError
+from actuator_env.cli import run_cli
+from actuator_env.errors import ConfigError
 from actuator_env.step.params import TASKS
-from training.agents.policies import (
-    SCRIPTED_OBSERVATIONS,
-    AgentEntry,
-    make_policy,
-)
 from training.atomic import atomic_write_text
 from training.comparison.analysis import aggregate_rows, paired_rows, summarize
 from training.comparison.arguments import Options, parse_arguments
-from training.comparison.cluster import ray_cluster
-from training.comparison.evaluation import Episode, episode_record, run_cases
-from training.comparison.report.document import Skipped, merge_note, skipped_lines, snapshot_note, write_report
+from training.comparison.batches import plan_jobs, run_on, skipped_cells, suite_on, workers
+from training.comparison.evaluation import Episode, episode_record
+from training.comparison.report.document import (
+    Skipped,
+    merge_note,
+    retired_note,
+    skipped_lines,
+    snapshot_note,
+    write_report,
+)
 from training.comparison.report.leaderboard import leaderboard, terminal_text
 from training.comparison.report.plots import layouts_grid, success_grid, trajectory_grid
-from training.comparison.suite import FAMILIES, Case, build_suite
+from training.comparison.suite import FAMILIES, Case
 
-LAYOUT_POLICIES = ("pcs", "greedy-levels", "dagger")  # drawn side by side on unseen random layouts
+LAYOUT_POLICIES = ("pcs", "greedy-levels")  # drawn side by side on unseen random layouts, and one agent:
+LAYOUT_AGENTS = ("dagger", "ppo-set-ft-log")  # the first of these the run has (dagger is retired: --all runs it)
 LAYOUT_CASES = 4
-Job = tuple[str, AgentEntry | None, tuple[Case, ...], float]
-
-
-def _run(job: Job) -> list[Episode]:
-    name, agent, cases, noise = job
-    variant = "" if agent is None else f"s{agent.seed}"
-    observation = SCRIPTED_OBSERVATIONS.get(name, "vector") if agent is None else agent.observation
-    return run_cases(name, lambda env: make_policy(name, env, agent), cases, noise, variant, observation)
-
-
-def _run_numbered(item: tuple[int, Job]) -> tuple[int, list[Episode]]:
-    """A numbered batch's episodes, with its number: the episodes are put back in the jobs' order."""
-    number, job = item
-    return number, _run(job)
-
-
-def _run_numbered_on_ray(item: tuple[int, Job]) -> tuple[int, list[Episode]]:
-    """:func:`_run_numbered` as a Ray task: the worker's threads limited as the pool's are first."""
-    _init_worker()
-    return _run_numbered(item)
-
-
-def _init_worker() -> None:
-    import numba
-    import torch
-    from threadpoolctl import threadpool_limits
-
-    # One process per core: torch's, BLAS's and the threaded transition's own threads would
-    # oversubscribe the cores (their threads spin while they wait), costing more than they bring.
-    torch.set_num_threads(1)
-    numba.set_num_threads(1)
-    threadpool_limits(1, user_api="blas")
-
-
-def _fits(agent: AgentEntry, cases: tuple[Case, ...]) -> bool:
-    """Whether ``agent`` was trained for these cases' spaces (actuator count, obstacle slots)."""
-    if not agent.runs_on(cases[0].task):
-        return False
-    probe = ActuatorNetVectorEnv(
-        1, scenario=cases[0].scenario, max_obstacles=max(len(c.scenario.obstacles) for c in cases),
-        observation=agent.observation,
-    )  # fmt: skip
-    try:
-        make_policy(agent.name, probe, agent)  # checks a residual agent against its residual spaces
-    except ModelFileError as error:
-        if "was trained with" in str(error):
-            return False
-        raise
-    return True
 
 
 def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
@@ -128,9 +80,12 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     options = parse_arguments(argv, __doc__ or "")
     args = options.args
     started = time.perf_counter()
-    suite = build_suite(options.cases_per_family, tasks=args.tasks, families=args.families, split=args.split)
-    jobs, skipped = plan_jobs(suite, args.policies, options.agents, args.noise)
-    episodes, where = run_batches(jobs, args.jobs, args.address)
+    with workers(args.jobs, args.address) as runner:  # started first: the workers start while the suite is drawn
+        suite = suite_on(runner, options.cases_per_family, args.tasks, args.families, args.split)
+        jobs = plan_jobs(suite, args.policies, options.agents, args.noise)
+        episodes, unfit = run_on(runner, jobs)
+        where = runner.description()
+    skipped = skipped_cells(unfit)
     elapsed = time.perf_counter() - started
     merged = [e for folder in args.merge for e in merged_episodes(folder, suite, args.policies)]
     # The tables keep the default order whichever run a policy came from; other names go last.
@@ -145,6 +100,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         f"families {', '.join(args.families)}), "
         f"noise levels {args.noise}, {len(episodes) - len(merged)} episodes in {elapsed:.0f} s on {where}"
         + merge_note(merged, args.merge, policies)
+        + retired_note(options.retired)
     )
     board = leaderboard(rows, aggregate, run=header)
     _write(args.out, rows, episodes, suite)
@@ -158,29 +114,6 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     )
     tell(args.out, board, header, skipped, episodes)
     return rows
-
-
-def plan_jobs(
-    suite: Sequence[Case], policies: Sequence[str], agents: Sequence[AgentEntry], noise: Sequence[float]
-) -> tuple[list[Job], list[Skipped]]:
-    """The batches to run, one per policy variant, family and task, and noise level; and the agents'
-    (family, task) cells they were not trained for, to be named in the report."""
-    groups: dict[tuple[str, str], tuple[Case, ...]] = {}
-    for case in suite:
-        groups.setdefault((case.family, case.task), ())
-        groups[(case.family, case.task)] += (case,)
-    jobs: list[Job] = []
-    skipped: list[Skipped] = []
-    for name in policies:
-        variants: list[AgentEntry | None] = [a for a in agents if a.name == name] or [None]
-        for cases in groups.values():
-            for agent in variants:
-                if agent is not None and not _fits(agent, cases):
-                    if agent.runs_on(cases[0].task):  # an agent of the other task is not news
-                        skipped.append(Skipped(name, agent.seed, cases[0].family, cases[0].task))
-                    continue
-                jobs += [(name, agent, cases, level) for level in noise]
-    return jobs, skipped
 
 
 def tabulate(
@@ -220,7 +153,7 @@ def draw_figures(
     for task in args.tasks:
         figures[f"trajectories_{task}"] = out / f"trajectories_{task}.png"
         trajectory_grid(list(suite), list(episodes), list(policies), task, figures[f"trajectories_{task}"])
-    shown = [p for p in LAYOUT_POLICIES if p in policies]
+    shown = [p for p in LAYOUT_POLICIES if p in policies] + [p for p in LAYOUT_AGENTS if p in policies][:1]
     if "random" in args.families and 1.0 in args.noise and shown:
         figures["layouts"] = out / "layouts_random.png"
         cases = range(min(LAYOUT_CASES, options.cases_per_family))
@@ -249,32 +182,6 @@ def tell(
     )
     if crashed:
         raise SystemExit(f"{len(crashed)} of {len(episodes)} episodes crashed (counted as failures; listed above)")
-
-
-def run_batches(jobs: Sequence[Job], processes: int, address: str | None) -> tuple[list[Episode], str]:
-    """Every batch's episodes, in the order of ``jobs``, and where they ran (for the report's header):
-    on ``processes`` local worker processes, or with an ``address`` as Ray tasks on that cluster
-    (:func:`~training.comparison.cluster.ray_cluster`).
-
-    SIGTERM or SIGINT (whatever disposition was inherited) leaves the run as
-    :class:`~actuator_env.cli.Stopped`, so the pool's exit terminates its workers instead of leaving
-    them to die on a broken pipe, and a cluster's pending tasks are cancelled."""
-    numbered = list(enumerate(jobs))
-    batches: dict[int, list[Episode]] = {}
-    with stop_signals():
-        if address is None:
-            with get_context("spawn").Pool(processes, initializer=_init_worker) as pool:
-                for number, batch in progress(pool.imap_unordered(_run_numbered, numbered), len(jobs), "batches"):
-                    batches[number] = batch
-            where = f"{processes} process{'es' if processes > 1 else ''}"
-        else:
-            with ray_cluster(address) as cluster:
-                where = cluster.description()
-                for number, batch in progress(
-                    cluster.imap_unordered(_run_numbered_on_ray, numbered), len(jobs), "batches"
-                ):
-                    batches[number] = batch
-    return [e for number in range(len(jobs)) for e in batches[number]], where
 
 
 def merged_episodes(folder: Path, suite: Sequence[Case], running: Sequence[str]) -> list[Episode]:
