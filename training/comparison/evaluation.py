@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import gymnasium as gym
@@ -172,5 +172,6 @@ def run_cases(
 
 
 def episode_record(episode: Episode) -> dict[str, Any]:
-    """JSON-ready dict of an episode."""
-    return asdict(episode)
+    """JSON-ready dict of an episode: its fields by name (what ``dataclasses.asdict`` gives, without
+    copying the trajectory's lists point by point: the dict holds the episode's own lists)."""
+    return {f.name: getattr(episode, f.name) for f in fields(episode)}

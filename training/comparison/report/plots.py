@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -61,16 +61,28 @@ def success_grid(rows: Sequence[dict[str, Any]], path: Path) -> None:
     plt.close(fig)
 
 
+def _drawn(episodes: Sequence[Any]) -> dict[tuple[str, str, str, int, float], list[Any]]:
+    """The episodes a figure draws (a scripted policy's, a learned agent's seed 0) by (policy, family,
+    task, index, noise), each list in the episodes' order: looked up per panel instead of scanned."""
+    drawn: dict[tuple[str, str, str, int, float], list[Any]] = {}
+    for e in episodes:
+        if e.variant in ("", "s0"):
+            drawn.setdefault((e.policy, e.family, e.task, e.index, e.noise), []).append(e)
+    return drawn
+
+
 def _draw_episodes(
-    ax: Any, episodes: Sequence[Any], policies: Sequence[str], where: tuple[str, str, int, float]
+    ax: Any,
+    drawn: Mapping[tuple[str, str, str, int, float], Sequence[Any]],
+    policies: Sequence[str],
+    where: tuple[str, str, int, float],
 ) -> None:
-    """Each policy's trajectory (seed 0 for learned agents) on the case ``(family, task, index, noise)``:
-    solid where it succeeded, dotted where it failed."""
+    """Each policy's trajectory (seed 0 for learned agents; ``drawn``: :func:`_drawn`) on the case
+    ``(family, task, index, noise)``: solid where it succeeded, dotted where it failed."""
     for k, policy in enumerate(policies):
-        for e in episodes:
-            if (e.policy, e.family, e.task, e.index, e.noise) == (policy, *where) and e.variant in ("", "s0"):
-                xy = np.asarray(e.trajectory).reshape(-1, 2)
-                ax.plot(xy[:, 0], xy[:, 1], OUTCOME_STYLE[bool(e.success)], color=f"C{k}", lw=1.2)
+        for e in drawn.get((policy, *where), ()):
+            xy = np.asarray(e.trajectory).reshape(-1, 2)
+            ax.plot(xy[:, 0], xy[:, 1], OUTCOME_STYLE[bool(e.success)], color=f"C{k}", lw=1.2)
 
 
 def _trajectory_legend(policies: Sequence[str]) -> list[Line2D]:
@@ -93,12 +105,13 @@ def trajectory_grid(
     noises = sorted({e.noise for e in episodes if e.task == task})
     fig, axes = plt.subplots(len(families), len(noises), figsize=(2.9 * len(noises), 2.9 * len(families) + 0.8),
                              squeeze=False)  # fmt: skip
+    drawn = _drawn(episodes)
     for i, family in enumerate(families):
         case = next(c for c in suite if c.family == family and c.task == task and c.index == index)
         for j, noise in enumerate(noises):
             ax = axes[i, j]
             draw_scenario(ax, case.scenario)
-            _draw_episodes(ax, episodes, policies, (family, task, index, noise))
+            _draw_episodes(ax, drawn, policies, (family, task, index, noise))
             if i == 0:
                 ax.set_title(f"noise {noise:g}", fontsize=9)
             if j == 0:
@@ -125,12 +138,13 @@ def layouts_grid(
     tasks = [t for t in TASKS if any(c.family == family and c.task == t for c in suite)]
     fig, axes = plt.subplots(len(tasks), len(indices), figsize=(2.9 * len(indices), 3.1 * len(tasks) + 0.6),
                              squeeze=False, layout="constrained")  # fmt: skip
+    drawn = _drawn(episodes)
     for i, task in enumerate(tasks):
         for j, index in enumerate(indices):
             ax = axes[i, j]
             case = next(c for c in suite if (c.family, c.task, c.index) == (family, task, index))
             draw_scenario(ax, case.scenario)
-            _draw_episodes(ax, episodes, policies, (family, task, index, noise))
+            _draw_episodes(ax, drawn, policies, (family, task, index, noise))
             ax.set_title(f"{task}, case {index}", fontsize=9)
     handles = _trajectory_legend(policies)
     fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 7), fontsize=8, frameon=False)
