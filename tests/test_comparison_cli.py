@@ -230,7 +230,7 @@ def test_a_users_model_file_is_ranked_in_that_runs_leaderboard_and_nothing_track
 
 def test_the_batches_that_plan_are_handed_out_first_one_layout_after_another() -> None:
     from training.agents.policies import load_manifest
-    from training.comparison.batches import dispatch_order
+    from training.comparison.batches import dispatch_order, dispatch_units
     from training.comparison.suite import build_suite
 
     suite = build_suite(1, tasks=["reach", "hold"], families=["paper", "random"], split="dev")
@@ -245,6 +245,8 @@ def test_the_batches_that_plan_are_handed_out_first_one_layout_after_another() -
     assert sorted(order) == list(range(len(jobs)))
     planning = [4, 12, 16, 5, 13, 17, 6, 14, 18, 7, 15, 19]  # pcs, pcs-paper, the residual agent: per (family, task)
     assert order == [*planning, 0, 1, 2, 3, 8, 9, 10, 11]  # then the rest, in the jobs' order
+    # A local pool's worker takes a (family, task)'s planning batches at once, every other batch alone.
+    assert dispatch_units(jobs) == [planning[k : k + 3] for k in range(0, 12, 3)] + [[n] for n in order[12:]]
 
 
 def test_an_agent_trained_for_other_spaces_is_found_by_its_batches_and_named(

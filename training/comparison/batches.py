@@ -1,14 +1,14 @@
 """The comparison's batches (one policy variant on the cases of one family and task at one noise
-level): which to run (:func:`plan_jobs`), the order they are handed out in (:func:`dispatch_order`),
-and running them (:func:`run_batches`, each in its worker: :func:`_run`, the threads limited to one,
+level): the order they are handed out in (:func:`dispatch_order`, :func:`dispatch_units`), and
+running them (:func:`run_batches`, each in its worker: :func:`_run`, the threads limited to one,
 an agent checked against the cases' spaces) on local worker processes or on a running Ray cluster
 (``python -m training.comparison --address ...``).
 
-On Ray, each batch, the work unit of the local process pool, becomes one Ray task of one CPU; the
-episodes are the pool's, since a batch runs the same code on the same cases and seeds wherever it
-runs. Ray core is enough (the ``ray`` extra brings it); every node needs this package installed at
-the same version, and the agents' files at the same paths (the shipped ones are the checkout's
-``agents/``, the others ``--agents`` folders): a task opens the path the driver names.
+On Ray, each batch becomes one Ray task of one CPU; the episodes are the pool's, since a batch runs
+the same code on the same cases and seeds wherever it runs. Ray core is enough (the ``ray`` extra
+brings it); every node needs this package installed at the same version, and the agents' files at
+the same paths (the shipped ones are the checkout's ``agents/``, the others ``--agents`` folders): a
+task opens the path the driver names.
 """
 
 from __future__ import annotations
@@ -26,12 +26,11 @@ from actuator_env.step.params import TaskKind
 from baselines.registry import SCRIPTED_SPECS
 from training.agents.policies import SCRIPTED_OBSERVATIONS, AgentEntry, make_policy
 from training.comparison.evaluation import Episode, run_cases
-from training.comparison.report.document import Skipped
 from training.comparison.suite import Case, SplitName, build_suite
 
 __all__ = [
-    "PLANNING_GROUPS", "Job", "LocalPool", "RayCluster", "Workers", "check_address", "dispatch_order", "plan_jobs",
-    "ray_cluster", "run_batches", "run_on", "skipped_cells", "suite_on", "workers",
+    "PLANNING_GROUPS", "Job", "LocalPool", "RayCluster", "Workers", "check_address", "dispatch_order",
+    "dispatch_units", "ray_cluster", "run_batches", "run_on", "suite_on", "workers",
 ]  # fmt: skip
 
 T = TypeVar("T")
@@ -159,6 +158,11 @@ def _run_numbered(item: tuple[int, Job]) -> tuple[int, list[Episode] | None]:
     return number, _run(job)
 
 
+def _run_unit(unit: list[tuple[int, Job]]) -> list[tuple[int, list[Episode] | None]]:
+    """The numbered batches of one unit of :func:`dispatch_units`, one after another in this worker."""
+    return [_run_numbered(item) for item in unit]
+
+
 def _run_numbered_on_ray(item: tuple[int, Job]) -> tuple[int, list[Episode] | None]:
     """:func:`_run_numbered` as a Ray task: the worker's threads limited as the pool's are first."""
     _init_worker()
@@ -194,32 +198,6 @@ def _fits(agent: AgentEntry, cases: tuple[Case, ...]) -> bool:
     return True
 
 
-def plan_jobs(
-    suite: Sequence[Case], policies: Sequence[str], agents: Sequence[AgentEntry], noise: Sequence[float]
-) -> list[Job]:
-    """The batches to run, one per policy variant, family and task, and noise level (an agent only on
-    its task's cases; whether it was trained for their spaces its batch finds out: :func:`_run`)."""
-    groups: dict[tuple[str, str], tuple[Case, ...]] = {}
-    for case in suite:
-        groups.setdefault((case.family, case.task), ())
-        groups[(case.family, case.task)] += (case,)
-    jobs: list[Job] = []
-    for name in policies:
-        variants: list[AgentEntry | None] = [a for a in agents if a.name == name] or [None]
-        for cases in groups.values():
-            for agent in variants:
-                if agent is None or agent.runs_on(cases[0].task):  # an agent of the other task is not news
-                    jobs += [(name, agent, cases, level) for level in noise]
-    return jobs
-
-
-def skipped_cells(unfit: Sequence[Job]) -> list[Skipped]:
-    """The agents' (family, task) cells they were not trained for, to be named in the report: one per
-    agent variant and cell of the ``unfit`` batches (all its noise levels), in their order."""
-    cells = [Skipped(name, agent.seed, cases[0].family, cases[0].task) for name, agent, cases, _ in unfit if agent]
-    return list(dict.fromkeys(cells))
-
-
 # Scripted policies of these groups plan (PCS, its ablations, the roadmap, MPC): their batches, and a
 # residual agent's around one of them, are the long ones.
 PLANNING_GROUPS = ("pcs", "ablation", "roadmap", "mpc")
@@ -246,6 +224,27 @@ def dispatch_order(jobs: Sequence[Job]) -> list[int]:
         return (1, 0, number)
 
     return sorted(range(len(jobs)), key=key)
+
+
+def dispatch_units(jobs: Sequence[Job]) -> list[list[int]]:
+    """:func:`dispatch_order` in units, each handed to one worker: the batches that plan on one
+    (family, task) together, so that one process plans its layouts and solves their squeezes'
+    linear programs once for all of them (the caches of :meth:`baselines.pcs.PCSController.planned`
+    and :func:`baselines.pcs.fields.stiffest_squeeze` are a process's: split over two workers, the
+    same batches solved 1.7 times as many), then every other batch alone."""
+    units: list[list[int]] = []
+    together: dict[tuple[str, str], list[int]] = {}
+    for number in dispatch_order(jobs):
+        name, agent, cases, _ = jobs[number]
+        if not _plans(name if agent is None else agent.base):
+            units.append([number])
+            continue
+        group = (cases[0].family, cases[0].task)
+        if group not in together:
+            together[group] = []
+            units.append(together[group])
+        together[group].append(number)
+    return units
 
 
 class LocalPool:
@@ -308,13 +307,19 @@ def suite_on(
 
 
 def run_on(runner: Workers, jobs: Sequence[Job]) -> tuple[list[Episode], list[Job]]:
-    """Every batch's episodes on ``runner``, handed out in :func:`dispatch_order` and put back in
-    the order of ``jobs``, and the agents' jobs that did not run, their cases being of other spaces
-    than the agent was trained for (:func:`_fits`)."""
-    numbered = [(number, jobs[number]) for number in dispatch_order(jobs)]
-    function = _run_numbered if isinstance(runner, LocalPool) else _run_numbered_on_ray
+    """Every batch's episodes on ``runner``, put back in the order of ``jobs``, and the agents' jobs
+    that did not run, their cases being of other spaces than the agent was trained for
+    (:func:`_fits`). A local pool takes them in :func:`dispatch_units`; a Ray cluster, each batch a
+    task, in :func:`dispatch_order`."""
+    results: Iterator[tuple[int, list[Episode] | None]]
+    if isinstance(runner, LocalPool):
+        units = [[(number, jobs[number]) for number in unit] for unit in dispatch_units(jobs)]
+        results = (done for unit in runner.imap_unordered(_run_unit, units) for done in unit)
+    else:
+        numbered = [(number, jobs[number]) for number in dispatch_order(jobs)]
+        results = runner.imap_unordered(_run_numbered_on_ray, numbered)
     batches: dict[int, list[Episode] | None] = {}
-    for number, batch in progress(runner.imap_unordered(function, numbered), len(jobs), "batches"):
+    for number, batch in progress(results, len(jobs), "batches"):
         batches[number] = batch
     episodes = [e for number in range(len(jobs)) for e in batches[number] or ()]
     return episodes, [jobs[number] for number in range(len(jobs)) if batches[number] is None]

@@ -53,10 +53,11 @@ from typing import Any
 from actuator_env.cli import run_cli
 from actuator_env.errors import ConfigError
 from actuator_env.step.params import TASKS
+from training.agents.policies import AgentEntry
 from training.atomic import atomic_write_text
 from training.comparison.analysis import aggregate_rows, paired_rows, summarize
 from training.comparison.arguments import Options, parse_arguments
-from training.comparison.batches import plan_jobs, run_on, skipped_cells, suite_on, workers
+from training.comparison.batches import Job, run_on, suite_on, workers
 from training.comparison.evaluation import Episode, episode_record
 from training.comparison.report.document import (
     Skipped,
@@ -114,6 +115,32 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     )
     tell(args.out, board, header, skipped, episodes)
     return rows
+
+
+def plan_jobs(
+    suite: Sequence[Case], policies: Sequence[str], agents: Sequence[AgentEntry], noise: Sequence[float]
+) -> list[Job]:
+    """The batches to run, one per policy variant, family and task, and noise level (an agent only on
+    its task's cases; whether it was trained for their spaces its batch finds out: :func:`_run`)."""
+    groups: dict[tuple[str, str], tuple[Case, ...]] = {}
+    for case in suite:
+        groups.setdefault((case.family, case.task), ())
+        groups[(case.family, case.task)] += (case,)
+    jobs: list[Job] = []
+    for name in policies:
+        variants: list[AgentEntry | None] = [a for a in agents if a.name == name] or [None]
+        for cases in groups.values():
+            for agent in variants:
+                if agent is None or agent.runs_on(cases[0].task):  # an agent of the other task is not news
+                    jobs += [(name, agent, cases, level) for level in noise]
+    return jobs
+
+
+def skipped_cells(unfit: Sequence[Job]) -> list[Skipped]:
+    """The agents' (family, task) cells they were not trained for, to be named in the report: one per
+    agent variant and cell of the ``unfit`` batches (all its noise levels), in their order."""
+    cells = [Skipped(name, agent.seed, cases[0].family, cases[0].task) for name, agent, cases, _ in unfit if agent]
+    return list(dict.fromkeys(cells))
 
 
 def tabulate(
