@@ -188,3 +188,39 @@ def test_a_subset_of_the_suite_holds_the_same_cases_as_the_whole() -> None:
         witness = np.linalg.eigvalsh(hessian(case.scenario.goal[None], case.scenario.actuators, amplitudes, K)[0])[0]
         assert witness >= GOAL_RATE
         assert witness >= case.goal_rate * (1 - 1e-3)  # the recorded rate is no more than the field gives
+
+
+def test_the_lp_solved_through_highspy_equals_scipys_linprog_bit_for_bit() -> None:
+    """holdability's LP goes to HiGHS directly; linprog(method="highs") on the same LP (the path
+    before, and what the published results were planned with) gives the same solutions exactly, on
+    points all over random layouts of 3 to 20 actuators; an LP without an optimum is None."""
+    from actuator_env.physics.holdability import DIRECTIONS, field_terms, max_last_variable
+
+    rng = np.random.default_rng(7)
+    compared = 0
+    for count in (3, 4, 8, 12, 20):
+        for _ in range(6):
+            actuators = rng.uniform(0.0, 100.0, size=(count, 2))
+            for point in rng.uniform(5.0, 95.0, size=(20, 2)):
+                if np.min(np.linalg.norm(actuators - point, axis=1)) < 1.0:
+                    continue
+                grad, hessians = field_terms(point, actuators, K)
+                angles = np.linspace(0.0, math.pi, DIRECTIONS, endpoint=False)
+                v = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+                curvature = np.einsum("kj,ijl,kl->ki", v, hessians, v)
+                upper = np.hstack([-curvature / np.abs(curvature).max(), np.ones((DIRECTIONS, 1))])
+                equality = np.hstack([grad / np.abs(grad).max(), np.zeros((2, 1))])
+                objective = np.r_[np.zeros(count), -1.0]
+                expected = linprog(objective, A_ub=upper, b_ub=np.zeros(DIRECTIONS), A_eq=equality, b_eq=np.zeros(2),
+                                   bounds=[(0.0, 1.0)] * count + [(None, None)], method="highs")  # fmt: skip
+                solution = max_last_variable(upper, equality)
+                assert expected.status == 0
+                assert solution is not None
+                np.testing.assert_array_equal(solution, expected.x)
+                compared += 1
+    assert compared > 500
+    # The bound on t left out: t grows without bound (linprog's status 3), so no optimum.
+    unbounded = np.array([[1.0, 0.0]]), np.array([[1.0, 0.0]])
+    assert linprog(np.array([0.0, -1.0]), A_ub=unbounded[0], b_ub=[0.0], A_eq=unbounded[1], b_eq=[0.0],
+                   bounds=[(0.0, 1.0), (None, None)], method="highs").status == 3  # fmt: skip
+    assert max_last_variable(*unbounded) is None

@@ -12,6 +12,12 @@ turn, and the exact eigenvalue of the optimum is reported.
 With repulsive amplitudes a minimum must lie inside the convex hull of the actuators that are on; near
 a hull edge the normal eigenvalue turns negative. Points within ``min_distance`` of an actuator are
 not holdable (the element would be inside or against it).
+
+The LP is solved by HiGHS through its own Python interface (``highspy``): the solver and options
+``scipy.optimize.linprog(method="highs")`` uses (dual simplex, presolve on), without linprog's
+per-call checks, which cost three times the solve (planning solves thousands of these LPs per
+layout). With highspy 1.12 (the HiGHS scipy 1.17 bundles) the solutions equal linprog's bit for bit
+(``tests/test_holdability.py``).
 """
 
 from __future__ import annotations
@@ -19,9 +25,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import highspy
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import linprog
 
 FloatArray = NDArray[np.float64]
 
@@ -30,6 +36,8 @@ FloatArray = NDArray[np.float64]
 DIRECTIONS = 16
 # Rates below this [1/time] count as zero (the LP's own tolerance).
 RATE_EPSILON = 1e-9
+# HiGHS's simplex_strategy for the dual simplex (what scipy's linprog(method="highs") asks for).
+DUAL_SIMPLEX = 1
 
 
 @dataclass(frozen=True)
@@ -102,19 +110,46 @@ def holdability(point: ArrayLike, actuators: ArrayLike, strength: float, min_dis
     curvature = np.einsum("kj,ijl,kl->ki", v, hessians, v)  # (K, n): v^T H_i v
     # Variables (a_1..a_n, t): maximize t subject to t - v_k^T H(a) v_k <= 0, G a = 0, 0 <= a <= 1.
     scale = float(np.abs(curvature).max())  # keeps the LP well scaled across layouts and k
-    objective = np.zeros(n + 1)
-    objective[-1] = -1.0
     upper = np.hstack([-curvature / scale, np.ones((DIRECTIONS, 1))])
     equality = np.hstack([gradient / np.abs(gradient).max(), np.zeros((2, 1))])
-    bounds = [(0.0, 1.0)] * n + [(None, None)]
-    result = linprog(objective, A_ub=upper, b_ub=np.zeros(DIRECTIONS), A_eq=equality, b_eq=np.zeros(2),
-                     bounds=bounds, method="highs")  # fmt: skip
-    if result.status != 0 or result.x[-1] <= RATE_EPSILON:
+    solution = max_last_variable(upper, equality)
+    if solution is None or solution[-1] <= RATE_EPSILON:
         return none
-    amplitudes = np.clip(result.x[:n], 0.0, 1.0)
+    amplitudes = np.clip(solution[:n], 0.0, 1.0)
     hessian = np.einsum("i,ijk->jk", amplitudes, hessians)
     rate = float(np.linalg.eigvalsh(hessian)[0])
     return Holdability(g, rate, amplitudes) if rate > RATE_EPSILON else none
+
+
+def max_last_variable(upper: FloatArray, equality: FloatArray) -> FloatArray | None:
+    """The solution ``(n + 1,)`` of: maximize ``x[-1]`` subject to ``upper @ x <= 0`` (``upper``:
+    ``(K, n + 1)``), ``equality @ x = 0`` (``(E, n + 1)``), ``0 <= x[:n] <= 1`` and ``x[-1]`` free;
+    ``None`` unless HiGHS reports an optimum. A new solver per call: no state carries over."""
+    n = upper.shape[1] - 1
+    columns = np.vstack([upper, equality]).T  # (n + 1, rows): the matrix column by column
+    rows = columns.shape[1]
+    nonzero = columns != 0.0  # the explicit zeros left out, as scipy's sparse matrices leave them
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = n + 1, rows
+    lp.col_cost_ = np.r_[np.zeros(n), -1.0]
+    lp.col_lower_ = np.r_[np.zeros(n), -highspy.kHighsInf]
+    lp.col_upper_ = np.r_[np.ones(n), highspy.kHighsInf]
+    lp.row_lower_ = np.r_[np.full(upper.shape[0], -highspy.kHighsInf), np.zeros(equality.shape[0])]
+    lp.row_upper_ = np.zeros(rows)
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = n + 1, rows
+    lp.a_matrix_.start_ = np.r_[0, np.cumsum(nonzero.sum(axis=1))]
+    lp.a_matrix_.index_ = np.nonzero(nonzero)[1]
+    lp.a_matrix_.value_ = columns[nonzero]
+    solver = highspy.Highs()
+    solver.setOptionValue("output_flag", False)
+    solver.setOptionValue("presolve", "on")
+    solver.setOptionValue("simplex_strategy", DUAL_SIMPLEX)
+    solver.passModel(lp)
+    solver.run()
+    if solver.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+        return None
+    return np.array(solver.getSolution().col_value)
 
 
 def holdability_map(
