@@ -2,13 +2,14 @@
 #   make compare   the main job: the comparison on the built-in suite (results/)
 #   make test      the tests
 # Both create .venv with torch 2.13.0 first (from TORCH_INDEX when set: an open torch requirement
-# would pull a multi-GB CUDA build), then the project with its extras; the install is redone when
-# pyproject.toml changes.
+# would pull a multi-GB CUDA build), then the project with the extras they need (compare: train;
+# test: all of them); the install is redone when pyproject.toml changes.
 
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+COMPARE_STAMP := $(VENV)/.installed-compare
 TORCH := torch==2.13.0
 # Where torch comes from: empty = pip's configured index. PyPI's Linux wheels of torch are CUDA builds
 # (several GB); TORCH_INDEX=https://download.pytorch.org/whl/cpu takes PyTorch's CPU build instead.
@@ -21,14 +22,20 @@ RAY_STAMP := $(RAY_VENV)/.installed
 
 .PHONY: compare test test-integration lint check test-ray docs docs-serve
 
-$(STAMP): pyproject.toml
+# The main job needs the train extra only: its stamp comes first, so a fresh `make compare` installs no
+# more than it runs; the other extras (tests, docs, video, RL Zoo, Minari) follow on the first `make test`.
+$(COMPARE_STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet $(TORCH_FROM) $(TORCH)
+	$(BIN)/python -m pip install --quiet -e ".[train]"
+	touch $(COMPARE_STAMP)
+
+$(STAMP): $(COMPARE_STAMP)
 	$(BIN)/python -m pip install --quiet -e ".[$(EXTRAS)]"
 	touch $(STAMP)
 
-compare: $(STAMP)
+compare: $(COMPARE_STAMP)
 	$(BIN)/python -m training.comparison $(ARGS)
 
 test: $(STAMP)
