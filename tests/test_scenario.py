@@ -282,3 +282,39 @@ def test_the_hull_of_a_sampled_layout_is_searched_with_one_blas_thread(monkeypat
         assert blas_threads() == {2}  # restored after the block
     assert seen
     assert all(threads == {1} for threads in seen)
+
+
+def test_a_family_mixture_draws_each_episode_from_one_of_its_families() -> None:
+    """ "random+paper-random": every episode a random layout or the paper's layout with random
+    endpoints, both families among 40 reset seeds, the same scenario again from the same seed; the
+    environments take the mixture by name and step it."""
+    import gymnasium as gym
+
+    import actuator_env  # noqa: F401  (registers the ids)
+
+    mixture = resolve_scenario("random+paper-random", 0.0)
+    paper = paper_scenario().actuators
+    drawn = [mixture(np.random.default_rng(seed)) for seed in range(40)]
+    on_paper = [bool(np.array_equal(s.actuators, paper)) for s in drawn]
+    assert 5 < sum(on_paper) < 35  # both families, about half each
+    again = mixture(np.random.default_rng(3))
+    np.testing.assert_array_equal(again.actuators, drawn[3].actuators)
+    np.testing.assert_array_equal(again.goal, drawn[3].goal)
+    env = gym.make("ActuatorNet-v0", scenario="random+paper-random", observation="set")
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (9, env.observation_space.shape[1])
+    env.step(env.action_space.sample())
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("random+large", r"one shape \(random: 8 actuators, 1 obstacle, large: 20 actuators"),
+        ("random+mars", r"unknown family 'mars'"),
+        ("random+random", r"two or more different families"),
+    ],
+)
+def test_a_mixture_of_unknown_repeated_or_differently_shaped_families_is_refused(spec: str, message: str) -> None:
+    with pytest.raises(ScenarioError, match=message):
+        resolve_scenario(spec, 0.0)

@@ -214,8 +214,10 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
     | `ActuatorNetGoal-v0` | actuator_env.envs.goal:ActuatorNetGoalEnv | reach | 400 | `terminate_on_collision=False` |
     <!-- end generated -->
 
-    - ``scenario``: a :class:`Scenario`, a preset name (the scenario families, below), a path to a
-      scenario JSON file, or a generator ``rng -> Scenario``. Default ``"paper"``. With
+    - ``scenario``: a :class:`Scenario`, a preset name (the scenario families, below), preset names
+      joined by ``+`` (``"random+paper-random"``: each episode from one of them, picked with the reset
+      seed; the families must have one actuator and obstacle count), a path to a scenario JSON file,
+      or a generator ``rng -> Scenario``. Default ``"paper"``. With
       ``task="hold"`` a preset draws only goals where the actuators can hold a minimum with a rate
       of at least 0.02 per time unit (``TaskSpec.goal_rate``, the benchmark suite's rule; the
       ``"paper"`` preset keeps its own goal).

@@ -393,17 +393,65 @@ def family(name: str, min_goal_rate: float = 0.0) -> ScenarioGenerator:
     return spec.make(min_goal_rate)
 
 
+# Joins family names into one mixture: "random+paper-random" (see family_mixture).
+MIXTURE_SEPARATOR = "+"
+
+
+@dataclass(frozen=True)
+class FamilyMixture:
+    """Several families as one source: each episode's scenario comes from one of ``generators``,
+    picked uniformly with the episode's own ``rng`` (so an episode is still reproducible from its
+    reset seed). For training one agent on several families; they share an actuator count and an
+    obstacle count, since an environment's observation has one shape.
+
+    Attributes:
+        names: The families' names, in order.
+        generators: Their generators, one per name.
+    """
+
+    names: tuple[str, ...]
+    generators: tuple[ScenarioGenerator, ...]
+
+    def __call__(self, rng: np.random.Generator) -> Scenario:
+        """A scenario of the family ``rng`` picks."""
+        return self.generators[int(rng.integers(len(self.generators)))](rng)
+
+
+def family_mixture(spec: str, min_goal_rate: float = 0.0) -> FamilyMixture:
+    """The mixture ``"a+b[+...]"`` of the families named (each as :func:`family` makes it).
+
+    Raises:
+        ScenarioError: an unknown or repeated family, fewer than two, or families whose actuator or
+            obstacle counts differ (naming each family's counts).
+    """
+    names = tuple(part.strip() for part in spec.split(MIXTURE_SEPARATOR))
+    unknown = [name for name in names if name not in FAMILY_SPECS]
+    if unknown:
+        raise ScenarioError(f"scenario {spec!r}: unknown family {unknown[0]!r}; known: {sorted(FAMILY_NAMES)}")
+    if len(names) < 2 or len(set(names)) != len(names):
+        raise ScenarioError(f"scenario {spec!r}: a mixture names two or more different families")
+    counts = {name: (FAMILY_SPECS[name].actuators, FAMILY_SPECS[name].obstacles) for name in names}
+    if len(set(counts.values())) > 1:
+        listed = ", ".join(
+            f"{name}: {a} actuators, {o} obstacle{'' if o == 1 else 's'}" for name, (a, o) in counts.items()
+        )
+        raise ScenarioError(f"scenario {spec!r}: a mixture's families must have one shape ({listed})")
+    return FamilyMixture(names, tuple(family(name, min_goal_rate) for name in names))
+
+
 # Preset names the environments accept: every family (with the task's goal rate, resolve_scenario).
 PRESETS: dict[str, Callable[[], ScenarioGenerator]] = {name: functools.partial(family, name) for name in FAMILY_NAMES}
 
 
 def resolve_scenario(source: object, goal_rate: float = 0.0) -> ScenarioGenerator:
-    """A generator from a ``Scenario``, a preset name, a JSON path, JSON text (what
+    """A generator from a ``Scenario``, a preset name, presets joined by ``+`` (a
+    :class:`FamilyMixture`: ``"random+paper-random"``), a JSON path, JSON text (what
     :meth:`Scenario.to_json` returns) or a generator callable; a preset draws its goals holdable
     with at least ``goal_rate`` [1/time] (the hold task's rule; 0: any).
 
     Raises:
-        ScenarioError: an unknown preset name, or a path that does not hold a valid scenario.
+        ScenarioError: an unknown preset name, a mixture of families of different shapes, or a
+            path that does not hold a valid scenario.
     """
     if isinstance(source, Scenario):
         return fixed_scenario(source)
@@ -411,6 +459,8 @@ def resolve_scenario(source: object, goal_rate: float = 0.0) -> ScenarioGenerato
         return family(source, goal_rate)
     if isinstance(source, str) and source.lstrip().startswith("{"):
         return fixed_scenario(Scenario.from_json(source))
+    if isinstance(source, str) and MIXTURE_SEPARATOR in source and not Path(source).exists():
+        return family_mixture(source, goal_rate)
     if isinstance(source, str | Path):
         path = Path(source)
         if path.suffix.lower() == ".json" or path.exists():

@@ -36,7 +36,7 @@ class Args:
     algo: Algo = "ppo"
     """algorithm: ppo, sac or td3"""
     scenario: str = "paper-random"
-    """scenario family: a preset name or a scenario JSON file"""
+    """scenario family: a preset, presets joined by + (random+paper-random: each episode one of them), or a JSON file"""
     noise: float = 1.0
     """noise level (1 = the environment's default)"""
     noise_range: str = ""
