@@ -264,3 +264,26 @@ def test_a_users_run_outside_the_repository_loads_and_enters_a_comparison(tmp_pa
     assert episodes is not None  # it fits the cases' spaces
     assert [e.success for e in episodes] == [True] * CASES  # ppo-set's published paper/reach/0 cell: 1.0
     assert _status() == before
+
+
+@pytest.mark.parametrize(
+    ("name", "task"),
+    [("ppo-set-ft-log", "reach"), ("dagger-agent-squeeze-gate-2", "hold"), ("ppo-set-residual-pcs-log", "reach"),
+     ("sac-set", "reach")],
+)  # fmt: skip
+def test_the_comparisons_deterministic_actions_are_predicts_exactly(name: str, task: TaskKind) -> None:
+    """``deterministic_actions`` (what ModelPolicy and ResidualPolicy call at every step) gives the
+    numbers ``model.predict(..., deterministic=True)`` gives, bit for bit, on a batch of observations
+    along real episodes: the PPO agents by their distribution's mode, SAC through predict itself;
+    an observation of another shape goes to predict, which raises SB3's own error."""
+    from training.agents.entries import deterministic_actions
+
+    model = _model(load_agent(name, task=task, seed=0))
+    rng = np.random.default_rng(0)
+    shape = model.observation_space.shape
+    batch = rng.uniform(-1.0, 1.0, size=(16, *shape)).astype(np.float32)
+    np.testing.assert_array_equal(deterministic_actions(model, batch), model.predict(batch, deterministic=True)[0])
+    model.policy.set_training_mode(True)  # as a training loop leaves it: evaluation mode is set back
+    np.testing.assert_array_equal(deterministic_actions(model, batch), model.predict(batch, deterministic=True)[0])
+    with pytest.raises(ValueError, match="observation"):
+        deterministic_actions(model, batch[:, :-1])

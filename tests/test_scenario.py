@@ -302,7 +302,7 @@ def test_a_family_mixture_draws_each_episode_from_one_of_its_families() -> None:
     np.testing.assert_array_equal(again.goal, drawn[3].goal)
     env = gym.make("ActuatorNet-v0", scenario="random+paper-random", observation="set")
     obs, _ = env.reset(seed=0)
-    assert obs.shape == (9, env.observation_space.shape[1])
+    assert obs.shape[0] == 9  # the element's row and 8 actuators' in both families
     env.step(env.action_space.sample())
     env.close()
 

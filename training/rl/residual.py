@@ -44,6 +44,7 @@ from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AmplitudeMode, in_mode
 from actuator_env.step.observation import SET_FEATURES
+from training.agents.entries import deterministic_actions
 from training.agents.model_files import load_agent
 from training.agents.scripted import SCRIPTED_POLICIES, scripted_policy
 from training.networks.set_policy import PerActuatorHead
@@ -142,7 +143,10 @@ class ResidualPolicy:
         mode = self.amplitude_mode or target
         base = in_mode(self.base.act(observation, view), target, mode)
         rows = residual_observation(np.asarray(observation).reshape(view.batch, -1, SET_FEATURES), base)
-        correction, _ = self.model.predict(rows, deterministic=self.deterministic)
+        if self.deterministic:
+            correction = deterministic_actions(self.model, rows)
+        else:
+            correction, _ = self.model.predict(rows, deterministic=False)
         actions = residual_actions(base, np.asarray(correction).reshape(view.batch, -1), self.scale)
         return in_mode(actions, mode, target)
 
