@@ -295,7 +295,7 @@ def test_the_default_leaves_the_retired_agents_out_and_all_runs_them(monkeypatch
     from training.comparison.arguments import RETIRED
 
     shipped = {a.name for a in load_manifest()}
-    assert set(RETIRED) <= shipped  # retired, not removed: the manifest and the files keep them
+    assert set(RETIRED) <= shipped | set(SCRIPTED)  # retired, not removed: the manifest, files and registry keep them
     assert {"pcs", "ppo-set", "ppo-set-ft-log", "ppo-set-residual-pcs-log", "dagger-agent-squeeze-gate-2"} <= (
         set(SCRIPTED) | shipped
     ) - set(RETIRED)  # the leaderboard's best policies stay in the default run
@@ -320,7 +320,7 @@ def test_a_retired_agent_runs_by_name(tmp_path: Path, capsys: pytest.CaptureFixt
     ran = [(e["policy"], e["variant"]) for e in episodes]
     assert ran == [("pcs", "")] * 3 + [("dagger", f"s{seed}") for seed in (0, 1, 2) for _ in range(3)]
     assert not any(e["error"] for e in episodes)
-    assert "retired agents" not in capsys.readouterr().out  # --policies names what runs
+    assert "retired policies" not in capsys.readouterr().out  # --policies names what runs
 
 
 def test_a_default_run_says_which_retired_agents_it_left_out() -> None:
@@ -332,7 +332,7 @@ def test_a_default_run_says_which_retired_agents_it_left_out() -> None:
     assert parse_arguments([*SMALL, "--all"]).retired == []
     assert parse_arguments([*SMALL, "--policies", "pcs", "dagger"]).retired == []
     assert retired_note(retired) == (
-        f"; the retired agents {', '.join(retired)} not run (superseded by later ones; `--all` runs them too)"
+        f"; the retired policies {', '.join(retired)} not run (superseded by later ones; `--all` runs them too)"
     )
     assert retired_note([]) == ""
 

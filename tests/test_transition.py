@@ -355,6 +355,29 @@ def test_the_adaptive_build_runs_whichever_build_is_faster_now() -> None:
     assert adaptive.current == 1
 
 
+def test_one_numba_thread_runs_the_serial_build_alone() -> None:
+    """With numba at one thread (the comparison's workers) a batch of any size steps the serial
+    build only: the threaded build is never called, so never compiled there."""
+    import numba
+
+    from actuator_env.step.builds import PARALLEL_MIN_BATCH, AdaptiveBuild, threaded_pays
+    from actuator_env.step.transition import Rows
+
+    params = ActuatorNetVectorEnv(1, scenario="random").params
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        assert not threaded_pays(10 * PARALLEL_MIN_BATCH)
+        assert not isinstance(Rows(params, 4 * PARALLEL_MIN_BATCH)._step, AdaptiveBuild)
+        if numba.config.NUMBA_NUM_THREADS > 1:  # type: ignore[attr-defined]  # a machine with more than one core: the choice comes back
+            numba.set_num_threads(2)
+            assert threaded_pays(PARALLEL_MIN_BATCH)
+            assert not threaded_pays(PARALLEL_MIN_BATCH - 1)
+            assert isinstance(Rows(params, 4 * PARALLEL_MIN_BATCH)._step, AdaptiveBuild)
+    finally:
+        numba.set_num_threads(before)
+
+
 def _primes(count: int) -> list[int]:
     """The first ``count`` primes."""
     found: list[int] = []

@@ -23,6 +23,7 @@ layout). With highspy 1.12 (the HiGHS scipy 1.17 bundles) the solutions equal li
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 
 import highspy
@@ -38,6 +39,7 @@ DIRECTIONS = 16
 RATE_EPSILON = 1e-9
 # HiGHS's simplex_strategy for the dual simplex (what scipy's linprog(method="highs") asks for).
 DUAL_SIMPLEX = 1
+_SOLVERS = threading.local()  # one HiGHS solver per thread (_solver)
 
 
 @dataclass(frozen=True)
@@ -121,30 +123,45 @@ def holdability(point: ArrayLike, actuators: ArrayLike, strength: float, min_dis
     return Holdability(g, rate, amplitudes) if rate > RATE_EPSILON else none
 
 
+def _solver() -> highspy.Highs:
+    """This thread's HiGHS solver, made once: building one costs half a solve. Each LP is passed
+    anew and the solver's basis and solution cleared first, so no solve starts from another's."""
+    solver: highspy.Highs | None = getattr(_SOLVERS, "solver", None)
+    if solver is None:
+        solver = highspy.Highs()
+        solver.setOptionValue("output_flag", False)
+        solver.setOptionValue("presolve", "on")
+        solver.setOptionValue("simplex_strategy", DUAL_SIMPLEX)
+        _SOLVERS.solver = solver
+    return solver
+
+
 def max_last_variable(upper: FloatArray, equality: FloatArray) -> FloatArray | None:
     """The solution ``(n + 1,)`` of: maximize ``x[-1]`` subject to ``upper @ x <= 0`` (``upper``:
     ``(K, n + 1)``), ``equality @ x = 0`` (``(E, n + 1)``), ``0 <= x[:n] <= 1`` and ``x[-1]`` free;
-    ``None`` unless HiGHS reports an optimum. A new solver per call: no state carries over."""
+    ``None`` unless HiGHS reports an optimum."""
     n = upper.shape[1] - 1
     columns = np.vstack([upper, equality]).T  # (n + 1, rows): the matrix column by column
     rows = columns.shape[1]
     nonzero = columns != 0.0  # the explicit zeros left out, as scipy's sparse matrices leave them
+    counts = nonzero.sum(axis=1)
     lp = highspy.HighsLp()
     lp.num_col_, lp.num_row_ = n + 1, rows
-    lp.col_cost_ = np.r_[np.zeros(n), -1.0]
-    lp.col_lower_ = np.r_[np.zeros(n), -highspy.kHighsInf]
-    lp.col_upper_ = np.r_[np.ones(n), highspy.kHighsInf]
-    lp.row_lower_ = np.r_[np.full(upper.shape[0], -highspy.kHighsInf), np.zeros(equality.shape[0])]
-    lp.row_upper_ = np.zeros(rows)
+    cost, lower, upper_bound = np.zeros(n + 1), np.zeros(n + 1), np.ones(n + 1)
+    cost[n], lower[n], upper_bound[n] = -1.0, -highspy.kHighsInf, highspy.kHighsInf  # maximize the free x[n]
+    lp.col_cost_, lp.col_lower_, lp.col_upper_ = cost, lower, upper_bound
+    row_lower = np.zeros(rows)
+    row_lower[: upper.shape[0]] = -highspy.kHighsInf
+    lp.row_lower_, lp.row_upper_ = row_lower, np.zeros(rows)
     lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
     lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = n + 1, rows
-    lp.a_matrix_.start_ = np.r_[0, np.cumsum(nonzero.sum(axis=1))]
+    starts = np.zeros(n + 2, dtype=np.int64)
+    np.cumsum(counts, out=starts[1:])
+    lp.a_matrix_.start_ = starts
     lp.a_matrix_.index_ = np.nonzero(nonzero)[1]
     lp.a_matrix_.value_ = columns[nonzero]
-    solver = highspy.Highs()
-    solver.setOptionValue("output_flag", False)
-    solver.setOptionValue("presolve", "on")
-    solver.setOptionValue("simplex_strategy", DUAL_SIMPLEX)
+    solver = _solver()
+    solver.clearSolver()
     solver.passModel(lp)
     solver.run()
     if solver.getModelStatus() != highspy.HighsModelStatus.kOptimal:

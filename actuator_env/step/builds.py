@@ -32,6 +32,14 @@ COMPILE_NOTICE = (
 _compile_noticed = False
 
 
+def threaded_pays(batch: int) -> bool:
+    """Whether a batch of ``batch`` rows may run the threaded build: from :data:`PARALLEL_MIN_BATCH`
+    rows on, and only when numba runs more than one thread. With one (the comparison's workers,
+    ``NUMBA_NUM_THREADS=1``) the threaded build has nothing to split; it would only add its own
+    compilation on first use (seconds per process) and a barrier per call."""
+    return batch >= PARALLEL_MIN_BATCH and numba.get_num_threads() > 1
+
+
 class AdaptiveBuild:
     """The transition's serial or threaded build, whichever is faster on this machine right now.
 

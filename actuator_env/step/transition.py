@@ -34,6 +34,7 @@ from actuator_env.step.builds import AdaptiveBuild as AdaptiveBuild
 from actuator_env.step.builds import _FastCall as _FastCall
 from actuator_env.step.builds import cached_on_disk as cached_on_disk
 from actuator_env.step.builds import notice_compile as notice_compile
+from actuator_env.step.builds import threaded_pays
 from actuator_env.step.noise_streams import KEY_BOUND as KEY_BOUND
 from actuator_env.step.noise_streams import NoiseStreams as NoiseStreams
 from actuator_env.step.noise_streams import draw_key as draw_key
@@ -80,7 +81,7 @@ def transition(
         active: ``(B,)`` rows that step.
         out: Written with the rows after the step.
     """
-    step = kernel.transition_parallel if active.shape[0] >= PARALLEL_MIN_BATCH else kernel.transition_serial
+    step = kernel.transition_parallel if threaded_pays(active.shape[0]) else kernel.transition_serial
     step(dynamics, rules, scenarios.layouts(), state, actions, noise, active, out)
     return out
 
@@ -126,7 +127,7 @@ class Rows:
         self._all = np.ones(batch, dtype=bool)
         serial = _FastCall(kernel.transition_serial)
         self._step: Callable[..., None] = (
-            AdaptiveBuild(serial, _FastCall(kernel.transition_parallel)) if batch >= PARALLEL_MIN_BATCH else serial
+            AdaptiveBuild(serial, _FastCall(kernel.transition_parallel)) if threaded_pays(batch) else serial
         )
         self._begin = _FastCall(kernel.begin_rows)
         self._prepared: dict[int, tuple[Scenario, PathDistance, FloatArray | None]] = {}

@@ -36,10 +36,12 @@ PROG = "python -m training.comparison"
 DEFAULT_CASES = 50
 QUICK_CASES = 3
 LOCAL_JOBS = min(2, os.cpu_count() or 1)  # the local pool's default size
-# Shipped agents that later ones superseded, and by what: agents/manifest.json keeps them (and their
-# files), the published results have their rows, and the comparison runs them with --all or when
-# --policies names them; by default it leaves them out.
+# Policies that later ones superseded, and by what: agents/manifest.json keeps the agents (and their
+# files), the registry the scripted ones, the published results have their rows, and the comparison
+# runs them with --all or when --policies names them; by default it leaves them out (the main job's
+# time: greedy's pooled success is below greedy-levels' at every noise level of both tasks).
 RETIRED: dict[str, str] = {
+    "greedy": "greedy-levels (the same pusher over finer amplitude levels)",
     "ppo": "the set agents (a vector observation: 4 of the 7 families)",
     "sac": "the set agents (a vector observation: 4 of the 7 families)",
     "sac-set": "ppo-set-ft-log",
@@ -52,7 +54,7 @@ RETIRED: dict[str, str] = {
 class Options:
     """A checked command line: the parsed ``args``, every agent it may run (shipped first), the policy
     names it knows in the tables' order, the cases per family and task (``--quick`` or ``--cases``),
-    and the retired agents it leaves out (:data:`RETIRED`: by default, not with ``--all`` or
+    and the retired policies it leaves out (:data:`RETIRED`: by default, not with ``--all`` or
     ``--policies``)."""
 
     args: argparse.Namespace
@@ -94,7 +96,7 @@ def parse_arguments(argv: Sequence[str] | None = None, description: str = "") ->
                         help=f"policies to compare (default: the scripted ones and the shipped agents but the retired "
                         f"{list(RETIRED)}; known besides: {list(OPTIONAL)})")  # fmt: skip
     parser.add_argument("--all", action="store_true",
-                        help="the retired agents too (superseded, left out by default; the published results have "
+                        help="the retired policies too (superseded, left out by default; the published results have "
                         "their rows): every default policy and shipped agent; not with --policies")  # fmt: skip
     parser.add_argument("--agents", type=Path, nargs="+", default=[], metavar="DIR",
                         help="folders of your own agents, each with the manifest.json that training.ship "

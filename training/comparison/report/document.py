@@ -129,11 +129,11 @@ def merge_note(merged: Sequence[Episode], folders: Sequence[Path], policies: Seq
 
 
 def retired_note(retired: Sequence[str]) -> str:
-    """The header's account of the retired agents a default run leaves out: ``""`` for none, else
+    """The header's account of the retired policies a default run leaves out: ``""`` for none, else
     their names and how to run them (``--all``)."""
     if not retired:
         return ""
-    return f"; the retired agents {', '.join(retired)} not run (superseded by later ones; `--all` runs them too)"
+    return f"; the retired policies {', '.join(retired)} not run (superseded by later ones; `--all` runs them too)"
 
 
 def snapshot_note(agents: Sequence[AgentEntry]) -> str:
