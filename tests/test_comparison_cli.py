@@ -337,6 +337,18 @@ def test_a_default_run_says_which_retired_agents_it_left_out() -> None:
     assert retired_note([]) == ""
 
 
+def test_a_run_says_which_opt_in_planners_it_left_out() -> None:
+    from training.comparison.report.document import opt_in_note
+
+    assert opt_in_note(["pcs", "greedy-levels"]) == (
+        "; the opt-in planners mpc, roadmap not run (`--policies pcs mpc roadmap` runs them; PCS's ablations likewise)"
+    )
+    assert opt_in_note(["pcs", "mpc"]) == (
+        "; the opt-in planners roadmap not run (`--policies pcs roadmap` runs them; PCS's ablations likewise)"
+    )
+    assert opt_in_note(["pcs", "mpc", "roadmap"]) == ""
+
+
 def test_the_suite_drawn_on_the_workers_is_the_suite() -> None:
     from training.comparison.batches import suite_on, workers
     from training.comparison.suite import FAMILIES, build_suite

@@ -312,7 +312,8 @@ def test_a_family_mixture_draws_each_episode_from_one_of_its_families() -> None:
     [
         ("random+large", r"one shape \(random: 8 actuators, 1 obstacle, large: 20 actuators"),
         ("random+mars", r"unknown family 'mars'"),
-        ("random+random", r"two or more different families"),
+        ("random+random", r"'random' is named twice"),
+        ("random+", r"an empty family name"),
     ],
 )
 def test_a_mixture_of_unknown_repeated_or_differently_shaped_families_is_refused(spec: str, message: str) -> None:

@@ -30,6 +30,15 @@ def test_a_run_of_no_steps_is_refused_naming_the_flag_and_value(value: str, caps
     assert f"--timesteps must be a positive number of environment steps, got {value}" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("scenario", ["random+nope", "random+large", "no-such-family"])
+def test_a_bad_scenario_is_refused_before_the_run_folder_exists(scenario: str, tmp_path: Path) -> None:
+    from actuator_env.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match=scenario.replace("+", r"\+")):
+        train(Args(scenario=scenario, timesteps=64, out=str(tmp_path / "runs")))
+    assert not (tmp_path / "runs").exists()  # no args.json, no empty checkpoints/ left to look like a run
+
+
 def test_threads_set_torch_and_numba_the_latter_bounded_by_its_pool() -> None:
     before = torch.get_num_threads(), numba.get_num_threads()
     try:

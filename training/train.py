@@ -40,6 +40,7 @@ import training.networks.set_policy  # noqa: F401  (registers the "SetPolicy" na
 from actuator_env.cli import Stopped, run_cli, stop_signals
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
+from actuator_env.scenarios.generators import resolve_scenario
 from actuator_env.step.observation import SET_KINDS, ObservationKind
 from actuator_env.step.params import TASK_SPECS, TaskKind
 from training.agents.model_files import ALGORITHMS, load_agent
@@ -186,8 +187,10 @@ def train(args: Args, overrides: Mapping[str, Any] | None = None) -> Path:
 
     Raises:
         ConfigError: ``args`` its recipe refuses (:func:`~training.recipes.check_run`), before anything is written.
+        ScenarioError: a ``--scenario`` that names no preset, mixture or file, before anything is written.
     """
     check_run(args)
+    resolve_scenario(args.scenario)  # a bad --scenario refused before the run folder exists
     stamp = time.strftime("%Y%m%d-%H%M%S")
     run_dir = Path(args.out) / (args.run_name or f"{run_label(args)}__{args.algo}__s{args.seed}__{stamp}")
     if (run_dir / "model.zip").exists() and not (args.force or args.resume):

@@ -421,15 +421,18 @@ def family_mixture(spec: str, min_goal_rate: float = 0.0) -> FamilyMixture:
     """The mixture ``"a+b[+...]"`` of the families named (each as :func:`family` makes it).
 
     Raises:
-        ScenarioError: an unknown or repeated family, fewer than two, or families whose actuator or
-            obstacle counts differ (naming each family's counts).
+        ScenarioError: an empty, unknown or repeated family, or families whose actuator or obstacle
+            counts differ (naming each family's counts).
     """
     names = tuple(part.strip() for part in spec.split(MIXTURE_SEPARATOR))
+    if "" in names:
+        raise ScenarioError(f"scenario {spec!r}: an empty family name; join presets as 'random+paper-random'")
     unknown = [name for name in names if name not in FAMILY_SPECS]
     if unknown:
         raise ScenarioError(f"scenario {spec!r}: unknown family {unknown[0]!r}; known: {sorted(FAMILY_NAMES)}")
-    if len(names) < 2 or len(set(names)) != len(names):
-        raise ScenarioError(f"scenario {spec!r}: a mixture names two or more different families")
+    repeated = sorted({name for name in names if names.count(name) > 1})
+    if repeated:
+        raise ScenarioError(f"scenario {spec!r}: {repeated[0]!r} is named twice; a mixture's families differ")
     counts = {name: (FAMILY_SPECS[name].actuators, FAMILY_SPECS[name].obstacles) for name in names}
     if len(set(counts.values())) > 1:
         listed = ", ".join(

@@ -62,6 +62,7 @@ from training.comparison.evaluation import Episode, episode_record
 from training.comparison.report.document import (
     Skipped,
     merge_note,
+    opt_in_note,
     retired_note,
     skipped_lines,
     snapshot_note,
@@ -102,6 +103,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         f"noise levels {args.noise}, {len(episodes) - len(merged)} episodes in {elapsed:.0f} s on {where}"
         + merge_note(merged, args.merge, policies)
         + retired_note(options.retired)
+        + opt_in_note(policies)
     )
     board = leaderboard(rows, aggregate, run=header)
     _write(args.out, rows, episodes, suite)

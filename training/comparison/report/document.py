@@ -136,6 +136,23 @@ def retired_note(retired: Sequence[str]) -> str:
     return f"; the retired policies {', '.join(retired)} not run (superseded by later ones; `--all` runs them too)"
 
 
+# The opt-in planners the header names when a run left them out (they plan at every step or build
+# roadmaps: longer than the main job's time), and PCS's ablations besides.
+OPT_IN_PLANNERS = ("mpc", "roadmap")
+
+
+def opt_in_note(policies: Sequence[str]) -> str:
+    """The header's account of the opt-in planners a run left out: ``""`` when it ran them all,
+    else their names and how to run them (``--policies``)."""
+    left = [name for name in OPT_IN_PLANNERS if name not in policies]
+    if not left:
+        return ""
+    return (
+        f"; the opt-in planners {', '.join(left)} not run (`--policies pcs {' '.join(left)}` runs them; "
+        "PCS's ablations likewise)"
+    )
+
+
 def snapshot_note(agents: Sequence[AgentEntry]) -> str:
     """One sentence naming the agents trained under a development snapshot (0.x), with its version:
     they are evaluated under this release's rules, but learned under others."""
