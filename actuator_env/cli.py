@@ -29,7 +29,12 @@ PROGRESS_SECONDS = 60.0  # ... and at least one line this often [s]
 
 
 class HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
-    """``--help`` keeps the description's layout and lists each option's default."""
+    """``--help`` keeps the description's layout and lists each option's default, unless the
+    option's help states its own (``(default: ...)``: a default argparse would print as ``None``)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        return text if "(default:" in text else super()._get_help_string(action)
 
 
 def positive_int(text: str) -> int:

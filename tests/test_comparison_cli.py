@@ -356,3 +356,14 @@ def test_the_suite_drawn_on_the_workers_is_the_suite() -> None:
     with workers(2, None) as runner:
         drawn = suite_on(runner, 2, ["reach", "hold"], FAMILIES, "test")
     assert drawn == build_suite(2, split="test")  # each case equal, in build_suite's order
+
+
+def test_the_help_states_each_default_once(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    text = text[text.index("options:") :]  # the options, past the usage lines
+    policies = text[text.index("--policies POLICY") : text.index("--all ")]
+    assert policies.count("(default:") == 1  # its own: the scripted ones and the shipped agents ...
+    assert "(default: None)" not in policies
+    assert "(default: 50)" in text  # --cases: argparse's default, as before
