@@ -194,7 +194,7 @@ def test_the_lp_solved_through_highspy_equals_scipys_linprog_bit_for_bit() -> No
     """holdability's LP goes to HiGHS directly; linprog(method="highs") on the same LP (the path
     before, and what the published results were planned with) gives the same solutions exactly, on
     points all over random layouts of 3 to 20 actuators; an LP without an optimum is None."""
-    from actuator_env.physics.holdability import DIRECTIONS, field_terms, max_last_variable
+    from actuator_env.physics.holdability import DIRECTIONS, field_terms, max_last_variable, rate_lp
 
     rng = np.random.default_rng(7)
     compared = 0
@@ -204,12 +204,7 @@ def test_the_lp_solved_through_highspy_equals_scipys_linprog_bit_for_bit() -> No
             for point in rng.uniform(5.0, 95.0, size=(20, 2)):
                 if np.min(np.linalg.norm(actuators - point, axis=1)) < 1.0:
                     continue
-                grad, hessians = field_terms(point, actuators, K)
-                angles = np.linspace(0.0, math.pi, DIRECTIONS, endpoint=False)
-                v = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-                curvature = np.einsum("kj,ijl,kl->ki", v, hessians, v)
-                upper = np.hstack([-curvature / np.abs(curvature).max(), np.ones((DIRECTIONS, 1))])
-                equality = np.hstack([grad / np.abs(grad).max(), np.zeros((2, 1))])
+                upper, equality = rate_lp(*field_terms(point, actuators, K))
                 objective = np.r_[np.zeros(count), -1.0]
                 expected = linprog(objective, A_ub=upper, b_ub=np.zeros(DIRECTIONS), A_eq=equality, b_eq=np.zeros(2),
                                    bounds=[(0.0, 1.0)] * count + [(None, None)], method="highs")  # fmt: skip

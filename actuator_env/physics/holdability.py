@@ -16,8 +16,8 @@ not holdable (the element would be inside or against it).
 The LP is solved by HiGHS through its own Python interface (``highspy``): the solver and options
 ``scipy.optimize.linprog(method="highs")`` uses (dual simplex, presolve on), without linprog's
 per-call checks, which cost three times the solve (planning solves thousands of these LPs per
-layout). With highspy 1.12 (the HiGHS scipy 1.17 bundles) the solutions equal linprog's bit for bit
-(``tests/test_holdability.py``).
+layout). With highspy 1.12 (the HiGHS scipy 1.17 bundles) and 1.16 the solutions equal linprog's
+bit for bit (``tests/test_holdability.py``).
 """
 
 from __future__ import annotations
@@ -107,20 +107,27 @@ def holdability(point: ArrayLike, actuators: ArrayLike, strength: float, min_dis
     if np.min(np.linalg.norm(x - g, axis=1)) < min_distance:
         return none
     gradient, hessians = field_terms(g, x, strength)
-    angles = np.linspace(0.0, math.pi, DIRECTIONS, endpoint=False)
-    v = np.stack([np.cos(angles), np.sin(angles)], axis=1)  # (K, 2)
-    curvature = np.einsum("kj,ijl,kl->ki", v, hessians, v)  # (K, n): v^T H_i v
-    # Variables (a_1..a_n, t): maximize t subject to t - v_k^T H(a) v_k <= 0, G a = 0, 0 <= a <= 1.
-    scale = float(np.abs(curvature).max())  # keeps the LP well scaled across layouts and k
-    upper = np.hstack([-curvature / scale, np.ones((DIRECTIONS, 1))])
-    equality = np.hstack([gradient / np.abs(gradient).max(), np.zeros((2, 1))])
-    solution = max_last_variable(upper, equality)
+    solution = max_last_variable(*rate_lp(gradient, hessians))
     if solution is None or solution[-1] <= RATE_EPSILON:
         return none
     amplitudes = np.clip(solution[:n], 0.0, 1.0)
     hessian = np.einsum("i,ijk->jk", amplitudes, hessians)
     rate = float(np.linalg.eigvalsh(hessian)[0])
     return Holdability(g, rate, amplitudes) if rate > RATE_EPSILON else none
+
+
+def rate_lp(gradient: FloatArray, hessians: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The rate LP of :func:`holdability` from :func:`field_terms`' ``gradient (2, n)`` and
+    ``hessians (n, 2, 2)``, as :func:`max_last_variable` takes it: ``upper (K, n + 1)`` and
+    ``equality (2, n + 1)`` over the variables ``(a_1..a_n, t)``."""
+    angles = np.linspace(0.0, math.pi, DIRECTIONS, endpoint=False)
+    v = np.stack([np.cos(angles), np.sin(angles)], axis=1)  # (K, 2)
+    curvature = np.einsum("kj,ijl,kl->ki", v, hessians, v)  # (K, n): v^T H_i v
+    # Maximize t subject to t - v_k^T H(a) v_k <= 0, G a = 0, 0 <= a <= 1.
+    scale = float(np.abs(curvature).max())  # keeps the LP well scaled across layouts and k
+    upper = np.hstack([-curvature / scale, np.ones((DIRECTIONS, 1))])
+    equality = np.hstack([gradient / np.abs(gradient).max(), np.zeros((2, 1))])
+    return upper, equality
 
 
 def _solver() -> highspy.Highs:
