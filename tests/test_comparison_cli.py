@@ -338,7 +338,10 @@ def test_a_default_run_says_which_retired_agents_it_left_out() -> None:
 
 
 def test_a_run_says_which_opt_in_planners_it_left_out() -> None:
-    from training.comparison.report.document import opt_in_note
+    from baselines.registry import SCRIPTED_SPECS
+    from training.comparison.report.document import OPT_IN_PLANNERS, opt_in_note
+
+    assert all(not SCRIPTED_SPECS[name].default for name in OPT_IN_PLANNERS)  # registered, and opt-in there
 
     assert opt_in_note(["pcs", "greedy-levels"]) == (
         "; the opt-in planners mpc, roadmap not run (`--policies pcs mpc roadmap` runs them; PCS's ablations likewise)"

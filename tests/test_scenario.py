@@ -319,3 +319,13 @@ def test_a_family_mixture_draws_each_episode_from_one_of_its_families() -> None:
 def test_a_mixture_of_unknown_repeated_or_differently_shaped_families_is_refused(spec: str, message: str) -> None:
     with pytest.raises(ScenarioError, match=message):
         resolve_scenario(spec, 0.0)
+
+
+def test_a_json_file_with_a_plus_in_its_name_is_a_file(tmp_path: Path) -> None:
+    path = tmp_path / "paper+goal.json"
+    with pytest.raises(ScenarioError, match=r"scenario file .*paper\+goal\.json' cannot be read"):  # not a family
+        resolve_scenario(str(path), 0.0)
+    path.write_text(paper_scenario().to_json(), encoding="utf-8")
+    np.testing.assert_array_equal(
+        resolve_scenario(str(path), 0.0)(np.random.default_rng(0)).goal, paper_scenario().goal
+    )

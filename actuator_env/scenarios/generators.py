@@ -462,7 +462,13 @@ def resolve_scenario(source: object, goal_rate: float = 0.0) -> ScenarioGenerato
         return family(source, goal_rate)
     if isinstance(source, str) and source.lstrip().startswith("{"):
         return fixed_scenario(Scenario.from_json(source))
-    if isinstance(source, str) and MIXTURE_SEPARATOR in source and not Path(source).exists():
+    # "a+b" is a mixture, unless it names a file (one that exists, or any .json: read below).
+    if (
+        isinstance(source, str)
+        and MIXTURE_SEPARATOR in source
+        and Path(source).suffix.lower() != ".json"
+        and not Path(source).exists()
+    ):
         return family_mixture(source, goal_rate)
     if isinstance(source, str | Path):
         path = Path(source)
