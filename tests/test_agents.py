@@ -276,7 +276,7 @@ def test_the_comparisons_deterministic_actions_are_predicts_exactly(name: str, t
     numbers ``model.predict(..., deterministic=True)`` gives, bit for bit, on a batch of observations
     along real episodes: the PPO agents by their distribution's mode, SAC through predict itself;
     an observation of another shape goes to predict, which raises SB3's own error."""
-    from training.agents.entries import deterministic_actions
+    from training.agents.model_files import deterministic_actions
 
     model = _model(load_agent(name, task=task, seed=0))
     rng = np.random.default_rng(0)

@@ -6,8 +6,13 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from numpy.typing import NDArray
 from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.policies import ActorCriticPolicy
 
 from actuator_env.errors import ModelFileError
 
@@ -121,3 +126,34 @@ def _set_spaces(num_actuators: int, extra_columns: int = 0) -> dict[str, Any]:
         ),
         "action_space": spaces.Box(-1.0, 1.0, shape=(num_actuators,), dtype=np.float32),
     }
+
+
+def deterministic_actions(model: Any, observation: Any) -> NDArray[Any]:
+    """``model.predict(observation, deterministic=True)[0]`` for a batch ``(B, *obs_shape)``: the same
+    numbers, without what ``predict`` does on every call besides (switching every module to
+    evaluation mode, checking the observation), which costs about as much as the network itself
+    on this project's small set networks and is paid at every step of every comparison episode.
+
+    For an actor-critic policy with a Box action space and no squashing (every PPO and A2C agent
+    here): its distribution's mode, clipped to the action space as ``predict`` clips it. Any other
+    model, or an observation of another shape (``predict`` raises SB3's own error on it), goes
+    through ``predict``.
+    """
+    policy = model.policy
+    observation = np.asarray(observation)
+    fast = (
+        isinstance(policy, ActorCriticPolicy)
+        and isinstance(policy.action_space, spaces.Box)
+        and not policy.squash_output
+        and observation.shape[1:] == policy.observation_space.shape
+    )
+    if not fast:
+        return np.asarray(model.predict(observation, deterministic=True)[0])
+    if policy.training:  # training flips it back each update; predict sets it on every call
+        policy.set_training_mode(False)
+    with th.inference_mode():
+        tensor = th.as_tensor(observation, device=policy.device)
+        actions = policy.get_distribution(tensor).get_actions(deterministic=True)
+    low, high = policy.action_space.low, policy.action_space.high
+    clipped: NDArray[Any] = np.clip(actions.cpu().numpy().reshape((-1, *policy.action_space.shape)), low, high)
+    return clipped

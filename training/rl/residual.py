@@ -44,8 +44,7 @@ from actuator_env.control.interface import EnvView, ScriptedPolicy
 from actuator_env.errors import ConfigError
 from actuator_env.step.actions import AmplitudeMode, in_mode
 from actuator_env.step.observation import SET_FEATURES
-from training.agents.entries import deterministic_actions
-from training.agents.model_files import load_agent
+from training.agents.model_files import deterministic_actions, load_agent
 from training.agents.scripted import SCRIPTED_POLICIES, scripted_policy
 from training.networks.set_policy import PerActuatorHead
 from training.rl.config import RESIDUAL_SCALE as DEFAULT_SCALE
