@@ -124,6 +124,25 @@ def test_a_squeeze_imitation_from_a_shipped_agent_starts_as_it_and_ships_under_i
     assert "--teacher-agent agents/ppo-set-ft-log_hold_s0.zip" in shipped["command"]
 
 
+def test_the_planner_around_the_bare_agent_has_the_agent_itself_as_its_base() -> None:
+    from actuator_env.envs.vector import ActuatorNetVectorEnv
+    from baselines.mpc import MPCPolicy
+    from training.imitation.teachers import SetAgent, make_teacher
+
+    agent = "agents/ppo-set-ft-log_reach_s0.zip"
+    teacher = make_teacher("agent+mpc", agent)
+    assert isinstance(teacher, MPCPolicy)
+    assert isinstance(teacher.base, SetAgent)
+    env = ActuatorNetVectorEnv(3, scenario="random", task="reach", observation="set", noise=1.0)
+    observation, _ = env.reset(seed=1)
+    view = env.policy_view()
+    planned = teacher.act(observation, view)
+    alone = SetAgent(agent).act(observation, view)
+    kept = [row for row in range(3) if not teacher.statistics(row)[1]]
+    assert kept  # far from the goal at the reset: no look-ahead runs in the reach task
+    np.testing.assert_array_equal(planned[kept], alone[kept])
+
+
 def test_the_planner_around_the_agent_teacher_keeps_its_actions_unless_a_look_ahead_changes_them() -> None:
     from actuator_env.envs.vector import ActuatorNetVectorEnv
     from baselines.heuristics import SqueezeEndgame

@@ -30,6 +30,7 @@ IMITATION_TEACHERS = {
     "agent+squeeze",
     "mpc",
     "agent+squeeze+mpc",
+    "agent+mpc",
 }
 
 

@@ -286,8 +286,8 @@ def test_the_hull_of_a_sampled_layout_is_searched_with_one_blas_thread(monkeypat
 
 def test_a_family_mixture_draws_each_episode_from_one_of_its_families() -> None:
     """ "random+paper-random": every episode a random layout or the paper's layout with random
-    endpoints, both families among 40 reset seeds, the same scenario again from the same seed; the
-    environments take the mixture by name and step it."""
+    endpoints, both families among 40 reset seeds, each scenario named for its family, the same
+    scenario again from the same seed; the environments take the mixture by name and step it."""
     import gymnasium as gym
 
     import actuator_env  # noqa: F401  (registers the ids)
@@ -297,12 +297,14 @@ def test_a_family_mixture_draws_each_episode_from_one_of_its_families() -> None:
     drawn = [mixture(np.random.default_rng(seed)) for seed in range(40)]
     on_paper = [bool(np.array_equal(s.actuators, paper)) for s in drawn]
     assert 5 < sum(on_paper) < 35  # both families, about half each
+    assert [s.name for s in drawn] == ["paper-random" if paper_layout else "random" for paper_layout in on_paper]
     again = mixture(np.random.default_rng(3))
     np.testing.assert_array_equal(again.actuators, drawn[3].actuators)
     np.testing.assert_array_equal(again.goal, drawn[3].goal)
     env = gym.make("ActuatorNet-v0", scenario="random+paper-random", observation="set")
     obs, _ = env.reset(seed=0)
     assert obs.shape[0] == 9  # the element's row and 8 actuators' in both families
+    assert env.unwrapped.scenario.name in {"random", "paper-random"}
     env.step(env.action_space.sample())
     env.close()
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -401,8 +401,10 @@ MIXTURE_SEPARATOR = "+"
 class FamilyMixture:
     """Several families as one source: each episode's scenario comes from one of ``generators``,
     picked uniformly with the episode's own ``rng`` (so an episode is still reproducible from its
-    reset seed). For training one agent on several families; they share an actuator count and an
-    obstacle count, since an environment's observation has one shape.
+    reset seed), and named for its family (``scenario.name``: ``"paper-random"``, where the family
+    alone names its scenarios ``"paper"``), so an episode says which family it drew. For training one
+    agent on several families; they share an actuator count and an obstacle count, since an
+    environment's observation has one shape.
 
     Attributes:
         names: The families' names, in order.
@@ -413,8 +415,9 @@ class FamilyMixture:
     generators: tuple[ScenarioGenerator, ...]
 
     def __call__(self, rng: np.random.Generator) -> Scenario:
-        """A scenario of the family ``rng`` picks."""
-        return self.generators[int(rng.integers(len(self.generators)))](rng)
+        """A scenario of the family ``rng`` picks, named for that family."""
+        pick = int(rng.integers(len(self.generators)))
+        return replace(self.generators[pick](rng), name=self.names[pick])
 
 
 def family_mixture(spec: str, min_goal_rate: float = 0.0) -> FamilyMixture:

@@ -17,9 +17,9 @@ class Args:
     """task: reach or hold"""
     teacher: str = "greedy-levels"
     """policy whose actions label the visited states (agent+squeeze: --teacher-agent, squeezed near the goal;
-    agent+squeeze+mpc: the model-predictive planner around it)"""
+    agent+mpc, agent+squeeze+mpc: the model-predictive planner around the agent, or around it squeezed)"""
     teacher_agent: str = ""
-    """for --teacher agent+squeeze[+mpc]: a set-policy model file (its actions, the squeeze near a holdable goal)"""
+    """for --teacher agent+...: a set-policy model file (its actions, the squeeze near a holdable goal)"""
     observation: str = "set"
     """the set observation: set, or set-squeeze (each actuator row's last column its goal-squeeze amplitude)"""
     seed: int = 0

@@ -2,8 +2,8 @@
 registry marks as teachers (``ScriptedSpec.teacher`` in :data:`baselines.registry.SCRIPTED_SPECS`:
 ``pcs``, the greedy pushers, ``mpc``), and the composite teachers made here
 (:data:`COMPOSITE_TEACHERS`): PCS with the greedy pusher where it has no plan (``pcs+greedy``), a set
-agent squeezed near a holdable goal (``agent+squeeze``), and the model-predictive planner around that
-agent (``agent+squeeze+mpc``)."""
+agent squeezed near a holdable goal (``agent+squeeze``), and the model-predictive planner around a
+set agent (``agent+mpc``) or around that squeezed agent (``agent+squeeze+mpc``)."""
 
 from __future__ import annotations
 
@@ -69,6 +69,10 @@ def _agent_squeeze(agent: str) -> Any:
     return SqueezeEndgame(SetAgent(agent))
 
 
+def _agent_mpc(agent: str) -> Any:
+    return MPCPolicy(base=SetAgent(agent))  # the planner's look-aheads around the agent itself
+
+
 def _agent_squeeze_mpc(agent: str) -> Any:
     return MPCPolicy(base=SqueezeEndgame(SetAgent(agent)))  # the planner's look-aheads around that teacher
 
@@ -77,6 +81,7 @@ def _agent_squeeze_mpc(agent: str) -> Any:
 COMPOSITE_TEACHERS: dict[str, Callable[[str], Any]] = {
     "pcs+greedy": lambda agent: PlanOrGreedy(),
     "agent+squeeze": _agent_squeeze,
+    "agent+mpc": _agent_mpc,
     "agent+squeeze+mpc": _agent_squeeze_mpc,
 }
 TEACHERS = SCRIPTED_TEACHERS + tuple(COMPOSITE_TEACHERS)
