@@ -124,7 +124,7 @@ def test_a_squeeze_imitation_from_a_shipped_agent_starts_as_it_and_ships_under_i
     assert "--teacher-agent agents/ppo-set-ft-log_hold_s0.zip" in shipped["command"]
 
 
-def test_the_planner_around_the_bare_agent_has_the_agent_itself_as_its_base() -> None:
+def test_the_planner_around_the_bare_agent_has_the_agent_as_its_base_and_shields_it_in_both_tasks() -> None:
     from actuator_env.envs.vector import ActuatorNetVectorEnv
     from baselines.mpc import MPCPolicy
     from training.imitation.teachers import SetAgent, make_teacher
@@ -133,14 +133,17 @@ def test_the_planner_around_the_bare_agent_has_the_agent_itself_as_its_base() ->
     teacher = make_teacher("agent+mpc", agent)
     assert isinstance(teacher, MPCPolicy)
     assert isinstance(teacher.base, SetAgent)
-    env = ActuatorNetVectorEnv(3, scenario="random", task="reach", observation="set", noise=1.0)
+    assert teacher.settings.shield_reach
+    env = ActuatorNetVectorEnv(4, scenario="random", task="reach", observation="set", noise=2.0)
     observation, _ = env.reset(seed=1)
     view = env.policy_view()
     planned = teacher.act(observation, view)
     alone = SetAgent(agent).act(observation, view)
-    kept = [row for row in range(3) if not teacher.statistics(row)[1]]
-    assert kept  # far from the goal at the reset: no look-ahead runs in the reach task
+    changed = [row for row in range(4) if teacher.statistics(row)[1]]
+    kept = [row for row in range(4) if row not in changed]
+    assert kept
     np.testing.assert_array_equal(planned[kept], alone[kept])
+    assert all(not np.array_equal(planned[row], alone[row]) for row in changed)
 
 
 def test_the_planner_around_the_agent_teacher_keeps_its_actions_unless_a_look_ahead_changes_them() -> None:

@@ -19,7 +19,7 @@ from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
 from actuator_env.step.observation import SQUEEZE_COLUMN
 from baselines.heuristics import GreedyPusher, SqueezeEndgame
-from baselines.mpc import MPCPolicy
+from baselines.mpc import MPCPolicy, MPCSettings
 from baselines.pcs import PCSPolicy
 from training.agents.entries import ModelPolicy
 from training.agents.model_files import load_agent
@@ -70,7 +70,10 @@ def _agent_squeeze(agent: str) -> Any:
 
 
 def _agent_mpc(agent: str) -> Any:
-    return MPCPolicy(base=SetAgent(agent))  # the planner's look-aheads around the agent itself
+    # The shield in both tasks: it lost in the reach task around PCS's full-amplitude pushes
+    # (docs/mpc.md), but around ppo-set-ft-log_reach_s0 it lifts imitation's reach validation from
+    # 73.4% to 81.2% (noise 1 and 2, 64 layouts; without it the planner validates as the agent).
+    return MPCPolicy(base=SetAgent(agent), settings=MPCSettings(shield_reach=True))
 
 
 def _agent_squeeze_mpc(agent: str) -> Any:
