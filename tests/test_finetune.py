@@ -259,6 +259,11 @@ def test_the_exponential_head_state_inverts_the_log_mode_state() -> None:
         ({"teacher": "agent+squeeze+mpc"}, "--teacher agent\\+squeeze\\+mpc and --teacher-agent FILE go together"),
         ({"teacher_agent": "agents/dagger_hold_s0.zip"}, "go together"),
         ({"observation": "vector"}, "--observation must be one of \\['set', 'set-squeeze'\\]"),
+        ({"teacher": "pcs", "teacher_settings": '{"draws": 8}'}, "--teacher-settings is for the planner teachers"),
+        ({"teacher": "mpc", "teacher_settings": "draws=8"}, "--teacher-settings must be JSON, got 'draws=8'"),
+        ({"teacher": "mpc", "teacher_settings": "[8]"}, "must be a JSON object of MPCSettings fields, got \\[8\\]"),
+        ({"teacher": "mpc", "teacher_settings": '{"drawz": 8}'}, "--teacher-settings.*drawz"),
+        ({"teacher": "mpc", "teacher_settings": '{"engage_radius": 0}'}, "engage_radius must be > 0, got 0"),
     ],
 )
 def test_imitation_options_that_do_not_fit_are_refused(kwargs: dict[str, Any], message: str) -> None:

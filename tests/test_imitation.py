@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import torch as th
 
+from actuator_env.errors import ConfigError
 from training.agents.model_files import load_agent
 from training.imitate import PlanOrGreedy, main, make_teacher
 from training.networks.set_policy import ExponentialHead
@@ -144,6 +145,23 @@ def test_the_planner_around_the_bare_agent_has_the_agent_as_its_base_and_shields
     assert kept
     np.testing.assert_array_equal(planned[kept], alone[kept])
     assert all(not np.array_equal(planned[row], alone[row]) for row in changed)
+
+
+def test_the_planner_teachers_take_their_settings_from_the_option() -> None:
+    from baselines.mpc import MPCPolicy
+    from training.imitation.args import Args
+    from training.imitation.teachers import make_teacher
+
+    args = Args(task="hold", teacher="agent+mpc", teacher_agent="agents/ppo-set-ft-log_hold_s0.zip",
+                teacher_settings='{"engage_radius": 0.001, "draws": 8}')  # fmt: skip
+    teacher = make_teacher(args.teacher, args.teacher_agent, args.planner_settings())
+    assert isinstance(teacher, MPCPolicy)
+    assert (teacher.settings.engage_radius, teacher.settings.draws, teacher.settings.shield_reach) == (0.001, 8, True)
+    planner = make_teacher("mpc", settings={"shield_draws": 0})
+    assert isinstance(planner, MPCPolicy)
+    assert planner.settings.shield_draws == 0
+    with pytest.raises(ConfigError, match="planner settings are for the planner teachers"):
+        make_teacher("agent+squeeze", "agents/ppo-set-ft-log_hold_s0.zip", {"draws": 8})
 
 
 def test_the_planner_around_the_agent_teacher_keeps_its_actions_unless_a_look_ahead_changes_them() -> None:

@@ -304,7 +304,7 @@ def test_a_family_mixture_draws_each_episode_from_one_of_its_families() -> None:
     env = gym.make("ActuatorNet-v0", scenario="random+paper-random", observation="set")
     obs, _ = env.reset(seed=0)
     assert obs.shape[0] == 9  # the element's row and 8 actuators' in both families
-    assert env.unwrapped.scenario.name in {"random", "paper-random"}
+    assert env.unwrapped.scenario.name in {"random", "paper-random"}  # type: ignore[attr-defined]
     env.step(env.action_space.sample())
     env.close()
 

@@ -136,8 +136,9 @@ def main(argv: Sequence[str] | None = None) -> Path:
     rng = np.random.default_rng(args.seed)
     progress = Progress(start_run(args), time.perf_counter())
     env, model = make_learner(args)
-    teacher = make_teacher(args.teacher, args.teacher_agent)
-    teacher_rate = validate(None, args, make_teacher(args.teacher, args.teacher_agent))
+    settings = args.planner_settings()
+    teacher = make_teacher(args.teacher, args.teacher_agent, settings)
+    teacher_rate = validate(None, args, make_teacher(args.teacher, args.teacher_agent, settings))
     progress.log.append({"phase": "teacher", "validation_success": teacher_rate})
     print(f"teacher {args.teacher}: validation success {teacher_rate:.3f}", flush=True)
     if args.init:

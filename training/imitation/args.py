@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
+from typing import Any
 
+from actuator_env.config import build_params
 from actuator_env.errors import ConfigError
 from actuator_env.step.observation import SET_KINDS
 from training.rl.config import noise_range_option, validation_levels
@@ -20,6 +23,9 @@ class Args:
     agent+mpc, agent+squeeze+mpc: the model-predictive planner around the agent, or around it squeezed)"""
     teacher_agent: str = ""
     """for --teacher agent+...: a set-policy model file (its actions, the squeeze near a holdable goal)"""
+    teacher_settings: str = ""
+    """for the planner teachers (mpc, agent+mpc, agent+squeeze+mpc): a JSON object of MPCSettings fields
+    replacing the teacher's ('{"engage_radius": 0.001}': the shield alone)"""
     observation: str = "set"
     """the set observation: set, or set-squeeze (each actuator row's last column its goal-squeeze amplitude)"""
     seed: int = 0
@@ -84,6 +90,7 @@ class Args:
         validation_levels(self.noise, self.eval_noise)
         if self.teacher.startswith("agent+") != bool(self.teacher_agent):
             raise ConfigError(f"--teacher {self.teacher} and --teacher-agent FILE go together (agent+ teachers)")
+        self.planner_settings()  # errors name the option
         if self.observation not in SET_KINDS:
             raise ConfigError(f"--observation must be one of {list(SET_KINDS)}, got {self.observation!r}")
         if self.squeeze_gate and self.observation != "set-squeeze":
@@ -94,3 +101,24 @@ class Args:
             raise ConfigError(
                 f"--trunk-learning-rate {self.trunk_learning_rate:g} needs --squeeze-gate (the rest beside the gate)"
             )
+
+    def planner_settings(self) -> dict[str, Any]:
+        """``--teacher-settings`` as MPCSettings fields (``{}`` when empty), checked against them.
+
+        Raises:
+            ConfigError: not a JSON object, an unknown or invalid field, or a teacher without the planner.
+        """
+        if not self.teacher_settings:
+            return {}
+        if not self.teacher.endswith("mpc"):
+            raise ConfigError(f"--teacher-settings is for the planner teachers (…mpc), got --teacher {self.teacher}")
+        try:
+            value = json.loads(self.teacher_settings)
+        except json.JSONDecodeError as error:
+            raise ConfigError(f"--teacher-settings must be JSON, got {self.teacher_settings!r} ({error.msg})") from None
+        if not isinstance(value, dict):
+            raise ConfigError(f"--teacher-settings must be a JSON object of MPCSettings fields, got {value!r}")
+        from baselines.mpc import MPCSettings  # the planner imports much; only these teachers need it
+
+        build_params(MPCSettings, value, "--teacher-settings")
+        return value

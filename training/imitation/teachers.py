@@ -65,24 +65,26 @@ class SetAgent:
         return self.policy.act(observation, view)
 
 
-def _agent_squeeze(agent: str) -> Any:
+def _agent_squeeze(agent: str, settings: dict[str, Any]) -> Any:
     return SqueezeEndgame(SetAgent(agent))
 
 
-def _agent_mpc(agent: str) -> Any:
+def _agent_mpc(agent: str, settings: dict[str, Any]) -> Any:
     # The shield in both tasks: it lost in the reach task around PCS's full-amplitude pushes
     # (docs/mpc.md), but around ppo-set-ft-log_reach_s0 it lifts imitation's reach validation from
     # 73.4% to 81.2% (noise 1 and 2, 64 layouts; without it the planner validates as the agent).
-    return MPCPolicy(base=SetAgent(agent), settings=MPCSettings(shield_reach=True))
+    return MPCPolicy(base=SetAgent(agent), settings=MPCSettings(**{"shield_reach": True, **settings}))
 
 
-def _agent_squeeze_mpc(agent: str) -> Any:
-    return MPCPolicy(base=SqueezeEndgame(SetAgent(agent)))  # the planner's look-aheads around that teacher
+def _agent_squeeze_mpc(agent: str, settings: dict[str, Any]) -> Any:
+    # The planner's look-aheads around that teacher.
+    return MPCPolicy(base=SqueezeEndgame(SetAgent(agent)), settings=MPCSettings(**settings))
 
 
-# Teachers that are not plain scripted policies: name -> factory of the agent's model file ("" if unused).
-COMPOSITE_TEACHERS: dict[str, Callable[[str], Any]] = {
-    "pcs+greedy": lambda agent: PlanOrGreedy(),
+# Teachers that are not plain scripted policies: name -> factory of the agent's model file ("" if
+# unused) and the planner's MPCSettings fields (``--teacher-settings``; only the planner teachers read them).
+COMPOSITE_TEACHERS: dict[str, Callable[[str, dict[str, Any]], Any]] = {
+    "pcs+greedy": lambda agent, settings: PlanOrGreedy(),
     "agent+squeeze": _agent_squeeze,
     "agent+mpc": _agent_mpc,
     "agent+squeeze+mpc": _agent_squeeze_mpc,
@@ -90,9 +92,15 @@ COMPOSITE_TEACHERS: dict[str, Callable[[str], Any]] = {
 TEACHERS = SCRIPTED_TEACHERS + tuple(COMPOSITE_TEACHERS)
 
 
-def make_teacher(name: str, agent: str = "") -> Any:
-    """The teacher ``name`` (one of :data:`TEACHERS`; ``agent``: the model file of the ``agent+`` teachers)."""
+def make_teacher(name: str, agent: str = "", settings: dict[str, Any] | None = None) -> Any:
+    """The teacher ``name`` (one of :data:`TEACHERS`; ``agent``: the model file of the ``agent+``
+    teachers; ``settings``: MPCSettings fields replacing a planner teacher's, as ``--teacher-settings``)."""
     if name not in TEACHERS:
         raise ConfigError(f"teacher must be one of {list(TEACHERS)}, got {name!r}")
+    settings = settings or {}
+    if settings and not name.endswith("mpc"):
+        raise ConfigError(f"planner settings are for the planner teachers (…mpc), got teacher {name!r}")
+    if name == "mpc" and settings:
+        return MPCPolicy(settings=MPCSettings(**settings))
     composite = COMPOSITE_TEACHERS.get(name)
-    return scripted_policy(name) if composite is None else composite(agent)
+    return scripted_policy(name) if composite is None else composite(agent, settings)
