@@ -264,6 +264,12 @@ def test_the_exponential_head_state_inverts_the_log_mode_state() -> None:
         ({"teacher": "mpc", "teacher_settings": "[8]"}, "must be a JSON object of MPCSettings fields, got \\[8\\]"),
         ({"teacher": "mpc", "teacher_settings": '{"drawz": 8}'}, "--teacher-settings.*drawz"),
         ({"teacher": "mpc", "teacher_settings": '{"engage_radius": 0}'}, "engage_radius must be > 0, got 0"),
+        ({"teacher": "mpc", "deviation_weight": 0.0}, "--deviation-weight must be a finite number > 0, got 0.0"),
+        (
+            {"teacher": "mpc", "deviation_weight": float("nan")},
+            "--deviation-weight must be a finite number > 0, got nan",
+        ),
+        ({"teacher": "pcs", "deviation_weight": 5.0}, "--deviation-weight is for the planner teachers"),
     ],
 )
 def test_imitation_options_that_do_not_fit_are_refused(kwargs: dict[str, Any], message: str) -> None:
@@ -302,6 +308,44 @@ def test_the_clipped_fit_sees_no_error_where_the_env_clips_to_the_label() -> Non
     action = 2.0 * (10.0 ** (LOG_DECADES * 1.5) - 1.0) / (10.0**LOG_DECADES - 1.0) - 1.0
     assert clipped == 0.0
     assert unclipped == pytest.approx((action - 1.0) ** 2, rel=1e-5)
+
+
+def test_the_weighted_fit_is_the_weighted_mean_of_each_labels_error() -> None:
+    from training.imitate import Args as ImitateArgs
+    from training.imitate import fit
+
+    env = ActuatorNetSB3VecEnv(4, scenario="random", observation="set")
+    model = PPO("SetPolicy", env, policy_kwargs={"amplitude_decades": LOG_DECADES}, device="cpu")
+    head = model.policy.action_net
+    assert isinstance(head, ExponentialHead)
+    with th.no_grad():  # z = 0 for every actuator: the action 2 (10^1.5 - 1) / 999 - 1
+        head.head.linear.weight.zero_()
+        head.head.linear.bias.fill_(0.0)
+    observations = env.reset()
+    labels = np.ones((4, 8), dtype=np.float32)
+    labels[0] = -1.0
+    frozen = th.optim.Adam(model.policy.parameters(), lr=0.0)
+    args = ImitateArgs(epochs=1, z_weight=0.0)
+    action = 2.0 * (10.0**1.5 - 1.0) / (10.0**LOG_DECADES - 1.0) - 1.0
+    off, full = (action + 1.0) ** 2, (action - 1.0) ** 2
+    rng = np.random.default_rng(0)
+    weighted = fit(model, frozen, observations, labels, args, rng, np.array([3.0, 1.0, 1.0, 1.0], dtype=np.float32))
+    assert weighted == pytest.approx((3 * off + 3 * full) / 6, rel=1e-5)
+    assert fit(model, frozen, observations, labels, args, rng) == pytest.approx((off + 3 * full) / 4, rel=1e-5)
+    without_first = fit(model, frozen, observations, labels, args, rng, np.array([0, 1, 1, 1], dtype=np.float32))
+    assert without_first == pytest.approx(full, rel=1e-5)
+
+
+def test_the_labels_a_planner_teacher_changed_get_the_deviation_weight() -> None:
+    from types import SimpleNamespace
+
+    from training.imitate import Args as ImitateArgs
+    from training.imitate import label_weights
+
+    args = ImitateArgs(teacher="mpc", num_envs=3, deviation_weight=10.0)
+    planner = SimpleNamespace(deviated=np.array([False, True, False]))
+    np.testing.assert_array_equal(label_weights(planner, args), [1.0, 10.0, 1.0])
+    np.testing.assert_array_equal(label_weights(object(), args), [1.0, 1.0, 1.0])  # a teacher that plans nothing
 
 
 def test_a_gated_imitation_policy_in_the_log_mode_sets_the_same_amplitudes(tmp_path: Path) -> None:

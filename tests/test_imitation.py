@@ -145,6 +145,7 @@ def test_the_planner_around_the_bare_agent_has_the_agent_as_its_base_and_shields
     assert kept
     np.testing.assert_array_equal(planned[kept], alone[kept])
     assert all(not np.array_equal(planned[row], alone[row]) for row in changed)
+    np.testing.assert_array_equal(teacher.deviated, [row in changed for row in range(4)])
 
 
 def test_the_planner_teachers_take_their_settings_from_the_option() -> None:

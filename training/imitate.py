@@ -204,9 +204,11 @@ def dagger(
     folder is written after every round."""
     observations: list[NDArray[np.float32]] = []
     labels: list[NDArray[np.float32]] = []
+    weights: list[NDArray[np.float32]] = []
     optimizer = th.optim.Adam(parameter_groups(model, args))
     if args.dataset:  # behaviour cloning from recorded teacher episodes first
         observations, labels = dataset_labels(args.dataset, env.observation_space.shape)
+        weights = [np.ones(len(o), dtype=np.float32) for o in observations]
         loss = fit(model, optimizer, np.concatenate(observations), np.concatenate(labels), args, rng)
         rate = validate(model, args)
         samples = sum(len(o) for o in observations)
@@ -224,8 +226,10 @@ def dagger(
             use_teacher = rng.random(args.num_envs) < follow_teacher
             observations.append(obs.copy())
             labels.append(label)
+            weights.append(label_weights(teacher, args))
             obs, _, _, _ = env.step(np.where(use_teacher[:, None], label, learner))
-        loss = fit(model, optimizer, np.concatenate(observations), np.concatenate(labels), args, rng)
+        loss = fit(model, optimizer, np.concatenate(observations), np.concatenate(labels), args, rng,
+                   np.concatenate(weights))  # fmt: skip
         rate = validate(model, args)
         samples = sum(len(o) for o in observations)
         progress.log.append({"phase": "dagger", "step": round_, "samples": samples, "loss": round(loss, 4),
@@ -234,6 +238,15 @@ def dagger(
         if rate > progress.best["rate"]:
             progress.best.update(rate=rate, state=_copy_state(model), phase=f"dagger {round_}")
         write_run(progress.run, model, progress.best, progress.log, progress.started)
+
+
+def label_weights(teacher: Any, args: Args) -> NDArray[np.float32]:
+    """``(num_envs,)`` weights of the step's labels: ``--deviation-weight`` where a planner teacher's
+    look-ahead replaced its base's field (``MPCPolicy.deviated``), 1 elsewhere."""
+    deviated = getattr(teacher, "deviated", None)
+    if deviated is None or args.deviation_weight == 1.0:
+        return np.ones(args.num_envs, dtype=np.float32)
+    return np.where(deviated, args.deviation_weight, 1.0).astype(np.float32)
 
 
 def finetune(args: Args, model: PPO, progress: Progress) -> None:

@@ -122,6 +122,8 @@ class MPCPolicy(ScriptedPolicy):
         self.base = base
         self.settings = settings or MPCSettings()
         self._rows: list[_Row | None] = []
+        # (B,) the rows whose last action a look-ahead chose instead of the base's (imitation weighs them).
+        self.deviated: NDArray[np.bool_] = np.zeros(0, dtype=bool)
 
     def reason(self, row: int = 0) -> str:
         """The base policy's refusal for the row (``""`` if it has a plan or plans none, or where
@@ -171,6 +173,7 @@ class MPCPolicy(ScriptedPolicy):
         field (the base's own actions are returned unchanged elsewhere)."""
         actions = np.array(self.base.act(observation, view), dtype=np.float32)
         mode = view.params.amplitude_mode
+        self.deviated = np.zeros(view.batch, dtype=bool)
         for row in np.flatnonzero(view.active):
             if view.episode_starts[row] or row >= len(self._rows) or self._rows[row] is None:
                 self.start(view, int(row))
@@ -178,6 +181,7 @@ class MPCPolicy(ScriptedPolicy):
             chosen = self._refine(view, int(row), base)
             if chosen is not None:
                 actions[row] = to_actions(chosen, mode)
+                self.deviated[row] = True
         return actions
 
     def amplitudes(self, view: EnvView, row: int) -> FloatArray:

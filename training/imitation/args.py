@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -48,6 +49,10 @@ class Args:
     """in round r a row follows the teacher with probability beta ** r, else the learner"""
     epochs: int = 8
     """passes over all labels gathered so far after each round"""
+    deviation_weight: float = 1.0
+    """with a planner teacher: the fit's weight on the labels where its look-ahead replaced its base's
+    field (the rest weigh 1), so the few steps where the planner differs are not lost among the many
+    where it acts as the student's start"""
     batch_size: int = 1024
     """labels per gradient step of the fit"""
     learning_rate: float = 1e-3
@@ -91,6 +96,10 @@ class Args:
         if self.teacher.startswith("agent+") != bool(self.teacher_agent):
             raise ConfigError(f"--teacher {self.teacher} and --teacher-agent FILE go together (agent+ teachers)")
         self.planner_settings()  # errors name the option
+        if not (math.isfinite(self.deviation_weight) and self.deviation_weight > 0.0):
+            raise ConfigError(f"--deviation-weight must be a finite number > 0, got {self.deviation_weight!r}")
+        if self.deviation_weight != 1.0 and not self.teacher.endswith("mpc"):
+            raise ConfigError(f"--deviation-weight is for the planner teachers (…mpc), got --teacher {self.teacher}")
         if self.observation not in SET_KINDS:
             raise ConfigError(f"--observation must be one of {list(SET_KINDS)}, got {self.observation!r}")
         if self.squeeze_gate and self.observation != "set-squeeze":

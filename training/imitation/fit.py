@@ -94,9 +94,11 @@ def fit(
     labels: NDArray[np.float32],
     args: Args,
     rng: np.random.Generator,
+    weights: NDArray[np.float32] | None = None,
 ) -> float:
     """Epochs of squared error between the policy's deterministic actions and the labels, in action
     space plus ``z_weight`` times in the exponential head's ``z``; the last epoch's mean loss.
+    ``weights`` ``(N,)``: each label's weight in its batch's mean (``None``: all equal).
 
     Action space: where the teacher's choice between two actuators is a toss-up the fit averages
     them (both half on), which still pushes. ``z``: an amplitude of 0.01 is as far from 0.03 as 0.1
@@ -110,6 +112,7 @@ def fit(
     obs_t = th.as_tensor(observations)
     target = th.as_tensor(labels).clamp(-1.0, 1.0)
     target_z = head.to_latent(target)
+    weight_t = th.ones(len(obs_t)) if weights is None else th.as_tensor(weights, dtype=th.float32)
     loss_sum = 0.0
     for _ in range(args.epochs):
         order = rng.permutation(len(obs_t))
@@ -120,8 +123,10 @@ def fit(
             action = head.to_action(z)
             if args.z_clip:  # the env clips the action to [-1, 1], so beyond it nothing is wrong
                 action = action.clamp(-1.0, 1.0)
-            loss = th.nn.functional.mse_loss(action, target[index])
-            loss = loss + args.z_weight * th.mean(z_error(z, target_z[index], args.z_clip) ** 2)
+            per_label = th.mean((action - target[index]) ** 2, dim=1)
+            per_label = per_label + args.z_weight * th.mean(z_error(z, target_z[index], args.z_clip) ** 2, dim=1)
+            weight = weight_t[index]
+            loss = th.sum(weight * per_label) / th.sum(weight)
             optimizer.zero_grad()
             loss.backward()  # type: ignore[no-untyped-call]
             optimizer.step()
