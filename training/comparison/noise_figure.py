@@ -22,7 +22,7 @@ from actuator_env.errors import ConfigError
 from training.comparison.report.plots import pooled_success
 
 ROOT = Path(__file__).resolve().parent.parent.parent
-POLICIES = ("pcs", "mpc", "ppo-set-residual-pcs-log", "ppo-set-ft-log", "dagger-agent-squeeze-gate-2")
+POLICIES = ("pcs", "mpc", "ppo-set-residual-pcs-log", "distill-mpc", "ppo-set-ft-log", "dagger-agent-squeeze-gate-2")
 CELL = re.compile(r"^(\d+)% \[")  # a success cell of docs/roadmap.md: "84% [71%–92%]"
 
 
