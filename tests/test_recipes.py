@@ -43,8 +43,8 @@ def test_every_shipped_agent_was_recorded_and_names_its_recipe() -> None:
 def test_the_shipped_names_are_their_recipes_choices_or_given() -> None:
     chosen = {RECIPES[e["recipe"]].default_names.get(RECIPES[e["recipe"]].name_key(e)) for e in MANIFEST}
     names = {e["name"] for e in MANIFEST}
-    # dagger-agent-squeeze-gate-2 was shipped with --name; every other shipped name is a recipe's choice.
-    assert names - chosen == {"dagger-agent-squeeze-gate-2"}
+    # dagger-agent-squeeze-gate-2 and distill-mpc were shipped with --name; every other is a recipe's choice.
+    assert names - chosen == {"dagger-agent-squeeze-gate-2", "distill-mpc"}
 
 
 OLD_ENTRIES = [

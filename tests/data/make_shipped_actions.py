@@ -5,11 +5,13 @@ file), the deterministic actions of :func:`training.agents.policies.make_policy`
 ``ROWS`` seeded episodes on its task and observation, in the comparison's repulsive envs.
 ``tests/test_recipes.py`` replays them and asserts the same actions, bit for bit: a change to how
 agents are loaded (the recipes, the manifest) must leave what they do alone. Recorded on the code of
-0.x..1.0.0 before training/recipes/ existed; re-record only with a change that means to alter an agent.
+0.x..1.0.0 before training/recipes/ existed; a newly shipped agent is added to them as it ships
+(``distill-mpc``, 1.0.0+). Re-record all (``--all``) only with a change that means to alter an agent.
 """
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 from typing import Any
 
@@ -39,11 +41,17 @@ def record(agent: AgentEntry) -> np.ndarray:
     return np.stack(actions)
 
 
-def main() -> None:
-    """Write ``OUT``."""
-    arrays: dict[str, Any] = {Path(agent.file).name: record(agent) for agent in load_manifest()}
+def main(argv: list[str] | None = None) -> None:
+    """Write ``OUT``: the agents it does not hold yet, added to the recorded ones (a newly shipped
+    agent); with ``--all``, every agent recorded anew."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--all", action="store_true", help="re-record every agent, not only the new ones")
+    args = parser.parse_args(argv)
+    recorded: dict[str, Any] = {} if args.all or not OUT.exists() else dict(np.load(OUT))
+    added = [agent for agent in load_manifest() if Path(agent.file).name not in recorded]
+    arrays = {**recorded, **{Path(agent.file).name: record(agent) for agent in added}}
     np.savez_compressed(OUT, **arrays)
-    print(f"wrote {OUT}")
+    print(f"wrote {OUT}: {len(added)} agents recorded, {len(arrays) - len(added)} kept")
 
 
 if __name__ == "__main__":
