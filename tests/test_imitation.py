@@ -59,6 +59,20 @@ def test_plan_or_greedy_uses_pcs_where_it_has_a_plan_and_greedy_elsewhere() -> N
 
 
 @pytest.mark.integration
+def test_a_dagger_run_on_a_mixture_draws_and_records_its_families(tmp_path: Path) -> None:
+    from training.ship import entry
+
+    run = main(
+        ["--task", "reach", "--scenario", "random+paper-random", "--rounds", "1", "--steps-per-round", "10",
+         "--num-envs", "2", "--epochs", "1", "--validation-cases", "4", "--out", str(tmp_path)]
+    )  # fmt: skip
+    assert json.loads((run / "args.json").read_text())["scenario"] == "random+paper-random"
+    shipped = entry(run, "mixed")
+    assert shipped["scenario"] == "random+paper-random"
+    assert "--scenario random+paper-random" in shipped["command"]
+
+
+@pytest.mark.integration
 def test_a_short_dagger_run_writes_a_model_that_loads(tmp_path: Path) -> None:
     run = main(
         ["--task", "reach", "--rounds", "2", "--steps-per-round", "20", "--num-envs", "4", "--epochs", "1",

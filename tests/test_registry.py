@@ -14,6 +14,7 @@ import pytest
 from actuator_env.control.interface import ScriptedPolicy
 from actuator_env.errors import ConfigError, ScenarioError
 from actuator_env.scenarios.generators import FAMILY_NAMES, FAMILY_SPECS, PRESETS, family
+from actuator_env.step.params import TaskKind
 from baselines.pcs.settings import EXTENSIONS
 from baselines.registry import SCRIPTED_SPECS, ScriptedSpec, scripted_names, scripted_policy, scripted_spec
 
@@ -117,6 +118,34 @@ def test_the_env_card_lists_every_preset_from_the_table() -> None:
     block = card[start : card.index("<!-- end generated -->", start)]
     assert re.findall(r"^\s*\| `([a-z0-9-]+)` \|", block, re.MULTILINE) == list(FAMILY_SPECS)
     assert observation_tables.table("scenario presets")[2].startswith("| `paper` | 8 | 1 |")
+
+
+@pytest.mark.parametrize("task", ["reach", "hold"])
+def test_imitation_draws_another_family_or_a_mixture_as_the_envs_do(task: TaskKind) -> None:
+    from training.imitate import generator
+    from training.rl.validation import validation_scenarios
+
+    for scenario in ("paper-random", "random+paper-random"):
+        ours = validation_scenarios(generator(task, 8, scenario), task, 4)
+        theirs = validation_scenarios(scenario, task, 4)
+        assert [s.name for s in ours] == [s.name for s in theirs]
+        for a, b in zip(ours, theirs, strict=True):
+            np.testing.assert_array_equal(a.goal, b.goal)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"scenario": "mars"}, "--scenario: scenario 'mars' is neither a preset"),
+        ({"scenario": "random+large"}, "--scenario: .*one shape"),
+        ({"scenario": "paper-random", "num_actuators": 6}, "--num-actuators 6 is the random family's"),
+    ],
+)
+def test_imitation_refuses_a_scenario_it_cannot_draw(kwargs: dict[str, object], message: str) -> None:
+    from training.imitation.args import Args
+
+    with pytest.raises(ConfigError, match=message):
+        Args(**kwargs)  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize("task", ["reach", "hold"])

@@ -1,4 +1,5 @@
-"""Imitation for the set policy: DAgger from a scripted teacher on random layouts, then (optionally)
+"""Imitation for the set policy: DAgger from a scripted teacher on random layouts (or another family's:
+``--scenario``), then (optionally)
 PPO fine-tuning. One file, top to bottom, in the spirit of CleanRL.
 
 Usage::
@@ -41,7 +42,7 @@ import training.networks.set_policy  # noqa: F401  (registers "SetPolicy")
 from actuator_env.cli import dataclass_parser, run_cli
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
-from actuator_env.scenarios.generators import RandomScenarioGenerator, family
+from actuator_env.scenarios.generators import RandomScenarioGenerator, ScenarioGenerator, family, resolve_scenario
 from actuator_env.step.observation import SET_KINDS, ObservationKind
 from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
 from training.agents.entries import ModelPolicy
@@ -61,10 +62,14 @@ FINETUNE_N_STEPS = 128  # per env and PPO update: 4,096 steps with 32 envs
 FINETUNE_BATCH = 1024  # exploration restored before PPO (maximum likelihood shrinks the std)
 
 
-def generator(task: str, num_actuators: int) -> RandomScenarioGenerator:
-    """The scenario family ``random`` (the suite's; hold: holdable goals only) with ``num_actuators``
-    actuators instead of its 8."""
-    source = family("random", TASK_SPECS[task].goal_rate)  # type: ignore[index]
+def generator(task: str, num_actuators: int, scenario: str = "random") -> ScenarioGenerator:
+    """The layouts of ``scenario`` (hold: holdable goals only): the family ``random`` (the suite's)
+    with ``num_actuators`` actuators instead of its 8, or any other family or mixture as the
+    environments resolve it."""
+    rate = TASK_SPECS[task].goal_rate  # type: ignore[index]
+    if scenario != "random":
+        return resolve_scenario(scenario, rate)
+    source = family("random", rate)
     assert isinstance(source, RandomScenarioGenerator)  # the family's row says so
     return replace(source, num_actuators=num_actuators)
 
@@ -74,7 +79,7 @@ def validate(model: PPO | None, args: Args, policy: Any = None) -> float:
     :func:`generator`) of ``model`` (deterministic) or of a scripted ``policy``, all rows in one
     vector env; with several ``--eval-noise`` levels, the mean of their rates."""
     task: TaskKind = args.task  # type: ignore[assignment]
-    scenarios = validation_scenarios(generator(task, args.num_actuators), task, args.validation_cases)
+    scenarios = validation_scenarios(generator(task, args.num_actuators, args.scenario), task, args.validation_cases)
     chosen = policy or ModelPolicy(model)
     levels = validation_levels(args.noise, args.eval_noise)
     observation: ObservationKind = args.observation  # type: ignore[assignment]  # checked in Args
@@ -173,7 +178,7 @@ def make_learner(args: Args) -> tuple[ActuatorNetSB3VecEnv, PPO]:
     """The training env (``--num-envs`` rows of random layouts) and the learner: a PPO model of the set
     policy, set up for the fine-tuning that may follow the fit."""
     env = ActuatorNetSB3VecEnv(
-        num_envs=args.num_envs, scenario=generator(args.task, args.num_actuators), noise=args.noise,
+        num_envs=args.num_envs, scenario=generator(args.task, args.num_actuators, args.scenario), noise=args.noise,
         task=args.task, observation=args.observation, noise_range=noise_range_option(args.noise_range),
     )  # fmt: skip
     env.seed(args.seed)

@@ -79,7 +79,7 @@ def imitation_entry(run: Path, args: dict[str, Any], summary: dict[str, Any], na
         "task": args["task"],
         "tasks": [args["task"]],
         "observation": observation,
-        "scenario": "random",
+        "scenario": args.get("scenario", "random"),  # runs before --scenario drew the random family
         "num_actuators": args["num_actuators"],
         "noise": args["noise"],
         "wall_time_s": summary["wall_time_s"],

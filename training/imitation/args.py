@@ -8,7 +8,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from actuator_env.config import build_params
-from actuator_env.errors import ConfigError
+from actuator_env.errors import ConfigError, ScenarioError
+from actuator_env.scenarios.generators import resolve_scenario
 from actuator_env.step.observation import SET_KINDS
 from training.rl.config import noise_range_option, validation_levels
 
@@ -31,8 +32,11 @@ class Args:
     """the set observation: set, or set-squeeze (each actuator row's last column its goal-squeeze amplitude)"""
     seed: int = 0
     """seed of the run (layouts, DAgger's coin flips, the network's initial weights)"""
+    scenario: str = "random"
+    """the training and validation layouts: a scenario family, or families of one shape joined by +
+    (random+paper-random), as the environments take them (hold: holdable goals only)"""
     num_actuators: int = 8
-    """actuators of the random training and validation layouts (one obstacle each)"""
+    """actuators of the random family's training and validation layouts (one obstacle each)"""
     noise: float = 1.0
     """noise level of the training and validation episodes"""
     noise_range: str = ""
@@ -96,6 +100,14 @@ class Args:
         if self.teacher.startswith("agent+") != bool(self.teacher_agent):
             raise ConfigError(f"--teacher {self.teacher} and --teacher-agent FILE go together (agent+ teachers)")
         self.planner_settings()  # errors name the option
+        if self.scenario != "random" and self.num_actuators != 8:
+            raise ConfigError(
+                f"--num-actuators {self.num_actuators} is the random family's; --scenario {self.scenario} has its own"
+            )
+        try:
+            resolve_scenario(self.scenario)
+        except ScenarioError as error:
+            raise ConfigError(f"--scenario: {error}") from None
         if not (math.isfinite(self.deviation_weight) and self.deviation_weight > 0.0):
             raise ConfigError(f"--deviation-weight must be a finite number > 0, got {self.deviation_weight!r}")
         if self.deviation_weight != 1.0 and not self.teacher.endswith("mpc"):
