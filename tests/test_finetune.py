@@ -263,7 +263,10 @@ def test_the_exponential_head_state_inverts_the_log_mode_state() -> None:
         ({"teacher": "mpc", "teacher_settings": "draws=8"}, "--teacher-settings must be JSON, got 'draws=8'"),
         ({"teacher": "mpc", "teacher_settings": "[8]"}, "must be a JSON object of MPCSettings fields, got \\[8\\]"),
         ({"teacher": "mpc", "teacher_settings": '{"drawz": 8}'}, "--teacher-settings.*drawz"),
-        ({"teacher": "mpc", "teacher_settings": '{"engage_radius": 0}'}, "engage_radius must be > 0, got 0"),
+        (
+            {"teacher": "mpc", "teacher_settings": '{"engage_radius": 0}'},
+            "--teacher-settings: .*engage_radius must be > 0",
+        ),
         ({"teacher": "mpc", "deviation_weight": 0.0}, "--deviation-weight must be a finite number > 0, got 0.0"),
         (
             {"teacher": "mpc", "deviation_weight": float("nan")},

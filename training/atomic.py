@@ -24,10 +24,19 @@ def atomic_write(path: Path, write: Callable[[Path], Any], suffix: str = ".parti
     temporary = Path(name)
     try:
         write(temporary)
+        # mkstemp makes the file 0600; a written file gets the mode open() would give it (0666 less the umask).
+        temporary.chmod(0o666 & ~_umask())
         os.replace(temporary, path)
     finally:
         temporary.unlink(missing_ok=True)
     return path
+
+
+def _umask() -> int:
+    """The process's umask (read by setting it and back: there is no getter before Python 3.13's os)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def atomic_write_text(path: Path, text: str) -> Path:

@@ -158,9 +158,16 @@ def main(argv: Sequence[str] | None = None) -> Path:
     return progress.run
 
 
+def run_name(args: Args) -> str:
+    """The run folder's name: ``<task>_<teacher>_s<seed>``, with ``_<scenario>`` before the seed when
+    the layouts are not the random family's (so runs on other families do not overwrite it)."""
+    where = "" if args.scenario == "random" else f"_{args.scenario}"
+    return f"{args.task}_{args.teacher}{where}_s{args.seed}"
+
+
 def start_run(args: Args) -> Path:
     """The run folder, checked before anything is written, with its ``args.json``."""
-    run = Path(args.out) / f"{args.task}_{args.teacher}_s{args.seed}"
+    run = Path(args.out) / run_name(args)
     if args.init and Path(args.init).resolve().parent == run.resolve():
         raise ConfigError(
             f"--init {args.init} lies in this run's own folder {run}, which the run writes: copy it or pass --out"

@@ -22,7 +22,9 @@ import argparse
 import dataclasses
 import json
 import re
+import shlex
 import shutil
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -31,9 +33,10 @@ import numpy as np
 from actuator_env import __version__
 from actuator_env.cli import HelpFormatter, run_cli
 from actuator_env.errors import ConfigError
+from actuator_env.scenarios.generators import resolve_scenario
 from actuator_env.step.params import TASK_SPECS
 from training.agents.manifest import manifest_entries
-from training.agents.policies import AGENTS_DIR
+from training.agents.policies import AGENTS_DIR, OPTIONAL, SCRIPTED
 from training.atomic import atomic_write_text
 from training.recipes import migrate_entry, recipe_of_record
 from training.rl.train_args import Args
@@ -48,13 +51,21 @@ def option_words(option: str, value: Any) -> list[str]:
     flag = "--" + option.replace("_", "-")
     if isinstance(value, bool):
         return [flag if value else "--no-" + flag[2:]]
-    return [flag, str(value)]
+    return [flag, shlex.quote(str(value))]  # a value a shell would split (JSON) is quoted
 
 
 def trained_under(args: dict[str, Any]) -> dict[str, str]:
     """The package version a run was trained under (its ``args.json``'s ``package_version``; runs
     written before that field existed: this version's), for the manifest's ``package_version``."""
     return {"package_version": str(args.get("package_version", __version__))}
+
+
+def trained_actuators(scenario: str, num_actuators: int) -> int:
+    """The actuator count of an imitation run's layouts: ``--num-actuators`` in the random family,
+    else the count of ``scenario``'s own layouts (a mixture's families share it)."""
+    if scenario == "random":
+        return num_actuators
+    return resolve_scenario(scenario)(np.random.default_rng(0)).num_actuators
 
 
 def imitation_entry(run: Path, args: dict[str, Any], summary: dict[str, Any], name: str = "") -> dict[str, Any]:
@@ -64,6 +75,7 @@ def imitation_entry(run: Path, args: dict[str, Any], summary: dict[str, Any], na
 
     recipe = recipe_of_record(args)
     observation = args.get("observation", "set")
+    scenario = str(args.get("scenario", "random"))  # runs before --scenario drew the random family
     defaults = Args().__dict__
     unshown = ("out", "force", "package_version", "recipe")  # where and under what, not what
     shown = {key: value for key, value in args.items() if key not in unshown and value != defaults.get(key)}
@@ -79,8 +91,8 @@ def imitation_entry(run: Path, args: dict[str, Any], summary: dict[str, Any], na
         "task": args["task"],
         "tasks": [args["task"]],
         "observation": observation,
-        "scenario": args.get("scenario", "random"),  # runs before --scenario drew the random family
-        "num_actuators": args["num_actuators"],
+        "scenario": scenario,
+        "num_actuators": trained_actuators(scenario, args["num_actuators"]),
         "noise": args["noise"],
         "wall_time_s": summary["wall_time_s"],
         "result": {
@@ -112,7 +124,7 @@ def entry(run: Path, name: str = "") -> dict[str, Any]:
     mode = args.get("amplitude_mode", "repulsive")
     task = args.get("task", "reach")
     evaluations = np.load(run / "evaluations.npz")
-    flags = ["--algo", args["algo"], "--scenario", args["scenario"], "--noise", str(args["noise"]),
+    flags = ["--algo", args["algo"], "--scenario", shlex.quote(args["scenario"]), "--noise", str(args["noise"]),
              "--timesteps", str(args["timesteps"]), "--seed", str(args["seed"])]  # fmt: skip
     # Every other argument that differs from its default, so the command reproduces the run.
     defaults = {f.name: getattr(Args(), f.name) for f in dataclasses.fields(Args) if f.init}  # options only
@@ -187,6 +199,19 @@ def mixed_recipes(shipped: list[dict[str, Any]], existing: list[dict[str, Any]])
     return problems
 
 
+def name_clashes(shipped: list[dict[str, Any]], folder: Path) -> tuple[list[str], list[str]]:
+    """``(scripted, repository)``: the names among ``shipped`` that a scripted policy has (the
+    comparison could never tell them apart), and, shipping into a folder of one's own, those of the
+    policies shipped in the repository's ``agents/``, which the comparison runs beside that folder's
+    and so refuses the folder for (``training.comparison.arguments.user_agents``)."""
+    names = {item["name"] for item in shipped}
+    scripted = sorted(names & (set(SCRIPTED) | set(OPTIONAL)))
+    ours = set()
+    if folder.resolve() != AGENTS_DIR.resolve():
+        ours = {e.get("name", e["algo"]) for e in manifest_entries(AGENTS_DIR)}
+    return scripted, sorted(names & ours)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Ship the given runs."""
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
@@ -199,6 +224,15 @@ def main(argv: list[str] | None = None) -> None:
     )
     args = parser.parse_args(argv)
     shipped = [entry(run, args.name) for run in args.runs]
+    scripted, repository = name_clashes(shipped, args.agents)
+    if scripted:
+        raise ConfigError(f"{scripted} also name scripted policies; pass --name with another name")
+    if repository:  # a folder of one's own may serve elsewhere, but not beside the shipped agents
+        print(
+            f"note: {repository} also name agents shipped in {AGENTS_DIR}; training.comparison --agents "
+            f"{args.agents} will refuse the folder until they are shipped under another --name",
+            file=sys.stderr,
+        )
     path = args.agents / "manifest.json"
     # Entries written before recipes were recorded are kept in the new form.
     existing = [migrate_entry(e) for e in manifest_entries(args.agents)]
@@ -219,7 +253,9 @@ def main(argv: list[str] | None = None) -> None:
     kept = [] if args.only else [e for e in existing if e["file"] not in files]
     manifest = {"agents": kept + shipped}
     atomic_write_text(path, json.dumps(manifest, indent=2) + "\n")
-    print(f"wrote {path} with {len(manifest['agents'])} agents ({len(shipped)} shipped, {len(replaced)} replaced)")
+    count = len(manifest["agents"])
+    noun = "agent" if count == 1 else "agents"
+    print(f"wrote {path} with {count} {noun} ({len(shipped)} shipped, {len(replaced)} replaced)")
 
 
 if __name__ == "__main__":

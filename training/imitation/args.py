@@ -27,7 +27,7 @@ class Args:
     """for --teacher agent+...: a set-policy model file (its actions, the squeeze near a holdable goal)"""
     teacher_settings: str = ""
     """for the planner teachers (mpc, agent+mpc, agent+squeeze+mpc): a JSON object of MPCSettings fields
-    replacing the teacher's ('{"engage_radius": 0.001}': the shield alone)"""
+    replacing the teacher's ('{"engage_radius": 0.001}': no goal phase, so with agent+mpc the shield alone)"""
     observation: str = "set"
     """the set observation: set, or set-squeeze (each actuator row's last column its goal-squeeze amplitude)"""
     seed: int = 0
@@ -36,7 +36,8 @@ class Args:
     """the training and validation layouts: a scenario family, or families of one shape joined by +
     (random+paper-random), as the environments take them (hold: holdable goals only)"""
     num_actuators: int = 8
-    """actuators of the random family's training and validation layouts (one obstacle each)"""
+    """actuators of the random family's training and validation layouts (one obstacle each; other families
+    have their own count)"""
     noise: float = 1.0
     """noise level of the training and validation episodes"""
     noise_range: str = ""
@@ -54,7 +55,7 @@ class Args:
     epochs: int = 8
     """passes over all labels gathered so far after each round"""
     deviation_weight: float = 1.0
-    """with a planner teacher: the fit's weight on the labels where its look-ahead replaced its base's
+    """with a planner teacher: the fit's weight (> 0) on the labels where its look-ahead replaced its base's
     field (the rest weigh 1), so the few steps where the planner differs are not lost among the many
     where it acts as the student's start"""
     batch_size: int = 1024
@@ -76,7 +77,7 @@ class Args:
     z_clip: bool = False
     """no z error beyond +-1 on a label's side at that bound (the env clips there): for a start from an RL agent"""
     validation_cases: int = 64
-    """validation layouts (seeds 3,000,000 + i), one episode each"""
+    """validation layouts (seeds 3,000,000 + i), one episode each at every --eval-noise level"""
     init: str = ""
     """model file to start from (e.g. a finished DAgger run, to fine-tune it only)"""
     dataset: str = ""
@@ -141,5 +142,11 @@ class Args:
             raise ConfigError(f"--teacher-settings must be a JSON object of MPCSettings fields, got {value!r}")
         from baselines.mpc import MPCSettings  # the planner imports much; only these teachers need it
 
-        build_params(MPCSettings, value, "--teacher-settings")
+        try:
+            build_params(MPCSettings, value, "--teacher-settings")
+        except ConfigError as error:
+            text = str(error)
+            raise ConfigError(
+                text if text.startswith("--teacher-settings") else f"--teacher-settings: {text}"
+            ) from None
         return value
