@@ -122,7 +122,7 @@ def test_the_env_card_lists_every_preset_from_the_table() -> None:
 
 @pytest.mark.parametrize("task", ["reach", "hold"])
 def test_imitation_draws_another_family_or_a_mixture_as_the_envs_do(task: TaskKind) -> None:
-    from training.imitate import generator
+    from training.imitation.layouts import generator
     from training.rl.validation import validation_scenarios
 
     for scenario in ("paper-random", "random+paper-random"):
@@ -152,7 +152,7 @@ def test_imitation_refuses_a_scenario_it_cannot_draw(kwargs: dict[str, object], 
 def test_imitation_draws_the_random_family_and_validates_on_the_validation_scenarios(task: str) -> None:
     from dataclasses import replace
 
-    from training.imitate import generator
+    from training.imitation.layouts import generator
     from training.rl.validation import validation_scenarios
 
     rate = 0.02 if task == "hold" else 0.0

@@ -59,3 +59,20 @@ def test_a_scripted_policys_name_is_refused_and_a_shipped_ones_noted(
     main(["--agents", str(tmp_path / "mine"), "--name", "distill-mpc", str(run)])
     assert "note: ['distill-mpc'] also name agents shipped in" in capsys.readouterr().err
     assert (tmp_path / "mine" / "distill-mpc_reach_s0.zip").exists()
+
+
+def test_the_held_out_table_scores_files_on_the_same_layouts_past_the_validation_ones(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from training.diagnostics.held_out import held_out_successes
+    from training.diagnostics.held_out import main as held_out
+
+    file = "agents/distill-mpc_reach_s0.zip"
+    held_out(["--cases", "2", "--noise", "1", file, file])  # the first file: the reference
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "reach, validation layouts 64-65, 2 per level"
+    assert lines[3].startswith(f"| {file} | ")
+    assert lines[3].endswith(" | +0.0 |")
+    assert held_out_successes(file, "reach", [1.0, 2.0], 2).shape == (2, 2)
+    with pytest.raises(SystemExit):
+        held_out(["--skip", "-1", file])

@@ -26,7 +26,7 @@ import io
 import json
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -42,13 +42,13 @@ import training.networks.set_policy  # noqa: F401  (registers "SetPolicy")
 from actuator_env.cli import dataclass_parser, run_cli
 from actuator_env.envs.sb3 import ActuatorNetSB3VecEnv
 from actuator_env.errors import ConfigError
-from actuator_env.scenarios.generators import RandomScenarioGenerator, ScenarioGenerator, family, resolve_scenario
 from actuator_env.step.observation import SET_KINDS, ObservationKind
-from actuator_env.step.params import TASK_SPECS, TASKS, TaskKind
+from actuator_env.step.params import TASKS, TaskKind
 from training.agents.entries import ModelPolicy
 from training.atomic import atomic_write, atomic_write_text
 from training.imitation.args import Args
 from training.imitation.fit import dataset_labels, fit, head_outputs, parameter_groups, start_state, z_error
+from training.imitation.layouts import generator
 from training.imitation.teachers import TEACHERS, PlanOrGreedy, SetAgent, make_teacher
 from training.rl.config import noise_range_option, validation_levels
 from training.rl.validation import validation_scenarios, validation_successes
@@ -60,18 +60,6 @@ __all__ = [  # the teachers and the fit, re-exported: imitation is run and teste
 FINETUNE_LOG_STD = -1.0
 FINETUNE_N_STEPS = 128  # per env and PPO update: 4,096 steps with 32 envs
 FINETUNE_BATCH = 1024  # exploration restored before PPO (maximum likelihood shrinks the std)
-
-
-def generator(task: str, num_actuators: int, scenario: str = "random") -> ScenarioGenerator:
-    """The layouts of ``scenario`` (hold: holdable goals only): the family ``random`` (the suite's)
-    with ``num_actuators`` actuators instead of its 8, or any other family or mixture as the
-    environments resolve it."""
-    rate = TASK_SPECS[task].goal_rate  # type: ignore[index]
-    if scenario != "random":
-        return resolve_scenario(scenario, rate)
-    source = family("random", rate)
-    assert isinstance(source, RandomScenarioGenerator)  # the family's row says so
-    return replace(source, num_actuators=num_actuators)
 
 
 def validate(model: PPO | None, args: Args, policy: Any = None) -> float:
