@@ -216,8 +216,9 @@ class ActuatorNetEnv(PortableSpec, gym.Env[ObsType, NDArray[np.float32]]):
 
     - ``scenario``: a :class:`Scenario`, a preset name (the scenario families, below), preset names
       joined by ``+`` (``"random+paper-random"``: each episode from one of them, picked with the reset
-      seed and named for it in ``env.unwrapped.scenario.name``; the families must have one actuator
-      and obstacle count), a path to a scenario JSON file,
+      seed and named for it in ``env.unwrapped.scenario.name``, where a preset alone keeps its
+      generator's name: ``paper-random``'s scenarios are ``"paper"``, the random families' ``"random"``;
+      the families must have one actuator and obstacle count), a path to a scenario JSON file,
       or a generator ``rng -> Scenario``. Default ``"paper"``. With
       ``task="hold"`` a preset draws only goals where the actuators can hold a minimum with a rate
       of at least 0.02 per time unit (``TaskSpec.goal_rate``, the benchmark suite's rule; the
