@@ -70,7 +70,7 @@ def test_the_held_out_table_scores_files_on_the_same_layouts_past_the_validation
     file = "agents/distill-mpc_reach_s0.zip"
     held_out(["--cases", "2", "--noise", "1", file, file])  # the first file: the reference
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0] == "reach, validation layouts 64-65, 2 per level"
+    assert lines[0] == "reach, random validation layouts 64-65, 2 per level"
     assert lines[3].startswith(f"| {file} | ")
     assert lines[3].endswith(" | +0.0 |")
     assert held_out_successes(file, "reach", [1.0, 2.0], 2).shape == (2, 2)

@@ -170,7 +170,7 @@ def start_run(args: Args) -> Path:
 
 
 def make_learner(args: Args) -> tuple[ActuatorNetSB3VecEnv, PPO]:
-    """The training env (``--num-envs`` rows of random layouts) and the learner: a PPO model of the set
+    """The training env (``--num-envs`` rows of ``--scenario``'s layouts) and the learner: a PPO model of the set
     policy, set up for the fine-tuning that may follow the fit."""
     env = ActuatorNetSB3VecEnv(
         num_envs=args.num_envs, scenario=generator(args.task, args.num_actuators, args.scenario), noise=args.noise,

@@ -25,6 +25,7 @@ from actuator_env.envs.vector import ActuatorNetVectorEnv
 from actuator_env.step.params import TASKS, TaskKind
 from training.agents.entries import ModelPolicy
 from training.agents.model_files import load_agent
+from training.imitation.args import RANDOM_ACTUATORS
 from training.imitation.layouts import generator
 from training.rl.finetune import recorded_amplitude_mode, recorded_set_observation
 from training.rl.validation import validation_scenarios, validation_successes
@@ -46,11 +47,18 @@ def noise_levels(text: str) -> list[float]:
 
 
 def held_out_successes(
-    file: str, task: TaskKind, noise_levels: list[float], cases: int, skip: int = IMITATION_VALIDATION_CASES
+    file: str,
+    task: TaskKind,
+    noise_levels: list[float],
+    cases: int,
+    skip: int = IMITATION_VALIDATION_CASES,
+    scenario: str = "random",
 ) -> NDArray[np.bool_]:
     """Success ``(levels, cases)`` of the set-policy model ``file`` (its amplitude mode and set
-    observation as its record names them) on validation layouts ``skip`` .. ``skip + cases - 1``."""
-    scenarios = validation_scenarios(generator(task, 8), task, skip + cases)[skip:]
+    observation as its record names them) on ``scenario``'s validation layouts ``skip`` ..
+    ``skip + cases - 1`` (as ``training.imitate --scenario`` draws them)."""
+    layouts = generator(task, RANDOM_ACTUATORS, scenario)
+    scenarios = validation_scenarios(layouts, task, skip + cases)[skip:]
     observation = recorded_set_observation(file)
     env = ActuatorNetVectorEnv(1, scenario=scenarios[0], task=task, observation=observation)
     agent = ModelPolicy(load_agent("ppo", file, env), recorded_amplitude_mode(file) or "repulsive")
@@ -65,18 +73,20 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--task", default="reach", choices=TASKS, help="task of the episodes")
     parser.add_argument("--noise", type=noise_levels, default="1,2", help="noise levels, comma-separated")
     parser.add_argument("--cases", type=positive_int, default=256, help="validation layouts scored")
+    parser.add_argument("--scenario", default="random", help="their family or mixture (training.imitate --scenario)")
     parser.add_argument(
         "--skip", type=non_negative_int, default=IMITATION_VALIDATION_CASES, help="validation layouts left out first"
     )
     args = parser.parse_args(argv)
     th.set_num_threads(1)
     levels = " | ".join(f"noise {noise:g}" for noise in args.noise)
-    print(f"{args.task}, validation layouts {args.skip}-{args.skip + args.cases - 1}, {args.cases} per level")
+    where = f"{args.scenario} validation layouts {args.skip}-{args.skip + args.cases - 1}"
+    print(f"{args.task}, {where}, {args.cases} per level")
     print(f"| model file | {levels} | mean | vs the first [points] |")
     print("|---|" + "---|" * (len(args.noise) + 2))
     reference: NDArray[np.bool_] | None = None
     for file in args.files:
-        successes = held_out_successes(file, args.task, args.noise, args.cases, args.skip)
+        successes = held_out_successes(file, args.task, args.noise, args.cases, args.skip, args.scenario)
         reference = successes if reference is None else reference
         rates = " | ".join(f"{rate:.1%}" for rate in successes.mean(axis=1))
         difference = 100 * (successes.mean() - reference.mean())

@@ -9,9 +9,11 @@ from typing import Any
 
 from actuator_env.config import build_params
 from actuator_env.errors import ConfigError, ScenarioError
-from actuator_env.scenarios.generators import resolve_scenario
+from actuator_env.scenarios.generators import FAMILY_SPECS, resolve_scenario
 from actuator_env.step.observation import SET_KINDS
 from training.rl.config import noise_range_option, validation_levels
+
+RANDOM_ACTUATORS = FAMILY_SPECS["random"].actuators  # the random family's own count, --num-actuators' default
 
 
 @dataclass(frozen=True)
@@ -35,7 +37,7 @@ class Args:
     scenario: str = "random"
     """the training and validation layouts: a scenario family, or families of one shape joined by +
     (random+paper-random), as the environments take them (hold: holdable goals only)"""
-    num_actuators: int = 8
+    num_actuators: int = RANDOM_ACTUATORS
     """actuators of the random family's training and validation layouts (one obstacle each; other families
     have their own count)"""
     noise: float = 1.0
@@ -101,7 +103,7 @@ class Args:
         if self.teacher.startswith("agent+") != bool(self.teacher_agent):
             raise ConfigError(f"--teacher {self.teacher} and --teacher-agent FILE go together (agent+ teachers)")
         self.planner_settings()  # errors name the option
-        if self.scenario != "random" and self.num_actuators != 8:
+        if self.scenario != "random" and self.num_actuators != RANDOM_ACTUATORS:
             raise ConfigError(
                 f"--num-actuators {self.num_actuators} is the random family's; --scenario {self.scenario} has its own"
             )
