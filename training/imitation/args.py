@@ -16,6 +16,13 @@ from training.rl.config import noise_range_option, validation_levels
 RANDOM_ACTUATORS = FAMILY_SPECS["random"].actuators  # the random family's own count, --num-actuators' default
 
 
+def is_planner_teacher(name: str) -> bool:
+    """Whether the teacher ``name`` is the model-predictive planner (``mpc``) or the planner around an
+    agent (``agent+mpc``, ``agent+squeeze+mpc``): the teachers ``--teacher-settings`` and
+    ``--deviation-weight`` apply to."""
+    return name.endswith("mpc")
+
+
 @dataclass(frozen=True)
 class Args:
     """Command-line arguments (``--help`` lists them with their defaults)."""
@@ -113,7 +120,7 @@ class Args:
             raise ConfigError(f"--scenario: {error}") from None
         if not (math.isfinite(self.deviation_weight) and self.deviation_weight > 0.0):
             raise ConfigError(f"--deviation-weight must be a finite number > 0, got {self.deviation_weight!r}")
-        if self.deviation_weight != 1.0 and not self.teacher.endswith("mpc"):
+        if self.deviation_weight != 1.0 and not is_planner_teacher(self.teacher):
             raise ConfigError(f"--deviation-weight is for the planner teachers (…mpc), got --teacher {self.teacher}")
         if self.observation not in SET_KINDS:
             raise ConfigError(f"--observation must be one of {list(SET_KINDS)}, got {self.observation!r}")
@@ -134,7 +141,7 @@ class Args:
         """
         if not self.teacher_settings:
             return {}
-        if not self.teacher.endswith("mpc"):
+        if not is_planner_teacher(self.teacher):
             raise ConfigError(f"--teacher-settings is for the planner teachers (…mpc), got --teacher {self.teacher}")
         try:
             value = json.loads(self.teacher_settings)

@@ -24,6 +24,7 @@ from baselines.pcs import PCSPolicy
 from training.agents.entries import ModelPolicy
 from training.agents.model_files import load_agent
 from training.agents.scripted import SCRIPTED_TEACHERS, scripted_policy
+from training.imitation.args import is_planner_teacher
 from training.rl.finetune import recorded_amplitude_mode, recorded_set_observation
 
 
@@ -98,7 +99,7 @@ def make_teacher(name: str, agent: str = "", settings: dict[str, Any] | None = N
     if name not in TEACHERS:
         raise ConfigError(f"teacher must be one of {list(TEACHERS)}, got {name!r}")
     settings = settings or {}
-    if settings and not name.endswith("mpc"):
+    if settings and not is_planner_teacher(name):
         raise ConfigError(f"planner settings are for the planner teachers (…mpc), got teacher {name!r}")
     if name == "mpc" and settings:
         return MPCPolicy(settings=MPCSettings(**settings))
