@@ -291,6 +291,7 @@ def test_a_family_mixture_draws_each_episode_from_one_of_its_families() -> None:
     import gymnasium as gym
 
     import actuator_env  # noqa: F401  (registers the ids)
+    from actuator_env.step.observation import SET_FEATURES
 
     mixture = resolve_scenario("random+paper-random", 0.0)
     paper = paper_scenario().actuators
@@ -303,7 +304,8 @@ def test_a_family_mixture_draws_each_episode_from_one_of_its_families() -> None:
     np.testing.assert_array_equal(again.goal, drawn[3].goal)
     env = gym.make("ActuatorNet-v0", scenario="random+paper-random", observation="set")
     obs, _ = env.reset(seed=0)
-    assert obs.shape[0] == 9  # the element's row and 8 actuators' in both families
+    assert obs.shape == (9, SET_FEATURES)  # the element's row and 8 actuators' in both families
+    assert env.observation_space.shape == (9, SET_FEATURES)
     assert env.unwrapped.scenario.name in {"random", "paper-random"}  # type: ignore[attr-defined]
     env.step(env.action_space.sample())
     env.close()
